@@ -1,0 +1,89 @@
+cmake_minimum_required(VERSION 3.22)
+project(sabat VERSION 0.1.0 DESCRIPTION "Monte Carlo ensemble forecaster for zero-pressure balloon flights"
+        LANGUAGES C CXX)
+
+if(CMAKE_SOURCE_DIR STREQUAL PROJECT_SOURCE_DIR)
+  set(SABAT_TOP_LEVEL ON)
+else()
+  set(SABAT_TOP_LEVEL OFF)
+endif()
+
+option(SABAT_BUILD_TESTS "Build the sabat test suite" ${SABAT_TOP_LEVEL})
+option(SABAT_BUILD_BENCHMARKS "Build the sabat benchmarks" ${SABAT_TOP_LEVEL})
+option(SABAT_WERROR "Treat compiler warnings as errors" OFF)
+option(SABAT_MPI "Build the MPI (hybrid MPI + OpenMP) ensemble driver" OFF)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(tomlplusplus REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(fmt REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(ZLIB REQUIRED)
+list(APPEND CMAKE_MODULE_PATH /usr/share/cmake/geographiclib)
+find_package(GeographicLib REQUIRED)
+find_path(RANDOM123_INCLUDE_DIR Random123/philox.h REQUIRED)
+
+# Version string baked into every output file.
+execute_process(COMMAND git describe --always --dirty --tags
+                WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+                OUTPUT_VARIABLE SABAT_GIT_DESCRIBE OUTPUT_STRIP_TRAILING_WHITESPACE
+                ERROR_QUIET)
+if(NOT SABAT_GIT_DESCRIBE)
+  set(SABAT_GIT_DESCRIBE "unknown")
+endif()
+configure_file(include/sabat/core/version.hpp.in
+               ${PROJECT_BINARY_DIR}/generated/sabat/core/version.hpp @ONLY)
+
+set(SABAT_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
+if(SABAT_WERROR)
+  list(APPEND SABAT_WARNINGS -Werror)
+endif()
+
+# The library: all physics, I/O and the ensemble driver. Each area adds its
+# sources in src/<area>/CMakeLists.txt.
+add_library(sabat STATIC)
+add_library(sabat::sabat ALIAS sabat)
+target_include_directories(sabat PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+  $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/generated>)
+target_include_directories(sabat SYSTEM PUBLIC ${RANDOM123_INCLUDE_DIR} ${GeographicLib_INCLUDE_DIRS})
+target_compile_options(sabat PRIVATE ${SABAT_WARNINGS})
+target_link_libraries(sabat PUBLIC
+  Eigen3::Eigen OpenMP::OpenMP_CXX hdf5::hdf5 tomlplusplus::tomlplusplus fmt::fmt
+  nlohmann_json::nlohmann_json ZLIB::ZLIB ${GeographicLib_LIBRARIES})
+target_compile_definitions(sabat PUBLIC SABAT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+add_subdirectory(src/core)
+add_subdirectory(src/atmosphere)
+add_subdirectory(src/physics)
+add_subdirectory(src/flight)
+add_subdirectory(src/ensemble)
+add_subdirectory(src/io)
+
+# The thin executable.
+add_executable(sabat_cli)
+set_target_properties(sabat_cli PROPERTIES OUTPUT_NAME sabat)
+add_subdirectory(src/cli)
+target_compile_options(sabat_cli PRIVATE ${SABAT_WARNINGS})
+target_link_libraries(sabat_cli PRIVATE sabat::sabat CLI11::CLI11)
+
+if(SABAT_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()
+
+if(SABAT_BUILD_BENCHMARKS)
+  find_package(benchmark QUIET)
+  add_subdirectory(benchmarks)
+endif()

@@ -1,0 +1,1 @@
+# Benchmarks: built when Google Benchmark is found; never run as tests.

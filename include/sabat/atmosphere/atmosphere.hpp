@@ -1,0 +1,51 @@
+#pragma once
+// The atmosphere seen by a flight: the interface every model implements.
+//
+// Units: SI; heights are GEOMETRIC metres above mean sea level; times are
+// UTC seconds since the Unix epoch (double); latitude and longitude in
+// radians (WGS84 geodetic). Winds are the east and north components of the
+// air velocity (m/s), never direction angles.
+//
+// Implementations are immutable after construction and safe to query from
+// many threads at once (const methods, no caches that mutate).
+
+#include <string>
+
+namespace sabat::atmosphere {
+
+//! Air at one point: what the balloon physics needs from the atmosphere.
+struct AirState {
+  double T = 0.0;       //!< [K] air temperature
+  double p = 0.0;       //!< [Pa] air pressure
+  double rho = 0.0;     //!< [kg/m^3] air density (ideal gas, R_air)
+  double g = 0.0;       //!< [m/s^2] gravity at this altitude, g0 (R/(R+h))^2
+  double wind_e = 0.0;  //!< [m/s] eastward wind component
+  double wind_n = 0.0;  //!< [m/s] northward wind component
+  //! true when the point lies outside the measured profile (above its top
+  //! or below its bottom) and the values come from the extension rule.
+  bool extrapolated = false;
+};
+
+class Atmosphere {
+ public:
+  virtual ~Atmosphere() = default;
+
+  //! Air at geometric altitude h_m [m], position (lat_rad, lon_rad), time
+  //! t_unix [s UTC]. Must be cheap: this is called in the flight's per-step
+  //! right-hand side (no allocation, no I/O).
+  virtual AirState at(double h_m, double lat_rad, double lon_rad, double t_unix) const = 0;
+
+  //! [K] temperature of the ground (for Earth IR): the surface temperature of
+  //! a sounding, 288.15 K for US76.
+  virtual double surface_temperature() const = 0;
+
+  //! [m] geometric altitude of the top of the measured data (infinity-like
+  //! large value for a model defined everywhere it is used).
+  virtual double top_m() const = 0;
+
+  //! One line saying what this atmosphere is, for output files and logs
+  //! ("US Standard Atmosphere 1976", "sounding 01004 2019-12-15T12:00Z from FILE").
+  virtual std::string describe() const = 0;
+};
+
+}  // namespace sabat::atmosphere

@@ -1,0 +1,1 @@
+# Sources of the atmosphere area are added here.

@@ -1,0 +1,1 @@
+target_sources(sabat_cli PRIVATE main.cpp)

@@ -1,0 +1,1 @@
+target_sources(sabat PRIVATE error.cpp time.cpp)

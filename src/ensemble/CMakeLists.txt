@@ -1,0 +1,1 @@
+# Sources of the ensemble area are added here.

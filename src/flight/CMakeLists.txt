@@ -1,0 +1,1 @@
+# Sources of the flight area are added here.

@@ -1,0 +1,1 @@
+# Sources of the physics area are added here.

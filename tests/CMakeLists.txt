@@ -1,0 +1,19 @@
+# sabat_add_test(NAME SOURCES...): one GoogleTest executable per area, each
+# test case registered with CTest. Tests find shipped data through
+# SABAT_SOURCE_DIR (compile definition of the library).
+function(sabat_add_test name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE sabat::sabat GTest::gtest GTest::gtest_main)
+  target_compile_options(${name} PRIVATE ${SABAT_WARNINGS})
+  target_compile_definitions(${name} PRIVATE SABAT_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/../data"
+                                             SABAT_BINARY="$<TARGET_FILE:sabat_cli>")
+  add_dependencies(${name} sabat_cli)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endfunction()
+
+include(GoogleTest)
+foreach(area core atmosphere physics flight ensemble io cli)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt)
+    add_subdirectory(${area})
+  endif()
+endforeach()

@@ -1,0 +1,1 @@
+sabat_add_test(test_core test_time.cpp)
