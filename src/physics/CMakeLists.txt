@@ -1,1 +1,2 @@
-# Sources of the physics area are added here.
+# Physics area: pure, stateless physics functions.
+target_sources(sabat PRIVATE properties.cpp geometry.cpp drag.cpp)

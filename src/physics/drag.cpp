@@ -1,0 +1,95 @@
+#include "sabat/physics/drag.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace sabat::physics {
+
+DragModel parse_drag_model(std::string_view s) {
+  if (s == "constant") return DragModel::Constant;
+  if (s == "variable") return DragModel::Variable;
+  if (s == "variable-saturating") return DragModel::VariableSaturating;
+  if (s == "per-axis") return DragModel::PerAxis;
+  throw std::invalid_argument("drag model '" + std::string(s) +
+                              "': expected one of constant, variable, variable-saturating, "
+                              "per-axis");
+}
+
+std::string_view to_string(DragModel m) {
+  switch (m) {
+    case DragModel::Constant:
+      return "constant";
+    case DragModel::Variable:
+      return "variable";
+    case DragModel::VariableSaturating:
+      return "variable-saturating";
+    case DragModel::PerAxis:
+      return "per-axis";
+  }
+  return "unknown";
+}
+
+namespace {
+
+// Eq. 3 rewritten so that the per-call work is one sqrt (shared by the axes):
+//   C_d = 0.2 K_CD sqrt(g d) / u (k1 mu / (rho u d) + k2 rho u d / mu) A_top / A_top0^1.5
+// pre = 0.2 K_CD sqrt(g d) A_top / A_top0^1.5, a = rho d / mu.
+struct Eq3 {
+  double pre;
+  double a;
+  double k1, k2, u_floor;
+  double operator()(double u) const {
+    const double ue = std::max(u, u_floor);
+    const double rn = a * ue;
+    return pre / ue * (k1 / rn + k2 * rn);
+  }
+};
+
+Eq3 make_eq3(const DragParams& p, double rho_air, double mu_air, double g, double A_top,
+             double A_top0, double d) {
+  const double pre = 0.2 * p.K_CD * std::sqrt(g * d) * A_top / (A_top0 * std::sqrt(A_top0));
+  return {pre, rho_air * d / mu_air, p.k1, p.k2, p.u_floor};
+}
+
+}  // namespace
+
+double variable_cd(const DragParams& p, double u, double rho_air, double mu_air, double g,
+                   double A_top, double A_top0, double d) {
+  return make_eq3(p, rho_air, mu_air, g, A_top, A_top0, d)(u);
+}
+
+double model_cd(const DragParams& p, double u, double rho_air, double mu_air, double g,
+                double A_top, double A_top0, double d) {
+  if (p.model == DragModel::Constant) return p.cd_constant;
+  const double cd = variable_cd(p, u, rho_air, mu_air, g, A_top, A_top0, d);
+  return p.model == DragModel::Variable ? cd : std::min(cd, p.cd_max);
+}
+
+DragResult drag_force(const DragParams& p, const Eigen::Vector3d& v_rel_enu, double rho_air,
+                      double mu_air, double g, double A_top, double A_top0, double d) {
+  const double half_rho_a = 0.5 * rho_air * A_top;
+  if (p.model == DragModel::PerAxis) {
+    const Eq3 eq3 = make_eq3(p, rho_air, mu_air, g, A_top, A_top0, d);
+    DragResult r{Eigen::Vector3d::Zero(), 0.0};
+    for (int i = 0; i < 3; ++i) {
+      const double vi = v_rel_enu[i];
+      const double cd = std::min(eq3(std::abs(vi)), p.cd_max);
+      r.force_enu[i] = -half_rho_a * cd * std::abs(vi) * vi;
+      if (i == 2) r.cd = cd;
+    }
+    return r;
+  }
+  const double u = v_rel_enu.norm();
+  double cd = p.cd_constant;
+  if (p.model != DragModel::Constant) {
+    cd = make_eq3(p, rho_air, mu_air, g, A_top, A_top0, d)(u);
+    if (p.model == DragModel::VariableSaturating) cd = std::min(cd, p.cd_max);
+  }
+  // |D| = 1/2 rho u^2 A C_d along -v_rel/u, i.e. -1/2 rho A C_d u v_rel.
+  const Eigen::Vector3d f = (-half_rho_a * cd * u) * v_rel_enu;
+  return {f, cd};
+}
+
+}  // namespace sabat::physics
