@@ -1,1 +1,1 @@
-# Sources of the io area are added here.
+target_sources(sabat PRIVATE hdf5.cpp toml_reader.cpp)

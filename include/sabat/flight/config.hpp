@@ -1,0 +1,162 @@
+#pragma once
+// FlightConfig: everything that defines one flight, with its defaults, and
+// the strict TOML reader for flight files.
+//
+// Every number is SI once read (the TOML keys carry their unit in their
+// name: `volume_m3`, `time_s`). Defaults are written inline; the ones that are
+// assumptions say so in docs/flight-file.md. validate() names the violated
+// constraint: "balloon.volume_m3 = -3: must be > 0".
+
+#include <filesystem>
+#include <limits>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "sabat/physics/drag.hpp"
+#include "sabat/physics/geometry.hpp"
+#include "sabat/physics/thermal.hpp"
+
+namespace sabat::flight {
+
+inline constexpr double kUnset = std::numeric_limits<double>::quiet_NaN();
+
+struct LaunchConfig {
+  double time_unix = kUnset;      //!< [s UTC] launch time (required)
+  double latitude_deg = 78.925;   //!< [deg] WGS84, north positive (Ny-Alesund, SABAT paper)
+  double longitude_deg = 11.922;  //!< [deg] WGS84, east positive
+  double elevation_m = 15.5;      //!< [m] launch-site altitude above mean sea level
+  //! [m] ground altitude used for landing detection; NaN = elevation_m.
+  double ground_elevation_m = kUnset;
+};
+
+enum class AtmosphereModel { US76, Sounding };
+
+struct AtmosphereConfig {
+  AtmosphereModel model = AtmosphereModel::US76;
+  std::filesystem::path sounding_file;  //!< for Sounding: resolved path
+  //! for Sounding: the nominal time to pick from a multi-sounding file; NaN =
+  //! the sounding nearest the launch time (within 12 h).
+  double sounding_time_unix = kUnset;
+  double wind_e_mps = 0.0;  //!< [m/s] uniform wind for US76 (tests, idealised cases)
+  double wind_n_mps = 0.0;  //!< [m/s]
+};
+
+struct BalloonConfig {
+  double volume_m3 = 340000.0;  //!< [m^3] design (full) volume
+  double film_mass_kg = 1400.0; //!< [kg] envelope mass (assumption for the paper's balloon)
+  double c_add = 0.5;           //!< [-] added-mass coefficient (potential-flow sphere)
+  physics::GeometryParams geometry;
+  //! [s] relaxation time that vents gas drift above the full-volume
+  //! constraint (numerical, see docs/physics.md §3 implementation notes).
+  double vent_relaxation_s = 60.0;
+};
+
+struct GasConfig {
+  //! Free lift as a fraction of the gross weight at launch (buoyancy minus
+  //! total weight, divided by m_gross g). Exactly one of free_lift and
+  //! mass_kg is given.
+  double free_lift = kUnset;
+  double mass_kg = kUnset;                //!< [kg] helium mass at launch
+  double temperature_offset_K = 0.0;      //!< [K] T_gas - T_air at launch
+  double film_temperature_offset_K = 0.0; //!< [K] T_film - T_air at launch
+};
+
+enum class BallastRuleKind { SinkRate, Floor };
+
+struct BallastRule {
+  BallastRuleKind kind = BallastRuleKind::SinkRate;
+  double rate_kgps = 0.5;       //!< [kg/s] drop rate while active
+  double sink_mps = 1.0;        //!< SinkRate: start when sinking faster than this [m/s]
+  double stop_sink_mps = 0.2;   //!< SinkRate: stop when sinking slower than this [m/s]
+  double altitude_m = kUnset;   //!< Floor: start below this altitude [m]
+  double hysteresis_m = 200.0;  //!< Floor: stop above altitude_m + hysteresis_m
+  bool after_float_only = true; //!< only once full inflation was reached
+};
+
+struct BallastDrop {
+  double time_s = 0.0;   //!< [s] since launch
+  double mass_kg = 0.0;  //!< [kg] dropped at once (never below the reserve)
+};
+
+struct BallastConfig {
+  double mass_kg = 0.0;     //!< [kg] ballast on board at launch
+  double reserve_kg = 0.0;  //!< [kg] never dropped
+  std::vector<BallastRule> rules;
+  std::vector<BallastDrop> drops;
+};
+
+struct ValveOpening {
+  double time_s = 0.0;      //!< [s] since launch
+  double duration_s = 0.0;  //!< [s]
+};
+
+struct ValveConfig {
+  double area_m2 = 0.0;                 //!< [m^2] apex valve area (0: no valve)
+  double discharge_coefficient = 0.6;   //!< [-] C_v
+  std::vector<ValveOpening> openings;
+};
+
+struct TerminationConfig {
+  double max_flight_time_s = 36000.0;   //!< [s] the flight ends (time_limit) here
+  double cutdown_time_s = kUnset;       //!< [s] cut down at this flight time
+  double cutdown_below_m = kUnset;      //!< [m] cut down when, after float, h falls below this
+  double cutdown_distance_km = kUnset;  //!< [km] cut down beyond this distance from launch
+  double parachute_cd_area_m2 = 0.9 * 30.0;  //!< [m^2] C_d A of the parachute (assumption)
+  //! [kg] mass that descends under the parachute; NaN = payload + ballast left.
+  double descent_mass_kg = kUnset;
+};
+
+enum class IntegratorMethod { DormandPrince54, RK4 };
+
+struct IntegratorConfig {
+  IntegratorMethod method = IntegratorMethod::DormandPrince54;
+  double rtol = 1e-6;          //!< [-] relative tolerance (DP5(4))
+  double atol_scale = 1e-6;    //!< [-] absolute tolerance as a fraction of each component's scale
+  double max_step_s = 60.0;    //!< [s]
+  double initial_step_s = 1.0; //!< [s]
+  double fixed_step_s = 1.0;   //!< [s] RK4 step
+  double output_interval_s = 10.0;  //!< [s] trajectory sampling
+  long max_steps = 2000000;    //!< safety limit -> numerical_failure
+};
+
+struct FlightConfig {
+  std::string name;                 //!< free text
+  std::filesystem::path source;     //!< file it came from (empty if built in code)
+  LaunchConfig launch;
+  AtmosphereConfig atmosphere;
+  BalloonConfig balloon;
+  double payload_mass_kg = 2000.0;  //!< [kg] gondola, instruments, parachute, ladder
+  GasConfig gas;
+  physics::DragParams drag;
+  physics::ThermalParams thermal;
+  BallastConfig ballast;
+  ValveConfig valve;
+  TerminationConfig termination;
+  IntegratorConfig integrator;
+
+  //! [kg] film + payload + ballast at launch.
+  double gross_mass_kg() const;
+  //! [kg] helium at launch for given launch air (T, p), from free_lift or mass_kg.
+  double launch_gas_mass_kg(double T_air, double p_air) const;
+
+  //! Throws InputError naming the first violated constraint (key, value,
+  //! constraint, and the source file when there is one).
+  void validate() const;
+};
+
+//! Reads a flight file. Unknown keys, wrong types and out-of-range values
+//! are InputErrors naming file, line, key, value and the constraint. Paths
+//! in the file are relative to the file's folder.
+FlightConfig load_flight_file(const std::filesystem::path& path);
+
+//! Same, from TOML text (source names the origin in messages; base_dir
+//! resolves relative paths).
+FlightConfig parse_flight_toml(const std::string& text, const std::string& source,
+                               const std::filesystem::path& base_dir);
+
+//! The fully resolved configuration as TOML text (every key, defaults
+//! included), echoed into output files.
+std::string to_toml(const FlightConfig& c);
+
+}  // namespace sabat::flight

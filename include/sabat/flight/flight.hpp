@@ -1,0 +1,102 @@
+#pragma once
+// One zero-pressure balloon flight: launch, ascent, float with venting,
+// ballast, valve, cut-down, parachute descent, landing.
+//
+// The equations are those of docs/physics.md §1-6 (SABAT paper Eq. 1-3 with
+// the corrections listed there, Farley 2005 thermal model). The state is
+// integrated with an adaptive Dormand-Prince 5(4) (or fixed-step RK4);
+// events are located inside the step by root finding on the dense output.
+//
+// Position is integrated in Earth-centred Earth-fixed Cartesian coordinates
+// (WGS84) and converted to geodetic latitude, longitude and altitude with
+// GeographicLib at each evaluation: no 1/cos(latitude) singularity, valid
+// across the antimeridian and over the poles. Earth rotation (Coriolis,
+// centrifugal) is neglected, as in SABAT.
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "sabat/atmosphere/atmosphere.hpp"
+#include "sabat/flight/config.hpp"
+
+namespace sabat::flight {
+
+enum class FlightStatus {
+  Landed,            //!< reached the ground with the balloon (no cut-down)
+  CutDown,           //!< cut down and landed under the parachute
+  TimeLimit,         //!< still aloft at max_flight_time_s
+  NumericalFailure,  //!< the integrator failed (step size underflow, NaN, max steps)
+  InputFailure,      //!< the member's inputs were unusable (ensemble use)
+};
+std::string_view to_string(FlightStatus s);
+
+//! One event of the flight, located inside the step.
+struct FlightEvent {
+  std::string kind;     //!< "launch", "full_inflation", "ceiling", "ballast_start", "ballast_stop",
+                        //!< "ballast_drop", "ballast_exhausted", "valve_open", "valve_close",
+                        //!< "float_end", "cut_down", "landing", "time_limit"
+  double t_s = 0.0;     //!< [s] since launch
+  double lat_deg = 0.0;
+  double lon_deg = 0.0;
+  double altitude_m = 0.0;
+  double value = 0.0;   //!< kind-dependent (ballast mass dropped [kg], ...)
+};
+
+//! Scalars a user or an ensemble wants; NaN where it did not happen.
+struct FlightSummary {
+  FlightStatus status = FlightStatus::TimeLimit;
+  std::string message;
+  double float_reached_s = kUnset;     //!< [s] full inflation (venting starts)
+  double float_altitude_m = kUnset;    //!< [m] time-mean altitude over the float phase
+  double float_duration_s = kUnset;    //!< [s] full inflation until 1 km below it (or the end)
+  double ceiling_m = kUnset;           //!< [m] highest altitude
+  double ceiling_s = kUnset;           //!< [s] time of the highest altitude
+  double max_ascent_speed_mps = kUnset;//!< [m/s] before float
+  double flight_time_s = 0.0;          //!< [s] until landing or the time limit
+  double final_altitude_m = kUnset;    //!< [m]
+  double final_lat_deg = kUnset, final_lon_deg = kUnset;
+  double landing_lat_deg = kUnset, landing_lon_deg = kUnset;  //!< on the ground only
+  double vented_gas_kg = 0.0;          //!< [kg] through the ducts
+  double valved_gas_kg = 0.0;          //!< [kg] through the valve
+  double ballast_dropped_kg = 0.0;     //!< [kg]
+  double launch_gas_mass_kg = 0.0;     //!< [kg]
+  double free_lift = 0.0;              //!< [-] fraction of gross weight at launch
+  double max_above_data_top_m = 0.0;   //!< [m] how far above the sounding's top the flight went (0 if never)
+  long steps = 0;                      //!< accepted integrator steps
+  long rhs_evaluations = 0;
+};
+
+//! Trajectory sampled every output_interval_s (t = n * dt), plus the final point.
+struct Trajectory {
+  std::vector<double> t_s, lat_deg, lon_deg, altitude_m;
+  std::vector<double> v_east_mps, v_north_mps, v_up_mps;
+  std::vector<double> gas_mass_kg, gas_temperature_K, film_temperature_K;
+  std::vector<double> air_temperature_K, air_pressure_Pa, air_density_kgm3;
+  std::vector<double> volume_m3, cd, ballast_kg, vented_kg, sun_elevation_deg;
+  std::size_t size() const { return t_s.size(); }
+  void reserve(std::size_t n);
+};
+
+struct FlightResult {
+  FlightSummary summary;
+  Trajectory trajectory;
+  std::vector<FlightEvent> events;
+};
+
+struct SimulationOptions {
+  bool record_trajectory = true;
+};
+
+//! Flies one flight in the given atmosphere. Never throws for a physical or
+//! numerical outcome: the status says how it ended. Throws InputError only
+//! for an inconsistent configuration (validate() fails, free lift <= 0 at
+//! the launch air).
+FlightResult simulate_flight(const FlightConfig& config, const atmosphere::Atmosphere& atmosphere,
+                             const SimulationOptions& options = {});
+
+//! Builds the atmosphere a FlightConfig names (US76 or the sounding file).
+std::unique_ptr<atmosphere::Atmosphere> make_atmosphere(const FlightConfig& config);
+
+}  // namespace sabat::flight

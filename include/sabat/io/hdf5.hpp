@@ -1,0 +1,85 @@
+#pragma once
+// A small RAII layer over the HDF5 C API for sabat's output files.
+//
+// Files are written to "<name>.partial-<pid>" and renamed over the target
+// only by commit(): an exception, a crash or a failed run leaves no file
+// under the target name (the partial file is removed by the destructor when
+// commit() was not called). Every dataset carries a "units" attribute and a
+// "description" attribute. Writing is single-threaded.
+
+#include <hdf5.h>
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace sabat::io {
+
+class H5Group;
+
+//! An HDF5 object handle (group or file) that datasets and attributes are written into.
+class H5Location {
+ public:
+  //! 1-D dataset of doubles.
+  void write(const std::string& name, const std::vector<double>& data, const std::string& units,
+             const std::string& description) const;
+  //! 2-D dataset (rows x cols, row-major data), optionally chunked + deflate-compressed.
+  void write_2d(const std::string& name, const std::vector<double>& data, std::size_t rows,
+                std::size_t cols, const std::string& units, const std::string& description,
+                bool compress = false) const;
+  void write(const std::string& name, const std::vector<std::int64_t>& data,
+             const std::string& units, const std::string& description) const;
+  void write(const std::string& name, const std::vector<std::string>& data,
+             const std::string& description) const;
+  //! Scalar dataset.
+  void write_scalar(const std::string& name, double value, const std::string& units,
+                    const std::string& description) const;
+
+  void attribute(const std::string& name, const std::string& value) const;
+  void attribute(const std::string& name, double value) const;
+  void attribute(const std::string& name, std::int64_t value) const;
+
+  H5Group group(const std::string& name) const;
+  hid_t id() const { return id_; }
+
+ protected:
+  explicit H5Location(hid_t id) : id_(id) {}
+  hid_t id_ = -1;
+};
+
+class H5Group : public H5Location {
+ public:
+  explicit H5Group(hid_t id) : H5Location(id) {}
+  ~H5Group();
+  H5Group(H5Group&& o) noexcept : H5Location(o.id_) { o.id_ = -1; }
+  H5Group(const H5Group&) = delete;
+  H5Group& operator=(const H5Group&) = delete;
+  H5Group& operator=(H5Group&&) = delete;
+};
+
+//! An output file written atomically (see the file comment).
+class H5OutputFile : public H5Location {
+ public:
+  //! Creates the partial file. Throws RunError naming the path on failure.
+  explicit H5OutputFile(std::filesystem::path target);
+  ~H5OutputFile();
+  H5OutputFile(const H5OutputFile&) = delete;
+  H5OutputFile& operator=(const H5OutputFile&) = delete;
+
+  //! Closes the file and renames it to the target. Throws RunError on failure.
+  void commit();
+  const std::filesystem::path& target() const { return target_; }
+
+ private:
+  std::filesystem::path target_;
+  std::filesystem::path partial_;
+  bool committed_ = false;
+};
+
+//! Reading back (tests, regression checks).
+std::vector<double> read_double_dataset(const std::filesystem::path& file, const std::string& path);
+std::string read_string_attribute(const std::filesystem::path& file, const std::string& object,
+                                  const std::string& name);
+
+}  // namespace sabat::io

@@ -1,0 +1,76 @@
+#pragma once
+// Strict reading of TOML tables: every key read is marked; finish() rejects
+// the keys nobody read (typos are errors, not silently ignored). Errors name
+// file, line, full key, value and what was expected:
+//   ensembles/x.toml:12: balloon.volume_m3 = -3: must be > 0
+
+#include <toml++/toml.h>
+
+#include <functional>
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+namespace sabat::io {
+
+class TableReader {
+ public:
+  //! prefix: the dotted path of this table ("" for the root), for messages.
+  TableReader(const toml::table& table, std::string file, std::string prefix = "");
+
+  bool has(const std::string& key) const;
+
+  //! Numbers (integers accepted for doubles). Optional forms return nullopt when absent.
+  std::optional<double> get_double(const std::string& key);
+  double get_double(const std::string& key, double fallback);
+  double require_double(const std::string& key);
+  std::optional<long long> get_int(const std::string& key);
+  long long get_int(const std::string& key, long long fallback);
+  std::optional<bool> get_bool(const std::string& key);
+  bool get_bool(const std::string& key, bool fallback);
+  std::optional<std::string> get_string(const std::string& key);
+  std::string get_string(const std::string& key, const std::string& fallback);
+  std::string require_string(const std::string& key);
+  //! Array of numbers / strings.
+  std::optional<std::vector<double>> get_double_array(const std::string& key);
+  std::optional<std::vector<long long>> get_int_array(const std::string& key);
+  std::optional<std::vector<std::string>> get_string_array(const std::string& key);
+
+  //! Sub-table (nullopt if absent). The returned reader must be finish()ed.
+  std::optional<TableReader> table(const std::string& key);
+  //! Array of tables ([[x]]); empty if absent.
+  std::vector<TableReader> table_array(const std::string& key);
+
+  //! Throws InputError for the first key that was never read.
+  void finish() const;
+
+  //! InputError "file:line: prefix.key = value: what" for a key of this table.
+  [[noreturn]] void fail(const std::string& key, const std::string& what) const;
+  //! The same without a value (for constraints between keys).
+  [[noreturn]] void fail_table(const std::string& what) const;
+
+  //! Checks: throw via fail() when violated.
+  void check_positive(const std::string& key, double v) const;      // > 0
+  void check_nonnegative(const std::string& key, double v) const;   // >= 0
+  void check_range(const std::string& key, double v, double lo, double hi) const;  // [lo, hi]
+
+  const std::string& file() const { return file_; }
+  std::string full_key(const std::string& key) const;
+  int line_of(const std::string& key) const;
+  const toml::table& raw() const { return *table_; }
+
+ private:
+  const toml::node* node(const std::string& key);
+  const toml::table* table_;
+  std::string file_;
+  std::string prefix_;
+  std::set<std::string> used_;
+};
+
+//! Parses TOML text; syntax errors become InputError with file:line:column.
+toml::table parse_toml(const std::string& text, const std::string& source);
+//! Reads and parses a file (InputError if missing/unreadable).
+toml::table parse_toml_file(const std::string& path);
+
+}  // namespace sabat::io

@@ -1,0 +1,254 @@
+#include "sabat/io/hdf5.hpp"
+
+#include <unistd.h>
+
+#include <system_error>
+
+#include <fmt/format.h>
+
+#include "sabat/core/error.hpp"
+
+namespace sabat::io {
+
+namespace {
+
+void check(herr_t status, const std::string& what) {
+  if (status < 0) throw RunError(fmt::format("HDF5: {} failed", what));
+}
+hid_t check_id(hid_t id, const std::string& what) {
+  if (id < 0) throw RunError(fmt::format("HDF5: {} failed", what));
+  return id;
+}
+
+// Closes an hid_t with the given function at scope exit.
+struct Closer {
+  hid_t id;
+  herr_t (*fn)(hid_t);
+  ~Closer() {
+    if (id >= 0) fn(id);
+  }
+};
+
+void string_attribute(hid_t obj, const std::string& name, const std::string& value) {
+  const hid_t type = check_id(H5Tcopy(H5T_C_S1), "H5Tcopy");
+  Closer ct{type, H5Tclose};
+  check(H5Tset_size(type, value.empty() ? 1 : value.size()), "H5Tset_size");
+  check(H5Tset_cset(type, H5T_CSET_UTF8), "H5Tset_cset");
+  const hid_t space = check_id(H5Screate(H5S_SCALAR), "H5Screate");
+  Closer cs{space, H5Sclose};
+  if (H5Aexists(obj, name.c_str()) > 0) H5Adelete(obj, name.c_str());
+  const hid_t attr =
+      check_id(H5Acreate2(obj, name.c_str(), type, space, H5P_DEFAULT, H5P_DEFAULT),
+               "creating attribute " + name);
+  Closer ca{attr, H5Aclose};
+  const char* data = value.empty() ? "" : value.c_str();
+  check(H5Awrite(attr, type, data), "writing attribute " + name);
+}
+
+template <typename T>
+void numeric_attribute(hid_t obj, const std::string& name, hid_t mem_type, hid_t file_type,
+                       T value) {
+  const hid_t space = check_id(H5Screate(H5S_SCALAR), "H5Screate");
+  Closer cs{space, H5Sclose};
+  if (H5Aexists(obj, name.c_str()) > 0) H5Adelete(obj, name.c_str());
+  const hid_t attr =
+      check_id(H5Acreate2(obj, name.c_str(), file_type, space, H5P_DEFAULT, H5P_DEFAULT),
+               "creating attribute " + name);
+  Closer ca{attr, H5Aclose};
+  check(H5Awrite(attr, mem_type, &value), "writing attribute " + name);
+}
+
+hid_t make_dataset(hid_t loc, const std::string& name, hid_t file_type, int rank,
+                   const hsize_t* dims, bool compress) {
+  const hid_t space = check_id(H5Screate_simple(rank, dims, nullptr), "H5Screate_simple");
+  Closer cs{space, H5Sclose};
+  const hid_t dcpl = check_id(H5Pcreate(H5P_DATASET_CREATE), "H5Pcreate");
+  Closer cp{dcpl, H5Pclose};
+  bool nonempty = true;
+  for (int i = 0; i < rank; ++i) nonempty = nonempty && dims[i] > 0;
+  if (compress && nonempty) {
+    hsize_t chunk[2] = {dims[0], rank > 1 ? dims[1] : 1};
+    if (rank > 1) chunk[0] = std::min<hsize_t>(dims[0], std::max<hsize_t>(1, 65536 / dims[1]));
+    else chunk[0] = std::min<hsize_t>(dims[0], 65536);
+    check(H5Pset_chunk(dcpl, rank, chunk), "H5Pset_chunk");
+    check(H5Pset_shuffle(dcpl), "H5Pset_shuffle");
+    check(H5Pset_deflate(dcpl, 4), "H5Pset_deflate");
+  }
+  return check_id(H5Dcreate2(loc, name.c_str(), file_type, space, H5P_DEFAULT, dcpl, H5P_DEFAULT),
+                  "creating dataset " + name);
+}
+
+}  // namespace
+
+void H5Location::write(const std::string& name, const std::vector<double>& data,
+                       const std::string& units, const std::string& description) const {
+  const hsize_t dims[1] = {data.size()};
+  const hid_t ds = make_dataset(id_, name, H5T_IEEE_F64LE, 1, dims, data.size() > 4096);
+  Closer cd{ds, H5Dclose};
+  if (!data.empty())
+    check(H5Dwrite(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, data.data()),
+          "writing " + name);
+  string_attribute(ds, "units", units);
+  string_attribute(ds, "description", description);
+}
+
+void H5Location::write_2d(const std::string& name, const std::vector<double>& data,
+                          std::size_t rows, std::size_t cols, const std::string& units,
+                          const std::string& description, bool compress) const {
+  if (data.size() != rows * cols)
+    throw RunError(fmt::format("HDF5: dataset {} has {} values, expected {} x {}", name,
+                               data.size(), rows, cols));
+  const hsize_t dims[2] = {rows, cols};
+  const hid_t ds = make_dataset(id_, name, H5T_IEEE_F64LE, 2, dims, compress);
+  Closer cd{ds, H5Dclose};
+  if (!data.empty())
+    check(H5Dwrite(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, data.data()),
+          "writing " + name);
+  string_attribute(ds, "units", units);
+  string_attribute(ds, "description", description);
+}
+
+void H5Location::write(const std::string& name, const std::vector<std::int64_t>& data,
+                       const std::string& units, const std::string& description) const {
+  const hsize_t dims[1] = {data.size()};
+  const hid_t ds = make_dataset(id_, name, H5T_STD_I64LE, 1, dims, data.size() > 4096);
+  Closer cd{ds, H5Dclose};
+  if (!data.empty())
+    check(H5Dwrite(ds, H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, data.data()),
+          "writing " + name);
+  string_attribute(ds, "units", units);
+  string_attribute(ds, "description", description);
+}
+
+void H5Location::write(const std::string& name, const std::vector<std::string>& data,
+                       const std::string& description) const {
+  const hid_t type = check_id(H5Tcopy(H5T_C_S1), "H5Tcopy");
+  Closer ct{type, H5Tclose};
+  check(H5Tset_size(type, H5T_VARIABLE), "H5Tset_size");
+  check(H5Tset_cset(type, H5T_CSET_UTF8), "H5Tset_cset");
+  const hsize_t dims[1] = {data.size()};
+  const hid_t ds = make_dataset(id_, name, type, 1, dims, false);
+  Closer cd{ds, H5Dclose};
+  std::vector<const char*> ptrs;
+  ptrs.reserve(data.size());
+  for (const auto& s : data) ptrs.push_back(s.c_str());
+  if (!data.empty())
+    check(H5Dwrite(ds, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, ptrs.data()), "writing " + name);
+  string_attribute(ds, "units", "");
+  string_attribute(ds, "description", description);
+}
+
+void H5Location::write_scalar(const std::string& name, double value, const std::string& units,
+                              const std::string& description) const {
+  const hid_t space = check_id(H5Screate(H5S_SCALAR), "H5Screate");
+  Closer cs{space, H5Sclose};
+  const hid_t ds = check_id(
+      H5Dcreate2(id_, name.c_str(), H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+      "creating dataset " + name);
+  Closer cd{ds, H5Dclose};
+  check(H5Dwrite(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, &value), "writing " + name);
+  string_attribute(ds, "units", units);
+  string_attribute(ds, "description", description);
+}
+
+void H5Location::attribute(const std::string& name, const std::string& value) const {
+  string_attribute(id_, name, value);
+}
+void H5Location::attribute(const std::string& name, double value) const {
+  numeric_attribute(id_, name, H5T_NATIVE_DOUBLE, H5T_IEEE_F64LE, value);
+}
+void H5Location::attribute(const std::string& name, std::int64_t value) const {
+  numeric_attribute(id_, name, H5T_NATIVE_INT64, H5T_STD_I64LE, value);
+}
+
+H5Group H5Location::group(const std::string& name) const {
+  hid_t g = -1;
+  if (H5Lexists(id_, name.c_str(), H5P_DEFAULT) > 0) {
+    g = H5Gopen2(id_, name.c_str(), H5P_DEFAULT);
+  } else {
+    g = H5Gcreate2(id_, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  }
+  return H5Group(check_id(g, "creating group " + name));
+}
+
+H5Group::~H5Group() {
+  if (id_ >= 0) H5Gclose(id_);
+}
+
+H5OutputFile::H5OutputFile(std::filesystem::path target)
+    : H5Location(-1), target_(std::move(target)) {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // errors become exceptions, not stderr dumps
+  partial_ = target_;
+  partial_ += fmt::format(".partial-{}", static_cast<long>(::getpid()));
+  id_ = H5Fcreate(partial_.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  if (id_ < 0)
+    throw RunError(fmt::format("cannot create output file '{}' (is the folder writable?)",
+                               partial_.string()));
+}
+
+H5OutputFile::~H5OutputFile() {
+  if (id_ >= 0) H5Fclose(id_);
+  if (!committed_) {
+    std::error_code ec;
+    std::filesystem::remove(partial_, ec);
+  }
+}
+
+void H5OutputFile::commit() {
+  if (H5Fclose(id_) < 0) {
+    id_ = -1;
+    throw RunError(fmt::format("closing '{}' failed", partial_.string()));
+  }
+  id_ = -1;
+  std::error_code ec;
+  std::filesystem::rename(partial_, target_, ec);
+  if (ec) {
+    std::filesystem::remove(partial_, ec);
+    throw RunError(fmt::format("cannot rename '{}' to '{}'", partial_.string(), target_.string()));
+  }
+  committed_ = true;
+}
+
+std::vector<double> read_double_dataset(const std::filesystem::path& file,
+                                        const std::string& path) {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  const hid_t f = H5Fopen(file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (f < 0) throw RunError(fmt::format("cannot open '{}'", file.string()));
+  Closer cf{f, H5Fclose};
+  const hid_t ds = H5Dopen2(f, path.c_str(), H5P_DEFAULT);
+  if (ds < 0) throw RunError(fmt::format("'{}' has no dataset '{}'", file.string(), path));
+  Closer cd{ds, H5Dclose};
+  const hid_t space = H5Dget_space(ds);
+  Closer cs{space, H5Sclose};
+  const hssize_t n = H5Sget_simple_extent_npoints(space);
+  std::vector<double> out(static_cast<std::size_t>(n));
+  if (n > 0) check(H5Dread(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()), "read");
+  return out;
+}
+
+std::string read_string_attribute(const std::filesystem::path& file, const std::string& object,
+                                  const std::string& name) {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  const hid_t f = H5Fopen(file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (f < 0) throw RunError(fmt::format("cannot open '{}'", file.string()));
+  Closer cf{f, H5Fclose};
+  const hid_t a = H5Aopen_by_name(f, object.c_str(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT);
+  if (a < 0) throw RunError(fmt::format("'{}' has no attribute {}/{}", file.string(), object, name));
+  Closer ca{a, H5Aclose};
+  const hid_t type = H5Aget_type(a);
+  Closer ct{type, H5Tclose};
+  if (H5Tis_variable_str(type) > 0) {
+    char* buf = nullptr;
+    check(H5Aread(a, type, &buf), "read attribute");
+    std::string s = buf ? buf : "";
+    H5free_memory(buf);
+    return s;
+  }
+  const std::size_t size = H5Tget_size(type);
+  std::string s(size, '\0');
+  check(H5Aread(a, type, s.data()), "read attribute");
+  while (!s.empty() && s.back() == '\0') s.pop_back();
+  return s;
+}
+
+}  // namespace sabat::io
