@@ -1,10 +1,34 @@
-// sabat command-line front end: parses arguments, calls the library, maps
-// errors to exit codes (0 success, 2 usage or input error, 1 run failure).
-#include <cstdio>
+// sabat command-line front end: parses arguments, runs the chosen command,
+// maps errors to exit codes: 0 success, 2 usage or input error, 1 run failure.
+#include <fmt/format.h>
 
+#include <cstdio>
+#include <exception>
+
+#include "commands.hpp"
+#include "sabat/core/error.hpp"
 #include "sabat/core/version.hpp"
 
-int main() {
-  std::printf("sabat %s\n", sabat::kVersion);
-  return 0;
+int main(int argc, char** argv) {
+  CLI::App app{"sabat: Monte Carlo ensemble forecaster for zero-pressure stratospheric balloons"};
+  app.set_version_flag("--version", fmt::format("sabat {} ({})", sabat::kVersion, sabat::kGitDescribe));
+  app.require_subcommand(1);
+  sabat::cli::Action action;
+  sabat::cli::register_fly(app, action);
+  sabat::cli::register_ensemble(app, action);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : 2;
+  }
+  try {
+    return action ? action() : 2;
+  } catch (const sabat::InputError& e) {
+    std::fprintf(stderr, "sabat: error: %s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "sabat: run failed: %s\n", e.what());
+    return 1;
+  }
 }
