@@ -11,6 +11,7 @@ inline constexpr double kRadToDeg = 180.0 / kPi;
 // Gravity and Earth (US Standard Atmosphere 1976).
 inline constexpr double kG0 = 9.80665;           //!< [m/s^2] standard gravity (USSA-1976)
 inline constexpr double kEarthRadiusUS76 = 6356766.0;  //!< [m] r0 of USSA-1976 (H = r0 Z/(r0+Z))
+inline constexpr double kEarthRadiusMean = 6371000.0;  //!< [m] mean Earth radius (IUGG), for view factor and horizon dip
 
 // WGS84 ellipsoid (geodetic positions).
 inline constexpr double kWgs84A = 6378137.0;                 //!< [m] semi-major axis

@@ -78,7 +78,7 @@ class SunEphemeris {
   struct Node {
     Eigen::Vector3d s;   //!< [-] unit vector at the node
     Eigen::Vector3d ds;  //!< [1/s] its time derivative
-    double nu;           //!< [rad] true anomaly
+    double cos_nu;       //!< [-] cosine of the true anomaly
   };
   double t0_;       //!< [s] first node
   double t_last_;   //!< [s] last node
@@ -87,8 +87,8 @@ class SunEphemeris {
   std::vector<Node> nodes_;
 };
 
-//! [rad] dip of the horizon from altitude h_m [m]: acos(R/(R+h)), R = 6356766 m.
-//! The Sun is visible while its elevation > -dip.
+//! [rad] dip of the horizon from altitude h_m [m]: acos(R/(R+h)), R = 6371000 m (mean Earth
+//! radius). The Sun is visible while its elevation > -dip.
 double horizon_dip(double h_m);
 
 }  // namespace sabat::physics

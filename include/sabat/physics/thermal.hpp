@@ -18,7 +18,7 @@
 //   AM   = (p/p0) [sqrt(1229 + (614 sin el)^2) - 614 sin el]
 //   tau  = 1/2 [exp(-0.65 AM) + exp(-0.095 AM)]
 //   tau_IR = 1.716 - 1/2 [exp(-0.65 p/p0) + exp(-0.095 p/p0)]  (0.095, not Farley's 0.95)
-//   VF   = 1/2 [1 - sqrt(1 - (R/(R+h))^2)],  R = 6356766 m
+//   VF   = 1/2 [1 - sqrt(1 - (R/(R+h))^2)],  R = 6371000 m (mean Earth radius)
 //   alpha_eff = alpha [1 + tau_f / (1 - r)],  eps_eff = eps [1 + tau_IR,f / (1 - r_IR)]
 //   (the effective coefficients include the self-absorbed internal glow; they
 //   are used once, emission is not counted twice).
@@ -33,6 +33,13 @@
 // upper estimate because 1 - tau includes absorption).
 // The Sun terms are zero while the Sun is below the horizon dip
 // (sin el <= -sin(dip), with sin(dip) = sqrt(1 - (R/(R+h))^2) = 1 - 2 VF).
+// Between the astronomical horizon and the dip (sin el < 0) the ray passes a
+// tangent height h_t = (R+h) cos(el) - R below the balloon; its air mass is
+// AM = 2 AM(p_t/p0, 0) - AM(p/p0, |sin el|), with p_t = p exp((h - h_t)/H),
+// H = R_air T_air / g (an assumption of this implementation). It is
+// continuous at el = 0 and gives tau < 1e-2 at the dip, so the direct Sun
+// fades out at sunset instead of switching off (no step in the right-hand
+// side). Albedo and diffuse light use max(sin el, 0).
 //
 // Convection, L = d:
 //   external (air, properties at the ambient temperature, as given by the caller):

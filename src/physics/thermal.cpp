@@ -1,0 +1,149 @@
+#include "sabat/physics/thermal.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "sabat/core/constants.hpp"
+#include "sabat/physics/properties.hpp"
+
+namespace sabat::physics {
+
+namespace {
+
+using constants::kEarthRadiusMean;
+using constants::kStefanBoltzmann;
+
+// Farley's air mass of the path from pressure ratio p/p0 out to space at
+// elevation sin_el (valid for sin_el >= 0; sqrt(1229) = 35.1 at the horizon).
+double half_path_air_mass(double p_ratio, double sin_el) {
+  const double x = 614.0 * sin_el;
+  return p_ratio * (std::sqrt(1229.0 + x * x) - x);
+}
+
+double t4(double T) {
+  const double t2 = T * T;
+  return t2 * t2;
+}
+
+}  // namespace
+
+double air_mass(double p_ratio, double sin_el) {
+  return half_path_air_mass(p_ratio, sin_el);
+}
+
+double transmittance(double p_ratio, double sin_el) {
+  const double am = half_path_air_mass(p_ratio, sin_el);
+  return 0.5 * (std::exp(-0.65 * am) + std::exp(-0.095 * am));
+}
+
+double tau_ir(double p_ratio) {
+  return 1.716 - 0.5 * (std::exp(-0.65 * p_ratio) + std::exp(-0.095 * p_ratio));
+}
+
+double earth_view_factor(double h_m) {
+  const double x = kEarthRadiusMean / (kEarthRadiusMean + std::max(h_m, 0.0));
+  return 0.5 * (1.0 - std::sqrt(1.0 - x * x));
+}
+
+double alpha_eff(const ThermalParams& p) {
+  const double r = std::isnan(p.refl_vis) ? 1.0 - p.alpha - p.tau_vis : p.refl_vis;
+  return p.alpha * (1.0 + p.tau_vis / (1.0 - r));
+}
+
+double eps_eff(const ThermalParams& p) {
+  const double r = std::isnan(p.refl_ir) ? 1.0 - p.eps - p.tau_ir : p.refl_ir;
+  return p.eps * (1.0 + p.tau_ir / (1.0 - r));
+}
+
+double nusselt_external_free(double Ra) {
+  if (!(Ra > 0.0)) return 2.0;
+  return std::max(2.0 + 0.6 * std::sqrt(std::sqrt(Ra)), 0.1 * std::exp(0.34 * std::log(Ra)));
+}
+
+double nusselt_external_forced(double Re, double Pr) {
+  double nu = 2.0 + 0.47 * std::sqrt(std::max(Re, 0.0));
+  // 0.0262 Re^0.8 - 615 < 0 for Re < 2.94e5: skip the pow there.
+  if (Re > 2.5e5) nu = std::max(nu, 0.0262 * std::exp(0.8 * std::log(Re)) - 615.0);
+  return std::cbrt(Pr) * nu;
+}
+
+double nusselt_internal(double Ra) {
+  if (!(Ra > 0.0)) return 5.0;
+  return std::max(2.5 * (2.0 + 0.6 * std::sqrt(std::sqrt(Ra))), 0.325 * std::cbrt(Ra));
+}
+
+ThermalFluxes thermal_fluxes(const ThermalParams& p, const ThermalInputs& in) {
+  ThermalFluxes f;
+  if (!p.enabled) return f;
+
+  const double a_eff = alpha_eff(p);
+  const double e_eff = eps_eff(p);
+  const double p_ratio = in.p_air / constants::kP0;
+  const double h = std::max(in.h, 0.0);
+  const double x = kEarthRadiusMean / (kEarthRadiusMean + h);
+  const double sin_dip = std::sqrt(1.0 - x * x);
+  const double vf = 0.5 * (1.0 - sin_dip);
+
+  // Sun, albedo and diffuse light, while the Sun is above the horizon dip.
+  if (in.sin_el > -sin_dip) {
+    const double i_sun0 = p.I0 * in.distance_factor;
+    double am;
+    if (in.sin_el >= 0.0) {
+      am = half_path_air_mass(p_ratio, in.sin_el);
+    } else {
+      // Below the astronomical horizon the ray dips to a tangent height h_t
+      // and climbs out again: AM = 2 AM(h_t, 0) - AM(h, |sin el|), with the
+      // pressure at h_t from the local scale height R_air T / g. Continuous at
+      // sin el = 0; at the dip (h_t = 0) tau < 1e-2, so the Sun fades out
+      // instead of switching off.
+      const double cos_el = std::sqrt(1.0 - in.sin_el * in.sin_el);
+      const double drop = (kEarthRadiusMean + h) * (1.0 - cos_el);  // h - h_t [m]
+      const double scale_height = constants::kRAir * in.T_air / in.g;
+      const double p_t_ratio = p_ratio * std::exp(drop / scale_height);
+      am = 2.0 * half_path_air_mass(p_t_ratio, 0.0) - half_path_air_mass(p_ratio, -in.sin_el);
+    }
+    const double tau = 0.5 * (std::exp(-0.65 * am) + std::exp(-0.095 * am));
+    const double beam = tau * i_sun0;
+    const double s_pos = std::max(in.sin_el, 0.0);
+    const double q_alb = p.albedo * beam * s_pos;
+    const double q_diff = p.diffuse_fraction * i_sun0 * s_pos * (1.0 - tau);
+    f.q_sun = a_eff * in.A_top * beam;
+    f.q_albedo = a_eff * in.S * vf * q_alb;
+    f.q_diffuse = a_eff * in.S * (1.0 - vf) * q_diff;
+  }
+
+  // Infrared.
+  const double q_ire = tau_ir(p_ratio) * p.eps_ground * kStefanBoltzmann * t4(in.T_ground);
+  const double q_irs = std::max(p.sky_ir_q0 - p.sky_ir_slope * h, p.sky_ir_min);
+  f.q_ir_earth = e_eff * in.S * vf * q_ire;
+  f.q_ir_sky = e_eff * in.S * (1.0 - vf) * q_irs;
+  f.q_emit = e_eff * in.S * kStefanBoltzmann * t4(in.T_film);
+
+  // External convection (air at T_air).
+  const double d3 = in.d * in.d * in.d;
+  {
+    const double dT = in.T_film - in.T_air;
+    const double nu_kin = in.mu_air / in.rho_air;
+    const double pr = in.mu_air * constants::kCpAir / in.k_air;
+    const double ra = in.g * std::abs(dT) / in.T_air * d3 / (nu_kin * nu_kin) * pr;
+    const double re = in.u_rel * in.d / nu_kin;
+    const double nu = std::max(nusselt_external_free(ra), nusselt_external_forced(re, pr));
+    f.h_ext = nu * in.k_air / in.d;
+    f.q_ext_conv = f.h_ext * in.S * dT;
+  }
+
+  // Internal convection (helium at T_gas, p_gas = p_air).
+  {
+    const double dT = in.T_film - in.T_gas;
+    const TransportProperties he = helium_properties(in.T_gas);
+    const double rho_he = in.p_air / (constants::kRHelium * in.T_gas);
+    const double nu_kin = he.mu / rho_he;
+    const double pr = he.mu * constants::kCpHelium / he.k;
+    const double ra = in.g * std::abs(dT) / in.T_gas * d3 / (nu_kin * nu_kin) * pr;
+    f.h_int = nusselt_internal(ra) * he.k / in.d;
+    f.q_int_conv = f.h_int * in.S * dT;
+  }
+  return f;
+}
+
+}  // namespace sabat::physics
