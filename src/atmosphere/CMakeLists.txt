@@ -1,1 +1,2 @@
-# Sources of the atmosphere area are added here.
+# Sources of the atmosphere area.
+target_sources(sabat PRIVATE us76.cpp readers.cpp profile.cpp)

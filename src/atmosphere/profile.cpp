@@ -1,0 +1,352 @@
+#include "sabat/atmosphere/profile.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include <fmt/format.h>
+
+#include "sabat/atmosphere/us76.hpp"
+#include "sabat/core/constants.hpp"
+#include "sabat/core/error.hpp"
+#include "sabat/core/time.hpp"
+
+namespace sabat::atmosphere {
+namespace {
+
+using constants::kDegToRad;
+using constants::kG0;
+using constants::kRAir;
+
+constexpr double kMinTopGeometric = 5000.0;  //!< [m] a sounding ending lower is unusable
+constexpr int kMinThermoLevels = 3;
+constexpr double kBelowGroundTolerance = 1.0;  //!< [m] below the station elevation = below ground
+
+struct Work {
+  double p, z, T, dir, spd;
+  int line;
+};
+
+std::string lines_list(const std::vector<int>& lines) {
+  std::string s;
+  for (std::size_t k = 0; k < lines.size() && k < 8; ++k)
+    s += (k ? ", " : "") + std::to_string(lines[k]);
+  if (lines.size() > 8) s += ", ...";
+  return s;
+}
+
+//! Index i with x[i] <= v < x[i+1], clamped to [0, n-2] (n >= 2).
+std::size_t segment(const std::vector<double>& x, double v) {
+  const auto it = std::upper_bound(x.begin(), x.end(), v);
+  std::size_t i = it == x.begin() ? 0 : static_cast<std::size_t>(it - x.begin()) - 1;
+  if (i + 2 > x.size()) i = x.size() - 2;
+  return i;
+}
+
+//! USSA-1976-shaped extension from (H, T, p), upward or downward.
+SoundingProfile::Extension make_extension(double H0, double T0, double p0, bool upward) {
+  SoundingProfile::Extension e;
+  e.upward = upward;
+  std::vector<double> bounds;  // layer boundaries beyond the anchor, in the direction of travel
+  if (upward) {
+    for (double b : kUs76BaseH) {
+      if (b > H0) bounds.push_back(b);
+    }
+  } else {
+    for (auto it = kUs76BaseH.rbegin(); it != kUs76BaseH.rend(); ++it) {
+      if (*it < H0) bounds.push_back(*it);
+    }
+  }
+  double H = H0, T = T0, p = p0;
+  for (std::size_t k = 0; k <= bounds.size(); ++k) {
+    // Lapse rate of the segment leaving this node: the layer just beyond it.
+    const double L = us76_lapse_rate(upward ? H : H - 1.0e-6);
+    e.nodes[static_cast<std::size_t>(e.count++)] = {H, T, p, L};
+    if (k == bounds.size()) break;
+    const double dH = bounds[k] - H;
+    p = us76_layer_pressure(p, T, L, dH);
+    T = T + L * dH;
+    H = bounds[k];
+  }
+  return e;
+}
+
+}  // namespace
+
+SoundingProfile::SoundingProfile(const Sounding& s)
+    : source_(s.source),
+      station_id_(s.station_id),
+      time_unix_(s.time_unix),
+      elevation_m_(s.elevation_m),
+      warnings_(s.warnings) {
+  const std::string& file = source_;
+  const int first_line = s.levels.empty() ? s.first_line : s.levels.front().line;
+  std::vector<Work> w;
+  w.reserve(s.levels.size());
+  for (const SoundingLevel& l : s.levels) {
+    w.push_back({l.p_Pa, l.z_gpm, l.T_K, l.wind_dir_deg, l.wind_speed_mps, l.line});
+  }
+
+  // 1. Heights from pressure where the height is missing.
+  std::vector<const Work*> known;  // p and z, p strictly decreasing, z strictly increasing
+  for (const Work& l : w) {
+    if (std::isnan(l.p) || std::isnan(l.z)) continue;
+    if (!known.empty() && !(l.p < known.back()->p && l.z > known.back()->z)) continue;
+    known.push_back(&l);
+  }
+  if (!known.empty()) {
+    std::vector<double> filled_z(w.size(), kMissing);
+    int filled = 0;
+    for (std::size_t k = 0; k < w.size(); ++k) {
+      const Work& l = w[k];
+      if (!std::isnan(l.z) || std::isnan(l.p)) continue;
+      const double lnp = std::log(l.p);
+      // known is ordered by decreasing p: find the first with p <= l.p.
+      const auto it = std::lower_bound(known.begin(), known.end(), l.p,
+                                       [](const Work* a, double p) { return a->p > p; });
+      double z;
+      if (it != known.end() && it != known.begin() && (*it)->p != l.p) {
+        const Work* a = *(it - 1);
+        const Work* b = *it;
+        const double la = std::log(a->p), lb = std::log(b->p);
+        z = a->z + (b->z - a->z) * (lnp - la) / (lb - la);
+      } else if (it != known.end() && (*it)->p == l.p) {
+        z = (*it)->z;
+      } else {
+        const Work* ref = it == known.end() ? known.back() : known.front();
+        double Tm = std::isnan(l.T) ? ref->T : l.T;
+        if (!std::isnan(l.T) && !std::isnan(ref->T)) Tm = 0.5 * (l.T + ref->T);
+        if (std::isnan(Tm)) Tm = 250.0;
+        z = ref->z + kRAir * Tm / kG0 * std::log(ref->p / l.p);
+      }
+      filled_z[k] = z;
+      ++filled;
+    }
+    for (std::size_t k = 0; k < w.size(); ++k) {
+      if (!std::isnan(filled_z[k])) w[k].z = filled_z[k];
+    }
+    if (filled > 0) {
+      warnings_.push_back(
+          fmt::format("{}: {} level(s) without a reported height got one from their pressure "
+                      "(log-pressure interpolation between reported heights)",
+                      file, filled));
+    }
+  }
+
+  // 2. Below ground.
+  if (!std::isnan(elevation_m_)) {
+    std::vector<int> dropped;
+    std::vector<Work> kept;
+    for (const Work& l : w) {
+      if (!std::isnan(l.z) && l.z < elevation_m_ - kBelowGroundTolerance) {
+        dropped.push_back(l.line);
+      } else {
+        kept.push_back(l);
+      }
+    }
+    if (!dropped.empty()) {
+      warnings_.push_back(
+          fmt::format("{}: dropped {} level(s) below the station elevation {:g} m "
+                      "(lines {})",
+                      file, dropped.size(), elevation_m_, lines_list(dropped)));
+    }
+    w.swap(kept);
+  }
+
+  // 3. Thermodynamic grid.
+  std::vector<const Work*> thermo;
+  std::vector<int> out_of_order;
+  int candidates = 0;
+  for (const Work& l : w) {
+    if (std::isnan(l.p) || std::isnan(l.z) || std::isnan(l.T)) continue;
+    ++candidates;
+    if (!thermo.empty() && !(l.z > thermo.back()->z && l.p < thermo.back()->p)) {
+      out_of_order.push_back(l.line);
+      continue;
+    }
+    thermo.push_back(&l);
+  }
+  if (candidates == 0) {
+    throw InputError(where(file, first_line) +
+                     ": no usable level (expected levels with pressure, height and temperature)");
+  }
+  const int max_out_of_order = std::max(3, candidates / 10);
+  if (static_cast<int>(out_of_order.size()) > max_out_of_order) {
+    throw InputError(fmt::format(
+        "{}: heights/pressures are not monotonic: {} of {} levels out of order (lines {}; "
+        "expected height increasing and pressure decreasing)",
+        where(file, out_of_order.front()), out_of_order.size(), candidates,
+        lines_list(out_of_order)));
+  }
+  if (!out_of_order.empty()) {
+    warnings_.push_back(fmt::format(
+        "{}: dropped {} level(s) whose height does not increase or pressure does not decrease "
+        "(repeated pressure; lines {})",
+        file, out_of_order.size(), lines_list(out_of_order)));
+  }
+  if (static_cast<int>(thermo.size()) < kMinThermoLevels) {
+    throw InputError(fmt::format(
+        "{}: only {} usable level(s) with pressure, height and temperature (expected at least {})",
+        where(file, first_line), thermo.size(), kMinThermoLevels));
+  }
+  for (const Work* l : thermo) {
+    h_.push_back(geometric_from_geopotential(l->z));
+    T_.push_back(l->T);
+    lnp_.push_back(std::log(l->p));
+  }
+  if (h_.back() < kMinTopGeometric) {
+    throw InputError(fmt::format(
+        "{}: sounding ends at {:.0f} m ({:g} hPa), below {:.0f} m: too short to fly (expected "
+        "data to the stratosphere)",
+        where(file, thermo.back()->line), h_.back(), thermo.back()->p / 100.0, kMinTopGeometric));
+  }
+  for (std::size_t i = 0; i + 1 < h_.size(); ++i) {
+    const double dh = h_[i + 1] - h_[i];
+    dT_.push_back((T_[i + 1] - T_[i]) / dh);
+    dlnp_.push_back((lnp_[i + 1] - lnp_[i]) / dh);
+  }
+
+  // 4. Wind grid: sorted by height (IGRA2 lists height-only wind levels
+  // after the pressure levels); repeated-pressure levels dropped above are
+  // left out here too; of equal heights the first in the file is kept.
+  struct WindLevel {
+    double h, u, v;
+    int line;
+  };
+  std::vector<WindLevel> wl;
+  for (const Work& l : w) {
+    if (std::isnan(l.z) || std::isnan(l.dir) || std::isnan(l.spd)) continue;
+    if (std::find(out_of_order.begin(), out_of_order.end(), l.line) != out_of_order.end()) continue;
+    const double d = l.dir * kDegToRad;
+    wl.push_back(
+        {geometric_from_geopotential(l.z), -l.spd * std::sin(d), -l.spd * std::cos(d), l.line});
+  }
+  std::stable_sort(wl.begin(), wl.end(),
+                   [](const WindLevel& a, const WindLevel& b) { return a.h < b.h; });
+  std::vector<int> wind_dropped;
+  for (const WindLevel& l : wl) {
+    if (!hw_.empty() && !(l.h > hw_.back())) {
+      wind_dropped.push_back(l.line);
+      continue;
+    }
+    hw_.push_back(l.h);
+    u_.push_back(l.u);
+    v_.push_back(l.v);
+  }
+  if (!wind_dropped.empty()) {
+    warnings_.push_back(
+        fmt::format("{}: dropped {} wind level(s) at a height already given (lines {})", file,
+                    wind_dropped.size(), lines_list(wind_dropped)));
+  }
+  if (hw_.empty()) {
+    warnings_.push_back(file + ": no wind data: wind taken as zero at all heights");
+    hw_ = {h_.front(), h_.back()};
+    u_ = {0.0, 0.0};
+    v_ = {0.0, 0.0};
+  } else if (hw_.size() == 1) {
+    hw_.push_back(hw_.front() + 1.0);
+    u_.push_back(u_.front());
+    v_.push_back(v_.front());
+  }
+  for (std::size_t i = 0; i + 1 < hw_.size(); ++i) {
+    const double dh = hw_[i + 1] - hw_[i];
+    du_.push_back((u_[i + 1] - u_[i]) / dh);
+    dv_.push_back((v_[i + 1] - v_[i]) / dh);
+  }
+
+  // 5. Extensions.
+  above_ = make_extension(geopotential_from_geometric(h_.back()), T_.back(), std::exp(lnp_.back()),
+                          true);
+  below_ = make_extension(geopotential_from_geometric(h_.front()), T_.front(),
+                          std::exp(lnp_.front()), false);
+}
+
+void SoundingProfile::extend(const Extension& e, double H, double& T, double& p) const {
+  // Last node not beyond H in the direction of travel.
+  int k = 0;
+  if (e.upward) {
+    while (k + 1 < e.count && H >= e.nodes[static_cast<std::size_t>(k + 1)].H) ++k;
+  } else {
+    while (k + 1 < e.count && H <= e.nodes[static_cast<std::size_t>(k + 1)].H) ++k;
+  }
+  const Extension::Node& n = e.nodes[static_cast<std::size_t>(k)];
+  const double dH = H - n.H;
+  T = n.T + n.L * dH;
+  p = us76_layer_pressure(n.p, n.T, n.L, dH);
+}
+
+AirState SoundingProfile::at(double h_m, double /*lat_rad*/, double /*lon_rad*/,
+                             double /*t_unix*/) const {
+  AirState a;
+  double T, p;
+  if (h_m > h_.back()) {
+    extend(above_, geopotential_from_geometric(h_m), T, p);
+    a.extrapolated = true;
+  } else if (h_m < h_.front()) {
+    extend(below_, geopotential_from_geometric(h_m), T, p);
+    a.extrapolated = true;
+  } else {
+    const std::size_t i = segment(h_, h_m);
+    const double dh = h_m - h_[i];
+    T = T_[i] + dT_[i] * dh;
+    p = std::exp(lnp_[i] + dlnp_[i] * dh);
+  }
+  if (h_m >= hw_.back()) {
+    a.wind_e = u_.back();
+    a.wind_n = v_.back();
+    if (h_m > hw_.back()) a.extrapolated = true;
+  } else if (h_m <= hw_.front()) {
+    a.wind_e = u_.front();
+    a.wind_n = v_.front();
+    if (h_m < hw_.front()) a.extrapolated = true;
+  } else {
+    const std::size_t i = segment(hw_, h_m);
+    const double dh = h_m - hw_[i];
+    a.wind_e = u_[i] + du_[i] * dh;
+    a.wind_n = v_[i] + dv_[i] * dh;
+  }
+  a.T = T;
+  a.p = p;
+  a.rho = p / (kRAir * T);
+  a.g = gravity(h_m);
+  return a;
+}
+
+double SoundingProfile::surface_temperature() const {
+  return T_.front();
+}
+double SoundingProfile::top_m() const {
+  return h_.back();
+}
+double SoundingProfile::bottom_m() const {
+  return h_.front();
+}
+double SoundingProfile::wind_top_m() const {
+  return hw_.back();
+}
+double SoundingProfile::wind_bottom_m() const {
+  return hw_.front();
+}
+double SoundingProfile::surface_elevation_m() const {
+  return std::isnan(elevation_m_) ? h_.front() : elevation_m_;
+}
+double SoundingProfile::time_unix() const {
+  return time_unix_;
+}
+const std::string& SoundingProfile::source() const {
+  return source_;
+}
+const std::string& SoundingProfile::station_id() const {
+  return station_id_;
+}
+const std::vector<std::string>& SoundingProfile::warnings() const {
+  return warnings_;
+}
+
+std::string SoundingProfile::describe() const {
+  return fmt::format("sounding {} {} from {} ({} levels, T/p to {:.0f} m, wind to {:.0f} m)",
+                     station_id_.empty() ? "(station unknown)" : station_id_,
+                     std::isnan(time_unix_) ? std::string("(time unknown)") : iso8601(time_unix_),
+                     source_, h_.size(), h_.back(), hw_.back());
+}
+
+}  // namespace sabat::atmosphere
