@@ -67,28 +67,29 @@
 
 namespace sabat::physics {
 
+//! Quiet NaN: "derive this value" (see the members that use it).
+inline constexpr double kDerived = std::numeric_limits<double>::quiet_NaN();
+
 struct ThermalParams {
   double I0 = 1358.0;              //!< [W/m^2] solar constant (Farley 2005)
   double eccentricity = 0.016708;  //!< [-] Earth's orbital eccentricity
-  double albedo = 0.3;             //!< [-] ground albedo a
+  double albedo = 0.3;             //!< [-] ground albedo a (0.6-0.8 over snow and ice)
   double alpha = 0.10;             //!< [-] film absorptivity, visible
   double tau_vis = 0.86;           //!< [-] film transmissivity, visible
-  double refl_vis = std::numeric_limits<double>::quiet_NaN();  //!< [-] film reflectivity, visible;
-                                                               //!< NaN = 1 - alpha - tau_vis
-  double eps = 0.10;     //!< [-] film emissivity = IR absorptivity
-  double tau_ir = 0.80;  //!< [-] film transmissivity, IR
-  double refl_ir = std::numeric_limits<double>::quiet_NaN();  //!< [-] film reflectivity, IR; NaN =
-                                                              //!< 1 - eps - tau_ir
-  double c_film = 1900.0;                                     //!< [J/(kg K)] film specific heat
-  double eps_ground = 0.95;                                   //!< [-] ground IR emissivity
-  double ground_temperature =
-      std::numeric_limits<double>::quiet_NaN();  //!< [K]; NaN = the atmosphere's surface
-                                                 //!< temperature (the caller substitutes)
-  double sky_ir_q0 = 300.0;                      //!< [W/m^2] sky IR at h = 0
-  double sky_ir_slope = 0.03;                    //!< [W/m^3] decrease of sky IR with altitude
-  double sky_ir_min = 50.0;                      //!< [W/m^2] floor of sky IR
-  double diffuse_fraction = 0.5;                 //!< [-] f_d of the diffuse model (see header)
-  bool enabled = true;  //!< heat exchange on/off (off: all fluxes zero, adiabatic gas)
+  double refl_vis = kDerived;      //!< [-] film reflectivity, visible; NaN: 1 - alpha - tau_vis
+  double eps = 0.10;               //!< [-] film emissivity = IR absorptivity
+  double tau_ir = 0.80;            //!< [-] film transmissivity, IR
+  double refl_ir = kDerived;       //!< [-] film reflectivity, IR; NaN: 1 - eps - tau_ir
+  double c_film = 1900.0;          //!< [J/(kg K)] film specific heat
+  double eps_ground = 0.95;        //!< [-] ground IR emissivity
+  //! [K] ground temperature; NaN: the atmosphere's surface temperature (the
+  //! caller substitutes it into ThermalInputs::T_ground).
+  double ground_temperature = kDerived;
+  double sky_ir_q0 = 300.0;       //!< [W/m^2] sky IR at h = 0
+  double sky_ir_slope = 0.03;     //!< [W/m^3] decrease of sky IR with altitude
+  double sky_ir_min = 50.0;       //!< [W/m^2] floor of sky IR
+  double diffuse_fraction = 0.5;  //!< [-] f_d of the diffuse model (see above)
+  bool enabled = true;            //!< heat exchange on/off (off: all fluxes zero, adiabatic gas)
 };
 
 struct ThermalInputs {
@@ -118,10 +119,10 @@ struct ThermalFluxes {
   double q_ir_sky = 0;    //!< [W] sky IR absorbed
   double q_emit = 0;      //!< [W] emitted by the film (a loss, >= 0)
   double q_ext_conv = 0;  //!< [W] film -> air, > 0 when the film is warmer (a loss)
-  double q_int_conv = 0;  //!< [W] film -> gas, > 0 when the film is warmer (a loss for the film, a
-                          //!< gain for the gas)
-  double h_ext = 0;       //!< [W/(m^2 K)] external convection coefficient
-  double h_int = 0;       //!< [W/(m^2 K)] internal convection coefficient
+  //! [W] film -> gas, > 0 when the film is warmer (a loss for the film, a gain for the gas)
+  double q_int_conv = 0;
+  double h_ext = 0;  //!< [W/(m^2 K)] external convection coefficient
+  double h_int = 0;  //!< [W/(m^2 K)] internal convection coefficient
   //! [W] q_sun + q_albedo + q_diffuse + q_ir_earth + q_ir_sky - q_emit - q_ext_conv - q_int_conv
   double net_film() const {
     return q_sun + q_albedo + q_diffuse + q_ir_earth + q_ir_sky - q_emit - q_ext_conv - q_int_conv;
