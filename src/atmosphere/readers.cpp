@@ -240,10 +240,12 @@ bool is_dashes(std::string_view l) {
   return t.size() >= 20 && t.find_first_not_of('-') == std::string_view::npos;
 }
 
+//! Inside a table every line is a data line until a blank line, a tag or the
+//! station block (so that a malformed number is reported, not skipped).
 bool is_wyoming_data_line(std::string_view l) {
   const std::string_view t = trim(l);
-  if (t.empty()) return false;
-  return l.find_first_not_of("0123456789.-+ ") == std::string_view::npos;
+  if (t.empty() || t.front() == '<') return false;
+  return t.find("Station information") == std::string_view::npos;
 }
 
 std::vector<Sounding> read_wyoming_list(const std::vector<std::string_view>& lines,
