@@ -1,9 +1,84 @@
-// `sabat fly FLIGHT.toml`.
+// `sabat fly FLIGHT.toml [-o OUT.h5] [--csv OUT.csv] [--summary-json OUT.json]`
+#include <fmt/format.h>
+
+#include <cmath>
+#include <cstdio>
+#include <string>
+
 #include "commands.hpp"
+#include "sabat/core/time.hpp"
+#include "sabat/flight/flight.hpp"
+#include "sabat/io/flight_output.hpp"
 
 namespace sabat::cli {
-void register_fly(CLI::App& app, Action& action) {
-  auto* cmd = app.add_subcommand("fly", "Simulate one flight");
-  cmd->callback([&action]() { action = []() { return 1; }; });
+
+namespace {
+
+std::string fmt_opt(double v, double scale, const char* unit, int prec = 1) {
+  if (!std::isfinite(v)) return "-";
+  return fmt::format("{:.{}f} {}", v / scale, prec, unit);
 }
+
+void print_summary(const flight::FlightConfig& cfg, const flight::FlightResult& r,
+                   const std::string& atm) {
+  const auto& s = r.summary;
+  std::printf("sabat fly: %s\n", cfg.source.empty() ? "(inline)" : cfg.source.c_str());
+  std::printf("  atmosphere          %s\n", atm.c_str());
+  std::printf("  launch              %s at %.4f N %.4f E, %.0f m\n", iso8601(cfg.launch.time_unix).c_str(),
+              cfg.launch.latitude_deg, cfg.launch.longitude_deg, cfg.launch.elevation_m);
+  std::printf("  drag model          %s\n", std::string(physics::to_string(cfg.drag.model)).c_str());
+  std::printf("  gas at launch       %.1f kg, free lift %.1f %% of gross %.0f kg\n", s.launch_gas_mass_kg,
+              100.0 * s.free_lift, cfg.gross_mass_kg());
+  std::printf("  status              %s\n", std::string(flight::to_string(s.status)).c_str());
+  if (s.status == flight::FlightStatus::NumericalFailure) std::printf("  message             %s\n", s.message.c_str());
+  std::printf("  full inflation      %s\n", fmt_opt(s.float_reached_s, 3600.0, "h", 2).c_str());
+  std::printf("  max ascent speed    %s\n", fmt_opt(s.max_ascent_speed_mps, 1.0, "m/s", 2).c_str());
+  std::printf("  float altitude      %s\n", fmt_opt(s.float_altitude_m, 1000.0, "km", 2).c_str());
+  std::printf("  float duration      %s\n", fmt_opt(s.float_duration_s, 3600.0, "h", 2).c_str());
+  std::printf("  ceiling             %s\n", fmt_opt(s.ceiling_m, 1000.0, "km", 2).c_str());
+  std::printf("  gas vented          %.1f kg\n", s.vented_gas_kg);
+  std::printf("  ballast dropped     %.1f kg\n", s.ballast_dropped_kg);
+  std::printf("  flight time         %s\n", fmt_opt(s.flight_time_s, 3600.0, "h", 2).c_str());
+  std::printf("  final altitude      %s\n", fmt_opt(s.final_altitude_m, 1000.0, "km", 2).c_str());
+  if (std::isfinite(s.landing_lat_deg))
+    std::printf("  landing             %.4f N %.4f E\n", s.landing_lat_deg, s.landing_lon_deg);
+  else
+    std::printf("  final position      %.4f N %.4f E\n", s.final_lat_deg, s.final_lon_deg);
+  if (s.max_above_data_top_m > 0.0)
+    std::printf("  above data top      %.0f m (atmosphere extended above the sounding, see docs/physics.md §7)\n",
+                s.max_above_data_top_m);
+  std::printf("  integrator          %ld steps, %ld right-hand-side evaluations\n", s.steps, s.rhs_evaluations);
+}
+
+}  // namespace
+
+void register_fly(CLI::App& app, Action& action) {
+  auto* cmd = app.add_subcommand("fly", "Simulate one flight defined by a flight file");
+  auto file = std::make_shared<std::string>();
+  auto out = std::make_shared<std::string>();
+  auto csv = std::make_shared<std::string>();
+  auto json = std::make_shared<std::string>();
+  auto quiet = std::make_shared<bool>(false);
+  cmd->add_option("FLIGHT", *file, "flight file (TOML, see docs/flight-file.md)")->required()->check(CLI::ExistingFile);
+  cmd->add_option("-o,--output", *out, "write the trajectory, events and configuration to this HDF5 file");
+  cmd->add_option("--csv", *csv, "write the trajectory as CSV");
+  cmd->add_option("--summary-json", *json, "write the summary scalars as JSON");
+  cmd->add_flag("-q,--quiet", *quiet, "do not print the summary");
+  cmd->callback([=, &action, &app]() {
+    std::string cmdline;
+    (void)app;
+    action = [=]() {
+      const flight::FlightConfig cfg = flight::load_flight_file(*file);
+      const auto atm = flight::make_atmosphere(cfg);
+      const flight::FlightResult r = flight::simulate_flight(cfg, *atm);
+      const std::string desc = atm->describe();
+      if (!*quiet) print_summary(cfg, r, desc);
+      if (!out->empty()) io::write_flight_h5(*out, cfg, r, desc, "sabat fly " + *file);
+      if (!csv->empty()) io::write_flight_csv(*csv, r);
+      if (!json->empty()) io::write_text_atomic(*json, io::summary_json(r.summary).dump(2) + "\n");
+      return r.summary.status == flight::FlightStatus::NumericalFailure ? 1 : 0;
+    };
+  });
+}
+
 }  // namespace sabat::cli

@@ -1,1 +1,1 @@
-# Sources of the flight area are added here.
+target_sources(sabat PRIVATE config.cpp flight.cpp)

@@ -1,0 +1,30 @@
+#pragma once
+// Output of one flight: HDF5 (layout in docs/output-flight.md), CSV of the
+// trajectory, JSON summary. HDF5 and CSV files are written atomically (a
+// temporary name renamed on success).
+
+#include <filesystem>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "sabat/flight/flight.hpp"
+
+namespace sabat::io {
+
+inline constexpr const char* kFlightFileType = "sabat-flight";
+inline constexpr std::int64_t kFlightFormatVersion = 1;
+
+//! The summary keys of `sabat fly --summary-json` (SI units, null where it did not happen).
+nlohmann::json summary_json(const flight::FlightSummary& s);
+
+void write_flight_h5(const std::filesystem::path& path, const flight::FlightConfig& cfg,
+                     const flight::FlightResult& result, const std::string& atmosphere_description,
+                     const std::string& command_line);
+
+void write_flight_csv(const std::filesystem::path& path, const flight::FlightResult& result);
+
+//! Writes text to path atomically (temporary file + rename). Throws RunError.
+void write_text_atomic(const std::filesystem::path& path, const std::string& text);
+
+}  // namespace sabat::io
