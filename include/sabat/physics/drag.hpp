@@ -26,8 +26,8 @@
 //
 // Assumptions and limitations: quasi-steady drag, no dependence on the
 // balloon's acceleration (the added mass is in the equation of motion), no
-// shape change with Re. Validity of Eq. 3: the Rn range of the Fitz data
-// (about 1e5-1e7); outside it the saturating models are recommended.
+// shape change with Re. Validity of Eq. 3: the range of the Fitz 1974
+// wind-tunnel data; outside it the saturating models are recommended.
 
 #include <string_view>
 
