@@ -1,1 +1,2 @@
-# Sources of the ensemble area are added here.
+# Ensemble area: RNG streams, sampling, configuration, runner, statistics, output.
+target_sources(sabat PRIVATE rng.cpp distribution.cpp parameters.cpp statistics.cpp)

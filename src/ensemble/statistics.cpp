@@ -1,0 +1,246 @@
+#include "sabat/ensemble/statistics.hpp"
+
+#include <GeographicLib/AzimuthalEquidistant.hpp>
+#include <GeographicLib/Geocentric.hpp>
+#include <GeographicLib/Geodesic.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <numeric>
+
+#include "sabat/core/constants.hpp"
+
+namespace sabat::ensemble {
+
+namespace {
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+}
+
+double percentile_sorted(const std::vector<double>& sorted, double p) {
+  if (sorted.empty()) return kNaN;
+  if (sorted.size() == 1) return sorted[0];
+  const double h = (static_cast<double>(sorted.size()) - 1.0) * p / 100.0;
+  const double j = std::floor(h);
+  const auto i = static_cast<std::size_t>(j);
+  if (i + 1 >= sorted.size()) return sorted.back();
+  const double g = h - j;
+  return sorted[i] + g * (sorted[i + 1] - sorted[i]);
+}
+
+ScalarStats describe(const std::vector<double>& values, const std::vector<double>& percentiles) {
+  std::vector<double> v;
+  v.reserve(values.size());
+  for (double x : values)
+    if (std::isfinite(x)) v.push_back(x);
+  ScalarStats s;
+  s.n = v.size();
+  s.percentiles.assign(percentiles.size(), kNaN);
+  if (v.empty()) {
+    s.mean = s.std = s.min = s.max = kNaN;
+    return s;
+  }
+  double sum = 0.0;
+  for (double x : v) sum += x;
+  s.mean = sum / static_cast<double>(v.size());
+  double ss = 0.0;
+  for (double x : v) ss += (x - s.mean) * (x - s.mean);
+  s.std = v.size() > 1 ? std::sqrt(ss / static_cast<double>(v.size() - 1)) : kNaN;
+  std::sort(v.begin(), v.end());
+  s.min = v.front();
+  s.max = v.back();
+  for (std::size_t k = 0; k < percentiles.size(); ++k)
+    s.percentiles[k] = percentile_sorted(v, percentiles[k]);
+  return s;
+}
+
+std::vector<double> ranks(const std::vector<double>& x) {
+  const std::size_t n = x.size();
+  std::vector<std::size_t> idx(n);
+  std::iota(idx.begin(), idx.end(), std::size_t{0});
+  std::stable_sort(idx.begin(), idx.end(),
+                   [&](std::size_t a, std::size_t b) { return x[a] < x[b]; });
+  std::vector<double> r(n);
+  std::size_t i = 0;
+  while (i < n) {
+    std::size_t j = i;
+    while (j + 1 < n && x[idx[j + 1]] == x[idx[i]]) ++j;
+    const double rank = 0.5 * (static_cast<double>(i) + static_cast<double>(j)) + 1.0;
+    for (std::size_t k = i; k <= j; ++k) r[idx[k]] = rank;
+    i = j + 1;
+  }
+  return r;
+}
+
+double spearman(const std::vector<double>& x, const std::vector<double>& y, std::size_t* n_used) {
+  std::vector<double> a, b;
+  const std::size_t n = std::min(x.size(), y.size());
+  for (std::size_t i = 0; i < n; ++i) {
+    if (std::isfinite(x[i]) && std::isfinite(y[i])) {
+      a.push_back(x[i]);
+      b.push_back(y[i]);
+    }
+  }
+  if (n_used) *n_used = a.size();
+  if (a.size() < 3) return kNaN;
+  const std::vector<double> ra = ranks(a), rb = ranks(b);
+  const double m = (static_cast<double>(a.size()) + 1.0) / 2.0;  // mean rank
+  double sab = 0.0, saa = 0.0, sbb = 0.0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    sab += (ra[i] - m) * (rb[i] - m);
+    saa += (ra[i] - m) * (ra[i] - m);
+    sbb += (rb[i] - m) * (rb[i] - m);
+  }
+  if (saa == 0.0 || sbb == 0.0) return kNaN;
+  return sab / std::sqrt(saa * sbb);
+}
+
+GridStats grid_stats(const std::vector<float>& values, std::size_t n_members, std::size_t n_grid,
+                     const std::vector<double>& percentiles) {
+  GridStats g;
+  g.mean.assign(n_grid, kNaN);
+  g.std.assign(n_grid, kNaN);
+  g.percentiles.assign(percentiles.size(), std::vector<double>(n_grid, kNaN));
+  g.n.assign(n_grid, 0);
+  std::vector<double> col;
+  col.reserve(n_members);
+  for (std::size_t k = 0; k < n_grid; ++k) {
+    col.clear();
+    for (std::size_t m = 0; m < n_members; ++m) {
+      const float v = values[m * n_grid + k];
+      if (std::isfinite(v)) col.push_back(static_cast<double>(v));
+    }
+    const ScalarStats s = describe(col, percentiles);
+    g.n[k] = static_cast<std::int64_t>(s.n);
+    if (s.n == 0) continue;
+    g.mean[k] = s.mean;
+    g.std[k] = s.std;
+    for (std::size_t p = 0; p < percentiles.size(); ++p) g.percentiles[p][k] = s.percentiles[p];
+  }
+  return g;
+}
+
+double geodesic_distance_km(double lat1_deg, double lon1_deg, double lat2_deg, double lon2_deg) {
+  double s12 = 0.0;
+  GeographicLib::Geodesic::WGS84().Inverse(lat1_deg, lon1_deg, lat2_deg, lon2_deg, s12);
+  return s12 / 1000.0;
+}
+
+LandingZone landing_zone(const std::vector<double>& lat_deg, const std::vector<double>& lon_deg,
+                         double cell_km) {
+  LandingZone z;
+  z.cell_km = cell_km;
+  z.n = std::min(lat_deg.size(), lon_deg.size());
+  if (z.n == 0) {
+    z.mean_lat_deg = z.mean_lon_deg = kNaN;
+    z.cov_ee_km2 = z.cov_en_km2 = z.cov_nn_km2 = kNaN;
+    z.cep50_km = z.cep90_km = kNaN;
+    return z;
+  }
+  const auto& earth = GeographicLib::Geocentric::WGS84();
+  // Start: normalised mean of the ECEF unit vectors (no antimeridian issue).
+  double sx = 0.0, sy = 0.0, sz = 0.0;
+  for (std::size_t i = 0; i < z.n; ++i) {
+    double x = 0.0, y = 0.0, zz = 0.0;
+    earth.Forward(lat_deg[i], lon_deg[i], 0.0, x, y, zz);
+    const double r = std::sqrt(x * x + y * y + zz * zz);
+    sx += x / r;
+    sy += y / r;
+    sz += zz / r;
+  }
+  double lat0 = std::atan2(sz, std::hypot(sx, sy)) * constants::kRadToDeg;  // geocentric, a start
+  double lon0 = std::atan2(sy, sx) * constants::kRadToDeg;
+  const GeographicLib::AzimuthalEquidistant aeqd(GeographicLib::Geodesic::WGS84());
+  std::vector<double> e(z.n), n(z.n);
+  for (int it = 0; it < 50; ++it) {
+    double me = 0.0, mn = 0.0;
+    for (std::size_t i = 0; i < z.n; ++i) {
+      double azi = 0.0, rk = 0.0;
+      aeqd.Forward(lat0, lon0, lat_deg[i], lon_deg[i], e[i], n[i], azi, rk);
+      me += e[i];
+      mn += n[i];
+    }
+    me /= static_cast<double>(z.n);
+    mn /= static_cast<double>(z.n);
+    if (std::hypot(me, mn) < 1e-3) break;
+    double lat1 = 0.0, lon1 = 0.0, azi = 0.0, rk = 0.0;
+    aeqd.Reverse(lat0, lon0, me, mn, lat1, lon1, azi, rk);
+    lat0 = lat1;
+    lon0 = lon1;
+  }
+  z.mean_lat_deg = lat0;
+  z.mean_lon_deg = lon0;
+  z.east_km.resize(z.n);
+  z.north_km.resize(z.n);
+  z.distance_km.resize(z.n);
+  double me = 0.0, mn = 0.0;
+  for (std::size_t i = 0; i < z.n; ++i) {
+    double azi = 0.0, rk = 0.0, x = 0.0, y = 0.0;
+    aeqd.Forward(lat0, lon0, lat_deg[i], lon_deg[i], x, y, azi, rk);
+    z.east_km[i] = x / 1000.0;
+    z.north_km[i] = y / 1000.0;
+    z.distance_km[i] = std::hypot(x, y) / 1000.0;  // AEQD: exact geodesic distance from the centre
+    me += z.east_km[i];
+    mn += z.north_km[i];
+  }
+  me /= static_cast<double>(z.n);
+  mn /= static_cast<double>(z.n);
+  if (z.n > 1) {
+    double see = 0.0, sen = 0.0, snn = 0.0;
+    for (std::size_t i = 0; i < z.n; ++i) {
+      const double de = z.east_km[i] - me, dn = z.north_km[i] - mn;
+      see += de * de;
+      sen += de * dn;
+      snn += dn * dn;
+    }
+    const double d = static_cast<double>(z.n - 1);
+    z.cov_ee_km2 = see / d;
+    z.cov_en_km2 = sen / d;
+    z.cov_nn_km2 = snn / d;
+  } else {
+    z.cov_ee_km2 = z.cov_en_km2 = z.cov_nn_km2 = kNaN;
+  }
+  // Eigen-decomposition of the symmetric 2x2 covariance.
+  const double tr = z.cov_ee_km2 + z.cov_nn_km2;
+  const double df = z.cov_ee_km2 - z.cov_nn_km2;
+  const double disc = std::sqrt(0.25 * df * df + z.cov_en_km2 * z.cov_en_km2);
+  const double l1 = std::max(0.5 * tr + disc, 0.0), l2 = std::max(0.5 * tr - disc, 0.0);
+  // Major-axis direction (east, north) = angle theta from east: tan 2theta = 2 c_en / (c_ee -
+  // c_nn).
+  const double theta = 0.5 * std::atan2(2.0 * z.cov_en_km2, df);
+  double azimuth = 90.0 - theta * constants::kRadToDeg;  // clockwise from north
+  azimuth = std::fmod(std::fmod(azimuth, 180.0) + 180.0, 180.0);
+  for (double k : {1.0, 2.0, 3.0})
+    z.ellipses.push_back(Ellipse{k, k * std::sqrt(l1), k * std::sqrt(l2), azimuth});
+  std::vector<double> sorted = z.distance_km;
+  std::sort(sorted.begin(), sorted.end());
+  z.cep50_km = percentile_sorted(sorted, 50.0);
+  z.cep90_km = percentile_sorted(sorted, 90.0);
+  // Probability grid: cells centred on the mean point (cell 0 spans [-c/2, c/2]).
+  double emin = 0.0, emax = 0.0, nmin = 0.0, nmax = 0.0;
+  for (std::size_t i = 0; i < z.n; ++i) {
+    emin = std::min(emin, z.east_km[i]);
+    emax = std::max(emax, z.east_km[i]);
+    nmin = std::min(nmin, z.north_km[i]);
+    nmax = std::max(nmax, z.north_km[i]);
+  }
+  auto cell_of = [&](double v) { return static_cast<long>(std::floor(v / cell_km + 0.5)); };
+  const long ie0 = cell_of(emin), ie1 = cell_of(emax), in0 = cell_of(nmin), in1 = cell_of(nmax);
+  const auto ne = static_cast<std::size_t>(ie1 - ie0 + 1);
+  const auto nn = static_cast<std::size_t>(in1 - in0 + 1);
+  for (long i = ie0; i <= ie1 + 1; ++i)
+    z.east_edges_km.push_back((static_cast<double>(i) - 0.5) * cell_km);
+  for (long i = in0; i <= in1 + 1; ++i)
+    z.north_edges_km.push_back((static_cast<double>(i) - 0.5) * cell_km);
+  z.probability.assign(ne * nn, 0.0);
+  const double w = 1.0 / static_cast<double>(z.n);
+  for (std::size_t i = 0; i < z.n; ++i) {
+    const auto ce = static_cast<std::size_t>(cell_of(z.east_km[i]) - ie0);
+    const auto cn = static_cast<std::size_t>(cell_of(z.north_km[i]) - in0);
+    z.probability[cn * ne + ce] += w;
+  }
+  return z;
+}
+
+}  // namespace sabat::ensemble
