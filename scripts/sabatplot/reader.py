@@ -1,0 +1,187 @@
+"""Opening sabat HDF5 outputs with their type and format version checked.
+
+Every user-facing problem with an input file (missing, not HDF5, not a sabat
+file, the wrong kind of sabat file, an unsupported format version, a missing
+group or dataset) raises ``SabatFileError`` with one message that says what
+was found and what was expected; the command line prints it and exits with
+code 2.
+"""
+
+import json
+import os
+
+import h5py
+import numpy as np
+
+#: Format version this reader understands, per file type.
+SUPPORTED_VERSIONS = {
+    "sabat-flight": 1,
+    "sabat-ensemble": 1,
+    "sabat-window": 1,
+}
+
+#: What each file type is written by (for messages).
+WRITTEN_BY = {
+    "sabat-flight": "sabat fly FLIGHT.toml -o FILE.h5",
+    "sabat-ensemble": "sabat ensemble ENSEMBLE.toml -o FILE.h5",
+    "sabat-window": "sabat window WINDOW.toml -o FILE.h5",
+}
+
+
+class SabatFileError(Exception):
+    """A problem with an input file that the user can fix."""
+
+
+def _text(value):
+    """An HDF5 attribute or string-dataset element as a Python str."""
+    if isinstance(value, bytes):
+        return value.decode("utf-8", errors="replace")
+    if isinstance(value, np.ndarray) and value.shape == ():
+        return _text(value[()])
+    return str(value)
+
+
+class SabatFile:
+    """A checked, read-only sabat output file.
+
+    ``path`` the file; ``file_type`` the expected ``file_type`` attribute (or
+    a tuple of accepted types). Use as a context manager or call close().
+    """
+
+    def __init__(self, path, file_type):
+        self.path = str(path)
+        accepted = (file_type,) if isinstance(file_type, str) else tuple(file_type)
+        expected = " or ".join(f"'{t}'" for t in accepted)
+        if not os.path.exists(self.path):
+            raise SabatFileError(f"{self.path}: no such file (expected a {expected} HDF5 file)")
+        if not h5py.is_hdf5(self.path):
+            raise SabatFileError(
+                f"{self.path}: not an HDF5 file (expected a {expected} file, written by "
+                f"'{WRITTEN_BY.get(accepted[0], 'sabat')}')")
+        try:
+            self.h5 = h5py.File(self.path, "r")
+        except OSError as e:
+            raise SabatFileError(f"{self.path}: cannot open as HDF5 ({e})") from None
+        try:
+            self._check(accepted, expected)
+        except SabatFileError:
+            self.h5.close()
+            raise
+
+    def _check(self, accepted, expected):
+        attrs = self.h5.attrs
+        if "file_type" not in attrs:
+            raise SabatFileError(
+                f"{self.path}: not a sabat output (no root attribute 'file_type'; expected "
+                f"file_type = {expected})")
+        found = _text(attrs["file_type"])
+        if found not in accepted:
+            hint = ""
+            if found in WRITTEN_BY:
+                hint = f"; this is a '{found}' file"
+            raise SabatFileError(
+                f"{self.path}: file_type is '{found}', expected {expected}{hint}")
+        self.file_type = found
+        if "format_version" not in attrs:
+            raise SabatFileError(f"{self.path}: no root attribute 'format_version'")
+        try:
+            version = int(np.asarray(attrs["format_version"]).reshape(-1)[0])
+        except (TypeError, ValueError):
+            raise SabatFileError(
+                f"{self.path}: format_version is '{attrs['format_version']}', expected an "
+                "integer") from None
+        supported = SUPPORTED_VERSIONS[found]
+        if version != supported:
+            age = "an older" if version < supported else "a newer"
+            raise SabatFileError(
+                f"{self.path}: {found} format version {version} is {age} format than this "
+                f"sabat-plot reads (version {supported}); re-create the file with this sabat "
+                f"('{WRITTEN_BY[found]}')")
+        self.format_version = version
+
+    def close(self):
+        """Closes the HDF5 file."""
+        self.h5.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    # --- access with clear errors -------------------------------------------------
+    def has(self, path):
+        """Whether the object exists."""
+        return path in self.h5
+
+    def group(self, name):
+        """The group ``name``; SabatFileError when missing."""
+        if name not in self.h5 or not isinstance(self.h5[name], h5py.Group):
+            raise SabatFileError(
+                f"{self.path}: {self.file_type} file has no group '/{name.lstrip('/')}' "
+                "(the file is incomplete or was not written by sabat)")
+        return self.h5[name]
+
+    def dataset(self, path):
+        """The dataset at ``path`` as a numpy array (floats as float64)."""
+        if path not in self.h5 or not isinstance(self.h5[path], h5py.Dataset):
+            raise SabatFileError(
+                f"{self.path}: {self.file_type} file has no dataset '/{path.lstrip('/')}'")
+        ds = self.h5[path]
+        data = ds[()]
+        if ds.dtype.kind in "SOU":
+            if np.ndim(data) == 0:
+                return _text(data)
+            return np.array([_text(v) for v in np.ravel(data)], dtype=object).reshape(np.shape(data))
+        if ds.dtype.kind == "f":
+            return np.asarray(data, dtype=np.float64)
+        return np.asarray(data)
+
+    def units(self, path):
+        """The 'units' attribute of a dataset ('' when absent)."""
+        if path in self.h5 and "units" in self.h5[path].attrs:
+            return _text(self.h5[path].attrs["units"])
+        return ""
+
+    def attr(self, name, obj="/", default=None):
+        """An attribute as str / number; ``default`` when missing."""
+        if obj not in self.h5 or name not in self.h5[obj].attrs:
+            return default
+        value = self.h5[obj].attrs[name]
+        if isinstance(value, (bytes, str)) or (isinstance(value, np.ndarray) and value.dtype.kind in "SOU"):
+            return _text(value)
+        arr = np.asarray(value)
+        return arr.item() if arr.size == 1 else arr
+
+    def json_attr(self, name, obj="/"):
+        """A JSON-valued attribute parsed, or None."""
+        text = self.attr(name, obj)
+        if text is None:
+            return None
+        try:
+            return json.loads(text)
+        except json.JSONDecodeError:
+            return None
+
+    def config(self):
+        """The stored configuration (root attribute config_toml) as a dict; {} if unreadable."""
+        text = self.attr("config_toml")
+        if not text:
+            return {}
+        try:
+            import tomllib
+            return tomllib.loads(text)
+        except Exception:  # noqa: BLE001 - the configuration is only used for labels
+            return {}
+
+
+def open_flight(path):
+    """Opens a flight file and checks its groups."""
+    f = SabatFile(path, "sabat-flight")
+    try:
+        for g in ("trajectory", "events", "summary"):
+            f.group(g)
+    except SabatFileError:
+        f.close()
+        raise
+    return f
