@@ -26,7 +26,7 @@ const std::array<ParameterInfo, 26> kTable = {{
      }},
     {8, "gas.temperature_offset_K", "K",
      [](FlightConfig& c, double v) { c.gas.temperature_offset_K = v; }},
-    {9, "payload_mass_kg", "kg", [](FlightConfig& c, double v) { c.payload_mass_kg = v; }},
+    {9, "payload.mass_kg", "kg", [](FlightConfig& c, double v) { c.payload_mass_kg = v; }},
     {10, "balloon.c_add", "-", [](FlightConfig& c, double v) { c.balloon.c_add = v; }},
     {11, "balloon.film_mass_kg", "kg",
      [](FlightConfig& c, double v) { c.balloon.film_mass_kg = v; }},

@@ -1,0 +1,73 @@
+#pragma once
+// EnsembleConfig: what an ensemble file (docs/ensemble-file.md) defines, and
+// its strict TOML reader. Every error (unknown key, wrong type, impossible
+// distribution, empty date selection, a folder without soundings) is an
+// InputError "FILE:LINE: key = value: what", raised before any flight runs.
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "sabat/ensemble/distribution.hpp"
+#include "sabat/flight/config.hpp"
+
+namespace sabat::ensemble {
+
+enum class SoundingSourceKind { Folder, Glob, File };
+enum class DrawMode { Each, Random };
+
+//! Where the soundings come from and which dates are used. Empty lists mean
+//! "any". A sounding is selected when its nominal UTC time matches every list.
+struct SoundingSelection {
+  SoundingSourceKind kind = SoundingSourceKind::Folder;
+  std::filesystem::path path;  //!< folder, glob pattern (wildcards in the file name) or file
+  std::string path_text;       //!< as written in the ensemble file (messages)
+  std::vector<int> years, months, days, hours;
+  DrawMode draw = DrawMode::Each;  //!< each: member m flies date m mod n_dates
+};
+
+struct StatisticsConfig {
+  double grid_step_s = 60.0;  //!< [s] common time grid (also the trajectory output interval)
+  std::vector<double> percentiles = {5.0, 16.0, 50.0, 84.0, 95.0};  //!< [%]
+  //! [s] members that end on the ground before this flight time are excluded
+  //! from the statistics (paper: 10 h); NaN = the duration (default); 0 keeps all.
+  double discard_landed_before_s = flight::kUnset;
+  double max_failed_fraction = 0.5;  //!< [-] the run fails (exit 1) above this fraction
+  double landing_cell_km = 10.0;     //!< [km] landing-probability grid cell
+  bool tracks = false;               //!< store decimated per-member tracks
+  double track_step_s = 600.0;       //!< [s] track decimation
+  bool compare_with_paper = false;   //!< print the SABAT paper's numbers side by side
+};
+
+struct UncertainParameter {
+  std::string name;  //!< flight-file key (parameters.hpp)
+  int id = 0;        //!< fixed parameter id (RNG stream)
+  std::string unit;
+  Distribution distribution;
+};
+
+struct EnsembleConfig {
+  std::filesystem::path source;  //!< the ensemble file (empty if built from text)
+  std::string text;              //!< its full text (echoed into the output)
+  std::string name;
+  flight::FlightConfig flight;        //!< base flight (launch time replaced per member)
+  std::filesystem::path flight_file;  //!< when given by reference
+  SoundingSelection soundings;
+  std::int64_t members = 100;
+  std::uint64_t seed = 1;
+  double duration_s = 36000.0;  //!< [s] flight duration limit (termination.max_flight_time_s)
+  StatisticsConfig statistics;
+  std::vector<UncertainParameter> uncertain;
+
+  //! The discard threshold with its default resolved [s].
+  double discard_before_s() const;
+};
+
+//! Reads an ensemble file; relative paths are relative to its folder.
+EnsembleConfig load_ensemble_file(const std::filesystem::path& path);
+//! Same from text (source names the origin in messages).
+EnsembleConfig parse_ensemble_toml(const std::string& text, const std::string& source,
+                                   const std::filesystem::path& base_dir);
+
+}  // namespace sabat::ensemble

@@ -1,0 +1,114 @@
+#pragma once
+// Runs an ensemble: prepares every input before the first flight (sounding
+// dates, one shared immutable atmosphere per date), then flies the members in
+// an OpenMP parallel loop (schedule(dynamic)): one result slot per member,
+// each member inside its own try/catch ending with a status and a message.
+// Nothing a member does depends on the thread that runs it (rng.hpp), and
+// statistics (statistics.hpp) are computed after the loop in member order,
+// so the results are bitwise identical for any thread count.
+//
+// Memory per member: its scalars, sampled values, and altitude and vertical
+// speed on the common time grid as floats (plus the decimated track when
+// asked); the full trajectory is dropped as soon as it has been sampled.
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "sabat/atmosphere/atmosphere.hpp"
+#include "sabat/ensemble/catalog.hpp"
+#include "sabat/ensemble/config.hpp"
+#include "sabat/ensemble/statistics.hpp"
+#include "sabat/flight/flight.hpp"
+
+namespace sabat::ensemble {
+
+//! A date whose sounding could not be used (excluded from the draw).
+struct ExcludedSounding {
+  SoundingDate date;
+  std::string reason;
+};
+
+//! Everything resolved before the first flight runs.
+struct PreparedEnsemble {
+  EnsembleConfig config;
+  std::vector<SoundingDate> dates;  //!< usable dates, in time order: what members draw from
+  std::vector<std::shared_ptr<const atmosphere::Atmosphere>> atmospheres;  //!< per date
+  std::vector<ExcludedSounding> excluded;
+  std::vector<std::string> warnings;
+  std::vector<double> grid_t_s;   //!< [s] 0, step, ..., >= duration
+  std::vector<double> track_t_s;  //!< [s] when tracks are on
+};
+
+//! Resolves the sounding dates and loads each distinct sounding once. Dates
+//! whose sounding is unusable are excluded with a warning naming the file;
+//! InputError when none is left (or on any ensemble-file error).
+PreparedEnsemble prepare_ensemble(EnsembleConfig config);
+
+//! One member's result slot.
+struct MemberRecord {
+  std::int64_t id = 0;
+  std::int64_t date_index = -1;                 //!< into PreparedEnsemble::dates (-1: none)
+  double sounding_time_unix = flight::kUnset;   //!< [s]
+  double launch_time_unix = flight::kUnset;     //!< [s]
+  flight::FlightSummary summary;                //!< status and message included
+  bool failed = true;                           //!< no usable flight (input or numerical failure)
+  bool kept = false;                            //!< enters the statistics
+  double landing_distance_km = flight::kUnset;  //!< [km] launch -> landing (on the ground only)
+  double final_distance_km = flight::kUnset;    //!< [km] launch -> final position
+  std::vector<double> sampled;                  //!< per uncertain parameter, in file order
+};
+
+//! The member's flight configuration (base + date + sampled values) and the
+//! sampled values: a pure function of (config, dates, member id).
+flight::FlightConfig member_config(const PreparedEnsemble& p, std::int64_t member,
+                                   std::int64_t* date_index, std::vector<double>* sampled);
+
+struct RunOptions {
+  int threads = 0;  //!< 0: OpenMP default
+  //! Run only this member (replay); the result then holds one member.
+  std::optional<std::int64_t> only_member;
+  //! Called now and then from one thread with (done, total).
+  std::function<void(std::int64_t, std::int64_t)> progress;
+  //! Test hook: members whose id is listed throw inside their slot.
+  std::vector<std::int64_t> inject_failure;
+};
+
+struct EnsembleRun {
+  std::vector<MemberRecord> members;  //!< in member order
+  std::size_t n_grid = 0;
+  std::vector<float> altitude_m;  //!< [m] [member][grid], NaN once not aloft
+  std::vector<float> v_up_mps;    //!< [m/s] [member][grid]
+  std::size_t n_track = 0;
+  std::vector<float> track_lat_deg, track_lon_deg, track_alt_m;  //!< [member][track]
+  int threads = 1;
+  double wall_s = 0.0;  //!< [s] of the parallel loop
+};
+
+EnsembleRun run_ensemble(const PreparedEnsemble& p, const RunOptions& options = {});
+
+//! The scalar outputs that get distributions and sensitivities.
+inline constexpr const char* kScalarKeys[] = {"float_altitude_m",     "float_reached_s",
+                                              "max_ascent_speed_mps", "float_duration_s",
+                                              "final_altitude_m",     "landing_distance_km"};
+double scalar_value(const MemberRecord& m, std::string_view key);
+
+struct EnsembleStatistics {
+  std::size_t n_members = 0, n_kept = 0, n_failed = 0, n_discarded = 0;
+  GridStats altitude, v_up;  //!< over kept members; altitude.n = members aloft
+  std::vector<std::string> scalar_names;
+  std::vector<ScalarStats> scalars;  //!< over kept members, per scalar_names
+  LandingZone landing;               //!< over all non-failed members that ended on the ground
+  //! Spearman rho [parameter][output], outputs: float_altitude_m, float_duration_s,
+  //! landing_distance_km; over kept members (landing: members on the ground).
+  std::vector<std::string> sensitivity_outputs;
+  std::vector<double> spearman;
+  std::vector<std::int64_t> spearman_n;
+};
+
+EnsembleStatistics compute_statistics(const PreparedEnsemble& p, const EnsembleRun& r);
+
+}  // namespace sabat::ensemble

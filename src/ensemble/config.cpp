@@ -1,0 +1,239 @@
+#include "sabat/ensemble/config.hpp"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include "sabat/core/error.hpp"
+#include "sabat/ensemble/parameters.hpp"
+#include "sabat/flight/config_toml.hpp"
+#include "sabat/io/toml_reader.hpp"
+
+namespace sabat::ensemble {
+
+double EnsembleConfig::discard_before_s() const {
+  return std::isfinite(statistics.discard_landed_before_s) ? statistics.discard_landed_before_s
+                                                           : duration_s;
+}
+
+namespace {
+
+std::filesystem::path resolve(const std::filesystem::path& base_dir, const std::string& p) {
+  std::filesystem::path path(p);
+  if (path.is_relative()) path = base_dir / path;
+  return path.lexically_normal();
+}
+
+std::vector<int> int_list(io::TableReader& t, const std::string& key, int lo, int hi) {
+  std::vector<int> out;
+  auto v = t.get_int_array(key);
+  if (!v) return out;
+  if (v->empty()) t.fail(key, "must not be empty (leave the key out to select every value)");
+  for (long long x : *v) {
+    if (x < lo || x > hi) t.fail(key, fmt::format("{} is outside [{}, {}]", x, lo, hi));
+    out.push_back(static_cast<int>(x));
+  }
+  return out;
+}
+
+UncertainParameter read_parameter(io::TableReader& t, const std::string& name,
+                                  const std::string& name_key) {
+  UncertainParameter p;
+  p.name = name;
+  const ParameterInfo* info = find_parameter(name);
+  if (!info) t.fail(name_key, "unknown parameter; valid names: " + parameter_names());
+  p.id = info->id;
+  p.unit = std::string(info->unit);
+  const std::string kind = t.require_string("distribution");
+  Distribution& d = p.distribution;
+  try {
+    d.kind = parse_distribution_kind(kind);
+  } catch (const std::invalid_argument& e) {
+    t.fail("distribution", e.what());
+  }
+  auto need = [&](const char* key) { return t.require_double(key); };
+  switch (d.kind) {
+    case DistributionKind::Fixed:
+      d.value = need("value");
+      break;
+    case DistributionKind::Normal:
+      d.mean = need("mean");
+      d.sigma = need("sigma");
+      t.check_nonnegative("sigma", d.sigma);
+      break;
+    case DistributionKind::TruncatedNormal:
+      d.mean = need("mean");
+      d.sigma = need("sigma");
+      t.check_positive("sigma", d.sigma);
+      d.min = t.get_double("min", d.min);
+      d.max = t.get_double("max", d.max);
+      if (!t.has("min") && !t.has("max")) t.fail_table("truncated-normal needs min and/or max");
+      break;
+    case DistributionKind::Uniform:
+      d.min = need("min");
+      d.max = need("max");
+      break;
+    case DistributionKind::Lognormal:
+      d.median = need("median");
+      t.check_positive("median", d.median);
+      d.sigma_ln = need("sigma_ln");
+      t.check_nonnegative("sigma_ln", d.sigma_ln);
+      break;
+  }
+  const std::string bad = d.check();
+  if (!bad.empty()) t.fail("distribution", bad);
+  return p;
+}
+
+}  // namespace
+
+EnsembleConfig parse_ensemble_toml(const std::string& text, const std::string& source,
+                                   const std::filesystem::path& base_dir) {
+  const toml::table tbl = io::parse_toml(text, source);
+  io::TableReader root(tbl, source);
+  EnsembleConfig c;
+  c.source = source;
+  c.text = text;
+  c.name = root.get_string("name", "");
+
+  // Flight: by reference or inline.
+  if (root.has("flight") && root.raw().get("flight")->is_string()) {
+    const std::string ref = *root.get_string("flight");
+    c.flight_file = resolve(base_dir, ref);
+    std::ifstream in(c.flight_file);
+    if (!in) root.fail("flight", "cannot open flight file " + c.flight_file.string());
+    std::stringstream ss;
+    ss << in.rdbuf();
+    const toml::table ft = io::parse_toml(ss.str(), c.flight_file.string());
+    io::TableReader fr(ft, c.flight_file.string());
+    c.flight = flight::parse_flight_table(fr, c.flight_file.parent_path());
+    fr.finish();
+  } else if (auto ft = root.table("flight")) {
+    c.flight = flight::parse_flight_table(*ft, base_dir);
+    ft->finish();
+  } else {
+    root.fail("flight", "is required: a flight file name or a [flight] table");
+  }
+
+  if (auto m = root.get_int("members")) {
+    if (*m < 1) root.fail("members", "must be >= 1");
+    c.members = *m;
+  }
+  if (auto s = root.get_int("seed")) {
+    if (*s < 0) root.fail("seed", "must be >= 0");
+    c.seed = static_cast<std::uint64_t>(*s);
+  }
+  c.duration_s = root.get_double("duration_s", c.duration_s);
+  root.check_positive("duration_s", c.duration_s);
+
+  auto st = root.table("soundings");
+  if (!st) root.fail("soundings", "is required: a [soundings] table");
+  {
+    SoundingSelection& s = c.soundings;
+    int n_src = 0;
+    for (const char* k : {"folder", "glob", "file"}) {
+      if (auto v = st->get_string(k)) {
+        ++n_src;
+        s.path_text = *v;
+        s.path = resolve(base_dir, *v);
+        s.kind = std::string(k) == "folder" ? SoundingSourceKind::Folder
+                 : std::string(k) == "glob" ? SoundingSourceKind::Glob
+                                            : SoundingSourceKind::File;
+      }
+    }
+    if (n_src != 1) st->fail_table("give exactly one of folder, glob, file");
+    s.years = int_list(*st, "years", 1900, 2200);
+    if (auto r = st->get_int_array("year_range")) {
+      if (!s.years.empty()) st->fail("year_range", "give years or year_range, not both");
+      if (r->size() != 2 || (*r)[0] > (*r)[1])
+        st->fail("year_range", "expected [first, last] with first <= last");
+      for (long long y = (*r)[0]; y <= (*r)[1]; ++y) s.years.push_back(static_cast<int>(y));
+    }
+    s.months = int_list(*st, "months", 1, 12);
+    s.days = int_list(*st, "days", 1, 31);
+    s.hours = int_list(*st, "hours", 0, 23);
+    const std::string draw = st->get_string("draw", "each");
+    if (draw == "each")
+      s.draw = DrawMode::Each;
+    else if (draw == "random")
+      s.draw = DrawMode::Random;
+    else
+      st->fail("draw", "expected \"each\" or \"random\"");
+    st->finish();
+  }
+
+  if (auto t = root.table("statistics")) {
+    StatisticsConfig& s = c.statistics;
+    s.grid_step_s = t->get_double("grid_step_s", s.grid_step_s);
+    t->check_positive("grid_step_s", s.grid_step_s);
+    if (auto p = t->get_double_array("percentiles")) {
+      if (p->empty()) t->fail("percentiles", "must not be empty");
+      for (double v : *p) t->check_range("percentiles", v, 0.0, 100.0);
+      s.percentiles = *p;
+    }
+    s.discard_landed_before_s = t->get_double("discard_landed_before_s", s.discard_landed_before_s);
+    if (std::isfinite(s.discard_landed_before_s))
+      t->check_nonnegative("discard_landed_before_s", s.discard_landed_before_s);
+    s.max_failed_fraction = t->get_double("max_failed_fraction", s.max_failed_fraction);
+    t->check_range("max_failed_fraction", s.max_failed_fraction, 0.0, 1.0);
+    s.landing_cell_km = t->get_double("landing_cell_km", s.landing_cell_km);
+    t->check_positive("landing_cell_km", s.landing_cell_km);
+    s.tracks = t->get_bool("tracks", s.tracks);
+    s.track_step_s = t->get_double("track_step_s", s.track_step_s);
+    t->check_positive("track_step_s", s.track_step_s);
+    s.compare_with_paper = t->get_bool("compare_with_paper", s.compare_with_paper);
+    t->finish();
+  }
+  if (c.duration_s / c.statistics.grid_step_s > 1e6)
+    root.fail("duration_s", "more than 10^6 grid points: increase statistics.grid_step_s");
+
+  // [[uncertain]] name = "drag.K_CD" ... or [uncertain."drag.K_CD"] ...
+  std::set<std::string> seen;
+  auto add = [&](UncertainParameter p, io::TableReader& t, const std::string& key) {
+    if (!seen.insert(p.name).second) t.fail(key, "parameter given twice");
+    c.uncertain.push_back(std::move(p));
+  };
+  if (root.has("uncertain")) {
+    const toml::node* n = root.raw().get("uncertain");
+    if (n->is_array_of_tables()) {
+      for (io::TableReader& t : root.table_array("uncertain")) {
+        const std::string name = t.require_string("name");
+        add(read_parameter(t, name, "name"), t, "name");
+        t.finish();
+      }
+    } else if (n->is_table()) {
+      auto ut = root.table("uncertain");
+      for (const auto& [k, v] : ut->raw()) {
+        const std::string name(k.str());
+        auto pt = ut->table(name);
+        if (!pt) ut->fail(name, "expected a table");
+        add(read_parameter(*pt, name, "distribution"), *pt, "distribution");
+        pt->finish();
+      }
+      ut->finish();
+    } else {
+      root.fail("uncertain", "expected [[uncertain]] tables or [uncertain.<name>] tables");
+    }
+  }
+  root.finish();
+
+  // The flight file's own duration is replaced by the ensemble's.
+  c.flight.termination.max_flight_time_s = c.duration_s;
+  c.flight.integrator.output_interval_s = c.statistics.grid_step_s;
+  return c;
+}
+
+EnsembleConfig load_ensemble_file(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  if (!in) throw InputError(fmt::format("{}: cannot open ensemble file", path.string()));
+  std::stringstream ss;
+  ss << in.rdbuf();
+  EnsembleConfig c = parse_ensemble_toml(ss.str(), path.string(), path.parent_path());
+  c.source = path;
+  return c;
+}
+
+}  // namespace sabat::ensemble

@@ -1,0 +1,283 @@
+#include "sabat/ensemble/runner.hpp"
+
+#include <fmt/format.h>
+#include <omp.h>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+
+#include "sabat/core/error.hpp"
+#include "sabat/core/time.hpp"
+#include "sabat/ensemble/parameters.hpp"
+#include "sabat/ensemble/rng.hpp"
+
+namespace sabat::ensemble {
+
+namespace {
+constexpr float kNaNf = std::numeric_limits<float>::quiet_NaN();
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+std::vector<double> make_grid(double duration, double step) {
+  std::vector<double> t;
+  const auto n = static_cast<std::size_t>(std::ceil(duration / step - 1e-9));
+  t.reserve(n + 1);
+  for (std::size_t k = 0; k <= n; ++k) t.push_back(static_cast<double>(k) * step);
+  return t;
+}
+
+// Linear interpolation of y(t) (t ascending) at tq; NaN outside [t0, t_end].
+double interp(const std::vector<double>& t, const std::vector<double>& y, double tq) {
+  if (t.empty() || tq < t.front() || tq > t.back()) return kNaN;
+  auto it = std::lower_bound(t.begin(), t.end(), tq);
+  const auto i = static_cast<std::size_t>(it - t.begin());
+  if (t[i] == tq) return y[i];
+  const double w = (tq - t[i - 1]) / (t[i] - t[i - 1]);
+  return y[i - 1] + w * (y[i] - y[i - 1]);
+}
+
+bool on_ground(flight::FlightStatus s) {
+  return s == flight::FlightStatus::Landed || s == flight::FlightStatus::CutDown;
+}
+}  // namespace
+
+PreparedEnsemble prepare_ensemble(EnsembleConfig config) {
+  PreparedEnsemble p;
+  p.config = std::move(config);
+  const EnsembleConfig& c = p.config;
+  const std::vector<SoundingDate> all =
+      resolve_soundings(c.soundings, c.source.string(), p.warnings);
+  for (const SoundingDate& d : all) {
+    flight::FlightConfig fc = c.flight;
+    fc.atmosphere.model = flight::AtmosphereModel::Sounding;
+    fc.atmosphere.sounding_file = d.file;
+    fc.atmosphere.sounding_time_unix = d.time_unix;
+    fc.launch.time_unix = d.time_unix;
+    try {
+      std::shared_ptr<const atmosphere::Atmosphere> atm = flight::make_atmosphere(fc);
+      p.dates.push_back(d);
+      p.atmospheres.push_back(std::move(atm));
+    } catch (const std::exception& e) {
+      p.excluded.push_back(ExcludedSounding{d, e.what()});
+      p.warnings.push_back(fmt::format("excluding the sounding of {} ({}): {}",
+                                       iso8601(d.time_unix), d.file.string(), e.what()));
+    }
+  }
+  if (p.dates.empty())
+    throw InputError(
+        fmt::format("{}: soundings: none of the {} selected soundings is usable (first: {}: {})",
+                    c.source.string(), all.size(), p.excluded.front().date.file.string(),
+                    p.excluded.front().reason));
+  // The base flight (first date, no sampled value) must be a valid
+  // configuration: flight-level errors surface before any flight runs.
+  {
+    flight::FlightConfig fc = c.flight;
+    fc.atmosphere.model = flight::AtmosphereModel::Sounding;
+    fc.atmosphere.sounding_file = p.dates.front().file;
+    fc.atmosphere.sounding_time_unix = p.dates.front().time_unix;
+    fc.launch.time_unix = p.dates.front().time_unix;
+    fc.validate();
+  }
+  p.grid_t_s = make_grid(c.duration_s, c.statistics.grid_step_s);
+  if (c.statistics.tracks) p.track_t_s = make_grid(c.duration_s, c.statistics.track_step_s);
+  return p;
+}
+
+flight::FlightConfig member_config(const PreparedEnsemble& p, std::int64_t member,
+                                   std::int64_t* date_index, std::vector<double>* sampled) {
+  const EnsembleConfig& c = p.config;
+  const MemberRng rng(c.seed, static_cast<std::uint64_t>(member));
+  const auto n_dates = static_cast<std::uint64_t>(p.dates.size());
+  const std::uint64_t di = c.soundings.draw == DrawMode::Each
+                               ? static_cast<std::uint64_t>(member) % n_dates
+                               : rng.index(static_cast<std::uint64_t>(Stream::DateChoice), n_dates);
+  const SoundingDate& d = p.dates[di];
+  flight::FlightConfig fc = c.flight;
+  fc.atmosphere.model = flight::AtmosphereModel::Sounding;
+  fc.atmosphere.sounding_file = d.file;
+  fc.atmosphere.sounding_time_unix = d.time_unix;
+  fc.launch.time_unix = d.time_unix;
+  if (sampled) sampled->clear();
+  for (const UncertainParameter& u : c.uncertain) {
+    const double x = u.distribution.sample(rng.uniform(
+        static_cast<std::uint64_t>(Stream::ParameterBase) + static_cast<std::uint64_t>(u.id)));
+    find_parameter(u.name)->apply(fc, x);
+    if (sampled) sampled->push_back(x);
+  }
+  if (date_index) *date_index = static_cast<std::int64_t>(di);
+  return fc;
+}
+
+EnsembleRun run_ensemble(const PreparedEnsemble& p, const RunOptions& options) {
+  const EnsembleConfig& c = p.config;
+  EnsembleRun r;
+  std::vector<std::int64_t> ids;
+  if (options.only_member) {
+    if (*options.only_member < 0 || *options.only_member >= c.members)
+      throw InputError(
+          fmt::format("--member {}: must be in [0, {})", *options.only_member, c.members));
+    ids.push_back(*options.only_member);
+  } else {
+    for (std::int64_t m = 0; m < c.members; ++m) ids.push_back(m);
+  }
+  const auto n = static_cast<std::int64_t>(ids.size());
+  r.n_grid = p.grid_t_s.size();
+  r.n_track = p.track_t_s.size();
+  r.members.resize(ids.size());
+  r.altitude_m.assign(ids.size() * r.n_grid, kNaNf);
+  r.v_up_mps.assign(ids.size() * r.n_grid, kNaNf);
+  if (r.n_track) {
+    r.track_lat_deg.assign(ids.size() * r.n_track, kNaNf);
+    r.track_lon_deg.assign(ids.size() * r.n_track, kNaNf);
+    r.track_alt_m.assign(ids.size() * r.n_track, kNaNf);
+  }
+  const int threads = options.threads > 0 ? options.threads : omp_get_max_threads();
+  r.threads = threads;
+  const double discard = c.discard_before_s();
+  std::atomic<std::int64_t> done{0};
+  const auto t0 = std::chrono::steady_clock::now();
+  auto last = t0;
+
+#pragma omp parallel for schedule(dynamic) num_threads(threads)
+  for (std::int64_t k = 0; k < n; ++k) {
+    const auto slot = static_cast<std::size_t>(k);
+    MemberRecord& rec = r.members[slot];
+    rec.id = ids[slot];
+    try {
+      flight::FlightConfig fc = member_config(p, rec.id, &rec.date_index, &rec.sampled);
+      const auto di = static_cast<std::size_t>(rec.date_index);
+      rec.sounding_time_unix = p.dates[di].time_unix;
+      rec.launch_time_unix = fc.launch.time_unix;
+      for (std::int64_t f : options.inject_failure)
+        if (f == rec.id) throw std::runtime_error("injected failure (test hook)");
+      flight::FlightResult fr = flight::simulate_flight(fc, *p.atmospheres[di], {true});
+      rec.summary = std::move(fr.summary);
+      const flight::Trajectory& tr = fr.trajectory;
+      float* alt = &r.altitude_m[slot * r.n_grid];
+      float* vz = &r.v_up_mps[slot * r.n_grid];
+      for (std::size_t g = 0; g < r.n_grid; ++g) {
+        alt[g] = static_cast<float>(interp(tr.t_s, tr.altitude_m, p.grid_t_s[g]));
+        vz[g] = static_cast<float>(interp(tr.t_s, tr.v_up_mps, p.grid_t_s[g]));
+      }
+      if (r.n_track) {
+        for (std::size_t g = 0; g < r.n_track; ++g) {
+          const double tq = p.track_t_s[g];
+          r.track_lat_deg[slot * r.n_track + g] =
+              static_cast<float>(interp(tr.t_s, tr.lat_deg, tq));
+          r.track_lon_deg[slot * r.n_track + g] =
+              static_cast<float>(interp(tr.t_s, tr.lon_deg, tq));
+          r.track_alt_m[slot * r.n_track + g] =
+              static_cast<float>(interp(tr.t_s, tr.altitude_m, tq));
+        }
+      }
+      const flight::FlightStatus st = rec.summary.status;
+      rec.failed =
+          st == flight::FlightStatus::NumericalFailure || st == flight::FlightStatus::InputFailure;
+      if (std::isfinite(rec.summary.final_lat_deg))
+        rec.final_distance_km =
+            geodesic_distance_km(fc.launch.latitude_deg, fc.launch.longitude_deg,
+                                 rec.summary.final_lat_deg, rec.summary.final_lon_deg);
+      if (on_ground(st) && std::isfinite(rec.summary.landing_lat_deg))
+        rec.landing_distance_km =
+            geodesic_distance_km(fc.launch.latitude_deg, fc.launch.longitude_deg,
+                                 rec.summary.landing_lat_deg, rec.summary.landing_lon_deg);
+      rec.kept = !rec.failed && !(on_ground(st) && rec.summary.flight_time_s < discard);
+    } catch (const InputError& e) {
+      rec.summary.status = flight::FlightStatus::InputFailure;
+      rec.summary.message = e.what();
+      rec.failed = true;
+      rec.kept = false;
+    } catch (const std::exception& e) {
+      rec.summary.status = flight::FlightStatus::NumericalFailure;
+      rec.summary.message = e.what();
+      rec.failed = true;
+      rec.kept = false;
+    } catch (...) {
+      rec.summary.status = flight::FlightStatus::NumericalFailure;
+      rec.summary.message = "unknown exception";
+      rec.failed = true;
+      rec.kept = false;
+    }
+    const std::int64_t d = ++done;
+    if (options.progress && omp_get_thread_num() == 0) {
+      const auto now = std::chrono::steady_clock::now();
+      if (now - last > std::chrono::milliseconds(500) || d == n) {
+        last = now;
+        options.progress(d, n);
+      }
+    }
+  }
+  r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (options.progress) options.progress(n, n);
+  return r;
+}
+
+double scalar_value(const MemberRecord& m, std::string_view key) {
+  const flight::FlightSummary& s = m.summary;
+  if (key == "float_altitude_m") return s.float_altitude_m;
+  if (key == "float_reached_s") return s.float_reached_s;
+  if (key == "max_ascent_speed_mps") return s.max_ascent_speed_mps;
+  if (key == "float_duration_s") return s.float_duration_s;
+  if (key == "final_altitude_m") return s.final_altitude_m;
+  if (key == "landing_distance_km") return m.landing_distance_km;
+  return kNaN;
+}
+
+EnsembleStatistics compute_statistics(const PreparedEnsemble& p, const EnsembleRun& r) {
+  const EnsembleConfig& c = p.config;
+  const std::vector<double>& pct = c.statistics.percentiles;
+  EnsembleStatistics s;
+  s.n_members = r.members.size();
+  std::vector<std::size_t> kept;
+  for (std::size_t i = 0; i < r.members.size(); ++i) {
+    const MemberRecord& m = r.members[i];
+    if (m.failed)
+      ++s.n_failed;
+    else if (!m.kept)
+      ++s.n_discarded;
+    if (m.kept) kept.push_back(i);
+  }
+  s.n_kept = kept.size();
+  // Grid statistics over the kept members (compact copy, member order).
+  std::vector<float> a(kept.size() * r.n_grid), v(kept.size() * r.n_grid);
+  for (std::size_t j = 0; j < kept.size(); ++j) {
+    std::copy_n(&r.altitude_m[kept[j] * r.n_grid], r.n_grid, &a[j * r.n_grid]);
+    std::copy_n(&r.v_up_mps[kept[j] * r.n_grid], r.n_grid, &v[j * r.n_grid]);
+  }
+  s.altitude = grid_stats(a, kept.size(), r.n_grid, pct);
+  s.v_up = grid_stats(v, kept.size(), r.n_grid, pct);
+  for (const char* key : kScalarKeys) {
+    std::vector<double> x;
+    for (std::size_t i : kept) x.push_back(scalar_value(r.members[i], key));
+    s.scalar_names.emplace_back(key);
+    s.scalars.push_back(describe(x, pct));
+  }
+  // Landing zone: every non-failed member that ended on the ground.
+  std::vector<double> lat, lon;
+  for (const MemberRecord& m : r.members)
+    if (!m.failed && on_ground(m.summary.status) && std::isfinite(m.summary.landing_lat_deg)) {
+      lat.push_back(m.summary.landing_lat_deg);
+      lon.push_back(m.summary.landing_lon_deg);
+    }
+  s.landing = landing_zone(lat, lon, c.statistics.landing_cell_km);
+  // Sensitivities.
+  s.sensitivity_outputs = {"float_altitude_m", "float_duration_s", "landing_distance_km"};
+  for (std::size_t q = 0; q < c.uncertain.size(); ++q) {
+    for (const std::string& out : s.sensitivity_outputs) {
+      std::vector<double> x, y;
+      const bool landing = out == "landing_distance_km";
+      for (const MemberRecord& m : r.members) {
+        if (landing ? (m.failed || !std::isfinite(m.landing_distance_km)) : !m.kept) continue;
+        x.push_back(m.sampled.size() > q ? m.sampled[q] : kNaN);
+        y.push_back(scalar_value(m, out));
+      }
+      std::size_t used = 0;
+      s.spearman.push_back(spearman(x, y, &used));
+      s.spearman_n.push_back(static_cast<std::int64_t>(used));
+    }
+  }
+  return s;
+}
+
+}  // namespace sabat::ensemble
