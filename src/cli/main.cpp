@@ -16,6 +16,7 @@ int main(int argc, char** argv) {
   sabat::cli::Action action;
   sabat::cli::register_fly(app, action);
   sabat::cli::register_ensemble(app, action);
+  sabat::cli::register_export(app, action);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

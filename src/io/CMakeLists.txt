@@ -1,1 +1,1 @@
-target_sources(sabat PRIVATE hdf5.cpp toml_reader.cpp flight_output.cpp)
+target_sources(sabat PRIVATE hdf5.cpp toml_reader.cpp flight_output.cpp export.cpp)

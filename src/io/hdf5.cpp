@@ -251,4 +251,189 @@ std::string read_string_attribute(const std::filesystem::path& file, const std::
   return s;
 }
 
+
+namespace {
+
+[[noreturn]] void input_fail(const std::filesystem::path& file, const std::string& what) {
+  throw InputError(fmt::format("{}: {}", file.string(), what));
+}
+
+// Reads a string from an attribute or dataset element buffer of the given type.
+std::string fixed_string(const std::vector<char>& buf, std::size_t offset, std::size_t size) {
+  std::string s(buf.data() + offset, size);
+  const auto end = s.find('\0');
+  if (end != std::string::npos) s.resize(end);
+  while (!s.empty() && s.back() == ' ') s.pop_back();  // space-padded fixed strings
+  return s;
+}
+
+}  // namespace
+
+H5InputFile::H5InputFile(std::filesystem::path path) : path_(std::move(path)) {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path_, ec)) input_fail(path_, "no such file");
+  if (H5Fis_hdf5(path_.c_str()) <= 0)
+    input_fail(path_, "not an HDF5 file (expected a sabat output file)");
+  id_ = H5Fopen(path_.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (id_ < 0) input_fail(path_, "cannot open the HDF5 file (permissions, or it is damaged)");
+}
+
+H5InputFile::~H5InputFile() {
+  if (id_ >= 0) H5Fclose(id_);
+}
+
+bool H5InputFile::exists(const std::string& object) const {
+  if (object.empty() || object == "/") return true;
+  // Check each link along the path: H5Lexists fails on a missing parent.
+  std::size_t pos = object[0] == '/' ? 1 : 0;
+  while (true) {
+    const std::size_t next = object.find('/', pos);
+    const std::string prefix = object.substr(0, next);
+    if (H5Lexists(id_, prefix.c_str(), H5P_DEFAULT) <= 0) return false;
+    if (next == std::string::npos) return true;
+    pos = next + 1;
+  }
+}
+
+bool H5InputFile::has_attribute(const std::string& object, const std::string& name) const {
+  if (!exists(object)) return false;
+  return H5Aexists_by_name(id_, object.c_str(), name.c_str(), H5P_DEFAULT) > 0;
+}
+
+std::string H5InputFile::string_attribute(const std::string& object,
+                                          const std::string& name) const {
+  if (!has_attribute(object, name))
+    input_fail(path_, fmt::format("no attribute '{}' on '{}'", name, object));
+  const hid_t a = H5Aopen_by_name(id_, object.c_str(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT);
+  if (a < 0) input_fail(path_, fmt::format("cannot open attribute '{}' of '{}'", name, object));
+  Closer ca{a, H5Aclose};
+  const hid_t type = H5Aget_type(a);
+  Closer ct{type, H5Tclose};
+  if (H5Tget_class(type) != H5T_STRING)
+    input_fail(path_, fmt::format("attribute '{}' of '{}' is not a string", name, object));
+  if (H5Tis_variable_str(type) > 0) {
+    char* buf = nullptr;
+    check(H5Aread(a, type, &buf), "read attribute " + name);
+    std::string s = buf ? buf : "";
+    H5free_memory(buf);
+    return s;
+  }
+  const std::size_t size = H5Tget_size(type);
+  std::vector<char> buf(size + 1, '\0');
+  check(H5Aread(a, type, buf.data()), "read attribute " + name);
+  return fixed_string(buf, 0, size);
+}
+
+double H5InputFile::numeric_attribute(const std::string& object, const std::string& name) const {
+  if (!has_attribute(object, name))
+    input_fail(path_, fmt::format("no attribute '{}' on '{}'", name, object));
+  const hid_t a = H5Aopen_by_name(id_, object.c_str(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT);
+  if (a < 0) input_fail(path_, fmt::format("cannot open attribute '{}' of '{}'", name, object));
+  Closer ca{a, H5Aclose};
+  const hid_t type = H5Aget_type(a);
+  Closer ct{type, H5Tclose};
+  const H5T_class_t cls = H5Tget_class(type);
+  const hid_t space = H5Aget_space(a);
+  Closer cs{space, H5Sclose};
+  if ((cls != H5T_INTEGER && cls != H5T_FLOAT) || H5Sget_simple_extent_npoints(space) != 1)
+    input_fail(path_, fmt::format("attribute '{}' of '{}' is not a number", name, object));
+  double v = 0.0;
+  check(H5Aread(a, H5T_NATIVE_DOUBLE, &v), "read attribute " + name);
+  return v;
+}
+
+std::vector<std::size_t> H5InputFile::shape(const std::string& dataset) const {
+  if (!exists(dataset)) input_fail(path_, fmt::format("no dataset '{}'", dataset));
+  const hid_t ds = H5Dopen2(id_, dataset.c_str(), H5P_DEFAULT);
+  if (ds < 0) input_fail(path_, fmt::format("'{}' is not a dataset", dataset));
+  Closer cd{ds, H5Dclose};
+  const hid_t space = H5Dget_space(ds);
+  Closer cs{space, H5Sclose};
+  const int rank = H5Sget_simple_extent_ndims(space);
+  std::vector<hsize_t> dims(static_cast<std::size_t>(std::max(rank, 0)));
+  if (rank > 0) H5Sget_simple_extent_dims(space, dims.data(), nullptr);
+  return std::vector<std::size_t>(dims.begin(), dims.end());
+}
+
+std::vector<double> H5InputFile::doubles(const std::string& dataset) const {
+  if (!exists(dataset)) input_fail(path_, fmt::format("no dataset '{}'", dataset));
+  const hid_t ds = H5Dopen2(id_, dataset.c_str(), H5P_DEFAULT);
+  if (ds < 0) input_fail(path_, fmt::format("'{}' is not a dataset", dataset));
+  Closer cd{ds, H5Dclose};
+  const hid_t type = H5Dget_type(ds);
+  Closer ct{type, H5Tclose};
+  const H5T_class_t cls = H5Tget_class(type);
+  if (cls != H5T_INTEGER && cls != H5T_FLOAT)
+    input_fail(path_, fmt::format("dataset '{}' is not numeric", dataset));
+  const hid_t space = H5Dget_space(ds);
+  Closer cs{space, H5Sclose};
+  const hssize_t n = H5Sget_simple_extent_npoints(space);
+  std::vector<double> out(static_cast<std::size_t>(std::max<hssize_t>(n, 0)));
+  if (n > 0)
+    check(H5Dread(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()),
+          "read " + dataset);
+  return out;
+}
+
+std::vector<double> H5InputFile::doubles_2d(const std::string& dataset, std::size_t& rows,
+                                            std::size_t& cols) const {
+  const std::vector<std::size_t> dims = shape(dataset);
+  if (dims.size() != 2)
+    input_fail(path_, fmt::format("dataset '{}' has rank {}, expected 2", dataset, dims.size()));
+  rows = dims[0];
+  cols = dims[1];
+  return doubles(dataset);
+}
+
+std::vector<std::string> H5InputFile::strings(const std::string& dataset) const {
+  if (!exists(dataset)) input_fail(path_, fmt::format("no dataset '{}'", dataset));
+  const hid_t ds = H5Dopen2(id_, dataset.c_str(), H5P_DEFAULT);
+  if (ds < 0) input_fail(path_, fmt::format("'{}' is not a dataset", dataset));
+  Closer cd{ds, H5Dclose};
+  const hid_t type = H5Dget_type(ds);
+  Closer ct{type, H5Tclose};
+  if (H5Tget_class(type) != H5T_STRING)
+    input_fail(path_, fmt::format("dataset '{}' does not hold strings", dataset));
+  const hid_t space = H5Dget_space(ds);
+  Closer cs{space, H5Sclose};
+  const auto n = static_cast<std::size_t>(std::max<hssize_t>(H5Sget_simple_extent_npoints(space), 0));
+  std::vector<std::string> out;
+  out.reserve(n);
+  if (n == 0) return out;
+  if (H5Tis_variable_str(type) > 0) {
+    std::vector<char*> ptrs(n, nullptr);
+    check(H5Dread(ds, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, ptrs.data()), "read " + dataset);
+    for (char* p : ptrs) out.emplace_back(p ? p : "");
+    H5Dvlen_reclaim(type, space, H5P_DEFAULT, ptrs.data());
+    return out;
+  }
+  const std::size_t size = H5Tget_size(type);
+  std::vector<char> buf(n * size + 1, '\0');
+  check(H5Dread(ds, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf.data()), "read " + dataset);
+  for (std::size_t i = 0; i < n; ++i) out.push_back(fixed_string(buf, i * size, size));
+  return out;
+}
+
+std::vector<std::string> H5InputFile::children(const std::string& group) const {
+  if (!exists(group)) input_fail(path_, fmt::format("no group '{}'", group));
+  const hid_t g = H5Gopen2(id_, group.c_str(), H5P_DEFAULT);
+  if (g < 0) input_fail(path_, fmt::format("'{}' is not a group", group));
+  Closer cg{g, H5Gclose};
+  H5G_info_t info;
+  check(H5Gget_info(g, &info), "H5Gget_info " + group);
+  std::vector<std::string> names;
+  for (hsize_t i = 0; i < info.nlinks; ++i) {
+    const ssize_t len =
+        H5Lget_name_by_idx(g, ".", H5_INDEX_NAME, H5_ITER_INC, i, nullptr, 0, H5P_DEFAULT);
+    if (len < 0) continue;
+    std::string name(static_cast<std::size_t>(len) + 1, '\0');
+    H5Lget_name_by_idx(g, ".", H5_INDEX_NAME, H5_ITER_INC, i, name.data(), name.size(),
+                       H5P_DEFAULT);
+    name.resize(static_cast<std::size_t>(len));
+    names.push_back(name);
+  }
+  return names;
+}
+
 }  // namespace sabat::io

@@ -82,4 +82,41 @@ std::vector<double> read_double_dataset(const std::filesystem::path& file, const
 std::string read_string_attribute(const std::filesystem::path& file, const std::string& object,
                                   const std::string& name);
 
+
+//! A read-only HDF5 file, for the readers of sabat outputs (exports, checks).
+//! Problems with the file (cannot be opened, not HDF5, a missing object, a
+//! dataset of the wrong shape or type) throw InputError naming the file and
+//! the object: the file is user input.
+class H5InputFile {
+ public:
+  explicit H5InputFile(std::filesystem::path path);
+  ~H5InputFile();
+  H5InputFile(const H5InputFile&) = delete;
+  H5InputFile& operator=(const H5InputFile&) = delete;
+
+  const std::filesystem::path& path() const { return path_; }
+  //! Whether the object (group or dataset, "a/b/c") exists; false for a missing parent.
+  bool exists(const std::string& object) const;
+  bool has_attribute(const std::string& object, const std::string& name) const;
+  //! String attribute (fixed or variable length).
+  std::string string_attribute(const std::string& object, const std::string& name) const;
+  //! Numeric attribute (any integer or float type) as double.
+  double numeric_attribute(const std::string& object, const std::string& name) const;
+  //! Dimensions of a dataset (empty for a scalar).
+  std::vector<std::size_t> shape(const std::string& dataset) const;
+  //! Numeric dataset of any rank as doubles, row-major.
+  std::vector<double> doubles(const std::string& dataset) const;
+  //! 2-D numeric dataset, row-major; rows/cols receive its shape.
+  std::vector<double> doubles_2d(const std::string& dataset, std::size_t& rows,
+                                 std::size_t& cols) const;
+  //! 1-D string dataset (fixed or variable length).
+  std::vector<std::string> strings(const std::string& dataset) const;
+  //! Names of the links in a group, in HDF5 name order.
+  std::vector<std::string> children(const std::string& group) const;
+
+ private:
+  std::filesystem::path path_;
+  hid_t id_ = -1;
+};
+
 }  // namespace sabat::io

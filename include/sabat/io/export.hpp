@@ -1,0 +1,128 @@
+#pragma once
+// Exports of sabat outputs for other tools: KML (Google Earth), GeoJSON
+// (RFC 7946, GIS tools) and CSV tables.
+//
+// What is exported:
+//   * flight file (file_type "sabat-flight"): the track, the launch site,
+//     every event as a point, the landing point when the flight ended on the
+//     ground; CSV: the trajectory table.
+//   * ensemble file ("sabat-ensemble"): the launch site, the landing point of
+//     each member on the ground, the mean landing point, the 1/2/3-sigma
+//     landing ellipses as polygons and, when the file stores tracks, the
+//     tracks of a subset of members; CSV: the per-member table with the
+//     sampled parameters as columns.
+//
+// Coordinates: longitude, latitude [deg] (WGS84), altitude [m] above the
+// ellipsoid, in that order (KML and GeoJSON both put longitude first).
+// Longitudes of data points are wrapped into (-180, 180]. A line that crosses
+// the antimeridian is split into pieces that end and start on it (RFC 7946
+// section 3.1.9): the end on the eastern side is written as +180, the start
+// on the western side as -180, latitude and altitude interpolated linearly
+// in longitude. Ellipse polygons are cut at the antimeridian likewise.
+//
+// Ellipses: the k-sigma ellipse given in the file (semi-axes [km], azimuth of
+// the major axis clockwise from north) is drawn in the azimuthal equidistant
+// frame about the mean landing point and mapped back to latitude/longitude by
+// the exact geodesic inverse of that projection (GeographicLib). Exterior
+// rings are counter-clockwise (GeoJSON right-hand rule) and closed.
+//
+// Limitations: an ellipse that contains a pole is not cut correctly.
+
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace sabat::io {
+
+class H5InputFile;
+
+//! Format versions this reader understands.
+inline constexpr std::int64_t kExportFlightFormatVersion = 1;
+inline constexpr std::int64_t kExportEnsembleFormatVersion = 1;
+
+//! [deg] longitude wrapped into (-180, 180]; NaN stays NaN.
+double wrap_longitude(double lon_deg);
+
+struct GeoVertex {
+  double lon_deg = 0.0;  //!< [deg] east positive
+  double lat_deg = 0.0;  //!< [deg] north positive
+  double alt_m = 0.0;    //!< [m] above the WGS84 ellipsoid
+};
+using GeoLine = std::vector<GeoVertex>;
+
+//! Splits a track at antimeridian crossings (see the file comment) and at
+//! non-finite vertices; longitudes are wrapped first. Pieces with fewer than
+//! two vertices are dropped.
+std::vector<GeoLine> split_antimeridian(const GeoLine& track);
+
+//! Cuts a closed convex ring at the antimeridian. The ring's longitudes may
+//! be continuous across it (e.g. 170 .. 190); each returned ring is closed
+//! and has longitudes in [-180, 180].
+std::vector<GeoLine> split_ring_antimeridian(const GeoLine& ring);
+
+//! Closed counter-clockwise ring of n vertices (+ the closing one) of the
+//! ellipse about (lat, lon) with semi-axes a_km >= b_km and major-axis
+//! azimuth az_deg (clockwise from north). Longitudes are continuous (not
+//! wrapped): pass the result to split_ring_antimeridian.
+GeoLine ellipse_ring(double lat_deg, double lon_deg, double a_km, double b_km, double az_deg,
+                     int n = 72);
+
+struct GeoTrack {
+  std::string name, description;
+  GeoLine points;
+};
+struct GeoPlace {
+  std::string name, kind, description;  //!< kind: launch, landing, mean_landing, event
+  GeoVertex where;
+};
+struct GeoArea {
+  std::string name, description;
+  double sigma = 0.0;  //!< k of the k-sigma ellipse
+  GeoLine ring;        //!< closed, longitudes continuous (cut on output)
+};
+
+//! Everything a map export shows.
+struct GeoExport {
+  std::string title, description, file_type;
+  std::vector<GeoTrack> tracks;
+  std::vector<GeoPlace> places;
+  std::vector<GeoArea> areas;
+};
+
+struct ExportOptions {
+  //! Ensemble: ids of the members whose tracks to export; empty: the first
+  //! max_tracks kept members.
+  std::vector<std::int64_t> members;
+  std::size_t max_tracks = 20;  //!< ensemble tracks when `members` is empty
+  bool events = true;           //!< flight: export the events as points
+  int ellipse_vertices = 72;    //!< vertices per ellipse ring
+};
+
+//! Opens `file`, checks file_type and format_version and returns its
+//! type ("sabat-flight" or "sabat-ensemble"). Throws InputError saying what
+//! was found and what was expected.
+std::string check_export_input(const H5InputFile& file);
+
+//! Reads what to draw from a flight or ensemble file. Throws InputError.
+GeoExport read_geo_export(const std::filesystem::path& file, const ExportOptions& options = {});
+
+//! KML 2.2 document (styles, folders for tracks, places, ellipses).
+std::string to_kml(const GeoExport& e);
+//! GeoJSON FeatureCollection (RFC 7946); every feature has properties
+//! name, kind, description.
+std::string to_geojson(const GeoExport& e);
+
+//! CSV table: the trajectory of a flight, the member table of an ensemble.
+//! The header names carry the units ("altitude_m"). Throws InputError.
+std::string table_csv(const std::filesystem::path& file);
+
+//! Text with &, <, >, ", ' replaced by XML entities; control characters other
+//! than tab, newline and carriage return (not allowed in XML 1.0) dropped.
+std::string xml_escape(std::string_view text);
+//! A CSV field, quoted when it holds a comma, quote or line break.
+std::string csv_field(std::string_view text);
+
+}  // namespace sabat::io

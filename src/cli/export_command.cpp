@@ -1,0 +1,73 @@
+// `sabat export FILE.h5 [--kml OUT.kml] [--geojson OUT.geojson] [--csv OUT.csv]
+//                       [--members IDS] [--max-tracks N] [--no-events]`
+#include <fmt/format.h>
+
+#include <cstdio>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "commands.hpp"
+#include "sabat/core/error.hpp"
+#include "sabat/io/export.hpp"
+#include "sabat/io/flight_output.hpp"
+
+namespace sabat::cli {
+
+namespace {
+
+struct ExportArgs {
+  std::string file, kml, geojson, csv;
+  std::vector<std::int64_t> members;
+  std::size_t max_tracks = 20;
+  bool no_events = false;
+};
+
+}  // namespace
+
+void register_export(CLI::App& app, Action& action) {
+  auto* cmd = app.add_subcommand(
+      "export", "Export a flight or ensemble file as KML (Google Earth), GeoJSON (GIS) or CSV");
+  auto a = std::make_shared<ExportArgs>();
+  cmd->add_option("FILE", a->file, "sabat output (flight or ensemble HDF5 file)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--kml", a->kml, "write tracks, points and landing ellipses as KML");
+  cmd->add_option("--geojson", a->geojson, "write them as GeoJSON (RFC 7946)");
+  cmd->add_option("--csv", a->csv,
+                  "write the table (flight: trajectory; ensemble: members) as CSV");
+  cmd->add_option("--members", a->members, "ensemble: ids of the members whose tracks to export")
+      ->delimiter(',');
+  cmd->add_option("--max-tracks", a->max_tracks,
+                  "ensemble: without --members, export the tracks of the first N kept members")
+      ->capture_default_str();
+  cmd->add_flag("--no-events", a->no_events, "flight: do not export the events as points");
+  cmd->callback([a, &action]() {
+    action = [a]() {
+      if (a->kml.empty() && a->geojson.empty() && a->csv.empty())
+        throw InputError("sabat export: nothing to do: give --kml, --geojson and/or --csv");
+      io::ExportOptions opt;
+      opt.members = a->members;
+      opt.max_tracks = a->max_tracks;
+      opt.events = !a->no_events;
+      if (!a->kml.empty() || !a->geojson.empty()) {
+        const io::GeoExport e = io::read_geo_export(a->file, opt);
+        if (!a->kml.empty()) {
+          io::write_text_atomic(a->kml, io::to_kml(e));
+          std::printf("sabat export: wrote %s\n", a->kml.c_str());
+        }
+        if (!a->geojson.empty()) {
+          io::write_text_atomic(a->geojson, io::to_geojson(e));
+          std::printf("sabat export: wrote %s\n", a->geojson.c_str());
+        }
+      }
+      if (!a->csv.empty()) {
+        io::write_text_atomic(a->csv, io::table_csv(a->file));
+        std::printf("sabat export: wrote %s\n", a->csv.c_str());
+      }
+      return 0;
+    };
+  });
+}
+
+}  // namespace sabat::cli
