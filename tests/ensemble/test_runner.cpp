@@ -1,0 +1,228 @@
+// Runner: determinism across thread counts, exact replay of one member,
+// failures recorded without killing the run, unusable soundings excluded,
+// and the CLI outputs (HDF5 datasets, summary JSON).
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+
+#include "sabat/core/error.hpp"
+#include "sabat/ensemble/config.hpp"
+#include "sabat/ensemble/output.hpp"
+#include "sabat/ensemble/runner.hpp"
+#include "sabat/io/hdf5.hpp"
+#include "test_util.hpp"
+
+using namespace sabat;
+using namespace sabat::ensemble;
+namespace fs = std::filesystem;
+
+namespace {
+const char* kUncertain =
+    "[[uncertain]]\nname = \"drag.K_CD\"\ndistribution = \"truncated-normal\"\nmean = 19.8\n"
+    "sigma = 1.2\nmin = 0.0\n"
+    "[[uncertain]]\nname = \"gas.free_lift\"\ndistribution = \"uniform\"\nmin = 0.12\nmax = 0.2\n"
+    "[[uncertain]]\nname = \"launch.time_offset_s\"\ndistribution = \"uniform\"\nmin = -600\n"
+    "max = 600\n";
+
+PreparedEnsemble prepare(const std::string& text) {
+  return prepare_ensemble(parse_ensemble_toml(text, "test.toml", "."));
+}
+
+bool same_bits(double a, double b) {
+  return std::memcmp(&a, &b, sizeof a) == 0;
+}
+
+void expect_same_member(const MemberRecord& a, const MemberRecord& b) {
+  EXPECT_EQ(a.id, b.id);
+  EXPECT_EQ(a.date_index, b.date_index);
+  EXPECT_EQ(a.summary.status, b.summary.status);
+  EXPECT_TRUE(same_bits(a.summary.float_altitude_m, b.summary.float_altitude_m));
+  EXPECT_TRUE(same_bits(a.summary.final_lat_deg, b.summary.final_lat_deg));
+  EXPECT_TRUE(same_bits(a.summary.max_ascent_speed_mps, b.summary.max_ascent_speed_mps));
+  EXPECT_EQ(a.summary.steps, b.summary.steps);
+  ASSERT_EQ(a.sampled.size(), b.sampled.size());
+  for (std::size_t q = 0; q < a.sampled.size(); ++q)
+    EXPECT_TRUE(same_bits(a.sampled[q], b.sampled[q]));
+}
+}  // namespace
+
+TEST(EnsembleRunner, ThreadCountDoesNotChangeResults) {
+  const PreparedEnsemble p = prepare(test_util::small_ensemble_text(16, 3600.0) + kUncertain);
+  RunOptions o1, o2;
+  o1.threads = 1;
+  o2.threads = 2;
+  const EnsembleRun r1 = run_ensemble(p, o1);
+  const EnsembleRun r2 = run_ensemble(p, o2);
+  ASSERT_EQ(r1.members.size(), 16u);
+  for (std::size_t i = 0; i < r1.members.size(); ++i)
+    expect_same_member(r1.members[i], r2.members[i]);
+  ASSERT_EQ(r1.altitude_m.size(), r2.altitude_m.size());
+  EXPECT_EQ(std::memcmp(r1.altitude_m.data(), r2.altitude_m.data(), r1.altitude_m.size() * 4), 0);
+  EXPECT_EQ(std::memcmp(r1.v_up_mps.data(), r2.v_up_mps.data(), r1.v_up_mps.size() * 4), 0);
+  const EnsembleStatistics s1 = compute_statistics(p, r1), s2 = compute_statistics(p, r2);
+  EXPECT_TRUE(same_bits(s1.scalars[0].mean, s2.scalars[0].mean));
+  EXPECT_EQ(s1.n_kept, 16u);
+  // Each date flown equally often.
+  int on_first = 0;
+  for (const auto& m : r1.members) on_first += m.date_index == 0;
+  EXPECT_EQ(on_first, 8);
+  // One hour in: every member is aloft and ascending.
+  EXPECT_EQ(s1.altitude.n[30], 16);
+  EXPECT_GT(s1.v_up.mean[30], 1.0);
+}
+
+TEST(EnsembleRunner, ReplayedMemberEqualsItsSlot) {
+  const PreparedEnsemble p = prepare(test_util::small_ensemble_text(10, 1800.0) + kUncertain);
+  const EnsembleRun all = run_ensemble(p, {});
+  RunOptions o;
+  o.only_member = 7;
+  const EnsembleRun one = run_ensemble(p, o);
+  ASSERT_EQ(one.members.size(), 1u);
+  expect_same_member(one.members[0], all.members[7]);
+  EXPECT_EQ(std::memcmp(one.altitude_m.data(), &all.altitude_m[7 * all.n_grid], all.n_grid * 4), 0);
+  o.only_member = 10;
+  EXPECT_THROW(run_ensemble(p, o), InputError);
+}
+
+TEST(EnsembleRunner, RandomDrawIsReproducible) {
+  std::string t = test_util::small_ensemble_text(12, 600.0);
+  t.replace(t.find("hours = [12]"), 12, "hours = [12]\ndraw = \"random\"");
+  const PreparedEnsemble p = prepare(t);
+  std::int64_t d1 = -1, d2 = -1;
+  member_config(p, 5, &d1, nullptr);
+  member_config(p, 5, &d2, nullptr);
+  EXPECT_EQ(d1, d2);
+  int counts[2] = {0, 0};
+  for (std::int64_t m = 0; m < 200; ++m) {
+    std::int64_t d = -1;
+    member_config(p, m, &d, nullptr);
+    ++counts[d];
+  }
+  // Binomial(200, 1/2): sd 7.1; 5 sd.
+  EXPECT_NEAR(counts[0], 100, 36);
+}
+
+TEST(EnsembleRunner, FailuresAreRecordedNotFatal) {
+  // Free lift sampled partly negative: those members are input failures.
+  const std::string t = test_util::small_ensemble_text(12, 900.0) +
+                        "[[uncertain]]\nname = \"gas.free_lift\"\ndistribution = \"uniform\"\n"
+                        "min = -0.2\nmax = 0.2\n";
+  const PreparedEnsemble p = prepare(t);
+  RunOptions o;
+  o.inject_failure = {3};
+  const EnsembleRun r = run_ensemble(p, o);
+  const EnsembleStatistics s = compute_statistics(p, r);
+  EXPECT_EQ(r.members[3].summary.status, flight::FlightStatus::NumericalFailure);
+  EXPECT_NE(r.members[3].summary.message.find("injected"), std::string::npos);
+  std::size_t input_failures = 0;
+  for (const auto& m : r.members) {
+    if (m.id != 3 && m.sampled[0] <= 0.0) {
+      EXPECT_EQ(m.summary.status, flight::FlightStatus::InputFailure) << m.summary.message;
+      EXPECT_FALSE(m.summary.message.empty());
+      ++input_failures;
+    }
+    if (m.failed) {
+      EXPECT_FALSE(m.kept);
+    }
+  }
+  EXPECT_GT(input_failures, 0u);
+  EXPECT_EQ(s.n_failed, s.n_members - s.n_kept - s.n_discarded);
+  EXPECT_GE(s.n_failed, input_failures + 1);
+  EXPECT_GT(s.n_kept, 0u);
+}
+
+TEST(EnsembleRunner, UnusableSoundingIsExcludedWithWarning) {
+  const fs::path dir = test_util::temp_dir("soundings");
+  const fs::path src = fs::path(SABAT_SOURCE_DIR) / "soundings/ny-alesund";
+  fs::copy_file(src / "ID_01004_201912011200.txt", dir / "ID_01004_201912011200.txt");
+  // A sounding with a title and header but a single level: indexable, unusable.
+  {
+    std::ifstream in(src / "ID_01004_201912021200.txt");
+    std::ofstream out(dir / "ID_01004_201912021200.txt");
+    std::string line;
+    for (int i = 0; i < 3 && std::getline(in, line); ++i) out << line << "\n";
+  }
+  std::string t = test_util::small_ensemble_text(4, 600.0);
+  const std::string key = "folder = \"";
+  const auto a = t.find(key) + key.size();
+  t.replace(a, t.find('"', a) - a, dir.string());
+  const PreparedEnsemble p = prepare(t);
+  ASSERT_EQ(p.dates.size(), 1u);
+  ASSERT_EQ(p.excluded.size(), 1u);
+  bool named = false;
+  for (const auto& w : p.warnings)
+    named = named || w.find("ID_01004_201912021200.txt") != std::string::npos;
+  EXPECT_TRUE(named);
+  const EnsembleRun r = run_ensemble(p, {});
+  for (const auto& m : r.members) EXPECT_EQ(m.date_index, 0);
+}
+
+namespace {
+int run_cli(const std::string& args) {
+  const std::string cmd = std::string(SABAT_BINARY) + " ensemble " + args + " --quiet";
+  return std::system(cmd.c_str());
+}
+}  // namespace
+
+TEST(EnsembleCli, OneAndTwoThreadsGiveIdenticalDatasets) {
+  const fs::path dir = test_util::temp_dir("cli");
+  std::ofstream(dir / "e.toml") << test_util::small_ensemble_text(12, 2400.0) << kUncertain
+                                << "[statistics.x]\n";
+  // The stray table is an unknown key: exit code 2, nothing written.
+  EXPECT_EQ(WEXITSTATUS(run_cli((dir / "e.toml").string() + " -o " + (dir / "bad.h5").string())),
+            2);
+  EXPECT_FALSE(fs::exists(dir / "bad.h5"));
+  std::string t = test_util::small_ensemble_text(12, 2400.0) + kUncertain;
+  t.replace(t.find("grid_step_s = 60.0"), 18,
+            "grid_step_s = 60.0\ntracks = true\ntrack_step_s = 300");
+  std::ofstream(dir / "e.toml") << t;
+  const fs::path f1 = dir / "t1.h5", f2 = dir / "t2.h5", js = dir / "s.json";
+  ASSERT_EQ(run_cli((dir / "e.toml").string() + " --threads 1 -o " + f1.string()), 0);
+  ASSERT_EQ(run_cli((dir / "e.toml").string() + " --threads 2 -o " + f2.string() +
+                    " --summary-json " + js.string()),
+            0);
+  for (const char* ds : {"/members/float_altitude_m", "/members/final_lat_deg", "/members/sampled",
+                         "/members/max_ascent_speed_mps", "/timeseries/altitude_mean",
+                         "/timeseries/altitude_std", "/timeseries/altitude_percentiles",
+                         "/timeseries/v_up_mean", "/distributions/float_altitude_m/percentiles",
+                         "/sensitivity/spearman", "/tracks/lat_deg", "/tracks/altitude_m"}) {
+    const std::vector<double> a = io::read_double_dataset(f1, ds);
+    const std::vector<double> b = io::read_double_dataset(f2, ds);
+    ASSERT_EQ(a.size(), b.size()) << ds;
+    ASSERT_FALSE(a.empty()) << ds;
+    EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size() * sizeof(double)), 0) << ds;
+  }
+  EXPECT_EQ(io::read_string_attribute(f1, "/", "file_type"), "sabat-ensemble");
+  EXPECT_NE(io::read_string_attribute(f1, "/", "ensemble_file_text").find("drag.K_CD"),
+            std::string::npos);
+  EXPECT_NE(io::read_string_attribute(f1, "/", "rng_scheme").find("Philox4x64"), std::string::npos);
+  // Summary JSON: exactly the keys of the documented format.
+  std::ifstream in(js);
+  const nlohmann::json j = nlohmann::json::parse(in);
+  for (const char* k : {"n_members", "n_kept", "n_failed", "threads", "seed", "wall_s"})
+    EXPECT_TRUE(j.contains(k)) << k;
+  EXPECT_EQ(j["n_members"], 12);
+  EXPECT_EQ(j["threads"], 2);
+  for (const char* k : {"float_altitude_m", "float_reached_s", "max_ascent_speed_mps",
+                        "float_duration_s", "final_altitude_m", "landing_distance_km"}) {
+    ASSERT_TRUE(j.contains(k)) << k;
+    for (const char* q : {"mean", "std", "p05", "p16", "p50", "p84", "p95", "n"})
+      EXPECT_TRUE(j[k].contains(q)) << k << "." << q;
+  }
+  EXPECT_TRUE(j["landing_distance_km"]["mean"].is_null());  // nobody lands in 40 min
+  // --member replays member 5 exactly.
+  const fs::path f3 = dir / "m5.h5";
+  ASSERT_EQ(run_cli((dir / "e.toml").string() + " --member 5 -o " + f3.string()), 0);
+  const auto all = io::read_double_dataset(f1, "/members/float_reached_s");
+  const auto one = io::read_double_dataset(f3, "/members/max_ascent_speed_mps");
+  const auto all_v = io::read_double_dataset(f1, "/members/max_ascent_speed_mps");
+  ASSERT_EQ(one.size(), 1u);
+  EXPECT_TRUE(same_bits(one[0], all_v[5]));
+  EXPECT_EQ(all.size(), 12u);
+}
