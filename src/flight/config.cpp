@@ -16,6 +16,15 @@ namespace sabat::flight {
 
 namespace c = sabat::constants;
 
+std::string_view to_string(ThermalMode m) {
+  switch (m) {
+    case ThermalMode::Farley: return "farley";
+    case ThermalMode::Adiabatic: return "adiabatic";
+    case ThermalMode::Isothermal: return "isothermal";
+  }
+  return "farley";
+}
+
 double FlightConfig::gross_mass_kg() const {
   return balloon.film_mass_kg + payload_mass_kg + ballast.mass_kg;
 }
@@ -259,7 +268,13 @@ FlightConfig parse_flight_table(io::TableReader& root, const std::filesystem::pa
   }
   if (auto t = root.table("thermal")) {
     auto& th = cfg.thermal;
-    th.enabled = t->get_bool("enabled", th.enabled);
+    if (auto m = t->get_string("model")) {
+      if (*m == "farley") cfg.thermal_mode = ThermalMode::Farley;
+      else if (*m == "adiabatic") cfg.thermal_mode = ThermalMode::Adiabatic;
+      else if (*m == "isothermal") cfg.thermal_mode = ThermalMode::Isothermal;
+      else t->fail("model", "expected \"farley\" (full thermal model), \"adiabatic\" (no heat exchange) or \"isothermal\" (gas at air temperature)");
+    }
+    th.enabled = cfg.thermal_mode == ThermalMode::Farley;
     th.I0 = t->get_double("I0_Wm2", th.I0);
     th.eccentricity = t->get_double("eccentricity", th.eccentricity);
     th.albedo = t->get_double("albedo", th.albedo);
@@ -447,7 +462,7 @@ std::string to_toml(const FlightConfig& cfg) {
   put(d, "u_floor_mps", cfg.drag.u_floor);
   t.insert_or_assign("drag", d);
   toml::table th;
-  th.insert_or_assign("enabled", cfg.thermal.enabled);
+  th.insert_or_assign("model", std::string(to_string(cfg.thermal_mode)));
   put(th, "I0_Wm2", cfg.thermal.I0);
   put(th, "eccentricity", cfg.thermal.eccentricity);
   put(th, "albedo", cfg.thermal.albedo);

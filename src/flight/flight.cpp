@@ -174,8 +174,9 @@ class BalloonRhs {
       cd = cfg_.termination.parachute_cd_area_m2;
     } else {
       const double m_gas = std::max(y[kGas], 1e-9);
-      const double T_gas = y[kTgas];
-      const double T_film = y[kTfilm];
+      const bool isothermal = cfg_.thermal_mode == ThermalMode::Isothermal;
+      const double T_gas = isothermal ? air.T : y[kTgas];
+      const double T_film = isothermal ? air.T : y[kTfilm];
       const double m_ballast = y[kBallast];
       const double V_d = cfg_.balloon.volume_m3;
       V_free = m_gas * c::kRHelium * T_gas / air.p;
@@ -197,7 +198,7 @@ class BalloonRhs {
       // Thermal model (docs/physics.md §5).
       const double dpdt = -air.rho * air.g * v_enu.z();
       double q_int = 0.0;
-      if (cfg_.thermal.enabled) {
+      if (cfg_.thermal_mode == ThermalMode::Farley) {
         sin_el = geo.M.col(2).dot(sun_.sun_ecef(t_unix));
         physics::ThermalInputs in;
         in.T_film = T_film;
@@ -225,11 +226,22 @@ class BalloonRhs {
         sin_el = geo.M.col(2).dot(sun_.sun_ecef(t_unix));
       }
       constexpr double kAdiabatic = (c::kGammaHelium - 1.0) / c::kGammaHelium;
-      dy[kTgas] = q_int / (m_gas * c::kCpHelium) + kAdiabatic * (T_gas / air.p) * dpdt;
+      double dTgas_dt = 0.0;
+      if (isothermal) {
+        // T_gas = T_air(h): dT/dt = dT_air/dh v_up (centred difference over +-1 m).
+        const atmosphere::AirState up1 = atm_.at(geo.h + 1.0, lat, lon, t_unix);
+        const atmosphere::AirState dn1 = atm_.at(geo.h - 1.0, lat, lon, t_unix);
+        dTgas_dt = 0.5 * (up1.T - dn1.T) * v_enu.z();
+        dy[kTgas] = dTgas_dt;
+        dy[kTfilm] = dTgas_dt;
+      } else {
+        dTgas_dt = q_int / (m_gas * c::kCpHelium) + kAdiabatic * (T_gas / air.p) * dpdt;
+        dy[kTgas] = dTgas_dt;
+      }
 
       // Venting through the ducts: constraint m_gas <= p V_d / (R T_gas).
       if (full) {
-        const double rate = m_gas * (dpdt / air.p - dy[kTgas] / T_gas);
+        const double rate = m_gas * (dpdt / air.p - dTgas_dt / T_gas);
         const double m_full = air.p * V_d / (c::kRHelium * T_gas);
         const double vent =
             std::max(0.0, -rate) + std::max(0.0, m_gas - m_full) / cfg_.balloon.vent_relaxation_s;
@@ -501,7 +513,7 @@ void FlightRunner::record(double t, const State& y) {
   tr.v_north_mps.push_back(d.v_enu.y());
   tr.v_up_mps.push_back(d.v_enu.z());
   tr.gas_mass_kg.push_back(modes_.parachute ? 0.0 : y[kGas]);
-  tr.gas_temperature_K.push_back(y[kTgas]);
+  tr.gas_temperature_K.push_back(cfg_.thermal_mode == ThermalMode::Isothermal ? d.air.T : y[kTgas]);
   tr.film_temperature_K.push_back(y[kTfilm]);
   tr.air_temperature_K.push_back(d.air.T);
   tr.air_pressure_Pa.push_back(d.air.p);

@@ -107,6 +107,14 @@ struct TerminationConfig {
   double descent_mass_kg = kUnset;
 };
 
+//! How the gas and film temperatures evolve.
+enum class ThermalMode {
+  Farley,      //!< full thermal model (docs/physics.md §5): Sun, albedo, IR, convection, adiabatic term
+  Adiabatic,   //!< no heat exchange: the gas cools adiabatically (13.7 K/km), the film is not tracked
+  Isothermal,  //!< gas and film at the air temperature (infinitely fast heat exchange; analytic checks)
+};
+std::string_view to_string(ThermalMode m);
+
 enum class IntegratorMethod { DormandPrince54, RK4 };
 
 struct IntegratorConfig {
@@ -129,6 +137,7 @@ struct FlightConfig {
   double payload_mass_kg = 2000.0;  //!< [kg] gondola, instruments, parachute, ladder
   GasConfig gas;
   physics::DragParams drag;
+  ThermalMode thermal_mode = ThermalMode::Farley;
   physics::ThermalParams thermal;
   BallastConfig ballast;
   ValveConfig valve;

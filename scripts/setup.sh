@@ -1,0 +1,35 @@
+#!/usr/bin/env bash
+# Installs what sabat needs (Debian packages) when it is missing, then
+# configures and builds sabat in ./build (Release).
+#   bash scripts/setup.sh [--werror]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+PACKAGES=(
+  g++ cmake make pkg-config git
+  libeigen3-dev libhdf5-dev libtomlplusplus-dev libcli11-dev libfmt-dev
+  libgeographiclib-dev librandom123-dev nlohmann-json3-dev zlib1g-dev
+  libgtest-dev libbenchmark-dev
+  python3 python3-h5py python3-numpy python3-matplotlib
+  gmt-gshhg-low
+)
+
+missing=()
+for p in "${PACKAGES[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "sabat setup: installing ${missing[*]}"
+  SUDO=""
+  if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
+
+WERROR=OFF
+if [ "${1:-}" = "--werror" ]; then WERROR=ON; fi
+cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DSABAT_WERROR="$WERROR" > build.log 2>&1 || { cat build.log; exit 1; }
+cmake --build build -j"$(nproc)" >> build.log 2>&1 || { tail -60 build.log; echo "sabat setup: build failed (full log: build.log)"; exit 1; }
+echo "sabat setup: built build/sabat"

@@ -1,0 +1,137 @@
+// Bad flight input: every error names the file, the key, the value and the
+// constraint, before any work is done; the CLI maps it to exit code 2 and
+// leaves no output file behind.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "sabat/core/error.hpp"
+#include "sabat/flight/config.hpp"
+#include "sabat/io/hdf5.hpp"
+
+using namespace sabat;
+using namespace sabat::flight;
+namespace fs = std::filesystem;
+
+namespace {
+
+const char* kGood = R"(
+[launch]
+time = "2020-06-21T12:00:00Z"
+[gas]
+free_lift = 0.12
+[termination]
+max_flight_time_s = 600.0
+)";
+
+std::string error_of(const std::string& text) {
+  try {
+    parse_flight_toml(text, "case.toml", ".");
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+fs::path temp_dir() {
+  fs::path d = fs::temp_directory_path() / ("sabat-test-" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) + "-" +
+                                            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+  fs::create_directories(d);
+  return d;
+}
+
+int run(const std::string& args) {
+  const std::string cmd = std::string(SABAT_BINARY) + " " + args + " > /dev/null 2>&1";
+  const int rc = std::system(cmd.c_str());
+  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+}
+
+}  // namespace
+
+TEST(FlightInput, GoodFileParses) {
+  const FlightConfig c = parse_flight_toml(kGood, "case.toml", ".");
+  EXPECT_DOUBLE_EQ(c.gas.free_lift, 0.12);
+  EXPECT_DOUBLE_EQ(c.termination.max_flight_time_s, 600.0);
+}
+
+TEST(FlightInput, DefaultsValidate) {
+  FlightConfig c;
+  c.launch.time_unix = 0.0;
+  c.gas.free_lift = 0.1;
+  EXPECT_NO_THROW(c.validate());
+}
+
+TEST(FlightInput, UnknownKeyNamesFileLineAndKey) {
+  const std::string e = error_of(std::string(kGood) + "[balloon]\nvolume_m3 = 1000.0\nvolumee_m3 = 3.0\n");
+  EXPECT_NE(e.find("case.toml:10"), std::string::npos) << e;
+  EXPECT_NE(e.find("balloon.volumee_m3"), std::string::npos) << e;
+  EXPECT_NE(e.find("unknown key"), std::string::npos) << e;
+}
+
+TEST(FlightInput, NegativeVolume) {
+  const std::string e = error_of(std::string(kGood) + "[balloon]\nvolume_m3 = -3\n");
+  EXPECT_NE(e.find("case.toml:9: balloon.volume_m3 = -3: must be > 0"), std::string::npos) << e;
+}
+
+TEST(FlightInput, WrongType) {
+  const std::string e = error_of(std::string(kGood) + "[payload]\nmass_kg = \"heavy\"\n");
+  EXPECT_NE(e.find("payload.mass_kg = \"heavy\": expected a number, got a string"), std::string::npos) << e;
+}
+
+TEST(FlightInput, FreeLiftMustBePositive) {
+  const std::string e = error_of(R"(
+[launch]
+time = "2020-06-21T12:00:00Z"
+[gas]
+free_lift = 0.0
+)");
+  EXPECT_NE(e.find("gas.free_lift = 0"), std::string::npos) << e;
+  EXPECT_NE(e.find("must be > 0"), std::string::npos) << e;
+}
+
+TEST(FlightInput, BadDateAndBadModel) {
+  EXPECT_NE(error_of("[launch]\ntime = \"2020-02-30T12:00\"\n[gas]\nfree_lift=0.1\n").find("launch.time"), std::string::npos);
+  const std::string e = error_of(std::string(kGood) + "[drag]\nmodel = \"fast\"\n");
+  EXPECT_NE(e.find("drag.model = \"fast\""), std::string::npos) << e;
+  EXPECT_NE(e.find("per-axis"), std::string::npos) << e;  // lists the valid names
+}
+
+TEST(FlightInput, SyntaxErrorHasLineAndColumn) {
+  const std::string e = error_of("[launch\ntime = 3\n");
+  EXPECT_NE(e.find("case.toml:1:"), std::string::npos) << e;
+}
+
+TEST(FlightInput, MissingSoundingFile) {
+  const std::string e = error_of(std::string(kGood) + "[atmosphere]\nmodel = \"sounding\"\nfile = \"nowhere.txt\"\n");
+  EXPECT_NE(e.find("atmosphere.file"), std::string::npos) << e;
+  EXPECT_NE(e.find("no such file"), std::string::npos) << e;
+}
+
+TEST(FlightCli, ExitCodesAndNoPartialOutput) {
+  const fs::path d = temp_dir();
+  {
+    std::ofstream(d / "bad.toml") << kGood << "[balloon]\nvolume_m3 = -1\n";
+    std::ofstream(d / "good.toml") << kGood;
+  }
+  EXPECT_EQ(run((d / "bad.toml").string() + " -o " + (d / "bad.h5").string()), 2);  // no sub-command
+  EXPECT_EQ(run("fly " + (d / "bad.toml").string() + " -o " + (d / "bad.h5").string()), 2);
+  EXPECT_FALSE(fs::exists(d / "bad.h5"));
+  EXPECT_EQ(run("fly " + (d / "missing.toml").string()), 2);
+  // Unwritable output folder: run failure, nothing left behind.
+  EXPECT_EQ(run("fly " + (d / "good.toml").string() + " -o " + (d / "no/such/dir/x.h5").string()), 1);
+  EXPECT_EQ(run("fly " + (d / "good.toml").string() + " -o " + (d / "good.h5").string() + " --summary-json " +
+                (d / "good.json").string()),
+            0);
+  EXPECT_TRUE(fs::exists(d / "good.h5"));
+  EXPECT_TRUE(fs::exists(d / "good.json"));
+  for (const auto& e : fs::directory_iterator(d))
+    EXPECT_EQ(e.path().string().find(".partial"), std::string::npos) << e.path();
+  EXPECT_EQ(io::read_string_attribute(d / "good.h5", "/", "file_type"), "sabat-flight");
+  const auto alt = io::read_double_dataset(d / "good.h5", "/trajectory/altitude");
+  EXPECT_GT(alt.size(), 10u);
+  EXPECT_EQ(io::read_string_attribute(d / "good.h5", "/trajectory/altitude", "units"), "m");
+  fs::remove_all(d);
+}
