@@ -321,7 +321,8 @@ class Stepper {
     rtol_.segment<3>(kRx).setZero();  // ECEF position: absolute error only (|r| ~ 6.4e6 m)
   }
 
-  StepResult dp5(double t, const State& y, const State& k1, double h, const Modes& m) const {
+  StepResult dp5(double t, const State& y, const State& k1, double h, const Modes& m,
+                 Diagnostics* d_end) const {
     static constexpr double a21 = 1.0 / 5.0;
     static constexpr double a31 = 3.0 / 40.0, a32 = 9.0 / 40.0;
     static constexpr double a41 = 44.0 / 45.0, a42 = -56.0 / 15.0, a43 = 32.0 / 9.0;
@@ -341,7 +342,7 @@ class Stepper {
     const State k6 = rhs_(t + h, y + h * (a61 * k1 + a62 * k2 + a63 * k3 + a64 * k4 + a65 * k5), m);
     StepResult r;
     r.y1 = y + h * (b1 * k1 + b3 * k3 + b4 * k4 + b5 * k5 + b6 * k6);
-    r.f1 = rhs_(t + h, r.y1, m);
+    r.f1 = rhs_(t + h, r.y1, m, d_end);
     const State e = h * (e1 * k1 + e3 * k3 + e4 * k4 + e5 * k5 + e6 * k6 + e7 * r.f1);
     double sum = 0.0;
     for (int i = 0; i < kN; ++i) {
@@ -354,13 +355,14 @@ class Stepper {
     return r;
   }
 
-  StepResult rk4(double t, const State& y, const State& k1, double h, const Modes& m) const {
+  StepResult rk4(double t, const State& y, const State& k1, double h, const Modes& m,
+                 Diagnostics* d_end) const {
     const State k2 = rhs_(t + 0.5 * h, y + 0.5 * h * k1, m);
     const State k3 = rhs_(t + 0.5 * h, y + 0.5 * h * k2, m);
     const State k4 = rhs_(t + h, y + h * k3, m);
     StepResult r;
     r.y1 = y + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
-    r.f1 = rhs_(t + h, r.y1, m);
+    r.f1 = rhs_(t + h, r.y1, m, d_end);
     r.err = 0.0;
     return r;
   }
@@ -628,10 +630,11 @@ FlightResult FlightRunner::run() {
     }
     if (h_try <= 1e-9) h_try = std::max(t_stop - t, 0.0);
     StepResult sr;
+    Diagnostics d_end;
     if (h_try > 0.0) {
       if (adaptive) {
         for (;;) {
-          sr = stepper.dp5(t, y, f, h_try, modes_);
+          sr = stepper.dp5(t, y, f, h_try, modes_, &d_end);
           if (sr.err <= 1.0) break;
           const double fac = std::max(0.2, 0.9 * std::pow(sr.err, -0.2));
           h_try *= fac;
@@ -642,7 +645,7 @@ FlightResult FlightRunner::run() {
           break;
         }
       } else {
-        sr = stepper.rk4(t, y, f, h_try, modes_);
+        sr = stepper.rk4(t, y, f, h_try, modes_, &d_end);
       }
       if (!sr.y1.allFinite()) {
         fail("non-finite state");
@@ -652,10 +655,11 @@ FlightResult FlightRunner::run() {
       sr.y1 = y;
       sr.f1 = f;
       sr.err = 0.0;
+      d_end = d0;
     }
     double t1 = t + h_try;
     State y1 = sr.y1, f1 = sr.f1;
-    Diagnostics d1 = diagnose(t1, y1);
+    Diagnostics d1 = d_end;
 
     // Events: earliest crossing among the armed functions.
     const std::vector<EventFn> evs = armed_events();
@@ -696,8 +700,7 @@ FlightResult FlightRunner::run() {
       const double theta = (t_ev - t) / h_try;
       y1 = hermite(y, f, y1, f1, h_try, theta);
       t1 = t_ev;
-      f1 = (*rhs_)(t1, y1, modes_);
-      d1 = diagnose(t1, y1);
+      f1 = (*rhs_)(t1, y1, modes_, &d1);
     }
     // Recording and running statistics over [t, t1].
     const double hs = t1 - t;
@@ -708,8 +711,14 @@ FlightResult FlightRunner::run() {
       next_output_ = static_cast<double>(output_index_) * ic.output_interval_s;
     }
     {
+      // Midpoint: position and velocity only (no atmosphere, no thermal model).
       const State ym = hermite(y, f, y1, f1, hs, 0.5);
-      const Diagnostics dm = hs > 0 ? diagnose(t + 0.5 * hs, ym) : d1;
+      Diagnostics dm = d1;
+      if (hs > 0) {
+        const Geo gm = rhs_->geo()(ym.segment<3>(kRx));
+        dm.h = gm.h;
+        dm.v_enu = gm.M.transpose() * ym.segment<3>(kVx);
+      }
       if (!modes_.parachute && !full_reached_)
         max_ascent = std::max({max_ascent, dm.v_enu.z(), d1.v_enu.z()});
       for (const Diagnostics* dd : std::array<const Diagnostics*, 2>{&dm, &d1}) {
@@ -821,8 +830,7 @@ FlightResult FlightRunner::run() {
       add_event("time_limit", t, y);
     }
     if (restart && !ended) {
-      f = (*rhs_)(t, y, modes_);
-      d0 = diagnose(t, y);
+      f = (*rhs_)(t, y, modes_, &d0);
       grid_t0 = t;
       grid_n = 0;
       h = adaptive ? std::max(h, ic.initial_step_s) : ic.fixed_step_s;
