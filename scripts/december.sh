@@ -1,0 +1,18 @@
+#!/usr/bin/env bash
+# The main job: the December ensemble study from Ny-Alesund on the shipped
+# soundings (1 000 flights of 10 h), its comparison with the SABAT paper,
+# and its plots. Installs what is missing and builds first.
+#   bash scripts/december.sh [OUTPUT_FOLDER]      (default: out/)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+out="${1:-out}"
+bash scripts/setup.sh
+mkdir -p "$out"
+./build/sabat ensemble ensembles/ny-alesund-december.toml \
+  -o "$out/december.h5" --summary-json "$out/december.json"
+/usr/bin/python3 scripts/sabat-plot bands "$out/december.h5" -o "$out/december-bands.png"
+/usr/bin/python3 scripts/sabat-plot landing "$out/december.h5" -o "$out/december-landing.png"
+/usr/bin/python3 scripts/sabat-plot sensitivity "$out/december.h5" -o "$out/december-sensitivity.png"
+echo
+echo "December study written to $out/: december.h5 (all statistics), december.json (summary),"
+echo "december-bands.png (altitude and vertical speed bands), december-landing.png, december-sensitivity.png"
