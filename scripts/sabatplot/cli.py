@@ -95,6 +95,9 @@ def main(argv=None):
     except SabatFileError as e:
         print(f"sabat-plot: error: {e}", file=sys.stderr)
         return 2
+    except OSError as e:  # unreadable or damaged HDF5 content
+        print(f"sabat-plot: error: {e}", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
         return 1
     print(f"sabat-plot: wrote {args.output}")

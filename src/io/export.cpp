@@ -358,7 +358,7 @@ std::vector<GeoLine> split_antimeridian(const GeoLine& track) {
     GeoVertex v = raw;
     v.lon_deg = wrap_longitude(v.lon_deg);
     if (!cur.empty()) {
-      const GeoVertex& p = cur.back();
+      const GeoVertex p = cur.back();  // a copy: flush() empties cur
       const double d = v.lon_deg - p.lon_deg;
       if (std::abs(d) > 180.0) {
         // Crossing: unwrap v next to p, cut at the meridian +-180 between them.
