@@ -603,6 +603,7 @@ FlightResult FlightRunner::run() {
   bool cut = false, ended = false;
   double max_ascent = -std::numeric_limits<double>::infinity();
   double ceiling = -std::numeric_limits<double>::infinity(), ceiling_t = 0.0;
+  State ceiling_state = y;  // state at the highest point (the "ceiling" event)
   next_output_ = 0.0;
   output_index_ = 0;
   Diagnostics d0 = diagnose(t, y);
@@ -722,7 +723,11 @@ FlightResult FlightRunner::run() {
       if (!modes_.parachute && !full_reached_)
         max_ascent = std::max({max_ascent, dm.v_enu.z(), d1.v_enu.z()});
       for (const Diagnostics* dd : std::array<const Diagnostics*, 2>{&dm, &d1}) {
-        if (dd->h > ceiling) { ceiling = dd->h; ceiling_t = (dd == &dm) ? t + 0.5 * hs : t1; }
+        if (dd->h > ceiling) {
+          ceiling = dd->h;
+          ceiling_t = (dd == &dm) ? t + 0.5 * hs : t1;
+          ceiling_state = (dd == &dm) ? ym : y1;
+        }
         sum.max_above_data_top_m = std::max(sum.max_above_data_top_m, dd->h - atm_.top_m());
       }
       if (full_reached_ && !float_ended_) {
@@ -737,8 +742,11 @@ FlightResult FlightRunner::run() {
       const State ye = hermite(y, f, sr.y1, sr.f1, h_try, std::clamp((te - t) / h_try, 0.0, 1.0));
       if (e.kind == Ev::Ceiling) {
         const Diagnostics de = diagnose(te, ye);
-        if (de.h > ceiling) { ceiling = de.h; ceiling_t = te; }
-        if (res_.events.size() < 2000) add_event("ceiling", te, ye);
+        if (de.h > ceiling) {
+          ceiling = de.h;
+          ceiling_t = te;
+          ceiling_state = ye;
+        }
       } else if (e.kind == Ev::FloatEnd) {
         float_ended_ = true;
         sum.float_duration_s = te - sum.float_reached_s;
@@ -852,6 +860,13 @@ FlightResult FlightRunner::run() {
   if (std::isfinite(ceiling)) {
     sum.ceiling_m = ceiling;
     sum.ceiling_s = ceiling_t;
+    // One "ceiling" event: the highest point of the flight, located by the
+    // vertical-speed root when it is a turning point.
+    const bool was_parachute = modes_.parachute;
+    add_event("ceiling", ceiling_t, ceiling_state);
+    modes_.parachute = was_parachute;
+    std::stable_sort(res_.events.begin(), res_.events.end(),
+                     [](const FlightEvent& a, const FlightEvent& b) { return a.t_s < b.t_s; });
   }
   if (std::isfinite(max_ascent)) sum.max_ascent_speed_mps = max_ascent;
   if (full_reached_) {
