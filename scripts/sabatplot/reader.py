@@ -76,9 +76,9 @@ class SabatFile:
                 f"file_type = {expected})")
         found = _text(attrs["file_type"])
         if found not in accepted:
-            hint = ""
-            if found in WRITTEN_BY:
-                hint = f"; this is a '{found}' file"
+            hint = {"sabat-flight": "; plot it with 'sabat-plot flight' or 'compare'",
+                    "sabat-ensemble": "; plot it with 'sabat-plot bands', 'landing' or 'sensitivity'",
+                    }.get(found, "")
             raise SabatFileError(
                 f"{self.path}: file_type is '{found}', expected {expected}{hint}")
         self.file_type = found
