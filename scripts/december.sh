@@ -11,8 +11,14 @@ mkdir -p "$out"
 ./build/sabat ensemble ensembles/ny-alesund-december.toml \
   -o "$out/december.h5" --summary-json "$out/december.json"
 /usr/bin/python3 scripts/sabat-plot bands "$out/december.h5" -o "$out/december-bands.png"
-/usr/bin/python3 scripts/sabat-plot landing "$out/december.h5" -o "$out/december-landing.png"
+landed=$(/usr/bin/python3 -c 'import json,sys; d=json.load(open(sys.argv[1]))["landing_distance_km"]; print(d["n"] if d else 0)' "$out/december.json")
+if [ "$landed" -gt 0 ]; then
+  /usr/bin/python3 scripts/sabat-plot landing "$out/december.h5" -o "$out/december-landing.png"
+else
+  echo "No landing map: no member came down within the 10 h flights (polar night; see README)."
+fi
 /usr/bin/python3 scripts/sabat-plot sensitivity "$out/december.h5" -o "$out/december-sensitivity.png"
 echo
 echo "December study written to $out/: december.h5 (all statistics), december.json (summary),"
-echo "december-bands.png (altitude and vertical speed bands), december-landing.png, december-sensitivity.png"
+echo "december-bands.png (altitude and vertical speed bands), december-sensitivity.png, and"
+echo "december-landing.png when members came down."

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs what sabat needs (Debian packages) when it is missing, then
-# configures and builds sabat in ./build (Release).
+# configures and builds sabat (Release) in ./build, or with --werror
+# (warnings are errors, as in CI) in ./build-ci.
 #   bash scripts/setup.sh [--werror]
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -29,7 +30,9 @@ if [ ${#missing[@]} -gt 0 ]; then
 fi
 
 WERROR=OFF
-if [ "${1:-}" = "--werror" ]; then WERROR=ON; fi
-cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DSABAT_WERROR="$WERROR" > build.log 2>&1 || { cat build.log; exit 1; }
-cmake --build build -j"$(nproc)" >> build.log 2>&1 || { tail -60 build.log; echo "sabat setup: build failed (full log: build.log)"; exit 1; }
-echo "sabat setup: built build/sabat"
+DIR=build
+if [ "${1:-}" = "--werror" ]; then WERROR=ON; DIR=build-ci; fi
+LOG="$DIR.log"
+cmake -S . -B "$DIR" -DCMAKE_BUILD_TYPE=Release -DSABAT_WERROR="$WERROR" > "$LOG" 2>&1 || { cat "$LOG"; exit 1; }
+cmake --build "$DIR" -j"$(nproc)" >> "$LOG" 2>&1 || { tail -60 "$LOG"; echo "sabat setup: build failed (full log: $LOG)"; exit 1; }
+echo "sabat setup: built $DIR/sabat"

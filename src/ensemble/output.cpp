@@ -395,10 +395,12 @@ std::string text_report(const PreparedEnsemble& p, const EnsembleRun& r,
         s.landing.n, s.landing.mean_lat_deg, s.landing.mean_lon_deg, s.landing.cep50_km,
         s.landing.cep90_km);
   if (!c.uncertain.empty()) {
-    out += "Spearman rho (float altitude, float duration, landing distance):\n";
+    out += "Spearman rank correlation with    float altitude  float duration  landing distance\n";
+    auto rho = [](double v) { return std::isfinite(v) ? fmt::format("{:+.2f}", v) : std::string("-"); };
     for (std::size_t q = 0; q < c.uncertain.size(); ++q)
-      out += fmt::format("  {:<28} {:+.2f} {:+.2f} {:+.2f}\n", c.uncertain[q].name,
-                         s.spearman[q * 3], s.spearman[q * 3 + 1], s.spearman[q * 3 + 2]);
+      out += fmt::format("  {:<28} {:>16} {:>15} {:>17}\n", c.uncertain[q].name, rho(s.spearman[q * 3]),
+                         rho(s.spearman[q * 3 + 1]), rho(s.spearman[q * 3 + 2]));
+    out += "  (-: no value, e.g. no member ended on the ground)\n";
   }
   return out;
 }
