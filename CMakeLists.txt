@@ -62,6 +62,14 @@ target_link_libraries(sabat PUBLIC
   Eigen3::Eigen OpenMP::OpenMP_CXX hdf5::hdf5 tomlplusplus::tomlplusplus fmt::fmt
   nlohmann_json::nlohmann_json ZLIB::ZLIB ${GeographicLib_LIBRARIES})
 target_compile_definitions(sabat PUBLIC SABAT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+if(SABAT_MPI)
+  # MPI only in this build: the C API (no C++ bindings), SABAT_HAVE_MPI for
+  # the code that chooses the distributed path (docs/mpi.md).
+  set(MPI_CXX_SKIP_MPICXX ON)
+  find_package(MPI REQUIRED COMPONENTS CXX)
+  target_link_libraries(sabat PUBLIC MPI::MPI_CXX)
+  target_compile_definitions(sabat PUBLIC SABAT_HAVE_MPI)
+endif()
 
 add_subdirectory(src/core)
 add_subdirectory(src/atmosphere)
@@ -69,6 +77,8 @@ add_subdirectory(src/physics)
 add_subdirectory(src/flight)
 add_subdirectory(src/ensemble)
 add_subdirectory(src/io)
+add_subdirectory(src/geo)
+add_subdirectory(src/window)
 
 # The thin executable.
 add_executable(sabat_cli)

@@ -15,5 +15,6 @@ using Action = std::function<int()>;
 void register_fly(CLI::App& app, Action& action);
 void register_ensemble(CLI::App& app, Action& action);
 void register_export(CLI::App& app, Action& action);
+void register_window(CLI::App& app, Action& action);
 
 }  // namespace sabat::cli

@@ -17,6 +17,7 @@ int main(int argc, char** argv) {
   sabat::cli::register_fly(app, action);
   sabat::cli::register_ensemble(app, action);
   sabat::cli::register_export(app, action);
+  sabat::cli::register_window(app, action);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -1,0 +1,73 @@
+#pragma once
+// A launch window: one ensemble per candidate launch time, all with the
+// same flight, uncertainties and seed, run by the ensemble driver
+// (prepare_ensemble, run_ensemble, compute_statistics) one candidate after
+// the other, each candidate's members in parallel.
+//
+// Seeds: common random numbers. Every candidate uses the window's master
+// seed, so member k draws the same drag, free lift, masses ... in every
+// candidate and the differences between candidates are the weather's. The
+// results are a pure function of (file, seed): bitwise the same for any
+// thread count.
+//
+// Soundings: the archive of [soundings] is indexed and every selected
+// sounding loaded once, before any flight; a candidate flies the sounding
+// nearest its launch time within candidates.sounding_tolerance_h (the
+// member launch time is the candidate's: launch.time_offset_s is shifted
+// by the difference). Candidates without a sounding are skipped with a
+// warning; none left is an InputError naming the candidates key.
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "sabat/ensemble/runner.hpp"
+#include "sabat/window/config.hpp"
+#include "sabat/window/risk.hpp"
+
+namespace sabat::window {
+
+struct PreparedWindow {
+  WindowConfig config;
+  ensemble::PreparedEnsemble base;        //!< every usable sounding of the archive
+  std::vector<double> launch_time_unix;   //!< [s] of the candidates that fly
+  std::vector<std::size_t> date_index;    //!< their sounding, into base.dates
+  std::vector<double> skipped_time_unix;  //!< [s] candidates without a sounding
+  std::vector<std::string> warnings;
+};
+
+//! Resolves soundings and candidates; everything that can be wrong in the
+//! input is reported here, before any flight.
+PreparedWindow prepare_window(WindowConfig config);
+
+//! The ensemble of candidate c (index into launch_time_unix): the base with
+//! one date, launch.time_offset_s shifted to the candidate's time.
+ensemble::PreparedEnsemble candidate_ensemble(const PreparedWindow& w, std::size_t c);
+
+struct CandidateResult {
+  double launch_time_unix = 0.0;  //!< [s]
+  ensemble::SoundingDate sounding;
+  ensemble::EnsembleRun run;  //!< members; the time-grid arrays are dropped after the statistics
+  ensemble::EnsembleStatistics statistics;
+  std::vector<MemberOutcome> outcomes;
+  CandidateRisks risks;
+};
+
+struct WindowOptions {
+  int threads = 0;  //!< 0: OpenMP default
+  //! Called after each candidate with (candidates done, total, flights done, total).
+  std::function<void(std::size_t, std::size_t)> progress;
+};
+
+struct WindowResult {
+  std::vector<CandidateResult> candidates;  //!< in launch-time order
+  std::vector<std::size_t> ranking;         //!< candidate indices, best first
+  int threads = 1;
+  double wall_s = 0.0;  //!< [s]
+  std::int64_t flights = 0;
+};
+
+WindowResult run_window(const PreparedWindow& w, const WindowOptions& options = {});
+
+}  // namespace sabat::window

@@ -1,0 +1,176 @@
+#include "sabat/geo/gshhg.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <utility>
+
+#include "sabat/core/error.hpp"
+#include "sabat/io/hdf5.hpp"
+
+namespace sabat::geo {
+
+namespace {
+
+constexpr double kMaxDelta = 65535.0;  // relative coordinates span [0, 65535] across a bin
+
+std::uint16_t as_u16(double v) {
+  // The relative coordinates are stored as signed 16-bit integers holding
+  // unsigned values: -1 is 65535.
+  long long i = std::llround(v);
+  if (i < 0) i += 65536;
+  return static_cast<std::uint16_t>(i);
+}
+
+int clean_level(int level) {
+  // Antarctica's ice front (5) is the coast; grounding lines (6) are skipped by the caller.
+  return level == 5 ? 1 : level;
+}
+
+// Orientation of c relative to the directed line a -> b (twice the signed area).
+double orient(double ax, double ay, double bx, double by, double cx, double cy) {
+  return (bx - ax) * (cy - ay) - (by - ay) * (cx - ax);
+}
+
+}  // namespace
+
+Shoreline::Shoreline(std::filesystem::path file) : file_(std::move(file)) {
+  const std::string name = file_.filename().string();
+  if (name.size() > 4 && name.rfind("binned_GSHHS_", 0) == 0) resolution_ = name.substr(13, 1);
+  try {
+    io::H5InputFile f(file_);
+    auto one = [&](const char* var) {
+      const std::vector<double> v = f.doubles(var);
+      if (v.empty()) throw InputError(fmt::format("{}: {} is empty", file_.string(), var));
+      return v.front();
+    };
+    const double bin_minutes = one("Bin_size_in_minutes");
+    nx_ = static_cast<std::int64_t>(one("N_bins_in_360_longitude_range"));
+    ny_ = static_cast<std::int64_t>(one("N_bins_in_180_degree_latitude_range"));
+    bin_deg_ = bin_minutes / 60.0;
+    if (!(bin_deg_ > 0.0) || nx_ <= 0 || ny_ <= 0 ||
+        std::abs(static_cast<double>(nx_) * bin_deg_ - 360.0) > 1e-6)
+      throw InputError(fmt::format("{}: inconsistent bin layout ({} minutes, {} x {} bins)",
+                                   file_.string(), bin_minutes, nx_, ny_));
+    const std::vector<double> info = f.doubles("Embedded_node_levels_in_a_bin");
+    const std::vector<double> first = f.doubles("Id_of_first_segment_in_a_bin");
+    const std::vector<double> nseg = f.doubles("N_segments_in_a_bin");
+    const auto n_bins = static_cast<std::size_t>(nx_ * ny_);
+    if (info.size() != n_bins || first.size() != n_bins || nseg.size() != n_bins)
+      throw InputError(fmt::format("{}: bin arrays do not hold {} bins", file_.string(), n_bins));
+    node_levels_.resize(n_bins);
+    first_segment_.resize(n_bins);
+    n_segments_.resize(n_bins);
+    for (std::size_t b = 0; b < n_bins; ++b) {
+      node_levels_[b] = as_u16(info[b]);
+      first_segment_[b] = static_cast<std::uint32_t>(first[b]);
+      n_segments_[b] = static_cast<std::uint32_t>(nseg[b]);
+    }
+    const std::vector<double> seg_info = f.doubles("Embedded_npts_levels_exit_entry_for_a_segment");
+    const std::vector<double> seg_start = f.doubles("Id_of_first_point_in_a_segment");
+    if (seg_info.size() != seg_start.size())
+      throw InputError(fmt::format("{}: segment arrays differ in length", file_.string()));
+    const std::vector<double> dx = f.doubles("Relative_longitude_from_SW_corner_of_bin");
+    const std::vector<double> dy = f.doubles("Relative_latitude_from_SW_corner_of_bin");
+    if (dx.size() != dy.size())
+      throw InputError(fmt::format("{}: point arrays differ in length", file_.string()));
+    segments_.resize(seg_info.size());
+    for (std::size_t s = 0; s < seg_info.size(); ++s) {
+      const auto v = static_cast<std::uint32_t>(static_cast<std::int64_t>(seg_info[s]));
+      Segment& g = segments_[s];
+      g.n = v >> 9;
+      g.level = static_cast<int>((v >> 6) & 7u);
+      g.closed = ((v >> 3) & 7u) == 4u;
+      g.first_point = static_cast<std::uint32_t>(seg_start[s]);
+      if (static_cast<std::size_t>(g.first_point) + g.n > dx.size())
+        throw InputError(fmt::format("{}: segment {} points past the end", file_.string(), s));
+    }
+    for (std::size_t b = 0; b < n_bins; ++b)
+      if (static_cast<std::size_t>(first_segment_[b]) + n_segments_[b] > segments_.size())
+        throw InputError(fmt::format("{}: bin {} lists segments past the end", file_.string(), b));
+    x_.resize(dx.size());
+    y_.resize(dy.size());
+    for (std::size_t i = 0; i < dx.size(); ++i) {
+      x_[i] = as_u16(dx[i]);
+      y_[i] = as_u16(dy[i]);
+    }
+    for (const char* a : {"title", "source", "version"})
+      if (f.has_attribute("/", a)) {
+        if (!description_.empty()) description_ += "; ";
+        description_ += a + std::string(": ") + f.string_attribute("/", a);
+      }
+  } catch (const InputError& e) {
+    const std::string what = e.what();
+    if (what.find(file_.string()) != std::string::npos) throw;
+    throw InputError(fmt::format("{}: not a readable binned GSHHS file: {}", file_.string(), what));
+  }
+}
+
+int Shoreline::level_from_corner(std::size_t bin, int corner, double px, double py) const {
+  const int shift = 9 - 3 * corner;  // SW, SE, NE, NW
+  int level = clean_level((node_levels_[bin] >> shift) & 7);
+  if (level == 6) level = 1;
+  const double cx = (corner == 1 || corner == 2) ? kMaxDelta : 0.0;
+  const double cy = (corner >= 2) ? kMaxDelta : 0.0;
+  std::vector<std::pair<double, int>> crossings;
+  const std::uint32_t s0 = first_segment_[bin];
+  for (std::uint32_t s = s0; s < s0 + n_segments_[bin]; ++s) {
+    const Segment& g = segments_[s];
+    if (g.level == 6 || g.n < 2) continue;
+    const int sl = clean_level(g.level);
+    const std::uint32_t n_edges = g.closed ? g.n : g.n - 1;
+    for (std::uint32_t k = 0; k < n_edges; ++k) {
+      const std::uint32_t i = g.first_point + k;
+      const std::uint32_t j = g.first_point + (k + 1) % g.n;
+      const double ax = x_[i], ay = y_[i], bx = x_[j], by = y_[j];
+      // Vertices on the walk's line count as being on its left.
+      const bool a_left = orient(cx, cy, px, py, ax, ay) >= 0.0;
+      const bool b_left = orient(cx, cy, px, py, bx, by) >= 0.0;
+      if (a_left == b_left) continue;
+      const double oc = orient(ax, ay, bx, by, cx, cy);
+      const double op = orient(ax, ay, bx, by, px, py);
+      if ((oc > 0.0) == (op > 0.0) || oc == 0.0) continue;
+      crossings.emplace_back(oc / (oc - op), sl);
+    }
+  }
+  std::sort(crossings.begin(), crossings.end());
+  for (const auto& [t, s] : crossings) level = level >= s ? s - 1 : s;
+  return level;
+}
+
+int Shoreline::level(double lat_deg, double lon_deg) const {
+  double lon = std::fmod(lon_deg, 360.0);
+  if (lon < 0.0) lon += 360.0;
+  const double lat = std::clamp(lat_deg, -90.0, 90.0);
+  const auto col =
+      std::clamp<std::int64_t>(static_cast<std::int64_t>(std::floor(lon / bin_deg_)), 0, nx_ - 1);
+  const auto row = std::clamp<std::int64_t>(
+      static_cast<std::int64_t>(std::floor((90.0 - lat) / bin_deg_)), 0, ny_ - 1);
+  const auto bin = static_cast<std::size_t>(row * nx_ + col);
+  const double lon_sw = static_cast<double>(col) * bin_deg_;
+  const double lat_sw = 90.0 - static_cast<double>(row + 1) * bin_deg_;
+  const double px = std::clamp((lon - lon_sw) / bin_deg_, 0.0, 1.0) * kMaxDelta;
+  const double py = std::clamp((lat - lat_sw) / bin_deg_, 0.0, 1.0) * kMaxDelta;
+  if (n_segments_[bin] == 0) {
+    const int l = clean_level((node_levels_[bin] >> 9) & 7);
+    return l == 6 ? 1 : l;
+  }
+  std::array<int, 4> votes{};
+  std::array<int, 8> count{};
+  for (int c = 0; c < 4; ++c) {
+    votes[static_cast<std::size_t>(c)] = level_from_corner(bin, c, px, py);
+    ++count[static_cast<std::size_t>(std::clamp(votes[static_cast<std::size_t>(c)], 0, 7))];
+  }
+  int best = votes[0];
+  for (int c = 1; c < 4; ++c) {
+    const int v = votes[static_cast<std::size_t>(c)];
+    if (count[static_cast<std::size_t>(std::clamp(v, 0, 7))] >
+        count[static_cast<std::size_t>(std::clamp(best, 0, 7))])
+      best = v;
+  }
+  return best;
+}
+
+}  // namespace sabat::geo

@@ -1,0 +1,233 @@
+#include "sabat/window/config.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+
+#include "sabat/core/error.hpp"
+#include "sabat/core/time.hpp"
+#include "sabat/io/toml_reader.hpp"
+
+namespace sabat::window {
+
+namespace {
+
+// The tables only a window file has; everything else is an ensemble file.
+constexpr const char* kWindowTables[] = {"candidates", "mission"};
+
+void mark_lines(const toml::node& n, std::set<int>& lines) {
+  const toml::source_region& r = n.source();
+  if (r.begin.line > 0)
+    for (auto l = r.begin.line; l <= std::max(r.begin.line, r.end.line); ++l)
+      lines.insert(static_cast<int>(l));
+  if (const toml::table* t = n.as_table()) {
+    for (const auto& [k, v] : *t) {
+      if (k.source().begin.line > 0) lines.insert(static_cast<int>(k.source().begin.line));
+      mark_lines(v, lines);
+    }
+  } else if (const toml::array* a = n.as_array()) {
+    for (const toml::node& e : *a) mark_lines(e, lines);
+  }
+}
+
+// The text with the window tables blanked line by line: the ensemble reader
+// sees an ensemble file whose line numbers are those of the window file.
+std::string ensemble_part(const std::string& text, const toml::table& tbl) {
+  std::set<int> lines;
+  for (const char* name : kWindowTables)
+    if (const toml::node* n = tbl.get(name)) mark_lines(*n, lines);
+  std::istringstream in(text);
+  std::ostringstream out;
+  std::string line;
+  int no = 0;
+  while (std::getline(in, line)) {
+    ++no;
+    out << (lines.count(no) ? std::string() : line) << '\n';
+  }
+  return out.str();
+}
+
+std::filesystem::path resolve(const std::filesystem::path& base_dir, const std::string& p) {
+  std::filesystem::path path(p);
+  if (path.is_relative()) path = base_dir / path;
+  return path.lexically_normal();
+}
+
+std::vector<std::string> string_or_list(io::TableReader& t, const std::string& key) {
+  if (!t.has(key)) return {};
+  const toml::node* n = t.raw().get(key);
+  if (n->is_array()) {
+    std::vector<std::string> v = *t.get_string_array(key);
+    if (v.empty()) t.fail(key, "must not be empty (leave the key out instead)");
+    return v;
+  }
+  return {*t.get_string(key)};
+}
+
+double parse_time(io::TableReader& t, const std::string& key, const std::string& text) {
+  try {
+    return parse_iso8601(text);
+  } catch (const std::invalid_argument&) {
+    t.fail(key, fmt::format("\"{}\" is not an ISO 8601 UTC time (2019-12-15T12:00:00Z)", text));
+  }
+}
+
+Candidates read_candidates(io::TableReader& t) {
+  Candidates c;
+  c.line = t.line_of("from")    ? t.line_of("from")
+           : t.line_of("times") ? t.line_of("times")
+                                : t.line_of("month");
+  const bool list = t.has("times"), range = t.has("from") || t.has("to"), month = t.has("month");
+  if (static_cast<int>(list) + static_cast<int>(range) + static_cast<int>(month) != 1)
+    t.fail_table("give exactly one of: times = [...]; from, to (and step_h); month (and hour_utc)");
+  if (list) {
+    for (const std::string& s : string_or_list(t, "times"))
+      c.times_unix.push_back(parse_time(t, "times", s));
+    c.description = fmt::format("candidates.times ({} times)", c.times_unix.size());
+  } else if (range) {
+    const std::string a = t.require_string("from"), b = t.require_string("to");
+    const double t0 = parse_time(t, "from", a), t1 = parse_time(t, "to", b);
+    if (t1 < t0) t.fail("to", fmt::format("\"{}\" is before from = \"{}\"", b, a));
+    const double step_h = t.get_double("step_h", 24.0);
+    t.check_positive("step_h", step_h);
+    const double n = std::floor((t1 - t0) / (step_h * 3600.0) + 1e-9);
+    if (n > 1e5) t.fail("step_h", "more than 100 000 candidates");
+    for (double k = 0; k <= n; k += 1.0) c.times_unix.push_back(t0 + k * step_h * 3600.0);
+    c.description = fmt::format("candidates.from = \"{}\", to = \"{}\", step_h = {}", a, b, step_h);
+  } else {
+    const long long hour = t.get_int("hour_utc", 12);
+    if (hour < 0 || hour > 23) t.fail("hour_utc", "must be in [0, 23]");
+    for (const std::string& m : string_or_list(t, "month")) {
+      int y = 0, mo = 0;
+      char tail = 0;
+      if (std::sscanf(m.c_str(), "%d-%d%c", &y, &mo, &tail) != 2 || mo < 1 || mo > 12)
+        t.fail("month", fmt::format("\"{}\" is not a month \"YYYY-MM\"", m));
+      for (int d = 1; valid_date(y, mo, d); ++d)
+        c.times_unix.push_back(unix_time(y, mo, d, static_cast<int>(hour)));
+    }
+    c.description = fmt::format("candidates.month (every day at {:02d} UT)", hour);
+  }
+  std::sort(c.times_unix.begin(), c.times_unix.end());
+  if (std::adjacent_find(c.times_unix.begin(), c.times_unix.end()) != c.times_unix.end())
+    t.fail(list ? "times" : "month", "a launch time is given twice");
+  const double tol_h = t.get_double("sounding_tolerance_h", c.sounding_tolerance_s / 3600.0);
+  t.check_nonnegative("sounding_tolerance_h", tol_h);
+  c.sounding_tolerance_s = tol_h * 3600.0;
+  t.finish();
+  return c;
+}
+
+std::vector<geo::Area> read_areas(io::TableReader& t, const std::string& key,
+                                  const std::filesystem::path& base_dir,
+                                  std::vector<std::string>& files) {
+  std::vector<geo::Area> out;
+  for (const std::string& f : string_or_list(t, key)) {
+    const std::filesystem::path path = resolve(base_dir, f);
+    try {
+      out.push_back(geo::read_geojson_file(path));
+    } catch (const InputError& e) {
+      t.fail(key, fmt::format("\"{}\": {}", f, e.what()));
+    }
+    files.push_back(path.string());
+  }
+  return out;
+}
+
+Mission read_mission(io::TableReader& t, const std::filesystem::path& base_dir) {
+  Mission m;
+  m.min_float_altitude_m = t.get_double("min_float_altitude_m", m.min_float_altitude_m);
+  t.check_nonnegative("min_float_altitude_m", m.min_float_altitude_m);
+  m.min_float_duration_s = t.get_double("min_float_duration_s", m.min_float_duration_s);
+  t.check_nonnegative("min_float_duration_s", m.min_float_duration_s);
+  m.flight_time_s = t.get_double("flight_time_s", m.flight_time_s);
+  t.check_positive("flight_time_s", m.flight_time_s);
+  m.descent_allowance_s = t.get_double("descent_allowance_s", m.descent_allowance_s);
+  t.check_positive("descent_allowance_s", m.descent_allowance_s);
+  if (auto v = t.get_double("parachute_cd_area_m2")) {
+    t.check_positive("parachute_cd_area_m2", *v);
+    m.parachute_cd_area_m2 = *v;
+  }
+  if (auto v = t.get_double("max_landing_distance_km")) {
+    t.check_positive("max_landing_distance_km", *v);
+    m.max_landing_distance_km = *v;
+  }
+  m.recovery = read_areas(t, "recovery_area", base_dir, m.recovery_files);
+  m.recovery_on_land = t.get_bool("recovery_on_land", m.recovery_on_land);
+  m.forbidden = read_areas(t, "forbidden_zones", base_dir, m.forbidden_files);
+  if (auto g = t.get_string("gshhg")) m.gshhg_file = resolve(base_dir, *g);
+  try {
+    m.shoreline = std::make_shared<const geo::Shoreline>(m.gshhg_file);
+  } catch (const InputError& e) {
+    t.fail("gshhg", e.what());
+  }
+  const std::string rule = t.get_string("go_rule", "estimate");
+  if (rule == "estimate")
+    m.go_rule = GoRule::Estimate;
+  else if (rule == "upper")
+    m.go_rule = GoRule::Upper;
+  else
+    t.fail("go_rule", "expected \"estimate\" or \"upper\"");
+  if (auto th = t.table("thresholds")) {
+    for (std::size_t r = 0; r < kNumRisks; ++r) {
+      m.threshold[r] = th->get_double(kRiskNames[r], m.threshold[r]);
+      th->check_range(kRiskNames[r], m.threshold[r], 0.0, 1.0);
+    }
+    th->finish();
+  }
+  t.finish();
+  return m;
+}
+
+}  // namespace
+
+WindowConfig parse_window_toml(const std::string& text, const std::string& source,
+                               const std::filesystem::path& base_dir) {
+  const toml::table tbl = io::parse_toml(text, source);
+  io::TableReader root(tbl, source);
+  if (root.has("duration_s"))
+    root.fail("duration_s",
+              "a window sets the flight duration itself: mission.flight_time_s + "
+              "mission.descent_allowance_s");
+  auto ct = root.table("candidates");
+  if (!ct) root.fail("candidates", "is required: a [candidates] table");
+  auto mt = root.table("mission");
+  if (!mt) root.fail("mission", "is required: a [mission] table");
+
+  WindowConfig w;
+  w.source = source;
+  w.text = text;
+  w.ensemble = ensemble::parse_ensemble_toml(ensemble_part(text, tbl), source, base_dir);
+  w.ensemble.text = text;
+  w.candidates = read_candidates(*ct);
+  w.mission = read_mission(*mt, base_dir);
+
+  // The flight: cut down at flight_time_s, then descend; the simulation ends
+  // descent_allowance_s later.
+  ensemble::EnsembleConfig& e = w.ensemble;
+  e.duration_s = w.mission.flight_time_s + w.mission.descent_allowance_s;
+  e.flight.termination.max_flight_time_s = e.duration_s;
+  e.flight.termination.cutdown_time_s = w.mission.flight_time_s;
+  if (std::isfinite(w.mission.parachute_cd_area_m2))
+    e.flight.termination.parachute_cd_area_m2 = w.mission.parachute_cd_area_m2;
+  // Every member that flew counts: a flight that ends early is a risk, not noise.
+  const toml::table* st = tbl.get_as<toml::table>("statistics");
+  if (!st || !st->contains("discard_landed_before_s")) e.statistics.discard_landed_before_s = 0.0;
+  return w;
+}
+
+WindowConfig load_window_file(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  if (!in) throw InputError(fmt::format("{}: cannot open window file", path.string()));
+  std::stringstream ss;
+  ss << in.rdbuf();
+  WindowConfig w = parse_window_toml(ss.str(), path.string(), path.parent_path());
+  w.ensemble.source = path;
+  return w;
+}
+
+}  // namespace sabat::window

@@ -1,0 +1,138 @@
+#include "sabat/window/window.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include "sabat/core/error.hpp"
+#include "sabat/core/time.hpp"
+#include "sabat/ensemble/parameters.hpp"
+
+namespace sabat::window {
+
+PreparedWindow prepare_window(WindowConfig config) {
+  PreparedWindow w;
+  w.config = std::move(config);
+  w.base = ensemble::prepare_ensemble(w.config.ensemble);
+  w.warnings = w.base.warnings;
+  const Candidates& c = w.config.candidates;
+  const std::vector<ensemble::SoundingDate>& dates = w.base.dates;
+  for (double t : c.times_unix) {
+    auto it =
+        std::lower_bound(dates.begin(), dates.end(), t,
+                         [](const ensemble::SoundingDate& d, double x) { return d.time_unix < x; });
+    std::size_t best = dates.size();
+    double best_dt = c.sounding_tolerance_s;
+    for (auto j : {it - 1, it}) {
+      if (j < dates.begin() || j >= dates.end()) continue;
+      const double dt = std::abs(j->time_unix - t);
+      if (dt <= best_dt && (best == dates.size() || dt < best_dt)) {
+        best = static_cast<std::size_t>(j - dates.begin());
+        best_dt = dt;
+      }
+    }
+    if (best == dates.size()) {
+      w.skipped_time_unix.push_back(t);
+    } else {
+      w.launch_time_unix.push_back(t);
+      w.date_index.push_back(best);
+    }
+  }
+  const std::string where = fmt::format("{}:{}", w.config.source, c.line);
+  if (w.launch_time_unix.empty())
+    throw InputError(fmt::format(
+        "{}: {}: none of the {} candidate launch times ({} ... {}) has a sounding within {} h; "
+        "the archive holds {} usable soundings from {} to {}",
+        where, c.description, c.times_unix.size(), iso8601(c.times_unix.front()),
+        iso8601(c.times_unix.back()), c.sounding_tolerance_s / 3600.0, dates.size(),
+        iso8601(dates.front().time_unix), iso8601(dates.back().time_unix)));
+  if (!w.skipped_time_unix.empty())
+    w.warnings.push_back(fmt::format(
+        "{} of {} candidate launch times have no sounding within {} h and are skipped "
+        "(first {}, last {})",
+        w.skipped_time_unix.size(), c.times_unix.size(), c.sounding_tolerance_s / 3600.0,
+        iso8601(w.skipped_time_unix.front()), iso8601(w.skipped_time_unix.back())));
+  // A candidate launch time other than the sounding's is a shift of
+  // launch.time_offset_s: check now that it can be applied.
+  for (std::size_t k = 0; k < w.launch_time_unix.size(); ++k) {
+    const double dt = w.launch_time_unix[k] - dates[w.date_index[k]].time_unix;
+    if (dt == 0.0) continue;
+    for (const ensemble::UncertainParameter& u : w.config.ensemble.uncertain)
+      if (u.name == "launch.time_offset_s" &&
+          u.distribution.kind == ensemble::DistributionKind::Lognormal)
+        throw InputError(fmt::format(
+            "{}: {}: the launch at {} is {} s from its sounding, which cannot shift a lognormal "
+            "launch.time_offset_s",
+            where, c.description, iso8601(w.launch_time_unix[k]), dt));
+  }
+  return w;
+}
+
+ensemble::PreparedEnsemble candidate_ensemble(const PreparedWindow& w, std::size_t c) {
+  ensemble::PreparedEnsemble p;
+  p.config = w.base.config;
+  const std::size_t di = w.date_index[c];
+  p.dates = {w.base.dates[di]};
+  p.atmospheres = {w.base.atmospheres[di]};
+  p.grid_t_s = w.base.grid_t_s;
+  p.track_t_s = w.base.track_t_s;
+  const double dt = w.launch_time_unix[c] - w.base.dates[di].time_unix;
+  if (dt != 0.0) {
+    bool found = false;
+    for (ensemble::UncertainParameter& u : p.config.uncertain) {
+      if (u.name != "launch.time_offset_s") continue;
+      found = true;
+      ensemble::Distribution& d = u.distribution;
+      d.value += dt;
+      d.mean += dt;
+      d.min += dt;
+      d.max += dt;
+    }
+    if (!found) {
+      ensemble::UncertainParameter u;
+      const ensemble::ParameterInfo* info = ensemble::find_parameter("launch.time_offset_s");
+      u.name = std::string(info->name);
+      u.id = info->id;
+      u.unit = std::string(info->unit);
+      u.distribution = ensemble::Distribution::fixed(dt);
+      p.config.uncertain.push_back(u);
+    }
+  }
+  return p;
+}
+
+WindowResult run_window(const PreparedWindow& w, const WindowOptions& options) {
+  WindowResult out;
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::size_t n = w.launch_time_unix.size();
+  out.candidates.resize(n);
+  std::vector<CandidateRisks> risks;
+  for (std::size_t c = 0; c < n; ++c) {
+    const ensemble::PreparedEnsemble p = candidate_ensemble(w, c);
+    ensemble::RunOptions ro;
+    ro.threads = options.threads;
+    CandidateResult& r = out.candidates[c];
+    r.launch_time_unix = w.launch_time_unix[c];
+    r.sounding = p.dates.front();
+    r.run = ensemble::run_ensemble(p, ro);
+    r.statistics = ensemble::compute_statistics(p, r.run);
+    out.threads = r.run.threads;
+    out.flights += static_cast<std::int64_t>(r.run.members.size());
+    // The per-member time series are summarised by the statistics: drop them.
+    r.run.altitude_m = {};
+    r.run.v_up_mps = {};
+    r.outcomes.reserve(r.run.members.size());
+    for (const ensemble::MemberRecord& m : r.run.members)
+      r.outcomes.push_back(judge_member(m, w.config.mission));
+    r.risks = assess(r.outcomes, w.config.mission);
+    risks.push_back(r.risks);
+    if (options.progress) options.progress(c + 1, n);
+  }
+  out.ranking = rank(risks, w.launch_time_unix);
+  out.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return out;
+}
+
+}  // namespace sabat::window
