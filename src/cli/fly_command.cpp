@@ -68,6 +68,9 @@ void register_fly(CLI::App& app, Action& action) {
     std::string cmdline;
     (void)app;
     action = [=]() {
+      io::check_output_path(*out, "-o");
+      io::check_output_path(*csv, "--csv");
+      io::check_output_path(*json, "--summary-json");
       const flight::FlightConfig cfg = flight::load_flight_file(*file);
       const auto atm = flight::make_atmosphere(cfg);
       const flight::FlightResult r = flight::simulate_flight(cfg, *atm);

@@ -39,6 +39,19 @@ nlohmann::json summary_json(const flight::FlightSummary& s) {
   return j;
 }
 
+void check_output_path(const std::filesystem::path& path, const std::string& option) {
+  if (path.empty()) return;
+  std::filesystem::path dir = path.parent_path();
+  if (dir.empty()) dir = ".";
+  std::error_code ec;
+  if (!std::filesystem::is_directory(dir, ec))
+    throw InputError(fmt::format("{} {}: folder '{}' does not exist", option, path.string(), dir.string()));
+  if (::access(dir.c_str(), W_OK) != 0)
+    throw InputError(fmt::format("{} {}: folder '{}' is not writable", option, path.string(), dir.string()));
+  if (std::filesystem::is_directory(path, ec))
+    throw InputError(fmt::format("{} {}: is a folder, expected a file name", option, path.string()));
+}
+
 void write_text_atomic(const std::filesystem::path& path, const std::string& text) {
   std::filesystem::path tmp = path;
   tmp += fmt::format(".partial-{}", static_cast<long>(::getpid()));

@@ -120,8 +120,8 @@ TEST(FlightCli, ExitCodesAndNoPartialOutput) {
   EXPECT_EQ(run("fly " + (d / "bad.toml").string() + " -o " + (d / "bad.h5").string()), 2);
   EXPECT_FALSE(fs::exists(d / "bad.h5"));
   EXPECT_EQ(run("fly " + (d / "missing.toml").string()), 2);
-  // Unwritable output folder: run failure, nothing left behind.
-  EXPECT_EQ(run("fly " + (d / "good.toml").string() + " -o " + (d / "no/such/dir/x.h5").string()), 1);
+  // Output into a folder that does not exist: an input error before any work, nothing left behind.
+  EXPECT_EQ(run("fly " + (d / "good.toml").string() + " -o " + (d / "no/such/dir/x.h5").string()), 2);
   EXPECT_EQ(run("fly " + (d / "good.toml").string() + " -o " + (d / "good.h5").string() + " --summary-json " +
                 (d / "good.json").string()),
             0);
