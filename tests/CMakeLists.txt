@@ -17,3 +17,8 @@ foreach(area core atmosphere physics flight ensemble io cli plots)
     add_subdirectory(${area})
   endif()
 endforeach()
+
+# The MPI build's tests (mpirun against the single-process run): tests/mpi.
+if(SABAT_MPI)
+  add_subdirectory(mpi)
+endif()

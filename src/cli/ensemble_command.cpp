@@ -1,5 +1,6 @@
 // `sabat ensemble ENSEMBLE.toml [-o OUT.h5] [--members N] [--seed S] [--threads N]
-//  [--member K] [--summary-json OUT.json] [--quiet]`.
+//  [--member K] [--summary-json OUT.json] [--quiet]`, also as
+//  `mpirun -np R sabat ensemble ...` in the MPI build (docs/mpi.md).
 #include <fmt/format.h>
 #include <unistd.h>
 
@@ -7,12 +8,16 @@
 #include <cstdio>
 #include <fstream>
 #include <memory>
+#include <optional>
 
 #include "commands.hpp"
 #include "sabat/core/error.hpp"
 #include "sabat/ensemble/config.hpp"
 #include "sabat/ensemble/output.hpp"
 #include "sabat/ensemble/runner.hpp"
+#ifdef SABAT_HAVE_MPI
+#include "sabat/ensemble/mpi_runner.hpp"
+#endif
 
 namespace sabat::cli {
 
@@ -26,15 +31,17 @@ struct EnsembleArgs {
   int threads = 0;
   long long member = -1;
   bool quiet = false;
+  int fail_rank = -1;  // MPI test hook
 };
 
-int run(const EnsembleArgs& a) {
+ensemble::PreparedEnsemble load(const EnsembleArgs& a) {
   ensemble::EnsembleConfig cfg = ensemble::load_ensemble_file(a.file);
   if (a.members > 0) cfg.members = a.members;
   if (a.seed >= 0) cfg.seed = static_cast<std::uint64_t>(a.seed);
-  ensemble::PreparedEnsemble p = ensemble::prepare_ensemble(std::move(cfg));
-  for (const std::string& w : p.warnings) std::fprintf(stderr, "sabat: warning: %s\n", w.c_str());
+  return ensemble::prepare_ensemble(std::move(cfg));
+}
 
+ensemble::RunOptions run_options(const EnsembleArgs& a, const char* label) {
   ensemble::RunOptions opt;
   opt.threads = a.threads;
   if (a.member >= 0) opt.only_member = a.member;
@@ -42,32 +49,43 @@ int run(const EnsembleArgs& a) {
   if (!a.quiet && tty) {
     using clock = std::chrono::steady_clock;
     const clock::time_point t0 = clock::now();
-    opt.progress = [t0](std::int64_t done, std::int64_t total) {
+    opt.progress = [t0, label](std::int64_t done, std::int64_t total) {
       const double el = std::chrono::duration<double>(clock::now() - t0).count();
       const double rate = el > 0 ? static_cast<double>(done) / el : 0.0;
       const double eta = rate > 0 ? static_cast<double>(total - done) / rate : 0.0;
-      std::fprintf(stderr, "\r%lld/%lld members  %.1f flights/s  ETA %.0f s   ",
+      std::fprintf(stderr, "\r%s%lld/%lld members  %.1f flights/s  ETA %.0f s   ", label,
                    static_cast<long long>(done), static_cast<long long>(total), rate, eta);
       if (done == total) std::fprintf(stderr, "\n");
       std::fflush(stderr);
     };
   }
-  const ensemble::EnsembleRun r = ensemble::run_ensemble(p, opt);
+  return opt;
+}
+
+// Statistics, the output files and the report, from the complete run.
+// `extra_json` is merged into the summary JSON, `extra_report` printed after
+// the report.
+void finish(const EnsembleArgs& a, const ensemble::PreparedEnsemble& p,
+            const ensemble::EnsembleRun& r, const nlohmann::json& extra_json = {},
+            const std::string& extra_report = {}) {
   const ensemble::EnsembleStatistics s = ensemble::compute_statistics(p, r);
 
   std::string out = a.output;
   if (out.empty()) {
     std::filesystem::path f(a.file);
-    out = f.stem().string() + (opt.only_member ? fmt::format("-member{}", a.member) : "") + ".h5";
+    out = f.stem().string() + (a.member >= 0 ? fmt::format("-member{}", a.member) : "") + ".h5";
   }
   ensemble::write_ensemble_hdf5(out, p, r, s);
   if (!a.summary_json.empty()) {
     std::ofstream js(a.summary_json);
     if (!js) throw RunError(fmt::format("{}: cannot write the summary JSON", a.summary_json));
-    js << ensemble::summary_json(p, r, s).dump(2) << "\n";
+    nlohmann::json j = ensemble::summary_json(p, r, s);
+    if (extra_json.is_object()) j.update(extra_json);
+    js << j.dump(2) << "\n";
   }
   if (!a.quiet) {
     std::fputs(ensemble::text_report(p, r, s).c_str(), stdout);
+    std::fputs(extra_report.c_str(), stdout);
     std::printf("output: %s\n", out.c_str());
   }
   const double frac =
@@ -77,6 +95,87 @@ int run(const EnsembleArgs& a) {
         "{} of {} members failed ({:.0f} %), more than "
         "statistics.max_failed_fraction = {}; the output was written",
         s.n_failed, s.n_members, 100.0 * frac, p.config.statistics.max_failed_fraction));
+}
+
+#ifdef SABAT_HAVE_MPI
+// The same run split over the ranks of an MPI job (mpi_runner.hpp): every
+// rank reads the file and prepares the ensemble, flies its block, rank 0
+// gathers, computes the statistics and writes the outputs. Exit codes as for
+// one process; input errors are found identically on every rank and printed
+// by rank 0 only.
+int run_mpi(const EnsembleArgs& a) {
+  namespace em = ensemble::mpi;
+  const em::Session session;
+  const int rank = session.rank();
+  std::optional<ensemble::PreparedEnsemble> p;
+  std::string error;
+  int code = 0;
+  try {
+    p = load(a);
+  } catch (const InputError& e) {
+    error = e.what();
+    code = 2;
+  } catch (const std::exception& e) {
+    error = e.what();
+    code = 1;
+  }
+  // Agree before anything collective: a rank that could not read its input
+  // (a file missing on one node) must not leave the others waiting.
+  const int agreed = session.max_over_ranks(code);
+  const int code0 = session.from_rank0(code);
+  if (agreed != 0) {
+    const char* what = code == 2 ? "error" : "run failed";
+    if (rank == 0 && code != 0)
+      std::fprintf(stderr, "sabat: %s: %s\n", what, error.c_str());
+    else if (code != 0 && code0 == 0)
+      std::fprintf(stderr, "sabat: %s: rank %d: %s\n", what, rank, error.c_str());
+    return agreed;
+  }
+  if (rank == 0)
+    for (const std::string& w : p->warnings)
+      std::fprintf(stderr, "sabat: warning: %s\n", w.c_str());
+
+  const std::string label = fmt::format("rank 0 of {}: ", session.size());
+  em::DistributedOptions dist;
+  dist.fail_rank = a.fail_rank;
+  em::DistributedRun d;
+  try {
+    d = em::run_distributed(session, *p, run_options(a, label.c_str()), dist);
+  } catch (const em::RankFailure& e) {
+    if (e.here()) std::fprintf(stderr, "sabat: run failed: %s\n", e.what());
+    return 1;
+  } catch (const InputError& e) {
+    if (rank == 0) std::fprintf(stderr, "sabat: error: %s\n", e.what());
+    return 2;
+  }
+  if (rank != 0) return 0;
+  nlohmann::json ranks = nlohmann::json::array();
+  std::string report;
+  for (std::size_t q = 0; q < d.ranks.size(); ++q) {
+    const em::RankReport& rr = d.ranks[q];
+    ranks.push_back({{"rank", q},
+                     {"first_member", rr.block.first},
+                     {"members", rr.block.count},
+                     {"threads", rr.threads},
+                     {"wall_s", rr.wall_s},
+                     {"n_failed", rr.n_failed}});
+    report += fmt::format("  rank {}: {} member(s) from {}, {} thread(s), {:.2f} s, {} failed\n", q,
+                          rr.block.count, rr.block.first, rr.threads, rr.wall_s, rr.n_failed);
+  }
+  report = fmt::format("MPI: {} ranks\n", d.ranks.size()) + report;
+  finish(a, *p, d.run, nlohmann::json{{"mpi_ranks", d.ranks.size()}, {"ranks", ranks}}, report);
+  return 0;
+}
+#endif
+
+int run(const EnsembleArgs& a) {
+#ifdef SABAT_HAVE_MPI
+  if (ensemble::mpi::launched_by_mpi_launcher()) return run_mpi(a);
+#endif
+  const ensemble::PreparedEnsemble p = load(a);
+  for (const std::string& w : p.warnings) std::fprintf(stderr, "sabat: warning: %s\n", w.c_str());
+  const ensemble::EnsembleRun r = ensemble::run_ensemble(p, run_options(a, ""));
+  finish(a, p, r);
   return 0;
 }
 }  // namespace
@@ -97,6 +196,11 @@ void register_ensemble(CLI::App& app, Action& action) {
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--summary-json", args->summary_json, "write a JSON summary here");
   cmd->add_flag("--quiet", args->quiet, "no progress line and no report");
+#ifdef SABAT_HAVE_MPI
+  // Test hook of the MPI build (not shown in --help): this rank fails after
+  // flying its members.
+  cmd->add_option("--test-fail-rank", args->fail_rank)->group("");
+#endif
   cmd->callback([&action, args]() { action = [args]() { return run(*args); }; });
 }
 

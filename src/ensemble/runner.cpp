@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 #include <omp.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -119,7 +120,12 @@ EnsembleRun run_ensemble(const PreparedEnsemble& p, const RunOptions& options) {
           fmt::format("--member {}: must be in [0, {})", *options.only_member, c.members));
     ids.push_back(*options.only_member);
   } else {
-    for (std::int64_t m = 0; m < c.members; ++m) ids.push_back(m);
+    const std::int64_t first = options.first_member;
+    const std::int64_t count = options.member_count < 0 ? c.members - first : options.member_count;
+    if (first < 0 || first > c.members || count > c.members - first)
+      throw InputError(
+          fmt::format("members [{}, {}): must be within [0, {})", first, first + count, c.members));
+    for (std::int64_t m = first; m < first + count; ++m) ids.push_back(m);
   }
   const auto n = static_cast<std::int64_t>(ids.size());
   r.n_grid = p.grid_t_s.size();
@@ -211,6 +217,13 @@ EnsembleRun run_ensemble(const PreparedEnsemble& p, const RunOptions& options) {
   r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (options.progress) options.progress(n, n);
   return r;
+}
+
+MemberBlock member_block(std::int64_t n, int parts, int part) {
+  if (parts < 1 || part < 0 || part >= parts || n < 0)
+    throw std::invalid_argument(fmt::format("member_block({}, {}, {})", n, parts, part));
+  const std::int64_t q = n / parts, rem = n % parts, k = part;
+  return {k * q + std::min(k, rem), q + (k < rem ? 1 : 0)};
 }
 
 double scalar_value(const MemberRecord& m, std::string_view key) {

@@ -71,6 +71,12 @@ struct RunOptions {
   int threads = 0;  //!< 0: OpenMP default
   //! Run only this member (replay); the result then holds one member.
   std::optional<std::int64_t> only_member;
+  //! Run only members [first_member, first_member + member_count) (one
+  //! process's block of a distributed run); member_count < 0: through the
+  //! last member. Members keep their ids, so a block's records equal the
+  //! same slots of the full run. Ignored with only_member.
+  std::int64_t first_member = 0;
+  std::int64_t member_count = -1;
   //! Called now and then from one thread with (done, total).
   std::function<void(std::int64_t, std::int64_t)> progress;
   //! Test hook: members whose id is listed throw inside their slot.
@@ -89,6 +95,14 @@ struct EnsembleRun {
 };
 
 EnsembleRun run_ensemble(const PreparedEnsemble& p, const RunOptions& options = {});
+
+//! Static block `part` of `parts` over n members: {first, count}, blocks
+//! contiguous in member order, sizes differing by at most one.
+struct MemberBlock {
+  std::int64_t first = 0;
+  std::int64_t count = 0;
+};
+MemberBlock member_block(std::int64_t n, int parts, int part);
 
 //! The scalar outputs that get distributions and sensitivities.
 inline constexpr const char* kScalarKeys[] = {"float_altitude_m",     "float_reached_s",

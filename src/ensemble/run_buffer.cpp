@@ -1,0 +1,197 @@
+#include "sabat/ensemble/run_buffer.hpp"
+
+#include <fmt/format.h>
+
+#include <cstdint>
+#include <cstring>
+#include <string>
+#include <type_traits>
+
+#include "sabat/core/error.hpp"
+
+namespace sabat::ensemble {
+
+namespace {
+
+constexpr std::uint64_t kMagic = 0x6e75722d74616273ULL;  // "sbat-run", little-endian
+constexpr std::uint32_t kLayout = 1;
+
+using flight::FlightSummary;
+
+// Every double of the summary, packed in this order. A field added to
+// FlightSummary must be added here: the size checks below fail until it is.
+constexpr double FlightSummary::*kSummaryDoubles[] = {
+    &FlightSummary::float_reached_s,    &FlightSummary::float_altitude_m,
+    &FlightSummary::float_duration_s,   &FlightSummary::ceiling_m,
+    &FlightSummary::ceiling_s,          &FlightSummary::max_ascent_speed_mps,
+    &FlightSummary::flight_time_s,      &FlightSummary::final_altitude_m,
+    &FlightSummary::final_lat_deg,      &FlightSummary::final_lon_deg,
+    &FlightSummary::landing_lat_deg,    &FlightSummary::landing_lon_deg,
+    &FlightSummary::vented_gas_kg,      &FlightSummary::valved_gas_kg,
+    &FlightSummary::ballast_dropped_kg, &FlightSummary::launch_gas_mass_kg,
+    &FlightSummary::free_lift,          &FlightSummary::max_above_data_top_m,
+};
+constexpr std::size_t kNumSummaryDoubles = std::size(kSummaryDoubles);
+
+static_assert(sizeof(FlightSummary) ==
+                  8 + sizeof(std::string) + kNumSummaryDoubles * 8 + 2 * sizeof(long),
+              "FlightSummary changed: pack its new fields in run_buffer.cpp");
+static_assert(sizeof(MemberRecord) ==
+                  4 * 8 + sizeof(FlightSummary) + 8 + 2 * 8 + sizeof(std::vector<double>),
+              "MemberRecord changed: pack its new fields in run_buffer.cpp");
+
+class Writer {
+ public:
+  template <class T>
+  void put(const T& v) {
+    static_assert(std::is_trivially_copyable_v<T>);
+    const auto* b = reinterpret_cast<const std::byte*>(&v);
+    out_.insert(out_.end(), b, b + sizeof(T));
+  }
+  template <class T>
+  void put_array(const std::vector<T>& v) {
+    const auto* b = reinterpret_cast<const std::byte*>(v.data());
+    out_.insert(out_.end(), b, b + v.size() * sizeof(T));
+  }
+  void put_string(const std::string& s) {
+    put(static_cast<std::uint64_t>(s.size()));
+    const auto* b = reinterpret_cast<const std::byte*>(s.data());
+    out_.insert(out_.end(), b, b + s.size());
+  }
+  void reserve(std::size_t n) { out_.reserve(n); }
+  std::vector<std::byte> take() { return std::move(out_); }
+
+ private:
+  std::vector<std::byte> out_;
+};
+
+class Reader {
+ public:
+  explicit Reader(std::span<const std::byte> in) : in_(in) {}
+  template <class T>
+  T get() {
+    static_assert(std::is_trivially_copyable_v<T>);
+    T v;
+    std::memcpy(&v, take(sizeof(T)), sizeof(T));
+    return v;
+  }
+  // Appends n values of T.
+  template <class T>
+  void get_array(std::vector<T>& v, std::size_t n) {
+    if (n > (in_.size() - pos_) / sizeof(T)) fail("array past the end");
+    const std::size_t old = v.size();
+    v.resize(old + n);
+    if (n) std::memcpy(v.data() + old, take(n * sizeof(T)), n * sizeof(T));
+  }
+  std::string get_string() {
+    const auto n = get<std::uint64_t>();
+    if (n > in_.size() - pos_) fail("string past the end");
+    const auto* p = reinterpret_cast<const char*>(take(static_cast<std::size_t>(n)));
+    return std::string(p, static_cast<std::size_t>(n));
+  }
+  bool at_end() const { return pos_ == in_.size(); }
+  [[noreturn]] void fail(const char* what) const {
+    throw RunError(
+        fmt::format("packed ensemble members: {} (byte {} of {})", what, pos_, in_.size()));
+  }
+
+ private:
+  const std::byte* take(std::size_t n) {
+    if (n > in_.size() - pos_) fail("truncated");
+    const std::byte* p = in_.data() + pos_;
+    pos_ += n;
+    return p;
+  }
+  std::span<const std::byte> in_;
+  std::size_t pos_ = 0;
+};
+
+}  // namespace
+
+std::vector<std::byte> pack_members(const EnsembleRun& r) {
+  const std::size_t n = r.members.size();
+  if (r.altitude_m.size() != n * r.n_grid || r.v_up_mps.size() != n * r.n_grid ||
+      r.track_lat_deg.size() != n * r.n_track || r.track_lon_deg.size() != n * r.n_track ||
+      r.track_alt_m.size() != n * r.n_track)
+    throw RunError("pack_members: the run's arrays do not match its member count");
+  Writer w;
+  w.reserve(64 + n * (300 + 8 * (r.n_grid + r.n_track * 3 / 2)));
+  w.put(kMagic);
+  w.put(kLayout);
+  w.put(static_cast<std::uint64_t>(n));
+  w.put(static_cast<std::uint64_t>(r.n_grid));
+  w.put(static_cast<std::uint64_t>(r.n_track));
+  for (const MemberRecord& m : r.members) {
+    w.put(m.id);
+    w.put(m.date_index);
+    w.put(m.sounding_time_unix);
+    w.put(m.launch_time_unix);
+    w.put(static_cast<std::uint8_t>(m.failed ? 1 : 0));
+    w.put(static_cast<std::uint8_t>(m.kept ? 1 : 0));
+    w.put(m.landing_distance_km);
+    w.put(m.final_distance_km);
+    w.put(static_cast<std::uint64_t>(m.sampled.size()));
+    w.put_array(m.sampled);
+    const FlightSummary& s = m.summary;
+    w.put(static_cast<std::int32_t>(s.status));
+    w.put_string(s.message);
+    for (auto f : kSummaryDoubles) w.put(s.*f);
+    w.put(static_cast<std::int64_t>(s.steps));
+    w.put(static_cast<std::int64_t>(s.rhs_evaluations));
+  }
+  w.put_array(r.altitude_m);
+  w.put_array(r.v_up_mps);
+  if (r.n_track) {
+    w.put_array(r.track_lat_deg);
+    w.put_array(r.track_lon_deg);
+    w.put_array(r.track_alt_m);
+  }
+  return w.take();
+}
+
+void append_packed_members(std::span<const std::byte> image, EnsembleRun& r) {
+  Reader in(image);
+  if (in.get<std::uint64_t>() != kMagic) in.fail("not a packed member image");
+  if (in.get<std::uint32_t>() != kLayout) in.fail("unknown layout version");
+  const auto n = static_cast<std::size_t>(in.get<std::uint64_t>());
+  const auto n_grid = static_cast<std::size_t>(in.get<std::uint64_t>());
+  const auto n_track = static_cast<std::size_t>(in.get<std::uint64_t>());
+  if (n_grid != r.n_grid || n_track != r.n_track)
+    throw RunError(
+        fmt::format("packed ensemble members: {} grid and {} track points, the run has {} and {}",
+                    n_grid, n_track, r.n_grid, r.n_track));
+  if (n > image.size()) in.fail("member count larger than the image");
+  r.members.reserve(r.members.size() + n);
+  for (std::size_t k = 0; k < n; ++k) {
+    MemberRecord m;
+    m.id = in.get<std::int64_t>();
+    m.date_index = in.get<std::int64_t>();
+    m.sounding_time_unix = in.get<double>();
+    m.launch_time_unix = in.get<double>();
+    m.failed = in.get<std::uint8_t>() != 0;
+    m.kept = in.get<std::uint8_t>() != 0;
+    m.landing_distance_km = in.get<double>();
+    m.final_distance_km = in.get<double>();
+    in.get_array(m.sampled, static_cast<std::size_t>(in.get<std::uint64_t>()));
+    FlightSummary& s = m.summary;
+    const auto status = in.get<std::int32_t>();
+    if (status < 0 || status > static_cast<std::int32_t>(flight::FlightStatus::InputFailure))
+      in.fail("bad flight status");
+    s.status = static_cast<flight::FlightStatus>(status);
+    s.message = in.get_string();
+    for (auto f : kSummaryDoubles) s.*f = in.get<double>();
+    s.steps = static_cast<long>(in.get<std::int64_t>());
+    s.rhs_evaluations = static_cast<long>(in.get<std::int64_t>());
+    r.members.push_back(std::move(m));
+  }
+  in.get_array(r.altitude_m, n * n_grid);
+  in.get_array(r.v_up_mps, n * n_grid);
+  if (n_track) {
+    in.get_array(r.track_lat_deg, n * n_track);
+    in.get_array(r.track_lon_deg, n * n_track);
+    in.get_array(r.track_alt_m, n * n_track);
+  }
+  if (!in.at_end()) in.fail("trailing bytes");
+}
+
+}  // namespace sabat::ensemble

@@ -1,0 +1,39 @@
+# Tests of the MPI build (-DSABAT_MPI=ON), label "mpi": `ctest -L mpi`.
+# `sabat ensemble` under `mpirun -np 1/2/3` against the single-process run
+# (the same binary started without a launcher, or SABAT_MPI_REFERENCE_BINARY,
+# e.g. a plain build's sabat): every dataset and attribute bitwise equal
+# (compare_h5.py), the same summary statistics; a bad file gives exit 2
+# with one error line; a failing rank gives exit 1 and no output file.
+# MPIEXEC_EXECUTABLE comes from find_package(MPI); the flags suit OpenMPI
+# as root on a machine with fewer cores than ranks.
+set(SABAT_MPIEXEC_FLAGS "--allow-run-as-root;--oversubscribe"
+    CACHE STRING "flags for MPIEXEC_EXECUTABLE in the MPI tests")
+set(SABAT_MPI_REFERENCE_BINARY "" CACHE FILEPATH
+    "single-process sabat to compare with (default: this build's, without a launcher)")
+find_program(SABAT_PYTHON3 NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH REQUIRED)
+
+set(check ${SABAT_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/check_mpi.py)
+set(common --sabat $<TARGET_FILE:sabat_cli> --mpiexec ${MPIEXEC_EXECUTABLE})
+foreach(flag IN LISTS SABAT_MPIEXEC_FLAGS)
+  list(APPEND common --mpiexec-flag=${flag})
+endforeach()
+if(SABAT_MPI_REFERENCE_BINARY)
+  list(APPEND common --reference ${SABAT_MPI_REFERENCE_BINARY})
+endif()
+
+set(december ${PROJECT_SOURCE_DIR}/ensembles/ny-alesund-december.toml)
+set(tracks ${CMAKE_CURRENT_SOURCE_DIR}/december-tracks.toml)
+add_test(NAME mpi.december_np1 COMMAND ${check} same ${common} --np 1 -- ${december} --members 40)
+add_test(NAME mpi.december_np2 COMMAND ${check} same ${common} --np 2 -- ${december} --members 40)
+add_test(NAME mpi.december_np2_threads2
+         COMMAND ${check} same ${common} --np 2 -- ${december} --members 40 --threads 2)
+add_test(NAME mpi.tracks_np2 COMMAND ${check} same ${common} --np 2 -- ${tracks})
+add_test(NAME mpi.tracks_np3 COMMAND ${check} same ${common} --np 3 -- ${tracks})
+add_test(NAME mpi.replay_member_np2
+         COMMAND ${check} same ${common} --np 2 -- ${tracks} --member 11)
+add_test(NAME mpi.bad_file_np2 COMMAND ${check} bad-file ${common} --np 2)
+add_test(NAME mpi.rank_failure_np2 COMMAND ${check} rank-failure ${common} --np 2)
+set_tests_properties(
+  mpi.december_np1 mpi.december_np2 mpi.december_np2_threads2 mpi.tracks_np2 mpi.tracks_np3
+  mpi.replay_member_np2 mpi.bad_file_np2 mpi.rank_failure_np2
+  PROPERTIES LABELS mpi TIMEOUT 300 PROCESSORS 2)
