@@ -162,7 +162,8 @@ class BalloonRhs {
     const Vec3 wind(air.wind_e, air.wind_n, 0.0);
     const Vec3 v_rel = v_enu - wind;
     const Vec3 up(0.0, 0.0, 1.0);
-    const double mu_air = physics::air_viscosity(air.T);
+    const physics::TransportProperties air_tp = physics::air_properties(air.T);
+    const double mu_air = air_tp.mu;
 
     Vec3 a_enu = Vec3::Zero();
     double V = 0, V_free = 0, cd = 0, sin_el = -1.0;
@@ -207,7 +208,7 @@ class BalloonRhs {
         in.p_air = air.p;
         in.rho_air = air.rho;
         in.mu_air = mu_air;
-        in.k_air = physics::air_conductivity(air.T);
+        in.k_air = air_tp.k;
         in.g = air.g;
         in.u_rel = v_rel.norm();
         in.h = geo.h;
@@ -400,13 +401,23 @@ class FlightRunner {
     CutdownAltitude, CutdownDistance, Landing
   };
   struct EventFn {
-    Ev kind;
+    Ev kind = Ev::Landing;
     int rule = -1;
     bool action = false;  // truncates the step and changes modes/state
   };
 
+  //! The armed event functions: a fixed-capacity list (no allocation per step).
+  struct EventList {
+    std::array<EventFn, 48> items;
+    std::size_t n = 0;
+    void push_back(const EventFn& e) {
+      if (n < items.size()) items[n++] = e;
+    }
+    std::size_t size() const { return n; }
+    const EventFn& operator[](std::size_t i) const { return items[i]; }
+  };
   double g_value(const EventFn& e, const State& y, const Diagnostics& d) const;
-  std::vector<EventFn> armed_events() const;
+  EventList armed_events() const;
   void record(double t, const State& y);
   void add_event(const std::string& kind, double t, const State& y, double value = 0.0);
   double distance_km(const Diagnostics& d) const;
@@ -464,8 +475,8 @@ double FlightRunner::g_value(const EventFn& e, const State& y, const Diagnostics
 }
 
 // Every armed event fires when its function crosses from > 0 to <= 0.
-std::vector<FlightRunner::EventFn> FlightRunner::armed_events() const {
-  std::vector<EventFn> ev;
+FlightRunner::EventList FlightRunner::armed_events() const {
+  EventList ev;
   if (!modes_.parachute) {
     if (!full_reached_) ev.push_back({Ev::FullInflation, -1, true});
     ev.push_back({Ev::Ceiling, -1, false});
@@ -663,10 +674,11 @@ FlightResult FlightRunner::run() {
     Diagnostics d1 = d_end;
 
     // Events: earliest crossing among the armed functions.
-    const std::vector<EventFn> evs = armed_events();
+    const EventList evs = armed_events();
     double t_ev = std::numeric_limits<double>::infinity();
     int i_ev = -1;
-    std::vector<std::pair<double, int>> markers;
+    std::array<std::pair<double, int>, 4> markers{};
+    std::size_t n_markers = 0;
     for (std::size_t k = 0; k < evs.size(); ++k) {
       const double g0 = g_value(evs[k], y, d0);
       const double g1 = g_value(evs[k], y1, d1);
@@ -693,7 +705,7 @@ FlightResult FlightRunner::run() {
       if (evs[k].action) {
         if (te < t_ev) { t_ev = te; i_ev = static_cast<int>(k); }
       } else {
-        markers.push_back({te, static_cast<int>(k)});
+        if (n_markers < markers.size()) markers[n_markers++] = {te, static_cast<int>(k)};
       }
     }
     // Truncate the step at the earliest action event.
@@ -736,7 +748,8 @@ FlightResult FlightRunner::run() {
         float_time_ += hs;
       }
     }
-    for (const auto& [te, k] : markers) {
+    for (std::size_t im = 0; im < n_markers; ++im) {
+      const auto& [te, k] = markers[im];
       if (te > t1) continue;
       const EventFn& e = evs[static_cast<std::size_t>(k)];
       const State ye = hermite(y, f, sr.y1, sr.f1, h_try, std::clamp((te - t) / h_try, 0.0, 1.0));
