@@ -378,9 +378,9 @@ class Stepper {
 State hermite(const State& y0, const State& f0, const State& y1, const State& f1, double h,
               double theta) {
   const double t2 = theta * theta, t3 = t2 * theta;
-  const double h00 = 2 * t3 - 3 * t2 + 1, h10 = t3 - 2 * t2 + theta, h01 = -2 * t3 + 3 * t2,
-               h11 = t3 - t2;
-  return h00 * y0 + (h10 * h) * f0 + h01 * y1 + (h11 * h) * f1;
+  const double h10 = t3 - 2 * t2 + theta, h01 = -2 * t3 + 3 * t2, h11 = t3 - t2;
+  // y0 + h01 (y1 - y0) + ...: exact for components that do not change (h00 = 1 - h01).
+  return y0 + h01 * (y1 - y0) + (h10 * h) * f0 + (h11 * h) * f1;
 }
 
 // ---------------------------------------------------------------------------
@@ -838,6 +838,10 @@ FlightResult FlightRunner::run() {
       }
     }
     if (cut && !modes_.parachute) {
+      if (full_reached_ && !float_ended_) {  // the float phase ends with the balloon
+        float_ended_ = true;
+        sum.float_duration_s = t - sum.float_reached_s;
+      }
       modes_.parachute = true;
       modes_.ballast_active.fill(false);
       modes_.valve_open = false;

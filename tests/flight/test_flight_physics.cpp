@@ -208,8 +208,9 @@ TEST(Analytic, FreeLiftDefinition) {
 
 TEST(Termination, CutDownParachuteTerminalSpeedAndLanding) {
   FlightConfig cfg = paper_balloon();
-  cfg.termination.cutdown_time_s = 3600.0;
-  cfg.termination.max_flight_time_s = 3.0 * 3600.0;
+  cfg.termination.cutdown_time_s = 3.0 * 3600.0;
+  cfg.gas.free_lift = 0.3;  // float before the cut-down even in polar night
+  cfg.termination.max_flight_time_s = 5.0 * 3600.0;
   cfg.termination.parachute_cd_area_m2 = 300.0;
   const atmosphere::StandardAtmosphere atm(5.0, -3.0);
   const FlightResult r = simulate_flight(cfg, atm);
@@ -221,7 +222,7 @@ TEST(Termination, CutDownParachuteTerminalSpeedAndLanding) {
   const double m = cfg.payload_mass_kg + cfg.ballast.mass_kg;
   bool checked = false;
   for (std::size_t i = 1; i < tr.size(); ++i) {
-    if (tr.t_s[i] > 3600.0 && tr.altitude_m[i] < 3000.0 && tr.altitude_m[i] > 1000.0) {
+    if (tr.t_s[i] > 3.0 * 3600.0 && tr.altitude_m[i] < 3000.0 && tr.altitude_m[i] > 1000.0) {
       const double u = std::sqrt(2.0 * m * atmosphere::gravity(tr.altitude_m[i]) /
                                  (tr.air_density_kgm3[i] * 300.0));
       EXPECT_NEAR(-tr.v_up_mps[i] / u, 1.0, 0.01) << tr.altitude_m[i];
@@ -235,8 +236,13 @@ TEST(Termination, CutDownParachuteTerminalSpeedAndLanding) {
       if (e.kind == k) return e.t_s;
     return -1.0;
   };
-  EXPECT_NEAR(find("cut_down"), 3600.0, 1e-6);
-  EXPECT_GT(find("landing"), 3600.0);
+  EXPECT_NEAR(find("cut_down"), 3.0 * 3600.0, 1e-6);
+  EXPECT_GT(find("landing"), 3.0 * 3600.0);
+  // The float phase ends at the cut-down: its mean altitude is that of the float, not of the descent.
+  ASSERT_TRUE(std::isfinite(r.summary.float_reached_s));
+  EXPECT_NEAR(r.summary.float_duration_s, 3.0 * 3600.0 - r.summary.float_reached_s, 1e-6);
+  EXPECT_GT(r.summary.float_altitude_m, 25000.0);
+  EXPECT_DOUBLE_EQ(r.summary.ballast_dropped_kg, 0.0);
 }
 
 TEST(Ballast, ScheduledDropAndReserve) {
