@@ -113,6 +113,7 @@ class GeoConverter {
   Geo operator()(const Vec3& r) const {
     Geo g;
     earth_.Reverse(r.x(), r.y(), r.z(), g.lat_deg, g.lon_deg, g.h, m_);
+    if (g.lon_deg <= -180.0) g.lon_deg += 360.0;  // longitudes in (-180, 180]
     // m_ is row-major: v_ecef = M v_enu.
     for (int i = 0; i < 3; ++i)
       for (int j = 0; j < 3; ++j) g.M(i, j) = m_[static_cast<std::size_t>(3 * i + j)];
