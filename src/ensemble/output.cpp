@@ -368,7 +368,9 @@ std::string text_report(const PreparedEnsemble& p, const EnsembleRun& r,
   out += fmt::format(fmt::runtime(hdr), "quantity (kept members)", "sabat",
                      "SABAT paper (15 Dec 12 UT, 2003-2016)");
   auto row = [&](const std::string& name, const std::string& ours, const std::string& theirs) {
-    out += fmt::format(fmt::runtime(hdr), name, ours, theirs);
+    // A quantity no kept member has (all discarded, never floated) prints as "-".
+    const bool missing = ours.find("nan") != std::string::npos;
+    out += fmt::format(fmt::runtime(hdr), name, missing ? std::string("-") : ours, theirs);
   };
   row("float altitude, mean +- 1 sigma",
       fmt::format("{:.1f} +- {:.1f} km", fa.mean / 1000.0, fa.std / 1000.0), "27.3 +- 1.7 km");
