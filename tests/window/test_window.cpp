@@ -1,0 +1,304 @@
+// The window driver end to end on a small archive, its determinism, the CLI,
+// and bad window files (each an InputError naming file, key and value,
+// raised before any flight runs).
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "sabat/core/error.hpp"
+#include "sabat/io/hdf5.hpp"
+#include "sabat/window/config.hpp"
+#include "sabat/window/output.hpp"
+#include "sabat/window/window.hpp"
+
+namespace fs = std::filesystem;
+namespace sw = sabat::window;
+
+namespace {
+
+const fs::path kSource = SABAT_SOURCE_DIR;
+const fs::path kEnsembles = kSource / "ensembles";
+
+// Three January days of 2019 (or the candidates given), 8 members, 3.5 h flights.
+std::string small_window(const std::string& candidates =
+                             "from = \"2019-01-01T12:00:00Z\"\n"
+                             "to = \"2019-01-03T12:00:00Z\"\n",
+                         const std::string& mission_extra = "") {
+  return "name = \"test window\"\n"
+         "members = 8\n"
+         "seed = 7\n"
+         "flight = \"isa-per-axis.toml\"\n"
+         "[soundings]\n"
+         "glob = \"../soundings/ny-alesund/ID_01004_2019*\"\n"
+         "hours = [12]\n"
+         "[statistics]\n"
+         "grid_step_s = 120.0\n"
+         "[candidates]\n" +
+         candidates +
+         "[mission]\n"
+         "min_float_altitude_m = 30000.0\n"
+         "min_float_duration_s = 1800.0\n"
+         "flight_time_s = 12600.0\n"
+         "descent_allowance_s = 3600.0\n"
+         "recovery_area = \"svalbard-recovery.geojson\"\n"
+         "forbidden_zones = \"longyearbyen-forbidden.geojson\"\n"
+         "max_landing_distance_km = 200.0\n" +
+         mission_extra +
+         "[mission.thresholds]\n"
+         "at_sea = 0.5\n"
+         "[[uncertain]]\n"
+         "name = \"gas.free_lift\"\n"
+         "distribution = \"uniform\"\n"
+         "min = 0.15\n"
+         "max = 0.25\n"
+         "[[uncertain]]\n"
+         "name = \"drag.K_CD\"\n"
+         "distribution = \"normal\"\n"
+         "mean = 19.8\n"
+         "sigma = 1.2\n";
+}
+
+sw::WindowConfig parse(const std::string& text) {
+  return sw::parse_window_toml(text, (kEnsembles / "test-window.toml").string(), kEnsembles);
+}
+
+std::string error_of(const std::string& text, bool prepare = false) {
+  try {
+    sw::WindowConfig c = parse(text);
+    if (prepare) sw::prepare_window(std::move(c));
+  } catch (const sabat::InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+fs::path temp(const std::string& name) {
+  return fs::temp_directory_path() / name;
+}
+
+// "s" in double quotes (built by append: GCC 12 warns falsely on operator+ here).
+std::string quoted(const std::string& s) {
+  std::string q;
+  q.reserve(s.size() + 2);
+  q.append(1, '"').append(s).append(1, '"');
+  return q;
+}
+
+// s with the first `from` replaced by `to` (from must occur).
+std::string subst(const std::string& s, const std::string& from, const std::string& to) {
+  const std::size_t i = s.find(from);
+  EXPECT_NE(i, std::string::npos) << from;
+  if (i == std::string::npos) return s;
+  return s.substr(0, i) + to + s.substr(i + from.size());
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+}  // namespace
+
+TEST(WindowConfig, Reads) {
+  const sw::WindowConfig c = parse(small_window());
+  EXPECT_EQ(c.ensemble.members, 8);
+  EXPECT_EQ(c.ensemble.seed, 7u);
+  EXPECT_EQ(c.ensemble.uncertain.size(), 2u);
+  EXPECT_EQ(c.candidates.times_unix.size(), 3u);
+  EXPECT_DOUBLE_EQ(c.ensemble.duration_s, 16200.0);
+  EXPECT_DOUBLE_EQ(c.ensemble.flight.termination.cutdown_time_s, 12600.0);
+  EXPECT_DOUBLE_EQ(c.ensemble.discard_before_s(), 0.0);
+  EXPECT_EQ(c.mission.recovery.size(), 1u);
+  EXPECT_EQ(c.mission.forbidden.size(), 1u);
+  EXPECT_DOUBLE_EQ(c.mission.threshold[static_cast<std::size_t>(sw::Risk::AtSea)], 0.5);
+  EXPECT_DOUBLE_EQ(c.mission.threshold[static_cast<std::size_t>(sw::Risk::TooFar)], 0.1);
+  ASSERT_TRUE(c.mission.shoreline);
+  EXPECT_EQ(c.mission.shoreline->resolution(), "i");
+
+  const sw::WindowConfig l =
+      parse(small_window("times = [\"2019-06-02T12:00:00Z\", \"2019-06-01T12:00:00Z\"]\n"));
+  ASSERT_EQ(l.candidates.times_unix.size(), 2u);
+  EXPECT_LT(l.candidates.times_unix[0], l.candidates.times_unix[1]);
+  const sw::WindowConfig m = parse(small_window("month = \"2019-02\"\nhour_utc = 12\n"));
+  EXPECT_EQ(m.candidates.times_unix.size(), 28u);
+}
+
+TEST(WindowConfig, BadInput) {
+  // A threshold outside [0, 1]: file, line, key, value.
+  std::string e = error_of(subst(small_window(), "[mission.thresholds]\n",
+                                 "[mission.thresholds]\nfloat_too_low = 1.5\n"));
+  EXPECT_NE(e.find("test-window.toml:"), std::string::npos) << e;
+  EXPECT_NE(e.find("mission.thresholds.float_too_low = 1.5"), std::string::npos) << e;
+  std::string text = small_window();
+  text = subst(text, "at_sea = 0.5", "at_sea = -0.1");
+  e = error_of(text);
+  EXPECT_NE(e.find("mission.thresholds.at_sea = -0.1"), std::string::npos) << e;
+
+  // Malformed GeoJSON and an unclosed polygon: the window key and the GeoJSON file.
+  const fs::path bad = temp("sabat-bad.geojson"), open_ring = temp("sabat-open.geojson");
+  std::ofstream(bad) << "{\"type\": \"Polygon\", \"coordinates\": [[[0, 0], [1, 0]";
+  std::ofstream(open_ring)
+      << R"({"type": "Polygon", "coordinates": [[[10, 74], [35, 74], [35, 81], [10, 81]]]})";
+  text = small_window();
+  text = subst(text, "\"svalbard-recovery.geojson\"", quoted(bad.string()));
+  e = error_of(text);
+  EXPECT_NE(e.find("mission.recovery_area"), std::string::npos) << e;
+  EXPECT_NE(e.find(bad.string()), std::string::npos) << e;
+  EXPECT_NE(e.find("malformed JSON"), std::string::npos) << e;
+  text = small_window();
+  text = subst(text, "\"longyearbyen-forbidden.geojson\"",
+               std::string(1, '[').append(quoted(open_ring.string())).append(1, ']'));
+  e = error_of(text);
+  EXPECT_NE(e.find("mission.forbidden_zones"), std::string::npos) << e;
+  EXPECT_NE(e.find("does not close"), std::string::npos) << e;
+  fs::remove(bad);
+  fs::remove(open_ring);
+
+  // A date range without soundings (the archive ends in 2019 for this glob).
+  e = error_of(small_window("from = \"2021-03-01T12:00:00Z\"\nto = \"2021-03-10T12:00:00Z\"\n"),
+               true);
+  EXPECT_NE(e.find("test-window.toml:"), std::string::npos) << e;
+  EXPECT_NE(e.find("candidates.from = \"2021-03-01T12:00:00Z\""), std::string::npos) << e;
+  EXPECT_NE(e.find("none of the 10 candidate"), std::string::npos) << e;
+
+  // Others: unknown keys, bad times, a duration the mission owns, a bad go rule.
+  e = error_of(small_window("from = \"2019-01-01T12:00:00Z\"\nto = \"2019-01-03T12:00:00Z\"\n",
+                            "max_wind = 3\n"));
+  EXPECT_NE(e.find("mission.max_wind"), std::string::npos) << e;
+  e = error_of(small_window("from = \"2019-13-01\"\nto = \"2019-01-03T12:00:00Z\"\n"));
+  EXPECT_NE(e.find("candidates.from = \"2019-13-01\""), std::string::npos) << e;
+  e = error_of(small_window("from = \"2019-01-05T12:00:00Z\"\nto = \"2019-01-03T12:00:00Z\"\n"));
+  EXPECT_NE(e.find("candidates.to"), std::string::npos) << e;
+  e = error_of(small_window("times = []\n"));
+  EXPECT_NE(e.find("candidates.times"), std::string::npos) << e;
+  e = error_of("duration_s = 100.0\n" + small_window());
+  EXPECT_NE(e.find("duration_s = 100"), std::string::npos) << e;
+  e = error_of(small_window("from = \"2019-01-01T12:00:00Z\"\nto = \"2019-01-03T12:00:00Z\"\n",
+                            "go_rule = \"lucky\"\n"));
+  EXPECT_NE(e.find("mission.go_rule = \"lucky\""), std::string::npos) << e;
+  // An ensemble-file error keeps the window file's line numbers.
+  text = small_window();
+  text = subst(text, "sigma = 1.2", "sigma = -1.2");
+  e = error_of(text);
+  const int line = [&] {
+    int n = 1;
+    for (std::size_t i = 0; i < text.find("sigma = -1.2"); ++i) n += text[i] == '\n';
+    return n;
+  }();
+  EXPECT_NE(e.find("test-window.toml:" + std::to_string(line) + ":"), std::string::npos) << e;
+}
+
+TEST(Window, EndToEndAndDeterminism) {
+  sw::PreparedWindow w = sw::prepare_window(parse(small_window(
+      "times = [\"2019-01-01T12:00:00Z\", \"2019-01-02T12:00:00Z\", \"2019-06-20T12:00:00Z\","
+      " \"2019-06-21T12:00:00Z\", \"2019-06-21T18:00:00Z\"]\nsounding_tolerance_h = 3\n")));
+  // 18 UT has no 12 UT sounding within 3 h: skipped.
+  ASSERT_EQ(w.launch_time_unix.size(), 4u);
+  ASSERT_EQ(w.skipped_time_unix.size(), 1u);
+  sw::WindowOptions o1, o2;
+  o1.threads = 1;
+  o2.threads = 2;
+  const sw::WindowResult r1 = sw::run_window(w, o1);
+  const sw::WindowResult r2 = sw::run_window(w, o2);
+  ASSERT_EQ(r1.candidates.size(), 4u);
+  EXPECT_EQ(r1.flights, 32);
+  EXPECT_EQ(sw::csv_table(w, r1), sw::csv_table(w, r2));
+  for (std::size_t c = 0; c < 4; ++c) {
+    const sw::CandidateResult& a = r1.candidates[c];
+    EXPECT_EQ(a.outcomes.size(), 8u);
+    EXPECT_EQ(a.risks.risk[0].n, 8);
+    for (std::size_t m = 0; m < 8; ++m) {
+      const auto& x = a.run.members[m].summary;
+      const auto& y = r2.candidates[c].run.members[m].summary;
+      EXPECT_EQ(std::memcmp(&x.float_altitude_m, &y.float_altitude_m, sizeof(double)), 0);
+      EXPECT_EQ(std::memcmp(&x.landing_lat_deg, &y.landing_lat_deg, sizeof(double)), 0);
+      EXPECT_EQ(std::memcmp(&x.landing_lon_deg, &y.landing_lon_deg, sizeof(double)), 0);
+    }
+    // Common random numbers: member m has the same draws in every candidate.
+    EXPECT_EQ(a.run.members[3].sampled, r1.candidates[0].run.members[3].sampled);
+    // Cut down at 3.5 h, on the ground by the end: landing risks are judged.
+    for (const sw::MemberOutcome& o : a.outcomes) EXPECT_TRUE(o.landed);
+    for (const sw::RiskEstimate& e : a.risks.risk) {
+      EXPECT_LE(e.ci.lo, e.p);
+      EXPECT_GE(e.ci.hi, e.p);
+    }
+    const sw::RiskEstimate& far = a.risks.risk[static_cast<std::size_t>(sw::Risk::TooFar)];
+    std::int64_t k = 0;
+    for (const auto& m : a.run.members) k += m.landing_distance_km > 200.0 ? 1 : 0;
+    EXPECT_EQ(far.k, k);
+  }
+  // Ranked: go candidates first, margins ascending among them.
+  for (std::size_t k = 1; k < r1.ranking.size(); ++k) {
+    const sw::CandidateRisks& a = r1.candidates[r1.ranking[k - 1]].risks;
+    const sw::CandidateRisks& b = r1.candidates[r1.ranking[k]].risks;
+    EXPECT_TRUE(a.go >= b.go);
+    if (a.go == b.go) {
+      EXPECT_LE(a.margin, b.margin);
+    }
+  }
+
+  // CSV columns.
+  const std::string csv = sw::csv_table(w, r1);
+  const std::string header = csv.substr(0, csv.find('\n'));
+  for (const char* col :
+       {"launch_time", "go", "members", "p_float_too_low", "p_float_too_low_lo",
+        "p_float_too_low_hi", "p_at_sea", "p_at_sea_hi", "p_outside_recovery", "p_forbidden_zone",
+        "p_too_far_lo", "p_float_too_short", "float_altitude_mean_m", "float_duration_mean_s"})
+    EXPECT_NE(header.find(col), std::string::npos) << col;
+  EXPECT_NE(csv.find("\n2019-06-2"), std::string::npos);
+  EXPECT_TRUE(csv.find(",true,") != std::string::npos || csv.find(",false,") != std::string::npos);
+
+  // HDF5.
+  const fs::path h5 = temp("sabat-test-window.h5");
+  sw::write_window_hdf5(h5, w, r1);
+  sabat::io::H5InputFile f(h5);
+  EXPECT_EQ(f.string_attribute("/", "file_type"), "sabat-window");
+  EXPECT_EQ(f.numeric_attribute("/", "format_version"), 1.0);
+  EXPECT_EQ(f.numeric_attribute("/", "seed"), 7.0);
+  EXPECT_NE(f.string_attribute("/", "config_text").find("[mission]"), std::string::npos);
+  EXPECT_EQ(f.doubles("risks/launch_time_unix").size(), 4u);
+  EXPECT_EQ(f.doubles("risks/p_too_far").size(), 4u);
+  EXPECT_EQ(f.doubles("candidates/0002/statistics/altitude_mean").size(), w.base.grid_t_s.size());
+  EXPECT_EQ(f.doubles("candidates/0002/members/float_altitude_m").size(), 8u);
+  EXPECT_EQ(f.string_attribute("mission", "gshhg_resolution"), "i");
+  fs::remove(h5);
+}
+
+TEST(Window, CommandLine) {
+  const fs::path toml = temp("sabat-cli-window.toml");
+  std::string text = small_window();
+  for (const char* f :
+       {"isa-per-axis.toml", "svalbard-recovery.geojson", "longyearbyen-forbidden.geojson"}) {
+    const std::string q = std::string("\"") + f + "\"";
+    text = subst(text, q, quoted((kEnsembles / f).string()));
+  }
+  text = subst(text, "\"../soundings",
+               quoted((kSource / "soundings").string())
+                   .substr(0, (kSource / "soundings").string().size() + 1));
+  std::ofstream(toml) << text;
+  const fs::path h5 = temp("sabat-cli-window.h5"), csv = temp("sabat-cli-window.csv");
+  const std::string cmd = std::string(SABAT_BINARY) + " window " + toml.string() + " -o " +
+                          h5.string() + " --csv " + csv.string() +
+                          " --members 4 --threads 2 --quiet";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  const std::string out = slurp(csv);
+  EXPECT_EQ(std::count(out.begin(), out.end(), '\n'), 4);  // header + 3 candidates
+  EXPECT_NE(out.find(",4,4,"), std::string::npos) << out;  // members, evaluated
+  // Bad input: exit code 2, nothing written.
+  std::string bad = text;
+  bad = subst(bad, "at_sea = 0.5", "at_sea = 2");
+  std::ofstream(toml) << bad;
+  fs::remove(h5);
+  const int rc = std::system((cmd + " 2>/dev/null").c_str());
+  EXPECT_EQ(WEXITSTATUS(rc), 2);
+  EXPECT_FALSE(fs::exists(h5));
+  fs::remove(toml);
+  fs::remove(csv);
+}
