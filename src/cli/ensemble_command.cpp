@@ -121,14 +121,9 @@ int run_mpi(const EnsembleArgs& a) {
   }
   // Agree before anything collective: a rank that could not read its input
   // (a file missing on one node) must not leave the others waiting.
-  const int agreed = session.max_over_ranks(code);
-  const int code0 = session.from_rank0(code);
-  if (agreed != 0) {
-    const char* what = code == 2 ? "error" : "run failed";
-    if (rank == 0 && code != 0)
-      std::fprintf(stderr, "sabat: %s: %s\n", what, error.c_str());
-    else if (code != 0 && code0 == 0)
-      std::fprintf(stderr, "sabat: %s: rank %d: %s\n", what, rank, error.c_str());
+  std::string line;
+  if (const int agreed = em::agree_on_outcome(session, code, error, line); agreed != 0) {
+    if (!line.empty()) std::fprintf(stderr, "%s\n", line.c_str());
     return agreed;
   }
   if (rank == 0)

@@ -1,16 +1,21 @@
-// `sabat window WINDOW.toml [-o OUT.h5] [--csv OUT.csv] [--members N] [--threads N] [--quiet]`.
+// `sabat window WINDOW.toml [-o OUT.h5] [--csv OUT.csv] [--members N] [--threads N] [--quiet]`,
+// also as `mpirun -np R sabat window ...` in the MPI build (docs/mpi.md).
 #include <fmt/format.h>
 #include <unistd.h>
 
 #include <chrono>
 #include <cstdio>
 #include <memory>
+#include <optional>
 
 #include "commands.hpp"
 #include "sabat/core/error.hpp"
 #include "sabat/window/config.hpp"
 #include "sabat/window/output.hpp"
 #include "sabat/window/window.hpp"
+#ifdef SABAT_HAVE_MPI
+#include "sabat/ensemble/mpi_runner.hpp"
+#endif
 
 namespace sabat::cli {
 
@@ -24,12 +29,13 @@ struct WindowArgs {
   bool quiet = false;
 };
 
-int run(const WindowArgs& a) {
+window::PreparedWindow load(const WindowArgs& a) {
   window::WindowConfig cfg = window::load_window_file(a.file);
   if (a.members > 0) cfg.ensemble.members = a.members;
-  const window::PreparedWindow w = window::prepare_window(std::move(cfg));
-  for (const std::string& s : w.warnings) std::fprintf(stderr, "sabat: warning: %s\n", s.c_str());
+  return window::prepare_window(std::move(cfg));
+}
 
+window::WindowOptions window_options(const WindowArgs& a) {
   window::WindowOptions opt;
   opt.threads = a.threads;
   if (!a.quiet && isatty(fileno(stderr)) != 0) {
@@ -44,8 +50,10 @@ int run(const WindowArgs& a) {
       std::fflush(stderr);
     };
   }
-  const window::WindowResult r = window::run_window(w, opt);
+  return opt;
+}
 
+void finish(const WindowArgs& a, const window::PreparedWindow& w, const window::WindowResult& r) {
   std::string out = a.output;
   if (out.empty()) out = std::filesystem::path(a.file).stem().string() + ".h5";
   window::write_window_hdf5(out, w, r);
@@ -54,6 +62,65 @@ int run(const WindowArgs& a) {
     std::fputs(window::text_table(w, r).c_str(), stdout);
     std::printf("output: %s%s\n", out.c_str(), a.csv.empty() ? "" : (", " + a.csv).c_str());
   }
+}
+
+#ifdef SABAT_HAVE_MPI
+// The same window over the ranks of an MPI job: every rank reads the file,
+// each candidate's members are split over the ranks and gathered back to
+// every rank (ensemble/mpi_runner.hpp), rank 0 writes the outputs.
+int run_mpi(const WindowArgs& a) {
+  namespace em = ensemble::mpi;
+  const em::Session session;
+  std::optional<window::PreparedWindow> w;
+  std::string error, line;
+  int code = 0;
+  try {
+    w = load(a);
+  } catch (const InputError& e) {
+    error = e.what();
+    code = 2;
+  } catch (const std::exception& e) {
+    error = e.what();
+    code = 1;
+  }
+  if (const int agreed = em::agree_on_outcome(session, code, error, line); agreed != 0) {
+    if (!line.empty()) std::fprintf(stderr, "%s\n", line.c_str());
+    return agreed;
+  }
+  const int rank = session.rank();
+  if (rank == 0)
+    for (const std::string& s : w->warnings)
+      std::fprintf(stderr, "sabat: warning: %s\n", s.c_str());
+  window::WindowOptions opt = window_options(a);
+  if (rank != 0) opt.progress = nullptr;
+  opt.run_members = [&session](const ensemble::PreparedEnsemble& p,
+                               const ensemble::RunOptions& ro) {
+    return em::run_distributed_everywhere(session, p, ro);
+  };
+  window::WindowResult r;
+  try {
+    r = window::run_window(*w, opt);
+  } catch (const em::RankFailure& e) {
+    if (e.here()) std::fprintf(stderr, "sabat: run failed: %s\n", e.what());
+    return 1;
+  } catch (const std::exception& e) {
+    // Not agreed with the other ranks, which may be waiting: end the job.
+    std::fprintf(stderr, "sabat: run failed: rank %d: %s\n", rank, e.what());
+    session.abort(1);
+  }
+  if (rank == 0) finish(a, *w, r);
+  return 0;
+}
+#endif
+
+int run(const WindowArgs& a) {
+#ifdef SABAT_HAVE_MPI
+  if (ensemble::mpi::launched_by_mpi_launcher()) return run_mpi(a);
+#endif
+  const window::PreparedWindow w = load(a);
+  for (const std::string& s : w.warnings) std::fprintf(stderr, "sabat: warning: %s\n", s.c_str());
+  const window::WindowResult r = window::run_window(w, window_options(a));
+  finish(a, w, r);
   return 0;
 }
 }  // namespace

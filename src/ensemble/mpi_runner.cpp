@@ -200,4 +200,55 @@ DistributedRun run_distributed(const Session& session, const PreparedEnsemble& p
   return out;
 }
 
+EnsembleRun run_distributed_everywhere(const Session& session, const PreparedEnsemble& p,
+                                       const RunOptions& options) {
+  DistributedRun d = run_distributed(session, p, options);
+  const int rank = session.rank();
+  std::vector<std::byte> image;
+  std::string error;
+  if (rank == 0) {
+    try {
+      image = pack_members(d.run);
+    } catch (const std::exception& e) {
+      error = e.what();
+    }
+  }
+  if (session.from_rank0(error.empty() ? 0 : 1) != 0)
+    throw RankFailure(rank == 0 ? fmt::format("rank 0 (packing the run): {}", error) : "",
+                      rank == 0);
+  unsigned long long n = image.size();
+  double info[2] = {d.run.wall_s, static_cast<double>(d.run.threads)};
+  check(MPI_Bcast(&n, 1, MPI_UNSIGNED_LONG_LONG, 0, MPI_COMM_WORLD), "MPI_Bcast");
+  check(MPI_Bcast(info, 2, MPI_DOUBLE, 0, MPI_COMM_WORLD), "MPI_Bcast");
+  if (rank != 0) image.resize(static_cast<std::size_t>(n));
+  const std::size_t chunk = std::size_t{1} << 30;
+  for (std::size_t off = 0; off < image.size(); off += chunk)
+    check(MPI_Bcast(image.data() + off, static_cast<int>(std::min(chunk, image.size() - off)),
+                    MPI_BYTE, 0, MPI_COMM_WORLD),
+          "MPI_Bcast");
+  if (rank == 0) return std::move(d.run);
+  EnsembleRun r;
+  r.n_grid = p.grid_t_s.size();
+  r.n_track = p.track_t_s.size();
+  append_packed_members(image, r);
+  r.wall_s = info[0];
+  r.threads = static_cast<int>(info[1]);
+  return r;
+}
+
+int agree_on_outcome(const Session& session, int code, const std::string& message,
+                     std::string& line) {
+  const int worst = session.max_over_ranks(code);
+  const int code0 = session.from_rank0(code);
+  line.clear();
+  if (code != 0) {
+    const char* what = code == 2 ? "error" : "run failed";
+    if (session.rank() == 0)
+      line = fmt::format("sabat: {}: {}", what, message);
+    else if (code0 == 0)
+      line = fmt::format("sabat: {}: rank {}: {}", what, session.rank(), message);
+  }
+  return worst;
+}
+
 }  // namespace sabat::ensemble::mpi

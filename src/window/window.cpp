@@ -116,7 +116,7 @@ WindowResult run_window(const PreparedWindow& w, const WindowOptions& options) {
     CandidateResult& r = out.candidates[c];
     r.launch_time_unix = w.launch_time_unix[c];
     r.sounding = p.dates.front();
-    r.run = ensemble::run_ensemble(p, ro);
+    r.run = options.run_members ? options.run_members(p, ro) : ensemble::run_ensemble(p, ro);
     r.statistics = ensemble::compute_statistics(p, r.run);
     out.threads = r.run.threads;
     out.flights += static_cast<std::int64_t>(r.run.members.size());

@@ -1,9 +1,10 @@
 # Tests of the MPI build (-DSABAT_MPI=ON), label "mpi": `ctest -L mpi`.
-# `sabat ensemble` under `mpirun -np 1/2/3` against the single-process run
-# (the same binary started without a launcher, or SABAT_MPI_REFERENCE_BINARY,
-# e.g. a plain build's sabat): every dataset and attribute bitwise equal
-# (compare_h5.py), the same summary statistics; a bad file gives exit 2
-# with one error line; a failing rank gives exit 1 and no output file.
+# `sabat ensemble` and `sabat window` under `mpirun -np 1/2/3` against the
+# single-process run (the same binary started without a launcher, or
+# SABAT_MPI_REFERENCE_BINARY, e.g. a plain build's sabat): every dataset and
+# attribute bitwise equal (compare_h5.py), the same summary statistics or CSV
+# table; a bad file gives exit 2 with one error line; a failing rank gives
+# exit 1 and no output file.
 # MPIEXEC_EXECUTABLE comes from find_package(MPI); the flags suit OpenMPI
 # as root on a machine with fewer cores than ranks.
 set(SABAT_MPIEXEC_FLAGS "--allow-run-as-root;--oversubscribe"
@@ -31,9 +32,12 @@ add_test(NAME mpi.tracks_np2 COMMAND ${check} same ${common} --np 2 -- ${tracks}
 add_test(NAME mpi.tracks_np3 COMMAND ${check} same ${common} --np 3 -- ${tracks})
 add_test(NAME mpi.replay_member_np2
          COMMAND ${check} same ${common} --np 2 -- ${tracks} --member 11)
+add_test(NAME mpi.window_np2
+         COMMAND ${check} same-window ${common} --np 2 --
+                 ${PROJECT_SOURCE_DIR}/ensembles/ny-alesund-2019-window.toml --members 2)
 add_test(NAME mpi.bad_file_np2 COMMAND ${check} bad-file ${common} --np 2)
 add_test(NAME mpi.rank_failure_np2 COMMAND ${check} rank-failure ${common} --np 2)
 set_tests_properties(
   mpi.december_np1 mpi.december_np2 mpi.december_np2_threads2 mpi.tracks_np2 mpi.tracks_np3
-  mpi.replay_member_np2 mpi.bad_file_np2 mpi.rank_failure_np2
+  mpi.replay_member_np2 mpi.window_np2 mpi.bad_file_np2 mpi.rank_failure_np2
   PROPERTIES LABELS mpi TIMEOUT 300 PROCESSORS 2)

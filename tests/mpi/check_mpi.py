@@ -5,6 +5,9 @@
       the single-process run (BIN started without a launcher, or --reference)
       and `mpirun -np R BIN ensemble ...` write the same file bitwise
       (compare_h5.py) and the same summary statistics
+  check_mpi.py same-window --sabat BIN --np R [--reference BIN] -- WINDOW ARGS...
+      the same for `sabat window`: the HDF5 file bitwise, the CSV table byte
+      for byte
   check_mpi.py bad-file     --sabat BIN --np R
       an ensemble file with an error: exit 2 from mpirun, the error printed
       once (by rank 0), no output file
@@ -84,6 +87,38 @@ def same(args, rest):
         print("summary JSON: same statistics (wall_s, threads, mpi_ranks, ranks excluded)")
 
 
+def same_window(args, rest):
+    if not rest:
+        sys.exit("check_mpi.py same-window: the window arguments are missing (after --)")
+    with tempfile.TemporaryDirectory() as tmp:
+        files = {t: (os.path.join(tmp, t + ".h5"), os.path.join(tmp, t + ".csv"))
+                 for t in ("single", "mpi")}
+        ref_bin = args.reference or args.sabat
+        h5, csv = files["single"]
+        cmd = [ref_bin, "window", *rest, "--quiet", "-o", h5, "--csv", csv]
+        print("$", " ".join(cmd), flush=True)
+        p = subprocess.run(cmd, capture_output=True, text=True, env=plain_env())
+        if p.returncode != 0:
+            show(p)
+            sys.exit(f"single-process run failed (exit {p.returncode})")
+        h5, csv = files["mpi"]
+        p = mpirun(args, args.np, [args.sabat, "window", *rest, "--quiet", "-o", h5, "--csv", csv])
+        show(p)
+        if p.returncode != 0:
+            sys.exit(f"mpirun -np {args.np} failed (exit {p.returncode})")
+        import compare_h5
+        ignore = []
+        if os.path.realpath(ref_bin) != os.path.realpath(args.sabat):
+            ignore = ["git_describe"]
+        sys.argv = ["compare_h5.py", files["single"][0], h5,
+                    *sum((["--ignore-attr", a] for a in ignore), [])]
+        if compare_h5.main() != 0:
+            sys.exit(1)
+        if open(files["single"][1], "rb").read() != open(csv, "rb").read():
+            sys.exit("the CSV tables differ")
+        print("CSV table: identical")
+
+
 def bad_file(args):
     with tempfile.TemporaryDirectory() as tmp:
         bad = os.path.join(tmp, "bad.toml")
@@ -133,7 +168,7 @@ def main():
         i = argv.index("--")
         argv, rest = argv[:i], argv[i + 1:]
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("check", choices=["same", "bad-file", "rank-failure"])
+    ap.add_argument("check", choices=["same", "same-window", "bad-file", "rank-failure"])
     ap.add_argument("--sabat", required=True)
     ap.add_argument("--reference", help="single-process binary (default: --sabat)")
     ap.add_argument("--np", type=int, required=True)
@@ -145,6 +180,8 @@ def main():
         args.mpiexec_flag = ["--allow-run-as-root", "--oversubscribe"]
     if args.check == "same":
         same(args, rest)
+    elif args.check == "same-window":
+        same_window(args, rest)
     elif args.check == "bad-file":
         bad_file(args)
     else:

@@ -100,4 +100,20 @@ struct DistributedOptions {
 DistributedRun run_distributed(const Session& session, const PreparedEnsemble& p,
                                const RunOptions& options, const DistributedOptions& dist = {});
 
+//! As run_distributed, then rank 0 broadcasts the reassembled run so that
+//! every rank holds it (wall_s and threads as on rank 0): for drivers that
+//! go on computing from each run on every rank, such as a launch window's
+//! candidates. Costs one more transfer of the run to each rank.
+EnsembleRun run_distributed_everywhere(const Session& session, const PreparedEnsemble& p,
+                                       const RunOptions& options);
+
+//! Collective: agrees on the outcome of a step every rank ran independently
+//! (reading the input): `code` 0 success, 1 run failure, 2 input error, with
+//! its message. Returns the largest code over the ranks. `line` receives
+//! what this rank should print (empty: nothing): rank 0 prints its own
+//! error ("sabat: error: ..."), which every rank is expected to share; a
+//! rank whose error rank 0 does not share prints it with its rank.
+int agree_on_outcome(const Session& session, int code, const std::string& message,
+                     std::string& line);
+
 }  // namespace sabat::ensemble::mpi

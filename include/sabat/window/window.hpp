@@ -58,6 +58,12 @@ struct WindowOptions {
   int threads = 0;  //!< 0: OpenMP default
   //! Called after each candidate with (candidates done, total, flights done, total).
   std::function<void(std::size_t, std::size_t)> progress;
+  //! Flies one candidate's members; empty: ensemble::run_ensemble. The MPI
+  //! build passes a distributed run (ensemble/mpi_runner.hpp) that returns
+  //! the same members on every rank.
+  std::function<ensemble::EnsembleRun(const ensemble::PreparedEnsemble&,
+                                      const ensemble::RunOptions&)>
+      run_members;
 };
 
 struct WindowResult {
