@@ -56,7 +56,7 @@ struct CandidateResult {
 
 struct WindowOptions {
   int threads = 0;  //!< 0: OpenMP default
-  //! Called after each candidate with (candidates done, total, flights done, total).
+  //! Called after each candidate with (candidates done, total).
   std::function<void(std::size_t, std::size_t)> progress;
   //! Flies one candidate's members; empty: ensemble::run_ensemble. The MPI
   //! build passes a distributed run (ensemble/mpi_runner.hpp) that returns
