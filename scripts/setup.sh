@@ -14,8 +14,11 @@ PACKAGES=(
   python3 python3-h5py python3-numpy python3-matplotlib
   gmt-gshhg-low
 )
-# The MPI build, with SABAT_TEST_MPI=1 (scripts/test.sh, docs/mpi.md).
-if [ "${SABAT_TEST_MPI:-0}" = 1 ]; then PACKAGES+=(libopenmpi-dev openmpi-bin); fi
+# CI (--werror, scripts/test.sh) also tests the MPI build unless
+# SABAT_TEST_MPI=0 (docs/mpi.md).
+if [ "${1:-}" = "--werror" ] && [ "${SABAT_TEST_MPI:-1}" != 0 ]; then
+  PACKAGES+=(libopenmpi-dev openmpi-bin)
+fi
 
 missing=()
 for p in "${PACKAGES[@]}"; do
