@@ -31,7 +31,8 @@ struct EnsembleArgs {
   int threads = 0;
   long long member = -1;
   bool quiet = false;
-  int fail_rank = -1;  // MPI test hook
+  int fail_rank = -1;  // MPI test hooks
+  std::size_t round_bytes = 0;
 };
 
 ensemble::PreparedEnsemble load(const EnsembleArgs& a) {
@@ -133,6 +134,7 @@ int run_mpi(const EnsembleArgs& a) {
   const std::string label = fmt::format("rank 0 of {}: ", session.size());
   em::DistributedOptions dist;
   dist.fail_rank = a.fail_rank;
+  dist.round_bytes = a.round_bytes;
   em::DistributedRun d;
   try {
     d = em::run_distributed(session, *p, run_options(a, label.c_str()), dist);
@@ -192,9 +194,10 @@ void register_ensemble(CLI::App& app, Action& action) {
   cmd->add_option("--summary-json", args->summary_json, "write a JSON summary here");
   cmd->add_flag("--quiet", args->quiet, "no progress line and no report");
 #ifdef SABAT_HAVE_MPI
-  // Test hook of the MPI build (not shown in --help): this rank fails after
-  // flying its members.
+  // Test hooks of the MPI build (not shown in --help): this rank fails after
+  // flying its members; gather in rounds of this many bytes.
   cmd->add_option("--test-fail-rank", args->fail_rank)->group("");
+  cmd->add_option("--test-round-bytes", args->round_bytes)->group("");
 #endif
   cmd->callback([&action, args]() { action = [args]() { return run(*args); }; });
 }

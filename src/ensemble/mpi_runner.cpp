@@ -30,9 +30,10 @@ std::string block_text(const MemberBlock& b) {
 
 // Largest piece of one rank's image sent per gather round: every round's
 // counts and displacements on rank 0 must fit an int.
-std::size_t round_bytes(int ranks) {
+std::size_t round_bytes(int ranks, std::size_t wanted) {
   const std::size_t cap = static_cast<std::size_t>(INT_MAX) / static_cast<std::size_t>(ranks);
-  return std::max<std::size_t>(1, std::min<std::size_t>(std::size_t{64} << 20, cap));
+  const std::size_t want = wanted > 0 ? wanted : std::size_t{64} << 20;
+  return std::max<std::size_t>(1, std::min(want, cap));
 }
 
 }  // namespace
@@ -136,7 +137,7 @@ DistributedRun run_distributed(const Session& session, const PreparedEnsemble& p
   check(MPI_Gather(&my_size, 1, MPI_UNSIGNED_LONG_LONG, sizes.data(), 1, MPI_UNSIGNED_LONG_LONG, 0,
                    MPI_COMM_WORLD),
         "MPI_Gather");
-  const std::size_t chunk = round_bytes(size);
+  const std::size_t chunk = round_bytes(size, dist.round_bytes);
   const auto my_rounds = static_cast<unsigned long long>((image.size() + chunk - 1) / chunk);
   unsigned long long rounds = 0;
   check(MPI_Allreduce(&my_rounds, &rounds, 1, MPI_UNSIGNED_LONG_LONG, MPI_MAX, MPI_COMM_WORLD),

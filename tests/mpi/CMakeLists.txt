@@ -30,6 +30,10 @@ add_test(NAME mpi.december_np2_threads2
          COMMAND ${check} same ${common} --np 2 -- ${december} --members 40 --threads 2)
 add_test(NAME mpi.tracks_np2 COMMAND ${check} same ${common} --np 2 -- ${tracks})
 add_test(NAME mpi.tracks_np3 COMMAND ${check} same ${common} --np 3 -- ${tracks})
+# Blocks gathered in many rounds of 4 000 bytes (the default is 64 MiB).
+add_test(NAME mpi.tracks_np3_small_rounds
+         COMMAND ${check} same ${common} --np 3 --mpi-arg=--test-round-bytes --mpi-arg=4000 --
+                 ${tracks})
 add_test(NAME mpi.replay_member_np2
          COMMAND ${check} same ${common} --np 2 -- ${tracks} --member 11)
 add_test(NAME mpi.window_np2
@@ -39,5 +43,5 @@ add_test(NAME mpi.bad_file_np2 COMMAND ${check} bad-file ${common} --np 2)
 add_test(NAME mpi.rank_failure_np2 COMMAND ${check} rank-failure ${common} --np 2)
 set_tests_properties(
   mpi.december_np1 mpi.december_np2 mpi.december_np2_threads2 mpi.tracks_np2 mpi.tracks_np3
-  mpi.replay_member_np2 mpi.window_np2 mpi.bad_file_np2 mpi.rank_failure_np2
+  mpi.tracks_np3_small_rounds mpi.replay_member_np2 mpi.window_np2 mpi.bad_file_np2 mpi.rank_failure_np2
   PROPERTIES LABELS mpi TIMEOUT 300 PROCESSORS 2)

@@ -16,7 +16,8 @@
       and its members, no output file and no partial file
 
 mpirun: --mpiexec (default mpirun) with --mpiexec-flag (repeatable; default
---allow-run-as-root --oversubscribe, for OpenMPI as root on few cores).
+--allow-run-as-root --oversubscribe, for OpenMPI as root on few cores);
+--mpi-arg adds a sabat argument to the MPI run only (test hooks).
 """
 import argparse
 import json
@@ -67,7 +68,7 @@ def same(args, rest):
         if p.returncode != 0:
             show(p)
             sys.exit(f"single-process run failed (exit {p.returncode})")
-        p = mpirun(args, args.np, [args.sabat, "ensemble", *rest, "-o", mpi_h5,
+        p = mpirun(args, args.np, [args.sabat, "ensemble", *rest, *args.mpi_arg, "-o", mpi_h5,
                                    "--summary-json", mpi_js])
         show(p)
         if p.returncode != 0:
@@ -173,6 +174,8 @@ def main():
     ap.add_argument("--reference", help="single-process binary (default: --sabat)")
     ap.add_argument("--np", type=int, required=True)
     ap.add_argument("--mpiexec", default="mpirun")
+    ap.add_argument("--mpi-arg", action="append", default=[],
+                    help="extra sabat argument for the MPI run only (repeatable)")
     ap.add_argument("--mpiexec-flag", action="append")
     ap.add_argument("--source", default=os.path.dirname(os.path.dirname(HERE)))
     args = ap.parse_args(argv)

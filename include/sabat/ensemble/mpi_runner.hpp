@@ -92,6 +92,9 @@ struct DistributedOptions {
   //! Test hook: this rank throws after flying its block (a failure outside
   //! any member); -1: none.
   int fail_rank = -1;
+  //! Largest piece of a rank's packed block per gather round [bytes]; 0:
+  //! 64 MiB (and at most INT_MAX / ranks). Small values test the rounds.
+  std::size_t round_bytes = 0;
 };
 
 //! Collective over the session's ranks. `options` as for run_ensemble
