@@ -15,6 +15,7 @@
 #include "sabat/ensemble/config.hpp"
 #include "sabat/ensemble/output.hpp"
 #include "sabat/ensemble/runner.hpp"
+#include "sabat/io/flight_output.hpp"
 #ifdef SABAT_HAVE_MPI
 #include "sabat/ensemble/mpi_runner.hpp"
 #endif
@@ -36,6 +37,8 @@ struct EnsembleArgs {
 };
 
 ensemble::PreparedEnsemble load(const EnsembleArgs& a) {
+  io::check_output_path(a.output, "-o");
+  io::check_output_path(a.summary_json, "--summary-json");
   ensemble::EnsembleConfig cfg = ensemble::load_ensemble_file(a.file);
   if (a.members > 0) cfg.members = a.members;
   if (a.seed >= 0) cfg.seed = static_cast<std::uint64_t>(a.seed);

@@ -24,13 +24,16 @@ void print_summary(const flight::FlightConfig& cfg, const flight::FlightResult& 
   const auto& s = r.summary;
   std::printf("sabat fly: %s\n", cfg.source.empty() ? "(inline)" : cfg.source.c_str());
   std::printf("  atmosphere          %s\n", atm.c_str());
-  std::printf("  launch              %s at %.4f N %.4f E, %.0f m\n", iso8601(cfg.launch.time_unix).c_str(),
-              cfg.launch.latitude_deg, cfg.launch.longitude_deg, cfg.launch.elevation_m);
-  std::printf("  drag model          %s\n", std::string(physics::to_string(cfg.drag.model)).c_str());
-  std::printf("  gas at launch       %.1f kg, free lift %.1f %% of gross %.0f kg\n", s.launch_gas_mass_kg,
-              100.0 * s.free_lift, cfg.gross_mass_kg());
+  std::printf("  launch              %s at %.4f N %.4f E, %.0f m\n",
+              iso8601(cfg.launch.time_unix).c_str(), cfg.launch.latitude_deg,
+              cfg.launch.longitude_deg, cfg.launch.elevation_m);
+  std::printf("  drag model          %s\n",
+              std::string(physics::to_string(cfg.drag.model)).c_str());
+  std::printf("  gas at launch       %.1f kg, free lift %.1f %% of gross %.0f kg\n",
+              s.launch_gas_mass_kg, 100.0 * s.free_lift, cfg.gross_mass_kg());
   std::printf("  status              %s\n", std::string(flight::to_string(s.status)).c_str());
-  if (s.status == flight::FlightStatus::NumericalFailure) std::printf("  message             %s\n", s.message.c_str());
+  if (s.status == flight::FlightStatus::NumericalFailure)
+    std::printf("  message             %s\n", s.message.c_str());
   std::printf("  full inflation      %s\n", fmt_opt(s.float_reached_s, 3600.0, "h", 2).c_str());
   std::printf("  max ascent speed    %s\n", fmt_opt(s.max_ascent_speed_mps, 1.0, "m/s", 2).c_str());
   std::printf("  float altitude      %s\n", fmt_opt(s.float_altitude_m, 1000.0, "km", 2).c_str());
@@ -45,9 +48,12 @@ void print_summary(const flight::FlightConfig& cfg, const flight::FlightResult& 
   else
     std::printf("  final position      %.4f N %.4f E\n", s.final_lat_deg, s.final_lon_deg);
   if (s.max_above_data_top_m > 0.0)
-    std::printf("  above data top      %.0f m (atmosphere extended above the sounding, see docs/physics.md §7)\n",
-                s.max_above_data_top_m);
-  std::printf("  integrator          %ld steps, %ld right-hand-side evaluations\n", s.steps, s.rhs_evaluations);
+    std::printf(
+        "  above data top      %.0f m (atmosphere extended above the sounding, see docs/physics.md "
+        "§7)\n",
+        s.max_above_data_top_m);
+  std::printf("  integrator          %ld steps, %ld right-hand-side evaluations\n", s.steps,
+              s.rhs_evaluations);
 }
 
 }  // namespace
@@ -59,8 +65,11 @@ void register_fly(CLI::App& app, Action& action) {
   auto csv = std::make_shared<std::string>();
   auto json = std::make_shared<std::string>();
   auto quiet = std::make_shared<bool>(false);
-  cmd->add_option("FLIGHT", *file, "flight file (TOML, see docs/flight-file.md)")->required()->check(CLI::ExistingFile);
-  cmd->add_option("-o,--output", *out, "write the trajectory, events and configuration to this HDF5 file");
+  cmd->add_option("FLIGHT", *file, "flight file (TOML, see docs/flight-file.md)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  cmd->add_option("-o,--output", *out,
+                  "write the trajectory, events and configuration to this HDF5 file");
   cmd->add_option("--csv", *csv, "write the trajectory as CSV");
   cmd->add_option("--summary-json", *json, "write the summary scalars as JSON");
   cmd->add_flag("-q,--quiet", *quiet, "do not print the summary");

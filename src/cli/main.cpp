@@ -13,7 +13,8 @@
 
 int main(int argc, char** argv) {
   CLI::App app{"sabat: Monte Carlo ensemble forecaster for zero-pressure stratospheric balloons"};
-  app.set_version_flag("--version", fmt::format("sabat {} ({})", sabat::kVersion, sabat::kGitDescribe));
+  app.set_version_flag("--version",
+                       fmt::format("sabat {} ({})", sabat::kVersion, sabat::kGitDescribe));
   app.require_subcommand(1);
   sabat::cli::Action action;
   sabat::cli::register_fly(app, action);

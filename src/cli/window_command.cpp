@@ -10,6 +10,7 @@
 
 #include "commands.hpp"
 #include "sabat/core/error.hpp"
+#include "sabat/io/flight_output.hpp"
 #include "sabat/window/config.hpp"
 #include "sabat/window/output.hpp"
 #include "sabat/window/window.hpp"
@@ -30,6 +31,8 @@ struct WindowArgs {
 };
 
 window::PreparedWindow load(const WindowArgs& a) {
+  io::check_output_path(a.output, "-o");
+  io::check_output_path(a.csv, "--csv");
   window::WindowConfig cfg = window::load_window_file(a.file);
   if (a.members > 0) cfg.ensemble.members = a.members;
   return window::prepare_window(std::move(cfg));

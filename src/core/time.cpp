@@ -9,7 +9,9 @@
 namespace sabat {
 
 namespace {
-bool is_leap(int y) { return (y % 4 == 0 && y % 100 != 0) || y % 400 == 0; }
+bool is_leap(int y) {
+  return (y % 4 == 0 && y % 100 != 0) || y % 400 == 0;
+}
 int days_in_month(int y, int m) {
   static constexpr int kDays[12] = {31, 28, 31, 30, 31, 30, 31, 31, 30, 31, 30, 31};
   return (m == 2 && is_leap(y)) ? 29 : kDays[m - 1];
@@ -34,11 +36,12 @@ std::int64_t days_from_civil(int year, int month, int day) {
 double unix_time(const CivilTime& c) {
   if (!valid_date(c.year, c.month, c.day) || c.hour < 0 || c.hour > 23 || c.minute < 0 ||
       c.minute > 59 || !(c.second >= 0.0 && c.second < 61.0)) {
-    throw std::invalid_argument(fmt::format("invalid UTC time {:04d}-{:02d}-{:02d} {:02d}:{:02d}:{}",
-                                            c.year, c.month, c.day, c.hour, c.minute, c.second));
+    throw std::invalid_argument(
+        fmt::format("invalid UTC time {:04d}-{:02d}-{:02d} {:02d}:{:02d}:{}", c.year, c.month,
+                    c.day, c.hour, c.minute, c.second));
   }
-  return static_cast<double>(days_from_civil(c.year, c.month, c.day)) * 86400.0 +
-         c.hour * 3600.0 + c.minute * 60.0 + c.second;
+  return static_cast<double>(days_from_civil(c.year, c.month, c.day)) * 86400.0 + c.hour * 3600.0 +
+         c.minute * 60.0 + c.second;
 }
 
 double unix_time(int year, int month, int day, int hour, int minute, double second) {
@@ -72,7 +75,8 @@ CivilTime civil_time(double t_unix) {
 
 int day_of_year(double t_unix) {
   const CivilTime c = civil_time(t_unix);
-  return static_cast<int>(days_from_civil(c.year, c.month, c.day) - days_from_civil(c.year, 1, 1)) + 1;
+  return static_cast<int>(days_from_civil(c.year, c.month, c.day) - days_from_civil(c.year, 1, 1)) +
+         1;
 }
 
 std::string iso8601(double t_unix) {
@@ -96,7 +100,8 @@ double parse_iso8601(std::string_view text) {
     throw std::invalid_argument(
         fmt::format("'{}' is not a UTC time of the form YYYY-MM-DD[THH:MM[:SS]][Z]", s));
   };
-  if (std::sscanf(s.c_str(), "%4d-%2d-%2d%n", &y, &mo, &d, &consumed) != 3 || consumed != 10) fail();
+  if (std::sscanf(s.c_str(), "%4d-%2d-%2d%n", &y, &mo, &d, &consumed) != 3 || consumed != 10)
+    fail();
   std::size_t pos = 10;
   if (pos < s.size()) {
     sep = s[pos];

@@ -18,9 +18,12 @@ namespace c = sabat::constants;
 
 std::string_view to_string(ThermalMode m) {
   switch (m) {
-    case ThermalMode::Farley: return "farley";
-    case ThermalMode::Adiabatic: return "adiabatic";
-    case ThermalMode::Isothermal: return "isothermal";
+    case ThermalMode::Farley:
+      return "farley";
+    case ThermalMode::Adiabatic:
+      return "adiabatic";
+    case ThermalMode::Isothermal:
+      return "isothermal";
   }
   return "farley";
 }
@@ -75,8 +78,12 @@ void FlightConfig::validate() const {
                                  source.empty() ? "flight" : source.string()));
   }
   if (has_fl) {
-    if (!(gas.free_lift > 0.0)) bad(*this, "gas.free_lift", gas.free_lift, "must be > 0 (a balloon without free lift does not rise)");
-    if (gas.free_lift > 2.0) bad(*this, "gas.free_lift", gas.free_lift, "must be <= 2 (fraction of the gross weight, not percent)");
+    if (!(gas.free_lift > 0.0))
+      bad(*this, "gas.free_lift", gas.free_lift,
+          "must be > 0 (a balloon without free lift does not rise)");
+    if (gas.free_lift > 2.0)
+      bad(*this, "gas.free_lift", gas.free_lift,
+          "must be <= 2 (fraction of the gross weight, not percent)");
   } else {
     positive(*this, "gas.mass_kg", gas.mass_kg);
   }
@@ -97,7 +104,8 @@ void FlightConfig::validate() const {
     bad(*this, "thermal.alpha + thermal.tau_vis", thermal.alpha + thermal.tau_vis, "must be <= 1");
   if (thermal.eps + thermal.tau_ir > 1.0)
     bad(*this, "thermal.eps + thermal.tau_ir", thermal.eps + thermal.tau_ir, "must be <= 1");
-  if (std::isfinite(thermal.refl_vis)) range(*this, "thermal.refl_vis", thermal.refl_vis, 0.0, 0.999);
+  if (std::isfinite(thermal.refl_vis))
+    range(*this, "thermal.refl_vis", thermal.refl_vis, 0.0, 0.999);
   if (std::isfinite(thermal.refl_ir)) range(*this, "thermal.refl_ir", thermal.refl_ir, 0.0, 0.999);
   positive(*this, "thermal.c_film", thermal.c_film);
   range(*this, "thermal.eps_ground", thermal.eps_ground, 0.0, 1.0);
@@ -107,7 +115,8 @@ void FlightConfig::validate() const {
   nonneg(*this, "ballast.mass_kg", ballast.mass_kg);
   nonneg(*this, "ballast.reserve_kg", ballast.reserve_kg);
   if (ballast.reserve_kg > ballast.mass_kg)
-    bad(*this, "ballast.reserve_kg", ballast.reserve_kg, fmt::format("must be <= ballast.mass_kg = {}", ballast.mass_kg));
+    bad(*this, "ballast.reserve_kg", ballast.reserve_kg,
+        fmt::format("must be <= ballast.mass_kg = {}", ballast.mass_kg));
   for (std::size_t i = 0; i < ballast.rules.size(); ++i) {
     const BallastRule& r = ballast.rules[i];
     const std::string k = fmt::format("ballast.rule[{}]", i);
@@ -115,9 +124,11 @@ void FlightConfig::validate() const {
     if (r.kind == BallastRuleKind::SinkRate) {
       positive(*this, k + ".sink_mps", r.sink_mps);
       nonneg(*this, k + ".stop_sink_mps", r.stop_sink_mps);
-      if (r.stop_sink_mps >= r.sink_mps) bad(*this, k + ".stop_sink_mps", r.stop_sink_mps, "must be < sink_mps");
+      if (r.stop_sink_mps >= r.sink_mps)
+        bad(*this, k + ".stop_sink_mps", r.stop_sink_mps, "must be < sink_mps");
     } else {
-      if (!std::isfinite(r.altitude_m)) bad(*this, k + ".altitude_m", r.altitude_m, "is required for a floor rule");
+      if (!std::isfinite(r.altitude_m))
+        bad(*this, k + ".altitude_m", r.altitude_m, "is required for a floor rule");
       positive(*this, k + ".hysteresis_m", r.hysteresis_m);
     }
   }
@@ -135,12 +146,17 @@ void FlightConfig::validate() const {
     bad(*this, "valve.area_m2", valve.area_m2, "must be > 0 when valve openings are scheduled");
   positive(*this, "termination.max_flight_time_s", termination.max_flight_time_s);
   if (termination.max_flight_time_s > 60.0 * 86400.0)
-    bad(*this, "termination.max_flight_time_s", termination.max_flight_time_s, "must be <= 60 days");
-  if (std::isfinite(termination.cutdown_time_s)) positive(*this, "termination.cutdown_time_s", termination.cutdown_time_s);
-  if (std::isfinite(termination.cutdown_below_m)) positive(*this, "termination.cutdown_below_m", termination.cutdown_below_m);
-  if (std::isfinite(termination.cutdown_distance_km)) positive(*this, "termination.cutdown_distance_km", termination.cutdown_distance_km);
+    bad(*this, "termination.max_flight_time_s", termination.max_flight_time_s,
+        "must be <= 60 days");
+  if (std::isfinite(termination.cutdown_time_s))
+    positive(*this, "termination.cutdown_time_s", termination.cutdown_time_s);
+  if (std::isfinite(termination.cutdown_below_m))
+    positive(*this, "termination.cutdown_below_m", termination.cutdown_below_m);
+  if (std::isfinite(termination.cutdown_distance_km))
+    positive(*this, "termination.cutdown_distance_km", termination.cutdown_distance_km);
   positive(*this, "termination.parachute_cd_area_m2", termination.parachute_cd_area_m2);
-  if (std::isfinite(termination.descent_mass_kg)) positive(*this, "termination.descent_mass_kg", termination.descent_mass_kg);
+  if (std::isfinite(termination.descent_mass_kg))
+    positive(*this, "termination.descent_mass_kg", termination.descent_mass_kg);
   range(*this, "integrator.rtol", integrator.rtol, 1e-12, 1e-2);
   range(*this, "integrator.atol_scale", integrator.atol_scale, 1e-14, 1e-2);
   positive(*this, "integrator.max_step_s", integrator.max_step_s);
@@ -177,11 +193,13 @@ FlightConfig parse_flight_table(io::TableReader& root, const std::filesystem::pa
     t->check_range("longitude_deg", cfg.launch.longitude_deg, -180.0, 360.0);
     cfg.launch.elevation_m = t->get_double("elevation_m", cfg.launch.elevation_m);
     t->check_range("elevation_m", cfg.launch.elevation_m, -500.0, 6000.0);
-    cfg.launch.ground_elevation_m = t->get_double("ground_elevation_m", cfg.launch.ground_elevation_m);
+    cfg.launch.ground_elevation_m =
+        t->get_double("ground_elevation_m", cfg.launch.ground_elevation_m);
     t->finish();
   }
   if (auto t = root.table("atmosphere")) {
-    const std::string model = t->get_string("model", cfg.atmosphere.model == AtmosphereModel::US76 ? "us76" : "sounding");
+    const std::string model =
+        t->get_string("model", cfg.atmosphere.model == AtmosphereModel::US76 ? "us76" : "sounding");
     if (model == "us76") {
       cfg.atmosphere.model = AtmosphereModel::US76;
     } else if (model == "sounding") {
@@ -201,7 +219,8 @@ FlightConfig parse_flight_table(io::TableReader& root, const std::filesystem::pa
     cfg.atmosphere.wind_n_mps = t->get_double("wind_north_mps", cfg.atmosphere.wind_n_mps);
     if (cfg.atmosphere.model == AtmosphereModel::Sounding && cfg.atmosphere.sounding_file.empty())
       t->fail_table("model = \"sounding\" needs file = \"path/to/sounding\"");
-    if (cfg.atmosphere.model == AtmosphereModel::Sounding && !std::filesystem::exists(cfg.atmosphere.sounding_file))
+    if (cfg.atmosphere.model == AtmosphereModel::Sounding &&
+        !std::filesystem::exists(cfg.atmosphere.sounding_file))
       t->fail("file", fmt::format("no such file ({})", cfg.atmosphere.sounding_file.string()));
     t->finish();
   }
@@ -216,7 +235,8 @@ FlightConfig parse_flight_table(io::TableReader& root, const std::filesystem::pa
     t->check_positive("c_top", cfg.balloon.geometry.c_top);
     cfg.balloon.geometry.c_surface = t->get_double("c_surface", cfg.balloon.geometry.c_surface);
     t->check_positive("c_surface", cfg.balloon.geometry.c_surface);
-    cfg.balloon.vent_relaxation_s = t->get_double("vent_relaxation_s", cfg.balloon.vent_relaxation_s);
+    cfg.balloon.vent_relaxation_s =
+        t->get_double("vent_relaxation_s", cfg.balloon.vent_relaxation_s);
     t->check_positive("vent_relaxation_s", cfg.balloon.vent_relaxation_s);
     t->finish();
   }
@@ -230,8 +250,12 @@ FlightConfig parse_flight_table(io::TableReader& root, const std::filesystem::pa
     auto m = t->get_double("mass_kg");
     if (fl && m) t->fail_table("give exactly one of free_lift and mass_kg");
     if (fl) {
-      if (!(*fl > 0.0)) t->fail("free_lift", "must be > 0 (fraction of the gross weight; a balloon without free lift does not rise)");
-      if (*fl > 2.0) t->fail("free_lift", "must be <= 2 (a fraction of the gross weight, not a percentage)");
+      if (!(*fl > 0.0))
+        t->fail("free_lift",
+                "must be > 0 (fraction of the gross weight; a balloon without free lift does not "
+                "rise)");
+      if (*fl > 2.0)
+        t->fail("free_lift", "must be <= 2 (a fraction of the gross weight, not a percentage)");
       cfg.gas.free_lift = *fl;
       cfg.gas.mass_kg = kUnset;
     }
@@ -240,8 +264,10 @@ FlightConfig parse_flight_table(io::TableReader& root, const std::filesystem::pa
       cfg.gas.mass_kg = *m;
       cfg.gas.free_lift = kUnset;
     }
-    cfg.gas.temperature_offset_K = t->get_double("temperature_offset_K", cfg.gas.temperature_offset_K);
-    cfg.gas.film_temperature_offset_K = t->get_double("film_temperature_offset_K", cfg.gas.film_temperature_offset_K);
+    cfg.gas.temperature_offset_K =
+        t->get_double("temperature_offset_K", cfg.gas.temperature_offset_K);
+    cfg.gas.film_temperature_offset_K =
+        t->get_double("film_temperature_offset_K", cfg.gas.film_temperature_offset_K);
     t->finish();
   }
   if (auto t = root.table("drag")) {
@@ -269,10 +295,16 @@ FlightConfig parse_flight_table(io::TableReader& root, const std::filesystem::pa
   if (auto t = root.table("thermal")) {
     auto& th = cfg.thermal;
     if (auto m = t->get_string("model")) {
-      if (*m == "farley") cfg.thermal_mode = ThermalMode::Farley;
-      else if (*m == "adiabatic") cfg.thermal_mode = ThermalMode::Adiabatic;
-      else if (*m == "isothermal") cfg.thermal_mode = ThermalMode::Isothermal;
-      else t->fail("model", "expected \"farley\" (full thermal model), \"adiabatic\" (no heat exchange) or \"isothermal\" (gas at air temperature)");
+      if (*m == "farley")
+        cfg.thermal_mode = ThermalMode::Farley;
+      else if (*m == "adiabatic")
+        cfg.thermal_mode = ThermalMode::Adiabatic;
+      else if (*m == "isothermal")
+        cfg.thermal_mode = ThermalMode::Isothermal;
+      else
+        t->fail("model",
+                "expected \"farley\" (full thermal model), \"adiabatic\" (no heat exchange) or "
+                "\"isothermal\" (gas at air temperature)");
     }
     th.enabled = cfg.thermal_mode == ThermalMode::Farley;
     th.I0 = t->get_double("I0_Wm2", th.I0);
@@ -348,7 +380,8 @@ FlightConfig parse_flight_table(io::TableReader& root, const std::filesystem::pa
   if (auto t = root.table("valve")) {
     cfg.valve.area_m2 = t->get_double("area_m2", cfg.valve.area_m2);
     t->check_nonnegative("area_m2", cfg.valve.area_m2);
-    cfg.valve.discharge_coefficient = t->get_double("discharge_coefficient", cfg.valve.discharge_coefficient);
+    cfg.valve.discharge_coefficient =
+        t->get_double("discharge_coefficient", cfg.valve.discharge_coefficient);
     t->check_range("discharge_coefficient", cfg.valve.discharge_coefficient, 0.0, 1.0);
     auto opens = t->table_array("open");
     if (!opens.empty()) cfg.valve.openings.clear();
@@ -377,10 +410,15 @@ FlightConfig parse_flight_table(io::TableReader& root, const std::filesystem::pa
   }
   if (auto t = root.table("integrator")) {
     auto& in = cfg.integrator;
-    const std::string m = t->get_string("method", in.method == IntegratorMethod::RK4 ? "rk4" : "dopri5");
-    if (m == "dopri5") in.method = IntegratorMethod::DormandPrince54;
-    else if (m == "rk4") in.method = IntegratorMethod::RK4;
-    else t->fail("method", "expected \"dopri5\" (adaptive Dormand-Prince 5(4)) or \"rk4\" (fixed step)");
+    const std::string m =
+        t->get_string("method", in.method == IntegratorMethod::RK4 ? "rk4" : "dopri5");
+    if (m == "dopri5")
+      in.method = IntegratorMethod::DormandPrince54;
+    else if (m == "rk4")
+      in.method = IntegratorMethod::RK4;
+    else
+      t->fail("method",
+              "expected \"dopri5\" (adaptive Dormand-Prince 5(4)) or \"rk4\" (fixed step)");
     in.rtol = t->get_double("rtol", in.rtol);
     t->check_range("rtol", in.rtol, 1e-12, 1e-2);
     in.atol_scale = t->get_double("atol_scale", in.atol_scale);
@@ -429,9 +467,12 @@ std::string to_toml(const FlightConfig& cfg) {
   put(launch, "ground_elevation_m", cfg.launch.ground_elevation_m);
   t.insert_or_assign("launch", launch);
   toml::table atm;
-  atm.insert_or_assign("model", cfg.atmosphere.model == AtmosphereModel::US76 ? "us76" : "sounding");
-  if (!cfg.atmosphere.sounding_file.empty()) atm.insert_or_assign("file", cfg.atmosphere.sounding_file.string());
-  if (std::isfinite(cfg.atmosphere.sounding_time_unix)) atm.insert_or_assign("sounding_time", iso8601(cfg.atmosphere.sounding_time_unix));
+  atm.insert_or_assign("model",
+                       cfg.atmosphere.model == AtmosphereModel::US76 ? "us76" : "sounding");
+  if (!cfg.atmosphere.sounding_file.empty())
+    atm.insert_or_assign("file", cfg.atmosphere.sounding_file.string());
+  if (std::isfinite(cfg.atmosphere.sounding_time_unix))
+    atm.insert_or_assign("sounding_time", iso8601(cfg.atmosphere.sounding_time_unix));
   put(atm, "wind_east_mps", cfg.atmosphere.wind_e_mps);
   put(atm, "wind_north_mps", cfg.atmosphere.wind_n_mps);
   t.insert_or_assign("atmosphere", atm);

@@ -39,20 +39,25 @@ using Mat3 = Eigen::Matrix3d;
 
 std::string_view to_string(FlightStatus s) {
   switch (s) {
-    case FlightStatus::Landed: return "landed";
-    case FlightStatus::CutDown: return "cut_down";
-    case FlightStatus::TimeLimit: return "time_limit";
-    case FlightStatus::NumericalFailure: return "numerical_failure";
-    case FlightStatus::InputFailure: return "input_failure";
+    case FlightStatus::Landed:
+      return "landed";
+    case FlightStatus::CutDown:
+      return "cut_down";
+    case FlightStatus::TimeLimit:
+      return "time_limit";
+    case FlightStatus::NumericalFailure:
+      return "numerical_failure";
+    case FlightStatus::InputFailure:
+      return "input_failure";
   }
   return "unknown";
 }
 
 void Trajectory::reserve(std::size_t n) {
-  for (auto* v : {&t_s, &lat_deg, &lon_deg, &altitude_m, &v_east_mps, &v_north_mps, &v_up_mps,
-                  &gas_mass_kg, &gas_temperature_K, &film_temperature_K, &air_temperature_K,
-                  &air_pressure_Pa, &air_density_kgm3, &volume_m3, &cd, &ballast_kg, &vented_kg,
-                  &sun_elevation_deg})
+  for (auto* v :
+       {&t_s, &lat_deg, &lon_deg, &altitude_m, &v_east_mps, &v_north_mps, &v_up_mps, &gas_mass_kg,
+        &gas_temperature_K, &film_temperature_K, &air_temperature_K, &air_pressure_Pa,
+        &air_density_kgm3, &volume_m3, &cd, &ballast_kg, &vented_kg, &sun_elevation_deg})
     v->reserve(n);
 }
 
@@ -76,19 +81,19 @@ namespace {
 constexpr int kN = 12;
 using State = Eigen::Matrix<double, kN, 1>;
 enum : int {
-  kRx = 0,        // [m] ECEF position (3)
-  kVx = 3,        // [m/s] ECEF velocity over ground (3)
-  kGas = 6,       // [kg] helium mass
-  kTgas = 7,      // [K]
-  kTfilm = 8,     // [K]
-  kBallast = 9,   // [kg] ballast on board
-  kVented = 10,   // [kg] cumulative gas vented through the ducts
-  kValved = 11,   // [kg] cumulative gas released by the valve
+  kRx = 0,       // [m] ECEF position (3)
+  kVx = 3,       // [m/s] ECEF velocity over ground (3)
+  kGas = 6,      // [kg] helium mass
+  kTgas = 7,     // [K]
+  kTfilm = 8,    // [K]
+  kBallast = 9,  // [kg] ballast on board
+  kVented = 10,  // [kg] cumulative gas vented through the ducts
+  kValved = 11,  // [kg] cumulative gas released by the valve
 };
 
 //! Discrete modes: constant within a step, changed only at events.
 struct Modes {
-  bool parachute = false;    //!< balloon detached, payload under the parachute
+  bool parachute = false;  //!< balloon detached, payload under the parachute
   bool valve_open = false;
   std::array<bool, 16> ballast_active{};  //!< per ballast rule
 };
@@ -150,7 +155,8 @@ class BalloonRhs {
         S_design_(cfg.balloon.geometry.c_surface * std::pow(cfg.balloon.volume_m3, 2.0 / 3.0)) {}
 
   //! dy/dt at flight time t [s since launch].
-  State operator()(double t, const State& y, const Modes& modes, Diagnostics* diag = nullptr) const {
+  State operator()(double t, const State& y, const Modes& modes,
+                   Diagnostics* diag = nullptr) const {
     ++evaluations_;
     State dy = State::Zero();
     const Vec3 r = y.segment<3>(kRx);
@@ -309,8 +315,8 @@ class BalloonRhs {
 
 struct StepResult {
   State y1;
-  State f1;     // derivative at the end (FSAL)
-  double err;   // scaled error norm (DP5), 0 for RK4
+  State f1;    // derivative at the end (FSAL)
+  double err;  // scaled error norm (DP5), 0 for RK4
 };
 
 class Stepper {
@@ -328,8 +334,8 @@ class Stepper {
     static constexpr double a21 = 1.0 / 5.0;
     static constexpr double a31 = 3.0 / 40.0, a32 = 9.0 / 40.0;
     static constexpr double a41 = 44.0 / 45.0, a42 = -56.0 / 15.0, a43 = 32.0 / 9.0;
-    static constexpr double a51 = 19372.0 / 6561.0, a52 = -25360.0 / 2187.0,
-                            a53 = 64448.0 / 6561.0, a54 = -212.0 / 729.0;
+    static constexpr double a51 = 19372.0 / 6561.0, a52 = -25360.0 / 2187.0, a53 = 64448.0 / 6561.0,
+                            a54 = -212.0 / 729.0;
     static constexpr double a61 = 9017.0 / 3168.0, a62 = -355.0 / 33.0, a63 = 46732.0 / 5247.0,
                             a64 = 49.0 / 176.0, a65 = -5103.0 / 18656.0;
     static constexpr double b1 = 35.0 / 384.0, b3 = 500.0 / 1113.0, b4 = 125.0 / 192.0,
@@ -398,8 +404,15 @@ class FlightRunner {
  private:
   // Event functions (sign change locates the event). Evaluated on a state at flight time t.
   enum class Ev {
-    FullInflation, Ceiling, FloatEnd, BallastStart, BallastStop, BallastExhausted,
-    CutdownAltitude, CutdownDistance, Landing
+    FullInflation,
+    Ceiling,
+    FloatEnd,
+    BallastStart,
+    BallastStop,
+    BallastExhausted,
+    CutdownAltitude,
+    CutdownDistance,
+    Landing
   };
   struct EventFn {
     Ev kind = Ev::Landing;
@@ -454,9 +467,12 @@ double FlightRunner::distance_km(const Diagnostics& d) const {
 
 double FlightRunner::g_value(const EventFn& e, const State& y, const Diagnostics& d) const {
   switch (e.kind) {
-    case Ev::FullInflation: return 1.0 - d.V_free / cfg_.balloon.volume_m3;
-    case Ev::Ceiling: return d.v_enu.z();
-    case Ev::FloatEnd: return d.h - (h_full_ - 1000.0);
+    case Ev::FullInflation:
+      return 1.0 - d.V_free / cfg_.balloon.volume_m3;
+    case Ev::Ceiling:
+      return d.v_enu.z();
+    case Ev::FloatEnd:
+      return d.h - (h_full_ - 1000.0);
     case Ev::BallastStart: {
       const BallastRule& r = cfg_.ballast.rules[static_cast<std::size_t>(e.rule)];
       if (r.kind == BallastRuleKind::SinkRate) return d.v_enu.z() + r.sink_mps;  // + -> - starts
@@ -467,10 +483,14 @@ double FlightRunner::g_value(const EventFn& e, const State& y, const Diagnostics
       if (r.kind == BallastRuleKind::SinkRate) return -(d.v_enu.z() + r.stop_sink_mps);
       return -(d.h - (r.altitude_m + r.hysteresis_m));
     }
-    case Ev::BallastExhausted: return y[kBallast] - cfg_.ballast.reserve_kg;
-    case Ev::CutdownAltitude: return d.h - cfg_.termination.cutdown_below_m;
-    case Ev::CutdownDistance: return cfg_.termination.cutdown_distance_km - distance_km(d);
-    case Ev::Landing: return d.h - ground_m_;
+    case Ev::BallastExhausted:
+      return y[kBallast] - cfg_.ballast.reserve_kg;
+    case Ev::CutdownAltitude:
+      return d.h - cfg_.termination.cutdown_below_m;
+    case Ev::CutdownDistance:
+      return cfg_.termination.cutdown_distance_km - distance_km(d);
+    case Ev::Landing:
+      return d.h - ground_m_;
   }
   return 1.0;
 }
@@ -483,7 +503,8 @@ FlightRunner::EventList FlightRunner::armed_events() const {
     ev.push_back({Ev::Ceiling, -1, false});
     if (full_reached_ && !float_ended_) ev.push_back({Ev::FloatEnd, -1, false});
     bool any_active = false;
-    for (std::size_t i = 0; i < cfg_.ballast.rules.size() && i < modes_.ballast_active.size(); ++i) {
+    for (std::size_t i = 0; i < cfg_.ballast.rules.size() && i < modes_.ballast_active.size();
+         ++i) {
       const BallastRule& r = cfg_.ballast.rules[i];
       if (r.after_float_only && !full_reached_) continue;
       if (modes_.ballast_active[i]) {
@@ -585,18 +606,26 @@ FlightResult FlightRunner::run() {
   y[kTfilm] = air0.T + cfg_.gas.film_temperature_offset_K;
   y[kBallast] = cfg_.ballast.mass_kg;
   if (cfg_.ballast.rules.size() > modes_.ballast_active.size())
-    throw InputError(fmt::format("{}: at most {} ballast rules", src, modes_.ballast_active.size()));
+    throw InputError(
+        fmt::format("{}: at most {} ballast rules", src, modes_.ballast_active.size()));
 
   // Scheduled times: ballast drops, valve openings/closings, cut-down, the end.
-  struct Timed { double t; int kind; std::size_t index; };  // kind 0 drop, 1 valve open, 2 valve close, 3 cutdown
+  struct Timed {
+    double t;
+    int kind;
+    std::size_t index;
+  };  // kind 0 drop, 1 valve open, 2 valve close, 3 cutdown
   std::vector<Timed> timed;
-  for (std::size_t i = 0; i < cfg_.ballast.drops.size(); ++i) timed.push_back({cfg_.ballast.drops[i].time_s, 0, i});
+  for (std::size_t i = 0; i < cfg_.ballast.drops.size(); ++i)
+    timed.push_back({cfg_.ballast.drops[i].time_s, 0, i});
   for (std::size_t i = 0; i < cfg_.valve.openings.size(); ++i) {
     timed.push_back({cfg_.valve.openings[i].time_s, 1, i});
     timed.push_back({cfg_.valve.openings[i].time_s + cfg_.valve.openings[i].duration_s, 2, i});
   }
-  if (std::isfinite(cfg_.termination.cutdown_time_s)) timed.push_back({cfg_.termination.cutdown_time_s, 3, 0});
-  std::stable_sort(timed.begin(), timed.end(), [](const Timed& a, const Timed& b) { return a.t < b.t; });
+  if (std::isfinite(cfg_.termination.cutdown_time_s))
+    timed.push_back({cfg_.termination.cutdown_time_s, 3, 0});
+  std::stable_sort(timed.begin(), timed.end(),
+                   [](const Timed& a, const Timed& b) { return a.t < b.t; });
   std::size_t next_timed = 0;
   int valve_depth = 0;
 
@@ -604,7 +633,8 @@ FlightResult FlightRunner::run() {
   const double t_end = cfg_.termination.max_flight_time_s;
   const Stepper stepper(*rhs_, ic);
   const bool adaptive = ic.method == IntegratorMethod::DormandPrince54;
-  if (opt_.record_trajectory) res_.trajectory.reserve(static_cast<std::size_t>(t_end / ic.output_interval_s) + 8);
+  if (opt_.record_trajectory)
+    res_.trajectory.reserve(static_cast<std::size_t>(t_end / ic.output_interval_s) + 8);
 
   add_event("launch", 0.0, y);
   double t = 0.0;
@@ -693,18 +723,23 @@ FlightResult FlightRunner::run() {
         const State ym = hermite(y, f, y1, f1, h_try, m);
         const double gm = g_value(evs[k], ym, diagnose(t + m * h_try, ym));
         if (gm > 0.0) {
-          a = m; ga = gm;
+          a = m;
+          ga = gm;
           if (side == -1) gb *= 0.5;
           side = -1;
         } else {
-          b = m; gb = gm;
+          b = m;
+          gb = gm;
           if (side == 1) ga *= 0.5;
           side = 1;
         }
       }
       const double te = t + b * h_try;
       if (evs[k].action) {
-        if (te < t_ev) { t_ev = te; i_ev = static_cast<int>(k); }
+        if (te < t_ev) {
+          t_ev = te;
+          i_ev = static_cast<int>(k);
+        }
       } else {
         if (n_markers < markers.size()) markers[n_markers++] = {te, static_cast<int>(k)};
       }
@@ -814,7 +849,8 @@ FlightResult FlightRunner::run() {
           sum.landing_lat_deg = d1.lat_deg;
           sum.landing_lon_deg = d1.lon_deg;
           break;
-        default: break;
+        default:
+          break;
       }
     }
     // Scheduled actions at t.
@@ -862,13 +898,15 @@ FlightResult FlightRunner::run() {
       h = adaptive ? std::max(h, ic.initial_step_s) : ic.fixed_step_s;
     }
     if (adaptive && sr.err >= 0.0 && h_try > 0.0 && !restart) {
-      const double fac = sr.err > 0 ? std::min(5.0, std::max(0.2, 0.9 * std::pow(sr.err, -0.2))) : 5.0;
+      const double fac =
+          sr.err > 0 ? std::min(5.0, std::max(0.2, 0.9 * std::pow(sr.err, -0.2))) : 5.0;
       h = h_try * fac;
     }
   }
 
   // The final point is always recorded.
-  if (opt_.record_trajectory && (res_.trajectory.t_s.empty() || res_.trajectory.t_s.back() < t - 1e-9))
+  if (opt_.record_trajectory &&
+      (res_.trajectory.t_s.empty() || res_.trajectory.t_s.back() < t - 1e-9))
     record(t, y);
   const Diagnostics df = diagnose(t, y);
   sum.flight_time_s = t;
@@ -889,8 +927,10 @@ FlightResult FlightRunner::run() {
   if (std::isfinite(max_ascent)) sum.max_ascent_speed_mps = max_ascent;
   if (full_reached_) {
     if (!float_ended_) sum.float_duration_s = t - sum.float_reached_s;
-    if (float_time_ > 0.0) sum.float_altitude_m = float_integral_ / float_time_;
-    else sum.float_altitude_m = h_full_;
+    if (float_time_ > 0.0)
+      sum.float_altitude_m = float_integral_ / float_time_;
+    else
+      sum.float_altitude_m = h_full_;
   }
   sum.vented_gas_kg = y[kVented];
   sum.valved_gas_kg = y[kValved];

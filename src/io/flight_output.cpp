@@ -15,7 +15,9 @@
 namespace sabat::io {
 
 namespace {
-nlohmann::json num(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+nlohmann::json num(double v) {
+  return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
+}
 }  // namespace
 
 nlohmann::json summary_json(const flight::FlightSummary& s) {
@@ -45,11 +47,14 @@ void check_output_path(const std::filesystem::path& path, const std::string& opt
   if (dir.empty()) dir = ".";
   std::error_code ec;
   if (!std::filesystem::is_directory(dir, ec))
-    throw InputError(fmt::format("{} {}: folder '{}' does not exist", option, path.string(), dir.string()));
+    throw InputError(
+        fmt::format("{} {}: folder '{}' does not exist", option, path.string(), dir.string()));
   if (::access(dir.c_str(), W_OK) != 0)
-    throw InputError(fmt::format("{} {}: folder '{}' is not writable", option, path.string(), dir.string()));
+    throw InputError(
+        fmt::format("{} {}: folder '{}' is not writable", option, path.string(), dir.string()));
   if (std::filesystem::is_directory(path, ec))
-    throw InputError(fmt::format("{} {}: is a folder, expected a file name", option, path.string()));
+    throw InputError(
+        fmt::format("{} {}: is a folder, expected a file name", option, path.string()));
 }
 
 void write_text_atomic(const std::filesystem::path& path, const std::string& text) {
@@ -57,7 +62,8 @@ void write_text_atomic(const std::filesystem::path& path, const std::string& tex
   tmp += fmt::format(".partial-{}", static_cast<long>(::getpid()));
   {
     std::ofstream out(tmp, std::ios::binary);
-    if (!out) throw RunError(fmt::format("cannot create '{}' (is the folder writable?)", tmp.string()));
+    if (!out)
+      throw RunError(fmt::format("cannot create '{}' (is the folder writable?)", tmp.string()));
     out << text;
     out.close();
     if (!out) {
@@ -93,7 +99,10 @@ void write_flight_h5(const std::filesystem::path& path, const flight::FlightConf
   const flight::Trajectory& t = r.trajectory;
   {
     H5Group g = f.group("trajectory");
-    g.attribute("description", std::string("flight state sampled every integrator.output_interval_s, plus the final point"));
+    g.attribute(
+        "description",
+        std::string(
+            "flight state sampled every integrator.output_interval_s, plus the final point"));
     g.write("time", t.t_s, "s", "time since launch");
     g.write("latitude", t.lat_deg, "deg", "WGS84 geodetic latitude");
     g.write("longitude", t.lon_deg, "deg", "WGS84 longitude, east positive, (-180, 180]");
@@ -108,10 +117,12 @@ void write_flight_h5(const std::filesystem::path& path, const flight::FlightConf
     g.write("air_pressure", t.air_pressure_Pa, "Pa", "air pressure at the balloon");
     g.write("air_density", t.air_density_kgm3, "kg/m^3", "air density at the balloon");
     g.write("volume", t.volume_m3, "m^3", "gas volume (0 under the parachute)");
-    g.write("cd", t.cd, "1", "drag coefficient (per-axis: vertical axis); under the parachute: C_d A in m^2");
+    g.write("cd", t.cd, "1",
+            "drag coefficient (per-axis: vertical axis); under the parachute: C_d A in m^2");
     g.write("ballast", t.ballast_kg, "kg", "ballast on board");
     g.write("vented_gas", t.vented_kg, "kg", "cumulative gas vented through the ducts");
-    g.write("sun_elevation", t.sun_elevation_deg, "deg", "geometric solar elevation (no refraction)");
+    g.write("sun_elevation", t.sun_elevation_deg, "deg",
+            "geometric solar elevation (no refraction)");
   }
   {
     H5Group g = f.group("events");
@@ -125,12 +136,16 @@ void write_flight_h5(const std::filesystem::path& path, const flight::FlightConf
       al.push_back(e.altitude_m);
       va.push_back(e.value);
     }
-    g.write("kind", kind, "event kind (launch, full_inflation, ceiling, ballast_*, valve_*, float_end, cut_down, landing, time_limit)");
+    g.write("kind", kind,
+            "event kind (launch, full_inflation, ceiling, ballast_*, valve_*, float_end, cut_down, "
+            "landing, time_limit)");
     g.write("time", te, "s", "time since launch");
     g.write("latitude", la, "deg", "WGS84 latitude");
     g.write("longitude", lo, "deg", "WGS84 longitude");
     g.write("altitude", al, "m", "geometric altitude");
-    g.write("value", va, "1", "kind-dependent: ballast mass dropped (kg) for ballast_drop, rule index for ballast_start/stop");
+    g.write("value", va, "1",
+            "kind-dependent: ballast mass dropped (kg) for ballast_drop, rule index for "
+            "ballast_start/stop");
   }
   {
     H5Group g = f.group("summary");
@@ -143,17 +158,21 @@ void write_flight_h5(const std::filesystem::path& path, const flight::FlightConf
       g.write_scalar(name, std::isfinite(v) ? v : std::nan(""), units, desc);
     };
     sc("float_reached", s.float_reached_s, "s", "time of full inflation (NaN: never)");
-    sc("float_altitude", s.float_altitude_m, "m", "time-mean altitude from full inflation until 1 km below it");
-    sc("float_duration", s.float_duration_s, "s", "from full inflation until 1 km below its altitude, or the end");
+    sc("float_altitude", s.float_altitude_m, "m",
+       "time-mean altitude from full inflation until 1 km below it");
+    sc("float_duration", s.float_duration_s, "s",
+       "from full inflation until 1 km below its altitude, or the end");
     sc("ceiling", s.ceiling_m, "m", "highest altitude");
-    sc("max_ascent_speed", s.max_ascent_speed_mps, "m/s", "highest vertical speed before full inflation");
+    sc("max_ascent_speed", s.max_ascent_speed_mps, "m/s",
+       "highest vertical speed before full inflation");
     sc("flight_time", s.flight_time_s, "s", "until landing or the time limit");
     sc("final_altitude", s.final_altitude_m, "m", "altitude at the end");
     sc("landing_latitude", s.landing_lat_deg, "deg", "NaN unless on the ground");
     sc("landing_longitude", s.landing_lon_deg, "deg", "NaN unless on the ground");
     sc("launch_gas_mass", s.launch_gas_mass_kg, "kg", "helium at launch");
     sc("free_lift", s.free_lift, "1", "free lift at launch / gross mass");
-    sc("max_above_data_top", s.max_above_data_top_m, "m", "how far above the atmosphere data's top the flight went");
+    sc("max_above_data_top", s.max_above_data_top_m, "m",
+       "how far above the atmosphere data's top the flight went");
   }
   f.commit();
 }
@@ -165,12 +184,13 @@ void write_flight_csv(const std::filesystem::path& path, const flight::FlightRes
       "gas_temperature_K,film_temperature_K,air_temperature_K,air_pressure_Pa,air_density_kgm3,"
       "volume_m3,cd,ballast_kg,vented_gas_kg,sun_elevation_deg\n";
   for (std::size_t i = 0; i < t.size(); ++i) {
-    out += fmt::format("{:.3f},{:.6f},{:.6f},{:.2f},{:.4f},{:.4f},{:.4f},{:.4f},{:.3f},{:.3f},{:.3f},{:.4g},{:.6g},{:.1f},{:.5f},{:.3f},{:.4f},{:.3f}\n",
-                       t.t_s[i], t.lat_deg[i], t.lon_deg[i], t.altitude_m[i], t.v_east_mps[i],
-                       t.v_north_mps[i], t.v_up_mps[i], t.gas_mass_kg[i], t.gas_temperature_K[i],
-                       t.film_temperature_K[i], t.air_temperature_K[i], t.air_pressure_Pa[i],
-                       t.air_density_kgm3[i], t.volume_m3[i], t.cd[i], t.ballast_kg[i],
-                       t.vented_kg[i], t.sun_elevation_deg[i]);
+    out += fmt::format(
+        "{:.3f},{:.6f},{:.6f},{:.2f},{:.4f},{:.4f},{:.4f},{:.4f},{:.3f},{:.3f},{:.3f},{:.4g},{:.6g}"
+        ",{:.1f},{:.5f},{:.3f},{:.4f},{:.3f}\n",
+        t.t_s[i], t.lat_deg[i], t.lon_deg[i], t.altitude_m[i], t.v_east_mps[i], t.v_north_mps[i],
+        t.v_up_mps[i], t.gas_mass_kg[i], t.gas_temperature_K[i], t.film_temperature_K[i],
+        t.air_temperature_K[i], t.air_pressure_Pa[i], t.air_density_kgm3[i], t.volume_m3[i],
+        t.cd[i], t.ballast_kg[i], t.vented_kg[i], t.sun_elevation_deg[i]);
   }
   write_text_atomic(path, out);
 }

@@ -37,9 +37,8 @@ void string_attribute(hid_t obj, const std::string& name, const std::string& val
   const hid_t space = check_id(H5Screate(H5S_SCALAR), "H5Screate");
   Closer cs{space, H5Sclose};
   if (H5Aexists(obj, name.c_str()) > 0) H5Adelete(obj, name.c_str());
-  const hid_t attr =
-      check_id(H5Acreate2(obj, name.c_str(), type, space, H5P_DEFAULT, H5P_DEFAULT),
-               "creating attribute " + name);
+  const hid_t attr = check_id(H5Acreate2(obj, name.c_str(), type, space, H5P_DEFAULT, H5P_DEFAULT),
+                              "creating attribute " + name);
   Closer ca{attr, H5Aclose};
   const char* data = value.empty() ? "" : value.c_str();
   check(H5Awrite(attr, type, data), "writing attribute " + name);
@@ -68,8 +67,10 @@ hid_t make_dataset(hid_t loc, const std::string& name, hid_t file_type, int rank
   for (int i = 0; i < rank; ++i) nonempty = nonempty && dims[i] > 0;
   if (compress && nonempty) {
     hsize_t chunk[2] = {dims[0], rank > 1 ? dims[1] : 1};
-    if (rank > 1) chunk[0] = std::min<hsize_t>(dims[0], std::max<hsize_t>(1, 65536 / dims[1]));
-    else chunk[0] = std::min<hsize_t>(dims[0], 65536);
+    if (rank > 1)
+      chunk[0] = std::min<hsize_t>(dims[0], std::max<hsize_t>(1, 65536 / dims[1]));
+    else
+      chunk[0] = std::min<hsize_t>(dims[0], 65536);
     check(H5Pset_chunk(dcpl, rank, chunk), "H5Pset_chunk");
     check(H5Pset_shuffle(dcpl), "H5Pset_shuffle");
     check(H5Pset_deflate(dcpl, 4), "H5Pset_deflate");
@@ -182,8 +183,8 @@ H5OutputFile::H5OutputFile(std::filesystem::path target)
   partial_ += fmt::format(".partial-{}", static_cast<long>(::getpid()));
   id_ = H5Fcreate(partial_.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
   if (id_ < 0)
-    throw RunError(fmt::format("cannot create output file '{}' (is the folder writable?)",
-                               partial_.string()));
+    throw RunError(
+        fmt::format("cannot create output file '{}' (is the folder writable?)", partial_.string()));
 }
 
 H5OutputFile::~H5OutputFile() {
@@ -222,7 +223,8 @@ std::vector<double> read_double_dataset(const std::filesystem::path& file,
   Closer cs{space, H5Sclose};
   const hssize_t n = H5Sget_simple_extent_npoints(space);
   std::vector<double> out(static_cast<std::size_t>(n));
-  if (n > 0) check(H5Dread(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()), "read");
+  if (n > 0)
+    check(H5Dread(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()), "read");
   return out;
 }
 
@@ -233,7 +235,8 @@ std::string read_string_attribute(const std::filesystem::path& file, const std::
   if (f < 0) throw RunError(fmt::format("cannot open '{}'", file.string()));
   Closer cf{f, H5Fclose};
   const hid_t a = H5Aopen_by_name(f, object.c_str(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT);
-  if (a < 0) throw RunError(fmt::format("'{}' has no attribute {}/{}", file.string(), object, name));
+  if (a < 0)
+    throw RunError(fmt::format("'{}' has no attribute {}/{}", file.string(), object, name));
   Closer ca{a, H5Aclose};
   const hid_t type = H5Aget_type(a);
   Closer ct{type, H5Tclose};
@@ -250,7 +253,6 @@ std::string read_string_attribute(const std::filesystem::path& file, const std::
   while (!s.empty() && s.back() == '\0') s.pop_back();
   return s;
 }
-
 
 namespace {
 
@@ -397,7 +399,8 @@ std::vector<std::string> H5InputFile::strings(const std::string& dataset) const 
     input_fail(path_, fmt::format("dataset '{}' does not hold strings", dataset));
   const hid_t space = H5Dget_space(ds);
   Closer cs{space, H5Sclose};
-  const auto n = static_cast<std::size_t>(std::max<hssize_t>(H5Sget_simple_extent_npoints(space), 0));
+  const auto n =
+      static_cast<std::size_t>(std::max<hssize_t>(H5Sget_simple_extent_npoints(space), 0));
   std::vector<std::string> out;
   out.reserve(n);
   if (n == 0) return out;

@@ -28,13 +28,20 @@ std::string render(const toml::node& n) {
 }
 const char* type_name(const toml::node& n) {
   switch (n.type()) {
-    case toml::node_type::string: return "a string";
-    case toml::node_type::integer: return "an integer";
-    case toml::node_type::floating_point: return "a number";
-    case toml::node_type::boolean: return "a boolean";
-    case toml::node_type::table: return "a table";
-    case toml::node_type::array: return "an array";
-    default: return "a date/time";
+    case toml::node_type::string:
+      return "a string";
+    case toml::node_type::integer:
+      return "an integer";
+    case toml::node_type::floating_point:
+      return "a number";
+    case toml::node_type::boolean:
+      return "a boolean";
+    case toml::node_type::table:
+      return "a table";
+    case toml::node_type::array:
+      return "an array";
+    default:
+      return "a date/time";
   }
 }
 }  // namespace
@@ -42,7 +49,9 @@ const char* type_name(const toml::node& n) {
 TableReader::TableReader(const toml::table& table, std::string file, std::string prefix)
     : table_(&table), file_(std::move(file)), prefix_(std::move(prefix)) {}
 
-bool TableReader::has(const std::string& key) const { return table_->contains(key); }
+bool TableReader::has(const std::string& key) const {
+  return table_->contains(key);
+}
 
 std::string TableReader::full_key(const std::string& key) const {
   return prefix_.empty() ? key : prefix_ + "." + key;
@@ -56,15 +65,16 @@ int TableReader::line_of(const std::string& key) const {
 void TableReader::fail(const std::string& key, const std::string& what) const {
   const toml::node* n = table_->get(key);
   if (n) {
-    throw InputError(
-        fmt::format("{}: {} = {}: {}", where(file_, line_of(key)), full_key(key), render(*n), what));
+    throw InputError(fmt::format("{}: {} = {}: {}", where(file_, line_of(key)), full_key(key),
+                                 render(*n), what));
   }
   throw InputError(fmt::format("{}: {}: {}", where(file_, line_of(key)), full_key(key), what));
 }
 
 void TableReader::fail_table(const std::string& what) const {
   const int line = static_cast<int>(table_->source().begin.line);
-  throw InputError(fmt::format("{}: [{}]: {}", where(file_, line), prefix_.empty() ? "top level" : prefix_, what));
+  throw InputError(fmt::format("{}: [{}]: {}", where(file_, line),
+                               prefix_.empty() ? "top level" : prefix_, what));
 }
 
 const toml::node* TableReader::node(const std::string& key) {
@@ -76,9 +86,12 @@ std::optional<double> TableReader::get_double(const std::string& key) {
   const toml::node* n = node(key);
   if (!n) return std::nullopt;
   double v = 0.0;
-  if (auto f = n->as_floating_point()) v = f->get();
-  else if (auto i = n->as_integer()) v = static_cast<double>(i->get());
-  else fail(key, fmt::format("expected a number, got {}", type_name(*n)));
+  if (auto f = n->as_floating_point())
+    v = f->get();
+  else if (auto i = n->as_integer())
+    v = static_cast<double>(i->get());
+  else
+    fail(key, fmt::format("expected a number, got {}", type_name(*n)));
   if (!std::isfinite(v)) fail(key, "must be a finite number");
   return v;
 }
@@ -134,9 +147,12 @@ std::optional<std::vector<double>> TableReader::get_double_array(const std::stri
   if (!a) fail(key, fmt::format("expected an array of numbers, got {}", type_name(*n)));
   std::vector<double> out;
   for (const toml::node& e : *a) {
-    if (auto f = e.as_floating_point()) out.push_back(f->get());
-    else if (auto i = e.as_integer()) out.push_back(static_cast<double>(i->get()));
-    else fail(key, fmt::format("expected an array of numbers, found {}", type_name(e)));
+    if (auto f = e.as_floating_point())
+      out.push_back(f->get());
+    else if (auto i = e.as_integer())
+      out.push_back(static_cast<double>(i->get()));
+    else
+      fail(key, fmt::format("expected an array of numbers, found {}", type_name(e)));
   }
   return out;
 }
@@ -147,8 +163,10 @@ std::optional<std::vector<long long>> TableReader::get_int_array(const std::stri
   if (!a) fail(key, fmt::format("expected an array of integers, got {}", type_name(*n)));
   std::vector<long long> out;
   for (const toml::node& e : *a) {
-    if (auto i = e.as_integer()) out.push_back(i->get());
-    else fail(key, fmt::format("expected an array of integers, found {}", type_name(e)));
+    if (auto i = e.as_integer())
+      out.push_back(i->get());
+    else
+      fail(key, fmt::format("expected an array of integers, found {}", type_name(e)));
   }
   return out;
 }
@@ -162,8 +180,10 @@ std::optional<std::vector<std::string>> TableReader::get_string_array(const std:
   }
   std::vector<std::string> out;
   for (const toml::node& e : *a) {
-    if (auto s = e.as_string()) out.push_back(s->get());
-    else fail(key, fmt::format("expected an array of strings, found {}", type_name(e)));
+    if (auto s = e.as_string())
+      out.push_back(s->get());
+    else
+      fail(key, fmt::format("expected an array of strings, found {}", type_name(e)));
   }
   return out;
 }
@@ -181,7 +201,9 @@ std::vector<TableReader> TableReader::table_array(const std::string& key) {
   std::vector<TableReader> out;
   if (!n) return out;
   const toml::array* a = n->as_array();
-  if (!a) fail(key, fmt::format("expected an array of tables ([[{}]]), got {}", full_key(key), type_name(*n)));
+  if (!a)
+    fail(key,
+         fmt::format("expected an array of tables ([[{}]]), got {}", full_key(key), type_name(*n)));
   std::size_t i = 0;
   for (const toml::node& e : *a) {
     const toml::table* t = e.as_table();
@@ -197,9 +219,9 @@ void TableReader::finish() const {
     if (!used_.count(key)) {
       std::string known;
       for (const auto& u : used_) known += (known.empty() ? "" : ", ") + u;
-      throw InputError(fmt::format("{}: unknown key '{}'{}", where(file_, static_cast<int>(v.source().begin.line)),
-                                   full_key(key),
-                                   known.empty() ? "" : fmt::format(" (known keys here: {})", known)));
+      throw InputError(fmt::format(
+          "{}: unknown key '{}'{}", where(file_, static_cast<int>(v.source().begin.line)),
+          full_key(key), known.empty() ? "" : fmt::format(" (known keys here: {})", known)));
     }
   }
 }

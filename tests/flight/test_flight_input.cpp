@@ -37,8 +37,9 @@ std::string error_of(const std::string& text) {
 }
 
 fs::path temp_dir() {
-  fs::path d = fs::temp_directory_path() / ("sabat-test-" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) + "-" +
-                                            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+  fs::path d = fs::temp_directory_path() /
+               ("sabat-test-" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) +
+                "-" + ::testing::UnitTest::GetInstance()->current_test_info()->name());
   fs::create_directories(d);
   return d;
 }
@@ -65,7 +66,8 @@ TEST(FlightInput, DefaultsValidate) {
 }
 
 TEST(FlightInput, UnknownKeyNamesFileLineAndKey) {
-  const std::string e = error_of(std::string(kGood) + "[balloon]\nvolume_m3 = 1000.0\nvolumee_m3 = 3.0\n");
+  const std::string e =
+      error_of(std::string(kGood) + "[balloon]\nvolume_m3 = 1000.0\nvolumee_m3 = 3.0\n");
   EXPECT_NE(e.find("case.toml:10"), std::string::npos) << e;
   EXPECT_NE(e.find("balloon.volumee_m3"), std::string::npos) << e;
   EXPECT_NE(e.find("unknown key"), std::string::npos) << e;
@@ -78,7 +80,9 @@ TEST(FlightInput, NegativeVolume) {
 
 TEST(FlightInput, WrongType) {
   const std::string e = error_of(std::string(kGood) + "[payload]\nmass_kg = \"heavy\"\n");
-  EXPECT_NE(e.find("payload.mass_kg = \"heavy\": expected a number, got a string"), std::string::npos) << e;
+  EXPECT_NE(e.find("payload.mass_kg = \"heavy\": expected a number, got a string"),
+            std::string::npos)
+      << e;
 }
 
 TEST(FlightInput, FreeLiftMustBePositive) {
@@ -93,7 +97,9 @@ free_lift = 0.0
 }
 
 TEST(FlightInput, BadDateAndBadModel) {
-  EXPECT_NE(error_of("[launch]\ntime = \"2020-02-30T12:00\"\n[gas]\nfree_lift=0.1\n").find("launch.time"), std::string::npos);
+  EXPECT_NE(
+      error_of("[launch]\ntime = \"2020-02-30T12:00\"\n[gas]\nfree_lift=0.1\n").find("launch.time"),
+      std::string::npos);
   const std::string e = error_of(std::string(kGood) + "[drag]\nmodel = \"fast\"\n");
   EXPECT_NE(e.find("drag.model = \"fast\""), std::string::npos) << e;
   EXPECT_NE(e.find("per-axis"), std::string::npos) << e;  // lists the valid names
@@ -105,7 +111,8 @@ TEST(FlightInput, SyntaxErrorHasLineAndColumn) {
 }
 
 TEST(FlightInput, MissingSoundingFile) {
-  const std::string e = error_of(std::string(kGood) + "[atmosphere]\nmodel = \"sounding\"\nfile = \"nowhere.txt\"\n");
+  const std::string e =
+      error_of(std::string(kGood) + "[atmosphere]\nmodel = \"sounding\"\nfile = \"nowhere.txt\"\n");
   EXPECT_NE(e.find("atmosphere.file"), std::string::npos) << e;
   EXPECT_NE(e.find("no such file"), std::string::npos) << e;
 }
@@ -116,14 +123,16 @@ TEST(FlightCli, ExitCodesAndNoPartialOutput) {
     std::ofstream(d / "bad.toml") << kGood << "[balloon]\nvolume_m3 = -1\n";
     std::ofstream(d / "good.toml") << kGood;
   }
-  EXPECT_EQ(run((d / "bad.toml").string() + " -o " + (d / "bad.h5").string()), 2);  // no sub-command
+  EXPECT_EQ(run((d / "bad.toml").string() + " -o " + (d / "bad.h5").string()),
+            2);  // no sub-command
   EXPECT_EQ(run("fly " + (d / "bad.toml").string() + " -o " + (d / "bad.h5").string()), 2);
   EXPECT_FALSE(fs::exists(d / "bad.h5"));
   EXPECT_EQ(run("fly " + (d / "missing.toml").string()), 2);
   // Output into a folder that does not exist: an input error before any work, nothing left behind.
-  EXPECT_EQ(run("fly " + (d / "good.toml").string() + " -o " + (d / "no/such/dir/x.h5").string()), 2);
-  EXPECT_EQ(run("fly " + (d / "good.toml").string() + " -o " + (d / "good.h5").string() + " --summary-json " +
-                (d / "good.json").string()),
+  EXPECT_EQ(run("fly " + (d / "good.toml").string() + " -o " + (d / "no/such/dir/x.h5").string()),
+            2);
+  EXPECT_EQ(run("fly " + (d / "good.toml").string() + " -o " + (d / "good.h5").string() +
+                " --summary-json " + (d / "good.json").string()),
             0);
   EXPECT_TRUE(fs::exists(d / "good.h5"));
   EXPECT_TRUE(fs::exists(d / "good.json"));
@@ -134,4 +143,16 @@ TEST(FlightCli, ExitCodesAndNoPartialOutput) {
   EXPECT_GT(alt.size(), 10u);
   EXPECT_EQ(io::read_string_attribute(d / "good.h5", "/trajectory/altitude", "units"), "m");
   fs::remove_all(d);
+}
+
+TEST(Cli, OutputFolderCheckedBeforeAnyWork) {
+  // Every command refuses an output in a missing folder at once (exit 2),
+  // before a single flight is run.
+  const std::string ens = std::string(SABAT_SOURCE_DIR) + "/ensembles/";
+  EXPECT_EQ(run("ensemble " + ens + "ny-alesund-december.toml -o /nonexistent-dir/x.h5"), 2);
+  EXPECT_EQ(
+      run("ensemble " + ens + "ny-alesund-december.toml --summary-json /nonexistent-dir/x.json"),
+      2);
+  EXPECT_EQ(run("window " + ens + "ny-alesund-2019-window.toml --csv /nonexistent-dir/x.csv"), 2);
+  EXPECT_EQ(run("fly " + ens + "isa-per-axis.toml --csv /nonexistent-dir/x.csv"), 2);
 }

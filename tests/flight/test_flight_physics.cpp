@@ -42,8 +42,8 @@ FlightResult fly_file(const std::string& name) {
 // Index of the trajectory sample nearest to time t.
 std::size_t at_time(const Trajectory& tr, double t) {
   const auto it = std::lower_bound(tr.t_s.begin(), tr.t_s.end(), t);
-  return static_cast<std::size_t>(std::min<std::ptrdiff_t>(it - tr.t_s.begin(),
-                                                           static_cast<std::ptrdiff_t>(tr.size()) - 1));
+  return static_cast<std::size_t>(
+      std::min<std::ptrdiff_t>(it - tr.t_s.begin(), static_cast<std::ptrdiff_t>(tr.size()) - 1));
 }
 
 // Altitude where the US76 density equals rho (bisection; density decreases monotonically).
@@ -62,7 +62,8 @@ double us76_altitude_of_density(double rho) {
 
 TEST(PaperValidation, PerAxisSaturatingDrag) {
   const FlightResult r = fly_file("isa-per-axis.toml");
-  // Paper: ~32 km reached in ~1.9 h at up to ~10 m/s. Targets: 32 +- 1 km, 1.9 +- 0.5 h, 10 +- 2 m/s.
+  // Paper: ~32 km reached in ~1.9 h at up to ~10 m/s. Targets: 32 +- 1 km, 1.9 +- 0.5 h, 10 +- 2
+  // m/s.
   EXPECT_NEAR(r.summary.float_altitude_m, 32000.0, 1000.0);
   EXPECT_NEAR(r.summary.float_reached_s / 3600.0, 1.9, 0.5);
   EXPECT_NEAR(r.summary.max_ascent_speed_mps, 10.0, 2.0);
@@ -78,11 +79,13 @@ TEST(PaperValidation, ConstantDrag) {
 TEST(PaperValidation, VariableNonSaturatingDragOverDamps) {
   const FlightResult pa = fly_file("isa-per-axis.toml");
   const FlightResult v = fly_file("isa-variable.toml");
-  // Over-damped: later full inflation than per-axis (or none in the 4 h flown) and a lower peak speed.
+  // Over-damped: later full inflation than per-axis (or none in the 4 h flown) and a lower peak
+  // speed.
   if (std::isfinite(v.summary.float_reached_s)) {
     EXPECT_GT(v.summary.float_reached_s, pa.summary.float_reached_s + 600.0);
   }
-  const double v_peak = *std::max_element(v.trajectory.v_up_mps.begin(), v.trajectory.v_up_mps.end());
+  const double v_peak =
+      *std::max_element(v.trajectory.v_up_mps.begin(), v.trajectory.v_up_mps.end());
   EXPECT_LT(v_peak, 0.8 * pa.summary.max_ascent_speed_mps);
 }
 
@@ -151,9 +154,9 @@ TEST(Analytic, TerminalAscentSpeedFromDragBalance) {
 
 TEST(Analytic, NeutralBuoyancyAtFloat) {
   // At float the balloon rests where rho_air(h) V = m_gross + m_gas, V <= V_design
-  // the gas volume m_gas R_He T_gas / p, whatever the gas temperature. Checked on the paper case wherever the
-  // float is quiet (|v_up| < 0.1 m/s): the residual inertia and drag there are
-  // below 1e-4 of the weight, i.e. < 1 m of altitude; tolerance 10 m.
+  // the gas volume m_gas R_He T_gas / p, whatever the gas temperature. Checked on the paper case
+  // wherever the float is quiet (|v_up| < 0.1 m/s): the residual inertia and drag there are below
+  // 1e-4 of the weight, i.e. < 1 m of altitude; tolerance 10 m.
   const FlightConfig cfg = load_flight_file(kShipped + "isa-per-axis.toml");
   const atmosphere::StandardAtmosphere atm;
   const FlightResult r = simulate_flight(cfg, atm);
@@ -163,9 +166,11 @@ TEST(Analytic, NeutralBuoyancyAtFloat) {
   for (std::size_t i = 0; i < tr.size(); ++i) {
     if (tr.t_s[i] < r.summary.float_reached_s + 1800.0 || std::fabs(tr.v_up_mps[i]) > 0.1) continue;
     const double m_total = cfg.gross_mass_kg() + tr.gas_mass_kg[i];
-    EXPECT_NEAR(tr.altitude_m[i], us76_altitude_of_density(m_total / tr.volume_m3[i]), 10.0) << tr.t_s[i];
+    EXPECT_NEAR(tr.altitude_m[i], us76_altitude_of_density(m_total / tr.volume_m3[i]), 10.0)
+        << tr.t_s[i];
     // The gas never exceeds what fills V_design at ambient pressure (zero-pressure constraint).
-    const double m_full = tr.air_pressure_Pa[i] * cfg.balloon.volume_m3 / (c::kRHelium * tr.gas_temperature_K[i]);
+    const double m_full =
+        tr.air_pressure_Pa[i] * cfg.balloon.volume_m3 / (c::kRHelium * tr.gas_temperature_K[i]);
     EXPECT_LE(tr.gas_mass_kg[i] / m_full, 1.0 + 1e-3);
     ++checked;
   }
@@ -201,7 +206,8 @@ TEST(Analytic, FreeLiftDefinition) {
   EXPECT_NEAR(r.summary.free_lift, 0.2, 1e-9);
   const auto a = atmosphere::us76(cfg.launch.elevation_m);
   const double V0 = r.summary.launch_gas_mass_kg * c::kRHelium * a.T / a.p;
-  EXPECT_NEAR(a.rho * V0 - r.summary.launch_gas_mass_kg - cfg.gross_mass_kg(), 0.2 * cfg.gross_mass_kg(), 1e-6);
+  EXPECT_NEAR(a.rho * V0 - r.summary.launch_gas_mass_kg - cfg.gross_mass_kg(),
+              0.2 * cfg.gross_mass_kg(), 1e-6);
 }
 
 // --- Descent, cut-down, landing.
@@ -238,7 +244,8 @@ TEST(Termination, CutDownParachuteTerminalSpeedAndLanding) {
   };
   EXPECT_NEAR(find("cut_down"), 3.0 * 3600.0, 1e-6);
   EXPECT_GT(find("landing"), 3.0 * 3600.0);
-  // The float phase ends at the cut-down: its mean altitude is that of the float, not of the descent.
+  // The float phase ends at the cut-down: its mean altitude is that of the float, not of the
+  // descent.
   ASSERT_TRUE(std::isfinite(r.summary.float_reached_s));
   EXPECT_NEAR(r.summary.float_duration_s, 3.0 * 3600.0 - r.summary.float_reached_s, 1e-6);
   EXPECT_GT(r.summary.float_altitude_m, 25000.0);
@@ -280,7 +287,8 @@ TEST(Ballast, SinkRateRuleStopsTheDescent) {
   const FlightResult r = simulate_flight(cfg, atm);
   EXPECT_GT(r.summary.valved_gas_kg, 1.0);
   EXPECT_GT(r.summary.ballast_dropped_kg, 1.0);
-  const double min_ballast = *std::min_element(r.trajectory.ballast_kg.begin(), r.trajectory.ballast_kg.end());
+  const double min_ballast =
+      *std::min_element(r.trajectory.ballast_kg.begin(), r.trajectory.ballast_kg.end());
   EXPECT_GE(min_ballast, 100.0 - 1e-9);
   bool started = false;
   for (const auto& e : r.events) started = started || e.kind == "ballast_start";
@@ -304,9 +312,11 @@ class WindFieldAtmosphere final : public atmosphere::Atmosphere {
       a.wind_n = 0.0;
     } else {
       // Solid-body rotation about axis_: tangent to great circles perpendicular to it.
-      const Eigen::Vector3d up(std::cos(lat) * std::cos(lon), std::cos(lat) * std::sin(lon), std::sin(lat));
+      const Eigen::Vector3d up(std::cos(lat) * std::cos(lon), std::cos(lat) * std::sin(lon),
+                               std::sin(lat));
       const Eigen::Vector3d e(-std::sin(lon), std::cos(lon), 0.0);
-      const Eigen::Vector3d n(-std::sin(lat) * std::cos(lon), -std::sin(lat) * std::sin(lon), std::cos(lat));
+      const Eigen::Vector3d n(-std::sin(lat) * std::cos(lon), -std::sin(lat) * std::sin(lon),
+                              std::cos(lat));
       Eigen::Vector3d w = axis_.cross(up);
       w -= w.dot(up) * up;
       w = speed_ * w.normalized();
@@ -330,7 +340,8 @@ double path_length_m(const Trajectory& tr) {
   double s = 0.0;
   for (std::size_t i = 1; i < tr.size(); ++i) {
     double s12 = 0.0;
-    GeographicLib::Geodesic::WGS84().Inverse(tr.lat_deg[i - 1], tr.lon_deg[i - 1], tr.lat_deg[i], tr.lon_deg[i], s12);
+    GeographicLib::Geodesic::WGS84().Inverse(tr.lat_deg[i - 1], tr.lon_deg[i - 1], tr.lat_deg[i],
+                                             tr.lon_deg[i], s12);
     s += s12;
   }
   return s;
@@ -388,8 +399,8 @@ TEST(Position, PassesWithinAKilometreOfTheNorthPole) {
   // Straight over the pole: the great-circle distance from start to end is wind x time
   // (within the altitude factor, < 0.5 %).
   double s12 = 0.0;
-  GeographicLib::Geodesic::WGS84().Inverse(tr.lat_deg.front(), tr.lon_deg.front(), tr.lat_deg.back(),
-                                           tr.lon_deg.back(), s12);
+  GeographicLib::Geodesic::WGS84().Inverse(tr.lat_deg.front(), tr.lon_deg.front(),
+                                           tr.lat_deg.back(), tr.lon_deg.back(), s12);
   EXPECT_NEAR(s12 / (20.0 * 10000.0), 1.0, 0.005);
   EXPECT_NEAR(path_length_m(tr) / (20.0 * 10000.0), 1.0, 0.005);
   // It came out on the other side of the pole: longitude near 180.

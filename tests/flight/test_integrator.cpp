@@ -12,9 +12,9 @@ using namespace sabat::flight;
 
 namespace {
 
-// A smooth problem (constant C_d, isothermal gas, below the first US76 layer boundary) so that the observed order
-// is the method's: the other drag models and the convection correlations have
-// kinks (min/max) that cap any method at low order across them.
+// A smooth problem (constant C_d, isothermal gas, below the first US76 layer boundary) so that the
+// observed order is the method's: the other drag models and the convection correlations have kinks
+// (min/max) that cap any method at low order across them.
 FlightConfig smooth_case(double t_end) {
   FlightConfig cfg;
   cfg.launch.time_unix = unix_time(2019, 12, 15, 12);
@@ -106,6 +106,7 @@ TEST(Integrator, OutputOnTheGrid) {
   const atmosphere::StandardAtmosphere atm;
   const FlightResult r = simulate_flight(cfg, atm);
   for (std::size_t i = 0; i + 1 < r.trajectory.size(); ++i)
-    EXPECT_DOUBLE_EQ(r.trajectory.t_s[i], 7.0 * static_cast<double>(i));  // t = n dt, not accumulated
+    EXPECT_DOUBLE_EQ(r.trajectory.t_s[i],
+                     7.0 * static_cast<double>(i));  // t = n dt, not accumulated
   EXPECT_DOUBLE_EQ(r.trajectory.t_s.back(), 1000.0);
 }

@@ -43,9 +43,9 @@ struct AtmosphereConfig {
 };
 
 struct BalloonConfig {
-  double volume_m3 = 340000.0;  //!< [m^3] design (full) volume
-  double film_mass_kg = 1400.0; //!< [kg] envelope mass (assumption for the paper's balloon)
-  double c_add = 0.5;           //!< [-] added-mass coefficient (potential-flow sphere)
+  double volume_m3 = 340000.0;   //!< [m^3] design (full) volume
+  double film_mass_kg = 1400.0;  //!< [kg] envelope mass (assumption for the paper's balloon)
+  double c_add = 0.5;            //!< [-] added-mass coefficient (potential-flow sphere)
   physics::GeometryParams geometry;
   //! [s] relaxation time that vents gas drift above the full-volume
   //! constraint (numerical, see docs/physics.md §3 implementation notes).
@@ -57,21 +57,21 @@ struct GasConfig {
   //! total weight, divided by m_gross g). Exactly one of free_lift and
   //! mass_kg is given.
   double free_lift = kUnset;
-  double mass_kg = kUnset;                //!< [kg] helium mass at launch
-  double temperature_offset_K = 0.0;      //!< [K] T_gas - T_air at launch
-  double film_temperature_offset_K = 0.0; //!< [K] T_film - T_air at launch
+  double mass_kg = kUnset;                 //!< [kg] helium mass at launch
+  double temperature_offset_K = 0.0;       //!< [K] T_gas - T_air at launch
+  double film_temperature_offset_K = 0.0;  //!< [K] T_film - T_air at launch
 };
 
 enum class BallastRuleKind { SinkRate, Floor };
 
 struct BallastRule {
   BallastRuleKind kind = BallastRuleKind::SinkRate;
-  double rate_kgps = 0.5;       //!< [kg/s] drop rate while active
-  double sink_mps = 1.0;        //!< SinkRate: start when sinking faster than this [m/s]
-  double stop_sink_mps = 0.2;   //!< SinkRate: stop when sinking slower than this [m/s]
-  double altitude_m = kUnset;   //!< Floor: start below this altitude [m]
-  double hysteresis_m = 200.0;  //!< Floor: stop above altitude_m + hysteresis_m
-  bool after_float_only = true; //!< only once full inflation was reached
+  double rate_kgps = 0.5;        //!< [kg/s] drop rate while active
+  double sink_mps = 1.0;         //!< SinkRate: start when sinking faster than this [m/s]
+  double stop_sink_mps = 0.2;    //!< SinkRate: stop when sinking slower than this [m/s]
+  double altitude_m = kUnset;    //!< Floor: start below this altitude [m]
+  double hysteresis_m = 200.0;   //!< Floor: stop above altitude_m + hysteresis_m
+  bool after_float_only = true;  //!< only once full inflation was reached
 };
 
 struct BallastDrop {
@@ -92,16 +92,16 @@ struct ValveOpening {
 };
 
 struct ValveConfig {
-  double area_m2 = 0.0;                 //!< [m^2] apex valve area (0: no valve)
-  double discharge_coefficient = 0.6;   //!< [-] C_v
+  double area_m2 = 0.0;                //!< [m^2] apex valve area (0: no valve)
+  double discharge_coefficient = 0.6;  //!< [-] C_v
   std::vector<ValveOpening> openings;
 };
 
 struct TerminationConfig {
-  double max_flight_time_s = 36000.0;   //!< [s] the flight ends (time_limit) here
-  double cutdown_time_s = kUnset;       //!< [s] cut down at this flight time
-  double cutdown_below_m = kUnset;      //!< [m] cut down when, after float, h falls below this
-  double cutdown_distance_km = kUnset;  //!< [km] cut down beyond this distance from launch
+  double max_flight_time_s = 36000.0;        //!< [s] the flight ends (time_limit) here
+  double cutdown_time_s = kUnset;            //!< [s] cut down at this flight time
+  double cutdown_below_m = kUnset;           //!< [m] cut down when, after float, h falls below this
+  double cutdown_distance_km = kUnset;       //!< [km] cut down beyond this distance from launch
   double parachute_cd_area_m2 = 0.9 * 30.0;  //!< [m^2] C_d A of the parachute (assumption)
   //! [kg] mass that descends under the parachute; NaN = payload + ballast left.
   double descent_mass_kg = kUnset;
@@ -109,9 +109,11 @@ struct TerminationConfig {
 
 //! How the gas and film temperatures evolve.
 enum class ThermalMode {
-  Farley,      //!< full thermal model (docs/physics.md §5): Sun, albedo, IR, convection, adiabatic term
-  Adiabatic,   //!< no heat exchange: the gas cools adiabatically (13.7 K/km), the film is not tracked
-  Isothermal,  //!< gas and film at the air temperature (infinitely fast heat exchange; analytic checks)
+  Farley,  //!< full thermal model (docs/physics.md §5): Sun, albedo, IR, convection, adiabatic term
+  Adiabatic,   //!< no heat exchange: the gas cools adiabatically (13.7 K/km), the film is not
+               //!< tracked
+  Isothermal,  //!< gas and film at the air temperature (infinitely fast heat exchange; analytic
+               //!< checks)
 };
 std::string_view to_string(ThermalMode m);
 
@@ -119,18 +121,18 @@ enum class IntegratorMethod { DormandPrince54, RK4 };
 
 struct IntegratorConfig {
   IntegratorMethod method = IntegratorMethod::DormandPrince54;
-  double rtol = 1e-6;          //!< [-] relative tolerance (DP5(4))
-  double atol_scale = 1e-6;    //!< [-] absolute tolerance as a fraction of each component's scale
-  double max_step_s = 60.0;    //!< [s]
-  double initial_step_s = 1.0; //!< [s]
-  double fixed_step_s = 1.0;   //!< [s] RK4 step
+  double rtol = 1e-6;           //!< [-] relative tolerance (DP5(4))
+  double atol_scale = 1e-6;     //!< [-] absolute tolerance as a fraction of each component's scale
+  double max_step_s = 60.0;     //!< [s]
+  double initial_step_s = 1.0;  //!< [s]
+  double fixed_step_s = 1.0;    //!< [s] RK4 step
   double output_interval_s = 10.0;  //!< [s] trajectory sampling
-  long max_steps = 2000000;    //!< safety limit -> numerical_failure
+  long max_steps = 2000000;         //!< safety limit -> numerical_failure
 };
 
 struct FlightConfig {
-  std::string name;                 //!< free text
-  std::filesystem::path source;     //!< file it came from (empty if built in code)
+  std::string name;              //!< free text
+  std::filesystem::path source;  //!< file it came from (empty if built in code)
   LaunchConfig launch;
   AtmosphereConfig atmosphere;
   BalloonConfig balloon;

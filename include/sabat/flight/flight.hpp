@@ -34,37 +34,38 @@ std::string_view to_string(FlightStatus s);
 
 //! One event of the flight, located inside the step.
 struct FlightEvent {
-  std::string kind;     //!< "launch", "full_inflation", "ceiling", "ballast_start", "ballast_stop",
-                        //!< "ballast_drop", "ballast_exhausted", "valve_open", "valve_close",
-                        //!< "float_end", "cut_down", "landing", "time_limit"
-  double t_s = 0.0;     //!< [s] since launch
+  std::string kind;  //!< "launch", "full_inflation", "ceiling", "ballast_start", "ballast_stop",
+                     //!< "ballast_drop", "ballast_exhausted", "valve_open", "valve_close",
+                     //!< "float_end", "cut_down", "landing", "time_limit"
+  double t_s = 0.0;  //!< [s] since launch
   double lat_deg = 0.0;
   double lon_deg = 0.0;
   double altitude_m = 0.0;
-  double value = 0.0;   //!< kind-dependent (ballast mass dropped [kg], ...)
+  double value = 0.0;  //!< kind-dependent (ballast mass dropped [kg], ...)
 };
 
 //! Scalars a user or an ensemble wants; NaN where it did not happen.
 struct FlightSummary {
   FlightStatus status = FlightStatus::TimeLimit;
   std::string message;
-  double float_reached_s = kUnset;     //!< [s] full inflation (venting starts)
-  double float_altitude_m = kUnset;    //!< [m] time-mean altitude over the float phase
-  double float_duration_s = kUnset;    //!< [s] full inflation until 1 km below it (or the end)
-  double ceiling_m = kUnset;           //!< [m] highest altitude
-  double ceiling_s = kUnset;           //!< [s] time of the highest altitude
-  double max_ascent_speed_mps = kUnset;//!< [m/s] before float
-  double flight_time_s = 0.0;          //!< [s] until landing or the time limit
-  double final_altitude_m = kUnset;    //!< [m]
+  double float_reached_s = kUnset;       //!< [s] full inflation (venting starts)
+  double float_altitude_m = kUnset;      //!< [m] time-mean altitude over the float phase
+  double float_duration_s = kUnset;      //!< [s] full inflation until 1 km below it (or the end)
+  double ceiling_m = kUnset;             //!< [m] highest altitude
+  double ceiling_s = kUnset;             //!< [s] time of the highest altitude
+  double max_ascent_speed_mps = kUnset;  //!< [m/s] before float
+  double flight_time_s = 0.0;            //!< [s] until landing or the time limit
+  double final_altitude_m = kUnset;      //!< [m]
   double final_lat_deg = kUnset, final_lon_deg = kUnset;
   double landing_lat_deg = kUnset, landing_lon_deg = kUnset;  //!< on the ground only
-  double vented_gas_kg = 0.0;          //!< [kg] through the ducts
-  double valved_gas_kg = 0.0;          //!< [kg] through the valve
-  double ballast_dropped_kg = 0.0;     //!< [kg]
-  double launch_gas_mass_kg = 0.0;     //!< [kg]
-  double free_lift = 0.0;              //!< [-] fraction of gross weight at launch
-  double max_above_data_top_m = 0.0;   //!< [m] how far above the sounding's top the flight went (0 if never)
-  long steps = 0;                      //!< accepted integrator steps
+  double vented_gas_kg = 0.0;                                 //!< [kg] through the ducts
+  double valved_gas_kg = 0.0;                                 //!< [kg] through the valve
+  double ballast_dropped_kg = 0.0;                            //!< [kg]
+  double launch_gas_mass_kg = 0.0;                            //!< [kg]
+  double free_lift = 0.0;  //!< [-] fraction of gross weight at launch
+  double max_above_data_top_m =
+      0.0;         //!< [m] how far above the sounding's top the flight went (0 if never)
+  long steps = 0;  //!< accepted integrator steps
   long rhs_evaluations = 0;
 };
 

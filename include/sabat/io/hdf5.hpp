@@ -82,7 +82,6 @@ std::vector<double> read_double_dataset(const std::filesystem::path& file, const
 std::string read_string_attribute(const std::filesystem::path& file, const std::string& object,
                                   const std::string& name);
 
-
 //! A read-only HDF5 file, for the readers of sabat outputs (exports, checks).
 //! Problems with the file (cannot be opened, not HDF5, a missing object, a
 //! dataset of the wrong shape or type) throw InputError naming the file and

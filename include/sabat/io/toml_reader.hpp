@@ -51,8 +51,8 @@ class TableReader {
   [[noreturn]] void fail_table(const std::string& what) const;
 
   //! Checks: throw via fail() when violated.
-  void check_positive(const std::string& key, double v) const;      // > 0
-  void check_nonnegative(const std::string& key, double v) const;   // >= 0
+  void check_positive(const std::string& key, double v) const;                     // > 0
+  void check_nonnegative(const std::string& key, double v) const;                  // >= 0
   void check_range(const std::string& key, double v, double lo, double hi) const;  // [lo, hi]
 
   const std::string& file() const { return file_; }
