@@ -78,6 +78,7 @@ class SabatFile:
         if found not in accepted:
             hint = {"sabat-flight": "; plot it with 'sabat-plot flight' or 'compare'",
                     "sabat-ensemble": "; plot it with 'sabat-plot bands', 'landing' or 'sensitivity'",
+                    "sabat-window": "; plot it with 'sabat-plot window'",
                     }.get(found, "")
             raise SabatFileError(
                 f"{self.path}: file_type is '{found}', expected {expected}{hint}")

@@ -3,6 +3,7 @@
 set(_plot_tests
   flight_plots:test_flight_plots.py
   ensemble_plots:test_ensemble_plots.py
+  window_plots:test_window_plots.py
   export:test_export.py)
 foreach(entry ${_plot_tests})
   string(REPLACE ":" ";" parts ${entry})
