@@ -81,16 +81,24 @@ hid_t make_dataset(hid_t loc, const std::string& name, hid_t file_type, int rank
 
 }  // namespace
 
+namespace {
+// One numeric dataset of `rank` dimensions with its units and description.
+void write_numeric(hid_t loc, const std::string& name, const void* data, std::size_t n,
+                   hid_t file_type, hid_t mem_type, int rank, const hsize_t* dims, bool compress,
+                   const std::string& units, const std::string& description) {
+  const hid_t ds = make_dataset(loc, name, file_type, rank, dims, compress);
+  Closer cd{ds, H5Dclose};
+  if (n > 0) check(H5Dwrite(ds, mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), "writing " + name);
+  string_attribute(ds, "units", units);
+  string_attribute(ds, "description", description);
+}
+}  // namespace
+
 void H5Location::write(const std::string& name, const std::vector<double>& data,
                        const std::string& units, const std::string& description) const {
   const hsize_t dims[1] = {data.size()};
-  const hid_t ds = make_dataset(id_, name, H5T_IEEE_F64LE, 1, dims, data.size() > 4096);
-  Closer cd{ds, H5Dclose};
-  if (!data.empty())
-    check(H5Dwrite(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, data.data()),
-          "writing " + name);
-  string_attribute(ds, "units", units);
-  string_attribute(ds, "description", description);
+  write_numeric(id_, name, data.data(), data.size(), H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, 1, dims,
+                data.size() > 4096, units, description);
 }
 
 void H5Location::write_2d(const std::string& name, const std::vector<double>& data,
@@ -100,25 +108,15 @@ void H5Location::write_2d(const std::string& name, const std::vector<double>& da
     throw RunError(fmt::format("HDF5: dataset {} has {} values, expected {} x {}", name,
                                data.size(), rows, cols));
   const hsize_t dims[2] = {rows, cols};
-  const hid_t ds = make_dataset(id_, name, H5T_IEEE_F64LE, 2, dims, compress);
-  Closer cd{ds, H5Dclose};
-  if (!data.empty())
-    check(H5Dwrite(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, data.data()),
-          "writing " + name);
-  string_attribute(ds, "units", units);
-  string_attribute(ds, "description", description);
+  write_numeric(id_, name, data.data(), data.size(), H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, 2, dims,
+                compress, units, description);
 }
 
 void H5Location::write(const std::string& name, const std::vector<std::int64_t>& data,
                        const std::string& units, const std::string& description) const {
   const hsize_t dims[1] = {data.size()};
-  const hid_t ds = make_dataset(id_, name, H5T_STD_I64LE, 1, dims, data.size() > 4096);
-  Closer cd{ds, H5Dclose};
-  if (!data.empty())
-    check(H5Dwrite(ds, H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, data.data()),
-          "writing " + name);
-  string_attribute(ds, "units", units);
-  string_attribute(ds, "description", description);
+  write_numeric(id_, name, data.data(), data.size(), H5T_STD_I64LE, H5T_NATIVE_INT64, 1, dims,
+                data.size() > 4096, units, description);
 }
 
 void H5Location::write(const std::string& name, const std::vector<std::string>& data,
