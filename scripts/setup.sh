@@ -39,5 +39,8 @@ DIR=build
 if [ "${1:-}" = "--werror" ]; then WERROR=ON; DIR=build-ci; fi
 LOG="$DIR.log"
 cmake -S . -B "$DIR" -DCMAKE_BUILD_TYPE=Release -DSABAT_WERROR="$WERROR" > "$LOG" 2>&1 || { cat "$LOG"; exit 1; }
-cmake --build "$DIR" -j"$(nproc)" >> "$LOG" 2>&1 || { tail -60 "$LOG"; echo "sabat setup: build failed (full log: $LOG)"; exit 1; }
+# The user build needs only the executable; the CI build builds everything (tests, benchmarks).
+TARGET=()
+if [ "$WERROR" = OFF ]; then TARGET=(--target sabat_cli); fi
+cmake --build "$DIR" -j"$(nproc)" "${TARGET[@]}" >> "$LOG" 2>&1 || { tail -60 "$LOG"; echo "sabat setup: build failed (full log: $LOG)"; exit 1; }
 echo "sabat setup: built $DIR/sabat"
