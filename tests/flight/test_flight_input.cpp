@@ -156,3 +156,38 @@ TEST(Cli, OutputFolderCheckedBeforeAnyWork) {
   EXPECT_EQ(run("window " + ens + "ny-alesund-2019-window.toml --csv /nonexistent-dir/x.csv"), 2);
   EXPECT_EQ(run("fly " + ens + "isa-per-axis.toml --csv /nonexistent-dir/x.csv"), 2);
 }
+
+TEST(FlightInput, ResolvedConfigurationRoundTrips) {
+  // The configuration echoed into output files (to_toml) reads back to the
+  // same configuration: every key written is a key the reader knows.
+  for (const char* name : {"isa-per-axis.toml", "isa-constant-cd.toml", "isa-variable.toml"}) {
+    const FlightConfig a = load_flight_file(std::string(SABAT_SOURCE_DIR) + "/ensembles/" + name);
+    const std::string text = to_toml(a);
+    const FlightConfig b = parse_flight_toml(text, "echo.toml", ".");
+    EXPECT_EQ(to_toml(b), text) << name;
+    EXPECT_EQ(a.launch.time_unix, b.launch.time_unix);
+    EXPECT_EQ(a.drag.model, b.drag.model);
+    EXPECT_EQ(a.thermal_mode, b.thermal_mode);
+    EXPECT_EQ(a.gas.free_lift, b.gas.free_lift);
+    EXPECT_EQ(a.thermal.albedo, b.thermal.albedo);
+  }
+  FlightConfig c = parse_flight_toml(std::string(kGood) + R"(
+[ballast]
+mass_kg = 300.0
+reserve_kg = 20.0
+[[ballast.rule]]
+type = "floor"
+altitude_m = 25000.0
+[[ballast.drop]]
+time_s = 100.0
+mass_kg = 5.0
+[valve]
+area_m2 = 0.5
+[[valve.open]]
+time_s = 50.0
+duration_s = 10.0
+)",
+                                     "case.toml", ".");
+  const std::string text = to_toml(c);
+  EXPECT_EQ(to_toml(parse_flight_toml(text, "echo.toml", ".")), text);
+}
