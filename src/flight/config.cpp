@@ -42,10 +42,128 @@ double FlightConfig::launch_gas_mass_kg(double T_air, double p_air) const {
 }
 
 namespace {
+
+// ---------------------------------------------------------------------------
+// The numeric keys of a flight file: one table serves the reader, the
+// validation of configurations built in code (ensemble members) and the echo
+// into output files. Keys with other types or constraints between keys are
+// handled by hand below.
+
+enum class Check { Any, Positive, NonNegative, Range };
+
+struct NumberKey {
+  const char* table;  //!< TOML table
+  const char* key;    //!< key inside it (unit in the name)
+  double& (*ref)(FlightConfig&);
+  Check check = Check::Any;
+  double lo = 0.0, hi = 0.0;  //!< for Check::Range, inclusive
+  bool optional = false;      //!< NaN (unset) is allowed
+};
+
+#define SABAT_REF(member) [](FlightConfig& c) -> double& { return c.member; }
+const NumberKey kNumberKeys[] = {
+    {"launch", "latitude_deg", SABAT_REF(launch.latitude_deg), Check::Range, -90.0, 90.0},
+    {"launch", "longitude_deg", SABAT_REF(launch.longitude_deg), Check::Range, -180.0, 360.0},
+    {"launch", "elevation_m", SABAT_REF(launch.elevation_m), Check::Range, -500.0, 6000.0},
+    {"launch", "ground_elevation_m", SABAT_REF(launch.ground_elevation_m), Check::Range, -500.0,
+     6000.0, true},
+    {"atmosphere", "wind_east_mps", SABAT_REF(atmosphere.wind_e_mps), Check::Range, -200.0, 200.0},
+    {"atmosphere", "wind_north_mps", SABAT_REF(atmosphere.wind_n_mps), Check::Range, -200.0, 200.0},
+    {"balloon", "volume_m3", SABAT_REF(balloon.volume_m3), Check::Positive},
+    {"balloon", "film_mass_kg", SABAT_REF(balloon.film_mass_kg), Check::Positive},
+    {"balloon", "c_add", SABAT_REF(balloon.c_add), Check::Range, 0.0, 2.0},
+    {"balloon", "c_top", SABAT_REF(balloon.geometry.c_top), Check::Positive},
+    {"balloon", "c_surface", SABAT_REF(balloon.geometry.c_surface), Check::Positive},
+    {"balloon", "vent_relaxation_s", SABAT_REF(balloon.vent_relaxation_s), Check::Positive},
+    {"payload", "mass_kg", SABAT_REF(payload_mass_kg), Check::NonNegative},
+    {"gas", "temperature_offset_K", SABAT_REF(gas.temperature_offset_K), Check::Range, -50.0, 50.0},
+    {"gas", "film_temperature_offset_K", SABAT_REF(gas.film_temperature_offset_K), Check::Range,
+     -50.0, 50.0},
+    {"drag", "cd", SABAT_REF(drag.cd_constant), Check::Positive},
+    {"drag", "K_CD", SABAT_REF(drag.K_CD), Check::Positive},
+    {"drag", "k1", SABAT_REF(drag.k1), Check::Positive},
+    {"drag", "k2", SABAT_REF(drag.k2), Check::Positive},
+    {"drag", "cd_max", SABAT_REF(drag.cd_max), Check::Positive},
+    {"drag", "u_floor_mps", SABAT_REF(drag.u_floor), Check::Positive},
+    {"thermal", "I0_Wm2", SABAT_REF(thermal.I0), Check::Positive},
+    {"thermal", "eccentricity", SABAT_REF(thermal.eccentricity), Check::Range, 0.0, 0.5},
+    {"thermal", "albedo", SABAT_REF(thermal.albedo), Check::Range, 0.0, 1.0},
+    {"thermal", "alpha", SABAT_REF(thermal.alpha), Check::Range, 0.0, 1.0},
+    {"thermal", "tau_vis", SABAT_REF(thermal.tau_vis), Check::Range, 0.0, 1.0},
+    {"thermal", "refl_vis", SABAT_REF(thermal.refl_vis), Check::Range, 0.0, 0.999, true},
+    {"thermal", "eps", SABAT_REF(thermal.eps), Check::Range, 0.0, 1.0},
+    {"thermal", "tau_ir", SABAT_REF(thermal.tau_ir), Check::Range, 0.0, 1.0},
+    {"thermal", "refl_ir", SABAT_REF(thermal.refl_ir), Check::Range, 0.0, 0.999, true},
+    {"thermal", "c_film_JkgK", SABAT_REF(thermal.c_film), Check::Positive},
+    {"thermal", "eps_ground", SABAT_REF(thermal.eps_ground), Check::Range, 0.0, 1.0},
+    {"thermal", "ground_temperature_K", SABAT_REF(thermal.ground_temperature), Check::Range, 150.0,
+     350.0, true},
+    {"thermal", "sky_ir_q0_Wm2", SABAT_REF(thermal.sky_ir_q0), Check::NonNegative},
+    {"thermal", "sky_ir_slope_Wm3", SABAT_REF(thermal.sky_ir_slope), Check::Any},
+    {"thermal", "sky_ir_min_Wm2", SABAT_REF(thermal.sky_ir_min), Check::NonNegative},
+    {"thermal", "diffuse_fraction", SABAT_REF(thermal.diffuse_fraction), Check::Range, 0.0, 1.0},
+    {"ballast", "mass_kg", SABAT_REF(ballast.mass_kg), Check::NonNegative},
+    {"ballast", "reserve_kg", SABAT_REF(ballast.reserve_kg), Check::NonNegative},
+    {"valve", "area_m2", SABAT_REF(valve.area_m2), Check::NonNegative},
+    {"valve", "discharge_coefficient", SABAT_REF(valve.discharge_coefficient), Check::Range, 0.0,
+     1.0},
+    {"termination", "max_flight_time_s", SABAT_REF(termination.max_flight_time_s), Check::Range,
+     1.0, 60.0 * 86400.0},
+    {"termination", "cutdown_time_s", SABAT_REF(termination.cutdown_time_s), Check::Positive, 0.0,
+     0.0, true},
+    {"termination", "cutdown_below_m", SABAT_REF(termination.cutdown_below_m), Check::Positive, 0.0,
+     0.0, true},
+    {"termination", "cutdown_distance_km", SABAT_REF(termination.cutdown_distance_km),
+     Check::Positive, 0.0, 0.0, true},
+    {"termination", "parachute_cd_area_m2", SABAT_REF(termination.parachute_cd_area_m2),
+     Check::Positive},
+    {"termination", "descent_mass_kg", SABAT_REF(termination.descent_mass_kg), Check::Positive, 0.0,
+     0.0, true},
+    {"integrator", "rtol", SABAT_REF(integrator.rtol), Check::Range, 1e-12, 1e-2},
+    {"integrator", "atol_scale", SABAT_REF(integrator.atol_scale), Check::Range, 1e-14, 1e-2},
+    {"integrator", "max_step_s", SABAT_REF(integrator.max_step_s), Check::Positive},
+    {"integrator", "initial_step_s", SABAT_REF(integrator.initial_step_s), Check::Positive},
+    {"integrator", "fixed_step_s", SABAT_REF(integrator.fixed_step_s), Check::Range, 1e-3, 600.0},
+    {"integrator", "output_interval_s", SABAT_REF(integrator.output_interval_s), Check::Positive},
+};
+#undef SABAT_REF
+
+//! The violated constraint, or "" when v satisfies the key's check.
+std::string violation(const NumberKey& k, double v) {
+  if (k.optional && std::isnan(v)) return "";
+  if (!std::isfinite(v)) return "must be a finite number";
+  switch (k.check) {
+    case Check::Any:
+      return "";
+    case Check::Positive:
+      return v > 0.0 ? "" : "must be > 0";
+    case Check::NonNegative:
+      return v >= 0.0 ? "" : "must be >= 0";
+    case Check::Range:
+      return (v >= k.lo && v <= k.hi) ? "" : fmt::format("must be in [{}, {}]", k.lo, k.hi);
+  }
+  return "";
+}
+
+//! Reads the numeric keys of one table into cfg, checking each as it is read.
+void read_numbers(io::TableReader& t, const char* table, FlightConfig& cfg) {
+  for (const NumberKey& k : kNumberKeys) {
+    if (std::string_view(k.table) != table) continue;
+    if (const auto v = t.get_double(k.key)) {
+      const std::string why = violation(k, *v);
+      if (!why.empty()) t.fail(k.key, why);
+      k.ref(cfg) = *v;
+    }
+  }
+}
+
+std::string source_name(const FlightConfig& cfg) {
+  return cfg.source.empty() ? std::string("flight") : cfg.source.string();
+}
+
 [[noreturn]] void bad(const FlightConfig& cfg, const std::string& key, double v,
                       const std::string& what) {
-  const std::string src = cfg.source.empty() ? std::string("flight") : cfg.source.string();
-  throw InputError(fmt::format("{}: {} = {}: {}", src, key, v, what));
+  throw InputError(fmt::format("{}: {} = {}: {}", source_name(cfg), key, v, what));
 }
 void positive(const FlightConfig& cfg, const std::string& key, double v) {
   if (!(v > 0.0) || !std::isfinite(v)) bad(cfg, key, v, "must be > 0");
@@ -53,30 +171,30 @@ void positive(const FlightConfig& cfg, const std::string& key, double v) {
 void nonneg(const FlightConfig& cfg, const std::string& key, double v) {
   if (!(v >= 0.0) || !std::isfinite(v)) bad(cfg, key, v, "must be >= 0");
 }
-void range(const FlightConfig& cfg, const std::string& key, double v, double lo, double hi) {
-  if (!(v >= lo && v <= hi)) bad(cfg, key, v, fmt::format("must be in [{}, {}]", lo, hi));
+
+double parse_time(io::TableReader& t, const char* key) {
+  const std::string s = *t.get_string(key);
+  try {
+    return parse_iso8601(s);
+  } catch (const std::invalid_argument& e) {
+    t.fail(key, e.what());
+  }
 }
+
 }  // namespace
 
 void FlightConfig::validate() const {
   if (!std::isfinite(launch.time_unix)) bad(*this, "launch.time", launch.time_unix, "is required");
-  range(*this, "launch.latitude_deg", launch.latitude_deg, -90.0, 90.0);
-  range(*this, "launch.longitude_deg", launch.longitude_deg, -180.0, 360.0);
-  range(*this, "launch.elevation_m", launch.elevation_m, -500.0, 6000.0);
-  if (std::isfinite(launch.ground_elevation_m))
-    range(*this, "launch.ground_elevation_m", launch.ground_elevation_m, -500.0, 6000.0);
-  positive(*this, "balloon.volume_m3", balloon.volume_m3);
-  positive(*this, "balloon.film_mass_kg", balloon.film_mass_kg);
-  range(*this, "balloon.c_add", balloon.c_add, 0.0, 2.0);
-  positive(*this, "balloon.c_top", balloon.geometry.c_top);
-  positive(*this, "balloon.c_surface", balloon.geometry.c_surface);
-  positive(*this, "balloon.vent_relaxation_s", balloon.vent_relaxation_s);
-  nonneg(*this, "payload.mass_kg", payload_mass_kg);
-  const bool has_fl = std::isfinite(gas.free_lift), has_m = std::isfinite(gas.mass_kg);
-  if (has_fl == has_m) {
-    throw InputError(fmt::format("{}: [gas]: give exactly one of free_lift and mass_kg",
-                                 source.empty() ? "flight" : source.string()));
+  FlightConfig& self = const_cast<FlightConfig&>(*this);  // read through the key table
+  for (const NumberKey& k : kNumberKeys) {
+    const double v = k.ref(self);
+    const std::string why = violation(k, v);
+    if (!why.empty()) bad(*this, fmt::format("{}.{}", k.table, k.key), v, why);
   }
+  const bool has_fl = std::isfinite(gas.free_lift), has_m = std::isfinite(gas.mass_kg);
+  if (has_fl == has_m)
+    throw InputError(
+        fmt::format("{}: [gas]: give exactly one of free_lift and mass_kg", source_name(*this)));
   if (has_fl) {
     if (!(gas.free_lift > 0.0))
       bad(*this, "gas.free_lift", gas.free_lift,
@@ -87,33 +205,10 @@ void FlightConfig::validate() const {
   } else {
     positive(*this, "gas.mass_kg", gas.mass_kg);
   }
-  range(*this, "gas.temperature_offset_K", gas.temperature_offset_K, -50.0, 50.0);
-  range(*this, "gas.film_temperature_offset_K", gas.film_temperature_offset_K, -50.0, 50.0);
-  positive(*this, "drag.cd", drag.cd_constant);
-  positive(*this, "drag.K_CD", drag.K_CD);
-  positive(*this, "drag.k1", drag.k1);
-  positive(*this, "drag.k2", drag.k2);
-  positive(*this, "drag.cd_max", drag.cd_max);
-  positive(*this, "drag.u_floor_mps", drag.u_floor);
-  range(*this, "thermal.albedo", thermal.albedo, 0.0, 1.0);
-  range(*this, "thermal.alpha", thermal.alpha, 0.0, 1.0);
-  range(*this, "thermal.tau_vis", thermal.tau_vis, 0.0, 1.0);
-  range(*this, "thermal.eps", thermal.eps, 0.0, 1.0);
-  range(*this, "thermal.tau_ir", thermal.tau_ir, 0.0, 1.0);
   if (thermal.alpha + thermal.tau_vis > 1.0)
     bad(*this, "thermal.alpha + thermal.tau_vis", thermal.alpha + thermal.tau_vis, "must be <= 1");
   if (thermal.eps + thermal.tau_ir > 1.0)
     bad(*this, "thermal.eps + thermal.tau_ir", thermal.eps + thermal.tau_ir, "must be <= 1");
-  if (std::isfinite(thermal.refl_vis))
-    range(*this, "thermal.refl_vis", thermal.refl_vis, 0.0, 0.999);
-  if (std::isfinite(thermal.refl_ir)) range(*this, "thermal.refl_ir", thermal.refl_ir, 0.0, 0.999);
-  positive(*this, "thermal.c_film", thermal.c_film);
-  range(*this, "thermal.eps_ground", thermal.eps_ground, 0.0, 1.0);
-  if (std::isfinite(thermal.ground_temperature))
-    range(*this, "thermal.ground_temperature_K", thermal.ground_temperature, 150.0, 350.0);
-  positive(*this, "thermal.I0", thermal.I0);
-  nonneg(*this, "ballast.mass_kg", ballast.mass_kg);
-  nonneg(*this, "ballast.reserve_kg", ballast.reserve_kg);
   if (ballast.reserve_kg > ballast.mass_kg)
     bad(*this, "ballast.reserve_kg", ballast.reserve_kg,
         fmt::format("must be <= ballast.mass_kg = {}", ballast.mass_kg));
@@ -136,33 +231,12 @@ void FlightConfig::validate() const {
     nonneg(*this, fmt::format("ballast.drop[{}].time_s", i), ballast.drops[i].time_s);
     positive(*this, fmt::format("ballast.drop[{}].mass_kg", i), ballast.drops[i].mass_kg);
   }
-  nonneg(*this, "valve.area_m2", valve.area_m2);
-  range(*this, "valve.discharge_coefficient", valve.discharge_coefficient, 0.0, 1.0);
   for (std::size_t i = 0; i < valve.openings.size(); ++i) {
     nonneg(*this, fmt::format("valve.open[{}].time_s", i), valve.openings[i].time_s);
     positive(*this, fmt::format("valve.open[{}].duration_s", i), valve.openings[i].duration_s);
   }
   if (!valve.openings.empty() && !(valve.area_m2 > 0.0))
     bad(*this, "valve.area_m2", valve.area_m2, "must be > 0 when valve openings are scheduled");
-  positive(*this, "termination.max_flight_time_s", termination.max_flight_time_s);
-  if (termination.max_flight_time_s > 60.0 * 86400.0)
-    bad(*this, "termination.max_flight_time_s", termination.max_flight_time_s,
-        "must be <= 60 days");
-  if (std::isfinite(termination.cutdown_time_s))
-    positive(*this, "termination.cutdown_time_s", termination.cutdown_time_s);
-  if (std::isfinite(termination.cutdown_below_m))
-    positive(*this, "termination.cutdown_below_m", termination.cutdown_below_m);
-  if (std::isfinite(termination.cutdown_distance_km))
-    positive(*this, "termination.cutdown_distance_km", termination.cutdown_distance_km);
-  positive(*this, "termination.parachute_cd_area_m2", termination.parachute_cd_area_m2);
-  if (std::isfinite(termination.descent_mass_kg))
-    positive(*this, "termination.descent_mass_kg", termination.descent_mass_kg);
-  range(*this, "integrator.rtol", integrator.rtol, 1e-12, 1e-2);
-  range(*this, "integrator.atol_scale", integrator.atol_scale, 1e-14, 1e-2);
-  positive(*this, "integrator.max_step_s", integrator.max_step_s);
-  positive(*this, "integrator.initial_step_s", integrator.initial_step_s);
-  range(*this, "integrator.fixed_step_s", integrator.fixed_step_s, 1e-3, 600.0);
-  positive(*this, "integrator.output_interval_s", integrator.output_interval_s);
 }
 
 // ---------------------------------------------------------------------------
@@ -180,21 +254,8 @@ FlightConfig parse_flight_table(io::TableReader& root, const std::filesystem::pa
   };
 
   if (auto t = root.table("launch")) {
-    if (auto s = t->get_string("time")) {
-      try {
-        cfg.launch.time_unix = parse_iso8601(*s);
-      } catch (const std::invalid_argument& e) {
-        t->fail("time", e.what());
-      }
-    }
-    cfg.launch.latitude_deg = t->get_double("latitude_deg", cfg.launch.latitude_deg);
-    t->check_range("latitude_deg", cfg.launch.latitude_deg, -90.0, 90.0);
-    cfg.launch.longitude_deg = t->get_double("longitude_deg", cfg.launch.longitude_deg);
-    t->check_range("longitude_deg", cfg.launch.longitude_deg, -180.0, 360.0);
-    cfg.launch.elevation_m = t->get_double("elevation_m", cfg.launch.elevation_m);
-    t->check_range("elevation_m", cfg.launch.elevation_m, -500.0, 6000.0);
-    cfg.launch.ground_elevation_m =
-        t->get_double("ground_elevation_m", cfg.launch.ground_elevation_m);
+    if (t->has("time")) cfg.launch.time_unix = parse_time(*t, "time");
+    read_numbers(*t, "launch", cfg);
     t->finish();
   }
   if (auto t = root.table("atmosphere")) {
@@ -208,15 +269,9 @@ FlightConfig parse_flight_table(io::TableReader& root, const std::filesystem::pa
       t->fail("model", "expected \"us76\" or \"sounding\"");
     }
     if (auto f = t->get_string("file")) cfg.atmosphere.sounding_file = resolve(*f);
-    if (auto s = t->get_string("sounding_time")) {
-      try {
-        cfg.atmosphere.sounding_time_unix = parse_iso8601(*s);
-      } catch (const std::invalid_argument& e) {
-        t->fail("sounding_time", e.what());
-      }
-    }
-    cfg.atmosphere.wind_e_mps = t->get_double("wind_east_mps", cfg.atmosphere.wind_e_mps);
-    cfg.atmosphere.wind_n_mps = t->get_double("wind_north_mps", cfg.atmosphere.wind_n_mps);
+    if (t->has("sounding_time"))
+      cfg.atmosphere.sounding_time_unix = parse_time(*t, "sounding_time");
+    read_numbers(*t, "atmosphere", cfg);
     if (cfg.atmosphere.model == AtmosphereModel::Sounding && cfg.atmosphere.sounding_file.empty())
       t->fail_table("model = \"sounding\" needs file = \"path/to/sounding\"");
     if (cfg.atmosphere.model == AtmosphereModel::Sounding &&
@@ -224,26 +279,11 @@ FlightConfig parse_flight_table(io::TableReader& root, const std::filesystem::pa
       t->fail("file", fmt::format("no such file ({})", cfg.atmosphere.sounding_file.string()));
     t->finish();
   }
-  if (auto t = root.table("balloon")) {
-    cfg.balloon.volume_m3 = t->get_double("volume_m3", cfg.balloon.volume_m3);
-    t->check_positive("volume_m3", cfg.balloon.volume_m3);
-    cfg.balloon.film_mass_kg = t->get_double("film_mass_kg", cfg.balloon.film_mass_kg);
-    t->check_positive("film_mass_kg", cfg.balloon.film_mass_kg);
-    cfg.balloon.c_add = t->get_double("c_add", cfg.balloon.c_add);
-    t->check_range("c_add", cfg.balloon.c_add, 0.0, 2.0);
-    cfg.balloon.geometry.c_top = t->get_double("c_top", cfg.balloon.geometry.c_top);
-    t->check_positive("c_top", cfg.balloon.geometry.c_top);
-    cfg.balloon.geometry.c_surface = t->get_double("c_surface", cfg.balloon.geometry.c_surface);
-    t->check_positive("c_surface", cfg.balloon.geometry.c_surface);
-    cfg.balloon.vent_relaxation_s =
-        t->get_double("vent_relaxation_s", cfg.balloon.vent_relaxation_s);
-    t->check_positive("vent_relaxation_s", cfg.balloon.vent_relaxation_s);
-    t->finish();
-  }
-  if (auto t = root.table("payload")) {
-    cfg.payload_mass_kg = t->get_double("mass_kg", cfg.payload_mass_kg);
-    t->check_nonnegative("mass_kg", cfg.payload_mass_kg);
-    t->finish();
+  for (const char* table : {"balloon", "payload"}) {
+    if (auto t = root.table(table)) {
+      read_numbers(*t, table, cfg);
+      t->finish();
+    }
   }
   if (auto t = root.table("gas")) {
     auto fl = t->get_double("free_lift");
@@ -252,8 +292,8 @@ FlightConfig parse_flight_table(io::TableReader& root, const std::filesystem::pa
     if (fl) {
       if (!(*fl > 0.0))
         t->fail("free_lift",
-                "must be > 0 (fraction of the gross weight; a balloon without free lift does not "
-                "rise)");
+                "must be > 0 (fraction of the gross weight; a balloon without free lift does "
+                "not rise)");
       if (*fl > 2.0)
         t->fail("free_lift", "must be <= 2 (a fraction of the gross weight, not a percentage)");
       cfg.gas.free_lift = *fl;
@@ -264,10 +304,7 @@ FlightConfig parse_flight_table(io::TableReader& root, const std::filesystem::pa
       cfg.gas.mass_kg = *m;
       cfg.gas.free_lift = kUnset;
     }
-    cfg.gas.temperature_offset_K =
-        t->get_double("temperature_offset_K", cfg.gas.temperature_offset_K);
-    cfg.gas.film_temperature_offset_K =
-        t->get_double("film_temperature_offset_K", cfg.gas.film_temperature_offset_K);
+    read_numbers(*t, "gas", cfg);
     t->finish();
   }
   if (auto t = root.table("drag")) {
@@ -278,22 +315,10 @@ FlightConfig parse_flight_table(io::TableReader& root, const std::filesystem::pa
         t->fail("model", e.what());
       }
     }
-    cfg.drag.cd_constant = t->get_double("cd", cfg.drag.cd_constant);
-    t->check_positive("cd", cfg.drag.cd_constant);
-    cfg.drag.K_CD = t->get_double("K_CD", cfg.drag.K_CD);
-    t->check_positive("K_CD", cfg.drag.K_CD);
-    cfg.drag.k1 = t->get_double("k1", cfg.drag.k1);
-    t->check_positive("k1", cfg.drag.k1);
-    cfg.drag.k2 = t->get_double("k2", cfg.drag.k2);
-    t->check_positive("k2", cfg.drag.k2);
-    cfg.drag.cd_max = t->get_double("cd_max", cfg.drag.cd_max);
-    t->check_positive("cd_max", cfg.drag.cd_max);
-    cfg.drag.u_floor = t->get_double("u_floor_mps", cfg.drag.u_floor);
-    t->check_positive("u_floor_mps", cfg.drag.u_floor);
+    read_numbers(*t, "drag", cfg);
     t->finish();
   }
   if (auto t = root.table("thermal")) {
-    auto& th = cfg.thermal;
     if (auto m = t->get_string("model")) {
       if (*m == "farley")
         cfg.thermal_mode = ThermalMode::Farley;
@@ -306,37 +331,12 @@ FlightConfig parse_flight_table(io::TableReader& root, const std::filesystem::pa
                 "expected \"farley\" (full thermal model), \"adiabatic\" (no heat exchange) or "
                 "\"isothermal\" (gas at air temperature)");
     }
-    th.enabled = cfg.thermal_mode == ThermalMode::Farley;
-    th.I0 = t->get_double("I0_Wm2", th.I0);
-    th.eccentricity = t->get_double("eccentricity", th.eccentricity);
-    th.albedo = t->get_double("albedo", th.albedo);
-    t->check_range("albedo", th.albedo, 0.0, 1.0);
-    th.alpha = t->get_double("alpha", th.alpha);
-    t->check_range("alpha", th.alpha, 0.0, 1.0);
-    th.tau_vis = t->get_double("tau_vis", th.tau_vis);
-    t->check_range("tau_vis", th.tau_vis, 0.0, 1.0);
-    th.refl_vis = t->get_double("refl_vis", th.refl_vis);
-    th.eps = t->get_double("eps", th.eps);
-    t->check_range("eps", th.eps, 0.0, 1.0);
-    th.tau_ir = t->get_double("tau_ir", th.tau_ir);
-    t->check_range("tau_ir", th.tau_ir, 0.0, 1.0);
-    th.refl_ir = t->get_double("refl_ir", th.refl_ir);
-    th.c_film = t->get_double("c_film_JkgK", th.c_film);
-    t->check_positive("c_film_JkgK", th.c_film);
-    th.eps_ground = t->get_double("eps_ground", th.eps_ground);
-    th.ground_temperature = t->get_double("ground_temperature_K", th.ground_temperature);
-    th.sky_ir_q0 = t->get_double("sky_ir_q0_Wm2", th.sky_ir_q0);
-    th.sky_ir_slope = t->get_double("sky_ir_slope_Wm3", th.sky_ir_slope);
-    th.sky_ir_min = t->get_double("sky_ir_min_Wm2", th.sky_ir_min);
-    th.diffuse_fraction = t->get_double("diffuse_fraction", th.diffuse_fraction);
-    t->check_range("diffuse_fraction", th.diffuse_fraction, 0.0, 1.0);
+    cfg.thermal.enabled = cfg.thermal_mode == ThermalMode::Farley;
+    read_numbers(*t, "thermal", cfg);
     t->finish();
   }
   if (auto t = root.table("ballast")) {
-    cfg.ballast.mass_kg = t->get_double("mass_kg", cfg.ballast.mass_kg);
-    t->check_nonnegative("mass_kg", cfg.ballast.mass_kg);
-    cfg.ballast.reserve_kg = t->get_double("reserve_kg", cfg.ballast.reserve_kg);
-    t->check_nonnegative("reserve_kg", cfg.ballast.reserve_kg);
+    read_numbers(*t, "ballast", cfg);
     auto rules = t->table_array("rule");
     if (!rules.empty()) cfg.ballast.rules.clear();
     for (auto& r : rules) {
@@ -378,11 +378,7 @@ FlightConfig parse_flight_table(io::TableReader& root, const std::filesystem::pa
     t->finish();
   }
   if (auto t = root.table("valve")) {
-    cfg.valve.area_m2 = t->get_double("area_m2", cfg.valve.area_m2);
-    t->check_nonnegative("area_m2", cfg.valve.area_m2);
-    cfg.valve.discharge_coefficient =
-        t->get_double("discharge_coefficient", cfg.valve.discharge_coefficient);
-    t->check_range("discharge_coefficient", cfg.valve.discharge_coefficient, 0.0, 1.0);
+    read_numbers(*t, "valve", cfg);
     auto opens = t->table_array("open");
     if (!opens.empty()) cfg.valve.openings.clear();
     for (auto& o : opens) {
@@ -397,15 +393,7 @@ FlightConfig parse_flight_table(io::TableReader& root, const std::filesystem::pa
     t->finish();
   }
   if (auto t = root.table("termination")) {
-    auto& tm = cfg.termination;
-    tm.max_flight_time_s = t->get_double("max_flight_time_s", tm.max_flight_time_s);
-    t->check_positive("max_flight_time_s", tm.max_flight_time_s);
-    tm.cutdown_time_s = t->get_double("cutdown_time_s", tm.cutdown_time_s);
-    tm.cutdown_below_m = t->get_double("cutdown_below_m", tm.cutdown_below_m);
-    tm.cutdown_distance_km = t->get_double("cutdown_distance_km", tm.cutdown_distance_km);
-    tm.parachute_cd_area_m2 = t->get_double("parachute_cd_area_m2", tm.parachute_cd_area_m2);
-    t->check_positive("parachute_cd_area_m2", tm.parachute_cd_area_m2);
-    tm.descent_mass_kg = t->get_double("descent_mass_kg", tm.descent_mass_kg);
+    read_numbers(*t, "termination", cfg);
     t->finish();
   }
   if (auto t = root.table("integrator")) {
@@ -419,17 +407,9 @@ FlightConfig parse_flight_table(io::TableReader& root, const std::filesystem::pa
     else
       t->fail("method",
               "expected \"dopri5\" (adaptive Dormand-Prince 5(4)) or \"rk4\" (fixed step)");
-    in.rtol = t->get_double("rtol", in.rtol);
-    t->check_range("rtol", in.rtol, 1e-12, 1e-2);
-    in.atol_scale = t->get_double("atol_scale", in.atol_scale);
-    in.max_step_s = t->get_double("max_step_s", in.max_step_s);
-    t->check_positive("max_step_s", in.max_step_s);
-    in.initial_step_s = t->get_double("initial_step_s", in.initial_step_s);
-    in.fixed_step_s = t->get_double("fixed_step_s", in.fixed_step_s);
-    t->check_positive("fixed_step_s", in.fixed_step_s);
-    in.output_interval_s = t->get_double("output_interval_s", in.output_interval_s);
-    t->check_positive("output_interval_s", in.output_interval_s);
+    read_numbers(*t, "integrator", cfg);
     in.max_steps = static_cast<long>(t->get_int("max_steps", in.max_steps));
+    if (in.max_steps < 1) t->fail("max_steps", "must be >= 1");
     t->finish();
   }
   return cfg;
@@ -455,75 +435,29 @@ FlightConfig load_flight_file(const std::filesystem::path& path) {
 
 std::string to_toml(const FlightConfig& cfg) {
   toml::table t;
+  auto section = [&t](const char* name) -> toml::table& {
+    if (!t.contains(name)) t.insert_or_assign(name, toml::table{});
+    return *t[name].as_table();
+  };
   auto put = [](toml::table& tb, const char* k, double v) {
     if (std::isfinite(v)) tb.insert_or_assign(k, v);
   };
+  FlightConfig& c = const_cast<FlightConfig&>(cfg);  // read through the key table
+  for (const NumberKey& k : kNumberKeys) put(section(k.table), k.key, k.ref(c));
+
   if (!cfg.name.empty()) t.insert_or_assign("name", cfg.name);
-  toml::table launch;
-  launch.insert_or_assign("time", iso8601(cfg.launch.time_unix));
-  put(launch, "latitude_deg", cfg.launch.latitude_deg);
-  put(launch, "longitude_deg", cfg.launch.longitude_deg);
-  put(launch, "elevation_m", cfg.launch.elevation_m);
-  put(launch, "ground_elevation_m", cfg.launch.ground_elevation_m);
-  t.insert_or_assign("launch", launch);
-  toml::table atm;
+  section("launch").insert_or_assign("time", iso8601(cfg.launch.time_unix));
+  toml::table& atm = section("atmosphere");
   atm.insert_or_assign("model",
                        cfg.atmosphere.model == AtmosphereModel::US76 ? "us76" : "sounding");
   if (!cfg.atmosphere.sounding_file.empty())
     atm.insert_or_assign("file", cfg.atmosphere.sounding_file.string());
   if (std::isfinite(cfg.atmosphere.sounding_time_unix))
     atm.insert_or_assign("sounding_time", iso8601(cfg.atmosphere.sounding_time_unix));
-  put(atm, "wind_east_mps", cfg.atmosphere.wind_e_mps);
-  put(atm, "wind_north_mps", cfg.atmosphere.wind_n_mps);
-  t.insert_or_assign("atmosphere", atm);
-  toml::table b;
-  put(b, "volume_m3", cfg.balloon.volume_m3);
-  put(b, "film_mass_kg", cfg.balloon.film_mass_kg);
-  put(b, "c_add", cfg.balloon.c_add);
-  put(b, "c_top", cfg.balloon.geometry.c_top);
-  put(b, "c_surface", cfg.balloon.geometry.c_surface);
-  put(b, "vent_relaxation_s", cfg.balloon.vent_relaxation_s);
-  t.insert_or_assign("balloon", b);
-  toml::table pl;
-  put(pl, "mass_kg", cfg.payload_mass_kg);
-  t.insert_or_assign("payload", pl);
-  toml::table g;
-  put(g, "free_lift", cfg.gas.free_lift);
-  put(g, "mass_kg", cfg.gas.mass_kg);
-  put(g, "temperature_offset_K", cfg.gas.temperature_offset_K);
-  put(g, "film_temperature_offset_K", cfg.gas.film_temperature_offset_K);
-  t.insert_or_assign("gas", g);
-  toml::table d;
-  d.insert_or_assign("model", std::string(physics::to_string(cfg.drag.model)));
-  put(d, "cd", cfg.drag.cd_constant);
-  put(d, "K_CD", cfg.drag.K_CD);
-  put(d, "k1", cfg.drag.k1);
-  put(d, "k2", cfg.drag.k2);
-  put(d, "cd_max", cfg.drag.cd_max);
-  put(d, "u_floor_mps", cfg.drag.u_floor);
-  t.insert_or_assign("drag", d);
-  toml::table th;
-  th.insert_or_assign("model", std::string(to_string(cfg.thermal_mode)));
-  put(th, "I0_Wm2", cfg.thermal.I0);
-  put(th, "eccentricity", cfg.thermal.eccentricity);
-  put(th, "albedo", cfg.thermal.albedo);
-  put(th, "alpha", cfg.thermal.alpha);
-  put(th, "tau_vis", cfg.thermal.tau_vis);
-  put(th, "refl_vis", cfg.thermal.refl_vis);
-  put(th, "eps", cfg.thermal.eps);
-  put(th, "tau_ir", cfg.thermal.tau_ir);
-  put(th, "refl_ir", cfg.thermal.refl_ir);
-  put(th, "c_film_JkgK", cfg.thermal.c_film);
-  put(th, "eps_ground", cfg.thermal.eps_ground);
-  put(th, "ground_temperature_K", cfg.thermal.ground_temperature);
-  put(th, "sky_ir_q0_Wm2", cfg.thermal.sky_ir_q0);
-  put(th, "sky_ir_slope_Wm3", cfg.thermal.sky_ir_slope);
-  put(th, "sky_ir_min_Wm2", cfg.thermal.sky_ir_min);
-  put(th, "diffuse_fraction", cfg.thermal.diffuse_fraction);
-  t.insert_or_assign("thermal", th);
-  toml::table bl;
-  put(bl, "mass_kg", cfg.ballast.mass_kg);
-  put(bl, "reserve_kg", cfg.ballast.reserve_kg);
+  put(section("gas"), "free_lift", cfg.gas.free_lift);
+  put(section("gas"), "mass_kg", cfg.gas.mass_kg);
+  section("drag").insert_or_assign("model", std::string(physics::to_string(cfg.drag.model)));
+  section("thermal").insert_or_assign("model", std::string(to_string(cfg.thermal_mode)));
   toml::array rules;
   for (const auto& r : cfg.ballast.rules) {
     toml::table rt;
@@ -539,7 +473,7 @@ std::string to_toml(const FlightConfig& cfg) {
     rt.insert_or_assign("after_float_only", r.after_float_only);
     rules.push_back(rt);
   }
-  if (!rules.empty()) bl.insert_or_assign("rule", rules);
+  if (!rules.empty()) section("ballast").insert_or_assign("rule", rules);
   toml::array drops;
   for (const auto& dr : cfg.ballast.drops) {
     toml::table dt;
@@ -547,11 +481,7 @@ std::string to_toml(const FlightConfig& cfg) {
     put(dt, "mass_kg", dr.mass_kg);
     drops.push_back(dt);
   }
-  if (!drops.empty()) bl.insert_or_assign("drop", drops);
-  t.insert_or_assign("ballast", bl);
-  toml::table v;
-  put(v, "area_m2", cfg.valve.area_m2);
-  put(v, "discharge_coefficient", cfg.valve.discharge_coefficient);
+  if (!drops.empty()) section("ballast").insert_or_assign("drop", drops);
   toml::array opens;
   for (const auto& o : cfg.valve.openings) {
     toml::table ot;
@@ -559,26 +489,10 @@ std::string to_toml(const FlightConfig& cfg) {
     put(ot, "duration_s", o.duration_s);
     opens.push_back(ot);
   }
-  if (!opens.empty()) v.insert_or_assign("open", opens);
-  t.insert_or_assign("valve", v);
-  toml::table tm;
-  put(tm, "max_flight_time_s", cfg.termination.max_flight_time_s);
-  put(tm, "cutdown_time_s", cfg.termination.cutdown_time_s);
-  put(tm, "cutdown_below_m", cfg.termination.cutdown_below_m);
-  put(tm, "cutdown_distance_km", cfg.termination.cutdown_distance_km);
-  put(tm, "parachute_cd_area_m2", cfg.termination.parachute_cd_area_m2);
-  put(tm, "descent_mass_kg", cfg.termination.descent_mass_kg);
-  t.insert_or_assign("termination", tm);
-  toml::table in;
+  if (!opens.empty()) section("valve").insert_or_assign("open", opens);
+  toml::table& in = section("integrator");
   in.insert_or_assign("method", cfg.integrator.method == IntegratorMethod::RK4 ? "rk4" : "dopri5");
-  put(in, "rtol", cfg.integrator.rtol);
-  put(in, "atol_scale", cfg.integrator.atol_scale);
-  put(in, "max_step_s", cfg.integrator.max_step_s);
-  put(in, "initial_step_s", cfg.integrator.initial_step_s);
-  put(in, "fixed_step_s", cfg.integrator.fixed_step_s);
-  put(in, "output_interval_s", cfg.integrator.output_interval_s);
   in.insert_or_assign("max_steps", static_cast<int64_t>(cfg.integrator.max_steps));
-  t.insert_or_assign("integrator", in);
   std::ostringstream os;
   os << t;
   return os.str();
