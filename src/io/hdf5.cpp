@@ -210,46 +210,12 @@ void H5OutputFile::commit() {
 
 std::vector<double> read_double_dataset(const std::filesystem::path& file,
                                         const std::string& path) {
-  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-  const hid_t f = H5Fopen(file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-  if (f < 0) throw RunError(fmt::format("cannot open '{}'", file.string()));
-  Closer cf{f, H5Fclose};
-  const hid_t ds = H5Dopen2(f, path.c_str(), H5P_DEFAULT);
-  if (ds < 0) throw RunError(fmt::format("'{}' has no dataset '{}'", file.string(), path));
-  Closer cd{ds, H5Dclose};
-  const hid_t space = H5Dget_space(ds);
-  Closer cs{space, H5Sclose};
-  const hssize_t n = H5Sget_simple_extent_npoints(space);
-  std::vector<double> out(static_cast<std::size_t>(n));
-  if (n > 0)
-    check(H5Dread(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()), "read");
-  return out;
+  return H5InputFile(file).doubles(path);
 }
 
 std::string read_string_attribute(const std::filesystem::path& file, const std::string& object,
                                   const std::string& name) {
-  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-  const hid_t f = H5Fopen(file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-  if (f < 0) throw RunError(fmt::format("cannot open '{}'", file.string()));
-  Closer cf{f, H5Fclose};
-  const hid_t a = H5Aopen_by_name(f, object.c_str(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT);
-  if (a < 0)
-    throw RunError(fmt::format("'{}' has no attribute {}/{}", file.string(), object, name));
-  Closer ca{a, H5Aclose};
-  const hid_t type = H5Aget_type(a);
-  Closer ct{type, H5Tclose};
-  if (H5Tis_variable_str(type) > 0) {
-    char* buf = nullptr;
-    check(H5Aread(a, type, &buf), "read attribute");
-    std::string s = buf ? buf : "";
-    H5free_memory(buf);
-    return s;
-  }
-  const std::size_t size = H5Tget_size(type);
-  std::string s(size, '\0');
-  check(H5Aread(a, type, s.data()), "read attribute");
-  while (!s.empty() && s.back() == '\0') s.pop_back();
-  return s;
+  return H5InputFile(file).string_attribute(object, name);
 }
 
 namespace {

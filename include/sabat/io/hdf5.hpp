@@ -77,7 +77,8 @@ class H5OutputFile : public H5Location {
   bool committed_ = false;
 };
 
-//! Reading back (tests, regression checks).
+//! Reading back in one call (tests): shorthands for H5InputFile(file).doubles(path) and
+//! .string_attribute(object, name).
 std::vector<double> read_double_dataset(const std::filesystem::path& file, const std::string& path);
 std::string read_string_attribute(const std::filesystem::path& file, const std::string& object,
                                   const std::string& name);
