@@ -12,6 +12,8 @@ option(SABAT_BUILD_TESTS "Build the sabat test suite" ${SABAT_TOP_LEVEL})
 option(SABAT_BUILD_BENCHMARKS "Build the sabat benchmarks" ${SABAT_TOP_LEVEL})
 option(SABAT_WERROR "Treat compiler warnings as errors" OFF)
 option(SABAT_MPI "Build the MPI (hybrid MPI + OpenMP) ensemble driver" OFF)
+option(SABAT_SANITIZE "Build the library, CLI and tests with AddressSanitizer + UBSan" OFF)
+option(SABAT_FUZZ "Build the libFuzzer targets of tests/fuzz (clang only, docs/fuzzing.md)" OFF)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -54,6 +56,22 @@ configure_file(include/sabat/core/version.hpp.in
 set(SABAT_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
 if(SABAT_WERROR)
   list(APPEND SABAT_WARNINGS -Werror)
+endif()
+
+# Sanitizers (docs/fuzzing.md): every target below is built and linked with
+# them; any report aborts (-fno-sanitize-recover), so a test that triggers
+# one fails.
+if(SABAT_SANITIZE OR SABAT_FUZZ)
+  set(SABAT_SANITIZER_FLAGS -fsanitize=address,undefined -fno-omit-frame-pointer
+                            -fno-sanitize-recover=all)
+  add_compile_options(${SABAT_SANITIZER_FLAGS})
+  add_link_options(${SABAT_SANITIZER_FLAGS})
+endif()
+if(SABAT_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "SABAT_FUZZ needs clang (CC=clang-14 CXX=clang++-14), not ${CMAKE_CXX_COMPILER_ID}")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link)
 endif()
 
 # The library: all physics, I/O and the ensemble driver. Each area adds its
@@ -100,6 +118,10 @@ if(SABAT_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   add_subdirectory(tests)
+endif()
+
+if(SABAT_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()
 
 if(SABAT_BUILD_BENCHMARKS)

@@ -19,6 +19,10 @@ foreach(area core atmosphere physics flight ensemble io cli plots window)
     add_subdirectory(${area})
   endif()
 endforeach()
+# The fuzz corpus replay (a fuzzing build adds tests/fuzz itself).
+if(NOT SABAT_FUZZ)
+  add_subdirectory(fuzz)
+endif()
 
 # The MPI build's tests (mpirun against the single-process run): tests/mpi.
 if(SABAT_MPI)

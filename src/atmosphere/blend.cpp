@@ -17,6 +17,7 @@ BlendedAtmosphere::BlendedAtmosphere(std::vector<std::shared_ptr<const SoundingP
     : profiles_(std::move(profiles)), t_ref_(t_ref_unix), notes_(std::move(notes)) {
   if (profiles_.empty()) throw std::invalid_argument("BlendedAtmosphere: no sounding");
   top_ = INFINITY;
+  bottom_ = -INFINITY;
   for (const auto& p : profiles_) {
     if (!p) throw std::invalid_argument("BlendedAtmosphere: null sounding");
     const double t = p->time_unix();
@@ -27,6 +28,7 @@ BlendedAtmosphere::BlendedAtmosphere(std::vector<std::shared_ptr<const SoundingP
       throw std::invalid_argument("BlendedAtmosphere: sounding times not strictly increasing");
     t_.push_back(t);
     top_ = std::min(top_, p->top_m());
+    bottom_ = std::max(bottom_, p->bottom_m());
     warnings_.insert(warnings_.end(), p->warnings().begin(), p->warnings().end());
   }
   warnings_.insert(warnings_.end(), notes_.begin(), notes_.end());
@@ -82,6 +84,10 @@ double BlendedAtmosphere::surface_temperature() const {
 
 double BlendedAtmosphere::top_m() const {
   return top_;
+}
+
+double BlendedAtmosphere::bottom_m() const {
+  return bottom_;
 }
 
 std::vector<SoundingUse> BlendedAtmosphere::soundings() const {

@@ -812,10 +812,12 @@ SoundingFormat detect(const std::vector<std::string_view>& lines, const std::str
                    quote_input(trim(l0))));
 }
 
-std::vector<Sounding> parse_text(const std::string& text, const std::string& file) {
+std::vector<Sounding> parse_text(const std::string& text, const std::string& file,
+                                 std::optional<SoundingFormat> format = std::nullopt) {
   const std::vector<std::string_view> lines = split_lines(text);
+  if (lines.empty()) fail(file, 0, "file is empty (expected a sounding)");
   std::vector<Sounding> out;
-  switch (detect(lines, file)) {
+  switch (format ? *format : detect(lines, file)) {
     case SoundingFormat::WyomingList:
       out = read_wyoming_list(lines, file);
       break;
@@ -917,9 +919,10 @@ std::string decode_sounding_bytes(std::string bytes, const std::string& source) 
   return bytes;
 }
 
-std::vector<Sounding> parse_sounding_bytes(std::string bytes, const std::string& source) {
+std::vector<Sounding> parse_sounding_bytes(std::string bytes, const std::string& source,
+                                           std::optional<SoundingFormat> format) {
   const std::string text = decode_sounding_bytes(std::move(bytes), source);
-  return parse_text(text, source);
+  return parse_text(text, source, format);
 }
 
 std::vector<Sounding> read_sounding_file(const std::filesystem::path& path) {

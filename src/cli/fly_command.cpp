@@ -54,6 +54,11 @@ void print_summary(const flight::FlightConfig& cfg, const flight::FlightResult& 
         "  above data top      %.0f m (atmosphere extended above the sounding, see docs/physics.md "
         "§7)\n",
         s.max_above_data_top_m);
+  if (s.max_below_data_bottom_m > 0.0)
+    std::printf(
+        "  below data bottom   %.0f m (atmosphere extended below the sounding, see docs/physics.md "
+        "§7)\n",
+        s.max_below_data_bottom_m);
   std::printf("  integrator          %ld steps, %ld right-hand-side evaluations\n", s.steps,
               s.rhs_evaluations);
 }

@@ -24,10 +24,12 @@
 #include "sabat/atmosphere/grid.hpp"
 #include "sabat/atmosphere/profile.hpp"
 #include "sabat/atmosphere/readers.hpp"
+#include "sabat/atmosphere/station.hpp"
 #include "sabat/atmosphere/us76.hpp"
 #include "sabat/core/constants.hpp"
 #include "sabat/core/error.hpp"
 #include "sabat/flight/dynamics.hpp"
+#include "sabat/flight/sounding_checks.hpp"
 #include "sabat/flight/events.hpp"
 #include "sabat/flight/integrator.hpp"
 #include "sabat/flight/state.hpp"
@@ -60,6 +62,26 @@ void Trajectory::reserve(std::size_t n) {
         &air_density_kgm3, &volume_m3, &cd, &ballast_kg, &vented_kg, &sun_elevation_deg})
     v->reserve(n);
 }
+
+namespace {
+
+// The profile of one sounding for this launch: the station position
+// completed from the IGRA2 list when the file has none, the station distance
+// and the gap below the data checked (sounding_checks.hpp).
+std::unique_ptr<atmosphere::SoundingProfile> make_sounding_profile(const FlightConfig& config,
+                                                                   atmosphere::Sounding s) {
+  atmosphere::complete_station_position(s);
+  // A sounding without a station latitude is converted to geometric heights
+  // at the launch latitude; the distance check still sees it as unknown.
+  const double station_lat = s.lat_deg;
+  if (std::isnan(s.lat_deg)) s.lat_deg = config.launch.latitude_deg;
+  auto profile = std::make_unique<atmosphere::SoundingProfile>(s);
+  s.lat_deg = station_lat;
+  check_sounding_for_launch(config, s, *profile);
+  return profile;
+}
+
+}  // namespace
 
 std::unique_ptr<atmosphere::Atmosphere> make_blended_atmosphere(const FlightConfig& config) {
   const AtmosphereConfig& a = config.atmosphere;
@@ -96,10 +118,8 @@ std::unique_ptr<atmosphere::Atmosphere> make_blended_atmosphere(const FlightConf
   }
   std::vector<std::shared_ptr<const atmosphere::SoundingProfile>> profiles;
   for (std::size_t i = c.first; i <= c.last; ++i) {
-    atmosphere::Sounding s = atmosphere::read_sounding_at(all[i].file, all[i].time_unix, 1.0);
-    // As make_atmosphere: no station latitude -> the launch latitude.
-    if (std::isnan(s.lat_deg)) s.lat_deg = config.launch.latitude_deg;
-    profiles.push_back(std::make_shared<const atmosphere::SoundingProfile>(s));
+    profiles.push_back(make_sounding_profile(
+        config, atmosphere::read_sounding_at(all[i].file, all[i].time_unix, 1.0)));
   }
   std::vector<std::string> notes;
   if (!c.note.empty()) notes.push_back(c.note);
@@ -128,12 +148,8 @@ std::unique_ptr<atmosphere::Atmosphere> make_atmosphere(const FlightConfig& conf
                        ? config.atmosphere.sounding_time_unix
                        : config.launch.time_unix;
   if (config.atmosphere.blend_in_time) return make_blended_atmosphere(config);
-  atmosphere::Sounding s =
-      atmosphere::read_sounding_at(config.atmosphere.sounding_file, t, 12.0 * 3600.0);
-  // A sounding without a station latitude (the Ny-Alesund CSV layout) is
-  // converted to geometric heights at the launch latitude.
-  if (std::isnan(s.lat_deg)) s.lat_deg = config.launch.latitude_deg;
-  return std::make_unique<atmosphere::SoundingProfile>(s);
+  return make_sounding_profile(
+      config, atmosphere::read_sounding_at(config.atmosphere.sounding_file, t, 12.0 * 3600.0));
 }
 
 namespace {
@@ -425,6 +441,7 @@ void FlightRunner::record(FlightState& s, const Step& step) {
       s.ceiling_state = (dd == &dm) ? ym : step.y1;
     }
     sum.max_above_data_top_m = std::max(sum.max_above_data_top_m, dd->h - atm_.top_m());
+    sum.max_below_data_bottom_m = std::max(sum.max_below_data_bottom_m, atm_.bottom_m() - dd->h);
   }
   if (s.full_reached && !s.float_ended) {
     // Simpson's rule on the float altitude.

@@ -57,6 +57,25 @@ const FlightKey kFlightKeys[] = {
      "with `blend_in_time`: soundings further apart are not blended (a gap ends the blend)",
      "24 h is the longest regular interval between two soundings of a station (00 and 12 UT, "
      "once a day at many Arctic stations); 10 days apart are no longer consecutive soundings"},
+    {"atmosphere.max_gap_below_m", "m", B::closed(0.0, 30000.0),
+     SABAT_REF(atmosphere.max_gap_below_m),
+     "`\"sounding\"`: refuse a sounding whose data start more than this above the launch site "
+     "(or the ground, when lower); any gap is a warning. Default 1 km: about the depth of the "
+     "boundary layer (Stull 1988), below which the extension's standard lapse rate does not "
+     "represent the air",
+     "up to the top of the stratosphere a balloon can reach"},
+    {"atmosphere.station_warn_distance_km", "km", B::closed(0.0, 20040.0),
+     SABAT_REF(atmosphere.station_warn_distance_km),
+     "`\"sounding\"`: warn when the station is farther than this from the launch site. Default "
+     "300 km: a little more than the 250 km WMO asks between upper-air stations of a dense "
+     "network (Guide to the Global Observing System, WMO-No. 488)",
+     "half the Earth's circumference"},
+    {"atmosphere.station_max_distance_km", "km", B::closed(0.0, 20040.0),
+     SABAT_REF(atmosphere.station_max_distance_km),
+     "`\"sounding\"`: refuse a station farther than this from the launch site. Default 1000 km: "
+     "the largest upper-air station spacing WMO accepts (sparse and ocean areas, WMO-No. 488), "
+     "about the size of a synoptic weather system",
+     "half the Earth's circumference"},
     {"balloon.volume_m3", "m^3", B::positive(3e6), SABAT_REF(balloon.volume_m3),
      "design (full) volume", "the largest balloons flown hold 1.7e6 m^3 (60 million cubic feet)",
      12},

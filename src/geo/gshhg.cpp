@@ -36,6 +36,19 @@ double orient(double ax, double ay, double bx, double by, double cx, double cy) 
 
 }  // namespace
 
+namespace {
+
+//! A stored index or count: a whole number in [0, limit]. InputError otherwise.
+std::uint32_t whole(double v, double limit, const std::string& file, const char* what,
+                    std::size_t i) {
+  if (!(v >= 0.0 && v <= limit) || v != std::floor(v))
+    throw InputError(
+        fmt::format("{}: {}[{}] = {} is not a whole number in [0, {}]", file, what, i, v, limit));
+  return static_cast<std::uint32_t>(v);
+}
+
+}  // namespace
+
 Shoreline::Shoreline(std::filesystem::path file) : file_(std::move(file)) {
   const std::string name = file_.filename().string();
   if (name.size() > 4 && name.rfind("binned_GSHHS_", 0) == 0) resolution_ = name.substr(13, 1);
@@ -46,65 +59,94 @@ Shoreline::Shoreline(std::filesystem::path file) : file_(std::move(file)) {
       if (v.empty()) throw InputError(fmt::format("{}: {} is empty", file_.string(), var));
       return v.front();
     };
-    const double bin_minutes = one("Bin_size_in_minutes");
-    nx_ = static_cast<std::int64_t>(one("N_bins_in_360_longitude_range"));
-    ny_ = static_cast<std::int64_t>(one("N_bins_in_180_degree_latitude_range"));
-    bin_deg_ = bin_minutes / 60.0;
-    if (!(bin_deg_ > 0.0) || nx_ <= 0 || ny_ <= 0 ||
-        std::abs(static_cast<double>(nx_) * bin_deg_ - 360.0) > 1e-6)
-      throw InputError(fmt::format("{}: inconsistent bin layout ({} minutes, {} x {} bins)",
-                                   file_.string(), bin_minutes, nx_, ny_));
-    const std::vector<double> info = f.doubles("Embedded_node_levels_in_a_bin");
-    const std::vector<double> first = f.doubles("Id_of_first_segment_in_a_bin");
-    const std::vector<double> nseg = f.doubles("N_segments_in_a_bin");
-    const auto n_bins = static_cast<std::size_t>(nx_ * ny_);
-    if (info.size() != n_bins || first.size() != n_bins || nseg.size() != n_bins)
-      throw InputError(fmt::format("{}: bin arrays do not hold {} bins", file_.string(), n_bins));
-    node_levels_.resize(n_bins);
-    first_segment_.resize(n_bins);
-    n_segments_.resize(n_bins);
-    for (std::size_t b = 0; b < n_bins; ++b) {
-      node_levels_[b] = as_u16(info[b]);
-      first_segment_[b] = static_cast<std::uint32_t>(first[b]);
-      n_segments_[b] = static_cast<std::uint32_t>(nseg[b]);
-    }
-    const std::vector<double> seg_info = f.doubles("Embedded_npts_levels_exit_entry_for_a_segment");
-    const std::vector<double> seg_start = f.doubles("Id_of_first_point_in_a_segment");
-    if (seg_info.size() != seg_start.size())
-      throw InputError(fmt::format("{}: segment arrays differ in length", file_.string()));
-    const std::vector<double> dx = f.doubles("Relative_longitude_from_SW_corner_of_bin");
-    const std::vector<double> dy = f.doubles("Relative_latitude_from_SW_corner_of_bin");
-    if (dx.size() != dy.size())
-      throw InputError(fmt::format("{}: point arrays differ in length", file_.string()));
-    segments_.resize(seg_info.size());
-    for (std::size_t s = 0; s < seg_info.size(); ++s) {
-      const auto v = static_cast<std::uint32_t>(static_cast<std::int64_t>(seg_info[s]));
-      Segment& g = segments_[s];
-      g.n = v >> 9;
-      g.level = static_cast<int>((v >> 6) & 7u);
-      g.closed = ((v >> 3) & 7u) == 4u;
-      g.first_point = static_cast<std::uint32_t>(seg_start[s]);
-      if (static_cast<std::size_t>(g.first_point) + g.n > dx.size())
-        throw InputError(fmt::format("{}: segment {} points past the end", file_.string(), s));
-    }
-    for (std::size_t b = 0; b < n_bins; ++b)
-      if (static_cast<std::size_t>(first_segment_[b]) + n_segments_[b] > segments_.size())
-        throw InputError(fmt::format("{}: bin {} lists segments past the end", file_.string(), b));
-    x_.resize(dx.size());
-    y_.resize(dy.size());
-    for (std::size_t i = 0; i < dx.size(); ++i) {
-      x_[i] = as_u16(dx[i]);
-      y_[i] = as_u16(dy[i]);
-    }
-    for (const char* a : {"title", "source", "version"})
-      if (f.has_attribute("/", a)) {
+    BinnedShorelineArrays a;
+    a.bin_size_minutes = one("Bin_size_in_minutes");
+    a.n_bins_lon = one("N_bins_in_360_longitude_range");
+    a.n_bins_lat = one("N_bins_in_180_degree_latitude_range");
+    a.node_levels = f.doubles("Embedded_node_levels_in_a_bin");
+    a.first_segment = f.doubles("Id_of_first_segment_in_a_bin");
+    a.n_segments = f.doubles("N_segments_in_a_bin");
+    a.segment_info = f.doubles("Embedded_npts_levels_exit_entry_for_a_segment");
+    a.segment_start = f.doubles("Id_of_first_point_in_a_segment");
+    a.dx = f.doubles("Relative_longitude_from_SW_corner_of_bin");
+    a.dy = f.doubles("Relative_latitude_from_SW_corner_of_bin");
+    build(a);
+    for (const char* at : {"title", "source", "version"})
+      if (f.has_attribute("/", at)) {
         if (!description_.empty()) description_ += "; ";
-        description_ += a + std::string(": ") + f.string_attribute("/", a);
+        description_ += at + std::string(": ") + f.string_attribute("/", at);
       }
   } catch (const InputError& e) {
     const std::string what = e.what();
     if (what.find(file_.string()) != std::string::npos) throw;
     throw InputError(fmt::format("{}: not a readable binned GSHHS file: {}", file_.string(), what));
+  }
+}
+
+Shoreline::Shoreline(const BinnedShorelineArrays& a, std::filesystem::path file)
+    : file_(std::move(file)) {
+  build(a);
+}
+
+void Shoreline::build(const BinnedShorelineArrays& a) {
+  const std::string file = file_.string();
+  // The finest GSHHG bins are 1 minute: 21600 x 10800 bins at most.
+  constexpr double kMaxBinsLon = 21600.0, kMaxBinsLat = 10800.0;
+  bin_deg_ = a.bin_size_minutes / 60.0;
+  if (!(bin_deg_ > 0.0) || !(a.n_bins_lon >= 1.0 && a.n_bins_lon <= kMaxBinsLon) ||
+      !(a.n_bins_lat >= 1.0 && a.n_bins_lat <= kMaxBinsLat) ||
+      a.n_bins_lon != std::floor(a.n_bins_lon) || a.n_bins_lat != std::floor(a.n_bins_lat) ||
+      std::abs(a.n_bins_lon * bin_deg_ - 360.0) > 1e-6 ||
+      std::abs(a.n_bins_lat * bin_deg_ - 180.0) > 1e-6)
+    throw InputError(fmt::format("{}: inconsistent bin layout ({} minutes, {} x {} bins)", file,
+                                 a.bin_size_minutes, a.n_bins_lon, a.n_bins_lat));
+  nx_ = static_cast<std::int64_t>(a.n_bins_lon);
+  ny_ = static_cast<std::int64_t>(a.n_bins_lat);
+  const auto n_bins = static_cast<std::size_t>(nx_ * ny_);
+  if (a.node_levels.size() != n_bins || a.first_segment.size() != n_bins ||
+      a.n_segments.size() != n_bins)
+    throw InputError(fmt::format("{}: bin arrays do not hold {} bins", file, n_bins));
+  if (a.segment_info.size() != a.segment_start.size())
+    throw InputError(fmt::format("{}: segment arrays differ in length", file));
+  if (a.dx.size() != a.dy.size())
+    throw InputError(fmt::format("{}: point arrays differ in length", file));
+  constexpr double kU32 = 4294967295.0;
+  node_levels_.resize(n_bins);
+  first_segment_.resize(n_bins);
+  n_segments_.resize(n_bins);
+  for (std::size_t b = 0; b < n_bins; ++b) {
+    // Node levels: 12 bits, stored as a signed 16-bit value.
+    node_levels_[b] = as_u16(static_cast<double>(
+        whole(a.node_levels[b] < 0.0 ? a.node_levels[b] + 65536.0 : a.node_levels[b], 65535.0, file,
+              "Embedded_node_levels_in_a_bin", b)));
+    first_segment_[b] = whole(a.first_segment[b], kU32, file, "Id_of_first_segment_in_a_bin", b);
+    n_segments_[b] = whole(a.n_segments[b], kU32, file, "N_segments_in_a_bin", b);
+  }
+  segments_.resize(a.segment_info.size());
+  for (std::size_t s = 0; s < a.segment_info.size(); ++s) {
+    const std::uint32_t v =
+        whole(a.segment_info[s], kU32, file, "Embedded_npts_levels_exit_entry_for_a_segment", s);
+    Segment& g = segments_[s];
+    g.n = v >> 9;
+    g.level = static_cast<int>((v >> 6) & 7u);
+    g.closed = ((v >> 3) & 7u) == 4u;
+    g.first_point = whole(a.segment_start[s], kU32, file, "Id_of_first_point_in_a_segment", s);
+    if (static_cast<std::size_t>(g.first_point) + g.n > a.dx.size())
+      throw InputError(fmt::format("{}: segment {} points past the end", file, s));
+  }
+  for (std::size_t b = 0; b < n_bins; ++b)
+    if (static_cast<std::size_t>(first_segment_[b]) + n_segments_[b] > segments_.size())
+      throw InputError(fmt::format("{}: bin {} lists segments past the end", file, b));
+  x_.resize(a.dx.size());
+  y_.resize(a.dy.size());
+  for (std::size_t i = 0; i < a.dx.size(); ++i) {
+    // Relative coordinates: signed 16-bit values holding [0, 65535].
+    if (!(a.dx[i] >= -32768.0 && a.dx[i] <= 65535.0) ||
+        !(a.dy[i] >= -32768.0 && a.dy[i] <= 65535.0))
+      throw InputError(
+          fmt::format("{}: point {} = ({}, {}) is outside the bin", file, i, a.dx[i], a.dy[i]));
+    x_[i] = as_u16(a.dx[i]);
+    y_[i] = as_u16(a.dy[i]);
   }
 }
 

@@ -39,6 +39,7 @@ nlohmann::json summary_json(const flight::FlightSummary& s) {
   j["vented_gas_kg"] = num(s.vented_gas_kg);
   j["ballast_dropped_kg"] = num(s.ballast_dropped_kg);
   j["max_above_data_top_m"] = num(s.max_above_data_top_m);
+  j["max_below_data_bottom_m"] = num(s.max_below_data_bottom_m);
   return j;
 }
 
@@ -189,6 +190,8 @@ void write_flight_h5(const std::filesystem::path& path, const flight::FlightConf
     sc("free_lift", s.free_lift, "1", "free lift at launch / gross mass");
     sc("max_above_data_top", s.max_above_data_top_m, "m",
        "how far above the atmosphere data's top the flight went");
+    sc("max_below_data_bottom", s.max_below_data_bottom_m, "m",
+       "how far below the atmosphere data's bottom the flight went");
   }
   f.commit();
 }

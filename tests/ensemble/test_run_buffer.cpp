@@ -59,7 +59,8 @@ void expect_same(const MemberRecord& a, const MemberRecord& b) {
         &flight::FlightSummary::landing_lat_deg, &flight::FlightSummary::landing_lon_deg,
         &flight::FlightSummary::vented_gas_kg, &flight::FlightSummary::valved_gas_kg,
         &flight::FlightSummary::ballast_dropped_kg, &flight::FlightSummary::launch_gas_mass_kg,
-        &flight::FlightSummary::free_lift, &flight::FlightSummary::max_above_data_top_m})
+        &flight::FlightSummary::free_lift, &flight::FlightSummary::max_above_data_top_m,
+        &flight::FlightSummary::max_below_data_bottom_m})
     EXPECT_TRUE(same_bits(x.*f, y.*f));
   EXPECT_EQ(x.steps, y.steps);
   EXPECT_EQ(x.rhs_evaluations, y.rhs_evaluations);

@@ -55,6 +55,9 @@ class Atmosphere {
   //! [m] geometric altitude of the top of the measured data (infinity-like
   //! large value for a model defined everywhere it is used).
   virtual double top_m() const = 0;
+  //! [m] geometric altitude of the bottom of the measured data (minus
+  //! infinity for a model defined everywhere it is used).
+  virtual double bottom_m() const { return -std::numeric_limits<double>::infinity(); }
 
   //! False when at() ignores the latitude and longitude (a single profile):
   //! the flight then skips computing them inside its integration stages.

@@ -22,7 +22,8 @@
 //     held (w = 0 or 1 exactly: the result is that profile's, bit for bit);
 //   - extrapolated is true when any sounding with a non-zero weight is
 //     outside its data there; top_m() is the lowest of the soundings' tops
-//     (the data top of the blend: above it at least one of them is extended).
+//     (the data top of the blend: above it at least one of them is extended),
+//     bottom_m() the highest of their bottoms (likewise below it).
 //
 // Choice of the soundings (choose_blend): from the station's soundings
 // sorted by time, the first is the latest one at or before the launch (or,
@@ -69,7 +70,8 @@ class BlendedAtmosphere final : public Atmosphere {
   AirState at(double h_m, double lat_rad, double lon_rad, double t_unix) const override;
   //! [K] the soundings' surface temperatures blended at t_ref.
   double surface_temperature() const override;
-  double top_m() const override;  //!< [m] lowest top of the soundings' T/p data
+  double top_m() const override;     //!< [m] lowest top of the soundings' T/p data
+  double bottom_m() const override;  //!< [m] highest bottom of the soundings' T/p data
   std::string describe() const override;
 
   std::size_t size() const { return profiles_.size(); }
@@ -86,6 +88,7 @@ class BlendedAtmosphere final : public Atmosphere {
   std::vector<double> t_;  //!< [s] nominal times
   double t_ref_ = 0.0;
   double top_ = 0.0;
+  double bottom_ = 0.0;
   std::vector<std::string> notes_;
   std::vector<std::string> warnings_;
 };

@@ -95,7 +95,7 @@ class SoundingProfile final : public Atmosphere {
   AirState at(double h_m, double lat_rad, double lon_rad, double t_unix) const override;
   double surface_temperature() const override;  //!< [K] T of the lowest valid level
   double top_m() const override;                //!< [m] geometric top of the T/p data
-  double bottom_m() const;                      //!< [m] geometric bottom of the T/p data
+  double bottom_m() const override;             //!< [m] geometric bottom of the T/p data
   double wind_top_m() const;                    //!< [m] geometric top of the wind data
   double wind_bottom_m() const;                 //!< [m] geometric bottom of the wind data
   //! [m] station elevation if known, else the lowest level's height.
@@ -109,6 +109,8 @@ class SoundingProfile final : public Atmosphere {
   bool varies_horizontally() const override { return false; }
   //! The reader's warnings followed by the cleaning's.
   const std::vector<std::string>& warnings() const override;
+  //! Appends a warning (checks made by the user of the profile, before it is shared).
+  void add_warning(std::string w) { warnings_.push_back(std::move(w)); }
   std::size_t thermo_levels() const { return h_.size(); }  //!< levels in the T/p grid
   std::size_t wind_levels() const { return hw_.size(); }   //!< levels in the wind grid
 

@@ -44,6 +44,7 @@
 // Every error is an InputError "FILE:LINE: what was found, what was expected".
 
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -60,8 +61,10 @@ std::string gunzip(std::string_view data, const std::string& source);
 //! Raw file bytes to text: gunzip when gzip, drop a UTF-8 BOM, refuse zip.
 std::string decode_sounding_bytes(std::string bytes, const std::string& source);
 
-//! read_sounding_file on bytes already in memory (source names them in messages).
-std::vector<Sounding> parse_sounding_bytes(std::string bytes, const std::string& source);
+//! read_sounding_file on bytes already in memory (source names them in
+//! messages). `format` forces a layout instead of detecting it (fuzzing).
+std::vector<Sounding> parse_sounding_bytes(std::string bytes, const std::string& source,
+                                           std::optional<SoundingFormat> format = std::nullopt);
 
 //! Every sounding in the file, in file order. Throws InputError when the file
 //! cannot be read, is of an unknown or unsupported layout, holds a malformed

@@ -72,6 +72,8 @@ inline constexpr MemberField kTable[] = {
     {"free_lift", "1", "free lift at launch as a fraction of the gross weight", &FS::free_lift},
     {"max_above_data_top_m", "m", "how far above the atmosphere data's top the flight went",
      &FS::max_above_data_top_m},
+    {"max_below_data_bottom_m", "m", "how far below the atmosphere data's bottom the flight went",
+     &FS::max_below_data_bottom_m},
 };
 }  // namespace member_fields_detail
 inline constexpr const auto& kMemberFields = member_fields_detail::kTable;

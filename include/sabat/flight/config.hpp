@@ -62,6 +62,22 @@ struct AtmosphereConfig {
   double blend_max_gap_h = 24.0;
   //! More files holding the station's other soundings (globs expanded on reading).
   std::vector<std::filesystem::path> blend_files;
+  //! [m] for Sounding: the launch site may lie at most this far below the
+  //! data's bottom (the air there is the USSA-1976-shaped extension, not
+  //! data). 1 km: about the depth of the atmospheric boundary layer, below
+  //! which the standard lapse rate does not represent the air (surface
+  //! inversions; Stull 1988, "An Introduction to Boundary Layer
+  //! Meteorology", ch. 1: 100 m to 3 km, typically 1 km).
+  double max_gap_below_m = 1000.0;
+  //! [km] for Sounding: a station farther than this from the launch site
+  //! gets a warning, farther than station_max_distance_km an input error.
+  //! 300 km: a little more than the 250 km WMO asks between upper-air
+  //! stations of a dense network (Guide to the Global Observing System,
+  //! WMO-No. 488); 1000 km: the largest spacing it accepts (sparsely
+  //! populated and ocean areas), also the size of a synoptic weather
+  //! system, beyond which the sounding describes other weather.
+  double station_warn_distance_km = 300.0;
+  double station_max_distance_km = 1000.0;  //!< [km]
 };
 
 struct BalloonConfig {

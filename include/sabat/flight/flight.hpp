@@ -64,7 +64,9 @@ struct FlightSummary {
   double launch_gas_mass_kg = 0.0;                            //!< [kg]
   double free_lift = 0.0;  //!< [-] fraction of gross weight at launch
   double max_above_data_top_m =
-      0.0;         //!< [m] how far above the sounding's top the flight went (0 if never)
+      0.0;  //!< [m] how far above the sounding's top the flight went (0 if never)
+  //! [m] how far below the sounding's bottom the flight went (0 if never)
+  double max_below_data_bottom_m = 0.0;
   long steps = 0;  //!< accepted integrator steps
   long rhs_evaluations = 0;
 };

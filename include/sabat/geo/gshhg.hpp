@@ -41,11 +41,28 @@ namespace sabat::geo {
 //! gmt-gshhg-low package.
 inline constexpr const char* kDefaultGshhgFile = "/usr/share/gmt-gshhg/binned_GSHHS_i.nc";
 
+//! The variables of a binned GSHHS file, as stored (netCDF doubles).
+struct BinnedShorelineArrays {
+  double bin_size_minutes = 0.0;
+  double n_bins_lon = 0.0, n_bins_lat = 0.0;
+  std::vector<double> node_levels;    //!< Embedded_node_levels_in_a_bin
+  std::vector<double> first_segment;  //!< Id_of_first_segment_in_a_bin
+  std::vector<double> n_segments;     //!< N_segments_in_a_bin
+  std::vector<double> segment_info;   //!< Embedded_npts_levels_exit_entry_for_a_segment
+  std::vector<double> segment_start;  //!< Id_of_first_point_in_a_segment
+  std::vector<double> dx, dy;         //!< Relative_{longitude,latitude}_from_SW_corner_of_bin
+};
+
 class Shoreline {
  public:
   //! Reads the whole binned file. InputError naming the file when it cannot
   //! be read or is not a binned GSHHS file.
   explicit Shoreline(std::filesystem::path file);
+  //! From the variables already read; `file` names them in messages.
+  //! InputError naming it when they are inconsistent: a bin layout that does
+  //! not cover 360 degrees, an index or a count that is not a whole number
+  //! in range, segments or points past the end of their arrays.
+  Shoreline(const BinnedShorelineArrays& a, std::filesystem::path file);
 
   //! GSHHG level at the point (0 ocean, 1 land, 2 lake, 3 island in a lake,
   //! 4 pond). lat in [-90, 90], any longitude.
@@ -69,6 +86,7 @@ class Shoreline {
     bool closed = false;  //!< a polygon inside the bin (entry = 4): last -> first closes it
   };
   int level_from_corner(std::size_t bin, int corner, double x, double y) const;
+  void build(const BinnedShorelineArrays& a);
 
   std::filesystem::path file_;
   std::string resolution_ = "?";

@@ -1,0 +1,53 @@
+#!/usr/bin/env bash
+# Runs the libFuzzer targets of a -DSABAT_FUZZ=ON build (docs/fuzzing.md).
+#   bash scripts/fuzz.sh BUILD_DIR [--seconds S | --runs N] [TARGET ...]
+# Each target starts from its seed corpus (tests/fuzz/corpus/<target>/, read
+# only) and keeps what it finds in BUILD_DIR/fuzz-work/<target>/corpus/; a
+# crash leaves its input in BUILD_DIR/fuzz-work/<target>/ and fails the run.
+# Default: every target for 10 s. Prints one line per target: executions,
+# seconds, corpus size.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+BUILD="${1:?usage: scripts/fuzz.sh BUILD_DIR [--seconds S | --runs N] [TARGET ...]}"
+shift
+LIMIT=(-max_total_time=10)
+TARGETS=()
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --seconds) LIMIT=(-max_total_time="$2"); shift 2 ;;
+    --runs) LIMIT=(-runs="$2"); shift 2 ;;
+    *) TARGETS+=("$1"); shift ;;
+  esac
+done
+if [ ${#TARGETS[@]} -eq 0 ]; then
+  for f in tests/fuzz/corpus/*/; do TARGETS+=("$(basename "$f")"); done
+fi
+status=0
+for t in "${TARGETS[@]}"; do
+  exe="$BUILD/tests/fuzz/fuzz_$t"
+  [ -x "$exe" ] || { echo "sabat fuzz: no target $exe"; exit 2; }
+  work="$BUILD/fuzz-work/$t"
+  mkdir -p "$work/corpus"
+  log="$work/log.txt"
+  start=$(date +%s)
+  # The seed corpus is the second folder: libFuzzer adds new inputs to the first only.
+  if "$exe" "${LIMIT[@]}" -print_final_stats=1 -artifact_prefix="$work/" \
+      "$work/corpus" "tests/fuzz/corpus/$t" > "$log" 2>&1; then
+    rc=0
+  else
+    rc=$?
+  fi
+  secs=$(( $(date +%s) - start ))
+  execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -1)
+  corpus=$(find "$work/corpus" -type f | wc -l)
+  printf 'sabat fuzz: %-20s %10s executions in %5d s, %5d new corpus inputs' "$t" "${execs:-?}" "$secs" "$corpus"
+  if [ $rc -ne 0 ]; then
+    status=1
+    echo "  FAILED (exit $rc)"
+    grep -E "ERROR|SUMMARY|property violated|Test unit written" "$log" | head -8 || true
+    echo "  full log: $log; add the crashing input to tests/fuzz/regressions/$t/ with the fix"
+  else
+    echo
+  fi
+done
+exit $status

@@ -1,0 +1,64 @@
+#include "sabat/flight/sounding_checks.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "sabat/atmosphere/station.hpp"
+#include "sabat/core/error.hpp"
+
+namespace sabat::flight {
+
+void check_sounding_for_launch(const FlightConfig& config, const atmosphere::Sounding& sounding,
+                               atmosphere::SoundingProfile& profile) {
+  const AtmosphereConfig& a = config.atmosphere;
+  const LaunchConfig& l = config.launch;
+  const std::string& file = sounding.source;
+  const std::string station = sounding.station_id.empty() ? "(unknown)" : sounding.station_id;
+
+  // Station distance.
+  if (std::isnan(sounding.lat_deg) || std::isnan(sounding.lon_deg)) {
+    profile.add_warning(fmt::format(
+        "{}: the position of station {} is unknown: its distance to the launch site is not checked",
+        file, station));
+  } else {
+    const double d = atmosphere::distance_km(sounding.lat_deg, sounding.lon_deg, l.latitude_deg,
+                                             l.longitude_deg);
+    const std::string what = fmt::format(
+        "station {} at {:.2f} N {:.2f} E is {:.0f} km from the launch site at {:.2f} N "
+        "{:.2f} E",
+        station, sounding.lat_deg, sounding.lon_deg, d, l.latitude_deg, l.longitude_deg);
+    if (d > a.station_max_distance_km) {
+      throw InputError(fmt::format(
+          "{}: {}: beyond atmosphere.station_max_distance_km = {:g} (expected a sounding near the "
+          "launch site; raise the key to fly it anyway)",
+          file, what, a.station_max_distance_km));
+    }
+    if (d > a.station_warn_distance_km) {
+      profile.add_warning(
+          fmt::format("{}: {} (more than atmosphere.station_warn_distance_km = {:g})", file, what,
+                      a.station_warn_distance_km));
+    }
+  }
+
+  // Gap between the launch site (or the ground, when lower) and the data's bottom.
+  const double ground = std::isnan(l.ground_elevation_m)
+                            ? l.elevation_m
+                            : std::min(l.elevation_m, l.ground_elevation_m);
+  const double gap = profile.bottom_m() - ground;
+  if (gap > a.max_gap_below_m) {
+    throw InputError(fmt::format(
+        "{}: the data start at {:.0f} m, {:.0f} m above the launch site ({:.0f} m): beyond "
+        "atmosphere.max_gap_below_m = {:g} (expected a sounding that starts near the ground)",
+        file, profile.bottom_m(), gap, ground, a.max_gap_below_m));
+  }
+  if (gap > 0.0) {
+    profile.add_warning(fmt::format(
+        "{}: the data start at {:.0f} m, {:.0f} m above the launch site: the air below is the "
+        "USSA-1976-shaped extension (flagged as extrapolated)",
+        file, profile.bottom_m(), gap));
+  }
+}
+
+}  // namespace sabat::flight

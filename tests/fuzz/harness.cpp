@@ -1,0 +1,239 @@
+#include "harness.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <optional>
+#include <string>
+#include <string_view>
+
+#include "sabat/atmosphere/profile.hpp"
+#include "sabat/atmosphere/readers.hpp"
+#include "sabat/core/error.hpp"
+#include "sabat/ensemble/config.hpp"
+#include "sabat/flight/config.hpp"
+#include "sabat/geo/gshhg.hpp"
+#include "sabat/geo/polygon.hpp"
+#include "sabat/window/config.hpp"
+
+namespace sabat::fuzz {
+
+namespace {
+
+[[noreturn]] void property_failed(const std::string& what) {
+  std::fprintf(stderr, "sabat fuzz: property violated: %s\n", printable(what).c_str());
+  std::abort();
+}
+
+std::string as_string(const std::uint8_t* data, std::size_t size) {
+  return std::string(reinterpret_cast<const char*>(data), size);
+}
+
+//! Reads the bytes as one sounding layout (forced, so that each reader is
+//! fuzzed on its own, not only the one detection would pick) and builds a
+//! profile from every sounding. Properties: a profile that builds has a
+//! finite, positive T, p and rho and a finite wind at every altitude from
+//! 1 km below its bottom to 20 km above its top; inside the data T stays
+//! within the readers' bounds (100-400 K).
+void sounding(const std::uint8_t* data, std::size_t size,
+              std::optional<atmosphere::SoundingFormat> format) {
+  std::vector<atmosphere::Sounding> all;
+  try {
+    all = atmosphere::parse_sounding_bytes(as_string(data, size), "fuzz.txt", format);
+  } catch (const InputError&) {
+    return;
+  }
+  if (all.empty()) property_failed("a sounding file was accepted with no sounding");
+  for (const auto& s : all) {
+    if (s.levels.empty()) property_failed("a sounding was accepted with no level");
+    try {
+      const atmosphere::SoundingProfile p(s);
+      const double lo = p.bottom_m() - 1000.0, hi = p.top_m() + 20000.0;
+      for (int k = 0; k <= 64; ++k) {
+        const double h = lo + (hi - lo) * k / 64.0;
+        const atmosphere::AirState a = p.at(h, 0.0, 0.0, 0.0);
+        if (!(std::isfinite(a.T) && a.T > 0.0 && std::isfinite(a.p) && a.p > 0.0 &&
+              std::isfinite(a.rho) && a.rho > 0.0 && std::isfinite(a.wind_e) &&
+              std::isfinite(a.wind_n)))
+          property_failed("profile gives a non-physical state at h = " + std::to_string(h));
+        if (h >= p.bottom_m() && h <= p.top_m() && !(a.T >= 100.0 && a.T <= 400.0))
+          property_failed("profile temperature outside the data bounds at h = " +
+                          std::to_string(h));
+      }
+    } catch (const InputError&) {
+    }
+  }
+}
+
+void wyoming_list(const std::uint8_t* d, std::size_t n) {
+  sounding(d, n, atmosphere::SoundingFormat::WyomingList);
+}
+void wyoming_csv(const std::uint8_t* d, std::size_t n) {
+  sounding(d, n, atmosphere::SoundingFormat::WyomingCsv);
+}
+void wyoming_derived_csv(const std::uint8_t* d, std::size_t n) {
+  sounding(d, n, atmosphere::SoundingFormat::WyomingDerivedCsv);
+}
+void igra2(const std::uint8_t* d, std::size_t n) {
+  sounding(d, n, atmosphere::SoundingFormat::Igra2);
+}
+//! Layout detection, gzip and BOM handling included (as a file is read).
+void sounding_any(const std::uint8_t* d, std::size_t n) {
+  sounding(d, n, std::nullopt);
+}
+
+//! gzip: the decompressed data of an accepted stream recompress... is not
+//! checked (zlib is trusted); what is checked is that a stream accepted once
+//! is accepted again with the same result, and that any cut of it is refused.
+void gzip(const std::uint8_t* d, std::size_t n) {
+  const std::string_view in(reinterpret_cast<const char*>(d), n);
+  std::string out;
+  try {
+    out = atmosphere::gunzip(in, "fuzz.gz");
+  } catch (const InputError&) {
+    return;
+  }
+  if (atmosphere::gunzip(in, "fuzz.gz") != out) property_failed("gunzip is not deterministic");
+  // Every accepted stream ends with an 8-byte trailer: without it, refused.
+  if (n < 18) property_failed("an accepted gzip stream is shorter than header + trailer");
+  try {
+    atmosphere::gunzip(in.substr(0, n - 1), "fuzz.gz");
+    property_failed("a gzip stream cut by one byte was accepted");
+  } catch (const InputError&) {
+  }
+}
+
+void toml_flight(const std::uint8_t* d, std::size_t n) {
+  flight::FlightConfig c;
+  try {
+    c = flight::parse_flight_toml(as_string(d, n), "fuzz.toml", "/nonexistent");
+  } catch (const InputError&) {
+    return;
+  }
+  // The echo of an accepted configuration reads back to itself.
+  const std::string echo = flight::to_toml(c);
+  try {
+    const flight::FlightConfig again = flight::parse_flight_toml(echo, "echo.toml", "/nonexistent");
+    if (flight::to_toml(again) != echo) property_failed("flight echo does not read back to itself");
+  } catch (const InputError& e) {
+    property_failed(std::string("flight echo is refused: ") + e.what());
+  }
+}
+
+void toml_ensemble(const std::uint8_t* d, std::size_t n) {
+  try {
+    (void)ensemble::parse_ensemble_toml(as_string(d, n), "fuzz.toml", "/nonexistent");
+  } catch (const InputError&) {
+  }
+}
+
+void toml_window(const std::uint8_t* d, std::size_t n) {
+  try {
+    (void)window::parse_window_toml(as_string(d, n), "fuzz.toml", "/nonexistent");
+  } catch (const InputError&) {
+  }
+}
+
+//! GeoJSON: an accepted area answers contains() for points around the
+//! globe, poles and antimeridian included, without failing.
+void geojson(const std::uint8_t* d, std::size_t n) {
+  geo::Area a;
+  try {
+    a = geo::parse_geojson(as_string(d, n), "fuzz.geojson");
+  } catch (const InputError&) {
+    return;
+  }
+  if (a.polygons.empty()) property_failed("an area was accepted without a polygon");
+  for (double lat = -90.0; lat <= 90.0; lat += 22.5)
+    for (double lon = -540.0; lon <= 540.0; lon += 45.0) (void)a.contains(lat, lon);
+}
+
+//! Structured input for the shoreline: the bytes are decoded into the
+//! variables of a binned GSHHS file (a small bin grid; counts, indices and
+//! coordinates taken from the bytes, sometimes out of range on purpose), then
+//! level() is asked at points taken from the bytes. Reading the netCDF
+//! container itself is libhdf5's job and is not fuzzed here.
+class Bytes {
+ public:
+  Bytes(const std::uint8_t* d, std::size_t n) : d_(d), n_(n) {}
+  std::uint8_t u8() { return i_ < n_ ? d_[i_++] : 0; }
+  std::uint16_t u16() { return static_cast<std::uint16_t>(u8() | (u8() << 8)); }
+  std::uint32_t u32() { return static_cast<std::uint32_t>(u16()) | (std::uint32_t{u16()} << 16); }
+  bool more() const { return i_ < n_; }
+
+ private:
+  const std::uint8_t* d_;
+  std::size_t n_, i_ = 0;
+};
+
+double maybe_wild(Bytes& b, double v) {
+  // One value in 32 is replaced by one a corrupt file could hold.
+  static const double kWild[] = {-1.0, 0.5, 1e300, -1e300, NAN, INFINITY, 4294967296.0, -32769.0};
+  const std::uint8_t r = b.u8();
+  return r < 8 ? kWild[r] : v;
+}
+
+void gshhg(const std::uint8_t* d, std::size_t n) {
+  Bytes b(d, n);
+  geo::BinnedShorelineArrays a;
+  const int nx = 2 * (1 + b.u8() % 4);  // 2..8 bins around the globe
+  a.n_bins_lon = maybe_wild(b, nx);
+  a.n_bins_lat = maybe_wild(b, nx / 2);
+  a.bin_size_minutes = maybe_wild(b, 21600.0 / nx);
+  const int n_bins = nx * (nx / 2);
+  const int n_points = b.u8() % 64;
+  const int n_seg = b.u8() % 16;
+  for (int i = 0; i < n_points; ++i) {
+    a.dx.push_back(maybe_wild(b, static_cast<std::int16_t>(b.u16())));
+    a.dy.push_back(maybe_wild(b, static_cast<std::int16_t>(b.u16())));
+  }
+  for (int s = 0; s < n_seg; ++s) {
+    const std::uint32_t npts = b.u8() % 8, level = b.u8() % 8, entry = b.u8() % 5,
+                        exit = b.u8() % 5;
+    a.segment_info.push_back(maybe_wild(b, (npts << 9) | (level << 6) | (entry << 3) | exit));
+    a.segment_start.push_back(maybe_wild(b, n_points ? b.u8() % n_points : 0));
+  }
+  int next = 0;
+  for (int k = 0; k < n_bins; ++k) {
+    a.node_levels.push_back(maybe_wild(b, b.u16() & 0x0FFF));
+    const int count = n_seg ? b.u8() % (n_seg - next + 1) : 0;
+    a.first_segment.push_back(maybe_wild(b, next));
+    a.n_segments.push_back(maybe_wild(b, count));
+    next = std::min(n_seg, next + count);
+  }
+  try {
+    const geo::Shoreline s(a, "fuzz.nc");
+    while (b.more()) {
+      const double lat = -90.0 + 180.0 * b.u16() / 65535.0;
+      const double lon = -360.0 + 720.0 * b.u16() / 65535.0;
+      const int level = s.level(lat, lon);
+      if (level < 0 || level > 7) property_failed("shoreline level out of 0..7");
+    }
+  } catch (const InputError&) {
+  }
+}
+
+}  // namespace
+
+const std::vector<Target>& targets() {
+  static const std::vector<Target> t = {{"wyoming_list", wyoming_list},
+                                        {"wyoming_csv", wyoming_csv},
+                                        {"wyoming_derived_csv", wyoming_derived_csv},
+                                        {"igra2", igra2},
+                                        {"sounding_any", sounding_any},
+                                        {"gzip", gzip},
+                                        {"toml_flight", toml_flight},
+                                        {"toml_ensemble", toml_ensemble},
+                                        {"toml_window", toml_window},
+                                        {"geojson", geojson},
+                                        {"gshhg", gshhg}};
+  return t;
+}
+
+Harness find(const std::string& name) {
+  for (const Target& t : targets())
+    if (name == t.name) return t.run;
+  return nullptr;
+}
+
+}  // namespace sabat::fuzz
