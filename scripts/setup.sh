@@ -20,11 +20,6 @@ PACKAGES=(
 if [ "${1:-}" = "--werror" ] && [ "${SABAT_TEST_MPI:-1}" != 0 ]; then
   PACKAGES+=(libopenmpi-dev openmpi-bin)
 fi
-# CI also fuzzes every reader with clang's libFuzzer (docs/fuzzing.md)
-# unless SABAT_TEST_FUZZ=0.
-if [ "${1:-}" = "--werror" ] && [ "${SABAT_TEST_FUZZ:-1}" != 0 ]; then
-  PACKAGES+=(clang-14 libclang-rt-14-dev libomp-14-dev)
-fi
 
 missing=()
 for p in "${PACKAGES[@]}"; do

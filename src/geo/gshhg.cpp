@@ -129,6 +129,11 @@ void Shoreline::build(const BinnedShorelineArrays& a) {
     Segment& g = segments_[s];
     g.n = v >> 9;
     g.level = static_cast<int>((v >> 6) & 7u);
+    // GSHHG shoreline levels are 1 (coast) to 6 (grounding line); 0 and 7
+    // bound nothing and would walk a point to level -1 or 7.
+    if (g.level < 1 || g.level > 6)
+      throw InputError(
+          fmt::format("{}: segment {} has level {} (expected 1 to 6)", file, s, g.level));
     g.closed = ((v >> 3) & 7u) == 4u;
     g.first_point = whole(a.segment_start[s], kU32, file, "Id_of_first_point_in_a_segment", s);
     if (static_cast<std::size_t>(g.first_point) + g.n > a.dx.size())

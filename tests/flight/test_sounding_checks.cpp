@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -30,7 +31,8 @@ flight::FlightConfig flight_on(const fs::path& sounding, const std::string& extr
                                const std::string& extra_atm = "") {
   const std::string text = "[launch]\ntime = \"2019-12-15T12:00:00Z\"\n" + extra_launch +
                            "[atmosphere]\nmodel = \"sounding\"\nfile = \"" + sounding.string() +
-                           "\"\n" + extra_atm + "[termination]\nmax_flight_time_s = 1200.0\n";
+                           "\"\n" + extra_atm +
+                           "[gas]\nfree_lift = 0.22\n[termination]\nmax_flight_time_s = 1200.0\n";
   return flight::parse_flight_toml(text, "checks.toml", fs::temp_directory_path());
 }
 
@@ -115,8 +117,9 @@ TEST(SoundingChecks, GapBelowTheDataIsReportedAndLimited) {
   while (std::getline(in, line)) {
     ++n;
     if (n > 2) {
-      const double z = std::stod(line.substr(line.find(',') + 1));
-      if (z < 20000.0) continue;
+      // Height: the second field (lines without one are dropped too).
+      const double z = std::strtod(line.c_str() + line.find(',') + 1, nullptr);
+      if (!(z >= 20000.0)) continue;
     }
     out << line << "\n";
   }
