@@ -65,18 +65,20 @@ void Trajectory::reserve(std::size_t n) {
 
 namespace {
 
-// The profile of one sounding for this launch: the station position
-// completed from the IGRA2 list when the file has none, the station distance
-// and the gap below the data checked (sounding_checks.hpp).
+// The profile of one sounding for this launch, with the station distance and
+// the gap below the data checked (sounding_checks.hpp). A sounding without a
+// station latitude (the Ny-Alesund CSV layout) is converted to geometric
+// heights at the launch latitude; for the distance check its position is
+// taken from the IGRA2 station list when its id is a listed WMO number.
 std::unique_ptr<atmosphere::SoundingProfile> make_sounding_profile(const FlightConfig& config,
                                                                    atmosphere::Sounding s) {
-  atmosphere::complete_station_position(s);
-  // A sounding without a station latitude is converted to geometric heights
-  // at the launch latitude; the distance check still sees it as unknown.
   const double station_lat = s.lat_deg;
   if (std::isnan(s.lat_deg)) s.lat_deg = config.launch.latitude_deg;
   auto profile = std::make_unique<atmosphere::SoundingProfile>(s);
   s.lat_deg = station_lat;
+  const std::size_t n_warnings = s.warnings.size();
+  atmosphere::complete_station_position(s);
+  for (std::size_t i = n_warnings; i < s.warnings.size(); ++i) profile->add_warning(s.warnings[i]);
   check_sounding_for_launch(config, s, *profile);
   return profile;
 }

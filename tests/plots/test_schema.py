@@ -30,6 +30,11 @@ from sabatplot import ensemble as eplot  # noqa: E402
 
 OLD = os.path.join(common.SOURCE, "tests", "data", "format-v1")
 
+#: Member fields written since the format-1 test files were made (the
+#: readers take the list of fields from the file, so a file without them
+#: reads as before).
+ADDED_IN_FORMAT_2 = ("max_below_data_bottom_m",)
+
 
 def open_group(path, group):
     return xr.open_dataset(path, group=group, engine="h5netcdf")
@@ -257,7 +262,12 @@ class SchemaTest(unittest.TestCase):
                 headers.append(f.readline().strip().split(","))
         self.assertIn("landing_lat_deg", headers[1])
         self.assertIn("launch_time_unix_s", headers[1])
-        self.assertEqual(headers[0], headers[1])
+        # Format 2 has the member fields added since (docs/output-ensemble.md,
+        # "Fields added within format 2"); every other column is format 1's,
+        # under the same name and in the same order.
+        added = [c for c in headers[1] if c not in headers[0]]
+        self.assertEqual(added, list(ADDED_IN_FORMAT_2))
+        self.assertEqual(headers[0], [c for c in headers[1] if c not in ADDED_IN_FORMAT_2])
 
     def test_reads_format_version_1(self):
         with reader.SabatFile(os.path.join(OLD, "ensemble.h5"), "sabat-ensemble") as f:
