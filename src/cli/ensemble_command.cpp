@@ -71,7 +71,7 @@ RunSettings settings(const EnsembleArgs& a) {
     ensemble::EnsembleConfig sized = cfg;
     if (a.member >= 0) sized.members = 1;
     io::check_memory(io::estimate_ensemble_memory(sized, a.threads, a.resume), a.file,
-                     a.max_memory_gb * 1e9);
+                     a.max_memory_gb, cfg.flight.run.max_memory_gb);
   };
   if (!a.quiet && isatty(fileno(stderr)) != 0)
     s.progress = progress_line("members", /*rate=*/true);

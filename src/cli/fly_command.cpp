@@ -93,7 +93,8 @@ void register_fly(CLI::App& app, Action& action) {
       io::RunInputs inputs;
       io::add_inputs(inputs, cfg);
       io::check_outputs({{*out, "-o"}, {*csv, "--csv"}, {*json, "--summary-json"}}, inputs);
-      io::check_memory(io::estimate_flight_memory(cfg, !csv->empty()), *file, *max_memory_gb * 1e9);
+      io::check_memory(io::estimate_flight_memory(cfg, !csv->empty()), *file, *max_memory_gb,
+                       cfg.run.max_memory_gb);
       const FlightOutcome o = run_flight(cfg);
       for (const std::string& w : o.warnings) print_warning(w);
       const flight::FlightResult& r = o.result;

@@ -11,6 +11,7 @@
 #include "sabat/core/keys.hpp"
 #include "sabat/ensemble/parameters.hpp"
 #include "sabat/flight/config_toml.hpp"
+#include "sabat/flight/keys.hpp"
 #include "sabat/io/toml_reader.hpp"
 
 namespace sabat::ensemble {
@@ -161,6 +162,16 @@ EnsembleConfig parse_ensemble_toml(const std::string& text, const std::string& s
     ft->finish();
   } else {
     root.fail("flight", "is required: a flight file name or a [flight] table");
+  }
+
+  // [run]: as the flight file's, and in place of it.
+  if (auto t = root.table("run")) {
+    const flight::FlightKey& k = *flight::find_flight_key("run.max_memory_gb");
+    if (auto v = t->get_double("max_memory_gb")) {
+      if (const std::string why = k.violation(*v); !why.empty()) t->fail("max_memory_gb", why);
+      c.flight.run.max_memory_gb = *v;
+    }
+    t->finish();
   }
 
   if (auto m = root.get_int("members")) {

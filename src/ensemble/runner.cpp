@@ -18,6 +18,7 @@
 #include "sabat/core/time.hpp"
 #include "sabat/ensemble/parameters.hpp"
 #include "sabat/ensemble/rng.hpp"
+#include "sabat/flight/sounding_checks.hpp"
 
 namespace sabat::ensemble {
 
@@ -111,11 +112,11 @@ class BlendSource {
     if (!profiles_[i]) profiles_[i] = read(all_[i]);
     return profiles_[i];
   }
-  // As flight::make_atmosphere: no station latitude -> the launch latitude.
+  // As flight::make_atmosphere: the station and gap checks, no station
+  // latitude -> the launch latitude.
   std::shared_ptr<const atmosphere::SoundingProfile> read(const SoundingDate& d) const {
-    atmosphere::Sounding s = atmosphere::read_sounding_at(d.file, d.time_unix, 1.0);
-    if (std::isnan(s.lat_deg)) s.lat_deg = c_.flight.launch.latitude_deg;
-    return std::make_shared<const atmosphere::SoundingProfile>(s);
+    return flight::make_sounding_profile(c_.flight,
+                                         atmosphere::read_sounding_at(d.file, d.time_unix, 1.0));
   }
 
   const EnsembleConfig& c_;

@@ -410,6 +410,10 @@ FlightConfig parse_flight_table(io::TableReader& root, const std::filesystem::pa
     }
     t->finish();
   }
+  if (auto t = root.table("run")) {
+    read_numbers(*t, "run", cfg);
+    t->finish();
+  }
   return cfg;
 }
 

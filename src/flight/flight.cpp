@@ -63,28 +63,6 @@ void Trajectory::reserve(std::size_t n) {
     v->reserve(n);
 }
 
-namespace {
-
-// The profile of one sounding for this launch, with the station distance and
-// the gap below the data checked (sounding_checks.hpp). A sounding without a
-// station latitude (the Ny-Alesund CSV layout) is converted to geometric
-// heights at the launch latitude; for the distance check its position is
-// taken from the IGRA2 station list when its id is a listed WMO number.
-std::unique_ptr<atmosphere::SoundingProfile> make_sounding_profile(const FlightConfig& config,
-                                                                   atmosphere::Sounding s) {
-  const double station_lat = s.lat_deg;
-  if (std::isnan(s.lat_deg)) s.lat_deg = config.launch.latitude_deg;
-  auto profile = std::make_unique<atmosphere::SoundingProfile>(s);
-  s.lat_deg = station_lat;
-  const std::size_t n_warnings = s.warnings.size();
-  atmosphere::complete_station_position(s);
-  for (std::size_t i = n_warnings; i < s.warnings.size(); ++i) profile->add_warning(s.warnings[i]);
-  check_sounding_for_launch(config, s, *profile);
-  return profile;
-}
-
-}  // namespace
-
 std::unique_ptr<atmosphere::Atmosphere> make_blended_atmosphere(const FlightConfig& config) {
   const AtmosphereConfig& a = config.atmosphere;
   // Every timed sounding of the files, in time order; one per nominal time

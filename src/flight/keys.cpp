@@ -220,6 +220,10 @@ const FlightKey kFlightKeys[] = {
     {"integrator.output_interval_s", "s", B::closed(0.1, kDay),
      SABAT_REF(integrator.output_interval_s), "trajectory sampling (t = n dt)",
      "0.1 s already records 360 000 samples per 10 h"},
+    {"run.max_memory_gb", "GB", B::positive(1e5), SABAT_REF(run.max_memory_gb),
+     "refuse a run estimated to need more memory than this (`--max-memory` overrides it); "
+     "unset: 3/4 of the machine's memory (physical, or the cgroup limit when lower)",
+     "100 TB, more than any single machine holds", -1, true},
 };
 #undef SABAT_REF
 

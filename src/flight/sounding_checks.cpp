@@ -61,4 +61,17 @@ void check_sounding_for_launch(const FlightConfig& config, const atmosphere::Sou
   }
 }
 
+std::unique_ptr<atmosphere::SoundingProfile> make_sounding_profile(const FlightConfig& config,
+                                                                   atmosphere::Sounding s) {
+  const double station_lat = s.lat_deg;
+  if (std::isnan(s.lat_deg)) s.lat_deg = config.launch.latitude_deg;
+  auto profile = std::make_unique<atmosphere::SoundingProfile>(s);
+  s.lat_deg = station_lat;
+  const std::size_t n_warnings = s.warnings.size();
+  atmosphere::complete_station_position(s);
+  for (std::size_t i = n_warnings; i < s.warnings.size(); ++i) profile->add_warning(s.warnings[i]);
+  check_sounding_for_launch(config, s, *profile);
+  return profile;
+}
+
 }  // namespace sabat::flight

@@ -181,14 +181,32 @@ MemoryEstimate estimate_window_memory(const window::WindowConfig& cfg, int threa
   return total(t);
 }
 
-void check_memory(const MemoryEstimate& e, const std::string& file, double limit_bytes) {
-  const double limit = limit_bytes > 0 ? limit_bytes : default_memory_limit_bytes();
+namespace {
+
+void check_memory_against(const MemoryEstimate& e, const std::string& file, double limit,
+                          std::string_view origin) {
   if (e.bytes <= limit) return;
   throw InputError(fmt::format("{}: {}: {} need about {} of memory, more than the limit of {} ({})",
-                               file, e.driver_key, e.driver, gb(e.bytes), gb(limit),
-                               limit_bytes > 0 ? "--max-memory"
-                                               : "3/4 of this machine's memory; --max-memory GB "
-                                                 "changes it"));
+                               file, e.driver_key, e.driver, gb(e.bytes), gb(limit), origin));
+}
+
+}  // namespace
+
+void check_memory(const MemoryEstimate& e, const std::string& file, double limit_bytes) {
+  if (limit_bytes > 0)
+    check_memory_against(e, file, limit_bytes, "--max-memory");
+  else
+    check_memory_against(e, file, default_memory_limit_bytes(),
+                         "3/4 of this machine's memory; --max-memory GB or [run] max_memory_gb "
+                         "changes it");
+}
+
+void check_memory(const MemoryEstimate& e, const std::string& file, double option_gb,
+                  double key_gb) {
+  if (!(option_gb > 0) && key_gb > 0)
+    check_memory_against(e, file, key_gb * 1e9, "run.max_memory_gb; --max-memory GB overrides it");
+  else
+    check_memory(e, file, option_gb > 0 ? option_gb * 1e9 : 0.0);
 }
 
 }  // namespace sabat::io

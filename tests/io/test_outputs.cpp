@@ -425,6 +425,46 @@ TEST(RunChecks, MemoryEstimateRefusesBeforeAnyFlight) {
   EXPECT_EQ(sabat("ensemble e.toml --quiet --max-memory 1", d).code(), 0);
 }
 
+// The limit in the files: [run] max_memory_gb of a flight or an ensemble
+// (and so of a window, whose ensemble part it is); --max-memory overrides it.
+TEST(RunChecks, MemoryLimitFromTheRunTable) {
+  const fs::path d = temp_dir("memory-key");
+  // 2 members need a few hundred kB (MemoryEstimatesCountTheGrowingArrays):
+  // 1 kB is too little, 1 GB enough.
+  spit(d / "e.toml", ensemble_text(kSoundings, 2, 600.0) + "[run]\nmax_memory_gb = 0.000001\n");
+  Result r = sabat("ensemble e.toml --quiet", d);
+  EXPECT_EQ(r.code(), 2) << r.err;
+  EXPECT_NE(r.err.find("run.max_memory_gb"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("limit of 1e-06 GB"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(d / "e.h5"));
+  EXPECT_EQ(sabat("ensemble e.toml --quiet --max-memory 1", d).code(), 0);
+
+  // A flight's [run]: 3608 samples of 144 B are 520 kB, above 1 kB.
+  spit(d / "f.toml", std::string(kFlight) + "[run]\nmax_memory_gb = 0.000001\n");
+  r = sabat("fly f.toml -q", d);
+  EXPECT_EQ(r.code(), 2) << r.err;
+  EXPECT_NE(r.err.find("run.max_memory_gb"), std::string::npos) << r.err;
+  EXPECT_EQ(sabat("fly f.toml -q --max-memory 1", d).code(), 0);
+
+  // Out of bounds (0, 1e5]: an input error naming the key and the value.
+  spit(d / "bad.toml", std::string(kFlight) + "[run]\nmax_memory_gb = 0.0\n");
+  r = sabat("fly bad.toml -q", d);
+  EXPECT_EQ(r.code(), 2) << r.err;
+  EXPECT_NE(r.err.find("max_memory_gb = 0"), std::string::npos) << r.err;
+  spit(d / "bad-e.toml", ensemble_text(kSoundings, 2, 600.0) + "[run]\nmax_memory_gb = 1e6\n");
+  r = sabat("ensemble bad-e.toml --quiet", d);
+  EXPECT_EQ(r.code(), 2) << r.err;
+  EXPECT_NE(r.err.find("max_memory_gb = 1000000"), std::string::npos) << r.err;
+  // An ensemble file's [run] replaces its flight's.
+  std::string both = ensemble_text(kSoundings, 2, 600.0);
+  both.replace(both.find("[flight.balloon]"), 0, "[flight.run]\nmax_memory_gb = 5.0\n");
+  const sabat::ensemble::EnsembleConfig c = sabat::ensemble::parse_ensemble_toml(
+      both + "[run]\nmax_memory_gb = 2.0\n", "e.toml", ".");
+  EXPECT_EQ(c.flight.run.max_memory_gb, 2.0);
+  EXPECT_EQ(sabat::ensemble::parse_ensemble_toml(both, "e.toml", ".").flight.run.max_memory_gb,
+            5.0);
+}
+
 TEST(RunChecks, MemoryEstimatesCountTheGrowingArrays) {
   // By hand, for 1000 members of 1 h on a 60 s grid (61 points), one
   // sampled parameter, no tracks, 2 threads:

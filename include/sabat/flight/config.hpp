@@ -182,6 +182,13 @@ struct IntegratorConfig {
   long max_steps = 2000000;         //!< safety limit -> numerical_failure
 };
 
+//! How a run may use the machine (not physics): `[run]`.
+struct RunConfig {
+  //! [GB] refuse a run estimated to need more memory than this; NaN: 3/4 of
+  //! the machine's memory (io/run_checks.hpp). `--max-memory` overrides it.
+  double max_memory_gb = kUnset;
+};
+
 struct FlightConfig {
   std::string name;              //!< free text
   std::filesystem::path source;  //!< file it came from (empty if built in code)
@@ -197,6 +204,7 @@ struct FlightConfig {
   ValveConfig valve;
   TerminationConfig termination;
   IntegratorConfig integrator;
+  RunConfig run;
 
   //! [kg] film + payload + ballast at launch.
   double gross_mass_kg() const;

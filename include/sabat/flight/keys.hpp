@@ -48,7 +48,7 @@ struct FlightKey {
 };
 
 //! Every numeric key, in file order (launch, atmosphere, balloon, payload,
-//! gas, drag, thermal, ballast, valve, termination, integrator).
+//! gas, drag, thermal, ballast, valve, termination, integrator, run).
 std::span<const FlightKey> flight_keys();
 //! nullptr when unknown.
 const FlightKey* find_flight_key(std::string_view name);

@@ -54,5 +54,11 @@ MemoryEstimate estimate_window_memory(const window::WindowConfig& cfg, int threa
 //! limit): "FILE: KEY: DRIVER need about X GB of memory, more than the limit
 //! of Y GB (where the limit came from)".
 void check_memory(const MemoryEstimate& e, const std::string& file, double limit_bytes);
+//! The same with the limit a run is given: `option_gb` when > 0
+//! (`--max-memory`), else `key_gb` when set (the configuration's
+//! `run.max_memory_gb`, NaN when unset), else the default; the message names
+//! where the limit came from.
+void check_memory(const MemoryEstimate& e, const std::string& file, double option_gb,
+                  double key_gb);
 
 }  // namespace sabat::io
