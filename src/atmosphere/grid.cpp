@@ -160,7 +160,10 @@ void GridDataset::Builder::note_other_level(const std::string& where, const std:
 
 void GridDataset::Builder::add(const std::string& where, const RawGrid& grid, int member,
                                double t_unix, GridVar var, double p_Pa, const double* values,
-                               bool has_missing, double missing) {
+                               bool has_missing, double missing, double cycle_unix) {
+  if (std::isfinite(cycle_unix)) cycles_seen_.insert(cycle_unix);
+  if (std::isfinite(opt_.cycle_unix) && !(cycle_unix == opt_.cycle_unix)) return;
+  if (std::isfinite(cycle_unix)) cycles_kept_.insert(cycle_unix);
   if (!opt_.members.empty() &&
       std::find(opt_.members.begin(), opt_.members.end(), member) == opt_.members.end())
     return;
@@ -260,8 +263,16 @@ std::shared_ptr<GridDataset> GridDataset::Builder::finish(const std::string& for
                                                           const std::vector<std::string>& files) {
   std::string list = files.empty() ? std::string("(no file)") : files.front();
   if (files.size() > 1) list += fmt::format(" and {} more", files.size() - 1);
+  if (std::isfinite(opt_.cycle_unix) && cycles_kept_.empty()) {
+    std::string have;
+    for (double x : cycles_seen_) have += fmt::format("{}{}", have.empty() ? "" : ", ", iso8601(x));
+    throw InputError(fmt::format("{}: no field of the forecast cycle {} (cycles in the data: {})",
+                                 list, iso8601(opt_.cycle_unix),
+                                 have.empty() ? "none (NetCDF carries no cycle)" : have));
+  }
   auto ds = std::make_shared<GridDataset>();
   ds->files_ = files;
+  ds->cycles_.assign(cycles_kept_.begin(), cycles_kept_.end());
   ds->format_ = format;
   // Which variables exist on isobaric levels.
   std::set<int> members;
@@ -519,7 +530,8 @@ std::string GridDataset::describe() const {
 std::shared_ptr<const GridDataset> load_grid_cached(const GridOptions& o) {
   static std::mutex mu;
   static std::map<std::string, std::weak_ptr<const GridDataset>> cache;
-  std::string key = fmt::format("{}|{}|{}|{}|", o.lat_min, o.lat_max, o.lon_min, o.lon_max);
+  std::string key =
+      fmt::format("{}|{}|{}|{}|{}|", o.lat_min, o.lat_max, o.lon_min, o.lon_max, o.cycle_unix);
   for (int m : o.members) key += fmt::format("{},", m);
   for (const auto& f : o.files) {
     key += '|';
@@ -626,12 +638,26 @@ GridAtmosphere::GridAtmosphere(std::shared_ptr<const GridDataset> data, int memb
         fmt::format("{}: member {} is not in the data (members: {})", src, member_number, have));
   }
   const auto& ts = d.times_unix();
-  if (t_launch_unix < ts.front() - max_time_offset_s ||
-      t_launch_unix > ts.back() + max_time_offset_s) {
+  // The valid times the flight interpolates between: the run of times around
+  // the one nearest the launch whose consecutive gaps are at most a day
+  // (kMaxTimeGap_s). A dataset of disjoint dates (15 December of several
+  // years) is never blended across its gaps: each date is held alone.
+  std::size_t kn = 0;
+  for (std::size_t k = 1; k < ts.size(); ++k)
+    if (std::abs(ts[k] - t_launch_unix) < std::abs(ts[kn] - t_launch_unix)) kn = k;
+  {
+    std::size_t lo = kn, hi = kn;
+    while (lo > 0 && ts[lo] - ts[lo - 1] <= kMaxTimeGap_s) --lo;
+    while (hi + 1 < ts.size() && ts[hi + 1] - ts[hi] <= kMaxTimeGap_s) ++hi;
+    k_lo_ = static_cast<int>(lo);
+    k_hi_ = static_cast<int>(hi);
+  }
+  if (t_launch_unix < ts[static_cast<std::size_t>(k_lo_)] - max_time_offset_s ||
+      t_launch_unix > ts[static_cast<std::size_t>(k_hi_)] + max_time_offset_s) {
     const std::string span =
         ts.size() == 1 ? fmt::format("the only valid time {}", iso8601(ts.front()))
-                       : fmt::format("the valid times {} .. {}", iso8601(ts.front()),
-                                     iso8601(ts.back()));
+                       : fmt::format("{} valid times {} .. {}, the nearest {}", ts.size(),
+                                     iso8601(ts.front()), iso8601(ts.back()), iso8601(ts[kn]));
     throw InputError(fmt::format(
         "{}: launch time {} is outside the data: {} (max_time_offset_h = {:g})", src,
         iso8601(t_launch_unix), span, max_time_offset_s / 3600.0));
@@ -705,15 +731,17 @@ GridAtmosphere::Stencil GridAtmosphere::stencil(double lat_rad, double lon_rad,
     s.wx = x - i;
   }
   const auto& ts = d.times_unix();
-  const int K = static_cast<int>(ts.size());
-  if (K == 1 || t_unix <= ts.front()) {
-    s.k[0] = s.k[1] = 0;
+  if (k_lo_ == k_hi_ || t_unix <= ts[static_cast<std::size_t>(k_lo_)]) {
+    s.k[0] = s.k[1] = k_lo_;
     s.wt = 0.0;
-  } else if (t_unix >= ts.back()) {
-    s.k[0] = s.k[1] = K - 1;
+  } else if (t_unix >= ts[static_cast<std::size_t>(k_hi_)]) {
+    s.k[0] = s.k[1] = k_hi_;
     s.wt = 0.0;
   } else {
-    const int k = static_cast<int>(std::upper_bound(ts.begin(), ts.end(), t_unix) - ts.begin()) - 1;
+    const int k = static_cast<int>(std::upper_bound(ts.begin() + k_lo_, ts.begin() + k_hi_ + 1,
+                                                    t_unix) -
+                                   ts.begin()) -
+                  1;
     s.k[0] = k;
     s.k[1] = k + 1;
     s.wt = (t_unix - ts[static_cast<std::size_t>(k)]) /

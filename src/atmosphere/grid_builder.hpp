@@ -6,6 +6,7 @@
 
 #include <map>
 #include <memory>
+#include <set>
 #include <string>
 #include <tuple>
 #include <vector>
@@ -36,8 +37,10 @@ struct GridDataset::Builder {
   //! values: ni*nj values in the file's order; a value equal to missing is
   //! an error for the isobaric fields and NaN for the surface ones.
   //! p_Pa: the level of an isobaric field (ignored for surface fields).
+  //! cycle_unix: the field's reference time (NaN when the format has none).
   void add(const std::string& where, const RawGrid& grid, int member, double t_unix, GridVar var,
-           double p_Pa, const double* values, bool has_missing, double missing);
+           double p_Pa, const double* values, bool has_missing, double missing,
+           double cycle_unix);
 
   //! Records a wanted variable found on a level type that is not isobaric
   //! (for the "level type not isobaric" error when no isobaric field exists).
@@ -64,6 +67,7 @@ struct GridDataset::Builder {
   int j0_ = 0, i0_ = 0;  // subset origin in the normalised full grid
   std::map<Key, Field> fields_;
   std::vector<std::string> other_levels_;
+  std::set<double> cycles_seen_, cycles_kept_;
 };
 
 }  // namespace sabat::atmosphere

@@ -5,6 +5,7 @@
 #include <eccodes.h>
 
 #include <cstdio>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <string>
@@ -154,6 +155,19 @@ void read_grib_file(const std::string& file, GridDataset::Builder& b) {
       throw InputError(fmt::format("{}: {}: impossible validity date {} time {:04d}", where, name,
                                    vdate, vtime));
     }
+    // The forecast cycle: the reference time of the data (analysis time of a forecast).
+    double cycle_unix = std::numeric_limits<double>::quiet_NaN();
+    if (const auto ddate = get_long(h.get(), "dataDate"); ddate && *ddate > 0) {
+      const long dtime = get_long(h.get(), "dataTime").value_or(0);
+      try {
+        cycle_unix = unix_time(static_cast<int>(*ddate / 10000), static_cast<int>(*ddate / 100 % 100),
+                               static_cast<int>(*ddate % 100), static_cast<int>(dtime / 100),
+                               static_cast<int>(dtime % 100));
+      } catch (const std::exception&) {
+        throw InputError(fmt::format("{}: {}: impossible reference date {} time {:04d}", where,
+                                     name, *ddate, dtime));
+      }
+    }
     const int member = static_cast<int>(
         get_long(h.get(), "number").value_or(get_long(h.get(), "perturbationNumber").value_or(0)));
     std::size_t size = 0;
@@ -171,7 +185,7 @@ void read_grib_file(const std::string& file, GridDataset::Builder& b) {
     if (scale != 1.0)
       for (double& x : values)
         if (!(bitmap && x == missing)) x *= scale;
-    b.add(where, g, member, t_unix, *var, p_Pa, values.data(), bitmap, missing);
+    b.add(where, g, member, t_unix, *var, p_Pa, values.data(), bitmap, missing, cycle_unix);
   }
   if (n == 0) throw InputError(fmt::format("{}: not a GRIB or NetCDF file (no GRIB message)", file));
 }

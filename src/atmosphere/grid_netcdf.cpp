@@ -253,7 +253,7 @@ void read_netcdf_file(const std::string& file, GridDataset::Builder& b) {
                                                    : 0;
           const double p = d_level >= 0 ? levels_Pa.at(il) : 0.0;
           b.add(fmt::format("{} variable {}", file, s.name), g, member, times.at(it), s.var, p,
-                buf.data(), false, 0.0);
+                buf.data(), false, 0.0, std::numeric_limits<double>::quiet_NaN());
         }
   }
 }

@@ -2,13 +2,16 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
+#include <optional>
 #include <fstream>
 #include <set>
 #include <sstream>
 
 #include "sabat/core/error.hpp"
 #include "sabat/core/keys.hpp"
+#include "sabat/core/time.hpp"
 #include "sabat/ensemble/parameters.hpp"
 #include "sabat/flight/config_toml.hpp"
 #include "sabat/flight/keys.hpp"
@@ -132,6 +135,54 @@ UncertainParameter read_parameter(io::TableReader& t, const std::string& name,
   return p;
 }
 
+//! years / year_range, months, days, hours: the shared date lists of
+//! [soundings] and [weather].
+void read_date_lists(io::TableReader& t, std::vector<int>& years, std::vector<int>& months,
+                     std::vector<int>& days, std::vector<int>& hours) {
+  years = int_list(t, "years", 1900, 2200);
+  if (auto r = t.get_int_array("year_range")) {
+    if (!years.empty()) t.fail("year_range", "give years or year_range, not both");
+    if (r->size() != 2 || (*r)[0] > (*r)[1])
+      t.fail("year_range", "expected [first, last] with first <= last");
+    if ((*r)[0] < 1900 || (*r)[1] > 2200) t.fail("year_range", "years must be in [1900, 2200]");
+    for (long long y = (*r)[0]; y <= (*r)[1]; ++y) years.push_back(static_cast<int>(y));
+  }
+  months = int_list(t, "months", 1, 12);
+  days = int_list(t, "days", 1, 31);
+  hours = int_list(t, "hours", 0, 23);
+}
+
+DrawMode read_draw(io::TableReader& t) {
+  const std::string draw = t.get_string("draw", "each");
+  if (draw == "each") return DrawMode::Each;
+  if (draw == "random") return DrawMode::Random;
+  t.fail("draw", "expected \"each\" or \"random\"");
+}
+
+//! [weather] of a gridded ensemble (docs/ensemble-file.md).
+void read_weather(io::TableReader& t, WeatherSelection& w) {
+  read_date_lists(t, w.years, w.months, w.days, w.hours);
+  // GRIB2 perturbationNumber and GRIB1 number are one octet (0-255);
+  // NetCDF member coordinates follow the same numbering.
+  w.members = int_list(t, "members", 0, 255);
+  if (std::set<int>(w.members.begin(), w.members.end()).size() != w.members.size())
+    t.fail("members", "lists a member twice");
+  if (auto cy = t.get_string_array("cycles")) {
+    if (cy->empty()) t.fail("cycles", "must not be empty (leave the key out for any cycle)");
+    for (const std::string& s : *cy) {
+      try {
+        w.cycles_unix.push_back(parse_iso8601(s));
+      } catch (const std::invalid_argument& e) {
+        t.fail("cycles", fmt::format("\"{}\": {}", s, e.what()));
+      }
+    }
+    if (std::set<double>(w.cycles_unix.begin(), w.cycles_unix.end()).size() !=
+        w.cycles_unix.size())
+      t.fail("cycles", "lists a cycle twice");
+  }
+  w.draw = read_draw(t);
+}
+
 }  // namespace
 
 EnsembleConfig parse_ensemble_toml(const std::string& text, const std::string& source,
@@ -185,9 +236,27 @@ EnsembleConfig parse_ensemble_toml(const std::string& text, const std::string& s
   c.duration_s = root.get_double("duration_s", c.duration_s);
   root.check("duration_s", c.duration_s, kDurationBounds);
 
-  auto st = root.table("soundings");
-  if (!st) root.fail("soundings", "is required: a [soundings] table");
-  {
+  const bool grid = c.flight.atmosphere.model == flight::AtmosphereModel::Grid;
+  if (grid) {
+    // A flight through a gridded dataset draws its weather from the data.
+    if (root.has("soundings"))
+      root.fail("soundings",
+                "the flight's [atmosphere] model = \"grid\" draws its weather from the gridded "
+                "data: select its valid times, members and cycles in [weather], not [soundings]");
+    if (auto wt = root.table("weather")) {
+      read_weather(*wt, c.weather);
+      c.weather.line = static_cast<std::size_t>(std::max(1, root.line_of("weather")));
+      wt->finish();
+    }
+  } else if (root.has("weather")) {
+    root.fail("weather",
+              "[weather] selects the valid times and members of a gridded dataset: it needs the "
+              "flight's [atmosphere] model = \"grid\" (a sounding ensemble selects its dates in "
+              "[soundings])");
+  }
+  auto st = grid ? std::optional<io::TableReader>() : root.table("soundings");
+  if (!grid && !st) root.fail("soundings", "is required: a [soundings] table");
+  if (st) {
     SoundingSelection& s = c.soundings;
     int n_src = 0;
     for (const char* k : {"folder", "glob", "file"}) {
@@ -201,23 +270,8 @@ EnsembleConfig parse_ensemble_toml(const std::string& text, const std::string& s
       }
     }
     if (n_src != 1) st->fail_table("give exactly one of folder, glob, file");
-    s.years = int_list(*st, "years", 1900, 2200);
-    if (auto r = st->get_int_array("year_range")) {
-      if (!s.years.empty()) st->fail("year_range", "give years or year_range, not both");
-      if (r->size() != 2 || (*r)[0] > (*r)[1])
-        st->fail("year_range", "expected [first, last] with first <= last");
-      for (long long y = (*r)[0]; y <= (*r)[1]; ++y) s.years.push_back(static_cast<int>(y));
-    }
-    s.months = int_list(*st, "months", 1, 12);
-    s.days = int_list(*st, "days", 1, 31);
-    s.hours = int_list(*st, "hours", 0, 23);
-    const std::string draw = st->get_string("draw", "each");
-    if (draw == "each")
-      s.draw = DrawMode::Each;
-    else if (draw == "random")
-      s.draw = DrawMode::Random;
-    else
-      st->fail("draw", "expected \"each\" or \"random\"");
+    read_date_lists(*st, s.years, s.months, s.days, s.hours);
+    s.draw = read_draw(*st);
     // Blending in time (docs/physics.md §7): set here or in the flight's [atmosphere].
     flight::AtmosphereConfig& a = c.flight.atmosphere;
     a.blend_in_time = st->get_bool("blend_in_time", a.blend_in_time);

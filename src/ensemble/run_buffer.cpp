@@ -15,7 +15,8 @@ namespace sabat::ensemble {
 namespace {
 
 constexpr std::uint64_t kMagic = 0x6e75722d74616273ULL;  // "sbat-run", little-endian
-constexpr std::uint32_t kLayout = 2;                     // 2: doubles in member field table order
+constexpr std::uint32_t kLayout =
+    3;  // 2: doubles in member field table order; 3: weather member and cycle
 
 using flight::FlightSummary;
 

@@ -12,6 +12,7 @@
 #include <unordered_map>
 
 #include "sabat/atmosphere/blend.hpp"
+#include "sabat/atmosphere/grid.hpp"
 #include "sabat/atmosphere/readers.hpp"
 #include "sabat/core/error.hpp"
 #include "sabat/core/keys.hpp"
@@ -127,11 +128,123 @@ class BlendSource {
 };
 }  // namespace
 
+namespace {
+
+bool in_list(const std::vector<int>& list, int v) {
+  return list.empty() || std::find(list.begin(), list.end(), v) != list.end();
+}
+
+std::string list_text(const std::vector<int>& v) {
+  return v.empty() ? std::string("any") : fmt::format("[{}]", fmt::join(v, ", "));
+}
+
+// The draws of a flight through a gridded dataset (runner.hpp).
+void prepare_grid_weather(PreparedEnsemble& p) {
+  const EnsembleConfig& c = p.config;
+  const WeatherSelection& w = c.weather;
+  const flight::AtmosphereConfig& a = c.flight.atmosphere;
+  const std::string where =
+      w.line ? fmt::format("{}:{}", c.source.string(), w.line) : c.source.string();
+  std::vector<double> cycles = w.cycles_unix;
+  if (cycles.empty()) cycles.push_back(kNaN);
+  for (const double cycle : cycles) {
+    atmosphere::GridOptions o;
+    o.files = a.grid_files;
+    o.lat_min = a.grid_region[0];
+    o.lat_max = a.grid_region[1];
+    o.lon_min = a.grid_region[2];
+    o.lon_max = a.grid_region[3];
+    o.members = w.members;
+    o.cycle_unix = cycle;
+    std::shared_ptr<const atmosphere::GridDataset> ds;
+    try {
+      ds = atmosphere::load_grid_cached(o);
+    } catch (const InputError& e) {
+      throw InputError(fmt::format(
+          "{}: weather{}: {}", where,
+          std::isnan(cycle) ? std::string() : fmt::format(" cycle {}", iso8601(cycle)), e.what()));
+    }
+    std::vector<double> times;
+    if (!w.selects_times()) {
+      times.push_back(c.flight.launch.time_unix);
+    } else {
+      std::vector<double> all;
+      for (double t : ds->times_unix()) {
+        const CivilTime ct = civil_time(t);
+        if (in_list(w.years, ct.year) && in_list(w.months, ct.month) && in_list(w.days, ct.day) &&
+            in_list(w.hours, ct.hour))
+          times.push_back(t);
+      }
+      // Every value listed must be matched: a missing download is an error.
+      const std::string selection =
+          fmt::format("years {}, months {}, days {}, hours {}", list_text(w.years),
+                      list_text(w.months), list_text(w.days), list_text(w.hours));
+      const std::string span =
+          fmt::format("the data ({}) holds {} valid times, {} .. {}", ds->files().front(),
+                      ds->times_unix().size(), iso8601(ds->times_unix().front()),
+                      iso8601(ds->times_unix().back()));
+      if (times.empty())
+        throw InputError(fmt::format("{}: weather: no valid time matches the selection ({}): {}",
+                                     where, selection, span));
+      auto check = [&](const std::vector<int>& list, const char* what, auto field) {
+        for (int v : list) {
+          const bool found = std::any_of(times.begin(), times.end(),
+                                         [&](double t) { return field(civil_time(t)) == v; });
+          if (!found)
+            throw InputError(fmt::format(
+                "{}: weather: {} {} has no valid time in the data matching the selection ({}); "
+                "{}: is its file missing?",
+                where, what, v, selection, span));
+        }
+      };
+      check(w.years, "year", [](const CivilTime& ct) { return ct.year; });
+      check(w.months, "month", [](const CivilTime& ct) { return ct.month; });
+      check(w.days, "day", [](const CivilTime& ct) { return ct.day; });
+      check(w.hours, "hour", [](const CivilTime& ct) { return ct.hour; });
+    }
+    for (const double t : times)
+      for (const int m : ds->members()) {
+        std::shared_ptr<const atmosphere::Atmosphere> atm;
+        try {
+          atm = std::make_shared<const atmosphere::GridAtmosphere>(
+              ds, m, c.flight.launch.latitude_deg, c.flight.launch.longitude_deg, t,
+              a.grid_max_time_offset_s);
+        } catch (const InputError& e) {
+          throw InputError(fmt::format("{}: weather: {}", where, e.what()));
+        }
+        SoundingDate d;
+        d.file = ds->files().front();
+        d.time_unix = t;
+        d.grid_member = m;
+        d.cycle_unix = cycle;
+        p.dates.push_back(std::move(d));
+        p.atmospheres.push_back(std::move(atm));
+      }
+  }
+}
+
+DrawMode draw_mode(const EnsembleConfig& c) {
+  return c.flight.atmosphere.model == flight::AtmosphereModel::Grid ? c.weather.draw
+                                                                    : c.soundings.draw;
+}
+
+}  // namespace
+
 PreparedEnsemble prepare_ensemble(EnsembleConfig config) {
   PreparedEnsemble p;
   p.config = std::move(config);
   const EnsembleConfig& c = p.config;
   p.warnings = c.warnings;
+  if (c.flight.atmosphere.model == flight::AtmosphereModel::Grid) {
+    prepare_grid_weather(p);
+    flight::FlightConfig fc = c.flight;
+    fc.launch.time_unix = p.dates.front().time_unix;
+    fc.atmosphere.grid_member = p.dates.front().grid_member;
+    fc.validate();
+    p.grid_t_s = make_grid(c.duration_s, c.statistics.grid_step_s);
+    if (c.statistics.tracks) p.track_t_s = make_grid(c.duration_s, c.statistics.track_step_s);
+    return p;
+  }
   const bool blend = c.flight.atmosphere.blend_in_time;
   std::vector<SoundingDate> timed;
   const std::vector<SoundingDate> all =
@@ -183,14 +296,18 @@ flight::FlightConfig member_config(const PreparedEnsemble& p, std::int64_t membe
   const EnsembleConfig& c = p.config;
   const MemberRng rng(c.seed, static_cast<std::uint64_t>(member));
   const auto n_dates = static_cast<std::uint64_t>(p.dates.size());
-  const std::uint64_t di = c.soundings.draw == DrawMode::Each
+  const std::uint64_t di = draw_mode(c) == DrawMode::Each
                                ? static_cast<std::uint64_t>(member) % n_dates
                                : rng.index(static_cast<std::uint64_t>(Stream::DateChoice), n_dates);
   const SoundingDate& d = p.dates[di];
   flight::FlightConfig fc = c.flight;
-  fc.atmosphere.model = flight::AtmosphereModel::Sounding;
-  fc.atmosphere.sounding_file = d.file;
-  fc.atmosphere.sounding_time_unix = d.time_unix;
+  if (fc.atmosphere.model == flight::AtmosphereModel::Grid) {
+    fc.atmosphere.grid_member = d.grid_member;
+  } else {
+    fc.atmosphere.model = flight::AtmosphereModel::Sounding;
+    fc.atmosphere.sounding_file = d.file;
+    fc.atmosphere.sounding_time_unix = d.time_unix;
+  }
   fc.launch.time_unix = d.time_unix;
   // Every value is drawn (and recorded) before any is checked, so that a
   // member failing on one bound still reports all its sampled values.
@@ -275,6 +392,10 @@ EnsembleRun run_ensemble(const PreparedEnsemble& p, const RunOptions& options) {
       flight::FlightConfig fc = member_config(p, rec.id, &rec.date_index, &rec.sampled);
       const auto di = static_cast<std::size_t>(rec.date_index);
       rec.sounding_time_unix = p.dates[di].time_unix;
+      if (p.dates[di].grid_member >= 0) {
+        rec.weather_member = p.dates[di].grid_member;
+        rec.weather_cycle_unix = p.dates[di].cycle_unix;
+      }
       rec.launch_time_unix = fc.launch.time_unix;
       for (std::int64_t f : options.inject_failure)
         if (f == rec.id) throw std::runtime_error("injected failure (test hook)");

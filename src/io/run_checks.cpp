@@ -23,6 +23,10 @@ void add_inputs(RunInputs& in, const flight::FlightConfig& cfg) {
 void add_inputs(RunInputs& in, const ensemble::EnsembleConfig& cfg) {
   in.add_file(cfg.source, "the ensemble file");
   in.add_file(cfg.flight_file, "the flight file");
+  if (cfg.flight.atmosphere.model == flight::AtmosphereModel::Grid) {
+    for (const auto& f : cfg.flight.atmosphere.grid_files) in.add_file(f, "a gridded weather file");
+    return;
+  }
   const ensemble::SoundingSelection& s = cfg.soundings;
   switch (s.kind) {
     case ensemble::SoundingSourceKind::Folder:

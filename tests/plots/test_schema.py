@@ -33,7 +33,7 @@ OLD = os.path.join(common.SOURCE, "tests", "data", "format-v1")
 #: Member fields written since the format-1 test files were made (the
 #: readers take the list of fields from the file, so a file without them
 #: reads as before).
-ADDED_IN_FORMAT_2 = ("max_below_data_bottom_m",)
+ADDED_IN_FORMAT_2 = ("max_below_data_bottom_m", "weather_cycle_unix_s", "weather_member")
 
 
 def open_group(path, group):

@@ -74,6 +74,11 @@ struct GridOptions {
   double lon_max = std::numeric_limits<double>::quiet_NaN();
   //! Ensemble members to keep (number / perturbationNumber); empty = all.
   std::vector<int> members;
+  //! [s] forecast cycle to keep: the reference (analysis) time, GRIB
+  //! dataDate/dataTime; NaN = every field (two cycles valid at one time are
+  //! then a field given twice). NetCDF fields carry no cycle: with a cycle
+  //! set they are not read.
+  double cycle_unix = std::numeric_limits<double>::quiet_NaN();
 };
 
 //! The grid after normalisation: south to north, west to east.
@@ -103,6 +108,8 @@ class GridDataset {
   const std::vector<double>& pressures_Pa() const { return p_; }  //!< levels, bottom to top
   const std::vector<double>& times_unix() const { return times_; }
   const std::vector<int>& members() const { return members_; }
+  //! [s] the forecast cycles (reference times) of the fields kept, when known.
+  const std::vector<double>& cycles_unix() const { return cycles_; }
   const std::vector<std::string>& files() const { return files_; }
   bool has_surface() const { return has_surface_; }  //!< sp and orog: a surface slot
   bool has_terrain() const { return has_terrain_; }
@@ -132,7 +139,7 @@ class GridDataset {
   }
 
   GridGeometry geo_;
-  std::vector<double> p_, lnp_, times_;
+  std::vector<double> p_, lnp_, times_, cycles_;
   std::vector<int> members_;
   std::vector<std::string> files_;
   std::string format_;
@@ -149,6 +156,13 @@ std::shared_ptr<const GridDataset> load_grid_cached(const GridOptions& options);
 //! The files matching a shell glob (POSIX glob(3): *, ?, [...], in any path
 //! component), sorted by name; empty when nothing matches.
 std::vector<std::filesystem::path> expand_glob(const std::string& pattern);
+
+//! [s] Valid times further apart than this are not interpolated between: a
+//! flight holds the fields of the run of times (consecutive gaps <= 1 day)
+//! around the valid time nearest its launch. Model output comes hourly to
+//! 12-hourly; a longer gap means disjoint dates (one per year, say), whose
+//! blend would be no weather at all.
+inline constexpr double kMaxTimeGap_s = 86400.0;
 
 //! One member of a gridded dataset as an Atmosphere.
 class GridAtmosphere final : public Atmosphere {
@@ -185,6 +199,7 @@ class GridAtmosphere final : public Atmosphere {
   int m_ = 0;
   double ref_lat_ = 0.0, ref_lon_ = 0.0, ref_t_ = 0.0;
   double T_ground_ref_ = 288.15, top_ref_ = 0.0;
+  int k_lo_ = 0, k_hi_ = 0;  //!< the valid times flown through (see kMaxTimeGap_s)
 };
 
 }  // namespace sabat::atmosphere

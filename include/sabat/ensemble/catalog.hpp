@@ -3,6 +3,7 @@
 // (atmosphere::index_sounding_file) and filtered by its date selection.
 
 #include <filesystem>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -10,11 +11,16 @@
 
 namespace sabat::ensemble {
 
-//! One selectable sounding.
+//! One selectable weather draw: a sounding, or (a flight through a gridded
+//! dataset) one valid time of one forecast member and cycle.
 struct SoundingDate {
-  std::filesystem::path file;
-  double time_unix = 0.0;  //!< [s] nominal time UTC
-  std::string station_id;
+  std::filesystem::path file;  //!< the sounding file (grid: the dataset's first file)
+  double time_unix = 0.0;      //!< [s] nominal time UTC (grid: the launch time)
+  std::string station_id;      //!< (grid: empty)
+  int grid_member = -1;        //!< grid: the forecast member (number / perturbationNumber)
+  //! [s] grid: the forecast cycle (reference time) when the ensemble selects
+  //! cycles, NaN otherwise
+  double cycle_unix = std::numeric_limits<double>::quiet_NaN();
 };
 
 //! Whether a nominal time passes the selection's lists.

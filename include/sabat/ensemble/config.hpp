@@ -27,6 +27,25 @@ struct SoundingSelection {
   DrawMode draw = DrawMode::Each;  //!< each: member m flies date m mod n_dates
 };
 
+//! The weather draw of an ensemble whose flight has [atmosphere] model =
+//! "grid" ([weather], docs/ensemble-file.md). Each member flies one
+//! combination of (forecast cycle, launch time, forecast member). Empty
+//! lists mean "every one in the data", except the time lists: all empty,
+//! the launch time is the flight's; any given, the launch times are the
+//! dataset's valid times that match every list, and each listed value
+//! must be matched by at least one of them (a missing download is an error).
+struct WeatherSelection {
+  std::vector<int> years, months, days, hours;  //!< valid times to launch at
+  std::vector<int> members;                     //!< number / perturbationNumber
+  std::vector<double> cycles_unix;  //!< [s] reference times (GRIB dataDate/dataTime); empty: any
+  DrawMode draw = DrawMode::Each;   //!< each: member m flies combination m mod n
+  std::size_t line = 0;             //!< line of [weather] (messages), 0 when absent
+  //! Whether any time list is given (the launch times are then valid times).
+  bool selects_times() const {
+    return !years.empty() || !months.empty() || !days.empty() || !hours.empty();
+  }
+};
+
 struct StatisticsConfig {
   double grid_step_s = 60.0;  //!< [s] common time grid (also the trajectory output interval)
   std::vector<double> percentiles = {5.0, 16.0, 50.0, 84.0, 95.0};  //!< [%]
@@ -53,7 +72,8 @@ struct EnsembleConfig {
   std::string name;
   flight::FlightConfig flight;        //!< base flight (launch time replaced per member)
   std::filesystem::path flight_file;  //!< when given by reference
-  SoundingSelection soundings;
+  SoundingSelection soundings;        //!< the sounding draw (a flight through soundings)
+  WeatherSelection weather;           //!< the gridded weather draw (a flight through a grid)
   std::int64_t members = 100;
   std::uint64_t seed = 1;
   double duration_s = 36000.0;  //!< [s] flight duration limit (termination.max_flight_time_s)

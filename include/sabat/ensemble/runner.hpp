@@ -47,6 +47,12 @@ struct PreparedEnsemble {
 //! Resolves the sounding dates and loads each distinct sounding once. Dates
 //! whose sounding is unusable are excluded with a warning naming the file;
 //! InputError when none is left (or on any ensemble-file error).
+//! A flight through a gridded dataset instead loads the dataset once per
+//! cycle of [weather] and makes one draw per (cycle, launch time, member),
+//! in that order: the launch times are the selected valid times (or the
+//! flight's launch time), the members those listed (or every one in the
+//! data). A listed member, cycle, year, month, day or hour that the data
+//! does not hold is an InputError naming it.
 PreparedEnsemble prepare_ensemble(EnsembleConfig config);
 
 //! One member's result slot.
@@ -55,6 +61,8 @@ struct MemberRecord {
   std::int64_t date_index = -1;                 //!< into PreparedEnsemble::dates (-1: none)
   double sounding_time_unix = flight::kUnset;   //!< [s]
   double launch_time_unix = flight::kUnset;     //!< [s]
+  double weather_member = flight::kUnset;       //!< grid: forecast member flown (NaN: soundings)
+  double weather_cycle_unix = flight::kUnset;   //!< [s] grid: forecast cycle flown (NaN: any)
   flight::FlightSummary summary;                //!< status and message included
   bool failed = true;                           //!< no usable flight (input or numerical failure)
   bool kept = false;                            //!< enters the statistics
@@ -144,7 +152,8 @@ struct EnsembleStatistics {
 };
 
 //! The member's weather draw, the label the spread split groups by: its
-//! sounding date (PreparedEnsemble::dates index).
+//! sounding date, or its (cycle, valid time, forecast member) through a
+//! gridded dataset (PreparedEnsemble::dates index).
 std::int64_t weather_draw(const MemberRecord& m);
 
 EnsembleStatistics compute_statistics(const PreparedEnsemble& p, const EnsembleRun& r);
