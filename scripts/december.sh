@@ -10,6 +10,9 @@ bash scripts/setup.sh
 mkdir -p "$out"
 ./build/sabat ensemble ensembles/ny-alesund-december.toml \
   -o "$out/december.h5" --summary-json "$out/december.json"
+# The same study with no air above each sounding's top (paper mode, README).
+./build/sabat ensemble ensembles/ny-alesund-december-paper.toml \
+  -o "$out/december-paper.h5" --summary-json "$out/december-paper.json"
 /usr/bin/python3 scripts/sabat-plot bands "$out/december.h5" -o "$out/december-bands.png"
 landed=$(/usr/bin/python3 -c 'import json,sys; d=json.load(open(sys.argv[1]))["landing_distance_km"]; print(d["n"] if d else 0)' "$out/december.json")
 if [ "$landed" -gt 0 ]; then
@@ -20,5 +23,6 @@ fi
 /usr/bin/python3 scripts/sabat-plot sensitivity "$out/december.h5" -o "$out/december-sensitivity.png"
 echo
 echo "December study written to $out/: december.h5 (all statistics), december.json (summary),"
+echo "december-paper.h5 and december-paper.json (the paper mode: no air above the sounding tops),"
 echo "december-bands.png (altitude and vertical speed bands), december-sensitivity.png, and"
 echo "december-landing.png when members came down."

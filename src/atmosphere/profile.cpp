@@ -152,49 +152,30 @@ std::vector<int> drop_hydrostatic_outliers(std::vector<const Work*>& levels) {
 
 }  // namespace
 
-double normal_gravity(double lat_deg) {
-  const double c2 = std::cos(2.0 * lat_deg * kDegToRad);
-  return 9.80616 * (1.0 - 0.0026373 * c2 + 0.0000059 * c2 * c2);
-}
-
-double effective_earth_radius(double lat_deg) {
-  const double c2 = std::cos(2.0 * lat_deg * kDegToRad);
-  const double c4 = std::cos(4.0 * lat_deg * kDegToRad);
-  return 2.0 * normal_gravity(lat_deg) / (3.085462e-6 + 2.27e-9 * c2 - 2e-12 * c4);
-}
-
-double geometric_from_geopotential(double H_m, double lat_deg) {
-  const double g = normal_gravity(lat_deg), R = effective_earth_radius(lat_deg);
-  return R * H_m / (g * R / kG0 - H_m);
-}
-
-double geopotential_from_geometric(double h_m, double lat_deg) {
-  const double g = normal_gravity(lat_deg), R = effective_earth_radius(lat_deg);
-  return g / kG0 * R * h_m / (R + h_m);
-}
-
+// Geopotential <-> geometric at the station latitude: atmosphere/geopotential.hpp.
 double SoundingProfile::H_of(double h_m) const {
   if (std::isnan(lat_deg_)) return geopotential_from_geometric(h_m);
-  return g_lat_ / kG0 * R_lat_ * h_m / (R_lat_ + h_m);
+  return geo_.geopotential(h_m);
 }
 
 double SoundingProfile::h_of(double H_m) const {
   if (std::isnan(lat_deg_)) return geometric_from_geopotential(H_m);
-  return R_lat_ * H_m / (g_lat_ * R_lat_ / kG0 - H_m);
+  return geo_.geometric(H_m);
 }
 
 double SoundingProfile::g_of(double h_m) const {
   if (std::isnan(lat_deg_)) return gravity(h_m);
-  const double x = R_lat_ / (R_lat_ + h_m);
-  return g_lat_ * x * x;
+  return geo_.gravity(h_m);
 }
 
-SoundingProfile::SoundingProfile(const Sounding& s)
+SoundingProfile::SoundingProfile(const Sounding& s, AboveTop above_top)
     : source_(s.source),
       station_id_(s.station_id),
       time_unix_(s.time_unix),
       elevation_m_(s.elevation_m),
       lat_deg_(s.lat_deg),
+      above_top_(above_top),
+      geo_(std::isnan(s.lat_deg) ? 0.0 : s.lat_deg * kDegToRad),
       warnings_(s.warnings) {
   const std::string& file = source_;
   if (std::isnan(lat_deg_)) {
@@ -202,9 +183,6 @@ SoundingProfile::SoundingProfile(const Sounding& s)
         fmt::format("{}: station latitude unknown: geopotential heights converted with the US76 "
                     "mean-radius formula (at 79 N that places 30 km 73 m too high)",
                     file));
-  } else {
-    g_lat_ = normal_gravity(lat_deg_);
-    R_lat_ = effective_earth_radius(lat_deg_);
   }
   const int first_line = s.levels.empty() ? s.first_line : s.levels.front().line;
   std::vector<Work> w;
@@ -441,7 +419,13 @@ AirState SoundingProfile::at(double h_m, double /*lat_rad*/, double /*lon_rad*/,
                              double /*t_unix*/) const {
   AirState a;
   double T, p;
-  if (h_m > h_.back()) {
+  double rho_factor = 1.0;
+  if (h_m > h_.back() && above_top_ == AboveTop::None) {
+    T = T_.back();
+    p = std::exp(lnp_.back());
+    rho_factor = 0.0;
+    a.extrapolated = true;
+  } else if (h_m > h_.back()) {
     extend(above_, H_of(h_m), T, p);
     a.extrapolated = true;
   } else if (h_m < h_.front()) {
@@ -467,9 +451,13 @@ AirState SoundingProfile::at(double h_m, double /*lat_rad*/, double /*lon_rad*/,
     a.wind_e = u_[i] + du_[i] * dh;
     a.wind_n = v_[i] + dv_[i] * dh;
   }
+  if (above_top_ == AboveTop::None && h_m > h_.back() - kNoAirLayerM && h_m <= h_.back()) {
+    const double x = (h_m - (h_.back() - kNoAirLayerM)) / kNoAirLayerM;
+    rho_factor = 1.0 - x * x * (3.0 - 2.0 * x);
+  }
   a.T = T;
   a.p = p;
-  a.rho = p / (kRAir * T);
+  a.rho = rho_factor * p / (kRAir * T);
   a.g = g_of(h_m);
   return a;
 }

@@ -37,6 +37,8 @@ void print_summary(const flight::FlightConfig& cfg, const flight::FlightResult& 
   if (s.status == flight::FlightStatus::NumericalFailure)
     std::printf("  message             %s\n", s.message.c_str());
   std::printf("  full inflation      %s\n", fmt_opt(s.float_reached_s, 3600.0, "h", 2).c_str());
+  std::printf("  launch drag         C_d %.3f at the terminal ascent speed %.2f m/s\n", s.launch_cd,
+              s.launch_ascent_speed_mps);
   std::printf("  max ascent speed    %s\n", fmt_opt(s.max_ascent_speed_mps, 1.0, "m/s", 2).c_str());
   std::printf("  float altitude      %s\n", fmt_opt(s.float_altitude_m, 1000.0, "km", 2).c_str());
   std::printf("  float duration      %s\n", fmt_opt(s.float_duration_s, 3600.0, "h", 2).c_str());
@@ -59,6 +61,11 @@ void print_summary(const flight::FlightConfig& cfg, const flight::FlightResult& 
         "  below data bottom   %.0f m (atmosphere extended below the sounding, see docs/physics.md "
         "§7)\n",
         s.max_below_data_bottom_m);
+  if (s.drag_floor_time_s > 0.0)
+    std::printf(
+        "  drag floor          %.2f h with the relative speed below drag.u_floor_mps (the uncapped "
+        "variable model creeps there, docs/physics.md §4)\n",
+        s.drag_floor_time_s / 3600.0);
   std::printf("  integrator          %ld steps, %ld right-hand-side evaluations\n", s.steps,
               s.rhs_evaluations);
 }
@@ -99,8 +106,8 @@ void register_fly(CLI::App& app, Action& action) {
       for (const std::string& w : o.warnings) print_warning(w);
       const flight::FlightResult& r = o.result;
       if (!*quiet) print_summary(o.config, r, o.atmosphere);
-      if (!out->empty()) io::write_flight_h5(*out, o.config, r, o.atmosphere, "sabat fly " + *file,
-                                              o.soundings);
+      if (!out->empty())
+        io::write_flight_h5(*out, o.config, r, o.atmosphere, "sabat fly " + *file, o.soundings);
       if (!csv->empty()) io::write_flight_csv(*csv, r);
       if (!json->empty()) io::write_output_text(*json, io::summary_json(r.summary).dump(2) + "\n");
       return static_cast<int>(o.status);

@@ -60,9 +60,8 @@ UncertainParameter read_parameter(io::TableReader& t, const std::string& name,
   bool deprecated = false;
   const ParameterInfo* info = find_parameter(name, &deprecated);
   if (!info)
-    t.fail(name_key,
-           fmt::format("unknown parameter \"{}\"; valid names (the flight-file keys): {}", name,
-                       parameter_names()));
+    t.fail(name_key, fmt::format("unknown parameter \"{}\"; valid names (the flight-file keys): {}",
+                                 name, parameter_names()));
   if (deprecated)
     warnings.push_back(fmt::format(
         "{}: uncertain parameter \"{}\" is deprecated: it is the flight-file key \"{}\" "
@@ -71,6 +70,10 @@ UncertainParameter read_parameter(io::TableReader& t, const std::string& name,
   p.name = std::string(info->name);
   p.id = info->id;
   p.unit = std::string(info->unit);
+  if (auto dv = t.get_string("deviate")) {
+    if (dv->empty()) t.fail("deviate", "must be a non-empty group name (or leave the key out)");
+    p.deviate = *dv;
+  }
   const std::string kind = t.require_string("distribution");
   Distribution& d = p.distribution;
   try {
@@ -121,8 +124,7 @@ UncertainParameter read_parameter(io::TableReader& t, const std::string& name,
     case DistributionKind::TruncatedNormal:
       if ((std::isfinite(d.max) && d.max < b.lo) || (std::isfinite(d.min) && d.min > b.hi))
         t.fail_table(fmt::format("every value of [{}, {}] is outside the bounds of {} ({})",
-                                 format_number(d.min), format_number(d.max), p.name,
-                                 b.text()));
+                                 format_number(d.min), format_number(d.max), p.name, b.text()));
       break;
     case DistributionKind::Normal:
       if (d.sigma == 0.0)
@@ -277,6 +279,18 @@ EnsembleConfig parse_ensemble_toml(const std::string& text, const std::string& s
     a.blend_in_time = st->get_bool("blend_in_time", a.blend_in_time);
     a.blend_max_gap_h = st->get_double("blend_max_gap_h", a.blend_max_gap_h);
     st->check_range("blend_max_gap_h", a.blend_max_gap_h, 1.0, 240.0);
+    // The air above each sounding's top (docs/physics.md §7): here or in the
+    // flight's [atmosphere].
+    if (auto m = st->get_string("above_top")) {
+      if (const auto mode = parse_enum(flight::kAboveTopModes, *m))
+        a.above_top = *mode;
+      else
+        st->fail("above_top", enum_expected(flight::kAboveTopModes));
+    }
+    if (st->has("min_top_m")) {
+      s.min_top_m = st->get_double("min_top_m", s.min_top_m);
+      st->check_range("min_top_m", s.min_top_m, 0.0, 100000.0);
+    }
     st->finish();
   }
 
@@ -300,6 +314,13 @@ EnsembleConfig parse_ensemble_toml(const std::string& text, const std::string& s
     s.track_step_s = t->get_double("track_step_s", s.track_step_s);
     t->check("track_step_s", s.track_step_s, kStepBounds);
     s.compare_with_paper = t->get_bool("compare_with_paper", s.compare_with_paper);
+    s.launch_cd_min = t->get_double("launch_cd_min", s.launch_cd_min);
+    t->check_range("launch_cd_min", s.launch_cd_min, 0.0, 100.0);
+    s.launch_cd_max = t->get_double("launch_cd_max", s.launch_cd_max);
+    t->check_range("launch_cd_max", s.launch_cd_max, 0.0, 100.0);
+    if (!(s.launch_cd_min < s.launch_cd_max))
+      t->fail("launch_cd_max",
+              fmt::format("must be above launch_cd_min = {}", format_number(s.launch_cd_min)));
     t->finish();
   }
   if (c.duration_s / c.statistics.grid_step_s > 1e6)

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <set>
 
+#include "sabat/core/keys.hpp"
 #include "sabat/core/time.hpp"
 #include "sabat/core/version.hpp"
 #include "sabat/ensemble/rng.hpp"
@@ -51,6 +52,13 @@ void write_ensemble_hdf5(const std::filesystem::path& path, const PreparedEnsemb
   f.attribute("n_kept", static_cast<std::int64_t>(s.n_kept));
   f.attribute("n_failed", static_cast<std::int64_t>(s.n_failed));
   f.attribute("n_discarded", static_cast<std::int64_t>(s.n_discarded));
+  f.attribute("n_rejected", static_cast<std::int64_t>(s.n_rejected));
+  f.attribute("n_above_data_top", static_cast<std::int64_t>(s.n_above_top));
+  f.attribute("above_data_top_max_m", s.above_top_max_m);
+  f.attribute("above_data_top_mean_m", s.above_top_mean_m);
+  f.attribute("n_at_drag_floor", static_cast<std::int64_t>(s.n_at_drag_floor));
+  f.attribute("drag_floor_max_s", s.drag_floor_max_s);
+  f.attribute("drag_floor_mean_s", s.drag_floor_mean_s);
   {
     io::H5Group g = f.group("launch_site");
     io::write_launch_site(g, c.flight);
@@ -165,6 +173,12 @@ nlohmann::json summary_json(const PreparedEnsemble& p, const EnsembleRun& r,
   j["n_members"] = s.n_members;
   j["n_kept"] = s.n_kept;
   j["n_failed"] = s.n_failed;
+  j["n_discarded"] = s.n_discarded;
+  j["n_rejected"] = s.n_rejected;
+  j["above_data_top"] = {
+      {"n", s.n_above_top}, {"max_m", s.above_top_max_m}, {"mean_m", s.above_top_mean_m}};
+  j["drag_floor"] = {
+      {"n", s.n_at_drag_floor}, {"max_s", s.drag_floor_max_s}, {"mean_s", s.drag_floor_mean_s}};
   j["threads"] = r.threads;
   j["seed"] = p.config.seed;
   j["wall_s"] = r.wall_s;
@@ -204,14 +218,30 @@ std::string text_report(const PreparedEnsemble& p, const EnsembleRun& r,
       "({:.1f} flights/s)\n",
       c.name.empty() ? c.source.string() : c.name, s.n_members, p.dates.size(), r.threads, r.wall_s,
       r.wall_s > 0 ? static_cast<double>(s.n_members) / r.wall_s : 0.0);
-  out +=
-      fmt::format("kept {} / {}; discarded {} (on the ground before {:.1f} h); failed {}\n",
-                  s.n_kept, s.n_members, s.n_discarded, c.discard_before_s() / 3600.0, s.n_failed);
+  out += fmt::format(
+      "kept {} / {}; discarded {} (on the ground before {:.1f} h); rejected {} (launch C_d "
+      "outside [{}, {}]); failed {}\n",
+      s.n_kept, s.n_members, s.n_discarded, c.discard_before_s() / 3600.0, s.n_rejected,
+      format_number(c.statistics.launch_cd_min), format_number(c.statistics.launch_cd_max),
+      s.n_failed);
   std::set<std::string> shown;
   for (const MemberRecord& m : r.members)
-    if (m.failed && shown.size() < 5 && shown.insert(m.summary.message).second)
+    if ((m.failed || m.rejected) && shown.size() < 5 && shown.insert(m.summary.message).second)
       out += fmt::format("  member {} {}: {}\n", m.id, flight::to_string(m.summary.status),
                          m.summary.message);
+  const std::size_t flew = s.n_members - s.n_failed;
+  if (s.n_above_top > 0)
+    out += fmt::format(
+        "above the data top: {} of {} flying members rose above their atmosphere data's top "
+        "(extrapolated air, [atmosphere] above_top), by {:.0f} m on average, {:.0f} m at most\n",
+        s.n_above_top, flew, s.above_top_mean_m, s.above_top_max_m);
+  else
+    out += fmt::format("above the data top: none of {} flying members\n", flew);
+  if (s.n_at_drag_floor > 0)
+    out += fmt::format(
+        "drag floor: {} of {} flying members spent time with the relative speed below "
+        "drag.u_floor_mps ({:.2f} h on average, {:.2f} h at most; docs/physics.md §4)\n",
+        s.n_at_drag_floor, flew, s.drag_floor_mean_s / 3600.0, s.drag_floor_max_s / 3600.0);
   auto pick = [&](const char* key) -> const ScalarStats& {
     for (std::size_t k = 0; k < s.scalar_names.size(); ++k)
       if (s.scalar_names[k] == key) return s.scalars[k];

@@ -16,7 +16,7 @@ namespace {
 
 constexpr std::uint64_t kMagic = 0x6e75722d74616273ULL;  // "sbat-run", little-endian
 constexpr std::uint32_t kLayout =
-    3;  // 2: doubles in member field table order; 3: weather member and cycle
+    4;  // 2: doubles in member field table order; 3: weather member and cycle; 4: rejected flag
 
 using flight::FlightSummary;
 
@@ -119,6 +119,7 @@ std::vector<std::byte> pack_members(const EnsembleRun& r) {
     w.put(m.date_index);
     w.put(static_cast<std::uint8_t>(m.failed ? 1 : 0));
     w.put(static_cast<std::uint8_t>(m.kept ? 1 : 0));
+    w.put(static_cast<std::uint8_t>(m.rejected ? 1 : 0));
     w.put(static_cast<std::uint64_t>(m.sampled.size()));
     w.put_array(m.sampled);
     const FlightSummary& s = m.summary;
@@ -157,6 +158,7 @@ void append_packed_members(std::span<const std::byte> image, EnsembleRun& r) {
     m.date_index = in.get<std::int64_t>();
     m.failed = in.get<std::uint8_t>() != 0;
     m.kept = in.get<std::uint8_t>() != 0;
+    m.rejected = in.get<std::uint8_t>() != 0;
     in.get_array(m.sampled, static_cast<std::size_t>(in.get<std::uint64_t>()));
     FlightSummary& s = m.summary;
     const auto status = in.get<std::int32_t>();

@@ -250,6 +250,8 @@ PreparedEnsemble prepare_ensemble(EnsembleConfig config) {
   const std::vector<SoundingDate> all =
       resolve_soundings(c.soundings, c.source.string(), p.warnings, blend ? &timed : nullptr);
   BlendSource source(c, std::move(timed));
+  std::size_t n_below_min_top = 0;
+  double highest_excluded_top = -std::numeric_limits<double>::infinity();
   for (const SoundingDate& d : all) {
     flight::FlightConfig fc = c.flight;
     fc.atmosphere.model = flight::AtmosphereModel::Sounding;
@@ -263,6 +265,17 @@ PreparedEnsemble prepare_ensemble(EnsembleConfig config) {
       for (const std::string& w : atm->warnings())
         if (std::find(p.warnings.begin(), p.warnings.end(), w) == p.warnings.end())
           p.warnings.push_back(w);
+      if (std::isfinite(c.soundings.min_top_m) && atm->top_m() < c.soundings.min_top_m) {
+        const std::string why =
+            fmt::format("its data end at {:.0f} m, below soundings.min_top_m = {}", atm->top_m(),
+                        format_number(c.soundings.min_top_m));
+        highest_excluded_top = std::max(highest_excluded_top, atm->top_m());
+        p.excluded.push_back(ExcludedSounding{d, why});
+        p.warnings.push_back(fmt::format("excluding the sounding of {} ({}): {}",
+                                         iso8601(d.time_unix), d.file.string(), why));
+        ++n_below_min_top;
+        continue;
+      }
       p.dates.push_back(d);
       p.atmospheres.push_back(std::move(atm));
     } catch (const std::exception& e) {
@@ -271,6 +284,12 @@ PreparedEnsemble prepare_ensemble(EnsembleConfig config) {
                                        iso8601(d.time_unix), d.file.string(), e.what()));
     }
   }
+  if (p.dates.empty() && n_below_min_top > 0)
+    throw InputError(fmt::format(
+        "{}: soundings: min_top_m = {} excludes every usable sounding ({} of the {} selected; "
+        "the highest top is {:.0f} m): lower it or leave it out",
+        c.source.string(), format_number(c.soundings.min_top_m), n_below_min_top, all.size(),
+        highest_excluded_top));
   if (p.dates.empty())
     throw InputError(
         fmt::format("{}: soundings: none of the {} selected soundings is usable (first: {}: {})",
@@ -313,9 +332,16 @@ flight::FlightConfig member_config(const PreparedEnsemble& p, std::int64_t membe
   // member failing on one bound still reports all its sampled values.
   std::vector<double> xs;
   xs.reserve(c.uncertain.size());
-  for (const UncertainParameter& u : c.uncertain)
-    xs.push_back(u.distribution.sample(rng.uniform(
-        static_cast<std::uint64_t>(Stream::ParameterBase) + static_cast<std::uint64_t>(u.id))));
+  for (const UncertainParameter& u : c.uncertain) {
+    // A deviate group draws on the stream of its lowest id (config.hpp).
+    int stream_id = u.id;
+    if (!u.deviate.empty())
+      for (const UncertainParameter& o : c.uncertain)
+        if (o.deviate == u.deviate) stream_id = std::min(stream_id, o.id);
+    xs.push_back(
+        u.distribution.sample(rng.uniform(static_cast<std::uint64_t>(Stream::ParameterBase) +
+                                          static_cast<std::uint64_t>(stream_id))));
+  }
   if (date_index) *date_index = static_cast<std::int64_t>(di);
   if (sampled) *sampled = xs;
   for (std::size_t i = 0; i < xs.size(); ++i) {
@@ -431,6 +457,18 @@ EnsembleRun run_ensemble(const PreparedEnsemble& p, const RunOptions& options) {
             geodesic_distance_km(fc.launch.latitude_deg, fc.launch.longitude_deg,
                                  rec.summary.landing_lat_deg, rec.summary.landing_lon_deg);
       rec.kept = !rec.failed && !(on_ground(st) && rec.summary.flight_time_s < discard);
+      // An unphysical drag curve: the member flew, but its numbers are not
+      // those of a balloon (statistics.launch_cd_min/max).
+      if (!rec.failed && !(rec.summary.launch_cd >= c.statistics.launch_cd_min &&
+                           rec.summary.launch_cd <= c.statistics.launch_cd_max)) {
+        rec.rejected = true;
+        rec.kept = false;
+        rec.summary.message = fmt::format(
+            "rejected: launch C_d = {:.3f} (terminal ascent {:.1f} m/s) is outside the physical "
+            "range [{}, {}] (statistics.launch_cd_min/max)",
+            rec.summary.launch_cd, rec.summary.launch_ascent_speed_mps,
+            format_number(c.statistics.launch_cd_min), format_number(c.statistics.launch_cd_max));
+      }
     } catch (const InputError& e) {
       rec.summary.status = flight::FlightStatus::InputFailure;
       rec.summary.message = e.what();
@@ -513,11 +551,28 @@ EnsembleStatistics compute_statistics(const PreparedEnsemble& p, const EnsembleR
     const MemberRecord& m = r.members[i];
     if (m.failed)
       ++s.n_failed;
+    else if (m.rejected)
+      ++s.n_rejected;
     else if (!m.kept)
       ++s.n_discarded;
+    if (!m.failed) {
+      // Extrapolation and drag-floor disclosure over every member that flew.
+      if (m.summary.max_above_data_top_m > 0.0) {
+        ++s.n_above_top;
+        s.above_top_max_m = std::max(s.above_top_max_m, m.summary.max_above_data_top_m);
+        s.above_top_mean_m += m.summary.max_above_data_top_m;
+      }
+      if (m.summary.drag_floor_time_s > 0.0) {
+        ++s.n_at_drag_floor;
+        s.drag_floor_max_s = std::max(s.drag_floor_max_s, m.summary.drag_floor_time_s);
+        s.drag_floor_mean_s += m.summary.drag_floor_time_s;
+      }
+    }
     if (m.kept) kept.push_back(i);
   }
   s.n_kept = kept.size();
+  if (s.n_above_top) s.above_top_mean_m /= static_cast<double>(s.n_above_top);
+  if (s.n_at_drag_floor) s.drag_floor_mean_s /= static_cast<double>(s.n_at_drag_floor);
   // Grid statistics over the kept members (compact copy, member order).
   std::vector<float> a(kept.size() * r.n_grid), v(kept.size() * r.n_grid);
   for (std::size_t j = 0; j < kept.size(); ++j) {

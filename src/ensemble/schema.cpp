@@ -15,28 +15,35 @@ const MemberField* find_member_field(std::string_view name) {
 void write_members(const io::H5Location& g, const EnsembleRun& r,
                    const std::vector<UncertainParameter>& uncertain) {
   const io::Dims member{"member"};
-  std::vector<std::int64_t> id, di, kept, failed, status_code, steps;
+  std::vector<std::int64_t> id, di, kept, failed, rejected, status_code, steps, rhs;
   std::vector<std::string> status, message;
   for (const MemberRecord& m : r.members) {
     id.push_back(m.id);
     di.push_back(m.date_index);
     kept.push_back(m.kept ? 1 : 0);
     failed.push_back(m.failed ? 1 : 0);
+    rejected.push_back(m.rejected ? 1 : 0);
     status_code.push_back(static_cast<std::int64_t>(m.summary.status));
     status.emplace_back(flight::to_string(m.summary.status));
     message.push_back(m.summary.message);
     steps.push_back(static_cast<std::int64_t>(m.summary.steps));
+    rhs.push_back(static_cast<std::int64_t>(m.summary.rhs_evaluations));
   }
   g.write("id", id, "1", "member id (RNG key)", member);
   g.write("sounding_index", di, "1", "index into /soundings of the member's date (-1: none)",
           member);
   g.write("kept", kept, "1", "1 when the member enters the statistics", member);
   g.write("failed", failed, "1", "1 for input or numerical failure", member);
+  g.write("rejected", rejected, "1",
+          "1 when the member flew but its launch C_d left statistics.launch_cd_min/max (the "
+          "message says why); not kept, not failed",
+          member);
   g.write("status_code", status_code, "1",
           "0 landed, 1 cut_down, 2 time_limit, 3 numerical_failure, 4 input_failure", member);
   g.write("status", status, "how the flight ended", member);
   g.write("message", message, "status message (failure reason)", member);
   g.write("steps", steps, "1", "accepted integrator steps", member);
+  g.write("rhs_evaluations", rhs, "1", "right-hand-side evaluations of the flight", member);
   std::vector<std::string> names, units, long_names;
   for (const MemberField& f : kMemberFields) {
     std::vector<double> v;

@@ -88,7 +88,6 @@ double parse_time(io::TableReader& t, const char* key) {
   }
 }
 
-
 // The keys of [[ballast.rule]], [[ballast.drop]] and [[valve.open]]: their
 // bounds, checked once here for the reader (which reports file and line) and
 // for validate().
@@ -101,7 +100,7 @@ constexpr Bounds kFloorAltitudeBounds = Bounds::positive(6e4);  // highest ballo
 constexpr Bounds kHysteresisBounds = Bounds::positive(1e4);
 constexpr Bounds kEventTimeBounds = Bounds::nonnegative(60.0 * 86400.0);  // max_flight_time_s
 constexpr Bounds kDurationBounds = Bounds::positive(60.0 * 86400.0);
-constexpr Bounds kDropMassBounds = Bounds::positive(2e4);  // ballast.mass_kg
+constexpr Bounds kDropMassBounds = Bounds::positive(2e4);     // ballast.mass_kg
 constexpr Bounds kMaxStepsBounds = Bounds::closed(1.0, 1e9);  // ~1 day of CPU at ~10 us/step
 
 void check(const Bounds& b, const std::string& key, double v, const Report& report) {
@@ -254,6 +253,12 @@ FlightConfig parse_flight_table(io::TableReader& root, const std::filesystem::pa
       else
         t->fail("model", enum_expected(kAtmosphereModels));
     }
+    if (auto m = t->get_string("above_top")) {
+      if (const auto mode = parse_enum(kAboveTopModes, *m))
+        atm.above_top = *mode;
+      else
+        t->fail("above_top", enum_expected(kAboveTopModes));
+    }
     if (auto f = t->get_string("file")) atm.sounding_file = resolve(*f);
     if (t->has("sounding_time")) atm.sounding_time_unix = parse_time(*t, "sounding_time");
     atm.blend_in_time = t->get_bool("blend_in_time", atm.blend_in_time);
@@ -289,18 +294,20 @@ FlightConfig parse_flight_table(io::TableReader& root, const std::filesystem::pa
         t->fail("file",
                 "applies to model = \"sounding\" only: a gridded atmosphere reads files = "
                 "[...] or glob = \"...\"");
-      if (t->has("sounding_time"))
-        t->fail("sounding_time", "applies to model = \"sounding\" only");
+      if (t->has("sounding_time")) t->fail("sounding_time", "applies to model = \"sounding\" only");
       for (const char* w : {"wind_east_mps", "wind_north_mps"})
         if (t->has(w))
           t->fail(w, "applies to model = \"us76\" only: the grid brings its own winds");
+      if (atm.above_top != atmosphere::AboveTop::Extend)
+        t->fail("above_top",
+                "\"none\" applies to soundings only: a gridded atmosphere is extended above "
+                "its top slot (use \"extend\" or leave the key out)");
     } else {
       if (t->has("file"))
         t->fail("file",
                 "is given but model is \"us76\": set model = \"sounding\" to fly through the "
                 "sounding, or remove file");
-      if (t->has("sounding_time"))
-        t->fail("sounding_time", "applies to model = \"sounding\" only");
+      if (t->has("sounding_time")) t->fail("sounding_time", "applies to model = \"sounding\" only");
       for (const char* b : {"blend_in_time", "blend_files"})
         if (t->has(b)) t->fail(b, "applies to model = \"sounding\" only");
     }
@@ -471,6 +478,9 @@ std::string to_toml(const FlightConfig& cfg) {
     atm.insert_or_assign("file", cfg.atmosphere.sounding_file.string());
   if (std::isfinite(cfg.atmosphere.sounding_time_unix))
     atm.insert_or_assign("sounding_time", iso8601(cfg.atmosphere.sounding_time_unix));
+  if (cfg.atmosphere.above_top != atmosphere::AboveTop::Extend)
+    atm.insert_or_assign("above_top",
+                         std::string(enum_name(kAboveTopModes, cfg.atmosphere.above_top)));
   if (cfg.atmosphere.blend_in_time) {
     atm.insert_or_assign("blend_in_time", true);
     if (!cfg.atmosphere.blend_files.empty()) {

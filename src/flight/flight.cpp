@@ -29,11 +29,13 @@
 #include "sabat/core/constants.hpp"
 #include "sabat/core/error.hpp"
 #include "sabat/flight/dynamics.hpp"
-#include "sabat/flight/sounding_checks.hpp"
 #include "sabat/flight/events.hpp"
 #include "sabat/flight/integrator.hpp"
+#include "sabat/flight/sounding_checks.hpp"
 #include "sabat/flight/state.hpp"
+#include "sabat/physics/drag.hpp"
 #include "sabat/physics/geometry.hpp"
+#include "sabat/physics/properties.hpp"
 
 namespace sabat::flight {
 
@@ -256,6 +258,13 @@ FlightState FlightRunner::launch() {
   sum.launch_gas_mass_kg = m_gas0;
   sum.free_lift = free_lift_kg / m_gross0;
   const physics::Geometry geo0 = physics::balloon_geometry(V0, cfg_.balloon.geometry);
+  {
+    const physics::LaunchDrag ld =
+        physics::launch_drag(cfg_.drag, free_lift_kg * air0.g, air0.rho,
+                             physics::air_properties(air0.T).mu, air0.g, geo0.A_top, geo0.d);
+    sum.launch_cd = ld.cd;
+    sum.launch_ascent_speed_mps = ld.u_mps;
+  }
   const double T_ground = std::isfinite(cfg_.thermal.ground_temperature)
                               ? cfg_.thermal.ground_temperature
                               : atm_.surface_temperature();
@@ -422,6 +431,12 @@ void FlightRunner::record(FlightState& s, const Step& step) {
     }
     sum.max_above_data_top_m = std::max(sum.max_above_data_top_m, dd->h - atm_.top_m());
     sum.max_below_data_bottom_m = std::max(sum.max_below_data_bottom_m, atm_.bottom_m() - dd->h);
+  }
+  // Time at the drag floor (the end state of the step stands for the step).
+  if (cfg_.drag.model == physics::DragModel::Variable && !s.modes.parachute && hs > 0) {
+    const Diagnostics& d1 = step.d1;
+    const Eigen::Vector3d v_rel = d1.v_enu - Eigen::Vector3d(d1.air.wind_e, d1.air.wind_n, 0.0);
+    if (v_rel.norm() < cfg_.drag.u_floor) sum.drag_floor_time_s += hs;
   }
   if (s.full_reached && !s.float_ended) {
     // Simpson's rule on the float altitude.

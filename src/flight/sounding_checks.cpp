@@ -65,7 +65,7 @@ std::unique_ptr<atmosphere::SoundingProfile> make_sounding_profile(const FlightC
                                                                    atmosphere::Sounding s) {
   const double station_lat = s.lat_deg;
   if (std::isnan(s.lat_deg)) s.lat_deg = config.launch.latitude_deg;
-  auto profile = std::make_unique<atmosphere::SoundingProfile>(s);
+  auto profile = std::make_unique<atmosphere::SoundingProfile>(s, config.atmosphere.above_top);
   s.lat_deg = station_lat;
   const std::size_t n_warnings = s.warnings.size();
   atmosphere::complete_station_position(s);

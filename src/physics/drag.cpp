@@ -69,6 +69,9 @@ double model_cd(const DragParams& p, double u, double rho_air, double mu_air, do
 
 DragResult drag_force(const DragParams& p, const Eigen::Vector3d& v_rel_enu, double rho_air,
                       double mu_air, double g, double A_top, double A_top0, double d) {
+  // No air, no drag (the "none" atmosphere above a sounding's top); Eq. 3
+  // would otherwise give 0 * infinity.
+  if (!(rho_air > 0.0)) return {Eigen::Vector3d::Zero(), 0.0};
   const double half_rho_a = 0.5 * rho_air * A_top;
   if (p.model == DragModel::PerAxis) {
     const Eq3 eq3 = make_eq3(p, rho_air, mu_air, g, A_top, A_top0, d);
@@ -90,6 +93,21 @@ DragResult drag_force(const DragParams& p, const Eigen::Vector3d& v_rel_enu, dou
   // |D| = 1/2 rho u^2 A C_d along -v_rel/u, i.e. -1/2 rho A C_d u v_rel.
   const Eigen::Vector3d f = (-half_rho_a * cd * u) * v_rel_enu;
   return {f, cd};
+}
+
+LaunchDrag launch_drag(const DragParams& p, double lift_N, double rho_air, double mu_air, double g,
+                       double A_top, double d) {
+  auto drag = [&](double u) {
+    return 0.5 * rho_air * u * u * A_top * model_cd(p, u, rho_air, mu_air, g, A_top, A_top, d);
+  };
+  double lo = 0.0, hi = 1000.0;
+  if (drag(hi) < lift_N) return {hi, model_cd(p, hi, rho_air, mu_air, g, A_top, A_top, d)};
+  for (int k = 0; k < 200 && hi - lo > 1e-9 * hi; ++k) {
+    const double mid = 0.5 * (lo + hi);
+    (drag(mid) < lift_N ? lo : hi) = mid;
+  }
+  const double u = 0.5 * (lo + hi);
+  return {u, model_cd(p, u, rho_air, mu_air, g, A_top, A_top, d)};
 }
 
 }  // namespace sabat::physics

@@ -46,7 +46,7 @@ bool risk_applicable(Risk r, const Mission& mission) {
 
 MemberOutcome judge_member(const ensemble::MemberRecord& m, const Mission& mission) {
   MemberOutcome o;
-  if (m.failed) return o;
+  if (m.failed || m.rejected) return o;  // no usable flight, or an unphysical drag curve
   o.evaluated = true;
   const flight::FlightSummary& s = m.summary;
   o.landed =

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <string>
 
+#include "sabat/atmosphere/geopotential.hpp"
 #include "sabat/atmosphere/profile.hpp"
 #include "sabat/atmosphere/readers.hpp"
 #include "sabat/atmosphere/us76.hpp"
@@ -161,7 +162,7 @@ TEST(Profile, BoiCleaningBelowGroundAndDuplicates) {
   // Heights converted at Boise's latitude (43.57 N, from the page).
   const double lat = p.latitude_deg();
   EXPECT_NEAR(lat, 43.57, 0.01);
-  EXPECT_NEAR(p.bottom_m(), sa::geometric_from_geopotential(874.0, lat), 1e-9);
+  EXPECT_NEAR(p.bottom_m(), sa::geometric_height(874.0, lat * M_PI / 180.0), 1e-9);
   EXPECT_DOUBLE_EQ(p.surface_elevation_m(), 874.0);
   EXPECT_NEAR(p.surface_temperature(), 273.05, 1e-9);
   // 134 levels - 2 below ground - 2 repeated pressures.
@@ -175,9 +176,9 @@ TEST(Profile, BoiCleaningBelowGroundAndDuplicates) {
   EXPECT_TRUE(dup);
   EXPECT_TRUE(ground);
   // At 115 hPa the first (15240 m) level is the one kept.
-  const auto a = p.at(sa::geometric_from_geopotential(15240.0, lat), 0, 0, 0);
+  const auto a = p.at(sa::geometric_height(15240.0, lat * M_PI / 180.0), 0, 0, 0);
   EXPECT_NEAR(a.p, 11500.0, 1e-6);
-  EXPECT_NEAR(p.top_m(), sa::geometric_from_geopotential(32485.0, lat), 1e-9);
+  EXPECT_NEAR(p.top_m(), sa::geometric_height(32485.0, lat * M_PI / 180.0), 1e-9);
   // Pressure strictly decreasing with height everywhere.
   double prev = 2e5;
   for (double h = 0; h < 40000; h += 37.0) {
@@ -320,31 +321,51 @@ TEST(Profile, LookupReturnsTheSoundingsLevels) {
   EXPECT_GT(with_wind, p.thermo_levels() / 2);
 }
 
-// Normal gravity (List 1951): 9.7803 m/s^2 at the equator, 9.8321 at the
-// poles (the GRS80 values 9.780327 and 9.832186; the 1951 formula is 1.1e-4
-// below GRS80 at the pole, hence 2e-4).
-TEST(Profile, LatitudeGravityAndGeometricHeight) {
-  EXPECT_NEAR(sa::normal_gravity(0.0), 9.780327, 1e-4);
-  EXPECT_NEAR(sa::normal_gravity(90.0), 9.832186, 2e-4);
-  // At 79 N, 30 km' geopotential: h = R z / (g R / g0 - z) with g = 9.83019,
-  // R = 6 376 301 m (hand-computed from the formulas) gives 30 069.5 m, 72.8 m
-  // below the US76 mean-radius formula's 30 142.3 m. Tolerance 0.5 m: the
-  // rounding of the hand computation.
-  const double h = sa::geometric_from_geopotential(30000.0, 79.0);
+// The one geopotential -> geometric conversion (geopotential.hpp), used by
+// soundings and grids, against an independent reference: WGS84 normal
+// gravity (Somigliana, NIMA TR8350.2 2000 Eq. 4-1) with its height expansion
+// (Eq. 4-3), g(h) = g_s [1 - 2/a (1 + f + m - 2 f sin^2 phi) h + 3 h^2 / a^2],
+// integrated in closed form: Z g0 = g_s [h - (1 + f + m - 2 f sin^2 phi) h^2 / a
+// + h^3 / a^2], solved for h by Newton. At 79 N, Z = 30 km: 30 069.5 m, 72.8 m
+// below the 45-degree (USSA-1976 mean-radius) formula. List's gravity formula
+// differs from WGS84 by ~1e-5 relative (0.3 m at 30 km) and the h^3 term of
+// the expansion is ~1e-7 relative: tolerance 0.5 m.
+TEST(Geopotential, SoundingConversionAgainstWgs84NormalGravity) {
+  auto wgs84_h = [](double Z, double lat_deg) {
+    const double a = 6378137.0, f = 1.0 / 298.257223563, m = 0.00344978650684;
+    const double s2 = std::pow(std::sin(lat_deg * M_PI / 180.0), 2);
+    const double gs =
+        9.7803253359 * (1.0 + 0.00193185265241 * s2) / std::sqrt(1.0 - 0.00669437999013 * s2);
+    const double c = 1.0 + f + m - 2.0 * f * s2;
+    double h = Z;
+    for (int i = 0; i < 20; ++i) {
+      const double F = gs * (h - c * h * h / a + h * h * h / (a * a)) - 9.80665 * Z;
+      const double dF = gs * (1.0 - 2.0 * c * h / a + 3.0 * h * h / (a * a));
+      h -= F / dF;
+    }
+    return h;
+  };
+  const double lat = 79.0 * M_PI / 180.0;
+  const double h = sa::geometric_height(30000.0, lat);
+  EXPECT_NEAR(h, wgs84_h(30000.0, 79.0), 0.5);
   EXPECT_NEAR(h, 30069.5, 0.5);
   EXPECT_NEAR(sa::geometric_from_geopotential(30000.0) - h, 72.8, 0.5);
-  // The two conversions invert each other.
-  EXPECT_NEAR(sa::geopotential_from_geometric(h, 79.0), 30000.0, 1e-6);
-  // A profile with a station latitude uses it: the 30 km' level sits at 30 069.5 m.
+  EXPECT_NEAR(sa::geometric_height(30000.0, 45.0 * M_PI / 180.0), wgs84_h(30000.0, 45.0), 0.5);
+  // The inverse and the gravity of the same conversion.
+  EXPECT_NEAR(sa::geopotential_height(h, lat), 30000.0, 1e-6);
+  const sa::GeopotentialConversion conv(lat);
+  // g dh = g0 dZ: a centred difference of Z(h) over +-1 m (error ~1e-13 relative).
+  EXPECT_NEAR(conv.gravity(h),
+              9.80665 * (conv.geopotential(h + 1.0) - conv.geopotential(h - 1.0)) / 2.0, 1e-9);
+  // A sounding with a station latitude converts with it: the 30 km' level
+  // sits at 30 069.5 m, and its gravity is the conversion's.
   sa::Sounding s = synthetic();
   s.lat_deg = 79.0;
   const sa::Us76Point top = sa::us76(sa::geometric_from_geopotential(30000.0));
   s.levels.push_back(lvl(top.p / 100.0, 30000.0, top.T - 273.15, 270.0, 20.0, 99));
   const sa::SoundingProfile p(s);
   EXPECT_NEAR(p.top_m(), h, 1e-6);
-  // Gravity consistent with the conversion: g(h) = g_phi (R / (R + h))^2.
-  const double R = sa::effective_earth_radius(79.0);
-  EXPECT_NEAR(p.at(h, 0, 0, 0).g, sa::normal_gravity(79.0) * std::pow(R / (R + h), 2), 1e-12);
+  EXPECT_NEAR(p.at(h, 0, 0, 0).g, conv.gravity(h), 1e-12);
 }
 
 // The 6 December 2019 Ny-Alesund sounding: +18.8 C at 8 m under -6.1 C at

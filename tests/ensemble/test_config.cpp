@@ -10,6 +10,7 @@
 #include "sabat/core/time.hpp"
 #include "sabat/ensemble/catalog.hpp"
 #include "sabat/ensemble/config.hpp"
+#include "sabat/ensemble/runner.hpp"
 #include "test_util.hpp"
 
 using namespace sabat;
@@ -204,4 +205,53 @@ TEST(EnsembleConfig, GlobSource) {
   const EnsembleConfig c = load_ensemble_file(dir / "glob.toml");
   std::vector<std::string> w;
   EXPECT_EQ(resolve_soundings(c.soundings, "glob.toml", w).size(), 2u);  // days 1 and 2
+}
+
+// [soundings] above_top and min_top_m: bad values name the key, the value
+// and what is allowed; a threshold above every top is an error naming the key.
+TEST(EnsembleConfig, AboveTopAndMinTopErrors) {
+  auto error_of = [](const std::string& extra_soundings) {
+    std::string text = test_util::small_ensemble_text(2, 600.0);
+    const std::string key = "hours = [12]\n";
+    text.replace(text.find(key), key.size(), key + extra_soundings);
+    try {
+      prepare_ensemble(parse_ensemble_toml(text, "t.toml", "."));
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  const std::string bad = error_of("above_top = \"clamp\"\n");
+  EXPECT_NE(bad.find("above_top"), std::string::npos) << bad;
+  EXPECT_NE(bad.find("clamp"), std::string::npos) << bad;
+  EXPECT_NE(bad.find("\"extend\""), std::string::npos) << bad;
+  EXPECT_NE(bad.find("\"none\""), std::string::npos) << bad;
+  EXPECT_EQ(error_of("above_top = \"none\"\n"), "");
+  const std::string all = error_of("min_top_m = 60000.0\n");
+  EXPECT_NE(all.find("min_top_m"), std::string::npos) << all;
+  EXPECT_NE(all.find("excludes every"), std::string::npos) << all;
+  EXPECT_NE(error_of("min_top_m = -5.0\n").find("min_top_m"), std::string::npos);
+}
+
+// min_top_m excludes the soundings whose data end lower, with a warning
+// naming each; the others fly. December 2019 days 1-15: the three tops below
+// 29.5 km (25 951, 27 582 and 29 006 m geometric, 13-15 December) go, eleven
+// stay (the next lowest top, 12 December, is 30.45 km).
+TEST(EnsembleConfig, MinTopExcludesLowSoundingsWithAWarning) {
+  std::string text = test_util::small_ensemble_text(2, 600.0);
+  text.replace(text.find("days = [1, 2]\n"), 14,
+               "days = [1, 2, 3, 4, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15]\nmin_top_m = 29500.0\n");
+  const PreparedEnsemble p = prepare_ensemble(parse_ensemble_toml(text, "t.toml", "."));
+  EXPECT_EQ(p.dates.size() + p.excluded.size(), 14u);
+  EXPECT_EQ(p.excluded.size(), 3u);
+  std::size_t named = 0;
+  for (const ExcludedSounding& e : p.excluded) {
+    EXPECT_NE(e.reason.find("min_top_m"), std::string::npos) << e.reason;
+    for (const std::string& w : p.warnings)
+      if (w.find(e.date.file.string()) != std::string::npos &&
+          w.find("min_top_m") != std::string::npos)
+        ++named;
+  }
+  EXPECT_EQ(named, 3u);
+  for (const auto& a : p.atmospheres) EXPECT_GE(a->top_m(), 29500.0);
 }

@@ -50,18 +50,30 @@ void expect_same(const MemberRecord& a, const MemberRecord& b) {
   const flight::FlightSummary &x = a.summary, &y = b.summary;
   EXPECT_EQ(x.status, y.status);
   EXPECT_EQ(x.message, y.message);
-  for (double flight::FlightSummary::*f :
-       {&flight::FlightSummary::float_reached_s, &flight::FlightSummary::float_altitude_m,
-        &flight::FlightSummary::float_duration_s, &flight::FlightSummary::ceiling_m,
-        &flight::FlightSummary::ceiling_s, &flight::FlightSummary::max_ascent_speed_mps,
-        &flight::FlightSummary::flight_time_s, &flight::FlightSummary::final_altitude_m,
-        &flight::FlightSummary::final_lat_deg, &flight::FlightSummary::final_lon_deg,
-        &flight::FlightSummary::landing_lat_deg, &flight::FlightSummary::landing_lon_deg,
-        &flight::FlightSummary::vented_gas_kg, &flight::FlightSummary::valved_gas_kg,
-        &flight::FlightSummary::ballast_dropped_kg, &flight::FlightSummary::launch_gas_mass_kg,
-        &flight::FlightSummary::free_lift, &flight::FlightSummary::max_above_data_top_m,
-        &flight::FlightSummary::max_below_data_bottom_m})
+  for (double flight::FlightSummary::*f : {&flight::FlightSummary::float_reached_s,
+                                           &flight::FlightSummary::float_altitude_m,
+                                           &flight::FlightSummary::float_duration_s,
+                                           &flight::FlightSummary::ceiling_m,
+                                           &flight::FlightSummary::ceiling_s,
+                                           &flight::FlightSummary::max_ascent_speed_mps,
+                                           &flight::FlightSummary::flight_time_s,
+                                           &flight::FlightSummary::final_altitude_m,
+                                           &flight::FlightSummary::final_lat_deg,
+                                           &flight::FlightSummary::final_lon_deg,
+                                           &flight::FlightSummary::landing_lat_deg,
+                                           &flight::FlightSummary::landing_lon_deg,
+                                           &flight::FlightSummary::vented_gas_kg,
+                                           &flight::FlightSummary::valved_gas_kg,
+                                           &flight::FlightSummary::ballast_dropped_kg,
+                                           &flight::FlightSummary::launch_gas_mass_kg,
+                                           &flight::FlightSummary::free_lift,
+                                           &flight::FlightSummary::max_above_data_top_m,
+                                           &flight::FlightSummary::max_below_data_bottom_m,
+                                           &flight::FlightSummary::launch_cd,
+                                           &flight::FlightSummary::launch_ascent_speed_mps,
+                                           &flight::FlightSummary::drag_floor_time_s})
     EXPECT_TRUE(same_bits(x.*f, y.*f));
+  EXPECT_EQ(a.rejected, b.rejected);
   EXPECT_EQ(x.steps, y.steps);
   EXPECT_EQ(x.rhs_evaluations, y.rhs_evaluations);
 }

@@ -75,7 +75,9 @@ TEST(FlightInput, UnknownKeyNamesFileLineAndKey) {
 
 TEST(FlightInput, NegativeVolume) {
   const std::string e = error_of(std::string(kGood) + "[balloon]\nvolume_m3 = -3\n");
-  EXPECT_NE(e.find("case.toml:9: balloon.volume_m3 = -3: must be in (0, 3000000]"), std::string::npos) << e;
+  EXPECT_NE(e.find("case.toml:9: balloon.volume_m3 = -3: must be in (0, 3000000]"),
+            std::string::npos)
+      << e;
 }
 
 TEST(FlightInput, WrongType) {
@@ -190,4 +192,22 @@ duration_s = 10.0
                                      "case.toml", ".");
   const std::string text = to_toml(c);
   EXPECT_EQ(to_toml(parse_flight_toml(text, "echo.toml", ".")), text);
+}
+
+// [atmosphere] above_top: "extend" (default) or "none"; anything else names
+// the key, the value and the allowed values; "none" on a grid is refused;
+// a non-default value is echoed.
+TEST(FlightInput, AboveTopValues) {
+  const std::string bad = error_of(std::string(kGood) + "[atmosphere]\nabove_top = \"clamp\"\n");
+  EXPECT_NE(bad.find("above_top"), std::string::npos) << bad;
+  EXPECT_NE(bad.find("clamp"), std::string::npos) << bad;
+  EXPECT_NE(bad.find("\"extend\""), std::string::npos) << bad;
+  EXPECT_NE(bad.find("\"none\""), std::string::npos) << bad;
+  const FlightConfig c =
+      parse_flight_toml(std::string(kGood) + "[atmosphere]\nabove_top = \"none\"\n", "c.toml", ".");
+  EXPECT_EQ(c.atmosphere.above_top, sabat::atmosphere::AboveTop::None);
+  EXPECT_NE(to_toml(c).find("above_top"), std::string::npos);
+  EXPECT_EQ(parse_flight_toml(to_toml(c), "echo.toml", ".").atmosphere.above_top,
+            sabat::atmosphere::AboveTop::None);
+  EXPECT_EQ(to_toml(parse_flight_toml(kGood, "c.toml", ".")).find("above_top"), std::string::npos);
 }

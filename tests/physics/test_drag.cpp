@@ -98,3 +98,23 @@ TEST(Drag, PerAxisComponentsAreIndependent) {
   EXPECT_LT(a.force_enu.z(), 0.0);
   EXPECT_GT(b.force_enu.z(), 0.0);
 }
+
+// The terminal ascent at launch: with a constant C_d the balance
+// 1/2 rho u^2 A C_d = F gives u = sqrt(2 F / (rho A C_d)) exactly; with Eq. 3
+// the drag at the returned speed equals the lift. Bisection to 1e-9 relative
+// in u: tolerance 1e-8 relative.
+TEST(Drag, LaunchTerminalSpeedBalancesTheLift) {
+  const double F = 8000.0;  // [N] ~ 800 kg of free lift
+  sp::DragParams c = with_model(sp::DragModel::Constant);
+  c.cd_constant = 0.45;
+  const sp::LaunchDrag lc = sp::launch_drag(c, F, kRho, kMu, kG, kA, kD);
+  EXPECT_NEAR(lc.u_mps, std::sqrt(2.0 * F / (kRho * kA * 0.45)), 1e-8 * lc.u_mps);
+  EXPECT_DOUBLE_EQ(lc.cd, 0.45);
+  for (sp::DragModel m :
+       {sp::DragModel::Variable, sp::DragModel::VariableSaturating, sp::DragModel::PerAxis}) {
+    const sp::DragParams p = with_model(m);
+    const sp::LaunchDrag l = sp::launch_drag(p, F, kRho, kMu, kG, kA, kD);
+    EXPECT_NEAR(l.cd, sp::model_cd(p, l.u_mps, kRho, kMu, kG, kA, kA, kD), 1e-12);
+    EXPECT_NEAR(0.5 * kRho * l.u_mps * l.u_mps * kA * l.cd, F, 1e-7 * F) << sp::to_string(m);
+  }
+}

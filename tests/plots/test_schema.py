@@ -33,7 +33,16 @@ OLD = os.path.join(common.SOURCE, "tests", "data", "format-v1")
 #: Member fields written since the format-1 test files were made (the
 #: readers take the list of fields from the file, so a file without them
 #: reads as before).
-ADDED_IN_FORMAT_2 = ("max_below_data_bottom_m", "weather_cycle_unix_s", "weather_member")
+ADDED_IN_FORMAT_2 = (
+    "max_below_data_bottom_m",
+    "weather_cycle_unix_s",
+    "weather_member",
+    "launch_cd",
+    "launch_ascent_speed_mps",
+    "drag_floor_time_s",
+    "rejected",
+    "rhs_evaluations",
+)
 
 
 def open_group(path, group):
@@ -266,7 +275,7 @@ class SchemaTest(unittest.TestCase):
         # "Fields added within format 2"); every other column is format 1's,
         # under the same name and in the same order.
         added = [c for c in headers[1] if c not in headers[0]]
-        self.assertEqual(added, list(ADDED_IN_FORMAT_2))
+        self.assertEqual(sorted(added), sorted(ADDED_IN_FORMAT_2))
         self.assertEqual(headers[0], [c for c in headers[1] if c not in ADDED_IN_FORMAT_2])
 
     def test_reads_format_version_1(self):

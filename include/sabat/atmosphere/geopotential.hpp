@@ -21,8 +21,12 @@
 // Accuracy: the formulas fit the normal gravity field to about 1e-5; over
 // 0-40 km the height error is below 1 m.
 //
+// This is the one conversion of the code: soundings (profile.hpp) and
+// gridded fields (grid.hpp) both use it. A sounding without a station
+// latitude falls back to the USSA-1976 mean-radius formula (us76.hpp).
+//
 // Validity: |phi| <= 90 deg, Z below a few hundred km. No allocation, no
-// throw; inline (called once per grid point at loading time).
+// throw; inline.
 
 #include <cmath>
 
@@ -42,10 +46,32 @@ inline double effective_earth_radius(double lat_rad) {
          (3.085462e-6 + 2.27e-9 * std::cos(2.0 * lat_rad) - 2e-12 * std::cos(4.0 * lat_rad));
 }
 
+//! The conversion at one latitude, with g(phi) and R(phi) computed once (a
+//! sounding converts at its station latitude in every right-hand side).
+struct GeopotentialConversion {
+  double g;  //!< [m/s^2] sea-level normal gravity g(phi)
+  double R;  //!< [m] effective radius R(phi)
+  explicit GeopotentialConversion(double lat_rad)
+      : g(sea_level_gravity(lat_rad)), R(effective_earth_radius(lat_rad)) {}
+  //! [m] geometric height of Z_gpm [gpm]: h = R Z / (g R / g0 - Z).
+  double geometric(double Z_gpm) const { return R * Z_gpm / (g * R / constants::kG0 - Z_gpm); }
+  //! [gpm] geopotential height of h_m [m] (the inverse): Z = g R h / (g0 (R + h)).
+  double geopotential(double h_m) const { return g / constants::kG0 * R * h_m / (R + h_m); }
+  //! [m/s^2] gravity at h_m consistent with the conversion (g dh = g0 dZ): g (R / (R + h))^2.
+  double gravity(double h_m) const {
+    const double x = R / (R + h_m);
+    return g * x * x;
+  }
+};
+
 //! [m] geometric height of geopotential height Z_gpm [gpm] at latitude lat_rad.
 inline double geometric_height(double Z_gpm, double lat_rad) {
-  const double R = effective_earth_radius(lat_rad);
-  return R * Z_gpm / (sea_level_gravity(lat_rad) * R / constants::kG0 - Z_gpm);
+  return GeopotentialConversion(lat_rad).geometric(Z_gpm);
+}
+
+//! [gpm] geopotential height of geometric height h_m [m] at lat_rad (the inverse).
+inline double geopotential_height(double h_m, double lat_rad) {
+  return GeopotentialConversion(lat_rad).geopotential(h_m);
 }
 
 }  // namespace sabat::atmosphere

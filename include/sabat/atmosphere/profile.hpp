@@ -12,12 +12,10 @@
 //      constant); outside the reported range the hypsometric equation
 //      z = z_ref + (R_air T / g0) ln(p_ref / p) with the level's (or the
 //      reference level's) temperature. A warning counts them.
-//      Geopotential z -> geometric h at the station's latitude phi
-//      (Smithsonian Meteorological Tables, List 1951; Mahoney, "A discussion
-//      of various measures of altitude", 2001):
-//        g_phi = 9.80616 (1 - 0.0026373 cos 2phi + 0.0000059 cos^2 2phi),
-//        R_phi = 2 g_phi / (3.085462e-6 + 2.27e-9 cos 2phi - 2e-12 cos 4phi),
-//        h = R_phi z / (g_phi R_phi / g0 - z),   g(h) = g_phi (R_phi / (R_phi + h))^2,
+//      Geopotential z -> geometric h at the station's latitude phi with the
+//      one conversion of the code (geopotential.hpp, List's normal gravity
+//      and effective radius): h = R_phi z / (g_phi R_phi / g0 - z),
+//      g(h) = g_phi (R_phi / (R_phi + h))^2,
 //      73 m lower at 30 km and 79 N than the US76 mean-radius formula
 //      h = r0 z / (r0 - z). Without a station latitude (the Ny-Alesund CSV
 //      layout has none) the flight's launch latitude is used; with neither,
@@ -47,6 +45,15 @@
 //      is continuous in T and p at the data's end and satisfies
 //      dp/dh = -rho g(h) exactly. Winds are held at their top (bottom) value.
 //
+//      With AboveTop::None ([atmosphere] above_top = "none") there is no air
+//      above the top instead: rho = 0 there (no buoyancy, no drag), T and p
+//      held at the top's values (the gas neither expands nor vents further),
+//      and over the last kNoAirLayerM below the top the density is tapered
+//      to zero with a smoothstep, w = 1 - s^2 (3 - 2 s), s = (h - top +
+//      layer) / layer. The taper is numerical: a step in density at the top
+//      would make the balloon bounce on it and the adaptive step collapse; with
+//      it the balloon settles inside the layer and never reaches the top.
+//
 //   Hydrostatic check: a level whose reported height contradicts the
 //      hypsometric equation with both neighbours (20 m + 3 % of the layer +
 //      the effect of 0.05 hPa pressure rounding) while the neighbours agree
@@ -73,31 +80,25 @@
 #include <string>
 #include <vector>
 
+#include "sabat/atmosphere/above_top.hpp"
 #include "sabat/atmosphere/atmosphere.hpp"
+#include "sabat/atmosphere/geopotential.hpp"
 #include "sabat/atmosphere/sounding.hpp"
 
 namespace sabat::atmosphere {
 
-//! [m/s^2] normal gravity at sea level at latitude lat_deg (List 1951).
-double normal_gravity(double lat_deg);
-//! [m] effective Earth radius at latitude lat_deg (List 1951, Lambert's formula).
-double effective_earth_radius(double lat_deg);
-//! [m] geometric height of geopotential height H_m [m'] at latitude lat_deg.
-double geometric_from_geopotential(double H_m, double lat_deg);
-//! [m'] geopotential height of geometric height h_m [m] at latitude lat_deg.
-double geopotential_from_geometric(double h_m, double lat_deg);
-
 class SoundingProfile final : public Atmosphere {
  public:
-  explicit SoundingProfile(const Sounding& s);
+  explicit SoundingProfile(const Sounding& s, AboveTop above_top = AboveTop::Extend);
 
   //! extrapolated is true outside [bottom_m, top_m] or outside the wind data.
   AirState at(double h_m, double lat_rad, double lon_rad, double t_unix) const override;
   double surface_temperature() const override;  //!< [K] T of the lowest valid level
   double top_m() const override;                //!< [m] geometric top of the T/p data
-  double bottom_m() const override;             //!< [m] geometric bottom of the T/p data
-  double wind_top_m() const;                    //!< [m] geometric top of the wind data
-  double wind_bottom_m() const;                 //!< [m] geometric bottom of the wind data
+  AboveTop above_top() const { return above_top_; }
+  double bottom_m() const override;  //!< [m] geometric bottom of the T/p data
+  double wind_top_m() const;         //!< [m] geometric top of the wind data
+  double wind_bottom_m() const;      //!< [m] geometric bottom of the wind data
   //! [m] station elevation if known, else the lowest level's height.
   double surface_elevation_m() const;
   double time_unix() const;  //!< [s] nominal time of the sounding (NaN when unknown)
@@ -133,11 +134,13 @@ class SoundingProfile final : public Atmosphere {
   std::string source_, station_id_;
   double time_unix_;
   double elevation_m_;
-  double lat_deg_;                    //!< [deg] of the height conversion; NaN: US76 formula
-  double g_lat_ = 0.0, R_lat_ = 0.0;  //!< [m/s^2], [m] normal gravity and effective radius
-  double H_of(double h_m) const;      //!< [m'] geopotential of geometric h at lat_deg_
-  double h_of(double H_m) const;      //!< [m] geometric of geopotential H at lat_deg_
-  double g_of(double h_m) const;      //!< [m/s^2] gravity at geometric h
+  double lat_deg_;  //!< [deg] of the height conversion; NaN: US76 formula
+  AboveTop above_top_;
+  //! the conversion at the station latitude (unused when the latitude is unknown)
+  GeopotentialConversion geo_{0.0};
+  double H_of(double h_m) const;  //!< [m'] geopotential of geometric h at lat_deg_
+  double h_of(double H_m) const;  //!< [m] geometric of geopotential H at lat_deg_
+  double g_of(double h_m) const;  //!< [m/s^2] gravity at geometric h
   std::vector<std::string> warnings_;
   // Thermodynamic grid (strictly increasing geometric height).
   std::vector<double> h_;     //!< [m] geometric height

@@ -25,6 +25,9 @@ struct SoundingSelection {
   std::string path_text;       //!< as written in the ensemble file (messages)
   std::vector<int> years, months, days, hours;
   DrawMode draw = DrawMode::Each;  //!< each: member m flies date m mod n_dates
+  //! [m] soundings whose T/p data end below this geometric height are
+  //! excluded (with a warning naming them); NaN: no threshold
+  double min_top_m = flight::kUnset;
 };
 
 //! The weather draw of an ensemble whose flight has [atmosphere] model =
@@ -57,6 +60,13 @@ struct StatisticsConfig {
   bool tracks = false;               //!< store decimated per-member tracks
   double track_step_s = 600.0;       //!< [s] track decimation
   bool compare_with_paper = false;   //!< print the SABAT paper's numbers side by side
+  //! [-] physical range of a member's launch C_d (FlightSummary::launch_cd):
+  //! a member outside it flies but is rejected (not kept, not failed, the
+  //! reason in its message). 0.2: a smooth sphere in the drag crisis
+  //! (Achenbach 1972) has less drag than any balloon; 1.6: the saturation of
+  //! the Fitz 1974 wind-tunnel data (drag.cd_max). docs/physics.md §4.
+  double launch_cd_min = 0.2;
+  double launch_cd_max = 1.6;
 };
 
 struct UncertainParameter {
@@ -64,6 +74,11 @@ struct UncertainParameter {
   int id = 0;        //!< fixed parameter id (RNG stream)
   std::string unit;
   Distribution distribution;
+  //! Parameters with the same non-empty deviate share one uniform draw per
+  //! member (the RNG stream of the group's lowest id): each sits at the same
+  //! quantile of its own distribution (rank correlation 1). Used to sample
+  //! the drag fit as one curve inside its band (docs/physics.md §4).
+  std::string deviate;
 };
 
 struct EnsembleConfig {

@@ -66,6 +66,9 @@ struct MemberRecord {
   flight::FlightSummary summary;                //!< status and message included
   bool failed = true;                           //!< no usable flight (input or numerical failure)
   bool kept = false;                            //!< enters the statistics
+  //! flew, but its launch C_d is outside [statistics.launch_cd_min, launch_cd_max]:
+  //! not kept, not failed; summary.message says why
+  bool rejected = false;
   double landing_distance_km = flight::kUnset;  //!< [km] launch -> landing (on the ground only)
   double final_distance_km = flight::kUnset;    //!< [km] launch -> final position
   std::vector<double> sampled;                  //!< per uncertain parameter, in file order
@@ -132,6 +135,14 @@ double scalar_value(const MemberRecord& m, std::string_view key);
 
 struct EnsembleStatistics {
   std::size_t n_members = 0, n_kept = 0, n_failed = 0, n_discarded = 0;
+  std::size_t n_rejected = 0;  //!< launch C_d outside the physical range (not in n_discarded)
+  //! Members that flew (not failed) and rose above their atmosphere data's
+  //! top (max_above_data_top_m > 0), and by how much over those members [m].
+  std::size_t n_above_top = 0;
+  double above_top_max_m = 0.0, above_top_mean_m = 0.0;
+  //! Members that flew with time at the drag floor (drag_floor_time_s > 0), and how long [s].
+  std::size_t n_at_drag_floor = 0;
+  double drag_floor_max_s = 0.0, drag_floor_mean_s = 0.0;
   GridStats altitude, v_up;  //!< over kept members; altitude.n = members aloft
   std::vector<std::string> scalar_names;
   std::vector<ScalarStats> scalars;  //!< over kept members, per scalar_names

@@ -80,6 +80,15 @@ inline constexpr MemberField kTable[] = {
      &FS::max_above_data_top_m},
     {"max_below_data_bottom_m", "m", "how far below the atmosphere data's bottom the flight went",
      &FS::max_below_data_bottom_m},
+    {"launch_cd", "1",
+     "drag coefficient at launch, at the terminal ascent speed balancing the free lift",
+     &FS::launch_cd},
+    {"launch_ascent_speed_mps", "m/s",
+     "terminal ascent speed at launch (drag balances the free lift in still air)",
+     &FS::launch_ascent_speed_mps},
+    {"drag_floor_time_s", "s",
+     "time with the relative speed below drag.u_floor_mps (uncapped variable model only)",
+     &FS::drag_floor_time_s},
 };
 }  // namespace member_fields_detail
 inline constexpr const auto& kMemberFields = member_fields_detail::kTable;
@@ -103,8 +112,8 @@ inline double& field_ref(const MemberField& f, MemberRecord& m) {
 //! The table entry of a name, nullptr when none.
 const MemberField* find_member_field(std::string_view name);
 
-//! The members group: id, sounding_index, kept, failed, status_code, status,
-//! message, steps, every kMemberFields value, the sampled parameters
+//! The members group: id, sounding_index, kept, failed, rejected, status_code,
+//! status, message, steps, rhs_evaluations, every kMemberFields value, the sampled parameters
 //! (parameter_names/units/distributions, sampled [member][parameter]); the
 //! group attributes "fields", "field_units" and "field_long_names" list the
 //! kMemberFields datasets. Dimensions: member, parameter.

@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "sabat/atmosphere/above_top.hpp"
 #include "sabat/physics/drag.hpp"
 #include "sabat/physics/geometry.hpp"
 #include "sabat/physics/thermal.hpp"
@@ -78,6 +79,9 @@ struct AtmosphereConfig {
   //! system, beyond which the sounding describes other weather.
   double station_warn_distance_km = 300.0;
   double station_max_distance_km = 1000.0;  //!< [km]
+  //! for Sounding: the air above the sounding's top ("extend": hydrostatic
+  //! continuation; "none": no air, the SABAT paper's apparent treatment).
+  atmosphere::AboveTop above_top = atmosphere::AboveTop::Extend;
 };
 
 struct BalloonConfig {

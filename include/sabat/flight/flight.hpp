@@ -67,6 +67,14 @@ struct FlightSummary {
       0.0;  //!< [m] how far above the sounding's top the flight went (0 if never)
   //! [m] how far below the sounding's bottom the flight went (0 if never)
   double max_below_data_bottom_m = 0.0;
+  //! [-] C_d of the drag model at launch, at the terminal ascent speed where
+  //! the drag balances the free lift in still air (physics::launch_drag)
+  double launch_cd = kUnset;
+  double launch_ascent_speed_mps = kUnset;  //!< [m/s] that terminal ascent speed
+  //! [s] time spent with the relative speed below drag.u_floor_mps while the
+  //! floor sets C_d (the uncapped "variable" model only: in the capped models
+  //! C_d saturates far above the floor; physics.md §4)
+  double drag_floor_time_s = 0.0;
   long steps = 0;  //!< accepted integrator steps
   long rhs_evaluations = 0;
 };

@@ -29,7 +29,7 @@ struct FlightKey {
   //! The member this key sets; nullptr for a key that exists only as a
   //! sampled parameter (launch.time_offset_s).
   double& (*ref)(FlightConfig&);
-  std::string_view description;  //!< one line, for the docs
+  std::string_view description;   //!< one line, for the docs
   std::string_view bound_reason;  //!< why the bound is what it is, when it is not obvious
   int sample_id = -1;             //!< >= 0: samplable, with this fixed RNG stream id
   bool optional = false;          //!< NaN (unset: "derive it" or "no such event") is allowed
@@ -71,6 +71,10 @@ inline constexpr std::array<EnumName<AtmosphereModel>, 3> kAtmosphereModels = {{
     {AtmosphereModel::US76, "us76", "US Standard Atmosphere 1976"},
     {AtmosphereModel::Sounding, "sounding", "a radiosonde sounding file"},
     {AtmosphereModel::Grid, "grid", "gridded GRIB/NetCDF weather"},
+}};
+inline constexpr std::array<EnumName<atmosphere::AboveTop>, 2> kAboveTopModes = {{
+    {atmosphere::AboveTop::Extend, "extend", "hydrostatic continuation above the data top"},
+    {atmosphere::AboveTop::None, "none", "no air above the data top"},
 }};
 inline constexpr std::array<EnumName<ThermalMode>, 3> kThermalModes = {{
     {ThermalMode::Farley, "farley", "full thermal model"},

@@ -73,4 +73,19 @@ double variable_cd(const DragParams& p, double u, double rho_air, double mu_air,
 double model_cd(const DragParams& p, double u, double rho_air, double mu_air, double g,
                 double A_top, double A_top0, double d);
 
+//! The balloon's terminal ascent at launch: the vertical speed u [m/s] at
+//! which the drag of model p in still air balances the free lift lift_N [N]
+//! (1/2 rho u^2 A_top C_d(u) = lift_N), and the C_d there. A_top and d are
+//! the launch geometry (so A_top0 = A_top). The drag 1/2 rho u^2 A C_d(u)
+//! grows monotonically with u in every model (Eq. 3: 1/2 rho A pre (k1/a +
+//! k2 a u^2) above u_floor), so the root is unique; bisection on [0, 1000]
+//! m/s to 1e-9 relative. Used at flight set-up only (ensemble members record
+//! it and reject unphysical drag curves), never in the right-hand side.
+struct LaunchDrag {
+  double u_mps;  //!< [m/s] terminal ascent speed at launch (1000 when never balanced)
+  double cd;     //!< [-] C_d of the model at u_mps
+};
+LaunchDrag launch_drag(const DragParams& p, double lift_N, double rho_air, double mu_air, double g,
+                       double A_top, double d);
+
 }  // namespace sabat::physics
