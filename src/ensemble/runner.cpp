@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cmath>
 #include <exception>
+#include <set>
 #include <stdexcept>
 #include <unordered_map>
 
@@ -138,8 +139,9 @@ std::string list_text(const std::vector<int>& v) {
   return v.empty() ? std::string("any") : fmt::format("[{}]", fmt::join(v, ", "));
 }
 
-// The draws of a flight through a gridded dataset (runner.hpp).
-void prepare_grid_weather(PreparedEnsemble& p) {
+// The draws of a flight through a gridded dataset (runner.hpp); at_time:
+// launch every draw at that time instead of the selected ones.
+void prepare_grid_weather(PreparedEnsemble& p, const double* at_time = nullptr) {
   const EnsembleConfig& c = p.config;
   const WeatherSelection& w = c.weather;
   const flight::AtmosphereConfig& a = c.flight.atmosphere;
@@ -165,7 +167,9 @@ void prepare_grid_weather(PreparedEnsemble& p) {
           std::isnan(cycle) ? std::string() : fmt::format(" cycle {}", iso8601(cycle)), e.what()));
     }
     std::vector<double> times;
-    if (!w.selects_times()) {
+    if (at_time) {
+      times.push_back(*at_time);
+    } else if (!w.selects_times()) {
       times.push_back(c.flight.launch.time_unix);
     } else {
       std::vector<double> all;
@@ -229,6 +233,23 @@ DrawMode draw_mode(const EnsembleConfig& c) {
 }
 
 }  // namespace
+
+std::vector<double> grid_valid_times(const PreparedEnsemble& p) {
+  std::set<double> t;
+  for (const auto& a : p.atmospheres)
+    if (const auto* g = dynamic_cast<const atmosphere::GridAtmosphere*>(a.get()))
+      t.insert(g->data().times_unix().begin(), g->data().times_unix().end());
+  return {t.begin(), t.end()};
+}
+
+PreparedEnsemble grid_ensemble_at(const PreparedEnsemble& base, double launch_time_unix) {
+  PreparedEnsemble p;
+  p.config = base.config;
+  prepare_grid_weather(p, &launch_time_unix);
+  p.grid_t_s = base.grid_t_s;
+  p.track_t_s = base.track_t_s;
+  return p;
+}
 
 PreparedEnsemble prepare_ensemble(EnsembleConfig config) {
   PreparedEnsemble p;

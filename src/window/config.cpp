@@ -92,13 +92,24 @@ double parse_time(io::TableReader& t, const std::string& key, const std::string&
 
 Candidates read_candidates(io::TableReader& t) {
   Candidates c;
-  c.line = t.line_of("from")    ? t.line_of("from")
-           : t.line_of("times") ? t.line_of("times")
-                                : t.line_of("month");
-  const bool list = t.has("times"), range = t.has("from") || t.has("to"), month = t.has("month");
-  if (static_cast<int>(list) + static_cast<int>(range) + static_cast<int>(month) != 1)
-    t.fail_table("give exactly one of: times = [...]; from, to (and step_h); month (and hour_utc)");
-  if (list) {
+  c.line = t.line_of("from")          ? t.line_of("from")
+           : t.line_of("times")       ? t.line_of("times")
+           : t.line_of("valid_times") ? t.line_of("valid_times")
+                                      : t.line_of("month");
+  const bool list = t.has("times"), range = t.has("from") || t.has("to"), month = t.has("month"),
+             valid = t.has("valid_times");
+  if (static_cast<int>(list) + static_cast<int>(range) + static_cast<int>(month) +
+          static_cast<int>(valid) !=
+      1)
+    t.fail_table(
+        "give exactly one of: times = [...]; from, to (and step_h); month (and hour_utc); "
+        "valid_times = true (a gridded dataset's valid times)");
+  if (valid) {
+    if (!t.get_bool("valid_times", false))
+      t.fail("valid_times", "set it to true, or give the candidates another way");
+    c.valid_times = true;
+    c.description = "candidates.valid_times (the gridded dataset's valid times)";
+  } else if (list) {
     for (const std::string& s : string_or_list(t, "times"))
       c.times_unix.push_back(parse_time(t, "times", s));
     c.description = fmt::format("candidates.times ({} times)", c.times_unix.size());
@@ -128,6 +139,8 @@ Candidates read_candidates(io::TableReader& t) {
   std::sort(c.times_unix.begin(), c.times_unix.end());
   if (std::adjacent_find(c.times_unix.begin(), c.times_unix.end()) != c.times_unix.end())
     t.fail(list ? "times" : "month", "a launch time is given twice");
+  if (valid && t.has("sounding_tolerance_h"))
+    t.fail("sounding_tolerance_h", "applies to soundings: candidates.valid_times are the data's");
   const double tol_h = t.get_double("sounding_tolerance_h", c.sounding_tolerance_s / 3600.0);
   t.check("sounding_tolerance_h", tol_h, kToleranceBounds);
   c.sounding_tolerance_s = tol_h * 3600.0;

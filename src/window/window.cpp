@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <set>
 
 #include "sabat/core/error.hpp"
 #include "sabat/core/time.hpp"
@@ -12,12 +13,71 @@
 
 namespace sabat::window {
 
+namespace {
+
+// Candidates through a gridded dataset: each flies every (cycle, forecast
+// member) of [weather] launched at its time; a time outside the data is
+// skipped with a warning.
+void prepare_grid_candidates(PreparedWindow& w) {
+  Candidates& c = w.config.candidates;
+  const ensemble::WeatherSelection& ws = w.config.ensemble.weather;
+  const std::string where = fmt::format("{}:{}", w.config.source, c.line);
+  if (c.valid_times) {
+    if (ws.selects_times()) {
+      std::set<double> t;
+      for (const ensemble::SoundingDate& d : w.base.dates) t.insert(d.time_unix);
+      c.times_unix.assign(t.begin(), t.end());
+    } else {
+      c.times_unix = ensemble::grid_valid_times(w.base);
+    }
+  } else if (ws.selects_times()) {
+    throw InputError(fmt::format(
+        "{}: {}: the ensemble's [weather] selects valid times (years, months, days, hours): in a "
+        "window the candidates are the launch times; give [candidates] valid_times = true to "
+        "launch at the selected valid times",
+        where, c.description));
+  }
+  std::string first_reason;
+  for (double t : c.times_unix) {
+    try {
+      w.grid_candidates.push_back(ensemble::grid_ensemble_at(w.base, t));
+      w.launch_time_unix.push_back(t);
+      w.date_index.push_back(0);
+    } catch (const InputError& e) {
+      w.skipped_time_unix.push_back(t);
+      if (first_reason.empty()) first_reason = e.what();
+    }
+  }
+  if (w.launch_time_unix.empty())
+    throw InputError(
+        fmt::format("{}: {}: none of the {} candidate launch times is within the "
+                    "gridded data (first: {})",
+                    where, c.description, c.times_unix.size(), first_reason));
+  if (!w.skipped_time_unix.empty())
+    w.warnings.push_back(fmt::format(
+        "{} of {} candidate launch times are outside the gridded data and are skipped (first {}: "
+        "{})",
+        w.skipped_time_unix.size(), c.times_unix.size(), iso8601(w.skipped_time_unix.front()),
+        first_reason));
+}
+
+}  // namespace
+
 PreparedWindow prepare_window(WindowConfig config) {
   PreparedWindow w;
   w.config = std::move(config);
   w.base = ensemble::prepare_ensemble(w.config.ensemble);
   w.warnings = w.base.warnings;
+  if (w.config.ensemble.flight.atmosphere.model == flight::AtmosphereModel::Grid) {
+    prepare_grid_candidates(w);
+    return w;
+  }
   const Candidates& c = w.config.candidates;
+  if (c.valid_times)
+    throw InputError(fmt::format(
+        "{}:{}: candidates.valid_times = true needs a flight through a gridded dataset "
+        "([atmosphere] model = \"grid\"); through soundings give times, from/to or month",
+        w.config.source, c.line));
   const std::vector<ensemble::SoundingDate>& dates = w.base.dates;
   for (double t : c.times_unix) {
     auto it =
@@ -71,6 +131,7 @@ PreparedWindow prepare_window(WindowConfig config) {
 }
 
 ensemble::PreparedEnsemble candidate_ensemble(const PreparedWindow& w, std::size_t c) {
+  if (!w.grid_candidates.empty()) return w.grid_candidates[c];
   ensemble::PreparedEnsemble p;
   p.config = w.base.config;
   const std::size_t di = w.date_index[c];

@@ -55,6 +55,14 @@ struct PreparedEnsemble {
 //! does not hold is an InputError naming it.
 PreparedEnsemble prepare_ensemble(EnsembleConfig config);
 
+//! A gridded ensemble's draws at one launch time (a window candidate):
+//! every (cycle, forecast member) of [weather] launched at t, the time
+//! lists of [weather] aside. InputError when t is outside the data.
+PreparedEnsemble grid_ensemble_at(const PreparedEnsemble& base, double launch_time_unix);
+//! The valid times of a gridded ensemble's datasets (all its cycles), ascending;
+//! empty through soundings.
+std::vector<double> grid_valid_times(const PreparedEnsemble& p);
+
 //! One member's result slot.
 struct MemberRecord {
   std::int64_t id = 0;

@@ -56,8 +56,11 @@ struct Mission {
 struct Candidates {
   std::vector<double> times_unix;              //!< [s] requested launch times, ascending, distinct
   double sounding_tolerance_s = 3.0 * 3600.0;  //!< [s] nearest sounding within this
-  std::string description;                     //!< how they were given (messages, output)
-  int line = 0;                                //!< of [candidates] in the file (messages)
+  //! the valid times of the ensemble's gridded dataset (those [weather]
+  //! selects, else all); times_unix is filled by prepare_window
+  bool valid_times = false;
+  std::string description;  //!< how they were given (messages, output)
+  int line = 0;             //!< of [candidates] in the file (messages)
 };
 
 struct WindowConfig {

@@ -16,6 +16,13 @@
 // member launch time is the candidate's: launch.time_offset_s is shifted
 // by the difference). Candidates without a sounding are skipped with a
 // warning; none left is an InputError naming the candidates key.
+//
+// Gridded weather ([atmosphere] model = "grid"): a candidate launches at
+// its time through every (cycle, forecast member) of [weather]; its members
+// draw among them as an ensemble does, so its risks are scored over weather
+// and physics together. candidates.valid_times = true takes the dataset's
+// valid times (those [weather] selects, else all); a candidate outside the
+// data is skipped with a warning.
 
 #include <cstdint>
 #include <functional>
@@ -34,7 +41,10 @@ struct PreparedWindow {
   ensemble::PreparedEnsemble base;        //!< every usable sounding of the archive
   std::vector<double> launch_time_unix;   //!< [s] of the candidates that fly
   std::vector<std::size_t> date_index;    //!< their sounding, into base.dates
-  std::vector<double> skipped_time_unix;  //!< [s] candidates without a sounding
+  std::vector<double> skipped_time_unix;  //!< [s] candidates without a sounding (or grid data)
+  //! Through a gridded dataset: per flying candidate, its draws (every
+  //! cycle and forecast member of [weather]) launched at its time.
+  std::vector<ensemble::PreparedEnsemble> grid_candidates;
   std::vector<std::string> warnings;
 };
 
