@@ -25,7 +25,7 @@ def _cmd_bands(args):
 
 def _cmd_landing(args):
     from .ensemble import plot_landing
-    return plot_landing(args.file, coastlines=not args.no_coastlines)
+    return plot_landing(args.file, coastlines=not args.no_coastlines, tracks=args.tracks)
 
 
 def _cmd_sensitivity(args):
@@ -68,6 +68,8 @@ def build_parser(window_available):
             _cmd_landing, "landing.png")
     s.add_argument("file", metavar="ENSEMBLE.h5")
     s.add_argument("--no-coastlines", action="store_true", help="do not draw GSHHG coastlines")
+    s.add_argument("--tracks", type=int, default=20,
+                   help="draw up to this many stored member tracks (0: none; default 20)")
     s = add("sensitivity", "rank correlation of sampled parameters with float altitude, duration, landing",
             _cmd_sensitivity, "sensitivity.png")
     s.add_argument("file", metavar="ENSEMBLE.h5")

@@ -122,9 +122,10 @@ def _launch_site(f):
     return None if site is None else site[:2]
 
 
-def plot_landing(path, coastlines=True):
+def plot_landing(path, coastlines=True, tracks=20):
     """Landing map in km about the mean landing point: probability grid as a
-    heat map, landing points, 1/2/3-sigma ellipses, launch site, GSHHG
+    heat map, landing points, 1/2/3-sigma ellipses, launch site, up to
+    ``tracks`` member tracks (when the file stores them; 0: none), GSHHG
     coastlines (when installed), a scale bar. Returns a Plot."""
     with open_ensemble(path, "landing") as f:
         n = int(np.asarray(f.dataset("landing/n")).reshape(-1)[0])
@@ -146,6 +147,11 @@ def plot_landing(path, coastlines=True):
         launch = _launch_site(f)
         title = _title(f)
         n_kept, n_members = _kept_counts(f)
+        # Member tracks (when stored): up to `tracks` of them, thinly.
+        track_lat = track_lon = None
+        if tracks > 0 and f.has("tracks/lat_deg") and f.has("tracks/lon_deg"):
+            track_lat = np.asarray(f.dataset("tracks/lat_deg"))[:tracks]
+            track_lon = np.asarray(f.dataset("tracks/lon_deg"))[:tracks]
     if prob.shape != (len(ne) - 1, len(ee) - 1):
         raise SabatFileError(f"{path}: /landing/probability is {prob.shape}, the grid edges give "
                              f"{(len(ne) - 1, len(ee) - 1)}")
@@ -175,6 +181,18 @@ def plot_landing(path, coastlines=True):
             label=f"mean landing {lat0:.2f}°N {lon0:.2f}°E", zorder=6)
     xs = [east, ee]
     ys = [north, ne]
+    data["track_count"] = 0
+    if track_lat is not None:
+        for k in range(track_lat.shape[0]):
+            ok = np.isfinite(track_lat[k]) & np.isfinite(track_lon[k])
+            if not ok.any():
+                continue
+            tx, ty = geo.aeqd_forward(lat0, lon0, track_lat[k][ok], track_lon[k][ok])
+            ax.plot(tx, ty, color=OKABE_ITO["blue"], lw=0.6, alpha=0.5, zorder=2, gid="member_track",
+                    label="member tracks" if data["track_count"] == 0 else None)
+            xs.append(tx)
+            ys.append(ty)
+            data["track_count"] += 1
     if data["ellipses"]:
         xs.append(data["ellipses"][-1][1])
         ys.append(data["ellipses"][-1][2])
