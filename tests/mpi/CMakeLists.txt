@@ -39,9 +39,17 @@ add_test(NAME mpi.replay_member_np2
 add_test(NAME mpi.window_np2
          COMMAND ${check} same-window ${common} --np 2 --
                  ${CMAKE_CURRENT_SOURCE_DIR}/window-february.toml --members 2)
+# Gridded weather: an ensemble over the physics through the GFS forecast, and
+# a window whose candidates are the forecast's valid times.
+add_test(NAME mpi.gfs_ensemble_np2
+         COMMAND ${check} same ${common} --np 2 --
+                 ${PROJECT_SOURCE_DIR}/ensembles/gfs-2011-01-15-ensemble.toml --members 6)
+add_test(NAME mpi.gfs_window_np2
+         COMMAND ${check} same-window ${common} --np 2 -- ${CMAKE_CURRENT_SOURCE_DIR}/window-gfs.toml)
 add_test(NAME mpi.bad_file_np2 COMMAND ${check} bad-file ${common} --np 2)
 add_test(NAME mpi.rank_failure_np2 COMMAND ${check} rank-failure ${common} --np 2)
 set_tests_properties(
   mpi.december_np1 mpi.december_np2 mpi.december_np2_threads2 mpi.tracks_np2 mpi.tracks_np3
-  mpi.tracks_np3_small_rounds mpi.replay_member_np2 mpi.window_np2 mpi.bad_file_np2 mpi.rank_failure_np2
+  mpi.tracks_np3_small_rounds mpi.replay_member_np2 mpi.window_np2 mpi.gfs_ensemble_np2
+  mpi.gfs_window_np2 mpi.bad_file_np2 mpi.rank_failure_np2
   PROPERTIES LABELS mpi TIMEOUT 300 PROCESSORS 2)
