@@ -22,6 +22,12 @@ done
 if [ ${#TARGETS[@]} -eq 0 ]; then
   for f in tests/fuzz/corpus/*/; do TARGETS+=("$(basename "$f")"); done
 fi
+# Bring the targets up to date first: a target linked against objects older
+# than a header it shares with them sees two layouts of the same struct and
+# fails on inputs the readers handle (the first toml_ensemble and
+# toml_window runs crashed on the empty input for that reason).
+cmake --build "$BUILD" -j"$(nproc)" --target fuzz_all > "$BUILD/fuzz-build.log" 2>&1 ||
+  { tail -40 "$BUILD/fuzz-build.log"; echo "sabat fuzz: build failed (full log: $BUILD/fuzz-build.log)"; exit 2; }
 status=0
 for t in "${TARGETS[@]}"; do
   exe="$BUILD/tests/fuzz/fuzz_$t"

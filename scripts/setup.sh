@@ -20,6 +20,11 @@ PACKAGES=(
 if [ "${1:-}" = "--werror" ] && [ "${SABAT_TEST_MPI:-1}" != 0 ]; then
   PACKAGES+=(libopenmpi-dev openmpi-bin)
 fi
+# ... and runs the libFuzzer targets (docs/fuzzing.md) unless SABAT_TEST_FUZZ=0:
+# clang with its sanitizer and libFuzzer runtimes and its OpenMP.
+if [ "${1:-}" = "--werror" ] && [ "${SABAT_TEST_FUZZ:-1}" != 0 ]; then
+  PACKAGES+=(clang-14 libclang-rt-14-dev libomp-14-dev)
+fi
 
 missing=()
 for p in "${PACKAGES[@]}"; do

@@ -2,21 +2,74 @@
 # The whole test suite: installs what is missing, builds with warnings as
 # errors (in ./build-ci), runs every test (C++ and Python) with CTest.
 #   bash scripts/test.sh
-# It also builds the MPI variant (in ./build-mpi-ci) and runs its tests
-# (ctest -L mpi, docs/mpi.md): about 2.5 minutes more on 2 idle cores;
-# SABAT_TEST_MPI=0 skips it.
+# Optional parts (the time each takes is printed at its end):
+#   SABAT_TEST_MPI=0       skips the MPI variant (./build-mpi-ci, ctest -L mpi,
+#                          docs/mpi.md): about 2.5 minutes on 2 idle cores
+#   SABAT_TEST_FUZZ=0      skips the short fuzz runs: each libFuzzer target for
+#                          SABAT_FUZZ_SECONDS (15) s (./build-fuzz, clang;
+#                          docs/fuzzing.md); a crash or a broken property fails
+#   SABAT_TEST_SANITIZE=1  adds the whole suite once more under
+#                          AddressSanitizer + UndefinedBehaviorSanitizer
+#                          (./build-asan, docs/fuzzing.md); any report fails.
+#                          Not on by default yet: the whole suite has not yet
+#                          been seen to pass under it (docs/fuzzing.md)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh --werror
 
+stage_start=0
+stage() { stage_start=$(date +%s); echo "sabat test: $1"; }
+stage_done() { echo "sabat test: $1 took $(( $(date +%s) - stage_start )) s"; }
+
 # The MPI variant first (./build-mpi-ci), so that the main suite's summary
 # is the last thing printed.
 if [ "${SABAT_TEST_MPI:-1}" != 0 ]; then
+  stage "MPI variant (build-mpi-ci)"
   cmake -S . -B build-mpi-ci -DCMAKE_BUILD_TYPE=Release -DSABAT_MPI=ON -DSABAT_WERROR=ON \
     > build-mpi-ci.log 2>&1 || { tail -40 build-mpi-ci.log; exit 1; }
   cmake --build build-mpi-ci -j"$(nproc)" --target sabat_cli >> build-mpi-ci.log 2>&1 ||
     { tail -60 build-mpi-ci.log; echo "sabat test: MPI build failed (full log: build-mpi-ci.log)"; exit 1; }
   (cd build-mpi-ci && ctest -L mpi --output-on-failure -j"$(nproc)" --timeout 900)
+  stage_done "MPI variant"
+fi
+
+# The whole suite under ASan + UBSan. Every sanitizer report, of a test or of
+# a sabat process a test starts, is written to build-asan/sanitizer-reports/
+# and fails the stage, whatever the exit code the test expected; a report
+# also ends its process (-fno-sanitize-recover=all, halt_on_error) with
+# exit code 86, which no test expects.
+if [ "${SABAT_TEST_SANITIZE:-0}" != 0 ]; then
+  stage "sanitizers (build-asan: ASan + UBSan, whole suite)"
+  cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSABAT_SANITIZE=ON \
+    -DSABAT_BUILD_BENCHMARKS=OFF > build-asan.log 2>&1 || { tail -40 build-asan.log; exit 1; }
+  cmake --build build-asan -j"$(nproc)" >> build-asan.log 2>&1 ||
+    { tail -60 build-asan.log; echo "sabat test: sanitizer build failed (full log: build-asan.log)"; exit 1; }
+  reports="$PWD/build-asan/sanitizer-reports"
+  rm -rf "$reports" && mkdir -p "$reports"
+  status=0
+  (cd build-asan &&
+    ASAN_OPTIONS="halt_on_error=1:exitcode=86:detect_leaks=1:log_path=$reports/asan" \
+    UBSAN_OPTIONS="halt_on_error=1:exitcode=86:print_stacktrace=1:log_path=$reports/ubsan" \
+    ctest --output-on-failure -j"$(nproc)" --timeout 1800) || status=$?
+  if [ -n "$(ls -A "$reports")" ]; then
+    for f in "$reports"/*; do echo "== $f"; head -40 "$f"; done
+    echo "sabat test: sanitizer reports in $reports"
+    status=1
+  fi
+  stage_done "sanitizer stage"
+  [ $status = 0 ] || exit 1
+fi
+
+# Short fuzz runs: every target from its seed corpus (tests/fuzz/corpus).
+if [ "${SABAT_TEST_FUZZ:-1}" != 0 ]; then
+  stage "fuzzing (build-fuzz: every target ${SABAT_FUZZ_SECONDS:-15} s)"
+  CC=clang-14 CXX=clang++-14 cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+    -DSABAT_FUZZ=ON -DSABAT_BUILD_TESTS=OFF -DSABAT_BUILD_BENCHMARKS=OFF \
+    > build-fuzz.log 2>&1 || { tail -40 build-fuzz.log; exit 1; }
+  cmake --build build-fuzz -j"$(nproc)" --target fuzz_all >> build-fuzz.log 2>&1 ||
+    { tail -60 build-fuzz.log; echo "sabat test: fuzz build failed (full log: build-fuzz.log)"; exit 1; }
+  bash scripts/fuzz.sh build-fuzz --seconds "${SABAT_FUZZ_SECONDS:-15}"
+  stage_done "fuzz stage"
 fi
 
 cd build-ci

@@ -325,7 +325,13 @@ void parse_wyoming_title(std::string_view title, Sounding& s, const std::string&
   const double hour = parse_number(parts[0].substr(0, 2), file, line, "hour", "HH");
   const double day = parse_number(parts[1], file, line, "day", "DD");
   const double year = parse_number(parts[3], file, line, "year", "YYYY");
-  if (std::isnan(hour) || std::isnan(day) || std::isnan(year) || hour > 23 ||
+  // Whole numbers in range before any conversion to int (a huge or negative
+  // value was undefined behaviour or an exception of the wrong kind; found
+  // by fuzzing). NaN fails every comparison.
+  const auto whole_in = [](double v, double lo, double hi) {
+    return v >= lo && v <= hi && v == std::floor(v);
+  };
+  if (!whole_in(hour, 0, 23) || !whole_in(day, 1, 31) || !whole_in(year, 1, 9999) ||
       !valid_date(static_cast<int>(year), month, static_cast<int>(day))) {
     fail(file, line, bad);
   }
@@ -456,18 +462,7 @@ std::vector<Sounding> read_wyoming_list(const std::vector<std::string_view>& lin
     }
     ++i;
   }
-  // A title without a table (e.g. "Can't get ..." pages) is not a sounding.
-  std::vector<Sounding> kept;
-  for (auto& s : out) {
-    if (s.levels.empty()) {
-      const std::string w = fmt::format("{}: sounding '{} {}' has no data table; skipped",
-                                        where(file, s.first_line), s.station_id, s.station_name);
-      if (!kept.empty()) kept.back().warnings.push_back(w);
-      continue;
-    }
-    kept.push_back(std::move(s));
-  }
-  return kept;
+  return out;
 }
 
 // ---------------------------------------------------------------- CSV layouts
@@ -831,8 +826,29 @@ std::vector<Sounding> parse_text(const std::string& text, const std::string& fil
       out = read_igra2(lines, file);
       break;
   }
-  if (out.empty()) fail(file, 0, "holds no sounding with data levels");
-  return out;
+  // A title or header without data rows (a "Can't get ..." page, a file cut
+  // after its column line) is not a sounding, in every layout: skipped with
+  // a warning on a neighbouring sounding, an input error when none is left.
+  std::vector<Sounding> kept;
+  std::vector<std::string> orphans;  // warnings before the first kept sounding
+  for (auto& s : out) {
+    if (s.levels.empty()) {
+      std::string w = fmt::format("{}: sounding '{} {}' has no data levels; skipped",
+                                  where(file, s.first_line), s.station_id, s.station_name);
+      (kept.empty() ? orphans : kept.back().warnings).push_back(std::move(w));
+      continue;
+    }
+    kept.push_back(std::move(s));
+  }
+  if (kept.empty()) {
+    fail(file, out.empty() ? 0 : out.front().first_line,
+         out.empty() ? "holds no sounding with data levels"
+                     : fmt::format("holds no sounding with data levels ({} title(s) without data "
+                                   "rows)",
+                                   out.size()));
+  }
+  kept.front().warnings.insert(kept.front().warnings.begin(), orphans.begin(), orphans.end());
+  return kept;
 }
 
 }  // namespace

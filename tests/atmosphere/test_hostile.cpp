@@ -383,3 +383,65 @@ TEST(ProfileConsistency, SoundingWithoutWindIsRefused) {
   for (auto& l : s.levels) l.wind_dir_deg = NAN;
   EXPECT_NE(profile_error(s).find("has no wind"), std::string::npos);
 }
+
+// Found by fuzzing (tests/fuzz/regressions/wyoming_derived_csv/, sounding_any/):
+// a title and column line without data rows was returned as a sounding with
+// no level. In every layout such a block is skipped with a warning, and a
+// file of nothing else is an input error naming it.
+TEST(FuzzFindings, TitleWithoutDataRowsIsNoSounding) {
+  const std::string ny = slurp(kSnd + "ny-alesund/ID_01004_201912151200.txt");
+  const std::string title_and_columns = ny.substr(0, ny.find('\n', ny.find('\n') + 1) + 1);
+  try {
+    (void)sa::parse_sounding_bytes(title_and_columns, "cut.txt");
+    ADD_FAILURE() << "a file of a title and a column line was accepted";
+  } catch (const sabat::InputError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("cut.txt:1"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("no sounding with data levels"), std::string::npos) << msg;
+  }
+  // The empty block before a complete sounding: the sounding is read as the
+  // intact file (same levels), with a warning naming the empty block's line.
+  const std::vector<sa::Sounding> intact = sa::parse_sounding_bytes(ny, "ny.txt");
+  const std::vector<sa::Sounding> both = sa::parse_sounding_bytes(title_and_columns + ny, "two.txt");
+  ASSERT_EQ(intact.size(), 1u);
+  ASSERT_EQ(both.size(), 1u);
+  EXPECT_EQ(both[0].levels.size(), intact[0].levels.size());
+  EXPECT_EQ(both[0].levels.back().p_Pa, intact[0].levels.back().p_Pa);
+  EXPECT_EQ(both[0].levels.back().line, intact[0].levels.back().line + 2);  // 2 lines later
+  bool warned = false;
+  for (const std::string& w : both[0].warnings)
+    warned = warned || (w.find("two.txt:1") != std::string::npos &&
+                        w.find("no data levels; skipped") != std::string::npos);
+  EXPECT_TRUE(warned);
+  // The same through the other layouts' readers: an IGRA2 header without its
+  // data lines (numlev 0) and a Wyoming CSV header line alone.
+  for (const char* layout : {"igra2/soundingData_2023013012-OUN.txt",
+                             "wyoming_csv_new/72681_BOI_2010-12-09_12Z.csv"}) {
+    const std::string text = slurp(kSnd + layout);
+    const std::string head = text.substr(0, text.find('\n') + 1);
+    EXPECT_THROW((void)sa::parse_sounding_bytes(head, layout), sabat::InputError) << layout;
+  }
+}
+
+// Found by fuzzing (tests/fuzz/regressions/wyoming_derived_csv/title-hour-negative.txt,
+// sounding_any/title-year-huge.txt): a Wyoming title time with a negative
+// hour threw std::invalid_argument out of the reader, a year of 30 digits was
+// converted to int (undefined behaviour). Both, and a fractional day, are
+// input errors naming the line and the time.
+TEST(FuzzFindings, TitleTimeOutOfRangeIsAnInputError) {
+  const std::string ny = slurp(kSnd + "ny-alesund/ID_01004_201912151200.txt");
+  const std::string body = ny.substr(ny.find('\n'));
+  for (const char* when : {"-2Z 15 Dec 2019", "12Z 15 Dec 266666666666666666666666666666666",
+                           "12Z 1.5 Dec 2019", "12Z 15 Dec -2019", "12Z 32 Dec 2019"}) {
+    const std::string text =
+        std::string("# 01004 ENAS Ny-Alesund Ii Observations at ") + when + body;
+    try {
+      (void)sa::parse_sounding_bytes(text, "t.txt");
+      ADD_FAILURE() << when << " was accepted";
+    } catch (const sabat::InputError& e) {
+      const std::string msg = e.what();
+      EXPECT_NE(msg.find("t.txt:1"), std::string::npos) << msg;
+      EXPECT_NE(msg.find("is not 'HHZ DD Mon YYYY'"), std::string::npos) << msg;
+    }
+  }
+}

@@ -7,9 +7,14 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <cstring>
 #include <string>
 
 #include "harness.hpp"
+#include "sabat/core/error.hpp"
+#include "sabat/ensemble/config.hpp"
+#include "sabat/flight/config_toml.hpp"
+#include "sabat/window/config.hpp"
 
 namespace fs = std::filesystem;
 
@@ -47,4 +52,39 @@ TEST(FuzzCorpus, SeedInputsReplayCleanly) {
 
 TEST(FuzzCorpus, CrashRegressionsReplayCleanly) {
   replay("regressions");
+}
+
+// libFuzzer runs the empty input first: the TOML targets of every file kind
+// must refuse it as an input error naming what is missing (an empty file is
+// the most common broken input), not crash or abort.
+TEST(FuzzRegressions, EmptyFilesAreInputErrorsNamingWhatIsMissing) {
+  auto message = [](auto parse) {
+    try {
+      parse();
+    } catch (const sabat::InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("(accepted)");
+  };
+  for (const char* text : {"", "\n", "# only a comment\n"}) {
+    SCOPED_TRACE(text);
+    EXPECT_NE(message([&] {
+                return sabat::ensemble::parse_ensemble_toml(text, "e.toml", "/nonexistent");
+              }).find("e.toml:1: flight: is required"),
+              std::string::npos);
+    EXPECT_NE(message([&] {
+                return sabat::window::parse_window_toml(text, "w.toml", "/nonexistent");
+              }).find("w.toml:1: candidates: is required"),
+              std::string::npos);
+    EXPECT_NE(message([&] {
+                return sabat::flight::parse_flight_toml(text, "f.toml", "/nonexistent");
+              }).find("f.toml: launch.time is missing"),
+              std::string::npos);
+    for (const char* target : {"toml_flight", "toml_ensemble", "toml_window"}) {
+      const sabat::fuzz::Harness h = sabat::fuzz::find(target);
+      ASSERT_NE(h, nullptr) << target;
+      EXPECT_NO_THROW(h(reinterpret_cast<const std::uint8_t*>(text), std::strlen(text)))
+          << target;
+    }
+  }
 }
