@@ -53,6 +53,15 @@ endif()
 configure_file(include/sabat/core/version.hpp.in
                ${PROJECT_BINARY_DIR}/generated/sabat/core/version.hpp @ONLY)
 
+# -fno-math-errno: sqrt and the other math functions need not set errno
+# (nothing reads it), so GCC emits sqrtsd without the errno check and call
+# for a negative argument. No value changes (IEEE results are the same).
+# Not -ffast-math, which would reorder and contract floating-point
+# arithmetic (results would depend on the compiler's choices).
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  set(SABAT_MATH_FLAGS -fno-math-errno)
+endif()
+
 set(SABAT_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
 if(SABAT_WERROR)
   list(APPEND SABAT_WARNINGS -Werror)
@@ -82,7 +91,7 @@ target_include_directories(sabat PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
   $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/generated>)
 target_include_directories(sabat SYSTEM PUBLIC ${RANDOM123_INCLUDE_DIR} ${GeographicLib_INCLUDE_DIRS})
-target_compile_options(sabat PRIVATE ${SABAT_WARNINGS})
+target_compile_options(sabat PRIVATE ${SABAT_WARNINGS} ${SABAT_MATH_FLAGS})
 target_link_libraries(sabat PUBLIC
   Eigen3::Eigen OpenMP::OpenMP_CXX hdf5::hdf5 hdf5::hdf5_hl tomlplusplus::tomlplusplus fmt::fmt
   nlohmann_json::nlohmann_json ZLIB::ZLIB ${GeographicLib_LIBRARIES})
@@ -111,7 +120,7 @@ add_subdirectory(src/api)
 add_executable(sabat_cli)
 set_target_properties(sabat_cli PROPERTIES OUTPUT_NAME sabat)
 add_subdirectory(src/cli)
-target_compile_options(sabat_cli PRIVATE ${SABAT_WARNINGS})
+target_compile_options(sabat_cli PRIVATE ${SABAT_WARNINGS} ${SABAT_MATH_FLAGS})
 target_link_libraries(sabat_cli PRIVATE sabat::sabat CLI11::CLI11)
 
 if(SABAT_BUILD_TESTS)

@@ -194,9 +194,11 @@ Checkpoint::Checkpoint(std::filesystem::path path, const RunFingerprint& fp, boo
     throw RunError(
         fmt::format("cannot write the checkpoint {}: {}", path_.string(), errno_text(errno)));
   flush();
+  syncer_ = std::thread([this] { sync_loop(); });  // last: nothing after it throws
 }
 
 Checkpoint::~Checkpoint() {
+  stop_syncer();
   if (fd_ >= 0) {
     ::fsync(fd_);
     ::close(fd_);
@@ -238,15 +240,42 @@ void Checkpoint::record(std::uint64_t key, const EnsembleRun& one) {
   append(rec);  // one write: a SIGKILL loses no finished member
   ++written_;
   ++unflushed_;
-  if (unflushed_ >= kBlockRecords || now_s() - last_flush_s_ >= kBlockSeconds) {
-    ::fsync(fd_);
-    unflushed_ = 0;
-    last_flush_s_ = now_s();
-  }
   if (kill_after_ > 0 && written_ >= kill_after_) {
     ::fsync(fd_);
     ::raise(SIGKILL);
   }
+  if (unflushed_ >= kBlockRecords || now_s() - last_flush_s_ >= kBlockSeconds) {
+    // The fsync is the syncer's: this thread goes on with its next flight.
+    sync_wanted_ = true;
+    sync_cv_.notify_one();
+    unflushed_ = 0;
+    last_flush_s_ = now_s();
+  }
+}
+
+void Checkpoint::sync_loop() {
+  std::unique_lock<std::mutex> lock(mutex_);
+  for (;;) {
+    sync_cv_.wait(lock, [this] { return sync_wanted_ || stopping_; });
+    if (!sync_wanted_) return;  // stopping, no fsync pending
+    sync_wanted_ = false;
+    // Outside the lock: the members recorded meanwhile are written (and
+    // synced by the next fsync). The descriptor stays open until
+    // stop_syncer() has joined this thread.
+    const int fd = fd_;
+    lock.unlock();
+    if (fd >= 0) ::fsync(fd);
+    lock.lock();
+  }
+}
+
+void Checkpoint::stop_syncer() {
+  {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    stopping_ = true;
+  }
+  sync_cv_.notify_one();
+  if (syncer_.joinable()) syncer_.join();
 }
 
 void Checkpoint::flush() {
@@ -257,6 +286,7 @@ void Checkpoint::flush() {
 }
 
 void Checkpoint::remove() {
+  stop_syncer();
   const std::lock_guard<std::mutex> lock(mutex_);
   if (fd_ >= 0) {
     ::close(fd_);

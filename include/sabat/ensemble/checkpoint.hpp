@@ -30,12 +30,14 @@
 // content of every sounding file in use; a checkpoint with another
 // fingerprint is refused (InputError).
 
+#include <condition_variable>
 #include <cstdint>
 #include <filesystem>
 #include <map>
 #include <memory>
 #include <mutex>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "sabat/ensemble/runner.hpp"
@@ -89,7 +91,10 @@ class Checkpoint {
 
   //! Appends one finished member (`one` holds exactly one). Thread-safe.
   //! RunError when the write fails (a full disk): the run stops there and
-  //! can be resumed.
+  //! can be resumed. The record is written at once (a SIGKILL loses no
+  //! finished member); every 64 records or every second the file is
+  //! fsync'd by a thread of the checkpoint's own, so that no flight waits
+  //! for the disk (an fsync takes milliseconds, as long as a flight).
   void record(std::uint64_t key, const EnsembleRun& one);
   //! fsync of everything recorded so far.
   void flush();
@@ -103,6 +108,8 @@ class Checkpoint {
 
  private:
   void append(const std::vector<std::byte>& bytes);
+  void sync_loop();    // the syncer thread: an fsync whenever one is asked for
+  void stop_syncer();  // the pending fsync done, the syncer ended
 
   std::filesystem::path path_;
   int fd_ = -1;
@@ -114,6 +121,10 @@ class Checkpoint {
   std::int64_t unflushed_ = 0;
   double last_flush_s_ = 0.0;
   std::int64_t kill_after_ = 0;
+  std::condition_variable sync_cv_;  // wakes the syncer (sync_wanted_ or stopping_)
+  bool sync_wanted_ = false;
+  bool stopping_ = false;
+  std::thread syncer_;
 };
 
 //! The checkpoint of a run that writes `output` (symlinks followed), or
