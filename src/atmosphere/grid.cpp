@@ -621,12 +621,13 @@ inline void eval_column(const float* col, const GridSurface& sf, const double* l
 
 GridAtmosphere::GridAtmosphere(std::shared_ptr<const GridDataset> data, int member_number,
                                double ref_lat_deg, double ref_lon_deg, double t_launch_unix,
-                               double max_time_offset_s)
+                               double max_time_offset_s, AboveTop above_top)
     : data_(std::move(data)),
       member_number_(member_number),
       ref_lat_(ref_lat_deg * c::kDegToRad),
       ref_lon_(ref_lon_deg * c::kDegToRad),
-      ref_t_(t_launch_unix) {
+      ref_t_(t_launch_unix),
+      above_top_(above_top) {
   const GridDataset& d = *data_;
   std::string src = d.files().empty() ? std::string() : d.files().front();
   if (d.files().size() > 1) src += fmt::format(" and {} more", d.files().size() - 1);
@@ -756,6 +757,26 @@ AirState GridAtmosphere::at(double h_m, double lat_rad, double lon_rad, double t
   bool ex = s.outside;
   double T = 0.0, lnp = 0.0, u = 0.0, v = 0.0;
   const int nt = s.wt > 0.0 ? 2 : 1;
+  // Without air above the top: the top interpolated here, T and p held at
+  // it above, the density tapered to zero below it (as SoundingProfile).
+  double h_eval = h_m, rho_factor = 1.0;
+  if (above_top_ == AboveTop::None) {
+    double h_top = 0.0;
+    for (int kt = 0; kt < nt; ++kt) {
+      const double wk = nt == 1 ? 1.0 : (kt ? s.wt : 1.0 - s.wt);
+      for (int a = 0; a < 2; ++a)
+        for (int b = 0; b < 2; ++b)
+          h_top += wk * (a ? s.wy : 1.0 - s.wy) * (b ? s.wx : 1.0 - s.wx) *
+                   d.column(m_, s.k[kt], s.j[a], s.i[b])[4 * (d.slots() - 1)];
+    }
+    if (h_m > h_top) {
+      h_eval = h_top;
+      rho_factor = 0.0;
+    } else if (h_m > h_top - kNoAirLayerM) {
+      const double x = (h_m - (h_top - kNoAirLayerM)) / kNoAirLayerM;
+      rho_factor = 1.0 - x * x * (3.0 - 2.0 * x);
+    }
+  }
   for (int kt = 0; kt < nt; ++kt) {
     const double wk = nt == 1 ? 1.0 : (kt ? s.wt : 1.0 - s.wt);
     for (int a = 0; a < 2; ++a) {
@@ -766,7 +787,7 @@ AirState GridAtmosphere::at(double h_m, double lat_rad, double lon_rad, double t
         if (w == 0.0) continue;
         double Tc, lc, uc, vc;
         eval_column(d.column(m_, s.k[kt], s.j[a], s.i[b]), d.surface(m_, s.k[kt], s.j[a], s.i[b]),
-                    d.level_lnp(), d.slots(), h_m, Tc, lc, uc, vc, ex);
+                    d.level_lnp(), d.slots(), h_eval, Tc, lc, uc, vc, ex);
         T += w * Tc;
         lnp += w * lc;
         u += w * uc;
@@ -777,11 +798,11 @@ AirState GridAtmosphere::at(double h_m, double lat_rad, double lon_rad, double t
   AirState r;
   r.T = T;
   r.p = std::exp(lnp);
-  r.rho = r.p / (c::kRAir * T);
+  r.rho = rho_factor * r.p / (c::kRAir * T);
   r.g = gravity(h_m);
   r.wind_e = u;
   r.wind_n = v;
-  r.extrapolated = ex;
+  r.extrapolated = ex || h_m > h_eval;
   return r;
 }
 

@@ -212,7 +212,7 @@ void prepare_grid_weather(PreparedEnsemble& p, const double* at_time = nullptr) 
         try {
           atm = std::make_shared<const atmosphere::GridAtmosphere>(
               ds, m, c.flight.launch.latitude_deg, c.flight.launch.longitude_deg, t,
-              a.grid_max_time_offset_s);
+              a.grid_max_time_offset_s, a.above_top);
         } catch (const InputError& e) {
           throw InputError(fmt::format("{}: weather: {}", where, e.what()));
         }

@@ -298,10 +298,6 @@ FlightConfig parse_flight_table(io::TableReader& root, const std::filesystem::pa
       for (const char* w : {"wind_east_mps", "wind_north_mps"})
         if (t->has(w))
           t->fail(w, "applies to model = \"us76\" only: the grid brings its own winds");
-      if (atm.above_top != atmosphere::AboveTop::Extend)
-        t->fail("above_top",
-                "\"none\" applies to soundings only: a gridded atmosphere is extended above "
-                "its top slot (use \"extend\" or leave the key out)");
     } else {
       if (t->has("file"))
         t->fail("file",

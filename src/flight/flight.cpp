@@ -120,7 +120,8 @@ std::unique_ptr<atmosphere::Atmosphere> make_atmosphere(const FlightConfig& conf
     o.lon_max = a.grid_region[3];
     return std::make_unique<atmosphere::GridAtmosphere>(
         atmosphere::load_grid_cached(o), a.grid_member, config.launch.latitude_deg,
-        config.launch.longitude_deg, config.launch.time_unix, a.grid_max_time_offset_s);
+        config.launch.longitude_deg, config.launch.time_unix, a.grid_max_time_offset_s,
+        a.above_top);
   }
   if (config.atmosphere.model == AtmosphereModel::US76) {
     return std::make_unique<atmosphere::StandardAtmosphere>(config.atmosphere.wind_e_mps,

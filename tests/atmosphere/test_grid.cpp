@@ -234,6 +234,43 @@ TEST(GridGrib, GfsGridPointsEqualGribGet) {
   EXPECT_NEAR(atm.surface_at(77.5 * kD2R, 15.0 * kD2R, 0.0).olr, olr, 1e-3);
 }
 
+// above_top = "none" on a grid, as on a sounding (docs/physics.md §7): at a
+// grid point the top slot is the 10 hPa level at the height grib_get gives;
+// above it there is no air (rho = 0, T and p held at the top's values, which
+// are grib_get's to the tolerance of the test above), 50 m below it the
+// density is half the extended one (smoothstep at s = 1/2), and more than
+// 100 m below it the air is bitwise that of the default extension.
+TEST(Grid, AboveTopNoneHasNoAirAboveTheTopSlot) {
+  const auto ds = load({kGfs});
+  const double t0 = unix_time(2011, 1, 15, 12);
+  const sa::GridAtmosphere ext(ds, 0, 78.925, 11.922, t0, 3600.0);
+  const sa::GridAtmosphere none(ds, 0, 78.925, 11.922, t0, 3600.0, sa::AboveTop::None);
+  const double lat = 80.0, lon = 12.5;
+  const std::string w = "typeOfLevel=isobaricInhPa,level=10";
+  const double h_top = sa::geometric_height(grib_get(kGfs, "shortName=gh," + w, lat, lon), lat * kD2R);
+  const double t_top = grib_get(kGfs, "shortName=t," + w, lat, lon);
+  const double la = lat * kD2R, lo = lon * kD2R;
+  for (const double dh : {1.0, 500.0, 5000.0}) {
+    const sa::AirState a = none.at(h_top + dh, la, lo, t0);
+    SCOPED_TRACE(dh);
+    EXPECT_EQ(a.rho, 0.0);
+    EXPECT_TRUE(a.extrapolated);
+    EXPECT_NEAR(a.p, 1000.0, 0.1);
+    EXPECT_NEAR(a.T, t_top, 1e-3);
+    EXPECT_GT(ext.at(h_top + dh, la, lo, t0).rho, 0.0);  // the default still has air there
+  }
+  // The grid stores heights as float (0.002 m apart at 30 km), so s is 1/2
+  // to ~4e-5 and the smoothstep's slope of 1.5 makes that ~1e-4 in rho.
+  const sa::AirState half = none.at(h_top - 50.0, la, lo, t0);
+  const double half_ext = 0.5 * ext.at(h_top - 50.0, la, lo, t0).rho;
+  EXPECT_NEAR(half.rho, half_ext, 2e-4 * half_ext);
+  const sa::AirState below = none.at(h_top - 150.0, la, lo, t0);
+  const sa::AirState below_ext = ext.at(h_top - 150.0, la, lo, t0);
+  EXPECT_EQ(below.rho, below_ext.rho);
+  EXPECT_EQ(below.p, below_ext.p);
+  EXPECT_FALSE(below.extrapolated);
+}
+
 // Seamless across 0 deg and the antimeridian of a 0..357.5 grid: the
 // midpoint between the last and the first column is the mean of the two
 // columns (bilinear weights 1/2), the same point written as -1.25 or

@@ -195,7 +195,7 @@ duration_s = 10.0
 }
 
 // [atmosphere] above_top: "extend" (default) or "none"; anything else names
-// the key, the value and the allowed values; "none" on a grid is refused;
+// the key, the value and the allowed values;
 // a non-default value is echoed.
 TEST(FlightInput, AboveTopValues) {
   const std::string bad = error_of(std::string(kGood) + "[atmosphere]\nabove_top = \"clamp\"\n");

@@ -58,6 +58,7 @@
 #include <string>
 #include <vector>
 
+#include "sabat/atmosphere/above_top.hpp"
 #include "sabat/atmosphere/atmosphere.hpp"
 
 namespace sabat::atmosphere {
@@ -173,8 +174,13 @@ class GridAtmosphere final : public Atmosphere {
   //! (launch to launch + duration): it must overlap the data, and a
   //! dataset of one valid time serves flights launched within
   //! max_time_offset_s of it (held constant). Throws InputError otherwise.
+  //! above_top: the air above the top slot, as for a sounding
+  //! (AboveTop::None: the density tapers to zero over the last
+  //! kNoAirLayerM below the top interpolated at the balloon's position, T and
+  //! p are held at the top's values above it).
   GridAtmosphere(std::shared_ptr<const GridDataset> data, int member_number, double ref_lat_deg,
-                 double ref_lon_deg, double t_launch_unix, double max_time_offset_s);
+                 double ref_lon_deg, double t_launch_unix, double max_time_offset_s,
+                 AboveTop above_top = AboveTop::Extend);
 
   AirState at(double h_m, double lat_rad, double lon_rad, double t_unix) const override;
   double surface_temperature() const override;  //!< [K] ground temperature at the reference point
@@ -200,6 +206,7 @@ class GridAtmosphere final : public Atmosphere {
   double ref_lat_ = 0.0, ref_lon_ = 0.0, ref_t_ = 0.0;
   double T_ground_ref_ = 288.15, top_ref_ = 0.0;
   int k_lo_ = 0, k_hi_ = 0;  //!< the valid times flown through (see kMaxTimeGap_s)
+  AboveTop above_top_ = AboveTop::Extend;
 };
 
 }  // namespace sabat::atmosphere
