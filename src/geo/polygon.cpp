@@ -123,6 +123,10 @@ class Reader {
       j = nlohmann::json::parse(text);
     } catch (const nlohmann::json::parse_error& e) {
       throw InputError(fmt::format("{}: malformed JSON at byte {}: {}", source_, e.byte, e.what()));
+    } catch (const nlohmann::json::exception& e) {
+      // out_of_range (a number that overflows a double, 1E666), or any other
+      // error of the JSON layer: an input error naming the file.
+      throw InputError(fmt::format("{}: unreadable JSON: {}", source_, e.what()));
     }
     Area out;
     out.source = source_;

@@ -116,6 +116,11 @@ TEST(Polygon, BadFiles) {
   m = message_of(R"({"type": "FeatureCollection", "features": []})");
   EXPECT_NE(m.find("holds no Polygon"), std::string::npos) << m;
   EXPECT_THROW(geo::read_geojson_file("/nonexistent/zone.geojson"), sabat::InputError);
+  // Found by fuzzing: a number that overflows a double made the JSON layer
+  // throw out_of_range past the reader (tests/fuzz/regressions/geojson/).
+  m = message_of(R"({"type": "Polygon", "coordinates": [[[0, 0], [1, 6E666], [1, 1], [0, 0]]]})");
+  EXPECT_NE(m.find("zone.geojson"), std::string::npos) << m;
+  EXPECT_NE(m.find("unreadable JSON"), std::string::npos) << m;
 }
 
 namespace {
