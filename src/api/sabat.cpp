@@ -3,8 +3,11 @@
 #include <fmt/format.h>
 
 #include <cstdio>
+#include <map>
 #include <optional>
+#include <string>
 #include <utility>
+#include <vector>
 
 #include "sabat/core/error.hpp"
 #include "sabat/flight/reference.hpp"
@@ -12,6 +15,30 @@
 namespace sabat {
 
 namespace {
+
+//! Prints the warnings of a run's preparation, at most kShownPerKind of each
+//! kind: warnings that differ only in the file they name ("F: text") are one
+//! kind, the rest of which is counted in one line (a 395-file archive whose
+//! files all lack the station position gives 3 lines and a count, not 395).
+//! Every warning stays in the output file's /warnings.
+void print_warnings(const std::vector<std::string>& warnings,
+                    const std::function<void(const std::string&)>& warn) {
+  constexpr int kShownPerKind = 3;
+  std::map<std::string, int> seen;
+  std::vector<std::string> order;
+  for (const std::string& w : warnings) {
+    const std::size_t colon = w.find(": ");
+    const std::string kind = colon == std::string::npos ? w : w.substr(colon + 2);
+    const int n = ++seen[kind];
+    if (n == 1) order.push_back(kind);
+    if (n <= kShownPerKind) warn(w);
+  }
+  for (const std::string& kind : order)
+    if (const int n = seen[kind]; n > kShownPerKind)
+      warn(fmt::format("... and {} more files with \"{}\" (every warning is in the output's "
+                       "/warnings)",
+                       n - kShownPerKind, kind));
+}
 
 // The steps every process of a run executes, written once for ensembles and
 // windows. Without an MPI launcher (or without the MPI build) both are plain
@@ -121,7 +148,7 @@ EnsembleOutcome ensemble_impl(const std::function<ensemble::EnsembleConfig()>& r
   });
   const ensemble::PreparedEnsemble& p = out.prepared;
   if (o.rank() == 0 && s.warn)
-    for (const std::string& w : p.warnings) s.warn(w);
+    print_warnings(p.warnings, s.warn);
 
   ensemble::RunOptions opt;
   opt.threads = s.threads;
@@ -177,7 +204,7 @@ WindowOutcome window_impl(const std::function<window::WindowConfig()>& read,
   });
   const window::PreparedWindow& w = out.prepared;
   if (o.rank() == 0 && s.warn)
-    for (const std::string& x : w.warnings) s.warn(x);
+    print_warnings(w.warnings, s.warn);
 
   window::WindowOptions opt;
   opt.threads = s.threads;

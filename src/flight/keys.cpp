@@ -60,9 +60,10 @@ const FlightKey kFlightKeys[] = {
     {"atmosphere.max_gap_below_m", "m", B::closed(0.0, 30000.0),
      SABAT_REF(atmosphere.max_gap_below_m),
      "`\"sounding\"`: refuse a sounding whose data start more than this above the launch site "
-     "(or the ground, when lower); any gap is a warning. Default 1 km: about the depth of the "
-     "boundary layer (Stull 1988), below which the extension's standard lapse rate does not "
-     "represent the air",
+     "(or the ground, when lower); a gap of more than 50 m is a warning, any gap is in the "
+     "summary (`max_below_data_bottom_m`). Default 1 km: about the depth of the boundary "
+     "layer (Stull 1988), below which the extension's standard lapse rate does not represent "
+     "the air",
      "up to the top of the stratosphere a balloon can reach"},
     {"atmosphere.station_warn_distance_km", "km", B::closed(0.0, 20040.0),
      SABAT_REF(atmosphere.station_warn_distance_km),

@@ -53,7 +53,12 @@ void check_sounding_for_launch(const FlightConfig& config, const atmosphere::Sou
         "atmosphere.max_gap_below_m = {:g} (expected a sounding that starts near the ground)",
         file, profile.bottom_m(), gap, ground, a.max_gap_below_m));
   }
-  if (gap > 0.0) {
+  // A gap of a few tens of metres is the difference between the station's
+  // and the launch pad's elevation, or a dropped surface level: the
+  // extension over 50 m changes p by 0.6 % at most and is not worth a
+  // warning (the flight's max_below_data_bottom_m still reports it).
+  constexpr double kWarnGapBelowM = 50.0;
+  if (gap > kWarnGapBelowM) {
     profile.add_warning(fmt::format(
         "{}: the data start at {:.0f} m, {:.0f} m above the launch site: the air below is the "
         "USSA-1976-shaped extension (flagged as extrapolated)",

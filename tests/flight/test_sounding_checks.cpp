@@ -146,4 +146,15 @@ TEST(SoundingChecks, FullSoundingHasNoGapBelow) {
   const auto atm = flight::make_atmosphere(c);
   EXPECT_FALSE(has(atm->warnings(), "above the launch site"));
   EXPECT_EQ(flight::simulate_flight(c, *atm).summary.max_below_data_bottom_m, 0.0);
+  // 16 m of gap (the data of 22 January 2019 start at 32 m once their
+  // inconsistent 8 m level is dropped) is reported in the summary but is no
+  // warning: below 50 m the extension moves p by less than 0.6 %.
+  const flight::FlightConfig j = flight::parse_flight_toml(
+      "[launch]\ntime = \"2019-01-22T12:00:00Z\"\n[atmosphere]\nmodel = \"sounding\"\nfile = \"" +
+          (kSnd / "ny-alesund/ID_01004_201901221200.txt").string() +
+          "\"\n[gas]\nfree_lift = 0.22\n[termination]\nmax_flight_time_s = 1200.0\n",
+      "checks.toml", fs::temp_directory_path());
+  const auto aj = flight::make_atmosphere(j);
+  EXPECT_FALSE(has(aj->warnings(), "above the launch site"));
+  EXPECT_NEAR(flight::simulate_flight(j, *aj).summary.max_below_data_bottom_m, 16.5, 1.0);
 }
