@@ -8,11 +8,11 @@
 #   SABAT_TEST_FUZZ=0      skips the short fuzz runs: each libFuzzer target for
 #                          SABAT_FUZZ_SECONDS (15) s (./build-fuzz, clang;
 #                          docs/fuzzing.md); a crash or a broken property fails
-#   SABAT_TEST_SANITIZE=1  adds the whole suite once more under
+#   SABAT_TEST_SANITIZE=0  skips the whole suite once more under
 #                          AddressSanitizer + UndefinedBehaviorSanitizer
-#                          (./build-asan, docs/fuzzing.md); any report fails.
-#                          Not on by default yet: the whole suite has not yet
-#                          been seen to pass under it (docs/fuzzing.md)
+#                          (./build-asan, docs/fuzzing.md; any report
+#                          fails): about 12 minutes of build and 1 minute of
+#                          tests on 2 cores
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh --werror
@@ -38,7 +38,7 @@ fi
 # and fails the stage, whatever the exit code the test expected; a report
 # also ends its process (-fno-sanitize-recover=all, halt_on_error) with
 # exit code 86, which no test expects.
-if [ "${SABAT_TEST_SANITIZE:-0}" != 0 ]; then
+if [ "${SABAT_TEST_SANITIZE:-1}" != 0 ]; then
   stage "sanitizers (build-asan: ASan + UBSan, whole suite)"
   cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSABAT_SANITIZE=ON \
     -DSABAT_BUILD_BENCHMARKS=OFF > build-asan.log 2>&1 || { tail -40 build-asan.log; exit 1; }
