@@ -1,21 +1,25 @@
 #!/usr/bin/env bash
 # Runs the libFuzzer targets of a -DSABAT_FUZZ=ON build (docs/fuzzing.md).
-#   bash scripts/fuzz.sh BUILD_DIR [--seconds S | --runs N] [TARGET ...]
+#   bash scripts/fuzz.sh BUILD_DIR [--seconds S | --runs N] [--seed K] [TARGET ...]
 # Each target starts from its seed corpus (tests/fuzz/corpus/<target>/, read
 # only) and keeps what it finds in BUILD_DIR/fuzz-work/<target>/corpus/; a
 # crash leaves its input in BUILD_DIR/fuzz-work/<target>/ and fails the run.
-# Default: every target for 10 s. Prints one line per target: executions,
-# seconds, corpus size.
+# Default: every target for 10 s, libFuzzer's random seed. --runs N with
+# --seed K makes a run repeatable (the same inputs in the same order from
+# the same corpus): CI does that, so that a CI failure replays exactly.
+# Prints one line per target: executions, seconds, corpus size.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-BUILD="${1:?usage: scripts/fuzz.sh BUILD_DIR [--seconds S | --runs N] [TARGET ...]}"
+BUILD="${1:?usage: scripts/fuzz.sh BUILD_DIR [--seconds S | --runs N] [--seed K] [TARGET ...]}"
 shift
 LIMIT=(-max_total_time=10)
+SEED=()
 TARGETS=()
 while [ $# -gt 0 ]; do
   case "$1" in
     --seconds) LIMIT=(-max_total_time="$2"); shift 2 ;;
     --runs) LIMIT=(-runs="$2"); shift 2 ;;
+    --seed) SEED=(-seed="$2"); shift 2 ;;
     *) TARGETS+=("$1"); shift ;;
   esac
 done
@@ -37,7 +41,7 @@ for t in "${TARGETS[@]}"; do
   log="$work/log.txt"
   start=$(date +%s)
   # The seed corpus is the second folder: libFuzzer adds new inputs to the first only.
-  if "$exe" "${LIMIT[@]}" -print_final_stats=1 -artifact_prefix="$work/" \
+  if "$exe" "${LIMIT[@]}" "${SEED[@]}" -print_final_stats=1 -artifact_prefix="$work/" \
       "$work/corpus" "tests/fuzz/corpus/$t" > "$log" 2>&1; then
     rc=0
   else

@@ -6,8 +6,10 @@
 #   SABAT_TEST_MPI=0       skips the MPI variant (./build-mpi-ci, ctest -L mpi,
 #                          docs/mpi.md): about 2.5 minutes on 2 idle cores
 #   SABAT_TEST_FUZZ=0      skips the short fuzz runs: each libFuzzer target for
-#                          SABAT_FUZZ_SECONDS (15) s (./build-fuzz, clang;
-#                          docs/fuzzing.md); a crash or a broken property fails
+#                          SABAT_FUZZ_RUNS (50 000) executions from seed
+#                          SABAT_FUZZ_SEED (1), repeatable (./build-fuzz,
+#                          clang; docs/fuzzing.md), 5-15 s each; a crash or a
+#                          broken property fails
 #   SABAT_TEST_SANITIZE=0  skips the whole suite once more under
 #                          AddressSanitizer + UndefinedBehaviorSanitizer
 #                          (./build-asan, docs/fuzzing.md; any report
@@ -62,13 +64,15 @@ fi
 
 # Short fuzz runs: every target from its seed corpus (tests/fuzz/corpus).
 if [ "${SABAT_TEST_FUZZ:-1}" != 0 ]; then
-  stage "fuzzing (build-fuzz: every target ${SABAT_FUZZ_SECONDS:-15} s)"
+  stage "fuzzing (build-fuzz: every target ${SABAT_FUZZ_RUNS:-50000} runs, seed ${SABAT_FUZZ_SEED:-1})"
   CC=clang-14 CXX=clang++-14 cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo \
     -DSABAT_FUZZ=ON -DSABAT_BUILD_TESTS=OFF -DSABAT_BUILD_BENCHMARKS=OFF \
     > build-fuzz.log 2>&1 || { tail -40 build-fuzz.log; exit 1; }
   cmake --build build-fuzz -j"$(nproc)" --target fuzz_all >> build-fuzz.log 2>&1 ||
     { tail -60 build-fuzz.log; echo "sabat test: fuzz build failed (full log: build-fuzz.log)"; exit 1; }
-  bash scripts/fuzz.sh build-fuzz --seconds "${SABAT_FUZZ_SECONDS:-15}"
+  # A fresh corpus each time: with the same seed, the same inputs.
+  rm -rf build-fuzz/fuzz-work
+  bash scripts/fuzz.sh build-fuzz --runs "${SABAT_FUZZ_RUNS:-50000}" --seed "${SABAT_FUZZ_SEED:-1}"
   stage_done "fuzz stage"
 fi
 

@@ -616,10 +616,13 @@ double igra_int(std::string_view line, std::size_t col1, std::size_t width, cons
                 int ln, const char* what, const char* unit) {
   const double v = parse_number(field(line, col1 - 1, width), file, ln, what, unit);
   if (std::isnan(v) || v == -8888.0 || v == -9999.0) return kMissing;
-  if (v != std::floor(v)) {
+  // A field of `width` characters holds an integer of fewer than 10^width in
+  // magnitude; a float spelling such as "1e48" in a 4-character year field
+  // (found by fuzzing: UB in the int conversion) is no IGRA2 integer.
+  if (v != std::floor(v) || std::abs(v) >= std::pow(10.0, static_cast<double>(width))) {
     fail(file, ln,
-         fmt::format("{} '{}' is not an integer (expected {})", what,
-                     quote_input(trim(field(line, col1 - 1, width))), unit));
+         fmt::format("{} '{}' is not an integer of at most {} digits (expected {})", what,
+                     quote_input(trim(field(line, col1 - 1, width))), width, unit));
   }
   return v;
 }

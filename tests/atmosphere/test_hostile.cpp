@@ -428,6 +428,29 @@ TEST(FuzzFindings, TitleWithoutDataRowsIsNoSounding) {
 // hour threw std::invalid_argument out of the reader, a year of 30 digits was
 // converted to int (undefined behaviour). Both, and a fractional day, are
 // input errors naming the line and the time.
+// Found by fuzzing (UBSan): "1E48" in the 4-character year field of an
+// IGRA2 header parsed as a number and overflowed the int conversion. An
+// integer field of N characters holds fewer than 10^N: anything else is an
+// input error naming the field (tests/fuzz/regressions/igra2/year-1e48).
+TEST(FuzzFindings, IgraIntegerFieldBeyondItsWidthIsAnInputError) {
+  const std::string good =
+      "#AUM00011035 2015 01 23 12 1134    2 ncdc-gts           482333   163500\n"
+      "21 -9999  99200B-9999    38B-9999    22   300    50 \n"
+      "20 -9999  97700 -9999 -9999 -9999 -9999   300   110 \n";
+  EXPECT_NO_THROW(sa::parse_sounding_bytes(good, "good.txt"));
+  std::string bad = good;
+  bad.replace(13, 4, "1E48");
+  try {
+    (void)sa::parse_sounding_bytes(bad, "bad.txt");
+    ADD_FAILURE() << "a year of 1E48 was accepted";
+  } catch (const sabat::InputError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("bad.txt:1"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("year"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("1E48"), std::string::npos) << msg;
+  }
+}
+
 TEST(FuzzFindings, TitleTimeOutOfRangeIsAnInputError) {
   const std::string ny = slurp(kSnd + "ny-alesund/ID_01004_201912151200.txt");
   const std::string body = ny.substr(ny.find('\n'));
