@@ -5,8 +5,9 @@
 # only) and keeps what it finds in BUILD_DIR/fuzz-work/<target>/corpus/; a
 # crash leaves its input in BUILD_DIR/fuzz-work/<target>/ and fails the run.
 # Default: every target for 10 s, libFuzzer's random seed. --runs N with
-# --seed K makes a run repeatable (the same inputs in the same order from
-# the same corpus): CI does that, so that a CI failure replays exactly.
+# --seed K fixes the mutation sequence and the amount of work, so a run no
+# longer depends on the machine's speed (CI does that; two runs still differ
+# a little in the corpus they keep).
 # Prints one line per target: executions, seconds, corpus size.
 set -euo pipefail
 cd "$(dirname "$0")/.."
