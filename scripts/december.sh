@@ -13,14 +13,14 @@ mkdir -p "$out"
 # The same study with no air above each sounding's top (paper mode, README).
 ./build/sabat ensemble ensembles/ny-alesund-december-paper.toml \
   -o "$out/december-paper.h5" --summary-json "$out/december-paper.json"
-/usr/bin/python3 scripts/sabat-plot bands "$out/december.h5" -o "$out/december-bands.png"
+sh scripts/sabat-plot bands "$out/december.h5" -o "$out/december-bands.png"
 landed=$(/usr/bin/python3 -c 'import json,sys; d=json.load(open(sys.argv[1]))["landing_distance_km"]; print(d["n"] if d else 0)' "$out/december.json")
 if [ "$landed" -gt 0 ]; then
-  /usr/bin/python3 scripts/sabat-plot landing "$out/december.h5" -o "$out/december-landing.png"
+  sh scripts/sabat-plot landing "$out/december.h5" -o "$out/december-landing.png"
 else
   echo "No landing map: no member came down within the 10 h flights (polar night; see README)."
 fi
-/usr/bin/python3 scripts/sabat-plot sensitivity "$out/december.h5" -o "$out/december-sensitivity.png"
+sh scripts/sabat-plot sensitivity "$out/december.h5" -o "$out/december-sensitivity.png"
 echo
 echo "December study written to $out/: december.h5 (all statistics), december.json (summary),"
 echo "december-paper.h5 and december-paper.json (the paper mode: no air above the sounding tops),"
