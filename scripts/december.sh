@@ -3,15 +3,24 @@
 # soundings (1 000 flights of 10 h), its comparison with the SABAT paper,
 # and its plots. Installs what is missing and builds first.
 #   bash scripts/december.sh [OUTPUT_FOLDER]      (default: out/)
+# Environment (optional):
+#   SABAT_BINARY=PATH  use this sabat executable; no set-up, no build
+#   SABAT_MEMBERS=N    fly N members instead of the files' 1 000 (a quick look)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out="${1:-out}"
-bash scripts/setup.sh
+sabat="${SABAT_BINARY:-}"
+if [ -z "$sabat" ]; then
+  bash scripts/setup.sh
+  sabat=./build/sabat
+fi
+members=()
+if [ -n "${SABAT_MEMBERS:-}" ]; then members=(--members "$SABAT_MEMBERS"); fi
 mkdir -p "$out"
-./build/sabat ensemble ensembles/ny-alesund-december.toml \
+"$sabat" ensemble ensembles/ny-alesund-december.toml "${members[@]}" \
   -o "$out/december.h5" --summary-json "$out/december.json"
 # The same study with no air above each sounding's top (paper mode, README).
-./build/sabat ensemble ensembles/ny-alesund-december-paper.toml \
+"$sabat" ensemble ensembles/ny-alesund-december-paper.toml "${members[@]}" \
   -o "$out/december-paper.h5" --summary-json "$out/december-paper.json"
 sh scripts/sabat-plot bands "$out/december.h5" -o "$out/december-bands.png"
 landed=$(/usr/bin/python3 -c 'import json,sys; d=json.load(open(sys.argv[1]))["landing_distance_km"]; print(d["n"] if d else 0)' "$out/december.json")

@@ -5,7 +5,8 @@ set(_plot_tests
   ensemble_plots:test_ensemble_plots.py
   window_plots:test_window_plots.py
   export:test_export.py
-  schema:test_schema.py)
+  schema:test_schema.py
+  december_script:test_december_script.py)
 foreach(entry ${_plot_tests})
   string(REPLACE ":" ";" parts ${entry})
   list(GET parts 0 name)
