@@ -8,6 +8,7 @@
 #include <limits>
 
 #include "sabat/core/constants.hpp"
+#include "sabat/physics/cbrt.hpp"
 #include "sabat/physics/drag.hpp"
 #include "sabat/physics/properties.hpp"
 #include "sabat/physics/thermal.hpp"
@@ -93,7 +94,7 @@ BalloonRhs::BalloonRhs(const FlightConfig& cfg, const atmosphere::Atmosphere& at
       sun_(t_launch - 3600.0, t_launch + cfg.termination.max_flight_time_s + 3600.0,
            cfg.thermal.eccentricity),
       S_design_(cfg.balloon.geometry.c_surface * std::pow(cfg.balloon.volume_m3, 2.0 / 3.0)),
-      cbrt_V_design_(std::cbrt(cfg.balloon.volume_m3)),
+      cbrt_V_design_(physics::cube_root(cfg.balloon.volume_m3)),
       horizontal_(atm.varies_horizontally()),
       surface_fields_(atm.has_surface_fields()),
       ground_temperature_set_(std::isfinite(cfg.thermal.ground_temperature)),
@@ -141,7 +142,9 @@ FlightVector BalloonRhs::operator()(double t, const FlightVector& y, const Modes
     V_free = m_gas * c::kRHelium * T_gas / air.p;
     const bool full = V_free >= V_d;
     V = full ? V_d : V_free;
-    const double cbrtV = full ? cbrt_V_design_ : std::cbrt(V);
+    // min: V^(1/3) monotonic across the switch to full (cube_root is not
+    // correctly rounded, so V < V_d could give one ulp above V_d^(1/3)).
+    const double cbrtV = full ? cbrt_V_design_ : std::min(physics::cube_root(V), cbrt_V_design_);
     const double V23 = cbrtV * cbrtV;
     const double A_top = cfg_.balloon.geometry.c_top * V23;
     const double d = std::sqrt(4.0 * A_top / c::kPi);

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "sabat/core/constants.hpp"
+#include "sabat/physics/cbrt.hpp"
 #include "sabat/physics/properties.hpp"
 
 namespace sabat::physics {
@@ -66,12 +67,12 @@ double nusselt_external_forced(double Re, double Pr) {
   double nu = 2.0 + 0.47 * std::sqrt(std::max(Re, 0.0));
   // 0.0262 Re^0.8 - 615 < 0 for Re < 2.94e5: skip the pow there.
   if (Re > 2.5e5) nu = std::max(nu, 0.0262 * std::exp(0.8 * std::log(Re)) - 615.0);
-  return std::cbrt(Pr) * nu;
+  return cube_root(Pr) * nu;
 }
 
 double nusselt_internal(double Ra) {
   if (!(Ra > 0.0)) return 5.0;
-  return std::max(2.5 * (2.0 + 0.6 * std::sqrt(std::sqrt(Ra))), 0.325 * std::cbrt(Ra));
+  return std::max(2.5 * (2.0 + 0.6 * std::sqrt(std::sqrt(Ra))), 0.325 * cube_root(Ra));
 }
 
 ThermalFluxes thermal_fluxes(const ThermalParams& p, const ThermalInputs& in) {
