@@ -34,16 +34,17 @@ BlendedAtmosphere::BlendedAtmosphere(std::vector<std::shared_ptr<const SoundingP
   warnings_.insert(warnings_.end(), notes_.begin(), notes_.end());
 }
 
-AirState BlendedAtmosphere::at(double h_m, double lat_rad, double lon_rad, double t_unix) const {
+template <class AtK>
+AirState BlendedAtmosphere::blend(double t_unix, AtK&& at_k) const {
   const std::size_t n = t_.size();
-  if (n == 1 || !(t_unix > t_.front())) return profiles_.front()->at(h_m, lat_rad, lon_rad, t_unix);
-  if (t_unix >= t_.back()) return profiles_.back()->at(h_m, lat_rad, lon_rad, t_unix);
+  if (n == 1 || !(t_unix > t_.front())) return at_k(std::size_t{0});
+  if (t_unix >= t_.back()) return at_k(n - 1);
   std::size_t k = 0;
   while (t_[k + 1] <= t_unix) ++k;  // t_[k] <= t < t_[k + 1]
   const double w = (t_unix - t_[k]) / (t_[k + 1] - t_[k]);
-  const AirState a = profiles_[k]->at(h_m, lat_rad, lon_rad, t_unix);
+  const AirState a = at_k(k);
   if (w == 0.0) return a;
-  const AirState b = profiles_[k + 1]->at(h_m, lat_rad, lon_rad, t_unix);
+  const AirState b = at_k(k + 1);
   AirState r;
   r.T = a.T + w * (b.T - a.T);
   const double lnpa = std::log(a.p);
@@ -54,6 +55,28 @@ AirState BlendedAtmosphere::at(double h_m, double lat_rad, double lon_rad, doubl
   r.wind_n = a.wind_n + w * (b.wind_n - a.wind_n);
   r.extrapolated = a.extrapolated || b.extrapolated;
   return r;
+}
+
+AirState BlendedAtmosphere::at(double h_m, double lat_rad, double lon_rad, double t_unix) const {
+  return blend(t_unix,
+               [&](std::size_t k) { return profiles_[k]->at(h_m, lat_rad, lon_rad, t_unix); });
+}
+
+AirState BlendedAtmosphere::lookup(double h_m, double lat_rad, double lon_rad, double t_unix,
+                                   LookupHint& hint, SurfaceState* surface) const {
+  if (surface) *surface = SurfaceState{};
+  // Sounding k searches from slots 2 (k mod 2) and 2 (k mod 2) + 1: the
+  // two soundings blended at any time keep their own layers.
+  return blend(t_unix, [&](std::size_t k) {
+    const std::size_t o = 2 * (k % 2);
+    LookupHint sub;
+    sub.slot[0] = hint.slot[o];
+    sub.slot[1] = hint.slot[o + 1];
+    const AirState a = profiles_[k]->lookup(h_m, lat_rad, lon_rad, t_unix, sub);
+    hint.slot[o] = sub.slot[0];
+    hint.slot[o + 1] = sub.slot[1];
+    return a;
+  });
 }
 
 std::vector<double> BlendedAtmosphere::weights(double t_unix) const {

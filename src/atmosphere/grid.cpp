@@ -34,7 +34,10 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kGeoTol = 1e-5;  // [deg] two grids are the same within this
 
 double wrap360(double x) {
-  double r = std::fmod(x, 360.0);
+  // fmod(x, 360) is x itself for |x| < 360 (fmod is exact): only larger
+  // arguments pay for the call. Bitwise the plain fmod version.
+  double r = x;
+  if (!(r > -360.0 && r < 360.0)) r = std::fmod(r, 360.0);
   if (r < 0.0) r += 360.0;
   return r;
 }
@@ -560,9 +563,11 @@ std::vector<std::filesystem::path> expand_glob(const std::string& pattern) {
 
 namespace {
 
-//! T, ln p, u, v of one column at geometric height h.
+//! T, ln p, u, v of one column at geometric height h. hint: the layer of
+//! the previous lookup (the search starts there; updated), or null.
 inline void eval_column(const float* col, const GridSurface& sf, const double* lnp_slot, int slots,
-                        double h, double& T, double& lnp, double& u, double& v, bool& ex) {
+                        double h, double& T, double& lnp, double& u, double& v, bool& ex,
+                        int* hint) {
   int lo = static_cast<int>(sf.start);
   const int bottom = lo;
   int hi = slots - 1;
@@ -600,13 +605,28 @@ inline void eval_column(const float* col, const GridSurface& sf, const double* l
     if (h < a[0]) ex = true;
     return;
   }
-  while (hi - lo > 1) {
-    const int mid = (lo + hi) / 2;
-    if (col[4 * mid] <= h)
-      lo = mid;
-    else
-      hi = mid;
+  // Here col[lo] < h < col[hi]: the layer is the one k with col[k] <= h <
+  // col[k + 1] (heights increase), found by a walk from the hint (which
+  // stops inside [lo, hi - 1]) or by bisection: the same k either way.
+  if (hint && *hint >= lo && *hint < hi) {
+    int k = *hint;
+    if (col[4 * k] <= h) {
+      while (col[4 * (k + 1)] <= h) ++k;
+    } else {
+      while (col[4 * k] > h) --k;
+    }
+    lo = k;
+    hi = k + 1;
+  } else {
+    while (hi - lo > 1) {
+      const int mid = (lo + hi) / 2;
+      if (col[4 * mid] <= h)
+        lo = mid;
+      else
+        hi = mid;
+    }
   }
+  if (hint) *hint = lo;
   const float* a = col + 4 * lo;
   const float* b = col + 4 * hi;
   const double s = (h - a[0]) / (static_cast<double>(b[0]) - a[0]);
@@ -752,8 +772,22 @@ GridAtmosphere::Stencil GridAtmosphere::stencil(double lat_rad, double lon_rad,
 }
 
 AirState GridAtmosphere::at(double h_m, double lat_rad, double lon_rad, double t_unix) const {
-  const GridDataset& d = *data_;
+  return air(stencil(lat_rad, lon_rad, t_unix), h_m, nullptr);
+}
+
+SurfaceState GridAtmosphere::surface_at(double lat_rad, double lon_rad, double t_unix) const {
+  return ground(stencil(lat_rad, lon_rad, t_unix));
+}
+
+AirState GridAtmosphere::lookup(double h_m, double lat_rad, double lon_rad, double t_unix,
+                                LookupHint& hint, SurfaceState* surface) const {
   const Stencil s = stencil(lat_rad, lon_rad, t_unix);
+  if (surface) *surface = ground(s);
+  return air(s, h_m, hint.slot.data());
+}
+
+AirState GridAtmosphere::air(const Stencil& s, double h_m, int* hint) const {
+  const GridDataset& d = *data_;
   bool ex = s.outside;
   double T = 0.0, lnp = 0.0, u = 0.0, v = 0.0;
   const int nt = s.wt > 0.0 ? 2 : 1;
@@ -787,7 +821,8 @@ AirState GridAtmosphere::at(double h_m, double lat_rad, double lon_rad, double t
         if (w == 0.0) continue;
         double Tc, lc, uc, vc;
         eval_column(d.column(m_, s.k[kt], s.j[a], s.i[b]), d.surface(m_, s.k[kt], s.j[a], s.i[b]),
-                    d.level_lnp(), d.slots(), h_eval, Tc, lc, uc, vc, ex);
+                    d.level_lnp(), d.slots(), h_eval, Tc, lc, uc, vc, ex,
+                    hint ? hint + (4 * kt + 2 * a + b) : nullptr);
         T += w * Tc;
         lnp += w * lc;
         u += w * uc;
@@ -806,9 +841,8 @@ AirState GridAtmosphere::at(double h_m, double lat_rad, double lon_rad, double t
   return r;
 }
 
-SurfaceState GridAtmosphere::surface_at(double lat_rad, double lon_rad, double t_unix) const {
+SurfaceState GridAtmosphere::ground(const Stencil& s) const {
   const GridDataset& d = *data_;
-  const Stencil s = stencil(lat_rad, lon_rad, t_unix);
   double z = 0.0, Tg = 0.0, olr = 0.0, alb = 0.0;
   const int nt = s.wt > 0.0 ? 2 : 1;
   for (int kt = 0; kt < nt; ++kt) {

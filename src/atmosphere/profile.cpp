@@ -54,6 +54,25 @@ std::size_t segment(const std::vector<double>& x, double v) {
   return i;
 }
 
+//! segment(x, v) found by a walk from hint (updated) when it holds a layer
+//! of x, else by segment(): the same index either way (x strictly increasing).
+std::size_t segment(const std::vector<double>& x, double v, int& hint) {
+  const std::size_t n = x.size();
+  if (hint >= 0 && static_cast<std::size_t>(hint) + 2 <= n) {
+    std::size_t i = static_cast<std::size_t>(hint);
+    if (x[i] <= v) {
+      while (i + 2 < n && x[i + 1] <= v) ++i;
+    } else {
+      while (i > 0 && x[i] > v) --i;
+    }
+    hint = static_cast<int>(i);
+    return i;
+  }
+  const std::size_t i = segment(x, v);
+  hint = static_cast<int>(i);
+  return i;
+}
+
 //! USSA-1976-shaped extension from (H, T, p), upward or downward.
 SoundingProfile::Extension make_extension(double H0, double T0, double p0, bool upward) {
   SoundingProfile::Extension e;
@@ -417,6 +436,18 @@ void SoundingProfile::extend(const Extension& e, double H, double& T, double& p)
 
 AirState SoundingProfile::at(double h_m, double /*lat_rad*/, double /*lon_rad*/,
                              double /*t_unix*/) const {
+  int thermo = -1, wind = -1;
+  return air(h_m, thermo, wind);
+}
+
+AirState SoundingProfile::lookup(double h_m, double /*lat_rad*/, double /*lon_rad*/,
+                                 double /*t_unix*/, LookupHint& hint,
+                                 SurfaceState* surface) const {
+  if (surface) *surface = SurfaceState{};
+  return air(h_m, hint.slot[0], hint.slot[1]);
+}
+
+AirState SoundingProfile::air(double h_m, int& thermo_hint, int& wind_hint) const {
   AirState a;
   double T, p;
   double rho_factor = 1.0;
@@ -432,7 +463,7 @@ AirState SoundingProfile::at(double h_m, double /*lat_rad*/, double /*lon_rad*/,
     extend(below_, H_of(h_m), T, p);
     a.extrapolated = true;
   } else {
-    const std::size_t i = segment(h_, h_m);
+    const std::size_t i = segment(h_, h_m, thermo_hint);
     const double dh = h_m - h_[i];
     T = T_[i] + dT_[i] * dh;
     p = std::exp(lnp_[i] + dlnp_[i] * dh);
@@ -446,7 +477,7 @@ AirState SoundingProfile::at(double h_m, double /*lat_rad*/, double /*lon_rad*/,
     a.wind_n = v_.front();
     if (h_m < hw_.front()) a.extrapolated = true;
   } else {
-    const std::size_t i = segment(hw_, h_m);
+    const std::size_t i = segment(hw_, h_m, wind_hint);
     const double dh = h_m - hw_[i];
     a.wind_e = u_[i] + du_[i] * dh;
     a.wind_n = v_[i] + dv_[i] * dh;

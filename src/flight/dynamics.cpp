@@ -110,10 +110,11 @@ FlightVector BalloonRhs::operator()(double t, const FlightVector& y, const Modes
   const Geo geo = geo_(r, horizontal_ || diag != nullptr);
   const double t_unix = t_launch_ + t;
   const double lat = geo.lat_deg * c::kDegToRad, lon = geo.lon_deg * c::kDegToRad;
-  const atmosphere::AirState air = atm_.at(geo.h, lat, lon, t_unix);
-  // The ground under the balloon (gridded weather only; NaN otherwise).
-  const atmosphere::SurfaceState ground =
-      surface_fields_ ? atm_.surface_at(lat, lon, t_unix) : atmosphere::SurfaceState{};
+  // The air and the ground under the balloon (gridded weather only; NaN
+  // otherwise) in one lookup, its searches started from the last one's.
+  atmosphere::SurfaceState ground{};
+  const atmosphere::AirState air =
+      atm_.lookup(geo.h, lat, lon, t_unix, hint_, surface_fields_ ? &ground : nullptr);
   const Vec3 v_enu = geo.M.transpose() * v_ecef;
   const Vec3 wind(air.wind_e, air.wind_n, 0.0);
   const Vec3 v_rel = v_enu - wind;
@@ -197,8 +198,8 @@ FlightVector BalloonRhs::operator()(double t, const FlightVector& y, const Modes
     double dTgas_dt = 0.0;
     if (isothermal) {
       // T_gas = T_air(h): dT/dt = dT_air/dh v_up (centred difference over +-1 m).
-      const atmosphere::AirState up1 = atm_.at(geo.h + 1.0, lat, lon, t_unix);
-      const atmosphere::AirState dn1 = atm_.at(geo.h - 1.0, lat, lon, t_unix);
+      const atmosphere::AirState up1 = atm_.lookup(geo.h + 1.0, lat, lon, t_unix, hint_);
+      const atmosphere::AirState dn1 = atm_.lookup(geo.h - 1.0, lat, lon, t_unix, hint_);
       dTgas_dt = 0.5 * (up1.T - dn1.T) * v_enu.z();
       dy[kTgas] = dTgas_dt;
       dy[kTfilm] = dTgas_dt;
@@ -259,18 +260,19 @@ Diagnostics BalloonRhs::kinematics(double t, const FlightVector& y, const Modes&
   d.h = geo.h;
   d.v_enu = geo.M.transpose() * y.segment<3>(kVx);
   // The landing event needs the terrain under the balloon (gridded weather).
-  if (surface_fields_)
-    d.ground_m = atm_.surface_at(geo.lat_deg * c::kDegToRad, geo.lon_deg * c::kDegToRad,
-                                 t_launch_ + t)
-                     .ground_m;
+  const double lat = geo.lat_deg * c::kDegToRad, lon = geo.lon_deg * c::kDegToRad;
+  atmosphere::SurfaceState ground{};
+  atmosphere::SurfaceState* want_ground = surface_fields_ ? &ground : nullptr;
   if (with_volume && !modes.parachute) {
-    const double lat = geo.lat_deg * c::kDegToRad, lon = geo.lon_deg * c::kDegToRad;
-    d.air = atm_.at(geo.h, lat, lon, t_launch_ + t);
+    d.air = atm_.lookup(geo.h, lat, lon, t_launch_ + t, hint_, want_ground);
     const double m_gas = std::max(y[kGas], 1e-9);
     const double T_gas = cfg_.thermal_mode == ThermalMode::Isothermal ? d.air.T : y[kTgas];
     d.V_free = m_gas * c::kRHelium * T_gas / d.air.p;
     d.V = d.V_free >= cfg_.balloon.volume_m3 ? cfg_.balloon.volume_m3 : d.V_free;
+  } else if (want_ground) {
+    ground = atm_.surface_at(lat, lon, t_launch_ + t);
   }
+  d.ground_m = ground.ground_m;
   return d;
 }
 

@@ -10,18 +10,23 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <functional>
 #include <fstream>
+#include <random>
 #include <sstream>
 #include <string>
 
 #include <fmt/format.h>
 
+#include "sabat/atmosphere/blend.hpp"
 #include "sabat/atmosphere/geopotential.hpp"
 #include "sabat/atmosphere/grid.hpp"
 #include "sabat/atmosphere/profile.hpp"
+#include "sabat/atmosphere/readers.hpp"
 #include "sabat/atmosphere/us76.hpp"
 #include "sabat/core/constants.hpp"
 #include "sabat/core/error.hpp"
@@ -447,6 +452,141 @@ TEST(GridGrib, Grib1MembersAndTimes) {
   EXPECT_NE(T0, T);
   // A member subset loads only those members.
   EXPECT_EQ(load({kEra5, eu, ev}, {2, 5})->members(), (std::vector<int>{2, 5}));
+}
+
+namespace {
+
+std::uint64_t bits(double x) {
+  std::uint64_t u;
+  std::memcpy(&u, &x, sizeof u);
+  return u;
+}
+
+//! What a random walk visited (each must be > 0: the walk covers it).
+struct WalkCover {
+  int above_top = 0, below_bottom = 0, antimeridian = 0, near_pole = 0, level_changes = 0,
+      cell_changes = 0, hint_scrambles = 0;
+};
+
+//! A random walk of n lookups through atm with one LookupHint (small steps
+//! up and down, jumps anywhere, the hint sometimes overwritten with junk):
+//! every lookup() equals at() and surface_at() of the same point bit for bit.
+//! lat_min..90 deg, all longitudes; times t0 .. t0 + t_span.
+void hinted_walk(const sa::Atmosphere& atm, double lat_min, double t0, double t_span,
+                 double cell_deg, std::uint64_t seed, int n, WalkCover& c) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  sa::LookupHint hint;
+  double h = 12000.0, lat = 0.5 * (lat_min + 90.0), lon = 170.0, t = t0;
+  // A grid has no one bottom (its columns start at the terrain): below sea level is below it.
+  const double top = atm.top_m(), bottom = std::isfinite(atm.bottom_m()) ? atm.bottom_m() : 0.0;
+  for (int k = 0; k < n; ++k) {
+    const double r = U(rng);
+    const double h0 = h, lat0 = lat, lon0 = lon;
+    if (r < 0.04) {
+      h = -800.0 + 48000.0 * U(rng);  // anywhere: below the ground to above the top
+    } else if (r < 0.07) {
+      lat = lat_min + (90.0 - lat_min) * U(rng);
+      lon = -180.0 + 360.0 * U(rng);
+    } else if (r < 0.09) {
+      for (int& x : hint.slot) x = static_cast<int>(U(rng) * 80.0) - 20;  // junk, some in range
+      ++c.hint_scrambles;
+    } else {
+      // A step: metres to a kilometre, across cells now and then; the
+      // balloon's own moves are far smaller.
+      h += (U(rng) < 0.8 ? 60.0 : 1500.0) * (2.0 * U(rng) - 1.0);
+      lat = std::min(90.0, lat + 0.4 * cell_deg * (2.0 * U(rng) - 1.0));
+      if (lat < lat_min) lat = lat_min;
+      if (U(rng) < 0.01) lat = 90.0;  // at the pole itself
+      lon += 0.6 * cell_deg * (2.0 * U(rng) - 1.0);
+      if (lon > 180.0) lon -= 360.0;
+      if (lon <= -180.0) lon += 360.0;
+    }
+    t = t0 + t_span * U(rng);
+    if (std::fabs(lon - lon0) > 180.0) ++c.antimeridian;
+    if (lat > 89.0) ++c.near_pole;
+    if (h > top) ++c.above_top;
+    if (h < bottom) ++c.below_bottom;
+    if (std::floor(lat / cell_deg) != std::floor(lat0 / cell_deg) ||
+        std::floor(lon / cell_deg) != std::floor(lon0 / cell_deg))
+      ++c.cell_changes;
+    if (std::floor(h / 1000.0) != std::floor(h0 / 1000.0)) ++c.level_changes;
+    const double la = lat * kD2R, lo = lon * kD2R;
+    sa::SurfaceState sh;
+    const sa::AirState a = atm.lookup(h, la, lo, t, hint, &sh);
+    const sa::AirState b = atm.at(h, la, lo, t);
+    const sa::SurfaceState sb = atm.surface_at(la, lo, t);
+    SCOPED_TRACE(fmt::format("step {}: h {} m, ({}, {}), t {}", k, h, lat, lon, t));
+    ASSERT_EQ(bits(a.T), bits(b.T));
+    ASSERT_EQ(bits(a.p), bits(b.p));
+    ASSERT_EQ(bits(a.rho), bits(b.rho));
+    ASSERT_EQ(bits(a.g), bits(b.g));
+    ASSERT_EQ(bits(a.wind_e), bits(b.wind_e));
+    ASSERT_EQ(bits(a.wind_n), bits(b.wind_n));
+    ASSERT_EQ(a.extrapolated, b.extrapolated);
+    ASSERT_EQ(bits(sh.ground_m), bits(sb.ground_m));
+    ASSERT_EQ(bits(sh.T_ground), bits(sb.T_ground));
+    ASSERT_EQ(bits(sh.olr), bits(sb.olr));
+    ASSERT_EQ(bits(sh.albedo), bits(sb.albedo));
+    // The isothermal gas model's +-1 m lookups share the hint.
+    const sa::AirState up = atm.lookup(h + 1.0, la, lo, t, hint);
+    ASSERT_EQ(bits(up.T), bits(atm.at(h + 1.0, la, lo, t).T));
+  }
+}
+
+//! hinted_walk, then: the walk went where it was meant to.
+void walk_and_check(const sa::Atmosphere& atm, double lat_min, double t0, double t_span,
+                    std::uint64_t seed, int n, bool horizontal) {
+  WalkCover c;
+  hinted_walk(atm, lat_min, t0, t_span, 2.5, seed, n, c);
+  EXPECT_GT(c.above_top, 0);
+  EXPECT_GT(c.below_bottom, 0);
+  EXPECT_GT(c.level_changes, 100);
+  EXPECT_GT(c.hint_scrambles, 0);
+  if (horizontal) {
+    EXPECT_GT(c.antimeridian, 0);
+    EXPECT_GT(c.near_pole, 0);
+    EXPECT_GT(c.cell_changes, 100);
+  }
+}
+
+}  // namespace
+
+// The flight's LookupHint changes where the searches start, never what they
+// find: over random walks (steps up and down across levels, across cells,
+// the antimeridian and the pole, jumps anywhere, a scrambled hint) every
+// hinted lookup equals the unhinted at() and surface_at() bit for bit, for
+// the GFS grid (one valid time; with above_top "none"; two valid times),
+// a sounding and soundings blended in time.
+TEST(LookupHint, HintedEqualsUnhintedBitwise) {
+  const auto ds = load({kGfs});
+  const double t0 = unix_time(2011, 1, 15, 12);
+  const sa::GridAtmosphere gfs(ds, 0, 78.925, 11.922, t0, 3600.0);
+  walk_and_check(gfs, 55.0, t0, 0.0, 1, 6000, true);
+  walk_and_check(gfs, -90.0, t0, 0.0, 2, 3000, true);
+  const sa::GridAtmosphere none(ds, 0, 78.925, 11.922, t0, 3600.0, sa::AboveTop::None);
+  walk_and_check(none, 55.0, t0, 0.0, 3, 3000, true);
+  // Two valid times a day apart (the derived files of LinearInTimeBetweenDerivedValidTimes).
+  const std::string a =
+      derived("iso.grib2", fmt::format("grib_copy -w typeOfLevel=isobaricInhPa {} iso.grib2", kGfs));
+  const std::string b = derived(
+      "iso-next.grib2",
+      "grib_set -s dataDate=20110111 iso.grib2 b0.grib2 && grib_set -w shortName=t -s "
+      "offsetValuesBy=6 b0.grib2 iso-next.grib2");
+  const sa::GridAtmosphere two(load({a, b}), 0, 78.9, 11.9, t0, 0.0);
+  walk_and_check(two, 55.0, t0 - 3600.0, 86400.0 + 7200.0, 4, 3000, true);
+  // A sounding (T/p and wind layers) and three soundings blended in time.
+  const std::string ny = std::string(SABAT_SOURCE_DIR) + "/soundings/ny-alesund/";
+  auto prof = [&](const std::string& f) {
+    return std::make_shared<const sa::SoundingProfile>(sa::read_sounding_file(ny + f).front());
+  };
+  const auto p15 = prof("ID_01004_201912151200.txt");
+  walk_and_check(*p15, 60.0, 0.0, 0.0, 5, 6000, false);
+  const sa::BlendedAtmosphere blend(
+      {prof("ID_01004_201912021200.txt"), prof("ID_01004_201912031200.txt"),
+       prof("ID_01004_201912041200.txt")},
+      unix_time(2019, 12, 2, 12));
+  walk_and_check(blend, 60.0, unix_time(2019, 12, 2, 6), 3 * 86400.0, 6, 6000, false);
 }
 
 // A flight through a spatially uniform, time-constant grid equals the same

@@ -7,8 +7,13 @@
 // air velocity (m/s), never direction angles.
 //
 // Implementations are immutable after construction and safe to query from
-// many threads at once (const methods, no caches that mutate).
+// many threads at once (const methods, no caches that mutate). What a
+// flight learns from one lookup to the next (the vertical bracket it is in)
+// lives in a LookupHint the flight owns and passes in: it only says where a
+// search starts, never what it finds, so a hinted lookup returns bitwise the
+// values of the unhinted one whatever the hint holds.
 
+#include <array>
 #include <limits>
 #include <string>
 #include <vector>
@@ -37,6 +42,16 @@ struct SurfaceState {
   //! [W/m^2] outgoing longwave radiation at the top of the atmosphere
   double olr = std::numeric_limits<double>::quiet_NaN();
   double albedo = std::numeric_limits<double>::quiet_NaN();  //!< [-] surface shortwave albedo
+};
+
+//! A flight's cursor into an atmosphere's data: the brackets of its previous
+//! lookup, from which the next search starts (walking up or down from it;
+//! a value out of range, such as the default -1, means "search from
+//! scratch"). Per flight, never shared between threads; its meaning is the
+//! implementation's (SoundingProfile: the T/p and wind layers;
+//! GridAtmosphere: the layer in each of the stencil's columns).
+struct LookupHint {
+  std::array<int, 8> slot = {-1, -1, -1, -1, -1, -1, -1, -1};
 };
 
 class Atmosphere {
@@ -70,6 +85,16 @@ class Atmosphere {
   virtual SurfaceState surface_at(double /*lat_rad*/, double /*lon_rad*/,
                                   double /*t_unix*/) const {
     return {};
+  }
+
+  //! at(h_m, ...) and, when surface is not null, *surface = surface_at(lat_rad,
+  //! lon_rad, t_unix), in one call that shares the horizontal work (the
+  //! grid's stencil) and starts the vertical searches from hint (updated).
+  //! Bitwise equal to the separate calls for any hint. Same cost rules.
+  virtual AirState lookup(double h_m, double lat_rad, double lon_rad, double t_unix,
+                          LookupHint& /*hint*/, SurfaceState* surface = nullptr) const {
+    if (surface) *surface = surface_at(lat_rad, lon_rad, t_unix);
+    return at(h_m, lat_rad, lon_rad, t_unix);
   }
 
   //! One line saying what this atmosphere is, for output files and logs

@@ -33,7 +33,8 @@
 // A larger gap (a missing sounding) ends the blend there: the last sounding
 // is held for the rest of the flight and a note says so.
 //
-// Thread safety: immutable after construction; at() throws nothing.
+// Thread safety: immutable after construction; at() throws nothing;
+// lookup() keeps its search positions in the caller's LookupHint.
 
 #include <cstddef>
 #include <memory>
@@ -68,6 +69,10 @@ class BlendedAtmosphere final : public Atmosphere {
                     std::vector<std::string> notes = {});
 
   AirState at(double h_m, double lat_rad, double lon_rad, double t_unix) const override;
+  //! at() with each sounding's searches started from the flight's hint
+  //! (sounding k: slots 2 (k mod 2) and 2 (k mod 2) + 1): bitwise the same.
+  AirState lookup(double h_m, double lat_rad, double lon_rad, double t_unix, LookupHint& hint,
+                  SurfaceState* surface = nullptr) const override;
   //! [K] the soundings' surface temperatures blended at t_ref.
   double surface_temperature() const override;
   double top_m() const override;     //!< [m] lowest top of the soundings' T/p data
@@ -84,6 +89,9 @@ class BlendedAtmosphere final : public Atmosphere {
   const std::vector<std::string>& warnings() const override { return warnings_; }
 
  private:
+  template <class AtK>
+  AirState blend(double t_unix, AtK&& at_k) const;  //!< at_k(k): the air of sounding k
+
   std::vector<std::shared_ptr<const SoundingProfile>> profiles_;
   std::vector<double> t_;  //!< [s] nominal times
   double t_ref_ = 0.0;

@@ -24,7 +24,10 @@
 //     isobaric levels above the ground (levels under the terrain, which
 //     models fill by extrapolation, are skipped).
 //
-// Interpolation (GridAtmosphere::at, per call, no allocation):
+// Interpolation (GridAtmosphere::at, per call, no allocation; lookup() does
+// at() and surface_at() from one horizontal stencil and starts each
+// column's search from the flight's LookupHint, with bitwise the same
+// result):
 //   - in each of the 4 surrounding columns and 2 bracketing valid times,
 //     T, ln p, u and v linear in geometric height between the slots that
 //     bracket h (log-pressure interpolation: h is linear in ln p);
@@ -188,6 +191,11 @@ class GridAtmosphere final : public Atmosphere {
   std::string describe() const override;
   bool has_surface_fields() const override { return data_->has_terrain() || data_->has_radiation(); }
   SurfaceState surface_at(double lat_rad, double lon_rad, double t_unix) const override;
+  //! at() and surface_at() from one stencil; each column's search starts
+  //! from its layer in hint (slot 4 kt + 2 a + b: time kt, row a, column b
+  //! of the stencil). Bitwise equal to at() and surface_at().
+  AirState lookup(double h_m, double lat_rad, double lon_rad, double t_unix, LookupHint& hint,
+                  SurfaceState* surface = nullptr) const override;
 
   const GridDataset& data() const { return *data_; }
   int member_number() const { return member_number_; }
@@ -199,6 +207,8 @@ class GridAtmosphere final : public Atmosphere {
     bool outside;
   };
   Stencil stencil(double lat_rad, double lon_rad, double t_unix) const;
+  AirState air(const Stencil& s, double h_m, int* hint) const;  //!< hint: 8 slots or null
+  SurfaceState ground(const Stencil& s) const;
 
   std::shared_ptr<const GridDataset> data_;
   int member_number_ = 0;

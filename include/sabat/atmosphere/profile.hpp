@@ -74,7 +74,9 @@
 // USSA-1976-shaped extension (T stays positive for any real sounding).
 //
 // Thread safety: immutable after construction; at() does no allocation, no
-// I/O, throws nothing, and costs two binary searches.
+// I/O, throws nothing, and costs two binary searches; lookup() starts them
+// from the flight's LookupHint (a step or two from the last layer), with
+// bitwise the same result.
 
 #include <array>
 #include <string>
@@ -93,6 +95,10 @@ class SoundingProfile final : public Atmosphere {
 
   //! extrapolated is true outside [bottom_m, top_m] or outside the wind data.
   AirState at(double h_m, double lat_rad, double lon_rad, double t_unix) const override;
+  //! at() with the layer searches started from hint.slot[0] (T/p) and
+  //! hint.slot[1] (wind), which it updates: bitwise the same values.
+  AirState lookup(double h_m, double lat_rad, double lon_rad, double t_unix, LookupHint& hint,
+                  SurfaceState* surface = nullptr) const override;
   double surface_temperature() const override;  //!< [K] T of the lowest valid level
   double top_m() const override;                //!< [m] geometric top of the T/p data
   AboveTop above_top() const { return above_top_; }
@@ -130,6 +136,7 @@ class SoundingProfile final : public Atmosphere {
 
  private:
   void extend(const Extension& e, double H, double& T, double& p) const;
+  AirState air(double h_m, int& thermo_hint, int& wind_hint) const;
 
   std::string source_, station_id_;
   double time_unix_;

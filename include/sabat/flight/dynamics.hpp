@@ -183,6 +183,9 @@ class BalloonRhs {
   bool ground_temperature_set_;  //!< thermal.ground_temperature_K given: it wins
   bool weather_radiation_;       //!< OLR, albedo, ground T from the atmosphere (atmosphere.radiation)
   mutable long evaluations_ = 0;
+  //! Where this flight's last atmosphere lookup landed (its searches start
+  //! there; the values never depend on it): per flight, like evaluations_.
+  mutable atmosphere::LookupHint hint_;
 };
 
 }  // namespace sabat::flight
