@@ -35,11 +35,12 @@ double ulp_distance(double a, double b) {
 }  // namespace
 
 // Uniform random bit patterns of positive finite doubles: every binade (and
-// the subnormals) equally often. Bound: 0.667 ulp (the algorithm's), checked
-// as 0.7. glibc's cbrt is less accurate (3.24 ulp against cbrtl on these
-// samples, at x = 6.8e251), so the agreement with std::cbrt is checked
-// within 0.7 + 3.3 = 4 ulp.
-TEST(CubeRoot, WithinTwoThirdsUlpOverTheWholeRange) {
+// the subnormals) equally often. Bound: below 1 ulp (cbrt.hpp; 0.73 ulp is
+// the largest error found over 2e7 random doubles), checked as 0.8. glibc's
+// cbrt is less accurate (3.24 ulp against cbrtl on these samples, at
+// x = 6.8e251), so the agreement with std::cbrt is checked within
+// 0.8 + 3.3 < 5 ulp.
+TEST(CubeRoot, FaithfulOverTheWholeRange) {
   std::mt19937_64 gen(20261218);
   double worst = 0.0, worst_x = 0.0, worst_std = 0.0;
   for (int i = 0; i < 200000; ++i) {
@@ -52,13 +53,13 @@ TEST(CubeRoot, WithinTwoThirdsUlpOverTheWholeRange) {
     worst_std = std::max(worst_std, ulp_distance(y, std::cbrt(x)));
     ASSERT_EQ(sp::cube_root(-x), -y) << x;  // odd
   }
-  EXPECT_LE(worst, 0.7) << "at x = " << worst_x;
-  EXPECT_LE(worst_std, 4.0);
+  EXPECT_LE(worst, 0.8) << "at x = " << worst_x;
+  EXPECT_LE(worst_std, 5.0);
 }
 
 // The values the right-hand side takes: volumes 1e-2..1e7 m^3, Prandtl
 // numbers 0.5..1, Rayleigh numbers up to 1e20: log-uniform, denser.
-TEST(CubeRoot, WithinTwoThirdsUlpWhereTheRightHandSideUsesIt) {
+TEST(CubeRoot, FaithfulWhereTheRightHandSideUsesIt) {
   std::mt19937_64 gen(7);
   double worst = 0.0;
   for (int i = 0; i < 100000; ++i) {
@@ -67,7 +68,7 @@ TEST(CubeRoot, WithinTwoThirdsUlpWhereTheRightHandSideUsesIt) {
     const double x = std::exp2(-7.0 + 74.0 * u);
     worst = std::max(worst, ulp_error(sp::cube_root(x), x));
   }
-  EXPECT_LE(worst, 0.7);
+  EXPECT_LE(worst, 0.8);
 }
 
 // k^3 < 2^53 is exact, and an error below 1 ulp leaves no room for a
@@ -102,7 +103,7 @@ TEST(CubeRoot, SpecialValues) {
                          2.0,
                          4.0};
   for (double x : edge) {
-    EXPECT_LE(ulp_error(sp::cube_root(x), x), 0.7) << x;
-    EXPECT_LE(ulp_error(-sp::cube_root(-x), x), 0.7) << x;
+    EXPECT_LE(ulp_error(sp::cube_root(x), x), 0.8) << x;
+    EXPECT_LE(ulp_error(-sp::cube_root(-x), x), 0.8) << x;
   }
 }

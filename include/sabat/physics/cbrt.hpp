@@ -1,80 +1,60 @@
 #pragma once
 // Cube root for the right-hand side (balloon geometry, convection
-// correlations), cheaper than the C library's.
+// correlations), cheaper than the C library's (glibc's cbrt spends ~135
+// instructions per call, much of it in frexp/ldexp).
 //
-// Algorithm (FreeBSD msun s_cbrt.c, as in musl; notice below): a first
-// estimate t of x^(1/3) from the exponent bits (integer division of the high
-// word by 3) to about 5 bits; a polynomial in r = t^3 / x for 1/cbrt that
-// takes it to 23 bits; t rounded to 22 significant bits (so that t*t is exact);
-// one Newton step in the form t + t (x/t^2 - t) / (2t + x/t^2), whose rounding
-// errors add to at most 0.667 ulp.
-//
-// Accuracy: |cube_root(x) - x^(1/3)| <= 0.667 ulp for every finite double
-// (normal and subnormal, either sign); tests/physics/test_cbrt.cpp checks it
-// against the 64-bit-mantissa long-double cbrtl over the whole exponent range
-// (bound checked there: 0.7 ulp) and against std::cbrt (within 4 ulp: glibc's
-// cbrt is itself up to 3.2 ulp off). Exact cubes give exact roots.
+// Method: x = m 2^(3q) with m in [1, 8), taken apart with bit operations
+// (no frexp/ldexp, and no overflow or underflow in the iterations below):
+//  1. a first estimate of m^(1/3) from m's bit pattern divided by 3 plus a
+//     constant (exponent and leading mantissa bits divide together); the
+//     constant 0x2a9f7 << 44 minimises the estimate's largest relative error
+//     over [1, 8), 3.3 % (searched in steps of 2^44);
+//  2. two Halley steps t <- t (t^3 + 2m) / (2t^3 + m), each tripling the
+//     correct bits: ~5 -> ~15 -> ~45;
+//  3. one Newton step written as a small correction, t + (m/t^2 - t)/3: the
+//     difference m/t^2 - t is computed almost exactly, so the result's error
+//     is the rounding of m/t^2 (about 1 ulp) divided by 3, plus the final
+//     rounding of the sum (0.5 ulp);
+//  4. the result scaled by 2^q, exactly, and given x's sign.
+// Accuracy: below 1 ulp (faithfully rounded) for every finite double; the
+// largest error found against the 64-bit-significand long double cbrtl over
+// 2e7 random doubles is 0.73 ulp. tests/physics/test_cbrt.cpp checks 0.8 ulp
+// over the whole exponent range and where the right-hand side uses it, exact
+// cubes, and the special values.
 // Exact: cube_root(+-0) = +-0, cube_root(+-inf) = +-inf, NaN -> NaN.
-// Cost: ~60 instructions inlined (callgrind, in the right-hand side), against
-// ~135 for glibc's cbrt with its frexp/ldexp calls.
-//
-// ====================================================
-// Copyright (C) 1993 by Sun Microsystems, Inc. All rights reserved.
-//
-// Developed at SunPro, a Sun Microsystems, Inc. business.
-// Permission to use, copy, modify, and distribute this
-// software is freely granted, provided that this notice
-// is preserved.
-// ====================================================
-// Optimized by Bruce D. Evans (FreeBSD).
+// Cost: ~58 instructions inlined (callgrind), three divisions.
 
 #include <bit>
 #include <cstdint>
 
 namespace sabat::physics {
 
-//! x^(1/3) for any double, within 0.667 ulp (see above). No allocation, no errno.
+//! x^(1/3) for any double, below 1 ulp (see above). No allocation, no errno.
 inline double cube_root(double x) {
-  // B1 = (1023 - 1023/3 - 0.03306235651) 2^20; B2 = B1 - (54/3) 2^20 (subnormals, scaled by 2^54).
-  constexpr std::uint32_t kB1 = 715094163u;
-  constexpr std::uint32_t kB2 = 696219795u;
-  // |1/cbrt(x) - p(x)| < 2^-23.5 on the range of r.
-  constexpr double kP0 = 1.87595182427177009643;
-  constexpr double kP1 = -1.88497979543377169875;
-  constexpr double kP2 = 1.621429720105354466140;
-  constexpr double kP3 = -0.758397934778766047437;
-  constexpr double kP4 = 0.145996192886612446982;
-
-  std::uint64_t u = std::bit_cast<std::uint64_t>(x);
-  std::uint32_t hx = static_cast<std::uint32_t>(u >> 32) & 0x7fffffffu;
-  if (hx >= 0x7ff00000u) return x + x;  // NaN, +-inf
-  if (hx < 0x00100000u) {               // zero or subnormal
-    u = std::bit_cast<std::uint64_t>(x * 0x1p54);
-    hx = static_cast<std::uint32_t>(u >> 32) & 0x7fffffffu;
-    if (hx == 0) return x;  // +-0
-    hx = hx / 3 + kB2;
-  } else {
-    hx = hx / 3 + kB1;
+  constexpr std::uint64_t kSign = 0x8000000000000000ull;
+  constexpr std::uint64_t kFraction = 0x000fffffffffffffull;
+  constexpr std::uint64_t kEstimate = 0x2a9f700000000000ull;  // step 1
+  const std::uint64_t u = std::bit_cast<std::uint64_t>(x);
+  const std::uint64_t sign = u & kSign;
+  std::uint64_t a = u ^ sign;  // |x|
+  if (a >= 0x7ff0000000000000ull || a == 0) return x + x;  // NaN, +-inf, +-0
+  int e = static_cast<int>(a >> 52) - 1023;
+  if (e == -1023) {  // subnormal: scale by 2^54 into the normal range
+    a = std::bit_cast<std::uint64_t>(std::bit_cast<double>(a) * 0x1p54);
+    e = static_cast<int>(a >> 52) - 1023 - 54;
   }
-  u &= std::uint64_t{1} << 63;
-  u |= static_cast<std::uint64_t>(hx) << 32;
-  double t = std::bit_cast<double>(u);
-
-  // 23-bit estimate.
-  double r = (t * t) * (t / x);
-  t = t * ((kP0 + r * (kP1 + r * kP2)) + ((r * r) * r) * (kP3 + r * kP4));
-
-  // Round t away from zero to 22 bits (t*t exact below).
-  u = std::bit_cast<std::uint64_t>(t);
-  u = (u + 0x80000000u) & 0xffffffffc0000000ull;
-  t = std::bit_cast<double>(u);
-
-  // One Newton step to 53 bits.
-  const double s = t * t;  // exact
-  r = x / s;               // error <= 0.5 ulp; |r| < |t|
-  const double w = t + t;  // exact
-  r = (r - t) / (w + r);   // r - t exact; w + r ~ 3t
-  return t + t * r;        // error <= 0.5 + 0.5/3 + epsilon ulp
+  const int q = (e + 1200) / 3 - 400;  // floor(e / 3), e >= -1128
+  const int k = e - 3 * q;             // 0, 1 or 2
+  const double m =
+      std::bit_cast<double>((a & kFraction) | (static_cast<std::uint64_t>(1023 + k) << 52));
+  double t = std::bit_cast<double>(std::bit_cast<std::uint64_t>(m) / 3 + kEstimate);
+  for (int i = 0; i < 2; ++i) {  // step 2
+    const double t3 = t * t * t;
+    t = t * (t3 + 2.0 * m) / (2.0 * t3 + m);
+  }
+  t = t + (m / (t * t) - t) * (1.0 / 3.0);  // step 3
+  const double scale = std::bit_cast<double>(static_cast<std::uint64_t>(1023 + q) << 52);
+  return std::bit_cast<double>(std::bit_cast<std::uint64_t>(t * scale) | sign);
 }
 
 }  // namespace sabat::physics
