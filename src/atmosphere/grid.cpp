@@ -563,11 +563,14 @@ std::vector<std::filesystem::path> expand_glob(const std::string& pattern) {
 
 namespace {
 
-//! T, ln p, u, v of one column at geometric height h. hint: the layer of
-//! the previous lookup (the search starts there; updated), or null.
+//! T, ln p, u, v of one column at geometric height h, clamped to the
+//! column's data: above its top slot (below its bottom slot) the values of
+//! that slot, hc its height and clamped = true (ex too when strictly
+//! outside); inside, hc = h. hint: the layer of the previous lookup (the
+//! search starts there; updated), or null.
 inline void eval_column(const float* col, const GridSurface& sf, const double* lnp_slot, int slots,
-                        double h, double& T, double& lnp, double& u, double& v, bool& ex,
-                        int* hint) {
+                        double h, double& T, double& lnp, double& u, double& v, double& hc,
+                        bool& clamped, bool& ex, int* hint) {
   int lo = static_cast<int>(sf.start);
   const int bottom = lo;
   int hi = slots - 1;
@@ -576,33 +579,18 @@ inline void eval_column(const float* col, const GridSurface& sf, const double* l
   auto lnp_of = [&](int s) {
     return s == bottom && surface_slot ? static_cast<double>(sf.lnp0) : lnp_slot[s];
   };
-  if (h >= col[4 * hi]) {
-    const float* a = col + 4 * hi;
-    if (h > a[0]) {
-      double Tx, px;
-      extend_us76(geopotential_from_geometric(a[0]), a[1], std::exp(lnp_of(hi)),
-                  geopotential_from_geometric(h), Tx, px);
-      T = Tx;
-      lnp = std::log(px);
+  if (h >= col[4 * hi] || h <= col[4 * lo]) {
+    const int e = h >= col[4 * hi] ? hi : lo;
+    const float* a = col + 4 * e;
+    T = a[1];
+    lnp = lnp_of(e);
+    u = a[2];
+    v = a[3];
+    hc = a[0];
+    if (h != hc) {
+      clamped = true;
       ex = true;
-    } else {
-      T = a[1];
-      lnp = lnp_of(hi);
     }
-    u = a[2];
-    v = a[3];
-    return;
-  }
-  if (h <= col[4 * lo]) {
-    const float* a = col + 4 * lo;
-    double Tx, px;
-    extend_us76(geopotential_from_geometric(a[0]), a[1], std::exp(lnp_of(lo)),
-                geopotential_from_geometric(h), Tx, px);
-    T = Tx;
-    lnp = std::log(px);
-    u = a[2];
-    v = a[3];
-    if (h < a[0]) ex = true;
     return;
   }
   // Here col[lo] < h < col[hi]: the layer is the one k with col[k] <= h <
@@ -635,6 +623,7 @@ inline void eval_column(const float* col, const GridSurface& sf, const double* l
   lnp = l0 + s * (lnp_of(hi) - l0);
   u = a[2] + s * (static_cast<double>(b[2]) - a[2]);
   v = a[3] + s * (static_cast<double>(b[3]) - a[3]);
+  hc = h;
 }
 
 }  // namespace
@@ -788,8 +777,8 @@ AirState GridAtmosphere::lookup(double h_m, double lat_rad, double lon_rad, doub
 
 AirState GridAtmosphere::air(const Stencil& s, double h_m, int* hint) const {
   const GridDataset& d = *data_;
-  bool ex = s.outside;
-  double T = 0.0, lnp = 0.0, u = 0.0, v = 0.0;
+  bool ex = s.outside, clamped = false;
+  double T = 0.0, lnp = 0.0, u = 0.0, v = 0.0, h_anchor = 0.0;
   const int nt = s.wt > 0.0 ? 2 : 1;
   // Without air above the top: the top interpolated here, T and p held at
   // it above, the density tapered to zero below it (as SoundingProfile).
@@ -819,21 +808,29 @@ AirState GridAtmosphere::air(const Stencil& s, double h_m, int* hint) const {
       for (int b = 0; b < 2; ++b) {
         const double w = wa * (b ? s.wx : 1.0 - s.wx);
         if (w == 0.0) continue;
-        double Tc, lc, uc, vc;
+        double Tc, lc, uc, vc, hc;
         eval_column(d.column(m_, s.k[kt], s.j[a], s.i[b]), d.surface(m_, s.k[kt], s.j[a], s.i[b]),
-                    d.level_lnp(), d.slots(), h_eval, Tc, lc, uc, vc, ex,
+                    d.level_lnp(), d.slots(), h_eval, Tc, lc, uc, vc, hc, clamped, ex,
                     hint ? hint + (4 * kt + 2 * a + b) : nullptr);
         T += w * Tc;
         lnp += w * lc;
         u += w * uc;
         v += w * vc;
+        h_anchor += w * hc;
       }
     }
   }
   AirState r;
-  r.T = T;
-  r.p = std::exp(lnp);
-  r.rho = rho_factor * r.p / (c::kRAir * T);
+  if (clamped) {
+    // Some column ended below h (or began above it): the blend is the air
+    // at h_anchor, from which one USSA-1976-shaped extension reaches h.
+    extend_us76(geopotential_from_geometric(h_anchor), T, std::exp(lnp),
+                geopotential_from_geometric(h_eval), r.T, r.p);
+  } else {
+    r.T = T;
+    r.p = std::exp(lnp);
+  }
+  r.rho = rho_factor * r.p / (c::kRAir * r.T);
   r.g = gravity(h_m);
   r.wind_e = u;
   r.wind_n = v;

@@ -30,12 +30,15 @@
 // result):
 //   - in each of the 4 surrounding columns and 2 bracketing valid times,
 //     T, ln p, u and v linear in geometric height between the slots that
-//     bracket h (log-pressure interpolation: h is linear in ln p);
-//   - above the top slot and below the bottom slot, the USSA-1976-shaped
-//     hydrostatic extension of SoundingProfile from that column's end slot
-//     (winds held at their end value), AirState::extrapolated = true;
-//   - the 8 column values are blended bilinearly in latitude/longitude and
-//     linearly in time. Longitudes wrap on a global grid (seamless across
+//     bracket h (log-pressure interpolation: h is linear in ln p); a column
+//     that ends below h (begins above it) gives its end slot's values and
+//     height, AirState::extrapolated = true;
+//   - the 8 column values and heights are blended bilinearly in
+//     latitude/longitude and linearly in time; when a column was cut at its
+//     end, the blend is the air at the blended height, continued to h by
+//     one USSA-1976-shaped hydrostatic extension of SoundingProfile (winds
+//     held): continuous in h and position, and for a uniform grid the
+//     sounding's own extension. Longitudes wrap on a global grid (seamless across
 //     the antimeridian and 0 deg); latitudes beyond the last row (a grid
 //     that stops short of a pole, or a regional subset) hold the last row's
 //     values and are flagged extrapolated; a grid row at a pole is used
