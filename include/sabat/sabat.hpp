@@ -88,6 +88,9 @@ struct RunSettings {
   std::filesystem::path checkpoint_output;
   bool resume = false;             //!< continue from the checkpoint (checkpoint.hpp)
   std::int64_t test_kill_after = 0;  //!< test hook: SIGKILL after this many records
+  //! Test hook: ensemble::RunOptions::spill_above_bytes (0: every run's
+  //! series go to the scratch file next to checkpoint_output).
+  std::size_t spill_above_bytes = ensemble::kSpillAboveBytes;
   ensemble::mpi::DistributedOptions mpi;  //!< test hooks of the MPI build
 };
 

@@ -36,6 +36,7 @@ struct EnsembleArgs {
   double max_memory_gb = 0.0;
   bool resume = false;
   long long test_kill_after = 0;  // test hook: SIGKILL after this many checkpoint records
+  std::size_t test_spill_above = ensemble::kSpillAboveBytes;  // test hook: series to the scratch
 };
 
 // The HDF5 output: -o, or <ensemble file stem>[-memberK].h5 in the working folder.
@@ -57,6 +58,7 @@ RunSettings settings(const EnsembleArgs& a) {
   if (a.member >= 0) s.only_member = a.member;
   s.resume = a.resume;
   s.test_kill_after = a.test_kill_after;
+  s.spill_above_bytes = a.test_spill_above;
   s.mpi.fail_rank = a.fail_rank;
   s.mpi.round_bytes = a.round_bytes;
   s.checkpoint_output = output_path(a);
@@ -147,6 +149,8 @@ void register_ensemble(CLI::App& app, Action& action) {
                 "soundings); the result is the uninterrupted run's");
   // Test hook (not shown in --help): SIGKILL after this many members are checkpointed.
   cmd->add_option("--test-kill-after", args->test_kill_after)->group("");
+  // Test hook: the members' series go to the scratch file above this many bytes.
+  cmd->add_option("--test-spill-above", args->test_spill_above)->group("");
 #ifdef SABAT_HAVE_MPI
   // Test hooks of the MPI build (not shown in --help): this rank fails after
   // flying its members; gather in rounds of this many bytes.

@@ -27,6 +27,7 @@ struct WindowArgs {
   double max_memory_gb = 0.0;
   bool resume = false;
   long long test_kill_after = 0;  // test hook: SIGKILL after this many checkpoint records
+  std::size_t test_spill_above = ensemble::kSpillAboveBytes;  // test hook: series to the scratch
 };
 
 // The HDF5 output: -o, or <window file stem>.h5 in the working folder.
@@ -41,6 +42,7 @@ RunSettings settings(const WindowArgs& a) {
   s.threads = a.threads;
   s.resume = a.resume;
   s.test_kill_after = a.test_kill_after;
+  s.spill_above_bytes = a.test_spill_above;
   s.checkpoint_output = output_path(a);
   s.warn = print_warning;
   s.note = print_note;
@@ -88,6 +90,7 @@ void register_window(CLI::App& app, Action& action) {
                 "soundings); the result is the uninterrupted run's");
   // Test hook (not shown in --help): SIGKILL after this many members are checkpointed.
   cmd->add_option("--test-kill-after", args->test_kill_after)->group("");
+  cmd->add_option("--test-spill-above", args->test_spill_above)->group("");
   cmd->add_option("--max-memory", args->max_memory_gb,
                   "refuse a run estimated to need more memory than this (GB; default: 3/4 of "
                   "the machine's)")

@@ -23,10 +23,6 @@ std::string pct_name(double p) {
   return fmt::format("p{}", p);
 }
 
-std::vector<double> to_double(const std::vector<float>& v) {
-  return std::vector<double>(v.begin(), v.end());
-}
-
 }  // namespace
 
 void write_ensemble_hdf5(const std::filesystem::path& path, const PreparedEnsemble& p,
@@ -157,11 +153,11 @@ void write_ensemble_hdf5(const std::filesystem::path& path, const PreparedEnsemb
     g.write("t_s", p.track_t_s, "s", "time since launch of each track point", {"time"});
     const bool z = !r.members.empty();
     const io::Dims mt{"member", "time"};
-    g.write_2d("lat_deg", to_double(r.track_lat_deg), r.members.size(), r.n_track, "degrees_north",
-               "latitude [member][point], NaN once ended", mt, z);
-    g.write_2d("lon_deg", to_double(r.track_lon_deg), r.members.size(), r.n_track, "degrees_east",
-               "longitude [member][point]", mt, z);
-    g.write_2d("altitude_m", to_double(r.track_alt_m), r.members.size(), r.n_track, "m",
+    g.write_2d("lat_deg", series_doubles(r, Series::TrackLat), r.members.size(), r.n_track,
+               "degrees_north", "latitude [member][point], NaN once ended", mt, z);
+    g.write_2d("lon_deg", series_doubles(r, Series::TrackLon), r.members.size(), r.n_track,
+               "degrees_east", "longitude [member][point]", mt, z);
+    g.write_2d("altitude_m", series_doubles(r, Series::TrackAlt), r.members.size(), r.n_track, "m",
                "altitude [member][point]", mt, z);
   }
   f.commit();

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cstdint>
 #include <cstring>
 #include <string>
@@ -51,6 +52,10 @@ class Writer {
     const auto* b = reinterpret_cast<const std::byte*>(s.data());
     out_.insert(out_.end(), b, b + s.size());
   }
+  void put_raw(const float* v, std::size_t n) {
+    const auto* b = reinterpret_cast<const std::byte*>(v);
+    out_.insert(out_.end(), b, b + n * sizeof(float));
+  }
   void reserve(std::size_t n) { out_.reserve(n); }
   std::vector<std::byte> take() { return std::move(out_); }
 
@@ -82,6 +87,12 @@ class Reader {
     const auto* p = reinterpret_cast<const char*>(take(static_cast<std::size_t>(n)));
     return std::string(p, static_cast<std::size_t>(n));
   }
+  // The next n values of T, in place.
+  template <class T>
+  const std::byte* get_raw(std::size_t n) {
+    if (n > (in_.size() - pos_) / sizeof(T)) fail("array past the end");
+    return take(n * sizeof(T));
+  }
   bool at_end() const { return pos_ == in_.size(); }
   [[noreturn]] void fail(const char* what) const {
     throw RunError(
@@ -103,9 +114,10 @@ class Reader {
 
 std::vector<std::byte> pack_members(const EnsembleRun& r) {
   const std::size_t n = r.members.size();
-  if (r.altitude_m.size() != n * r.n_grid || r.v_up_mps.size() != n * r.n_grid ||
-      r.track_lat_deg.size() != n * r.n_track || r.track_lon_deg.size() != n * r.n_track ||
-      r.track_alt_m.size() != n * r.n_track)
+  if (!r.scratch &&
+      (r.altitude_m.size() != n * r.n_grid || r.v_up_mps.size() != n * r.n_grid ||
+       r.track_lat_deg.size() != n * r.n_track || r.track_lon_deg.size() != n * r.n_track ||
+       r.track_alt_m.size() != n * r.n_track))
     throw RunError("pack_members: the run's arrays do not match its member count");
   Writer w;
   w.reserve(64 + n * (300 + 8 * (r.n_grid + r.n_track * 3 / 2)));
@@ -129,12 +141,15 @@ std::vector<std::byte> pack_members(const EnsembleRun& r) {
     w.put(static_cast<std::int64_t>(s.steps));
     w.put(static_cast<std::int64_t>(s.rhs_evaluations));
   }
-  w.put_array(r.altitude_m);
-  w.put_array(r.v_up_mps);
-  if (r.n_track) {
-    w.put_array(r.track_lat_deg);
-    w.put_array(r.track_lon_deg);
-    w.put_array(r.track_alt_m);
+  std::vector<float> one(std::max(r.n_grid, r.n_track));
+  for (const Series q :
+       {Series::Altitude, Series::VUp, Series::TrackLat, Series::TrackLon, Series::TrackAlt}) {
+    const std::size_t len = q == Series::Altitude || q == Series::VUp ? r.n_grid : r.n_track;
+    if (len == 0) continue;
+    for (std::size_t i = 0; i < n; ++i) {
+      read_series(r, i, q, 0, len, one.data());
+      w.put_raw(one.data(), len);
+    }
   }
   return w.take();
 }
@@ -151,7 +166,8 @@ void append_packed_members(std::span<const std::byte> image, EnsembleRun& r) {
         fmt::format("packed ensemble members: {} grid and {} track points, the run has {} and {}",
                     n_grid, n_track, r.n_grid, r.n_track));
   if (n > image.size()) in.fail("member count larger than the image");
-  r.members.reserve(r.members.size() + n);
+  const std::size_t first = r.members.size();
+  r.members.reserve(first + n);
   for (std::size_t k = 0; k < n; ++k) {
     MemberRecord m;
     m.id = in.get<std::int64_t>();
@@ -171,12 +187,30 @@ void append_packed_members(std::span<const std::byte> image, EnsembleRun& r) {
     s.rhs_evaluations = static_cast<long>(in.get<std::int64_t>());
     r.members.push_back(std::move(m));
   }
-  in.get_array(r.altitude_m, n * n_grid);
-  in.get_array(r.v_up_mps, n * n_grid);
-  if (n_track) {
-    in.get_array(r.track_lat_deg, n * n_track);
-    in.get_array(r.track_lon_deg, n * n_track);
-    in.get_array(r.track_alt_m, n * n_track);
+  if (!r.scratch) {
+    in.get_array(r.altitude_m, n * n_grid);
+    in.get_array(r.v_up_mps, n * n_grid);
+    if (n_track) {
+      in.get_array(r.track_lat_deg, n * n_track);
+      in.get_array(r.track_lon_deg, n * n_track);
+      in.get_array(r.track_alt_m, n * n_track);
+    }
+  } else {
+    // Into the scratch file, one member record at a time.
+    const std::byte* arrays[5] = {};
+    const std::size_t lens[5] = {n_grid, n_grid, n_track, n_track, n_track};
+    for (int q = 0; q < 5; ++q) arrays[q] = in.get_raw<float>(n * lens[q]);
+    std::vector<float> rec(r.record_floats());
+    for (std::size_t k = 0; k < n; ++k) {
+      std::size_t off = 0;
+      for (int q = 0; q < 5; ++q) {
+        if (lens[q])
+          std::memcpy(rec.data() + off, arrays[q] + k * lens[q] * sizeof(float),
+                      lens[q] * sizeof(float));
+        off += lens[q];
+      }
+      write_member_series(r, first + k, rec.data());
+    }
   }
   if (!in.at_end()) in.fail("trailing bytes");
 }

@@ -46,16 +46,54 @@ double interp(const std::vector<double>& t, const std::vector<double>& y, double
   return y[i - 1] + w * (y[i] - y[i - 1]);
 }
 
-// Copies member slot `from` of `a` (record, grid samples, track) into slot `to` of `b`.
-void copy_member(const EnsembleRun& a, std::size_t from, EnsembleRun& b, std::size_t to) {
-  b.members[to] = a.members[from];
-  std::copy_n(&a.altitude_m[from * a.n_grid], a.n_grid, &b.altitude_m[to * b.n_grid]);
-  std::copy_n(&a.v_up_mps[from * a.n_grid], a.n_grid, &b.v_up_mps[to * b.n_grid]);
-  if (a.n_track) {
-    std::copy_n(&a.track_lat_deg[from * a.n_track], a.n_track, &b.track_lat_deg[to * b.n_track]);
-    std::copy_n(&a.track_lon_deg[from * a.n_track], a.n_track, &b.track_lon_deg[to * b.n_track]);
-    std::copy_n(&a.track_alt_m[from * a.n_track], a.n_track, &b.track_alt_m[to * b.n_track]);
+// The one-member run of a member's record and series (what on_member gets).
+EnsembleRun one_member_run(const MemberRecord& m, const float* rec, std::size_t n_grid,
+                           std::size_t n_track) {
+  EnsembleRun one;
+  one.n_grid = n_grid;
+  one.n_track = n_track;
+  one.members.assign(1, m);
+  one.altitude_m.assign(rec, rec + n_grid);
+  one.v_up_mps.assign(rec + n_grid, rec + 2 * n_grid);
+  one.track_lat_deg.assign(rec + 2 * n_grid, rec + 2 * n_grid + n_track);
+  one.track_lon_deg.assign(rec + 2 * n_grid + n_track, rec + 2 * n_grid + 2 * n_track);
+  one.track_alt_m.assign(rec + 2 * n_grid + 2 * n_track, rec + 2 * n_grid + 3 * n_track);
+  return one;
+}
+
+// Offset of series s in a member record, and its length.
+std::size_t series_offset(const EnsembleRun& r, Series s) {
+  switch (s) {
+    case Series::Altitude:
+      return 0;
+    case Series::VUp:
+      return r.n_grid;
+    case Series::TrackLat:
+      return 2 * r.n_grid;
+    case Series::TrackLon:
+      return 2 * r.n_grid + r.n_track;
+    case Series::TrackAlt:
+      return 2 * r.n_grid + 2 * r.n_track;
   }
+  return 0;
+}
+std::size_t series_length(const EnsembleRun& r, Series s) {
+  return s == Series::Altitude || s == Series::VUp ? r.n_grid : r.n_track;
+}
+const std::vector<float>& series_vector(const EnsembleRun& r, Series s) {
+  switch (s) {
+    case Series::Altitude:
+      return r.altitude_m;
+    case Series::VUp:
+      return r.v_up_mps;
+    case Series::TrackLat:
+      return r.track_lat_deg;
+    case Series::TrackLon:
+      return r.track_lon_deg;
+    case Series::TrackAlt:
+      return r.track_alt_m;
+  }
+  return r.altitude_m;
 }
 
 bool on_ground(flight::FlightStatus s) {
@@ -376,6 +414,72 @@ flight::FlightConfig member_config(const PreparedEnsemble& p, std::int64_t membe
   return fc;
 }
 
+void read_series(const EnsembleRun& r, std::size_t slot, Series s, std::size_t first, std::size_t n,
+                 float* out) {
+  const std::size_t len = series_length(r, s);
+  if (slot >= r.members.size() || first + n > len)
+    throw std::out_of_range(fmt::format("read_series: slot {} of {}, points [{}, {}) of {}", slot,
+                                        r.members.size(), first, first + n, len));
+  if (n == 0) return;
+  if (r.scratch) {
+    r.scratch->read(slot, series_offset(r, s) + first, n, out);
+    return;
+  }
+  std::copy_n(series_vector(r, s).data() + slot * len + first, n, out);
+}
+
+std::vector<double> series_doubles(const EnsembleRun& r, Series s) {
+  const std::size_t len = series_length(r, s);
+  std::vector<double> out(r.members.size() * len);
+  std::vector<float> one(len);
+  for (std::size_t i = 0; i < r.members.size(); ++i) {
+    read_series(r, i, s, 0, len, one.data());
+    std::copy(one.begin(), one.end(), out.begin() + static_cast<std::ptrdiff_t>(i * len));
+  }
+  return out;
+}
+
+void write_member_series(EnsembleRun& r, std::size_t slot, const float* rec) {
+  if (r.scratch) {
+    r.scratch->write(slot, rec);
+    return;
+  }
+  const std::size_t g = r.n_grid, t = r.n_track;
+  std::copy_n(rec, g, &r.altitude_m[slot * g]);
+  std::copy_n(rec + g, g, &r.v_up_mps[slot * g]);
+  if (t) {
+    std::copy_n(rec + 2 * g, t, &r.track_lat_deg[slot * t]);
+    std::copy_n(rec + 2 * g + t, t, &r.track_lon_deg[slot * t]);
+    std::copy_n(rec + 2 * g + 2 * t, t, &r.track_alt_m[slot * t]);
+  }
+}
+
+void allocate_series(EnsembleRun& r, std::size_t members, std::size_t n_grid, std::size_t n_track,
+                     std::size_t spill_above_bytes, const std::filesystem::path& scratch_dir) {
+  r.n_grid = n_grid;
+  r.n_track = n_track;
+  r.members.resize(members);
+  r.altitude_m.clear();
+  r.v_up_mps.clear();
+  r.track_lat_deg.clear();
+  r.track_lon_deg.clear();
+  r.track_alt_m.clear();
+  r.scratch.reset();
+  const std::size_t bytes = members * r.record_floats() * sizeof(float);
+  if (spill_above_bytes == 0 || bytes > spill_above_bytes) {
+    r.scratch = std::make_shared<const SeriesScratch>(
+        scratch_dir.empty() ? scratch_dir_for({}) : scratch_dir, r.record_floats());
+    return;
+  }
+  r.altitude_m.assign(members * n_grid, kNaNf);
+  r.v_up_mps.assign(members * n_grid, kNaNf);
+  if (n_track) {
+    r.track_lat_deg.assign(members * n_track, kNaNf);
+    r.track_lon_deg.assign(members * n_track, kNaNf);
+    r.track_alt_m.assign(members * n_track, kNaNf);
+  }
+}
+
 EnsembleRun run_ensemble(const PreparedEnsemble& p, const RunOptions& options) {
   const EnsembleConfig& c = p.config;
   EnsembleRun r;
@@ -394,16 +498,9 @@ EnsembleRun run_ensemble(const PreparedEnsemble& p, const RunOptions& options) {
     for (std::int64_t m = first; m < first + count; ++m) ids.push_back(m);
   }
   const auto n = static_cast<std::int64_t>(ids.size());
-  r.n_grid = p.grid_t_s.size();
-  r.n_track = p.track_t_s.size();
-  r.members.resize(ids.size());
-  r.altitude_m.assign(ids.size() * r.n_grid, kNaNf);
-  r.v_up_mps.assign(ids.size() * r.n_grid, kNaNf);
-  if (r.n_track) {
-    r.track_lat_deg.assign(ids.size() * r.n_track, kNaNf);
-    r.track_lon_deg.assign(ids.size() * r.n_track, kNaNf);
-    r.track_alt_m.assign(ids.size() * r.n_track, kNaNf);
-  }
+  allocate_series(r, ids.size(), p.grid_t_s.size(), p.track_t_s.size(), options.spill_above_bytes,
+                  options.scratch_dir);
+  const std::size_t n_rec = r.record_floats();
   const int threads = options.threads > 0 ? options.threads : omp_get_max_threads();
   r.threads = threads;
   const double discard = c.discard_before_s();
@@ -424,14 +521,38 @@ EnsembleRun run_ensemble(const PreparedEnsemble& p, const RunOptions& options) {
   std::atomic<bool> stop{false};
   std::exception_ptr stop_error;
 
+  // Each thread's member series (in the record order of EnsembleRun::scratch),
+  // stored into the run once the member is done.
+  std::vector<std::vector<float>> buffers(static_cast<std::size_t>(threads),
+                                          std::vector<float>(n_rec));
+
 #pragma omp parallel for schedule(dynamic) num_threads(threads)
   for (std::int64_t k = 0; k < n; ++k) {
     const auto slot = static_cast<std::size_t>(k);
     MemberRecord& rec = r.members[slot];
     rec.id = ids[slot];
     if (stop.load(std::memory_order_relaxed)) continue;
+    std::vector<float>& series = buffers[static_cast<std::size_t>(omp_get_thread_num())];
+    std::fill(series.begin(), series.end(), kNaNf);
+    float* alt = series.data();
+    float* vz = alt + r.n_grid;
+    float* lat = vz + r.n_grid;
+    float* lon = lat + r.n_track;
+    float* talt = lon + r.n_track;
     if (const auto it = restored.find(rec.id); it != restored.end()) {
-      copy_member(*options.done, it->second, r, slot);
+      try {
+        const EnsembleRun& d = *options.done;
+        rec = d.members[it->second];
+        for (const Series q :
+             {Series::Altitude, Series::VUp, Series::TrackLat, Series::TrackLon, Series::TrackAlt})
+          read_series(d, it->second, q, 0, series_length(d, q),
+                      series.data() + series_offset(d, q));
+        write_member_series(r, slot, series.data());
+      } catch (...) {
+#pragma omp critical(sabat_run_stop)
+        if (!stop_error) stop_error = std::current_exception();
+        stop.store(true);
+      }
       ++done;
       continue;
     }
@@ -449,8 +570,6 @@ EnsembleRun run_ensemble(const PreparedEnsemble& p, const RunOptions& options) {
       flight::FlightResult fr = flight::simulate_flight(fc, *p.atmospheres[di], {true, true});
       rec.summary = std::move(fr.summary);
       const flight::Trajectory& tr = fr.trajectory;
-      float* alt = &r.altitude_m[slot * r.n_grid];
-      float* vz = &r.v_up_mps[slot * r.n_grid];
       for (std::size_t g = 0; g < r.n_grid; ++g) {
         alt[g] = static_cast<float>(interp(tr.t_s, tr.altitude_m, p.grid_t_s[g]));
         vz[g] = static_cast<float>(interp(tr.t_s, tr.v_up_mps, p.grid_t_s[g]));
@@ -458,12 +577,9 @@ EnsembleRun run_ensemble(const PreparedEnsemble& p, const RunOptions& options) {
       if (r.n_track) {
         for (std::size_t g = 0; g < r.n_track; ++g) {
           const double tq = p.track_t_s[g];
-          r.track_lat_deg[slot * r.n_track + g] =
-              static_cast<float>(interp(tr.t_s, tr.lat_deg, tq));
-          r.track_lon_deg[slot * r.n_track + g] =
-              static_cast<float>(interp(tr.t_s, tr.lon_deg, tq));
-          r.track_alt_m[slot * r.n_track + g] =
-              static_cast<float>(interp(tr.t_s, tr.altitude_m, tq));
+          lat[g] = static_cast<float>(interp(tr.t_s, tr.lat_deg, tq));
+          lon[g] = static_cast<float>(interp(tr.t_s, tr.lon_deg, tq));
+          talt[g] = static_cast<float>(interp(tr.t_s, tr.altitude_m, tq));
         }
       }
       const flight::FlightStatus st = rec.summary.status;
@@ -506,24 +622,15 @@ EnsembleRun run_ensemble(const PreparedEnsemble& p, const RunOptions& options) {
       rec.failed = true;
       rec.kept = false;
     }
-    if (options.on_member) {
-      try {
-        EnsembleRun one;
-        one.n_grid = r.n_grid;
-        one.n_track = r.n_track;
-        one.members.resize(1);
-        one.altitude_m.resize(r.n_grid);
-        one.v_up_mps.resize(r.n_grid);
-        one.track_lat_deg.resize(r.n_track);
-        one.track_lon_deg.resize(r.n_track);
-        one.track_alt_m.resize(r.n_track);
-        copy_member(r, slot, one, 0);
-        options.on_member(one);
-      } catch (...) {
+    // A full scratch disk or a failing on_member (the checkpoint) stops the run.
+    try {
+      write_member_series(r, slot, series.data());
+      if (options.on_member)
+        options.on_member(one_member_run(rec, series.data(), r.n_grid, r.n_track));
+    } catch (...) {
 #pragma omp critical(sabat_run_stop)
-        if (!stop_error) stop_error = std::current_exception();
-        stop.store(true);
-      }
+      if (!stop_error) stop_error = std::current_exception();
+      stop.store(true);
     }
     const std::int64_t d = ++done;
     if (options.progress && omp_get_thread_num() == 0) {
@@ -562,7 +669,8 @@ double scalar_value(const MemberRecord& m, std::string_view key) {
   return kNaN;
 }
 
-EnsembleStatistics compute_statistics(const PreparedEnsemble& p, const EnsembleRun& r) {
+EnsembleStatistics compute_statistics(const PreparedEnsemble& p, const EnsembleRun& r,
+                                      std::size_t block_bytes) {
   const EnsembleConfig& c = p.config;
   const std::vector<double>& pct = c.statistics.percentiles;
   EnsembleStatistics s;
@@ -594,14 +702,24 @@ EnsembleStatistics compute_statistics(const PreparedEnsemble& p, const EnsembleR
   s.n_kept = kept.size();
   if (s.n_above_top) s.above_top_mean_m /= static_cast<double>(s.n_above_top);
   if (s.n_at_drag_floor) s.drag_floor_mean_s /= static_cast<double>(s.n_at_drag_floor);
-  // Grid statistics over the kept members (compact copy, member order).
-  std::vector<float> a(kept.size() * r.n_grid), v(kept.size() * r.n_grid);
-  for (std::size_t j = 0; j < kept.size(); ++j) {
-    std::copy_n(&r.altitude_m[kept[j] * r.n_grid], r.n_grid, &a[j * r.n_grid]);
-    std::copy_n(&r.v_up_mps[kept[j] * r.n_grid], r.n_grid, &v[j * r.n_grid]);
+  // Grid statistics over the kept members, in member order, a block of
+  // grid times at a time (each grid time's statistics depend on its values
+  // only, so the blocks do not change them).
+  s.altitude = empty_grid_stats(r.n_grid, pct.size());
+  s.v_up = empty_grid_stats(r.n_grid, pct.size());
+  const std::size_t width =
+      std::clamp<std::size_t>(block_bytes / (sizeof(float) * std::max<std::size_t>(kept.size(), 1)),
+                              1, std::max<std::size_t>(r.n_grid, 1));
+  std::vector<float> block(kept.size() * width);
+  for (std::size_t g0 = 0; g0 < r.n_grid; g0 += width) {
+    const std::size_t w = std::min(width, r.n_grid - g0);
+    for (const Series q : {Series::Altitude, Series::VUp}) {
+      for (std::size_t j = 0; j < kept.size(); ++j)
+        read_series(r, kept[j], q, g0, w, &block[j * w]);
+      grid_stats_block(block.data(), kept.size(), w, g0,
+                       q == Series::Altitude ? s.altitude : s.v_up, pct);
+    }
   }
-  s.altitude = grid_stats(a, kept.size(), r.n_grid, pct);
-  s.v_up = grid_stats(v, kept.size(), r.n_grid, pct);
   for (const char* key : kScalarKeys) {
     std::vector<double> x;
     for (std::size_t i : kept) x.push_back(scalar_value(r.members[i], key));

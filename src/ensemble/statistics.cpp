@@ -96,19 +96,24 @@ double spearman(const std::vector<double>& x, const std::vector<double>& y, std:
   return sab / std::sqrt(saa * sbb);
 }
 
-GridStats grid_stats(const std::vector<float>& values, std::size_t n_members, std::size_t n_grid,
-                     const std::vector<double>& percentiles) {
+GridStats empty_grid_stats(std::size_t n_grid, std::size_t n_percentiles) {
   GridStats g;
   g.mean.assign(n_grid, kNaN);
   g.std.assign(n_grid, kNaN);
-  g.percentiles.assign(percentiles.size(), std::vector<double>(n_grid, kNaN));
+  g.percentiles.assign(n_percentiles, std::vector<double>(n_grid, kNaN));
   g.n.assign(n_grid, 0);
+  return g;
+}
+
+void grid_stats_block(const float* values, std::size_t n_members, std::size_t n_cols,
+                      std::size_t first, GridStats& g, const std::vector<double>& percentiles) {
   std::vector<double> col;
   col.reserve(n_members);
-  for (std::size_t k = 0; k < n_grid; ++k) {
+  for (std::size_t c = 0; c < n_cols; ++c) {
+    const std::size_t k = first + c;
     col.clear();
     for (std::size_t m = 0; m < n_members; ++m) {
-      const float v = values[m * n_grid + k];
+      const float v = values[m * n_cols + c];
       if (std::isfinite(v)) col.push_back(static_cast<double>(v));
     }
     const ScalarStats s = describe(col, percentiles);
@@ -118,6 +123,12 @@ GridStats grid_stats(const std::vector<float>& values, std::size_t n_members, st
     g.std[k] = s.std;
     for (std::size_t p = 0; p < percentiles.size(); ++p) g.percentiles[p][k] = s.percentiles[p];
   }
+}
+
+GridStats grid_stats(const std::vector<float>& values, std::size_t n_members, std::size_t n_grid,
+                     const std::vector<double>& percentiles) {
+  GridStats g = empty_grid_stats(n_grid, percentiles.size());
+  grid_stats_block(values.data(), n_members, n_grid, 0, g, percentiles);
   return g;
 }
 

@@ -92,21 +92,30 @@ MemoryEstimate total(const std::vector<Term>& terms) {
   return e;
 }
 
-// Member arrays of one ensemble run: grids (run + the statistics' copy of
-// the kept members), tracks (run + the writer's double copy of one), records.
+// Member arrays of one ensemble run. The series (grids and tracks) are in
+// memory while they total at most ensemble::kSpillAboveBytes, in a scratch
+// file beyond; the statistics hold one block of one grid series of the kept
+// members (at most ensemble::kStatisticsBlockBytes, at least one grid time);
+// the writer a double copy of one track field; a resume also the
+// checkpoint's members (copies = 2).
 std::vector<Term> member_terms(const ensemble::EnsembleConfig& c, double members, double copies) {
   const double n_grid = samples(c.duration_s, c.statistics.grid_step_s);
   const double n_track =
       c.statistics.tracks ? samples(c.duration_s, c.statistics.track_step_s) : 0.0;
   const double sampled = 8.0 * static_cast<double>(c.uncertain.size());
+  const bool in_memory =
+      members * (2 * n_grid + 3 * n_track) * 4 <= static_cast<double>(ensemble::kSpillAboveBytes);
+  const double block =
+      std::min(members * n_grid * 4,
+               std::max(static_cast<double>(ensemble::kStatisticsBlockBytes), members * 4));
   std::vector<Term> t;
-  t.push_back({members * n_grid * 2 * 4 * (copies + 1),
+  t.push_back({members * n_grid * 2 * 4 * ((in_memory ? 1 : 0) + (copies - 1)) + block,
                fmt::format("{:.0f} members x {:.0f} grid points (duration_s = {} / "
                            "statistics.grid_step_s = {})",
                            members, n_grid, c.duration_s, c.statistics.grid_step_s),
                n_grid > members ? "statistics.grid_step_s" : "members"});
   if (n_track > 0)
-    t.push_back({members * n_track * (3 * 4 * copies + 8),
+    t.push_back({members * n_track * (3 * 4 * ((in_memory ? 1 : 0) + (copies - 1)) + 8),
                  fmt::format("{:.0f} members x {:.0f} track points (statistics.track_step_s = {})",
                              members, n_track, c.statistics.track_step_s),
                  n_track > members ? "statistics.track_step_s" : "members"});
@@ -173,14 +182,18 @@ MemoryEstimate estimate_window_memory(const window::WindowConfig& cfg, int threa
   const ensemble::EnsembleConfig& c = cfg.ensemble;
   const double members = static_cast<double>(c.members);
   const double candidates = static_cast<double>(cfg.candidates.times_unix.size());
-  // One candidate's grids at a time; every candidate's records and tracks stay.
+  // One candidate's grids at a time; every candidate's records stay, and its
+  // tracks when its series are in memory (not in its scratch file).
   std::vector<Term> t = member_terms(c, members, resume ? 2.0 : 1.0);
+  const double n_grid = samples(c.duration_s, c.statistics.grid_step_s);
   const double n_track =
       c.statistics.tracks ? samples(c.duration_s, c.statistics.track_step_s) : 0.0;
-  t.push_back(
-      {candidates * members *
-           (kMemberRecordBytes + 8.0 * static_cast<double>(c.uncertain.size()) + n_track * 3 * 4),
-       fmt::format("{:.0f} candidates x {:.0f} members", candidates, members), "members"});
+  const bool in_memory =
+      members * (2 * n_grid + 3 * n_track) * 4 <= static_cast<double>(ensemble::kSpillAboveBytes);
+  t.push_back({candidates * members *
+                   (kMemberRecordBytes + 8.0 * static_cast<double>(c.uncertain.size()) +
+                    (in_memory ? n_track * 3 * 4 : 0.0)),
+               fmt::format("{:.0f} candidates x {:.0f} members", candidates, members), "members"});
   t.push_back(thread_term(c, threads));
   return total(t);
 }

@@ -174,6 +174,8 @@ WindowResult run_window(const PreparedWindow& w, const WindowOptions& options) {
     const ensemble::PreparedEnsemble p = candidate_ensemble(w, c);
     ensemble::RunOptions ro;
     ro.threads = options.threads;
+    ro.scratch_dir = options.scratch_dir;
+    ro.spill_above_bytes = options.spill_above_bytes;
     ensemble::EnsembleRun restored;
     if (options.checkpoint) {
       restored = options.checkpoint->restored(c, p.grid_t_s.size(), p.track_t_s.size());

@@ -468,7 +468,8 @@ TEST(RunChecks, MemoryLimitFromTheRunTable) {
 TEST(RunChecks, MemoryEstimatesCountTheGrowingArrays) {
   // By hand, for 1000 members of 1 h on a 60 s grid (61 points), one
   // sampled parameter, no tracks, 2 threads:
-  //   grids      1000 x 61 x 2 floats x 4 B x 2 (run + statistics copy) = 976 000 B
+  //   grids      1000 x 61 x 2 floats x 4 B (run, in memory: 488 000 B < 8 MiB)
+  //              + 1000 x 61 x 4 B (the statistics' block of one series) = 732 000 B
   //   records    1000 x (sizeof(MemberRecord) + 128 + 8)
   //   trajectory 2 x (61 + 8) samples x 18 doubles x 8 B               =  19 872 B
   std::string text = ensemble_text(kSoundings, 1000, 3600.0);
@@ -476,11 +477,17 @@ TEST(RunChecks, MemoryEstimatesCountTheGrowingArrays) {
       sabat::ensemble::parse_ensemble_toml(text, "e.toml", ".");
   const double records = 1000.0 * (sizeof(sabat::ensemble::MemberRecord) + 128 + 8);
   const sabat::io::MemoryEstimate e = sabat::io::estimate_ensemble_memory(c, 2, false);
-  EXPECT_DOUBLE_EQ(e.bytes, 976000.0 + records + 19872.0);
+  EXPECT_DOUBLE_EQ(e.bytes, 732000.0 + records + 19872.0);
   EXPECT_EQ(e.driver_key, "members");
-  // A resume holds the checkpoint's members beside the run's: member arrays twice.
+  // A resume holds the checkpoint's members beside the run's: their grids once more.
   EXPECT_DOUBLE_EQ(sabat::io::estimate_ensemble_memory(c, 2, true).bytes,
-                   976000.0 * 1.5 + 2 * records + 19872.0);
+                   732000.0 + 488000.0 + 2 * records + 19872.0);
+  // 100 000 members: the grids (48.8 MB) go to the scratch file; the
+  // statistics hold one block of 8 MiB.
+  const sabat::ensemble::EnsembleConfig big = sabat::ensemble::parse_ensemble_toml(
+      ensemble_text(kSoundings, 100000, 3600.0), "e.toml", ".");
+  EXPECT_DOUBLE_EQ(sabat::io::estimate_ensemble_memory(big, 2, false).bytes,
+                   8388608.0 + 100.0 * records + 19872.0);
   // One flight: as many samples as Trajectory::reserve asks for, 144 B each.
   sabat::flight::FlightConfig f;
   f.termination.max_flight_time_s = 36000.0;

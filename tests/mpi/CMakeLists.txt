@@ -34,6 +34,11 @@ add_test(NAME mpi.tracks_np3 COMMAND ${check} same ${common} --np 3 -- ${tracks}
 add_test(NAME mpi.tracks_np3_small_rounds
          COMMAND ${check} same ${common} --np 3 --mpi-arg=--test-round-bytes --mpi-arg=4000 --
                  ${tracks})
+# Every rank's series in its scratch file (the default spills above 8 MiB):
+# rank 0 unpacks the others' blocks into its own.
+add_test(NAME mpi.tracks_np3_spilled
+         COMMAND ${check} same ${common} --np 3 --mpi-arg=--test-spill-above --mpi-arg=0 --
+                 ${tracks})
 add_test(NAME mpi.replay_member_np2
          COMMAND ${check} same ${common} --np 2 -- ${tracks} --member 11)
 add_test(NAME mpi.window_np2
@@ -46,10 +51,15 @@ add_test(NAME mpi.gfs_ensemble_np2
                  ${PROJECT_SOURCE_DIR}/ensembles/gfs-2011-01-15-ensemble.toml --members 6)
 add_test(NAME mpi.gfs_window_np2
          COMMAND ${check} same-window ${common} --np 2 -- ${CMAKE_CURRENT_SOURCE_DIR}/window-gfs.toml)
+# Each candidate's series in a scratch file on every rank.
+add_test(NAME mpi.gfs_window_np2_spilled
+         COMMAND ${check} same-window ${common} --np 2 --mpi-arg=--test-spill-above --mpi-arg=0 --
+                 ${CMAKE_CURRENT_SOURCE_DIR}/window-gfs.toml)
 add_test(NAME mpi.bad_file_np2 COMMAND ${check} bad-file ${common} --np 2)
 add_test(NAME mpi.rank_failure_np2 COMMAND ${check} rank-failure ${common} --np 2)
 set_tests_properties(
   mpi.december_np1 mpi.december_np2 mpi.december_np2_threads2 mpi.tracks_np2 mpi.tracks_np3
-  mpi.tracks_np3_small_rounds mpi.replay_member_np2 mpi.window_np2 mpi.gfs_ensemble_np2
-  mpi.gfs_window_np2 mpi.bad_file_np2 mpi.rank_failure_np2
+  mpi.tracks_np3_small_rounds mpi.tracks_np3_spilled mpi.replay_member_np2 mpi.window_np2
+  mpi.gfs_ensemble_np2 mpi.gfs_window_np2 mpi.gfs_window_np2_spilled mpi.bad_file_np2
+  mpi.rank_failure_np2
   PROPERTIES LABELS mpi TIMEOUT 300 PROCESSORS 2)

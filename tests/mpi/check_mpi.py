@@ -103,7 +103,8 @@ def same_window(args, rest):
             show(p)
             sys.exit(f"single-process run failed (exit {p.returncode})")
         h5, csv = files["mpi"]
-        p = mpirun(args, args.np, [args.sabat, "window", *rest, "--quiet", "-o", h5, "--csv", csv])
+        p = mpirun(args, args.np, [args.sabat, "window", *rest, *args.mpi_arg, "--quiet", "-o", h5,
+                                   "--csv", csv])
         show(p)
         if p.returncode != 0:
             sys.exit(f"mpirun -np {args.np} failed (exit {p.returncode})")

@@ -7,11 +7,15 @@
 // statistics (statistics.hpp) are computed after the loop in member order,
 // so the results are bitwise identical for any thread count.
 //
-// Memory per member: its scalars, sampled values, and altitude and vertical
-// speed on the common time grid as floats (plus the decimated track when
-// asked); the full trajectory is dropped as soon as it has been sampled.
+// Memory per member: its record (MemberRecord: scalars, status message,
+// sampled values); its altitude and vertical speed on the common time grid
+// as floats (plus the decimated track when asked) stay in memory only while
+// they total at most RunOptions::spill_above_bytes, and go to a scratch file
+// beyond (scratch.hpp), from which the statistics read them in blocks of
+// grid times. The full trajectory is dropped as soon as it has been sampled.
 
 #include <cstdint>
+#include <filesystem>
 #include <functional>
 #include <memory>
 #include <optional>
@@ -21,6 +25,7 @@
 #include "sabat/atmosphere/atmosphere.hpp"
 #include "sabat/ensemble/catalog.hpp"
 #include "sabat/ensemble/config.hpp"
+#include "sabat/ensemble/scratch.hpp"
 #include "sabat/ensemble/spread_split.hpp"
 #include "sabat/ensemble/statistics.hpp"
 #include "sabat/flight/flight.hpp"
@@ -89,6 +94,11 @@ flight::FlightConfig member_config(const PreparedEnsemble& p, std::int64_t membe
 
 struct EnsembleRun;
 
+//! Members' series of more than this many bytes in all go to a scratch file.
+inline constexpr std::size_t kSpillAboveBytes = std::size_t{8} << 20;
+//! What compute_statistics holds of the grid series at a time.
+inline constexpr std::size_t kStatisticsBlockBytes = std::size_t{8} << 20;
+
 struct RunOptions {
   int threads = 0;  //!< 0: OpenMP default
   //! Run only this member (replay); the result then holds one member.
@@ -112,6 +122,12 @@ struct RunOptions {
   //! exception stops the run (members not yet started are not flown) and is
   //! rethrown by run_ensemble after the loop.
   std::function<void(const EnsembleRun&)> on_member;
+  //! When the run's series (members x (2 grid + 3 track points) floats)
+  //! exceed this many bytes, they go to a scratch file (SeriesScratch) in
+  //! scratch_dir instead of memory; 0: always.
+  std::size_t spill_above_bytes = kSpillAboveBytes;
+  //! Where the scratch file goes; empty: the system's temporary directory.
+  std::filesystem::path scratch_dir;
 };
 
 struct EnsembleRun {
@@ -121,9 +137,35 @@ struct EnsembleRun {
   std::vector<float> v_up_mps;    //!< [m/s] [member][grid]
   std::size_t n_track = 0;
   std::vector<float> track_lat_deg, track_lon_deg, track_alt_m;  //!< [member][track]
+  //! When set, the series are in this file instead (the five vectors above
+  //! are empty): the record of member slot i holds altitude and v_up
+  //! [n_grid], then track latitude, longitude and altitude [n_track].
+  //! read_series and write_member_series work either way.
+  std::shared_ptr<const SeriesScratch> scratch;
   int threads = 1;
   double wall_s = 0.0;  //!< [s] of the parallel loop
+
+  //! Floats of one member's series: 2 n_grid + 3 n_track.
+  std::size_t record_floats() const { return 2 * n_grid + 3 * n_track; }
 };
+
+//! A member's series, in the order of its record.
+enum class Series { Altitude, VUp, TrackLat, TrackLon, TrackAlt };
+//! Values [first, first + n) of series `s` of member slot `slot` into `out`
+//! (from memory or the scratch file; RunError on a scratch read failure).
+void read_series(const EnsembleRun& r, std::size_t slot, Series s, std::size_t first, std::size_t n,
+                 float* out);
+//! All of series `s` of every member, [member][point], as doubles (the writer's form).
+std::vector<double> series_doubles(const EnsembleRun& r, Series s);
+//! Stores the record of member slot `slot` (record_floats() values, in the
+//! order of Series). Thread-safe for distinct slots. RunError on a scratch
+//! write failure (a full disk).
+void write_member_series(EnsembleRun& r, std::size_t slot, const float* record);
+//! Sizes the run for `members` slots of n_grid and n_track points, NaN
+//! series: in memory, or in a new scratch file when `spill_above_bytes` is
+//! exceeded (RunOptions).
+void allocate_series(EnsembleRun& r, std::size_t members, std::size_t n_grid, std::size_t n_track,
+                     std::size_t spill_above_bytes, const std::filesystem::path& scratch_dir);
 
 EnsembleRun run_ensemble(const PreparedEnsemble& p, const RunOptions& options = {});
 
@@ -175,6 +217,10 @@ struct EnsembleStatistics {
 //! gridded dataset (PreparedEnsemble::dates index).
 std::int64_t weather_draw(const MemberRecord& m);
 
-EnsembleStatistics compute_statistics(const PreparedEnsemble& p, const EnsembleRun& r);
+//! The statistics of a run. The grid statistics read the kept members'
+//! series in blocks of grid times of at most `block_bytes` (members x block
+//! x 4 bytes; at least one grid time): the result does not depend on it.
+EnsembleStatistics compute_statistics(const PreparedEnsemble& p, const EnsembleRun& r,
+                                      std::size_t block_bytes = kStatisticsBlockBytes);
 
 }  // namespace sabat::ensemble

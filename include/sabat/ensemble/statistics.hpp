@@ -58,6 +58,13 @@ struct GridStats {
 };
 GridStats grid_stats(const std::vector<float>& values, std::size_t n_members, std::size_t n_grid,
                      const std::vector<double>& percentiles = kDefaultPercentiles);
+//! Grid statistics of n_grid points, every one without a value (n = 0, NaN).
+GridStats empty_grid_stats(std::size_t n_grid, std::size_t n_percentiles);
+//! Grid points [first, first + n_cols) of `g` (sized by empty_grid_stats)
+//! from one block of values [member][col] (row stride n_cols): what
+//! grid_stats computes for those points, bit for bit.
+void grid_stats_block(const float* values, std::size_t n_members, std::size_t n_cols,
+                      std::size_t first, GridStats& g, const std::vector<double>& percentiles);
 
 struct Ellipse {
   double sigma = 1.0;          //!< k

@@ -7,10 +7,12 @@
 //    memory: physical memory, or the cgroup limit when lower).
 //
 // The estimates count the arrays that grow with the run (members x grid
-// points, trajectory samples, tracks), with the copies the code makes
-// (statistics copy the kept members' grids, the HDF5 writer converts tracks
-// to double, a resume holds the checkpoint's members beside the run's), and
-// leave out what does not grow (the program, the soundings).
+// points, trajectory samples, tracks), with the copies the code makes (the
+// statistics' block of grid values, the HDF5 writer converts tracks to
+// double, a resume holds the checkpoint's members beside the run's); the
+// members' series count only while they are in memory (up to
+// ensemble::kSpillAboveBytes; beyond, they are in a scratch file). What
+// does not grow (the program, the soundings) is left out.
 
 #include <cstdint>
 #include <string>

@@ -25,6 +25,7 @@
 // data is skipped with a warning.
 
 #include <cstdint>
+#include <filesystem>
 #include <functional>
 #include <string>
 #include <vector>
@@ -78,6 +79,9 @@ struct WindowOptions {
   //! Records every member flown, keyed by its candidate index, and supplies
   //! the members an earlier, interrupted run recorded (checkpoint.hpp).
   ensemble::Checkpoint* checkpoint = nullptr;
+  //! Where a candidate's series go when large (ensemble::RunOptions::scratch_dir).
+  std::filesystem::path scratch_dir;
+  std::size_t spill_above_bytes = ensemble::kSpillAboveBytes;  //!< as RunOptions
 };
 
 struct WindowResult {
