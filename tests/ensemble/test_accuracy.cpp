@@ -78,14 +78,16 @@ TEST(Accuracy, ReferenceSettings) {
 
 // 12 members of ensembles/ny-alesund-december.toml (12 different soundings,
 // every uncertain parameter sampled), 10 h each, default against reference.
-// Measured (default rtol 1e-4, max step 60 s, PI step control): the largest
-// deviations are 0.10 m in float altitude, 0.08 s in the time to full
-// inflation, 0.061 km in the final position and 0.004 m/s in the maximum
-// ascent speed (at the former rtol 1e-6: 0.08 m, 0.08 s, 0.023 km, 6e-4 m/s). The bounds leave room for cheaper step control yet stay far
+// Measured (default rtol 3e-4, atol_scale 3e-6, max step 60 s, PI step
+// control): the largest deviations are 0.26 m in float altitude, 0.23 s in
+// the time to full inflation, 0.18 km in the final position and 0.005 m/s
+// in the maximum ascent speed (at the former rtol 1e-4, atol_scale 1e-6:
+// 0.24 m, 0.09 s, 0.081 km, 0.002 m/s; at rtol 1e-6: 0.08 m, 0.08 s,
+// 0.023 km, 6e-4 m/s). The bounds leave room for cheaper step control yet stay far
 // below the ensemble's own spread (reference run, same 12 members): float
-// altitude 5 m against a spread of 124 m (1 sigma), full inflation 30 s
-// against 904 s, final position 1 km against 344 km (RMS distance from the
-// mean final position), ascent speed 0.05 m/s against 2.0 m/s: each bound is
+// altitude 5 m against a spread of 123 m (1 sigma), full inflation 30 s
+// against 942 s, final position 1 km against 342 km (RMS distance from the
+// mean final position), ascent speed 0.05 m/s against 2.2 m/s: each bound is
 // at most 3 % of the spread, so no statistic of the study can move by more
 // than a few percent of its width.
 TEST(Accuracy, DefaultIntegrationAgainstReferenceDecember) {

@@ -177,8 +177,8 @@ enum class IntegratorMethod { DormandPrince54, RK4 };
 
 struct IntegratorConfig {
   IntegratorMethod method = IntegratorMethod::DormandPrince54;
-  double rtol = 1e-4;           //!< [-] relative tolerance (DP5(4)); accuracy: README "Speed"
-  double atol_scale = 1e-6;     //!< [-] absolute tolerance as a fraction of each component's scale
+  double rtol = 3e-4;           //!< [-] relative tolerance (DP5(4)); accuracy: README "Speed"
+  double atol_scale = 3e-6;     //!< [-] absolute tolerance as a fraction of each component's scale
   double max_step_s = 60.0;     //!< [s]
   double initial_step_s = 1.0;  //!< [s]
   double fixed_step_s = 1.0;    //!< [s] RK4 step
