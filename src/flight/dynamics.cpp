@@ -163,7 +163,13 @@ FlightVector BalloonRhs::operator()(double t, const FlightVector& y, const Modes
     const double dpdt = -air.rho * air.g * v_enu.z();
     double q_int = 0.0;
     if (cfg_.thermal_mode == ThermalMode::Farley) {
-      sin_el = geo.M.col(2).dot(sun_.sun_ecef(t_unix));
+      // The Sun's direction and distance only where it can be above the
+      // horizon dip (thermal_fluxes ignores both below it): in the polar
+      // night the ephemeris' declination range proves it below without
+      // interpolating. sin_el stays -1 (<= -sin_dip) then.
+      const double sin_dip = physics::sin_horizon_dip(geo.h);
+      if (diag || sun_.max_sin_elevation(t_unix, std::abs(geo.M(2, 1)), geo.M(2, 2)) > -sin_dip)
+        sin_el = geo.M.col(2).dot(sun_.sun_ecef(t_unix));
       physics::ThermalInputs in;
       in.T_film = T_film;
       in.T_gas = T_gas;
@@ -176,7 +182,7 @@ FlightVector BalloonRhs::operator()(double t, const FlightVector& y, const Modes
       in.u_rel = v_rel.norm();
       in.h = geo.h;
       in.sin_el = sin_el;
-      in.distance_factor = sun_.distance_factor(t_unix);
+      in.distance_factor = sin_el > -sin_dip ? sun_.distance_factor(t_unix) : 1.0;
       in.A_top = A_top;
       in.S = S;
       in.d = d;

@@ -133,6 +133,17 @@ SunEphemeris::SunEphemeris(double t_begin_unix, double t_end_unix, double eccent
     const Eigen::Vector3d sm = sun_direction(t - kDiffStep, delta_t_).ecef;
     nodes_.push_back({s.ecef, (sp - sm) / (2.0 * kDiffStep), std::cos(s.true_anomaly)});
   }
+  // The Sun's z component between two nodes stays within their range but for
+  // the interpolation error (< 2e-8) and the curvature of sin(dec) over one
+  // spacing (< 1e-9): 1e-6 covers both.
+  z_min_ = 1.0;
+  z_max_ = -1.0;
+  for (const Node& nd : nodes_) {
+    z_min_ = std::min(z_min_, nd.s.z());
+    z_max_ = std::max(z_max_, nd.s.z());
+  }
+  z_min_ -= 1e-6;
+  z_max_ += 1e-6;
 }
 
 Eigen::Vector3d SunEphemeris::sun_ecef(double t_unix) const {
@@ -166,6 +177,13 @@ double SunEphemeris::distance_factor(double t_unix) const {
   }
   const double q = (1.0 + e_) / (1.0 - e_);
   return 1.0 + 0.5 * (q * q - 1.0) * cos_nu;
+}
+
+double SunEphemeris::max_sin_elevation(double t_unix, double cos_lat, double sin_lat) const {
+  if (!(t_unix >= t0_ && t_unix <= t_last_)) return 1.0;
+  // f(z) = cos_lat sqrt(1 - z^2) + sin_lat z is concave with its maximum at z = sin_lat.
+  const double z = std::clamp(sin_lat, z_min_, z_max_);
+  return cos_lat * std::sqrt(std::max(0.0, 1.0 - z * z)) + sin_lat * z + 1e-9;
 }
 
 double horizon_dip(double h_m) {

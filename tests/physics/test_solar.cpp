@@ -128,3 +128,39 @@ TEST(Solar, DistanceFactor) {
   EXPECT_NEAR(jul.distance_factor(sabat::unix_time(2020, 7, 4, 12)), 1 - amp, 1e-4);
   EXPECT_NEAR(sp::sun_direction(sabat::unix_time(2020, 1, 4, 12)).distance_au, 0.98325, 1e-4);
 }
+
+// max_sin_elevation bounds dot(up, sun_ecef) at every time of the node span,
+// any latitude and longitude (summer and winter spans); it is tight (within
+// the declination's change over the span, < 0.4 deg per day, at the
+// latitude under the Sun); it proves the Sun below the dip from 40 km over
+// Ny-Alesund in December; outside the span it is 1.
+TEST(Solar, MaxSinElevationBoundsTheEphemeris) {
+  std::uint64_t seed = 99;
+  for (const double t0 :
+       {sabat::unix_time(2020, 6, 21, 6, 0, 0.0), sabat::unix_time(2019, 12, 15, 12, 0, 0.0)}) {
+    const sp::SunEphemeris eph(t0, t0 + 36000.0);
+    for (int i = 0; i < 2000; ++i) {
+      const double t = t0 - 3600.0 + 43200.0 * uniform01(seed);
+      const double lat = -90.0 + 180.0 * uniform01(seed);
+      const double lon = -180.0 + 360.0 * uniform01(seed);
+      const double la = lat * kDegToRad;
+      const double bound = eph.max_sin_elevation(t, std::cos(la), std::sin(la));
+      ASSERT_GE(bound, up_ecef(lat, lon).dot(eph.sun_ecef(t)))
+          << t - t0 << " " << lat << " " << lon;
+      ASSERT_LE(bound, 1.0 + 2e-9);
+    }
+    // Tight: under the Sun (latitude = declination) some longitude has it at
+    // the zenith, and the bound is within the declination's drift of 1.
+    const Eigen::Vector3d s = eph.sun_ecef(t0);
+    const double cos_dec = std::hypot(s.x(), s.y());
+    EXPECT_GT(eph.max_sin_elevation(t0, cos_dec, s.z()), 1.0 - 1e-4);
+    EXPECT_EQ(eph.max_sin_elevation(t0 - 86400.0, cos_dec, s.z()), 1.0);
+  }
+  const double t0 = sabat::unix_time(2019, 12, 15, 12, 0, 0.0);
+  const sp::SunEphemeris eph(t0, t0 + 36000.0);
+  const double la = 78.925 * kDegToRad;
+  const double bound = eph.max_sin_elevation(t0 + 18000.0, std::cos(la), std::sin(la));
+  // 90 - (lat - dec) with dec = -23.25 deg on 15 December 2019.
+  EXPECT_NEAR(std::asin(bound) * kRadToDeg, 90.0 - (78.925 + 23.25), 0.05);
+  EXPECT_LT(bound, -std::sin(sp::horizon_dip(40000.0)));
+}

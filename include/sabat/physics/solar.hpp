@@ -70,6 +70,15 @@ class SunEphemeris {
   Eigen::Vector3d sun_ecef(double t_unix) const;
   //! [-] I_sun0 / I0 with the ephemeris' true anomaly (continuous in t).
   double distance_factor(double t_unix) const;
+  //! [-] Upper bound of sin(elevation) = dot(up, sun_ecef(t_unix)) for the
+  //! up vector (cos_lat cos lon, cos_lat sin lon, sin_lat) at any longitude
+  //! (cos_lat >= 0, cos_lat^2 + sin_lat^2 = 1). From |up_xy . s_xy| <=
+  //! cos_lat sqrt(1 - s_z^2): cos(lat - dec), largest over the Sun's z
+  //! components s_z = sin(dec) of the node span (widened by 1e-6) where s_z is
+  //! nearest sin_lat; plus 1e-9 for rounding. 1 outside the node span. Cheaper
+  //! than sun_ecef (no interpolation, one sqrt): what lets the caller skip the
+  //! Sun in the polar night.
+  double max_sin_elevation(double t_unix, double cos_lat, double sin_lat) const;
 
   static constexpr double kNodeSpacing = 600.0;  //!< [s] node spacing
   static constexpr double kMargin = 3600.0;      //!< [s] nodes beyond each end of the span
@@ -84,6 +93,8 @@ class SunEphemeris {
   double t_last_;   //!< [s] last node
   double e_;        //!< [-] orbital eccentricity for distance_factor
   double delta_t_;  //!< [s] TT - UT
+  double z_min_;    //!< [-] smallest z component of the nodes' Sun vectors, less 1e-6
+  double z_max_;    //!< [-] largest, plus 1e-6
   std::vector<Node> nodes_;
 };
 

@@ -66,7 +66,11 @@
 // Cost per call: 4 exp (transmittances), 1 log + 2 exp (helium), a handful
 // of pow/cbrt for the correlations; the Sun terms are skipped at night.
 
+#include <algorithm>
+#include <cmath>
 #include <limits>
+
+#include "sabat/core/constants.hpp"
 
 namespace sabat::physics {
 
@@ -139,6 +143,16 @@ struct ThermalFluxes {
     return q_sun + q_albedo + q_diffuse + q_ir_earth + q_ir_sky - q_emit - q_ext_conv - q_int_conv;
   }
 };
+
+//! [-] sine of the horizon dip from altitude h_m [m] (h < 0 taken as 0):
+//! sqrt(1 - (R/(R+h))^2), R = 6371000 m (mean Earth radius). thermal_fluxes
+//! sets the Sun terms to zero, and reads neither sin_el's value nor
+//! distance_factor, when sin_el <= -sin_horizon_dip(h): a caller may skip
+//! computing them there (it gets the same fluxes).
+inline double sin_horizon_dip(double h_m) {
+  const double x = constants::kEarthRadiusMean / (constants::kEarthRadiusMean + std::max(h_m, 0.0));
+  return std::sqrt(1.0 - x * x);
+}
 
 //! All film and gas heat flows. No allocation. With p.enabled == false all
 //! fields are zero.
