@@ -19,6 +19,7 @@
 #include <random>
 #include <sstream>
 #include <string>
+#include <utility>
 
 #include <fmt/format.h>
 
@@ -77,6 +78,19 @@ std::string derived(const std::string& name, const std::string& cmd) {
   const fs::path f = tmp() / name;
   if (!fs::exists(f)) run(fmt::format("cd {} && {}", tmp().string(), cmd));
   return f.string();
+}
+
+//! Two GFS files a day apart, derived with ecCodes' tools: A is the shipped
+//! file's isobaric levels, B the same one day later (the run of 2011-01-11,
+//! +120 h) with t raised by 6 K.
+std::pair<std::string, std::string> two_valid_times() {
+  std::string a =
+      derived("iso.grib2", fmt::format("grib_copy -w typeOfLevel=isobaricInhPa {} iso.grib2", kGfs));
+  std::string b = derived(
+      "iso-next.grib2",
+      "grib_set -s dataDate=20110111 iso.grib2 b0.grib2 && grib_set -w shortName=t -s "
+      "offsetValuesBy=6 b0.grib2 iso-next.grib2");
+  return {std::move(a), std::move(b)};
 }
 
 std::shared_ptr<const sa::GridDataset> load(std::vector<std::string> files,
@@ -393,12 +407,7 @@ TEST(GridNetcdf, ConventionsGiveTheSameAir) {
 // against each file read alone (1e-9 K: the same arithmetic); B - A is 6 K
 // within GRIB's re-packing precision (0.1 K).
 TEST(GridGrib, LinearInTimeBetweenDerivedValidTimes) {
-  const std::string a =
-      derived("iso.grib2", fmt::format("grib_copy -w typeOfLevel=isobaricInhPa {} iso.grib2", kGfs));
-  const std::string b = derived(
-      "iso-next.grib2",
-      "grib_set -s dataDate=20110111 iso.grib2 b0.grib2 && grib_set -w shortName=t -s "
-      "offsetValuesBy=6 b0.grib2 iso-next.grib2");
+  const auto [a, b] = two_valid_times();
   const auto ds = load({b, a});  // any order
   ASSERT_EQ(ds->times_unix().size(), 2u);
   const double t0 = unix_time(2011, 1, 15, 12), t1 = unix_time(2011, 1, 16, 12);
@@ -567,12 +576,7 @@ TEST(LookupHint, HintedEqualsUnhintedBitwise) {
   const sa::GridAtmosphere none(ds, 0, 78.925, 11.922, t0, 3600.0, sa::AboveTop::None);
   walk_and_check(none, 55.0, t0, 0.0, 3, 3000, true);
   // Two valid times a day apart (the derived files of LinearInTimeBetweenDerivedValidTimes).
-  const std::string a =
-      derived("iso.grib2", fmt::format("grib_copy -w typeOfLevel=isobaricInhPa {} iso.grib2", kGfs));
-  const std::string b = derived(
-      "iso-next.grib2",
-      "grib_set -s dataDate=20110111 iso.grib2 b0.grib2 && grib_set -w shortName=t -s "
-      "offsetValuesBy=6 b0.grib2 iso-next.grib2");
+  const auto [a, b] = two_valid_times();
   const sa::GridAtmosphere two(load({a, b}), 0, 78.9, 11.9, t0, 0.0);
   walk_and_check(two, 55.0, t0 - 3600.0, 86400.0 + 7200.0, 4, 3000, true);
   // A sounding (T/p and wind layers) and three soundings blended in time.
