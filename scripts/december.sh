@@ -10,6 +10,15 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 out="${1:-out}"
 sabat="${SABAT_BINARY:-}"
+if [ -n "$sabat" ] && [ ! -x "$sabat" ]; then
+  echo "december.sh: SABAT_BINARY=$sabat: not an executable file (expected the path of a built sabat)" >&2
+  exit 2
+fi
+case "${SABAT_MEMBERS:-1}" in
+  ''|*[!0-9]*|0)
+    echo "december.sh: SABAT_MEMBERS=${SABAT_MEMBERS}: expected a whole number of members >= 1" >&2
+    exit 2 ;;
+esac
 if [ -z "$sabat" ]; then
   bash scripts/setup.sh
   sabat=./build/sabat
