@@ -101,13 +101,13 @@ BalloonRhs::BalloonRhs(const FlightConfig& cfg, const atmosphere::Atmosphere& at
       weather_radiation_(cfg.atmosphere.grid_radiation) {}
 
 FlightVector BalloonRhs::operator()(double t, const FlightVector& y, const Modes& modes,
-                                    Diagnostics* diag) const {
+                                    Diagnostics* diag, bool diag_angles) const {
   ++evaluations_;
   FlightVector dy = FlightVector::Zero();
   const Vec3 r = y.segment<3>(kRx);
   const Vec3 v_ecef = y.segment<3>(kVx);
   // The angles only when the atmosphere or the caller needs them.
-  const Geo geo = geo_(r, horizontal_ || diag != nullptr);
+  const Geo geo = geo_(r, horizontal_ || (diag != nullptr && diag_angles));
   const double t_unix = t_launch_ + t;
   const double lat = geo.lat_deg * c::kDegToRad, lon = geo.lon_deg * c::kDegToRad;
   // The air and the ground under the balloon (gridded weather only; NaN
@@ -182,6 +182,7 @@ FlightVector BalloonRhs::operator()(double t, const FlightVector& y, const Modes
       in.u_rel = v_rel.norm();
       in.h = geo.h;
       in.sin_el = sin_el;
+      in.sin_dip = sin_dip;
       in.distance_factor = sin_el > -sin_dip ? sun_.distance_factor(t_unix) : 1.0;
       in.A_top = A_top;
       in.S = S;

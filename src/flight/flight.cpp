@@ -161,7 +161,11 @@ class FlightRunner {
  public:
   FlightRunner(const FlightConfig& cfg, const atmosphere::Atmosphere& atm,
                const SimulationOptions& opt)
-      : cfg_(cfg), atm_(atm), opt_(opt), ic_(cfg.integrator) {}
+      : cfg_(cfg),
+        atm_(atm),
+        opt_(opt),
+        ic_(cfg.integrator),
+        step_angles_(std::isfinite(cfg.termination.cutdown_distance_km)) {}
 
   FlightResult run();
 
@@ -193,6 +197,11 @@ class FlightRunner {
   const atmosphere::Atmosphere& atm_;
   const SimulationOptions& opt_;
   const IntegratorConfig& ic_;
+  // The step-end diagnostics (s.d, Step::d1) carry latitude and longitude
+  // only for the event that reads them (the cut-down distance); their two
+  // atan2 calls on every step are saved otherwise. Samples, events and the
+  // summary convert the position themselves.
+  const bool step_angles_;
   std::unique_ptr<BalloonRhs> rhs_;
   std::vector<ScheduledAction> schedule_;
   ErrorNorm<State> norm_;
@@ -335,7 +344,9 @@ bool FlightRunner::advance(FlightState& s, Step& step) {
 
   const Modes& modes = s.modes;
   auto stage = [&](double t, const State& y) { return (*rhs_)(t, y, modes); };
-  auto last = [&](double t, const State& y) { return (*rhs_)(t, y, modes, &step.d1); };
+  auto last = [&](double t, const State& y) {
+    return (*rhs_)(t, y, modes, &step.d1, step_angles_);
+  };
   if (h_try > 0.0) {
     if (adaptive()) {
       const AdaptiveStep<State> a =
@@ -399,7 +410,7 @@ void FlightRunner::locate_events(FlightState& s, Step& step) {
     const double theta = (step.t_action - s.t) / ds.h;
     step.y1 = ds.at(theta);
     step.t1 = step.t_action;
-    step.f1 = (*rhs_)(step.t1, step.y1, s.modes, &step.d1);
+    step.f1 = (*rhs_)(step.t1, step.y1, s.modes, &step.d1, step_angles_);
   }
 }
 
@@ -498,7 +509,7 @@ void FlightRunner::apply_actions(FlightState& s, const Step& step) {
     add_event(s, "time_limit", s.t, s.y);
   }
   if (restart && !s.ended) {
-    s.f = (*rhs_)(s.t, s.y, s.modes, &s.d);
+    s.f = (*rhs_)(s.t, s.y, s.modes, &s.d, step_angles_);
     s.grid_t0 = s.t;
     s.grid_n = 0;
     s.h = adaptive() ? std::max(s.h, ic_.initial_step_s) : ic_.fixed_step_s;
@@ -550,8 +561,11 @@ bool FlightRunner::apply_event(FlightState& s, const Step& step, bool& cut) {
       s.ended = true;
       add_event(s, "landing", s.t, s.y);
       sum.status = s.modes.parachute ? FlightStatus::CutDown : FlightStatus::Landed;
-      sum.landing_lat_deg = s.d.lat_deg;
-      sum.landing_lon_deg = s.d.lon_deg;
+      {  // s.d may lack the angles (step_angles_): the same conversion here
+        const Geo g = rhs_->geo()(s.y.segment<3>(kRx));
+        sum.landing_lat_deg = g.lat_deg;
+        sum.landing_lon_deg = g.lon_deg;
+      }
       break;
     default:
       break;

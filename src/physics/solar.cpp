@@ -1,6 +1,7 @@
 #include "sabat/physics/solar.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 #include "sabat/core/constants.hpp"
@@ -124,33 +125,58 @@ SunEphemeris::SunEphemeris(double t_begin_unix, double t_end_unix, double eccent
   const auto n = static_cast<std::size_t>(std::ceil((te - tb) / kNodeSpacing)) + 1;
   t0_ = tb;
   t_last_ = tb + static_cast<double>(n - 1) * kNodeSpacing;
-  nodes_.reserve(n);
+  // The cache's key: the first node, the node count and TT - UT.
+  struct Entry {
+    double tb, delta_t;
+    std::size_t n;
+    std::shared_ptr<const Table> table;
+  };
+  thread_local std::array<Entry, kCached> cache{};
+  thread_local std::size_t next = 0;
+  for (const Entry& c : cache)
+    if (c.table && c.tb == tb && c.n == n && c.delta_t == delta_t_s) table_ = c.table;
+  if (!table_) {
+    table_ = build(tb, n, delta_t_s);
+    cache[next] = {tb, delta_t_s, n, table_};
+    next = (next + 1) % kCached;
+  }
+  nodes_ = table_->nodes.data();
+  n_nodes_ = table_->nodes.size();
+  z_min_ = table_->z_min;
+  z_max_ = table_->z_max;
+}
+
+std::shared_ptr<const SunEphemeris::Table> SunEphemeris::build(double tb, std::size_t n,
+                                                                 double delta_t_s) {
+  auto t = std::make_shared<Table>();
+  t->nodes.reserve(n);
   constexpr double kDiffStep = 30.0;  // [s] central-difference step for the node derivatives
   for (std::size_t i = 0; i < n; ++i) {
-    const double t = t0_ + static_cast<double>(i) * kNodeSpacing;
-    const SunDirection s = sun_direction(t, delta_t_);
-    const Eigen::Vector3d sp = sun_direction(t + kDiffStep, delta_t_).ecef;
-    const Eigen::Vector3d sm = sun_direction(t - kDiffStep, delta_t_).ecef;
-    nodes_.push_back({s.ecef, (sp - sm) / (2.0 * kDiffStep), std::cos(s.true_anomaly)});
+    const double ti = tb + static_cast<double>(i) * kNodeSpacing;
+    const SunDirection s = sun_direction(ti, delta_t_s);
+    const Eigen::Vector3d sp = sun_direction(ti + kDiffStep, delta_t_s).ecef;
+    const Eigen::Vector3d sm = sun_direction(ti - kDiffStep, delta_t_s).ecef;
+    t->nodes.push_back({s.ecef, (sp - sm) / (2.0 * kDiffStep), std::cos(s.true_anomaly)});
   }
   // The Sun's z component between two nodes stays within their range but for
   // the interpolation error (< 2e-8) and the curvature of sin(dec) over one
   // spacing (< 1e-9): 1e-6 covers both.
-  z_min_ = 1.0;
-  z_max_ = -1.0;
-  for (const Node& nd : nodes_) {
-    z_min_ = std::min(z_min_, nd.s.z());
-    z_max_ = std::max(z_max_, nd.s.z());
+  t->z_min = 1.0;
+  t->z_max = -1.0;
+  for (const Node& nd : t->nodes) {
+    t->z_min = std::min(t->z_min, nd.s.z());
+    t->z_max = std::max(t->z_max, nd.s.z());
   }
-  z_min_ -= 1e-6;
-  z_max_ += 1e-6;
+  t->z_min -= 1e-6;
+  t->z_max += 1e-6;
+  return t;
 }
 
 Eigen::Vector3d SunEphemeris::sun_ecef(double t_unix) const {
   if (!(t_unix >= t0_ && t_unix <= t_last_)) return sun_direction(t_unix, delta_t_).ecef;
   const double x = (t_unix - t0_) / kNodeSpacing;
   std::size_t i = static_cast<std::size_t>(x);
-  if (i + 1 >= nodes_.size()) i = nodes_.size() - 2;
+  if (i + 1 >= n_nodes_) i = n_nodes_ - 2;
   const double s = x - static_cast<double>(i);
   const Node& a = nodes_[i];
   const Node& b = nodes_[i + 1];
@@ -171,7 +197,7 @@ double SunEphemeris::distance_factor(double t_unix) const {
   } else {
     const double x = (t_unix - t0_) / kNodeSpacing;
     std::size_t i = static_cast<std::size_t>(x);
-    if (i + 1 >= nodes_.size()) i = nodes_.size() - 2;
+    if (i + 1 >= n_nodes_) i = n_nodes_ - 2;
     const double s = x - static_cast<double>(i);
     cos_nu = (1.0 - s) * nodes_[i].cos_nu + s * nodes_[i + 1].cos_nu;
   }

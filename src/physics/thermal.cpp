@@ -83,7 +83,7 @@ ThermalFluxes thermal_fluxes(const ThermalParams& p, const ThermalInputs& in) {
   const double e_eff = eps_eff(p);
   const double p_ratio = in.p_air / constants::kP0;
   const double h = std::max(in.h, 0.0);
-  const double sin_dip = sin_horizon_dip(in.h);
+  const double sin_dip = std::isnan(in.sin_dip) ? sin_horizon_dip(in.h) : in.sin_dip;
   const double vf = 0.5 * (1.0 - sin_dip);
 
   // Sun, albedo and diffuse light, while the Sun is above the horizon dip.

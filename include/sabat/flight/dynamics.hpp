@@ -145,9 +145,12 @@ class BalloonRhs {
   BalloonRhs(const FlightConfig& cfg, const atmosphere::Atmosphere& atm, double t_launch,
              double A_top0, double T_ground, double descent_mass_fixed);
 
-  //! dy/dt at flight time t [s since launch]; fills diag when given.
+  //! dy/dt at flight time t [s since launch]; fills diag when given. With
+  //! diag_angles false, diag's lat_deg and lon_deg are NaN unless the
+  //! atmosphere needed them (it varies horizontally); every other field is
+  //! the same.
   FlightVector operator()(double t, const FlightVector& y, const Modes& modes,
-                          Diagnostics* diag = nullptr) const;
+                          Diagnostics* diag = nullptr, bool diag_angles = true) const;
 
   //! The diagnostics the event functions and a kinematic trajectory use:
   //! position, velocity over ground and (with_volume, not under the

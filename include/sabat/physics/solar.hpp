@@ -23,6 +23,8 @@
 // Time: t_unix is UTC seconds since 1970 (POSIX, UT1 - UTC < 0.9 s neglected);
 // delta_t_s = TT - UT (about 69 s in 2020).
 
+#include <cstddef>
+#include <memory>
 #include <vector>
 
 #include <Eigen/Core>
@@ -56,7 +58,9 @@ SunDirection sun_direction(double t_unix, double delta_t_s = 69.0);
 double distance_factor(double true_anomaly_rad, double eccentricity = 0.016708);
 
 //! Fast ephemeris for one flight. The constructor evaluates sun_direction()
-//! at nodes every 10 min over [t_begin - 1 h, t_end + 1 h]; sun_ecef()
+//! at nodes every 10 min over [t_begin - 1 h, t_end + 1 h], or takes the
+//! nodes of the same span from the last tables built on its thread (Table);
+//! sun_ecef()
 //! interpolates with cubic Hermite polynomials (values and derivatives at the
 //! nodes), so the result is C1-continuous in t; its error against
 //! sun_direction() is below 1e-6 deg. Outside the node span it evaluates
@@ -89,13 +93,28 @@ class SunEphemeris {
     Eigen::Vector3d ds;  //!< [1/s] its time derivative
     double cos_nu;       //!< [-] cosine of the true anomaly
   };
+  //! The nodes of one span, shared by every ephemeris of the same span and
+  //! TT - UT (the members of an ensemble launched at one time): each thread
+  //! keeps the last kCached tables it built, so a member reuses its date's
+  //! table instead of evaluating sun_direction() 3 times per node. The
+  //! values depend only on the span, so they are the same bits either way.
+  struct Table {
+    std::vector<Node> nodes;
+    double z_min;  //!< [-] smallest z component of the nodes' Sun vectors, less 1e-6
+    double z_max;  //!< [-] largest, plus 1e-6
+  };
+  static constexpr std::size_t kCached = 32;
+  static std::shared_ptr<const Table> build(double tb, std::size_t n, double delta_t_s);
+
   double t0_;       //!< [s] first node
   double t_last_;   //!< [s] last node
   double e_;        //!< [-] orbital eccentricity for distance_factor
   double delta_t_;  //!< [s] TT - UT
-  double z_min_;    //!< [-] smallest z component of the nodes' Sun vectors, less 1e-6
-  double z_max_;    //!< [-] largest, plus 1e-6
-  std::vector<Node> nodes_;
+  double z_min_;    //!< [-] Table::z_min
+  double z_max_;    //!< [-] Table::z_max
+  std::shared_ptr<const Table> table_;
+  const Node* nodes_;     //!< table_->nodes.data()
+  std::size_t n_nodes_;  //!< table_->nodes.size()
 };
 
 //! [rad] dip of the horizon from altitude h_m [m]: acos(R/(R+h)), R = 6371000 m (mean Earth

@@ -124,6 +124,8 @@ struct ThermalInputs {
   double olr = kDerived;
   //! [-] ground albedo under the balloon (gridded weather); NaN: ThermalParams::albedo.
   double albedo = kDerived;
+  //! [-] sin_horizon_dip(h) when the caller has it already; NaN: computed here.
+  double sin_dip = kDerived;
 };
 
 struct ThermalFluxes {
