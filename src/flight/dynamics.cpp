@@ -54,19 +54,15 @@ Geo GeoConverter::operator()(const Vec3& r, bool angles) const {
   const double sb = u * iw, cb = v * iw;
   const double sn = z + ep2_ * b_ * sb * sb * sb, cs = p - e2_ * a_ * cb * cb * cb;
   const double in = 1.0 / std::sqrt(sn * sn + cs * cs);
-  const double s0 = sn * in, c0 = cs * in;
-  // One Newton step on F(phi) = p sin - z cos - e^2 N sin cos (N = a / W,
-  // W^2 = 1 - e^2 sin^2). Its correction d is below 1e-10 rad anywhere a
-  // balloon flies, so sin, cos and W move to first order in d (the second
-  // order, d^2 < 1e-20, is below rounding).
-  const double W2 = 1.0 - e2_ * s0 * s0, iW = 1.0 / std::sqrt(W2), W = W2 * iW, N = a_ * iW;
-  const double F = p * s0 - z * c0 - e2_ * N * s0 * c0;
-  const double dF =
-      p * c0 + z * s0 - e2_ * N * ((c0 * c0 - s0 * s0) + e2_ * s0 * s0 * c0 * c0 * iW * iW);
-  const double d = -F / dF;
-  const double s = s0 + c0 * d, cp = c0 - s0 * d;
+  const double s = sn * in, cp = cs * in;  // sin, cos of the geodetic latitude
+  // Bowring's latitude is the result: its error is below 5e-12 rad (3e-10
+  // deg, 0.03 mm on the ground) up to 60 km, 2e-12 rad at 40 km. The height
+  // p cos + z sin - a W is stationary in the latitude at the foot point (its
+  // derivative, -(p sin - z cos - e^2 N sin cos), vanishes there), so it
+  // moves by the square of that error: below rounding.
+  const double W = std::sqrt(1.0 - e2_ * s * s);
   if (angles) g.lat_deg = std::atan2(s, cp) * c::kRadToDeg;
-  g.h = p * cp + z * s - a_ * (W - e2_ * s0 * c0 * d * iW);
+  g.h = p * cp + z * s - a_ * W;
   // ENU -> ECEF: columns east, north, up.
   g.M << -sl, -s * cl, cp * cl,  //
       cl, -s * sl, cp * sl,      //

@@ -33,24 +33,25 @@ std::string_view to_string(DragModel m) {
 
 namespace {
 
-// Eq. 3 rewritten so that the per-call work is one sqrt (shared by the axes):
+// Eq. 3 rewritten so that the per-call work is one division per speed:
 //   C_d = 0.2 K_CD sqrt(g d) / u (k1 mu / (rho u d) + k2 rho u d / mu) A_top / A_top0^1.5
-// pre = 0.2 K_CD sqrt(g d) A_top / A_top0^1.5, a = rho d / mu.
+//       = P / u^2 + Q,  P = pre k1 / a,  Q = pre k2 a,
+// pre = 0.2 K_CD sqrt(g d) A_top / A_top0^1.5, a = rho d / mu (the Reynolds
+// number per unit speed). The same terms as Eq. 3, rounded differently (a
+// few ulp); the per-axis model's three speeds share P and Q.
 struct Eq3 {
-  double pre;
-  double a;
-  double k1, k2, u_floor;
+  double P, Q, u_floor;
   double operator()(double u) const {
     const double ue = std::max(u, u_floor);
-    const double rn = a * ue;
-    return pre / ue * (k1 / rn + k2 * rn);
+    return P / (ue * ue) + Q;
   }
 };
 
 Eq3 make_eq3(const DragParams& p, double rho_air, double mu_air, double g, double A_top,
              double A_top0, double d) {
   const double pre = 0.2 * p.K_CD * std::sqrt(g * d) * A_top / (A_top0 * std::sqrt(A_top0));
-  return {pre, rho_air * d / mu_air, p.k1, p.k2, p.u_floor};
+  const double a = rho_air * d / mu_air;
+  return {pre * p.k1 / a, pre * p.k2 * a, p.u_floor};
 }
 
 }  // namespace

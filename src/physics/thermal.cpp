@@ -60,6 +60,12 @@ double eps_eff(const ThermalParams& p) {
 
 double nusselt_external_free(double Ra) {
   if (!(Ra > 0.0)) return 2.0;
+  // Which term is the larger is known away from their crossing (Ra = 5.6e8):
+  // below 1e8 the first (62 against 52.5 at 1e8), above 1e10 the second
+  // (251 against 191.7), each growing apart from there; the other is not
+  // computed (the same result).
+  if (Ra < 1e8) return 2.0 + 0.6 * std::sqrt(std::sqrt(Ra));
+  if (Ra > 1e10) return 0.1 * std::exp(0.34 * std::log(Ra));
   return std::max(2.0 + 0.6 * std::sqrt(std::sqrt(Ra)), 0.1 * std::exp(0.34 * std::log(Ra)));
 }
 
@@ -72,6 +78,11 @@ double nusselt_external_forced(double Re, double Pr) {
 
 double nusselt_internal(double Ra) {
   if (!(Ra > 0.0)) return 5.0;
+  // Above Ra = 1e9 the second term is the larger (they cross at 1.3e8; 325
+  // against 271.7 at 1e9, and Ra^(1/3) grows faster than Ra^(1/4)), so the
+  // first, two square roots on the float's every evaluation, is not
+  // computed there (the same result).
+  if (Ra > 1e9) return 0.325 * cube_root(Ra);
   return std::max(2.5 * (2.0 + 0.6 * std::sqrt(std::sqrt(Ra))), 0.325 * cube_root(Ra));
 }
 

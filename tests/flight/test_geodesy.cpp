@@ -1,4 +1,4 @@
-// The flight's ECEF -> geodetic conversion (Bowring + one Newton step,
+// The flight's ECEF -> geodetic conversion (Bowring's closed form,
 // dynamics.hpp) against GeographicLib's exact Geocentric::Reverse
 // (Vermeille's closed form), over the globe and at the awkward places: the
 // poles, on the axis, the antimeridian, the equator, deep below and high
@@ -31,20 +31,22 @@ Ref reference(const Eigen::Vector3d& r) {
   return g;
 }
 
-// Rounding-level tolerances: 1e-8 m in height (one rounding of |r| ~ 6.4e6 m
-// is 9e-10 m; both conversions carry a few), 1e-12 deg in the angles
-// (~0.1 um on the ground), 1e-14 in the ENU frame's components. Bowring's
-// formula alone (no Newton step) misses the latitude by 7e-11 deg at 45 deg
-// and 30 km, 3e-10 deg at 60 km: these bounds catch it.
+// Tolerances: 1e-8 m in height (rounding: one rounding of |r| ~ 6.4e6 m is
+// 9e-10 m; both conversions carry a few; the height is stationary in the
+// latitude error), 5e-10 deg in the latitude (Bowring's one-pass error:
+// 7e-11 deg at 45 deg and 30 km, 2.8e-10 deg at 60 km, the highest height
+// here; 0.05 mm on the ground), 1e-12 deg in the longitude (exact: atan2 of
+// x, y), 1e-11 in the ENU frame's components (the latitude error, in
+// radians, with margin).
 void expect_matches(const GeoConverter& conv, const Eigen::Vector3d& r, bool check_lon = true) {
   const Geo g = conv(r);
   const Ref e = reference(r);
   EXPECT_NEAR(g.h, e.h, 1e-8) << r.transpose();
-  EXPECT_NEAR(g.lat_deg, e.lat, 1e-12) << r.transpose();
+  EXPECT_NEAR(g.lat_deg, e.lat, 5e-10) << r.transpose();
   if (check_lon) {
     EXPECT_NEAR(g.lon_deg, e.lon, 1e-12) << r.transpose();
-    EXPECT_LT(std::fabs((g.M - e.M).maxCoeff()), 1e-14);
-    EXPECT_LT(std::fabs((g.M - e.M).minCoeff()), 1e-14);
+    EXPECT_LT(std::fabs((g.M - e.M).maxCoeff()), 1e-11);
+    EXPECT_LT(std::fabs((g.M - e.M).minCoeff()), 1e-11);
   }
   EXPECT_GT(g.lon_deg, -180.0);
   EXPECT_LE(g.lon_deg, 180.0);

@@ -1,6 +1,9 @@
 // Transport properties against external references.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+
 #include "sabat/physics/properties.hpp"
 
 namespace sp = sabat::physics;
@@ -28,4 +31,24 @@ TEST(Properties, CombinedFunctionsAgreeWithSingleOnes) {
     EXPECT_NEAR(h.mu, sp::helium_viscosity(T), 1e-13 * h.mu);
     EXPECT_NEAR(h.k, sp::helium_conductivity(T), 1e-13 * h.k);
   }
+}
+
+// The series exponentials (10^(-12/T) of the air, T^0.01 of the helium)
+// over 120-1200 K (across the air's 138 K switch to std::exp): the air's
+// conductivity within 2.5 ulp (5.6e-16 relative) of the same formula with
+// std::exp; the helium's within 1.5e-15 of 2.682e-3 T^0.71 in long double
+// (the shared log(T) alone leaves 1.1e-15: exp(0.71 log T) did the same).
+TEST(Properties, SeriesExponentialsAgreeWithTheLibrary) {
+  double worst_air = 0.0, worst_he = 0.0;
+  for (double T = 120.0; T < 1200.0; T += 0.37) {
+    const double k_air =
+        2.64638e-3 * T * std::sqrt(T) / (T + 245.4 * std::exp(-12.0 * std::log(10.0) / T));
+    const long double k_he = 2.682e-3L * powl(static_cast<long double>(T), 0.71L);
+    worst_air = std::max(worst_air, std::abs(sp::air_properties(T).k / k_air - 1.0));
+    worst_air = std::max(worst_air, std::abs(sp::air_conductivity(T) / k_air - 1.0));
+    worst_he =
+        std::max(worst_he, static_cast<double>(fabsl(sp::helium_properties(T).k / k_he - 1.0L)));
+  }
+  EXPECT_LE(worst_air, 5.6e-16);
+  EXPECT_LE(worst_he, 1.5e-15);
 }

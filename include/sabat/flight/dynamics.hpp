@@ -112,16 +112,18 @@ struct Geo {
 //!
 //! ECEF -> geodetic (every right-hand-side evaluation) is Bowring's
 //! closed-form latitude (Bowring 1976, "Transformation from spatial to
-//! geographical coordinates", Survey Review 23) refined by one Newton step on
-//! the foot-point condition p sin(phi) - z cos(phi) = e^2 N sin(phi)
-//! cos(phi): Bowring's error near the Earth's surface is below 1e-10 rad and
-//! the Newton step squares it, so the result is exact to rounding (tested
-//! against GeographicLib::Geocentric to 1e-8 m and 1e-12 deg). It works on
-//! sin(phi) and cos(phi) without trigonometric functions (the ENU frame is
-//! built from them and from x/p, y/p); only the two output angles cost an
-//! atan2 each. Pole-safe (on the axis the longitude is 0 and the frame that
-//! of longitude 0) and antimeridian-safe (longitudes in (-180, 180]).
-//! geodetic -> ECEF (the launch point) is GeographicLib's.
+//! geographical coordinates", Survey Review 23), one pass: its latitude
+//! error is below 5e-12 rad (3e-10 deg, 0.03 mm) from the ground to 60 km,
+//! and the height, stationary in the latitude at the foot point, is exact to
+//! rounding (tested against GeographicLib::Geocentric: 1e-8 m, 5e-10 deg,
+//! 1e-11 in the frame). A Newton step on the foot-point condition would
+//! square the latitude error at the cost of a square root and a division on
+//! every evaluation, for nothing a balloon could show. It works on sin(phi)
+//! and cos(phi) without trigonometric functions (the ENU frame is built from
+//! them and from x/p, y/p); only the two output angles cost an atan2 each.
+//! Pole-safe (on the axis the longitude is 0 and the frame that of longitude
+//! 0) and antimeridian-safe (longitudes in (-180, 180]). geodetic -> ECEF
+//! (the launch point) is GeographicLib's.
 class GeoConverter {
  public:
   GeoConverter();

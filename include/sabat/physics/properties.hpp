@@ -13,7 +13,9 @@
 // lower and middle atmosphere and of a balloon's lifting gas). The functions
 // do not check their argument; T must be > 0.
 //
-// Cost: T^1.5 is computed as T*sqrt(T); the helium pair shares one log().
+// Cost: T^1.5 is computed as T*sqrt(T); the helium pair shares one log()
+// and one exp() (T^0.71 = T^0.7 T^0.01, T^0.01 and the air's 10^(-12/T)
+// by a Taylor series of exp, within 2 ulp of std::exp/std::pow).
 
 namespace sabat::physics {
 
