@@ -255,9 +255,9 @@ FlightVector BalloonRhs::operator()(double t, const FlightVector& y, const Modes
 }
 
 Diagnostics BalloonRhs::kinematics(double t, const FlightVector& y, const Modes& modes,
-                                   bool with_volume) const {
+                                   bool with_volume, bool angles) const {
   Diagnostics d;
-  const Geo geo = geo_(y.segment<3>(kRx));
+  const Geo geo = geo_(y.segment<3>(kRx), angles || horizontal_ || surface_fields_);
   d.lat_deg = geo.lat_deg;
   d.lon_deg = geo.lon_deg;
   d.h = geo.h;

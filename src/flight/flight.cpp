@@ -674,7 +674,9 @@ void FlightRunner::add_event(FlightState& s, const std::string& kind, double t, 
 void FlightRunner::sample(FlightState& s, double t, const State& y) const {
   if (!opt_.record_trajectory) return;
   const Diagnostics d =
-      opt_.kinematic_trajectory ? rhs_->kinematics(t, y, s.modes, false) : diagnose(s, t, y);
+      opt_.kinematic_trajectory
+          ? rhs_->kinematics(t, y, s.modes, false, opt_.trajectory_position)
+          : diagnose(s, t, y);
   Trajectory& tr = s.result.trajectory;
   tr.t_s.push_back(t);
   tr.lat_deg.push_back(d.lat_deg);

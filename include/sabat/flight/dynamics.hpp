@@ -159,9 +159,10 @@ class BalloonRhs {
   //! parachute) the air and V_free, computed by the same expressions as
   //! operator() and so bitwise equal to its values, without the drag and the
   //! thermal model. The other fields keep their defaults. Not counted as an
-  //! evaluation.
-  Diagnostics kinematics(double t, const FlightVector& y, const Modes& modes,
-                         bool with_volume) const;
+  //! evaluation. With angles false, lat_deg and lon_deg are NaN unless the
+  //! atmosphere needs them (it varies horizontally or knows the terrain).
+  Diagnostics kinematics(double t, const FlightVector& y, const Modes& modes, bool with_volume,
+                         bool angles = true) const;
 
   //! [kg] mass under the parachute.
   double descent_mass(const FlightVector& y) const {

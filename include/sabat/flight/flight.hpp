@@ -102,6 +102,10 @@ struct SimulationOptions {
   //! other trajectory columns stay empty): what an ensemble keeps, without
   //! a full right-hand-side evaluation per sample. The flight is the same.
   bool kinematic_trajectory = false;
+  //! Latitude and longitude in a kinematic trajectory; false: NaN there (an
+  //! ensemble that keeps no tracks), which saves two atan2 per sample. The
+  //! flight, its summary and the other columns are the same.
+  bool trajectory_position = true;
 };
 
 //! Flies one flight in the given atmosphere. Never throws for a physical or
