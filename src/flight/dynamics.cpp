@@ -49,10 +49,12 @@ Geo GeoConverter::operator()(const Vec3& r, bool angles) const {
     }
   }
   // Bowring: the parametric latitude beta of tan(beta) = a z / (b p), then
-  // tan(phi) = (z + e'^2 b sin^3 beta) / (p - e^2 a cos^3 beta).
-  const double u = a_ * z, v = b_ * p, iw = 1.0 / std::sqrt(u * u + v * v);
-  const double sb = u * iw, cb = v * iw;
-  const double sn = z + ep2_ * b_ * sb * sb * sb, cs = p - e2_ * a_ * cb * cb * cb;
+  // tan(phi) = (z + e'^2 b sin^3 beta) / (p - e^2 a cos^3 beta), here with
+  // both terms times w^3 (w = |(a z, b p)|, sin beta = a z / w): the same
+  // direction without the division that normalises beta, which sat on the
+  // path every evaluation waits on (the height feeds the atmosphere).
+  const double u = a_ * z, v = b_ * p, q = u * u + v * v, w3 = q * std::sqrt(q);
+  const double sn = z * w3 + ep2_ * b_ * (u * u * u), cs = p * w3 - e2_ * a_ * (v * v * v);
   const double in = 1.0 / std::sqrt(sn * sn + cs * cs);
   const double s = sn * in, cp = cs * in;  // sin, cos of the geodetic latitude
   // Bowring's latitude is the result: its error is below 5e-12 rad (3e-10
