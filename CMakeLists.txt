@@ -14,6 +14,14 @@ option(SABAT_WERROR "Treat compiler warnings as errors" OFF)
 option(SABAT_MPI "Build the MPI (hybrid MPI + OpenMP) ensemble driver" OFF)
 option(SABAT_SANITIZE "Build the library, CLI and tests with AddressSanitizer + UBSan" OFF)
 option(SABAT_FUZZ "Build the libFuzzer targets of tests/fuzz (clang only, docs/fuzzing.md)" OFF)
+# The user build (scripts/setup.sh) turns on link-time and profile-guided
+# optimisation of the library and the executable; see "Link-time and
+# profile-guided optimisation" below.
+option(SABAT_LTO "Link-time optimisation (-flto) of the library and the sabat executable" OFF)
+set(SABAT_PGO "" CACHE STRING
+    "Profile-guided optimisation (GCC): \"\" (none), generate (instrumented build) or use (optimised with the profile)")
+set_property(CACHE SABAT_PGO PROPERTY STRINGS "" generate use)
+set(SABAT_PGO_DATA "" CACHE PATH "Folder of the profile (.gcda files and trained.stamp) for SABAT_PGO")
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -122,6 +130,78 @@ set_target_properties(sabat_cli PROPERTIES OUTPUT_NAME sabat)
 add_subdirectory(src/cli)
 target_compile_options(sabat_cli PRIVATE ${SABAT_WARNINGS} ${SABAT_MATH_FLAGS})
 target_link_libraries(sabat_cli PRIVATE sabat::sabat CLI11::CLI11)
+
+# Link-time and profile-guided optimisation, of the library and the
+# executable only (scripts/setup.sh builds the user's build/sabat so; the
+# CI build and the tests leave both off: with LTO every test executable's
+# link would be a whole-program optimisation). Neither changes the
+# floating-point semantics (no -ffast-math, no -march), so the results are
+# bitwise those of the plain Release build.
+if(SABAT_LTO)
+  include(CheckIPOSupported)
+  check_ipo_supported(RESULT sabat_ipo_ok OUTPUT sabat_ipo_why LANGUAGES CXX)
+  if(NOT sabat_ipo_ok)
+    message(FATAL_ERROR "SABAT_LTO=ON: link-time optimisation is not supported here: ${sabat_ipo_why}")
+  endif()
+  set_target_properties(sabat sabat_cli PROPERTIES INTERPROCEDURAL_OPTIMIZATION ON)
+endif()
+if(NOT SABAT_PGO STREQUAL "")
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    message(FATAL_ERROR "SABAT_PGO=${SABAT_PGO}: profile-guided optimisation is written for GCC's "
+                        "-fprofile-generate/-fprofile-use, not ${CMAKE_CXX_COMPILER_ID}")
+  endif()
+  if(SABAT_PGO_DATA STREQUAL "")
+    message(FATAL_ERROR "SABAT_PGO=${SABAT_PGO} needs SABAT_PGO_DATA, the folder of the profile")
+  endif()
+  get_filename_component(sabat_pgo_dir "${SABAT_PGO_DATA}" ABSOLUTE BASE_DIR "${CMAKE_BINARY_DIR}")
+  if(SABAT_PGO STREQUAL "generate")
+    set(SABAT_PGO_FLAGS
+      # instrument: each object counts its branches and calls and writes
+      # them at exit into a .gcda file in this folder
+      -fprofile-generate=${sabat_pgo_dir}
+      # the members run on OpenMP threads: atomic counter updates where the
+      # target has them, so concurrent members do not lose counts
+      -fprofile-update=prefer-atomic
+      # name each .gcda file after the object's path relative to this build
+      # folder (not its absolute path), so that the optimised build in
+      # another folder finds it
+      -fprofile-prefix-path=${CMAKE_BINARY_DIR})
+  elseif(SABAT_PGO STREQUAL "use")
+    if(NOT EXISTS "${sabat_pgo_dir}/trained.stamp")
+      message(FATAL_ERROR "SABAT_PGO=use: no ${sabat_pgo_dir}/trained.stamp: train an instrumented "
+                          "build (SABAT_PGO=generate) first; scripts/setup.sh does both")
+    endif()
+    set(SABAT_PGO_FLAGS
+      # optimise with the profile: branch layout, inlining, unrolling and
+      # hot/cold splitting by the measured counts
+      -fprofile-use=${sabat_pgo_dir}
+      # code the training did not run is optimised as without a profile,
+      # not for size as if it never ran
+      -fprofile-partial-training
+      # the same relative .gcda names as the instrumented build
+      -fprofile-prefix-path=${CMAKE_BINARY_DIR}
+      # a source the training never reached has no .gcda: no warning
+      -Wno-missing-profile
+      # a profile older than an edited source (GCC makes the mismatch an
+      # error by default): use what still matches, no error
+      -Wno-coverage-mismatch)
+    # A new training (scripts/setup.sh touches the stamp) recompiles every
+    # source with the new profile.
+    foreach(sabat_pgo_target sabat sabat_cli)
+      get_target_property(sabat_pgo_sources ${sabat_pgo_target} SOURCES)
+      set_property(SOURCE ${sabat_pgo_sources} TARGET_DIRECTORY ${sabat_pgo_target}
+                   APPEND PROPERTY OBJECT_DEPENDS "${sabat_pgo_dir}/trained.stamp")
+    endforeach()
+  else()
+    message(FATAL_ERROR "SABAT_PGO=${SABAT_PGO}: expected \"\", generate or use")
+  endif()
+  target_compile_options(sabat PRIVATE ${SABAT_PGO_FLAGS})
+  target_compile_options(sabat_cli PRIVATE ${SABAT_PGO_FLAGS})
+  # At the link too: the instrumented build links GCC's profiling runtime,
+  # and with LTO the optimisation with the profile happens at the link.
+  # INTERFACE: whatever links the library (the executable, tests) gets them.
+  target_link_options(sabat INTERFACE ${SABAT_PGO_FLAGS})
+endif()
 
 if(SABAT_BUILD_TESTS)
   enable_testing()

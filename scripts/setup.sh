@@ -3,6 +3,19 @@
 # configures and builds sabat (Release) in ./build, or with --werror
 # (warnings are errors, as in CI) in ./build-ci.
 #   bash scripts/setup.sh [--werror]
+# The user build (./build, the executable only) is optimised with the
+# profile of a training run and at link time (GCC -fprofile-use, -flto;
+# the same results, bit for bit, as a plain Release build): an
+# instrumented sabat is built in build/pgo, flies a short training
+# workload (a few hundred December and gridded-weather flights, a small
+# window study) that writes its profile into build/pgo-data, and build/ is
+# compiled with that profile. The training runs again only when the
+# instrumented executable changed; a second run with no source change
+# rebuilds nothing. The CI build (--werror) is a plain Release build.
+# Environment (optional, user build only):
+#   SABAT_PGO=0   no profile-guided optimisation (no build/pgo, no training)
+#   SABAT_LTO=0   no link-time optimisation
+#   (both 0: the plain Release build, as in CI)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -44,9 +57,64 @@ WERROR=OFF
 DIR=build
 if [ "${1:-}" = "--werror" ]; then WERROR=ON; DIR=build-ci; fi
 LOG="$DIR.log"
-cmake -S . -B "$DIR" -DCMAKE_BUILD_TYPE=Release -DSABAT_WERROR="$WERROR" > "$LOG" 2>&1 || { cat "$LOG"; exit 1; }
-# The user build needs only the executable; the CI build builds everything (tests, benchmarks).
-TARGET=()
-if [ "$WERROR" = OFF ]; then TARGET=(--target sabat_cli); fi
-cmake --build "$DIR" -j"$(nproc)" "${TARGET[@]}" >> "$LOG" 2>&1 || { tail -60 "$LOG"; echo "sabat setup: build failed (full log: $LOG)"; exit 1; }
-echo "sabat setup: built $DIR/sabat"
+JOBS="$(nproc)"
+
+if [ "$WERROR" = ON ]; then
+  cmake -S . -B "$DIR" -DCMAKE_BUILD_TYPE=Release -DSABAT_WERROR=ON > "$LOG" 2>&1 || { cat "$LOG"; exit 1; }
+  # The CI build builds everything (tests, benchmarks).
+  cmake --build "$DIR" -j"$JOBS" >> "$LOG" 2>&1 || { tail -60 "$LOG"; echo "sabat setup: build failed (full log: $LOG)"; exit 1; }
+  echo "sabat setup: built $DIR/sabat"
+  exit 0
+fi
+
+# The user build builds only the executable (its tests and benchmarks stay
+# configured: `cmake --build build --target bench_ensemble`).
+USER_OPTS=(-DCMAKE_BUILD_TYPE=Release -DSABAT_WERROR=OFF)
+LTO=ON
+if [ "${SABAT_LTO:-1}" = 0 ]; then LTO=OFF; fi
+PGO=use
+if [ "${SABAT_PGO:-1}" = 0 ]; then PGO=""; fi
+DATA="$PWD/$DIR/pgo-data"
+
+if [ "$PGO" = use ]; then
+  # 1) The instrumented executable (no LTO: it only counts).
+  PGO_DIR="$DIR/pgo"
+  PGO_LOG="$DIR-pgo.log"
+  cmake -S . -B "$PGO_DIR" "${USER_OPTS[@]}" -DSABAT_BUILD_TESTS=OFF -DSABAT_BUILD_BENCHMARKS=OFF -DSABAT_LTO=OFF -DSABAT_PGO=generate -DSABAT_PGO_DATA="$DATA" \
+    > "$PGO_LOG" 2>&1 || { cat "$PGO_LOG"; exit 1; }
+  cmake --build "$PGO_DIR" -j"$JOBS" --target sabat_cli >> "$PGO_LOG" 2>&1 \
+    || { tail -60 "$PGO_LOG"; echo "sabat setup: instrumented build failed (full log: $PGO_LOG)"; exit 1; }
+  # 2) Its training, when it is new: the hot paths users run (~20 s). The
+  # outputs are thrown away; the profile (.gcda files) goes to $DATA. On 1
+  # thread: the threads would contend for the same (atomic) counters, and
+  # 2 threads took longer than 1 (December 2.4 s against 1.9 s, the window
+  # study 24 s against 17 s); the counts are those of the same code paths.
+  if [ ! -f "$DATA/trained.stamp" ] || [ "$PGO_DIR/sabat" -nt "$DATA/trained.stamp" ]; then
+    echo "sabat setup: training the profile-guided build (~20 s, log: $PGO_LOG)"
+    mkdir -p "$DATA"
+    rm -f "$DATA"/*.gcda "$DATA/trained.stamp"
+    TRAIN="$(mktemp -d)"
+    trap 'rm -rf "$TRAIN"' EXIT
+    train() {
+      echo "+ $*" >> "$PGO_LOG"
+      "$@" >> "$PGO_LOG" 2>&1 || { tail -30 "$PGO_LOG"; echo "sabat setup: training run failed (full log: $PGO_LOG)"; exit 1; }
+    }
+    train "$PGO_DIR/sabat" ensemble ensembles/ny-alesund-december.toml --members 200 --threads 1 --quiet \
+      -o "$TRAIN/december.h5" --summary-json "$TRAIN/december.json"
+    train "$PGO_DIR/sabat" ensemble ensembles/gfs-2011-01-15-ensemble.toml --members 10 --threads 1 --quiet \
+      -o "$TRAIN/gfs.h5"
+    train "$PGO_DIR/sabat" window ensembles/ny-alesund-2019-window.toml --members 2 --threads 1 --quiet \
+      -o "$TRAIN/window.h5" --csv "$TRAIN/window.csv"
+    rm -rf "$TRAIN"
+    touch "$DATA/trained.stamp"
+  fi
+fi
+
+# 3) The optimised executable.
+cmake -S . -B "$DIR" "${USER_OPTS[@]}" -DSABAT_LTO="$LTO" -DSABAT_PGO="$PGO" -DSABAT_PGO_DATA="$DATA" \
+  > "$LOG" 2>&1 || { cat "$LOG"; exit 1; }
+cmake --build "$DIR" -j"$JOBS" --target sabat_cli >> "$LOG" 2>&1 || { tail -60 "$LOG"; echo "sabat setup: build failed (full log: $LOG)"; exit 1; }
+how="Release"
+if [ "$LTO" = ON ]; then how="$how, LTO"; fi
+if [ "$PGO" = use ]; then how="$how, PGO"; fi
+echo "sabat setup: built $DIR/sabat ($how)"
