@@ -79,9 +79,11 @@ TEST(Accuracy, ReferenceSettings) {
 // 12 members of ensembles/ny-alesund-december.toml (12 different soundings,
 // every uncertain parameter sampled), 10 h each, default against reference.
 // Measured (default rtol 3e-4, atol_scale 3e-6, max step 60 s, PI step
-// control): the largest deviations are 0.26 m in float altitude, 0.23 s in
-// the time to full inflation, 0.18 km in the final position and 0.005 m/s
-// in the maximum ascent speed (at the former rtol 1e-4, atol_scale 1e-6:
+// control; main e30ea56): the largest deviations are 0.21 m in float
+// altitude, 0.31 s in the time to full inflation, 0.087 km in the final
+// position and 0.004 m/s in the maximum ascent speed (before the rounding
+// changes of the right-hand side's speed-up: 0.26 m, 0.23 s, 0.18 km,
+// 0.005 m/s; at the former rtol 1e-4, atol_scale 1e-6:
 // 0.24 m, 0.09 s, 0.081 km, 0.002 m/s; at rtol 1e-6: 0.08 m, 0.08 s,
 // 0.023 km, 6e-4 m/s). The bounds leave room for cheaper step control yet stay far
 // below the ensemble's own spread (reference run, same 12 members): float
