@@ -8,6 +8,7 @@
 #include <limits>
 
 #include "sabat/core/constants.hpp"
+#include "sabat/physics/atan2.hpp"
 #include "sabat/physics/cbrt.hpp"
 #include "sabat/physics/drag.hpp"
 #include "sabat/physics/properties.hpp"
@@ -44,7 +45,7 @@ Geo GeoConverter::operator()(const Vec3& r, bool angles) const {
     cl = x * ip;
     sl = y * ip;
     if (angles) {
-      g.lon_deg = std::atan2(y, x) * c::kRadToDeg;
+      g.lon_deg = physics::atan2_fast(y, x) * c::kRadToDeg;
       if (g.lon_deg <= -180.0) g.lon_deg += 360.0;  // longitudes in (-180, 180]
     }
   }
@@ -63,7 +64,7 @@ Geo GeoConverter::operator()(const Vec3& r, bool angles) const {
   // derivative, -(p sin - z cos - e^2 N sin cos), vanishes there), so it
   // moves by the square of that error: below rounding.
   const double W = std::sqrt(1.0 - e2_ * s * s);
-  if (angles) g.lat_deg = std::atan2(s, cp) * c::kRadToDeg;
+  if (angles) g.lat_deg = physics::atan2_fast(s, cp) * c::kRadToDeg;
   g.h = p * cp + z * s - a_ * W;
   // ENU -> ECEF: columns east, north, up.
   g.M << -sl, -s * cl, cp * cl,  //
