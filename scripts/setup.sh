@@ -101,7 +101,10 @@ if [ "$PGO" = use ]; then
     }
     train "$PGO_DIR/sabat" ensemble ensembles/ny-alesund-december.toml --members 200 --threads 1 --quiet \
       -o "$TRAIN/december.h5" --summary-json "$TRAIN/december.json"
-    train "$PGO_DIR/sabat" ensemble ensembles/gfs-2011-01-15-ensemble.toml --members 10 --threads 1 --quiet \
+    # 100 GFS members (2 s): with 10 the grid's path was too little of the
+    # profile, and a GFS flight cost 1.59x a column flight instead of 1.54x
+    # (scripts/bench-ensemble.sh --grid).
+    train "$PGO_DIR/sabat" ensemble ensembles/gfs-2011-01-15-ensemble.toml --members 100 --threads 1 --quiet \
       -o "$TRAIN/gfs.h5"
     train "$PGO_DIR/sabat" window ensembles/ny-alesund-2019-window.toml --members 2 --threads 1 --quiet \
       -o "$TRAIN/window.h5" --csv "$TRAIN/window.csv"
