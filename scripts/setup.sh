@@ -13,7 +13,8 @@
 # instrumented executable changed; a second run with no source change
 # rebuilds nothing. The CI build (--werror) is a plain Release build.
 # Environment (optional, user build only):
-#   SABAT_PGO=0   no profile-guided optimisation (no build/pgo, no training)
+#   SABAT_PGO=0   no profile-guided optimisation (no build/pgo, no training);
+#                 1 (the default) with it; any other value is refused (exit 2)
 #   SABAT_LTO=0   no link-time optimisation
 #   (both 0: the plain Release build, as in CI)
 set -euo pipefail
@@ -69,6 +70,13 @@ fi
 
 # The user build builds only the executable (its tests and benchmarks stay
 # configured: `cmake --build build --target bench_ensemble`).
+for var in SABAT_PGO SABAT_LTO; do
+  val="${!var:-1}"
+  if [ "$val" != 0 ] && [ "$val" != 1 ]; then
+    echo "sabat setup: $var='$val': expected 0 (off) or 1 (on, the default)" >&2
+    exit 2
+  fi
+done
 USER_OPTS=(-DCMAKE_BUILD_TYPE=Release -DSABAT_WERROR=OFF)
 LTO=ON
 if [ "${SABAT_LTO:-1}" = 0 ]; then LTO=OFF; fi

@@ -567,7 +567,8 @@ EnsembleRun run_ensemble(const PreparedEnsemble& p, const RunOptions& options) {
       rec.launch_time_unix = fc.launch.time_unix;
       for (std::int64_t f : options.inject_failure)
         if (f == rec.id) throw std::runtime_error("injected failure (test hook)");
-      flight::FlightResult fr = flight::simulate_flight(fc, *p.atmospheres[di], {true, true, r.n_track > 0});
+      flight::FlightResult fr =
+          flight::simulate_flight(fc, *p.atmospheres[di], {true, true, r.n_track > 0});
       rec.summary = std::move(fr.summary);
       const flight::Trajectory& tr = fr.trajectory;
       for (std::size_t g = 0; g < r.n_grid; ++g) {

@@ -260,7 +260,7 @@ FlightVector BalloonRhs::operator()(double t, const FlightVector& y, const Modes
 Diagnostics BalloonRhs::kinematics(double t, const FlightVector& y, const Modes& modes,
                                    bool with_volume, bool angles) const {
   Diagnostics d;
-  const Geo geo = geo_(y.segment<3>(kRx), angles || horizontal_ || surface_fields_);
+  const Geo geo = geo_(y.segment<3>(kRx), angles || horizontal_);
   d.lat_deg = geo.lat_deg;
   d.lon_deg = geo.lon_deg;
   d.h = geo.h;

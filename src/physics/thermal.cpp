@@ -64,9 +64,11 @@ double nusselt_external_free(double Ra) {
   // below 1e8 the first (62 against 52.5 at 1e8), above 1e10 the second
   // (251 against 191.7), each growing apart from there; the other is not
   // computed (the same result).
-  if (Ra < 1e8) return 2.0 + 0.6 * std::sqrt(std::sqrt(Ra));
-  if (Ra > 1e10) return 0.1 * std::exp(0.34 * std::log(Ra));
-  return std::max(2.0 + 0.6 * std::sqrt(std::sqrt(Ra)), 0.1 * std::exp(0.34 * std::log(Ra)));
+  const auto laminar = [Ra] { return 2.0 + 0.6 * std::sqrt(std::sqrt(Ra)); };
+  const auto turbulent = [Ra] { return 0.1 * std::exp(0.34 * std::log(Ra)); };
+  if (Ra < 1e8) return laminar();
+  if (Ra > 1e10) return turbulent();
+  return std::max(laminar(), turbulent());
 }
 
 double nusselt_external_forced(double Re, double Pr) {
@@ -82,8 +84,9 @@ double nusselt_internal(double Ra) {
   // against 271.7 at 1e9, and Ra^(1/3) grows faster than Ra^(1/4)), so the
   // first, two square roots on the float's every evaluation, is not
   // computed there (the same result).
-  if (Ra > 1e9) return 0.325 * cube_root(Ra);
-  return std::max(2.5 * (2.0 + 0.6 * std::sqrt(std::sqrt(Ra))), 0.325 * cube_root(Ra));
+  const double turbulent = 0.325 * cube_root(Ra);
+  if (Ra > 1e9) return turbulent;
+  return std::max(2.5 * (2.0 + 0.6 * std::sqrt(std::sqrt(Ra))), turbulent);
 }
 
 ThermalFluxes thermal_fluxes(const ThermalParams& p, const ThermalInputs& in) {

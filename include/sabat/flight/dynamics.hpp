@@ -160,7 +160,7 @@ class BalloonRhs {
   //! operator() and so bitwise equal to its values, without the drag and the
   //! thermal model. The other fields keep their defaults. Not counted as an
   //! evaluation. With angles false, lat_deg and lon_deg are NaN unless the
-  //! atmosphere needs them (it varies horizontally or knows the terrain).
+  //! atmosphere needs them (it varies horizontally), as in operator().
   Diagnostics kinematics(double t, const FlightVector& y, const Modes& modes, bool with_volume,
                          bool angles = true) const;
 
