@@ -718,7 +718,7 @@ EnsembleStatistics compute_statistics(const PreparedEnsemble& p, const EnsembleR
       for (std::size_t j = 0; j < kept.size(); ++j)
         read_series(r, kept[j], q, g0, w, &block[j * w]);
       grid_stats_block(block.data(), kept.size(), w, g0,
-                       q == Series::Altitude ? s.altitude : s.v_up, pct);
+                       q == Series::Altitude ? s.altitude : s.v_up, pct, r.threads);
     }
   }
   for (const char* key : kScalarKeys) {

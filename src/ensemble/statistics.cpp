@@ -18,22 +18,44 @@ namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 }
 
-double percentile_sorted(const std::vector<double>& sorted, double p) {
-  if (sorted.empty()) return kNaN;
-  if (sorted.size() == 1) return sorted[0];
-  const double h = (static_cast<double>(sorted.size()) - 1.0) * p / 100.0;
+namespace {
+// The percentile of percentile_sorted from the order statistics of n values:
+// at(k) is the k-th smallest (0-based).
+template <class At>
+double percentile_of(std::size_t n, double p, const At& at) {
+  if (n == 0) return kNaN;
+  if (n == 1) return at(0);
+  const double h = (static_cast<double>(n) - 1.0) * p / 100.0;
   const double j = std::floor(h);
   const auto i = static_cast<std::size_t>(j);
-  if (i + 1 >= sorted.size()) return sorted.back();
+  if (i + 1 >= n) return at(n - 1);
   const double g = h - j;
-  return sorted[i] + g * (sorted[i + 1] - sorted[i]);
+  return at(i) + g * (at(i + 1) - at(i));
 }
 
-ScalarStats describe(const std::vector<double>& values, const std::vector<double>& percentiles) {
-  std::vector<double> v;
-  v.reserve(values.size());
-  for (double x : values)
-    if (std::isfinite(x)) v.push_back(x);
+// The ranks percentile_of reads for each percentile, ascending, once each.
+void ranks_needed(std::size_t n, const std::vector<double>& percentiles,
+                  std::vector<std::size_t>& out) {
+  out.clear();
+  out.push_back(0);
+  out.push_back(n - 1);
+  for (double p : percentiles)
+    percentile_of(n, p, [&out](std::size_t k) {
+      out.push_back(k);
+      return 0.0;
+    });
+  std::sort(out.begin(), out.end());
+  out.erase(std::unique(out.begin(), out.end()), out.end());
+}
+
+// Statistics of the finite values v (reordered): the mean and standard
+// deviation summed in the given order, the minimum, maximum and
+// percentiles from the order statistics found by successive selection
+// (std::nth_element on what lies above the previous rank, or the least of
+// it for the next rank): the values a full sort would put at those ranks,
+// in O(n) per rank instead of O(n log n).
+ScalarStats describe_finite(std::vector<double>& v, const std::vector<double>& percentiles,
+                            std::vector<std::size_t>& ranks, std::vector<double>& at_rank) {
   ScalarStats s;
   s.n = v.size();
   s.percentiles.assign(percentiles.size(), kNaN);
@@ -47,12 +69,47 @@ ScalarStats describe(const std::vector<double>& values, const std::vector<double
   double ss = 0.0;
   for (double x : v) ss += (x - s.mean) * (x - s.mean);
   s.std = v.size() > 1 ? std::sqrt(ss / static_cast<double>(v.size() - 1)) : kNaN;
-  std::sort(v.begin(), v.end());
-  s.min = v.front();
-  s.max = v.back();
+  const std::size_t n = v.size();
+  ranks_needed(n, percentiles, ranks);
+  at_rank.resize(ranks.size());
+  // Invariant: after rank r, v[r + 1, n) holds exactly the values of ranks
+  // r + 1 .. n - 1 (nth_element puts none smaller after its nth).
+  std::size_t from = 0;
+  for (std::size_t k = 0; k < ranks.size(); ++k) {
+    const std::size_t r = ranks[k];
+    const auto first = v.begin() + static_cast<std::ptrdiff_t>(from);
+    const auto nth = v.begin() + static_cast<std::ptrdiff_t>(r);
+    if (r == from)
+      std::iter_swap(nth, std::min_element(first, v.end()));
+    else
+      std::nth_element(first, nth, v.end());
+    at_rank[k] = *nth;
+    from = r + 1;
+  }
+  const auto at = [&](std::size_t r) {
+    return at_rank[static_cast<std::size_t>(std::lower_bound(ranks.begin(), ranks.end(), r) -
+                                            ranks.begin())];
+  };
+  s.min = at(0);
+  s.max = at(n - 1);
   for (std::size_t k = 0; k < percentiles.size(); ++k)
-    s.percentiles[k] = percentile_sorted(v, percentiles[k]);
+    s.percentiles[k] = percentile_of(n, percentiles[k], at);
   return s;
+}
+}  // namespace
+
+double percentile_sorted(const std::vector<double>& sorted, double p) {
+  return percentile_of(sorted.size(), p, [&sorted](std::size_t k) { return sorted[k]; });
+}
+
+ScalarStats describe(const std::vector<double>& values, const std::vector<double>& percentiles) {
+  std::vector<double> v;
+  v.reserve(values.size());
+  for (double x : values)
+    if (std::isfinite(x)) v.push_back(x);
+  std::vector<std::size_t> ranks;
+  std::vector<double> at_rank;
+  return describe_finite(v, percentiles, ranks, at_rank);
 }
 
 std::vector<double> ranks(const std::vector<double>& x) {
@@ -106,22 +163,33 @@ GridStats empty_grid_stats(std::size_t n_grid, std::size_t n_percentiles) {
 }
 
 void grid_stats_block(const float* values, std::size_t n_members, std::size_t n_cols,
-                      std::size_t first, GridStats& g, const std::vector<double>& percentiles) {
-  std::vector<double> col;
-  col.reserve(n_members);
-  for (std::size_t c = 0; c < n_cols; ++c) {
-    const std::size_t k = first + c;
-    col.clear();
-    for (std::size_t m = 0; m < n_members; ++m) {
-      const float v = values[m * n_cols + c];
-      if (std::isfinite(v)) col.push_back(static_cast<double>(v));
+                      std::size_t first, GridStats& g, const std::vector<double>& percentiles,
+                      int threads) {
+  // Each grid point's statistics read its column only: the points are
+  // shared out among the threads with the same result for any count.
+  const auto cols = static_cast<std::int64_t>(n_cols);
+#pragma omp parallel num_threads(std::max(threads, 1))
+  {
+    std::vector<double> col;
+    std::vector<std::size_t> ranks;
+    std::vector<double> at_rank;
+    col.reserve(n_members);
+#pragma omp for schedule(static)
+    for (std::int64_t ci = 0; ci < cols; ++ci) {
+      const auto c = static_cast<std::size_t>(ci);
+      const std::size_t k = first + c;
+      col.clear();
+      for (std::size_t m = 0; m < n_members; ++m) {
+        const float v = values[m * n_cols + c];
+        if (std::isfinite(v)) col.push_back(static_cast<double>(v));
+      }
+      const ScalarStats s = describe_finite(col, percentiles, ranks, at_rank);
+      g.n[k] = static_cast<std::int64_t>(s.n);
+      if (s.n == 0) continue;
+      g.mean[k] = s.mean;
+      g.std[k] = s.std;
+      for (std::size_t p = 0; p < percentiles.size(); ++p) g.percentiles[p][k] = s.percentiles[p];
     }
-    const ScalarStats s = describe(col, percentiles);
-    g.n[k] = static_cast<std::int64_t>(s.n);
-    if (s.n == 0) continue;
-    g.mean[k] = s.mean;
-    g.std[k] = s.std;
-    for (std::size_t p = 0; p < percentiles.size(); ++p) g.percentiles[p][k] = s.percentiles[p];
   }
 }
 

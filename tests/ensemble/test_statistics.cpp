@@ -4,7 +4,9 @@
 #include <GeographicLib/AzimuthalEquidistant.hpp>
 #include <GeographicLib/Geodesic.hpp>
 
+#include <algorithm>
 #include <cmath>
+#include <random>
 #include <vector>
 
 #include "sabat/ensemble/rng.hpp"
@@ -56,6 +58,59 @@ TEST(Statistics, GridStats) {
   EXPECT_DOUBLE_EQ(g.mean[1], 15.0);
   EXPECT_DOUBLE_EQ(g.std[0], 1.0);
   EXPECT_DOUBLE_EQ(g.percentiles[2][1], 15.0);
+}
+
+// describe finds its order statistics by selection: the same values, bit for
+// bit, as percentile_sorted on the fully sorted data, for sizes 1..300, many
+// ties, and percentiles at the ends, on the ranks and between them.
+TEST(Statistics, DescribeSelectionEqualsFullSort) {
+  std::mt19937_64 gen(20191215);
+  std::normal_distribution<double> nd(0.0, 100.0);
+  const std::vector<double> pct = {0.0, 0.1, 5.0, 16.0, 33.3, 50.0, 50.0, 84.0, 99.99, 100.0};
+  for (std::size_t n = 1; n <= 300; ++n) {
+    for (const bool ties : {false, true}) {
+      std::vector<double> x(n);
+      for (double& v : x) v = ties ? std::round(nd(gen) / 40.0) : nd(gen);
+      std::vector<double> sorted = x;
+      std::sort(sorted.begin(), sorted.end());
+      const ScalarStats s = describe(x, pct);
+      ASSERT_EQ(s.n, n);
+      EXPECT_EQ(s.min, sorted.front()) << n;
+      EXPECT_EQ(s.max, sorted.back()) << n;
+      for (std::size_t k = 0; k < pct.size(); ++k)
+        EXPECT_EQ(s.percentiles[k], percentile_sorted(sorted, pct[k])) << n << " " << pct[k];
+    }
+  }
+}
+
+// The grid points shared among threads: the same statistics for any count.
+TEST(Statistics, GridStatsAnyThreadCount) {
+  std::mt19937_64 gen(7);
+  std::normal_distribution<float> nd(20000.0f, 3000.0f);
+  const std::size_t members = 501, cols = 37;
+  std::vector<float> v(members * cols);
+  for (std::size_t i = 0; i < v.size(); ++i) v[i] = (i % 11 == 3) ? NAN : nd(gen);
+  GridStats g1 = empty_grid_stats(cols, kDefaultPercentiles.size());
+  grid_stats_block(v.data(), members, cols, 0, g1, kDefaultPercentiles, 1);
+  for (const int threads : {2, 3, 8}) {
+    GridStats g = empty_grid_stats(cols, kDefaultPercentiles.size());
+    grid_stats_block(v.data(), members, cols, 0, g, kDefaultPercentiles, threads);
+    EXPECT_EQ(g.n, g1.n);
+    for (std::size_t c = 0; c < cols; ++c) {
+      EXPECT_EQ(g.mean[c], g1.mean[c]);
+      EXPECT_EQ(g.std[c], g1.std[c]);
+      for (std::size_t p = 0; p < kDefaultPercentiles.size(); ++p)
+        EXPECT_EQ(g.percentiles[p][c], g1.percentiles[p][c]);
+    }
+  }
+  // Against the column statistics computed one by one.
+  for (std::size_t c = 0; c < cols; ++c) {
+    std::vector<double> col;
+    for (std::size_t m = 0; m < members; ++m) col.push_back(v[m * cols + c]);
+    const ScalarStats s = describe(col);
+    EXPECT_EQ(g1.mean[c], s.mean);
+    EXPECT_EQ(g1.percentiles[2][c], s.percentiles[2]);
+  }
 }
 
 TEST(Statistics, GeodesicDistance) {

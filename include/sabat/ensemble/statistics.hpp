@@ -62,9 +62,11 @@ GridStats grid_stats(const std::vector<float>& values, std::size_t n_members, st
 GridStats empty_grid_stats(std::size_t n_grid, std::size_t n_percentiles);
 //! Grid points [first, first + n_cols) of `g` (sized by empty_grid_stats)
 //! from one block of values [member][col] (row stride n_cols): what
-//! grid_stats computes for those points, bit for bit.
+//! grid_stats computes for those points, bit for bit, on `threads` OpenMP
+//! threads (the points shared among them; the same result for any count).
 void grid_stats_block(const float* values, std::size_t n_members, std::size_t n_cols,
-                      std::size_t first, GridStats& g, const std::vector<double>& percentiles);
+                      std::size_t first, GridStats& g, const std::vector<double>& percentiles,
+                      int threads = 1);
 
 struct Ellipse {
   double sigma = 1.0;          //!< k
