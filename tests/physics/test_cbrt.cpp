@@ -35,11 +35,12 @@ double ulp_distance(double a, double b) {
 }  // namespace
 
 // Uniform random bit patterns of positive finite doubles: every binade (and
-// the subnormals) equally often. Bound: below 1 ulp (cbrt.hpp; 0.73 ulp is
-// the largest error found over 2e7 random doubles), checked as 0.8. glibc's
-// cbrt is less accurate (3.24 ulp against cbrtl on these samples, at
-// x = 6.8e251), so the agreement with std::cbrt is checked within
-// 0.8 + 3.3 < 5 ulp.
+// the subnormals) equally often. Bound: 1 ulp (cbrt.hpp: the rounding of
+// t^3 in the last correction moves the result by up to ~0.5 ulp, its final
+// rounding by 0.5 ulp; 0.96 ulp is the largest error found over 2e7 random
+// doubles). glibc's cbrt is less accurate (3.24 ulp against cbrtl on these
+// samples, at x = 6.8e251), so the agreement with std::cbrt is checked
+// within 1 + 3.3 < 5 ulp.
 TEST(CubeRoot, FaithfulOverTheWholeRange) {
   std::mt19937_64 gen(20261218);
   double worst = 0.0, worst_x = 0.0, worst_std = 0.0;
@@ -53,7 +54,7 @@ TEST(CubeRoot, FaithfulOverTheWholeRange) {
     worst_std = std::max(worst_std, ulp_distance(y, std::cbrt(x)));
     ASSERT_EQ(sp::cube_root(-x), -y) << x;  // odd
   }
-  EXPECT_LE(worst, 0.8) << "at x = " << worst_x;
+  EXPECT_LT(worst, 1.0) << "at x = " << worst_x;
   EXPECT_LE(worst_std, 5.0);
 }
 
@@ -68,7 +69,7 @@ TEST(CubeRoot, FaithfulWhereTheRightHandSideUsesIt) {
     const double x = std::exp2(-7.0 + 74.0 * u);
     worst = std::max(worst, ulp_error(sp::cube_root(x), x));
   }
-  EXPECT_LE(worst, 0.8);
+  EXPECT_LT(worst, 1.0);
 }
 
 // k^3 < 2^53 is exact, and an error below 1 ulp leaves no room for a

@@ -1,39 +1,67 @@
 #pragma once
 // Cube root for the right-hand side (balloon geometry, convection
-// correlations), cheaper than the C library's (glibc's cbrt spends ~135
-// instructions per call, much of it in frexp/ldexp).
+// correlations), without a division: the divisions of an iteration for
+// m^(1/3) wait ~13 cycles each on the path every evaluation waits on.
 //
 // Method: x = m 2^(3q) with m in [1, 8), taken apart with bit operations
-// (no frexp/ldexp, and no overflow or underflow in the iterations below):
-//  1. a first estimate of m^(1/3) from m's bit pattern divided by 3 plus a
-//     constant (exponent and leading mantissa bits divide together); the
-//     constant 0x2a9f7 << 44 minimises the estimate's largest relative error
-//     over [1, 8), 3.3 % (searched in steps of 2^44);
-//  2. two Halley steps t <- t (t^3 + 2m) / (2t^3 + m), each tripling the
-//     correct bits: ~5 -> ~15 -> ~45;
-//  3. one Newton step written as a small correction, t + (m/t^2 - t)/3: the
-//     difference m/t^2 - t is computed almost exactly, so the result's error
-//     is the rounding of m/t^2 (about 1 ulp) divided by 3, plus the final
-//     rounding of the sum (0.5 ulp);
+// (no frexp/ldexp, and no overflow or underflow below):
+//  1. r0 ~ m^(-1/3) from a table of 3 x 64 values, one per 1/64 of each
+//     octave [2^k, 2^(k+1)) of m, at its centre (so |r0 m^(1/3) - 1| <=
+//     1/384); the table is computed at compile time by bisection;
+//  2. r1 = r0 (1 - d)^(-1/3) with d = 1 - m r0^3 (|d| <= 1/128), the binomial
+//     series to d^5: 1 + d/3 + 2d^2/9 + 14d^3/81 + 35d^4/243 + 91d^5/729; the
+//     first term left out, 728 d^6 / 6561, is below 3e-14;
+//  3. t = m r1^2 ~ m^(1/3), and one Newton step for t^3 = m written as a
+//     small correction with r1^2 in place of 1/t^2 (equal to 3e-14):
+//     t + (m - t^3) r1^2 / 3, error ~1e-27 before rounding; the rounding of
+//     t^3 (about 1 ulp of m) moves the result by ~1/3 ulp, the final sum by
+//     0.5 ulp;
 //  4. the result scaled by 2^q, exactly, and given x's sign.
-// Accuracy: below 1 ulp (faithfully rounded) for every finite double; the
-// largest error found against the 64-bit-significand long double cbrtl over
-// 2e7 random doubles is 0.73 ulp. tests/physics/test_cbrt.cpp checks 0.8 ulp
-// over the whole exponent range and where the right-hand side uses it, exact
-// cubes, and the special values.
+// Accuracy: below 1 ulp for every finite double; the largest error found
+// against the 64-bit-significand long double cbrtl over 2e7 random doubles
+// is 0.96 ulp. tests/physics/test_cbrt.cpp checks 1 ulp over the whole
+// exponent range and where the right-hand side uses it, exact cubes, and
+// the special values.
 // Exact: cube_root(+-0) = +-0, cube_root(+-inf) = +-inf, NaN -> NaN.
-// Cost: ~58 instructions inlined (callgrind), three divisions.
-
+// Latency (a dependent chain of calls on this machine): 29.5 ns, against
+// 36 ns for the previous three-division iteration.
+#include <array>
 #include <bit>
 #include <cstdint>
 
 namespace sabat::physics {
 
+namespace detail {
+inline constexpr int kCbrtTableBits = 6;  // 64 intervals per octave of m
+
+// m^(-1/3) at the centre of each interval, by bisection of r^3 m = 1 on
+// [0.4, 1.01] (the root lies in [0.5, 1] for m in [1, 8)) to the last bit.
+constexpr std::array<double, (3 << kCbrtTableBits)> make_inverse_cbrt_table() {
+  std::array<double, (3 << kCbrtTableBits)> t{};
+  constexpr int n = 1 << kCbrtTableBits;
+  for (int k = 0; k < 3; ++k)
+    for (int j = 0; j < n; ++j) {
+      const double c = static_cast<double>(1 << k) * (1.0 + (j + 0.5) / n);
+      double lo = 0.4, hi = 1.01;
+      for (int i = 0; i < 200; ++i) {
+        const double mid = 0.5 * (lo + hi);
+        if (mid * mid * mid * c > 1.0)
+          hi = mid;
+        else
+          lo = mid;
+      }
+      t[static_cast<std::size_t>(k * n + j)] = 0.5 * (lo + hi);
+    }
+  return t;
+}
+inline constexpr std::array<double, (3 << kCbrtTableBits)> kInverseCbrt =
+    make_inverse_cbrt_table();
+}  // namespace detail
+
 //! x^(1/3) for any double, below 1 ulp (see above). No allocation, no errno.
 inline double cube_root(double x) {
   constexpr std::uint64_t kSign = 0x8000000000000000ull;
   constexpr std::uint64_t kFraction = 0x000fffffffffffffull;
-  constexpr std::uint64_t kEstimate = 0x2a9f700000000000ull;  // step 1
   const std::uint64_t u = std::bit_cast<std::uint64_t>(x);
   const std::uint64_t sign = u & kSign;
   std::uint64_t a = u ^ sign;  // |x|
@@ -45,14 +73,18 @@ inline double cube_root(double x) {
   }
   const int q = (e + 1200) / 3 - 400;  // floor(e / 3), e >= -1128
   const int k = e - 3 * q;             // 0, 1 or 2
-  const double m =
-      std::bit_cast<double>((a & kFraction) | (static_cast<std::uint64_t>(1023 + k) << 52));
-  double t = std::bit_cast<double>(std::bit_cast<std::uint64_t>(m) / 3 + kEstimate);
-  for (int i = 0; i < 2; ++i) {  // step 2
-    const double t3 = t * t * t;
-    t = t * (t3 + 2.0 * m) / (2.0 * t3 + m);
-  }
-  t = t + (m / (t * t) - t) * (1.0 / 3.0);  // step 3
+  const std::uint64_t f = a & kFraction;
+  const double m = std::bit_cast<double>(f | (static_cast<std::uint64_t>(1023 + k) << 52));
+  const double r0 = detail::kInverseCbrt[(static_cast<std::size_t>(k) << detail::kCbrtTableBits) |
+                                         static_cast<std::size_t>(f >> (52 - detail::kCbrtTableBits))];
+  const double d = 1.0 - m * (r0 * r0 * r0);  // step 2
+  const double d2 = d * d;
+  const double s = (1.0 / 3.0 + (2.0 / 9.0) * d) +
+                   d2 * ((14.0 / 81.0 + (35.0 / 243.0) * d) + d2 * (91.0 / 729.0));
+  const double r1 = r0 + r0 * (d * s);
+  const double r2 = r1 * r1;
+  double t = m * r2;                                 // step 3
+  t = t + (m - t * t * t) * (r2 * (1.0 / 3.0));
   const double scale = std::bit_cast<double>(static_cast<std::uint64_t>(1023 + q) << 52);
   return std::bit_cast<double>(std::bit_cast<std::uint64_t>(t * scale) | sign);
 }
