@@ -9,6 +9,7 @@
 #include "sabat/core/constants.hpp"
 #include "sabat/core/error.hpp"
 #include "sabat/core/time.hpp"
+#include "sabat/physics/exp_small.hpp"
 
 namespace sabat::atmosphere {
 
@@ -47,8 +48,9 @@ AirState BlendedAtmosphere::blend(double t_unix, AtK&& at_k) const {
   const AirState b = at_k(k + 1);
   AirState r;
   r.T = a.T + w * (b.T - a.T);
-  const double lnpa = std::log(a.p);
-  r.p = std::exp(lnpa + w * (std::log(b.p) - lnpa));
+  // ln p linear in time, written as p_a (p_b / p_a)^w: one logarithm, and
+  // the same soundings give p_a exactly (the ratio 1, its logarithm 0).
+  r.p = a.p * physics::exp_near_zero(w * std::log(b.p / a.p));
   r.rho = r.p / (constants::kRAir * r.T);
   r.g = a.g;
   r.wind_e = a.wind_e + w * (b.wind_e - a.wind_e);

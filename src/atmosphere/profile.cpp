@@ -9,6 +9,7 @@
 #include "sabat/core/constants.hpp"
 #include "sabat/core/error.hpp"
 #include "sabat/core/time.hpp"
+#include "sabat/physics/exp_small.hpp"
 
 namespace sabat::atmosphere {
 namespace {
@@ -363,6 +364,7 @@ SoundingProfile::SoundingProfile(const Sounding& s, AboveTop above_top)
     dT_.push_back((T_[i + 1] - T_[i]) / dh);
     dlnp_.push_back((lnp_[i + 1] - lnp_[i]) / dh);
   }
+  for (double l : lnp_) p_.push_back(std::exp(l));
 
   // 4. Wind grid: sorted by height (IGRA2 lists height-only wind levels
   // after the pressure levels); repeated-pressure levels dropped above are
@@ -453,7 +455,7 @@ AirState SoundingProfile::air(double h_m, int& thermo_hint, int& wind_hint) cons
   double rho_factor = 1.0;
   if (h_m > h_.back() && above_top_ == AboveTop::None) {
     T = T_.back();
-    p = std::exp(lnp_.back());
+    p = p_.back();
     rho_factor = 0.0;
     a.extrapolated = true;
   } else if (h_m > h_.back()) {
@@ -466,7 +468,11 @@ AirState SoundingProfile::air(double h_m, int& thermo_hint, int& wind_hint) cons
     const std::size_t i = segment(h_, h_m, thermo_hint);
     const double dh = h_m - h_[i];
     T = T_[i] + dT_[i] * dh;
-    p = std::exp(lnp_[i] + dlnp_[i] * dh);
+    // p_i exp(dlnp dh): inside a layer the exponent is small (|ln(p_i+1 /
+    // p_i)| <= 0.2 for layers up to ~1.3 km), where the series replaces the
+    // library's exp, and the rounding of ln p_i + dlnp dh (~8 ulp of p at
+    // ln p ~ 11) is gone.
+    p = p_[i] * physics::exp_near_zero(dlnp_[i] * dh);
   }
   if (h_m >= hw_.back()) {
     a.wind_e = u_.back();

@@ -36,36 +36,45 @@ GeoConverter::GeoConverter()
 Geo GeoConverter::operator()(const Vec3& r, bool angles) const {
   Geo g;
   const double x = r.x(), y = r.y(), z = r.z();
-  const double p = std::sqrt(x * x + y * y);  // distance from the axis
-  double cl = 1.0, sl = 0.0;                  // cos, sin of the longitude
+  const double p2 = x * x + y * y;  // squared distance from the axis
+  // Bowring: the parametric latitude beta of tan(beta) = a z / (b p), then
+  // tan(phi) = (z + e'^2 b sin^3 beta) / (p - e^2 a cos^3 beta), here with
+  // both terms times w^3 (w = |(a z, b p)|, sin beta = a z / w) and the
+  // second divided by p: sn = z w^3 + e'^2 b (a z)^3, cs = p c with
+  // c = w^3 - e^2 a b^3 p^2. Neither needs p itself, only p^2.
+  const double u = a_ * z, q = u * u + b_ * b_ * p2, w3 = q * std::sqrt(q);
+  const double sn = z * w3 + ep2_ * b_ * (u * u * u);
+  const double cc = w3 - e2_ * a_ * (b_ * b_ * b_) * p2;
+  // With R = |(sn, p c)|: sin phi = sn / R, cos phi = p c / R, and the
+  // height p cos + z sin - a W, W = sqrt(1 - e^2 sin^2), is
+  // (p^2 c + z sn - a sqrt(R^2 - e^2 sn^2)) / R: the two square roots and
+  // the division run side by side instead of one after the other, on the
+  // path every evaluation waits on (the height feeds the atmosphere).
+  const double R2 = sn * sn + p2 * (cc * cc);
+  const double in = 1.0 / std::sqrt(R2);
+  const double aW = a_ * std::sqrt(R2 - e2_ * (sn * sn));
+  // Bowring's latitude is the result: its error is below 5e-12 rad (3e-10
+  // deg, 0.03 mm on the ground) up to 60 km, 2e-12 rad at 40 km. The height
+  // is stationary in the latitude at the foot point (its derivative,
+  // -(p sin - z cos - e^2 N sin cos), vanishes there), so it moves by the
+  // square of that error: below rounding.
+  g.h = (p2 * cc + z * sn - aW) * in;
+  const double s = sn * in;  // sin of the geodetic latitude
+  double cl = 1.0, sl = 0.0, cp = 0.0;  // cos, sin of the longitude; cos of the latitude
   g.lon_deg = angles ? 0.0 : std::numeric_limits<double>::quiet_NaN();
   g.lat_deg = g.lon_deg;
-  if (p > 0.0) {
+  if (p2 > 0.0) {
+    const double p = std::sqrt(p2);
     const double ip = 1.0 / p;
     cl = x * ip;
     sl = y * ip;
+    cp = p * cc * in;
     if (angles) {
       g.lon_deg = physics::atan2_fast(y, x) * c::kRadToDeg;
       if (g.lon_deg <= -180.0) g.lon_deg += 360.0;  // longitudes in (-180, 180]
     }
   }
-  // Bowring: the parametric latitude beta of tan(beta) = a z / (b p), then
-  // tan(phi) = (z + e'^2 b sin^3 beta) / (p - e^2 a cos^3 beta), here with
-  // both terms times w^3 (w = |(a z, b p)|, sin beta = a z / w): the same
-  // direction without the division that normalises beta, which sat on the
-  // path every evaluation waits on (the height feeds the atmosphere).
-  const double u = a_ * z, v = b_ * p, q = u * u + v * v, w3 = q * std::sqrt(q);
-  const double sn = z * w3 + ep2_ * b_ * (u * u * u), cs = p * w3 - e2_ * a_ * (v * v * v);
-  const double in = 1.0 / std::sqrt(sn * sn + cs * cs);
-  const double s = sn * in, cp = cs * in;  // sin, cos of the geodetic latitude
-  // Bowring's latitude is the result: its error is below 5e-12 rad (3e-10
-  // deg, 0.03 mm on the ground) up to 60 km, 2e-12 rad at 40 km. The height
-  // p cos + z sin - a W is stationary in the latitude at the foot point (its
-  // derivative, -(p sin - z cos - e^2 N sin cos), vanishes there), so it
-  // moves by the square of that error: below rounding.
-  const double W = std::sqrt(1.0 - e2_ * s * s);
   if (angles) g.lat_deg = physics::atan2_fast(s, cp) * c::kRadToDeg;
-  g.h = p * cp + z * s - a_ * W;
   // ENU -> ECEF: columns east, north, up.
   g.M << -sl, -s * cl, cp * cl,  //
       cl, -s * sl, cp * sl,      //
@@ -94,6 +103,7 @@ BalloonRhs::BalloonRhs(const FlightConfig& cfg, const atmosphere::Atmosphere& at
            cfg.thermal.eccentricity),
       S_design_(cfg.balloon.geometry.c_surface * std::pow(cfg.balloon.volume_m3, 2.0 / 3.0)),
       cbrt_V_design_(physics::cube_root(cfg.balloon.volume_m3)),
+      d_per_cbrtV_(std::sqrt(4.0 * cfg.balloon.geometry.c_top / c::kPi)),
       horizontal_(atm.varies_horizontally()),
       surface_fields_(atm.has_surface_fields()),
       ground_temperature_set_(std::isfinite(cfg.thermal.ground_temperature)),
@@ -139,6 +149,7 @@ FlightVector BalloonRhs::operator()(double t, const FlightVector& y, const Modes
     const double T_film = isothermal ? air.T : y[kTfilm];
     const double m_ballast = y[kBallast];
     const double V_d = cfg_.balloon.volume_m3;
+    const double inv_T_gas = 1.0 / T_gas;
     V_free = m_gas * c::kRHelium * T_gas / air.p;
     const bool full = V_free >= V_d;
     V = full ? V_d : V_free;
@@ -147,20 +158,26 @@ FlightVector BalloonRhs::operator()(double t, const FlightVector& y, const Modes
     const double cbrtV = full ? cbrt_V_design_ : std::min(physics::cube_root(V), cbrt_V_design_);
     const double V23 = cbrtV * cbrtV;
     const double A_top = cfg_.balloon.geometry.c_top * V23;
-    const double d = std::sqrt(4.0 * A_top / c::kPi);
+    const double d = d_per_cbrtV_ * cbrtV;  // sqrt(4 A_top / pi), without the square root
     const double S = cfg_.balloon.geometry.c_surface * V23;
     const double m_gross = cfg_.balloon.film_mass_kg + cfg_.payload_mass_kg + m_ballast;
     const double m_eff = m_gross + m_gas + cfg_.balloon.c_add * air.rho * V;
+    // Its inverse while the drag is computed: the acceleration then waits on
+    // a product instead of a division.
+    const double inv_m_eff = 1.0 / m_eff;
 
     // Drag (physics.md §4), buoyancy and added mass (physics.md §2, SABAT Eq. 1).
     const physics::DragResult drag =
         physics::drag_force(cfg_.drag, v_rel, air.rho, mu_air, air.g, A_top, A_top0_, d);
     cd = drag.cd;
-    a_enu = (air.g * (air.rho * V - (m_gross + m_gas)) * up + drag.force_enu) / m_eff;
+    a_enu = (air.g * (air.rho * V - (m_gross + m_gas)) * up + drag.force_enu) * inv_m_eff;
 
     // Thermal model (docs/physics.md §5).
     const double dpdt = -air.rho * air.g * v_enu.z();
     double q_int = 0.0;
+    // Known before the heat fluxes: the products below them need not wait
+    // on a division.
+    const double inv_gas_heat_capacity = 1.0 / (m_gas * c::kCpHelium);
     if (cfg_.thermal_mode == ThermalMode::Farley) {
       // The Sun's direction and distance only where it can be above the
       // horizon dip (thermal_fluxes ignores both below it): in the polar
@@ -192,10 +209,13 @@ FlightVector BalloonRhs::operator()(double t, const FlightVector& y, const Modes
         in.olr = ground.olr;
         in.albedo = ground.albedo;
       }
-      const physics::ThermalFluxes q = physics::thermal_fluxes(cfg_.thermal, in);
       const double film_fraction = std::clamp(S / S_design_, 0.02, 1.0);
       const double m_film = cfg_.balloon.film_mass_kg * film_fraction;
-      dy[kTfilm] = q.net_film() / (m_film * cfg_.thermal.c_film);
+      // The inverse heat capacity while the fluxes are computed (a product
+      // after them instead of a division).
+      const double inv_heat_capacity = 1.0 / (m_film * cfg_.thermal.c_film);
+      const physics::ThermalFluxes q = physics::thermal_fluxes(cfg_.thermal, in);
+      dy[kTfilm] = q.net_film() * inv_heat_capacity;
       q_int = q.q_int_conv;
     } else if (diag) {
       sin_el = geo.M.col(2).dot(sun_.sun_ecef(t_unix));
@@ -210,13 +230,13 @@ FlightVector BalloonRhs::operator()(double t, const FlightVector& y, const Modes
       dy[kTgas] = dTgas_dt;
       dy[kTfilm] = dTgas_dt;
     } else {
-      dTgas_dt = q_int / (m_gas * c::kCpHelium) + kAdiabatic * (T_gas / air.p) * dpdt;
+      dTgas_dt = q_int * inv_gas_heat_capacity + kAdiabatic * (T_gas / air.p) * dpdt;
       dy[kTgas] = dTgas_dt;
     }
 
     // Venting through the ducts (physics.md §3): constraint m_gas <= p V_d / (R T_gas).
     if (full) {
-      const double rate = m_gas * (dpdt / air.p - dTgas_dt / T_gas);
+      const double rate = m_gas * (dpdt / air.p - dTgas_dt * inv_T_gas);
       const double m_full = air.p * V_d / (c::kRHelium * T_gas);
       const double vent =
           std::max(0.0, -rate) + std::max(0.0, m_gas - m_full) / cfg_.balloon.vent_relaxation_s;

@@ -35,23 +35,27 @@ namespace {
 
 // Eq. 3 rewritten so that the per-call work is one division per speed:
 //   C_d = 0.2 K_CD sqrt(g d) / u (k1 mu / (rho u d) + k2 rho u d / mu) A_top / A_top0^1.5
-//       = P / u^2 + Q,  P = pre k1 / a,  Q = pre k2 a,
-// pre = 0.2 K_CD sqrt(g d) A_top / A_top0^1.5, a = rho d / mu (the Reynolds
-// number per unit speed). The same terms as Eq. 3, rounded differently (a
-// few ulp); the per-axis model's three speeds share P and Q.
+//       = P / u^2 + Q,  P = pre k1 mu^2 i,  Q = pre k2 (rho d)^2 i,
+// pre = 0.2 K_CD sqrt(g d) A_top / A_top0^1.5, i = 1 / (rho d mu) (rho d / mu
+// is the Reynolds number per unit speed): one division for both. The same
+// terms as Eq. 3, rounded differently (a few ulp); the per-axis model's
+// three speeds share P and Q.
 struct Eq3 {
   double P, Q, u_floor;
   double operator()(double u) const {
     const double ue = std::max(u, u_floor);
-    return P / (ue * ue) + Q;
+    // 1/u^2 does not wait on P (the balloon's size and the air): a product
+    // on the path to the force instead of a division.
+    return P * (1.0 / (ue * ue)) + Q;
   }
 };
 
 Eq3 make_eq3(const DragParams& p, double rho_air, double mu_air, double g, double A_top,
              double A_top0, double d) {
   const double pre = 0.2 * p.K_CD * std::sqrt(g * d) * A_top / (A_top0 * std::sqrt(A_top0));
-  const double a = rho_air * d / mu_air;
-  return {pre * p.k1 / a, pre * p.k2 * a, p.u_floor};
+  const double rd = rho_air * d;
+  const double i = 1.0 / (rd * mu_air);
+  return {pre * p.k1 * (mu_air * mu_air) * i, pre * p.k2 * (rd * rd) * i, p.u_floor};
 }
 
 }  // namespace

@@ -14,6 +14,9 @@ namespace {
 using constants::kEarthRadiusMean;
 using constants::kStefanBoltzmann;
 
+// Above this Rayleigh number nusselt_internal's turbulent term is the larger.
+constexpr double kNusseltInternalTurbulentOnly = 1e9;
+
 // Farley's air mass of the path from pressure ratio p/p0 out to space at
 // elevation sin_el (valid for sin_el >= 0; sqrt(1229) = 35.1 at the horizon).
 double half_path_air_mass(double p_ratio, double sin_el) {
@@ -85,7 +88,7 @@ double nusselt_internal(double Ra) {
   // first, two square roots on the float's every evaluation, is not
   // computed there (the same result).
   const double turbulent = 0.325 * cube_root(Ra);
-  if (Ra > 1e9) return turbulent;
+  if (Ra > kNusseltInternalTurbulentOnly) return turbulent;
   return std::max(2.5 * (2.0 + 0.6 * std::sqrt(std::sqrt(Ra))), turbulent);
 }
 
@@ -141,16 +144,21 @@ ThermalFluxes thermal_fluxes(const ThermalParams& p, const ThermalInputs& in) {
   f.q_ir_sky = e_eff * in.S * (1.0 - vf) * q_irs;
   f.q_emit = e_eff * in.S * kStefanBoltzmann * t4(in.T_film);
 
-  // External convection (air at T_air).
+  // The Rayleigh numbers are written as (g |dT| Pr / (T nu^2)) d^3: the
+  // bracket does not wait on the balloon's size (the volume's cube root),
+  // d^3 joins with one product. 1/d once for both coefficients.
   const double d3 = in.d * in.d * in.d;
+  const double inv_d = 1.0 / in.d;
+
+  // External convection (air at T_air).
   {
     const double dT = in.T_film - in.T_air;
     const double nu_kin = in.mu_air / in.rho_air;
     const double pr = in.mu_air * constants::kCpAir / in.k_air;
-    const double ra = in.g * std::abs(dT) / in.T_air * d3 / (nu_kin * nu_kin) * pr;
+    const double ra = in.g * std::abs(dT) * pr / (in.T_air * (nu_kin * nu_kin)) * d3;
     const double re = in.u_rel * in.d / nu_kin;
     const double nu = std::max(nusselt_external_free(ra), nusselt_external_forced(re, pr));
-    f.h_ext = nu * in.k_air / in.d;
+    f.h_ext = nu * in.k_air * inv_d;
     f.q_ext_conv = f.h_ext * in.S * dT;
   }
 
@@ -161,8 +169,13 @@ ThermalFluxes thermal_fluxes(const ThermalParams& p, const ThermalInputs& in) {
     const double rho_he = in.p_air / (constants::kRHelium * in.T_gas);
     const double nu_kin = he.mu / rho_he;
     const double pr = he.mu * constants::kCpHelium / he.k;
-    const double ra = in.g * std::abs(dT) / in.T_gas * d3 / (nu_kin * nu_kin) * pr;
-    f.h_int = nusselt_internal(ra) * he.k / in.d;
+    const double ra_per_d3 = in.g * std::abs(dT) * pr / (in.T_gas * (nu_kin * nu_kin));
+    const double ra = ra_per_d3 * d3;
+    // Where the turbulent term alone holds (nusselt_internal), Nu k / d =
+    // 0.325 (ra_per_d3 d^3)^(1/3) k / d = 0.325 ra_per_d3^(1/3) k: the size
+    // cancels, and the cube root need not wait for it.
+    f.h_int = ra > kNusseltInternalTurbulentOnly ? 0.325 * cube_root(ra_per_d3) * he.k
+                                                 : nusselt_internal(ra) * he.k * inv_d;
     f.q_int_conv = f.h_int * in.S * dT;
   }
   return f;

@@ -209,10 +209,10 @@ TEST(Blend, FlightAtASoundingTimeEqualsTheFlightThroughIt) {
   EXPECT_EQ(alone.summary.final_lat_deg, blended.summary.final_lat_deg);
 }
 
-// Blending a sounding with itself one day later is time-constant weather: the
-// flight equals the flight through the sounding alone up to the rounding of
-// the ln p / exp round trip (1e-15 relative per call; the 10-hour flight
-// amplifies it to well below 1 mm in position).
+// Blending a sounding with itself one day later is time-constant weather:
+// the blend gives the sounding's values exactly (T and the winds a + w 0,
+// the pressure p_a (p_a / p_a)^w = p_a), so the flight is the flight through
+// the sounding alone, bit for bit.
 TEST(Blend, TimeConstantWeatherLeavesTheFlightUnchanged) {
   const sa::Sounding s = sa::read_sounding_at(kDec2, sabat::parse_iso8601("2019-12-02T12:00Z"), 1);
   sa::Sounding later = s;
@@ -225,9 +225,11 @@ TEST(Blend, TimeConstantWeatherLeavesTheFlightUnchanged) {
   const sf::FlightResult alone = sf::simulate_flight(cfg, *a);
   const sf::FlightResult blended = sf::simulate_flight(cfg, m);
   EXPECT_EQ(alone.summary.status, blended.summary.status);
-  EXPECT_NEAR(alone.summary.final_lat_deg, blended.summary.final_lat_deg, 1e-8);  // 1 mm
-  EXPECT_NEAR(alone.summary.final_lon_deg, blended.summary.final_lon_deg, 4e-8);  // 1 mm at 79 N
-  EXPECT_NEAR(alone.summary.float_altitude_m, blended.summary.float_altitude_m, 1e-3);
+  EXPECT_EQ(alone.trajectory.lat_deg, blended.trajectory.lat_deg);
+  EXPECT_EQ(alone.trajectory.lon_deg, blended.trajectory.lon_deg);
+  EXPECT_EQ(alone.trajectory.altitude_m, blended.trajectory.altitude_m);
+  EXPECT_EQ(alone.summary.final_lat_deg, blended.summary.final_lat_deg);
+  EXPECT_EQ(alone.summary.float_altitude_m, blended.summary.float_altitude_m);
 }
 
 TEST(Blend, FlightFileChoosesAndRecordsTheSoundings) {

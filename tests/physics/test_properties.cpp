@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "sabat/physics/exp_small.hpp"
 #include "sabat/physics/properties.hpp"
 
 namespace sp = sabat::physics;
@@ -51,4 +52,22 @@ TEST(Properties, SeriesExponentialsAgreeWithTheLibrary) {
   }
   EXPECT_LE(worst_air, 5.6e-16);
   EXPECT_LE(worst_he, 1.5e-15);
+}
+
+// exp_small against the long-double exp over its range [-0.2, 0.2] (2.5 ulp,
+// exp_small.hpp), and exp_near_zero on both sides of the switch to std::exp.
+TEST(ExpSmall, WithinTwoAndAHalfUlp) {
+  double worst = 0.0;
+  for (int i = -200000; i <= 200000; ++i) {
+    const double x = 0.2 * i / 200000.0;
+    const long double ref = expl(static_cast<long double>(x));
+    const double y = sp::exp_small(x);
+    const double ulp = std::nextafter(static_cast<double>(ref), 1e300) - static_cast<double>(ref);
+    worst = std::max(worst, static_cast<double>(fabsl(y - ref)) / ulp);
+  }
+  EXPECT_LE(worst, 2.5);
+  for (const double x : {-0.2, -0.2000001, 0.2, 0.2000001, -3.0, 0.7}) {
+    const double ref = std::exp(x);
+    EXPECT_NEAR(sp::exp_near_zero(x), ref, 3e-16 * ref) << x;
+  }
 }

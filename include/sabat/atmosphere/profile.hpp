@@ -153,6 +153,7 @@ class SoundingProfile final : public Atmosphere {
   std::vector<double> h_;     //!< [m] geometric height
   std::vector<double> T_;     //!< [K]
   std::vector<double> lnp_;   //!< [ln Pa]
+  std::vector<double> p_;     //!< [Pa] exp(lnp_)
   std::vector<double> dT_;    //!< [K/m] slope of layer i (h_[i]..h_[i+1])
   std::vector<double> dlnp_;  //!< [1/m]
   // Wind grid.

@@ -183,6 +183,7 @@ class BalloonRhs {
   physics::SunEphemeris sun_;
   double S_design_;
   double cbrt_V_design_;    // V_design^(1/3): the full balloon's geometry
+  double d_per_cbrtV_;      // sqrt(4 c_top / pi): d = sqrt(4 A_top / pi) = this V^(1/3)
   bool horizontal_ = true;  // the atmosphere depends on the position (lat, lon needed)
   GeoConverter geo_;
   bool surface_fields_;         //!< the atmosphere knows the ground along the track
