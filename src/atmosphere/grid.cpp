@@ -761,7 +761,7 @@ GridAtmosphere::Stencil GridAtmosphere::stencil(double lat_rad, double lon_rad,
 }
 
 AirState GridAtmosphere::at(double h_m, double lat_rad, double lon_rad, double t_unix) const {
-  return air(stencil(lat_rad, lon_rad, t_unix), h_m, nullptr);
+  return air(stencil(lat_rad, lon_rad, t_unix), h_m, nullptr, nullptr);
 }
 
 SurfaceState GridAtmosphere::surface_at(double lat_rad, double lon_rad, double t_unix) const {
@@ -770,12 +770,11 @@ SurfaceState GridAtmosphere::surface_at(double lat_rad, double lon_rad, double t
 
 AirState GridAtmosphere::lookup(double h_m, double lat_rad, double lon_rad, double t_unix,
                                 LookupHint& hint, SurfaceState* surface) const {
-  const Stencil s = stencil(lat_rad, lon_rad, t_unix);
-  if (surface) *surface = ground(s);
-  return air(s, h_m, hint.slot.data());
+  return air(stencil(lat_rad, lon_rad, t_unix), h_m, hint.slot.data(), surface);
 }
 
-AirState GridAtmosphere::air(const Stencil& s, double h_m, int* hint) const {
+AirState GridAtmosphere::air(const Stencil& s, double h_m, int* hint,
+                             SurfaceState* surface) const {
   const GridDataset& d = *data_;
   bool ex = s.outside, clamped = false;
   double T = 0.0, lnp = 0.0, u = 0.0, v = 0.0, h_anchor = 0.0;
@@ -800,6 +799,9 @@ AirState GridAtmosphere::air(const Stencil& s, double h_m, int* hint) const {
       rho_factor = 1.0 - x * x * (3.0 - 2.0 * x);
     }
   }
+  // The surface fields, when asked for, over the same corners with the same
+  // weights in the same order as ground() (the same sums, bit for bit).
+  double z = 0.0, Tg = 0.0, olr = 0.0, alb = 0.0;
   for (int kt = 0; kt < nt; ++kt) {
     const double wk = nt == 1 ? 1.0 : (kt ? s.wt : 1.0 - s.wt);
     for (int a = 0; a < 2; ++a) {
@@ -808,17 +810,29 @@ AirState GridAtmosphere::air(const Stencil& s, double h_m, int* hint) const {
       for (int b = 0; b < 2; ++b) {
         const double w = wa * (b ? s.wx : 1.0 - s.wx);
         if (w == 0.0) continue;
+        const GridSurface& sf = d.surface(m_, s.k[kt], s.j[a], s.i[b]);
         double Tc, lc, uc, vc, hc;
-        eval_column(d.column(m_, s.k[kt], s.j[a], s.i[b]), d.surface(m_, s.k[kt], s.j[a], s.i[b]),
-                    d.level_lnp(), d.slots(), h_eval, Tc, lc, uc, vc, hc, clamped, ex,
-                    hint ? hint + (4 * kt + 2 * a + b) : nullptr);
+        eval_column(d.column(m_, s.k[kt], s.j[a], s.i[b]), sf, d.level_lnp(), d.slots(), h_eval,
+                    Tc, lc, uc, vc, hc, clamped, ex, hint ? hint + (4 * kt + 2 * a + b) : nullptr);
         T += w * Tc;
         lnp += w * lc;
         u += w * uc;
         v += w * vc;
         h_anchor += w * hc;
+        if (surface) {
+          z += w * sf.orog;
+          Tg += w * sf.T_ground;
+          olr += w * sf.olr;
+          alb += w * sf.albedo;
+        }
       }
     }
+  }
+  if (surface) {
+    surface->ground_m = z;
+    surface->T_ground = Tg;
+    surface->olr = olr;
+    surface->albedo = alb;
   }
   AirState r;
   if (clamped) {

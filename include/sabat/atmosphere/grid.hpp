@@ -210,7 +210,8 @@ class GridAtmosphere final : public Atmosphere {
     bool outside;
   };
   Stencil stencil(double lat_rad, double lon_rad, double t_unix) const;
-  AirState air(const Stencil& s, double h_m, int* hint) const;  //!< hint: 8 slots or null
+  //! hint: 8 slots or null; surface: also the surface fields (as ground()), or null
+  AirState air(const Stencil& s, double h_m, int* hint, SurfaceState* surface) const;
   SurfaceState ground(const Stencil& s) const;
 
   std::shared_ptr<const GridDataset> data_;
