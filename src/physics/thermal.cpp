@@ -40,10 +40,16 @@ double transmittance(double p_ratio, double sin_el) {
   return 0.5 * (std::exp(-0.65 * am) + std::exp(-0.095 * am));
 }
 
-double earth_ir_up(const ThermalParams& p, double p_ratio, double T_ground) {
+namespace {
+double earth_ir_up_with(const ThermalParams& p, double olr, double p_ratio, double T_ground) {
   const double ground = p.eps_ground * kStefanBoltzmann * t4(T_ground);
   const double w = std::clamp(p_ratio, 0.0, 1.0);
-  return p.olr + (ground - p.olr) * w;
+  return olr + (ground - olr) * w;
+}
+}  // namespace
+
+double earth_ir_up(const ThermalParams& p, double p_ratio, double T_ground) {
+  return earth_ir_up_with(p, p.olr, p_ratio, T_ground);
 }
 
 double earth_view_factor(double h_m) {
@@ -133,12 +139,9 @@ ThermalFluxes thermal_fluxes(const ThermalParams& p, const ThermalInputs& in) {
   }
 
   // Infrared.
-  double q_ire = earth_ir_up(p, p_ratio, in.T_ground);
-  if (!std::isnan(in.olr)) {  // the OLR under the balloon (gridded weather)
-    ThermalParams local = p;
-    local.olr = in.olr;
-    q_ire = earth_ir_up(local, p_ratio, in.T_ground);
-  }
+  // The OLR under the balloon where the weather gives one (gridded weather).
+  const double olr = std::isnan(in.olr) ? p.olr : in.olr;
+  const double q_ire = earth_ir_up_with(p, olr, p_ratio, in.T_ground);
   const double q_irs = std::max(p.sky_ir_q0 - p.sky_ir_slope * h, p.sky_ir_min);
   f.q_ir_earth = e_eff * in.S * vf * q_ire;
   f.q_ir_sky = e_eff * in.S * (1.0 - vf) * q_irs;
