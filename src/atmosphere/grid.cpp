@@ -568,6 +568,26 @@ namespace {
 //! that slot, hc its height and clamped = true (ex too when strictly
 //! outside); inside, hc = h. hint: the layer of the previous lookup (the
 //! search starts there; updated), or null.
+// The surface fields' weighted sum over a stencil's corners, one corner at
+// a time (air() and ground() add the same corners in the same order).
+struct SurfaceSum {
+  double z = 0.0, Tg = 0.0, olr = 0.0, alb = 0.0;
+  void add(double w, const GridSurface& sf) {
+    z += w * sf.orog;
+    Tg += w * sf.T_ground;
+    olr += w * sf.olr;
+    alb += w * sf.albedo;
+  }
+  SurfaceState state() const {
+    SurfaceState r;
+    r.ground_m = z;
+    r.T_ground = Tg;
+    r.olr = olr;
+    r.albedo = alb;
+    return r;
+  }
+};
+
 inline void eval_column(const float* col, const GridSurface& sf, const double* lnp_slot, int slots,
                         double h, double& T, double& lnp, double& u, double& v, double& hc,
                         bool& clamped, bool& ex, int* hint) {
@@ -801,7 +821,7 @@ AirState GridAtmosphere::air(const Stencil& s, double h_m, int* hint,
   }
   // The surface fields, when asked for, over the same corners with the same
   // weights in the same order as ground() (the same sums, bit for bit).
-  double z = 0.0, Tg = 0.0, olr = 0.0, alb = 0.0;
+  SurfaceSum sfc;
   for (int kt = 0; kt < nt; ++kt) {
     const double wk = nt == 1 ? 1.0 : (kt ? s.wt : 1.0 - s.wt);
     for (int a = 0; a < 2; ++a) {
@@ -819,21 +839,11 @@ AirState GridAtmosphere::air(const Stencil& s, double h_m, int* hint,
         u += w * uc;
         v += w * vc;
         h_anchor += w * hc;
-        if (surface) {
-          z += w * sf.orog;
-          Tg += w * sf.T_ground;
-          olr += w * sf.olr;
-          alb += w * sf.albedo;
-        }
+        if (surface) sfc.add(w, sf);
       }
     }
   }
-  if (surface) {
-    surface->ground_m = z;
-    surface->T_ground = Tg;
-    surface->olr = olr;
-    surface->albedo = alb;
-  }
+  if (surface) *surface = sfc.state();
   AirState r;
   if (clamped) {
     // Some column ended below h (or began above it): the blend is the air
@@ -854,7 +864,7 @@ AirState GridAtmosphere::air(const Stencil& s, double h_m, int* hint,
 
 SurfaceState GridAtmosphere::ground(const Stencil& s) const {
   const GridDataset& d = *data_;
-  double z = 0.0, Tg = 0.0, olr = 0.0, alb = 0.0;
+  SurfaceSum sum;
   const int nt = s.wt > 0.0 ? 2 : 1;
   for (int kt = 0; kt < nt; ++kt) {
     const double wk = nt == 1 ? 1.0 : (kt ? s.wt : 1.0 - s.wt);
@@ -864,18 +874,10 @@ SurfaceState GridAtmosphere::ground(const Stencil& s) const {
         const GridSurface& sf = d.surface(m_, s.k[kt], s.j[a], s.i[b]);
         // 0 * NaN is NaN: a missing corner makes the value unknown (fallback).
         if (w == 0.0) continue;
-        z += w * sf.orog;
-        Tg += w * sf.T_ground;
-        olr += w * sf.olr;
-        alb += w * sf.albedo;
+        sum.add(w, sf);
       }
   }
-  SurfaceState r;
-  r.ground_m = z;
-  r.T_ground = Tg;
-  r.olr = olr;
-  r.albedo = alb;
-  return r;
+  return sum.state();
 }
 
 double GridAtmosphere::surface_temperature() const { return T_ground_ref_; }

@@ -418,8 +418,8 @@ SoundingProfile::SoundingProfile(const Sounding& s, AboveTop above_top)
   }
 
   // 5. Extensions.
-  above_ = make_extension(H_of(h_.back()), T_.back(), std::exp(lnp_.back()), true);
-  below_ = make_extension(H_of(h_.front()), T_.front(), std::exp(lnp_.front()), false);
+  above_ = make_extension(H_of(h_.back()), T_.back(), p_.back(), true);
+  below_ = make_extension(H_of(h_.front()), T_.front(), p_.front(), false);
 }
 
 void SoundingProfile::extend(const Extension& e, double H, double& T, double& p) const {

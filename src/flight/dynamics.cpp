@@ -149,7 +149,6 @@ FlightVector BalloonRhs::operator()(double t, const FlightVector& y, const Modes
     const double T_film = isothermal ? air.T : y[kTfilm];
     const double m_ballast = y[kBallast];
     const double V_d = cfg_.balloon.volume_m3;
-    const double inv_T_gas = 1.0 / T_gas;
     V_free = m_gas * c::kRHelium * T_gas / air.p;
     const bool full = V_free >= V_d;
     V = full ? V_d : V_free;
@@ -236,6 +235,7 @@ FlightVector BalloonRhs::operator()(double t, const FlightVector& y, const Modes
 
     // Venting through the ducts (physics.md §3): constraint m_gas <= p V_d / (R T_gas).
     if (full) {
+      const double inv_T_gas = 1.0 / T_gas;  // ready before dT_gas/dt, which waits on the fluxes
       const double rate = m_gas * (dpdt / air.p - dTgas_dt * inv_T_gas);
       const double m_full = air.p * V_d / (c::kRHelium * T_gas);
       const double vent =

@@ -14,7 +14,9 @@ namespace {
 using constants::kEarthRadiusMean;
 using constants::kStefanBoltzmann;
 
-// Above this Rayleigh number nusselt_internal's turbulent term is the larger.
+// nusselt_internal's turbulent term 0.325 Ra^(1/3), and the Rayleigh number
+// above which it is the larger.
+constexpr double kNusseltInternalTurbulent = 0.325;
 constexpr double kNusseltInternalTurbulentOnly = 1e9;
 
 // Farley's air mass of the path from pressure ratio p/p0 out to space at
@@ -93,7 +95,7 @@ double nusselt_internal(double Ra) {
   // against 271.7 at 1e9, and Ra^(1/3) grows faster than Ra^(1/4)), so the
   // first, two square roots on the float's every evaluation, is not
   // computed there (the same result).
-  const double turbulent = 0.325 * cube_root(Ra);
+  const double turbulent = kNusseltInternalTurbulent * cube_root(Ra);
   if (Ra > kNusseltInternalTurbulentOnly) return turbulent;
   return std::max(2.5 * (2.0 + 0.6 * std::sqrt(std::sqrt(Ra))), turbulent);
 }
@@ -177,7 +179,8 @@ ThermalFluxes thermal_fluxes(const ThermalParams& p, const ThermalInputs& in) {
     // Where the turbulent term alone holds (nusselt_internal), Nu k / d =
     // 0.325 (ra_per_d3 d^3)^(1/3) k / d = 0.325 ra_per_d3^(1/3) k: the size
     // cancels, and the cube root need not wait for it.
-    f.h_int = ra > kNusseltInternalTurbulentOnly ? 0.325 * cube_root(ra_per_d3) * he.k
+    f.h_int = ra > kNusseltInternalTurbulentOnly
+                  ? kNusseltInternalTurbulent * cube_root(ra_per_d3) * he.k
                                                  : nusselt_internal(ra) * he.k * inv_d;
     f.q_int_conv = f.h_int * in.S * dT;
   }
