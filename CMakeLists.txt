@@ -14,6 +14,8 @@ option(SABAT_WERROR "Treat compiler warnings as errors" OFF)
 option(SABAT_MPI "Build the MPI (hybrid MPI + OpenMP) ensemble driver" OFF)
 option(SABAT_SANITIZE "Build the library, CLI and tests with AddressSanitizer + UBSan" OFF)
 option(SABAT_FUZZ "Build the libFuzzer targets of tests/fuzz (clang only, docs/fuzzing.md)" OFF)
+option(SABAT_PYTHON "Build the Python module sabat when pybind11 is found (src/python, docs/python.md)"
+       ${SABAT_TOP_LEVEL})
 # The user build (scripts/setup.sh) turns on link-time and profile-guided
 # optimisation of the library and the executable; see "Link-time and
 # profile-guided optimisation" below.
@@ -201,6 +203,12 @@ if(NOT SABAT_PGO STREQUAL "")
   # and with LTO the optimisation with the profile happens at the link.
   # INTERFACE: whatever links the library (the executable, tests) gets them.
   target_link_options(sabat INTERFACE ${SABAT_PGO_FLAGS})
+endif()
+
+# The Python module (src/python): skipped with a note when pybind11 is missing
+# (and in the sanitizer builds, whose runtime a Python process does not load).
+if(SABAT_PYTHON AND NOT SABAT_FUZZ AND NOT SABAT_SANITIZE)
+  add_subdirectory(src/python)
 endif()
 
 if(SABAT_BUILD_TESTS)

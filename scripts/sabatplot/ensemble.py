@@ -44,7 +44,9 @@ def _percentile_column(f, pcts, want):
 
 
 def read_bands(f, what):
-    """mean, std, p05, p95 of /timeseries/<what> (what = altitude | v_up)."""
+    """mean, std and the percentile columns (p05, p16, p50, p84, p95 where the
+    file has them; p05 and p95 are required) of /timeseries/<what>
+    (what = altitude | v_up)."""
     ts = "timeseries"
     t = f.dataset(f"{ts}/t_s")
     mean = f.dataset(f"{ts}/{what}_mean")
@@ -54,21 +56,53 @@ def read_bands(f, what):
     if pm.ndim != 2 or pm.shape != (len(t), len(pct)) or len(mean) != len(t) or len(std) != len(t):
         raise SabatFileError(f"{f.path}: /timeseries/{what}_* do not match /timeseries/t_s "
                              f"({len(t)} points) and percentiles ({len(pct)})")
-    return {"mean": mean, "std": std,
-            "p05": pm[:, _percentile_column(f, pct, 5.0)],
-            "p95": pm[:, _percentile_column(f, pct, 95.0)]}
+    out = {"mean": mean, "std": std,
+           "p05": pm[:, _percentile_column(f, pct, 5.0)],
+           "p95": pm[:, _percentile_column(f, pct, 95.0)]}
+    for want in (16.0, 50.0, 84.0):
+        idx = np.flatnonzero(np.isclose(pct, want))
+        if idx.size:
+            out[f"p{int(want):02d}"] = pm[:, int(idx[0])]
+    return out
+
+
+#: A member descends when it sinks faster than this [m/s] (a float settles
+#: at a few cm/s, a parachute descends at 5-50 m/s).
+DESCENT_SPEED_MPS = 2.0
+
+
+def _descent_start(t_h, vup, alt):
+    """Time [h] from which at least 5 % of the members aloft descend faster
+    than DESCENT_SPEED_MPS after the median reached its highest altitude
+    (the cut-downs or bursts begin), else None."""
+    mid = alt.get("p50", alt["mean"])
+    if not np.isfinite(mid).any():
+        return None
+    top = int(np.nanargmax(mid))
+    sinking = np.flatnonzero((np.arange(len(t_h)) >= top) & (vup["p05"] < -DESCENT_SPEED_MPS))
+    return float(t_h[sinking[0]]) if sinking.size else None
 
 
 def plot_bands(path, members=20):
-    """Altitude (top) and vertical speed (bottom) against time: mean, +-1 sigma
-    band, 5-95 % band and up to ``members`` thin member tracks (when the file
-    stores tracks). The kept-member count is in the title. Returns a Plot."""
+    """Altitude and vertical speed against time: median, 16-84 % and 5-95 %
+    bands of /timeseries (percentiles: never beyond what some member
+    reached), up to ``members`` thin member tracks (when the file stores
+    tracks); when the file counts the members aloft, a third panel shows
+    them, the time where fewer than all are aloft is shaded, and the ascent
+    and float and the descent are labelled. The kept-member count is in the
+    title. Returns a Plot."""
     with open_ensemble(path, "timeseries") as f:
         t_h = f.dataset("timeseries/t_s") / 3600.0
         alt = read_bands(f, "altitude")
         vup = read_bands(f, "v_up")
         n_aloft = f.dataset("timeseries/n_aloft") if f.has("timeseries/n_aloft") else None
         n_kept, n_members = _kept_counts(f)
+        ceiling = None
+        if f.has("members/ceiling_m"):
+            c = np.asarray(f.dataset("members/ceiling_m"), float)
+            kept = f.dataset("members/kept") if f.has("members/kept") else np.ones(len(c))
+            c = c[(np.asarray(kept) > 0) & np.isfinite(c)]
+            ceiling = float(c.max()) if c.size else None
         title = _title(f)
         tracks = None
         if members > 0 and f.has("tracks/altitude_m"):
@@ -77,22 +111,33 @@ def plot_bands(path, members=20):
             kept = f.dataset("members/kept") if f.has("members/kept") else np.ones(ta.shape[0])
             rows = np.flatnonzero(kept > 0)[:members]
             tracks = (tt, ta[rows] / 1000.0, rows)
-    data = {"time_h": t_h, "n_kept": n_kept, "n_members": n_members}
-    fig, axs = new_figure(11, 9, 2, 1, sharex=True)
+    data = {"time_h": t_h, "n_kept": n_kept, "n_members": n_members, "max_ceiling_m": ceiling}
+    counts = n_aloft is not None and len(n_aloft) == len(t_h) and np.any(n_aloft > 0)
+    if counts:
+        fig, axs = new_figure(11, 10, 3, 1, sharex=True,
+                              gridspec_kw={"height_ratios": [3.0, 2.2, 1.0]})
+    else:
+        fig, axs = new_figure(11, 9, 2, 1, sharex=True)
     for ax, key, d, scale, unit in ((axs[0], "altitude", alt, 1000.0, "altitude [km]"),
                                     (axs[1], "v_up", vup, 1.0, "vertical speed [m/s]")):
-        mean = d["mean"] / scale
-        lo1, hi1 = (d["mean"] - d["std"]) / scale, (d["mean"] + d["std"]) / scale
         p05, p95 = d["p05"] / scale, d["p95"] / scale
         ax.fill_between(t_h, p05, p95, color=OKABE_ITO["sky_blue"], alpha=0.35, lw=0,
                         label="5-95 %", gid=f"{key}_p05_p95")
-        ax.fill_between(t_h, lo1, hi1, color=OKABE_ITO["blue"], alpha=0.35, lw=0,
-                        label="mean ± 1σ", gid=f"{key}_1sigma")
-        ax.plot(t_h, mean, color=OKABE_ITO["blue"], lw=2.0, label="mean", gid=f"{key}_mean")
-        ax.set_ylabel(unit)
-        data[f"{key}_mean"] = mean
-        data[f"{key}_minus_1sigma"], data[f"{key}_plus_1sigma"] = lo1, hi1
         data[f"{key}_p05"], data[f"{key}_p95"] = p05, p95
+        if "p16" in d and "p84" in d:
+            p16, p84 = d["p16"] / scale, d["p84"] / scale
+            ax.fill_between(t_h, p16, p84, color=OKABE_ITO["blue"], alpha=0.35, lw=0,
+                            label="16-84 %", gid=f"{key}_p16_p84")
+            data[f"{key}_p16"], data[f"{key}_p84"] = p16, p84
+        if "p50" in d:
+            centre, name = d["p50"] / scale, "median"
+        else:
+            centre, name = d["mean"] / scale, "mean"
+        ax.plot(t_h, centre, color=OKABE_ITO["blue"], lw=2.0, label=name, gid=f"{key}_centre")
+        data[f"{key}_centre"] = centre
+        data[f"{key}_centre_name"] = name
+        data[f"{key}_mean"] = d["mean"] / scale
+        ax.set_ylabel(unit)
     if tracks is not None:
         tt, ta, rows = tracks
         for k, row in enumerate(ta):
@@ -100,17 +145,48 @@ def plot_bands(path, members=20):
                         label="kept members" if k == 0 else None, gid="member_track")
         data["track_rows"] = rows
         data["track_altitude_km"] = ta
+    if ceiling is not None:
+        axs[0].axhline(ceiling / 1000.0, color=OKABE_ITO["vermillion"], lw=0.8, ls="--",
+                       label=f"highest member {ceiling / 1000.0:.2f} km", gid="max_ceiling")
     axs[1].axhline(0.0, color="black", lw=0.6)
-    axs[1].set_xlabel("time since launch [h]")
     axs[0].set_title("Altitude")
     axs[1].set_title("Vertical speed")
-    axs[0].legend(loc="lower right")
-    axs[1].legend(loc="upper right")
-    if n_aloft is not None and len(n_aloft):
-        data["n_aloft"] = n_aloft
     t_end = t_h[-1]
-    if n_aloft is not None and np.any(n_aloft > 0):  # stop where the last member came down
-        t_end = t_h[min(int(np.flatnonzero(n_aloft > 0)[-1]) + 1, len(t_h) - 1)]
+    if counts:
+        data["n_aloft"] = n_aloft
+        full = int(np.max(n_aloft))
+        ax = axs[2]
+        ax.step(t_h, n_aloft, where="mid", color=OKABE_ITO["black"], lw=1.5, gid="n_aloft")
+        ax.set_ylabel("members aloft")
+        ax.set_ylim(0, max(full, 1) * 1.08)
+        ax.set_title("Members aloft")
+        # Where fewer than all are aloft: shaded on every panel.
+        fewer = (n_aloft < full) & (t_h >= t_h[int(np.argmax(n_aloft))])
+        if fewer.any():
+            t_first = float(t_h[np.flatnonzero(fewer)[0]])
+            data["fewer_aloft_from_h"] = t_first
+            for a in axs:
+                a.axvspan(t_first, t_h[-1], color="#999999", alpha=0.12, lw=0, zorder=0,
+                          gid="fewer_aloft")
+            axs[2].text(t_first, full * 0.5, f"fewer than all {full} aloft from {t_first:.2f} h  ",
+                        ha="right", va="center", fontsize=9, gid="fewer_aloft_label")
+        t_desc = _descent_start(t_h, vup, alt)
+        data["descent_from_h"] = t_desc
+        if np.any(n_aloft > 0):  # stop where the last member came down
+            t_end = t_h[min(int(np.flatnonzero(n_aloft > 0)[-1]) + 1, len(t_h) - 1)]
+        if t_desc is not None:
+            for a in axs:
+                a.axvline(t_desc, color=OKABE_ITO["vermillion"], lw=1.0, ls=":", zorder=1)
+            top = axs[0].get_ylim()[1]
+            axs[0].text(0.5 * (t_h[0] + t_desc), top, "ascent and float", ha="center", va="top",
+                        fontsize=10, fontweight="bold", gid="phase_label")
+            axs[0].text(0.5 * (t_desc + t_end), top, "descent", ha="center", va="top",
+                        fontsize=10, fontweight="bold", gid="phase_label")
+        axs[2].set_xlabel("time since launch [h]")
+    else:
+        axs[1].set_xlabel("time since launch [h]")
+    axs[0].legend(loc="best", fontsize=8)
+    axs[1].legend(loc="best", fontsize=8)
     axs[0].set_xlim(t_h[0], t_end)
     fig.suptitle(f"{title}\n{n_kept} of {n_members} flights kept")
     return Plot(fig, data)
@@ -122,11 +198,29 @@ def _launch_site(f):
     return None if site is None else site[:2]
 
 
+LAND_COLOUR = "#ece3cf"   # land fill
+SEA_COLOUR = "#e3eef7"    # sea (the axes' background)
+
+
+def _square_view(xs, ys, margin=1.1, min_half=10.0):
+    """(cx, cy, half): a square view about the points, ``margin`` times their extent."""
+    allx = np.concatenate([np.ravel(v) for v in xs])
+    ally = np.concatenate([np.ravel(v) for v in ys])
+    ok = np.isfinite(allx) & np.isfinite(ally)
+    allx, ally = allx[ok], ally[ok]
+    half = 0.5 * margin * max(np.ptp(allx), np.ptp(ally), 2.0 * min_half)
+    return 0.5 * (allx.min() + allx.max()), 0.5 * (ally.min() + ally.max()), half
+
+
 def plot_landing(path, coastlines=True, tracks=20):
     """Landing map in km about the mean landing point: probability grid as a
     heat map, landing points, 1/2/3-sigma ellipses, launch site, up to
-    ``tracks`` member tracks (when the file stores them; 0: none), GSHHG
-    coastlines (when installed), a scale bar. Returns a Plot."""
+    ``tracks`` member tracks (when the file stores them; 0: none), GSHHG land
+    and coastlines (when installed), a latitude/longitude graticule and a
+    scale bar. The view fits the landings and their 3-sigma ellipse; when the
+    tracks or the launch site reach more than 2.5 times farther, an inset
+    shows the whole flight with the view framed. The legend is outside the
+    map. Returns a Plot."""
     with open_ensemble(path, "landing") as f:
         n = int(np.asarray(f.dataset("landing/n")).reshape(-1)[0])
         if n == 0:
@@ -155,18 +249,20 @@ def plot_landing(path, coastlines=True, tracks=20):
     if prob.shape != (len(ne) - 1, len(ee) - 1):
         raise SabatFileError(f"{path}: /landing/probability is {prob.shape}, the grid edges give "
                              f"{(len(ne) - 1, len(ee) - 1)}")
-    fig, ax = new_figure(10, 9)
+    # The map and, right of it, a column for the legend (outside the data).
+    fig, (ax, ax_legend) = new_figure(12, 9, 1, 2, gridspec_kw={"width_ratios": [3.0, 1.0]})
+    ax_legend.axis("off")
     data = {"east_km": east, "north_km": north, "probability": prob, "east_edges_km": ee,
             "north_edges_km": ne, "mean_lat_deg": lat0, "mean_lon_deg": lon0}
-    shown = np.ma.masked_where(prob <= 0.0, prob)
     ax.grid(False)
-    mesh = ax.pcolormesh(ee, ne, shown, cmap="cividis_r", shading="flat", alpha=0.85, zorder=1,
+    ax.set_facecolor(SEA_COLOUR if coastlines else "white")
+    shown = np.ma.masked_where(prob <= 0.0, prob)
+    mesh = ax.pcolormesh(ee, ne, shown, cmap="cividis_r", shading="flat", alpha=0.85, zorder=2,
                          vmin=0.0, vmax=float(prob.max()))
-    cb = fig.colorbar(mesh, ax=ax, shrink=0.7, pad=0.02)
-    cb.set_label("probability per cell [1]")
-    ax.grid(True, alpha=0.3)
+    cb = fig.colorbar(mesh, ax=ax, shrink=0.6, pad=0.01, location="bottom", aspect=40)
+    cb.set_label("landing probability per cell [1]")
     ax.plot(east, north, ls="none", marker="o", ms=3.5, color=OKABE_ITO["black"], alpha=0.7,
-            label=f"landings ({n})", zorder=4)
+            label=f"landings ({n})", zorder=5)
     ring_colours = [OKABE_ITO["vermillion"], OKABE_ITO["orange"], OKABE_ITO["purple"]]
     ring_styles = ["-", "--", ":"]
     data["ellipses"] = []
@@ -175,55 +271,87 @@ def plot_landing(path, coastlines=True, tracks=20):
             continue
         x, y = geo.ellipse_xy(ai, bi, azi)
         ax.plot(x, y, color=ring_colours[i % 3], ls=ring_styles[i % 3], lw=2.0,
-                label=f"{k:g}σ ellipse ({ai:.0f} × {bi:.0f} km)", zorder=5)
+                label=f"{k:g}σ ellipse ({ai:.0f} × {bi:.0f} km)", zorder=6)
         data["ellipses"].append((k, x, y))
     ax.plot([0], [0], marker="+", ms=14, mew=2, color=OKABE_ITO["vermillion"], ls="none",
-            label=f"mean landing {lat0:.2f}°N {lon0:.2f}°E", zorder=6)
-    xs = [east, ee]
-    ys = [north, ne]
-    data["track_count"] = 0
+            label=f"mean landing {lat0:.2f}°N {lon0:.2f}°E", zorder=7)
+    # The cluster (landings, outer ellipse, cells with landings) and the whole flight.
+    occupied = np.argwhere(prob > 0.0)
+    cx_cells = 0.5 * (ee[occupied[:, 1]] + ee[occupied[:, 1] + 1]) if occupied.size else np.array([0.0])
+    cy_cells = 0.5 * (ne[occupied[:, 0]] + ne[occupied[:, 0] + 1]) if occupied.size else np.array([0.0])
+    cl_x, cl_y = [east, cx_cells, [0.0]], [north, cy_cells, [0.0]]
+    if data["ellipses"]:
+        cl_x.append(data["ellipses"][-1][1])
+        cl_y.append(data["ellipses"][-1][2])
+    all_x, all_y = list(cl_x), list(cl_y)
+    track_xy = []
     if track_lat is not None:
         for k in range(track_lat.shape[0]):
             ok = np.isfinite(track_lat[k]) & np.isfinite(track_lon[k])
-            if not ok.any():
-                continue
-            tx, ty = geo.aeqd_forward(lat0, lon0, track_lat[k][ok], track_lon[k][ok])
-            ax.plot(tx, ty, color=OKABE_ITO["blue"], lw=0.6, alpha=0.5, zorder=2, gid="member_track",
-                    label="member tracks" if data["track_count"] == 0 else None)
-            xs.append(tx)
-            ys.append(ty)
-            data["track_count"] += 1
-    if data["ellipses"]:
-        xs.append(data["ellipses"][-1][1])
-        ys.append(data["ellipses"][-1][2])
+            if ok.any():
+                track_xy.append(geo.aeqd_forward(lat0, lon0, track_lat[k][ok], track_lon[k][ok]))
+                all_x.append(track_xy[-1][0])
+                all_y.append(track_xy[-1][1])
+    launch_xy = None
     if launch is not None:
-        lx, ly = geo.aeqd_forward(lat0, lon0, launch[0], launch[1])
-        ax.plot([lx], [ly], marker="^", ms=12, color=OKABE_ITO["green"], mec="black", ls="none",
-                label=f"launch {launch[0]:.2f}°N {launch[1]:.2f}°E", zorder=6)
-        data["launch_xy_km"] = (float(lx), float(ly))
-        xs.append(np.atleast_1d(lx))
-        ys.append(np.atleast_1d(ly))
-    allx = np.concatenate([np.ravel(v) for v in xs])
-    ally = np.concatenate([np.ravel(v) for v in ys])
-    allx, ally = allx[np.isfinite(allx)], ally[np.isfinite(ally)]
-    half = 0.55 * max(np.ptp(allx), np.ptp(ally), 20.0)
-    cx, cy = 0.5 * (allx.min() + allx.max()), 0.5 * (ally.min() + ally.max())
+        launch_xy = tuple(float(v) for v in geo.aeqd_forward(lat0, lon0, launch[0], launch[1]))
+        data["launch_xy_km"] = launch_xy
+        all_x.append([launch_xy[0]])
+        all_y.append([launch_xy[1]])
+    cluster = _square_view(cl_x, cl_y, margin=1.25)
+    whole = _square_view(all_x, all_y, margin=1.1)
+    inset = whole[2] > 2.5 * cluster[2]
+    view = cluster if inset else whole
+    data["view"] = view
+    data["inset"] = inset
+    cx, cy, half = view
     ax.set_xlim(cx - half, cx + half)
     ax.set_ylim(cy - half, cy + half)
     ax.set_aspect("equal")
-    data["coastline_segments"] = 0
+    data["track_count"] = _draw_tracks(ax, track_xy, lw=0.6)
+    if launch_xy is not None:
+        ax.plot([launch_xy[0]], [launch_xy[1]], marker="^", ms=12, color=OKABE_ITO["green"],
+                mec="black", ls="none", label=f"launch {launch[0]:.2f}°N {launch[1]:.2f}°E",
+                zorder=7)
+    data["coastline_segments"] = data["land_cells"] = 0
     if coastlines:
-        data["coastline_segments"] = _draw_coast(ax, lat0, lon0, cx, cy, half)
+        data["coastline_segments"], data["land_cells"] = _draw_land(ax, lat0, lon0, view, 150)
+    data["graticule"] = _draw_graticule(ax, lat0, lon0, view)
+    scale_corner = "lower left"
+    if inset:
+        corner = _emptiest_corner(ax, cl_x[:1] + cl_x[3:], cl_y[:1] + cl_y[3:])
+        scale_corner = "lower right" if corner == "lower left" else "lower left"
+        data["inset_corner"] = corner
+        data["inset_axes"] = _draw_overview(ax, corner, lat0, lon0, whole, view, track_xy, launch_xy,
+                                            east, north, coastlines)
+        # The graticule's labels under the inset would peek out of it: removed.
+        u0 = 0.0 if "left" in corner else 0.6
+        v0 = 0.0 if "lower" in corner else 0.6
+        kept_labels = []
+        for t in data["graticule"]["labels"]:
+            tu, tv = ax.transAxes.inverted().transform(ax.transData.transform(t.get_position()))
+            if u0 - 0.05 <= tu <= u0 + 0.45 and v0 - 0.05 <= tv <= v0 + 0.45:
+                t.remove()
+            else:
+                kept_labels.append(t)
+        data["graticule"]["labels"] = kept_labels
     # Scale bar.
     length = geo.nice_scale_km(2 * half)
-    x0, y0 = cx - 0.92 * half, cy - 0.9 * half
-    ax.plot([x0, x0 + length], [y0, y0], color="black", lw=4, solid_capstyle="butt", zorder=7)
+    x0 = cx - 0.92 * half if scale_corner == "lower left" else cx + 0.92 * half - length
+    y0 = cy - 0.9 * half
+    ax.plot([x0, x0 + length], [y0, y0], color="black", lw=4, solid_capstyle="butt", zorder=8)
     ax.text(x0 + length / 2, y0 + 0.03 * half, f"{length:g} km", ha="center", va="bottom",
-            fontsize=11, zorder=7, bbox=dict(facecolor="white", alpha=0.7, lw=0))
+            fontsize=11, zorder=8, bbox=dict(facecolor="white", alpha=0.8, lw=0))
     data["scale_km"] = length
     ax.set_xlabel("east of the mean landing point [km]")
     ax.set_ylabel("north of the mean landing point [km]")
-    ax.legend(loc="upper right", framealpha=0.9)
+    handles, labels = ax.get_legend_handles_labels()
+    if coastlines and data["land_cells"]:
+        import matplotlib.patches as mpatches
+        handles.append(mpatches.Patch(facecolor=LAND_COLOUR, edgecolor="#444444", lw=0.8))
+        labels.append("land (GSHHG)")
+    data["legend"] = ax_legend.legend(handles, labels, loc="upper left", borderaxespad=0.0,
+                                      framealpha=0.95)
     sub = f"{n} landings of {n_members} flights ({n_kept} kept)"
     if np.isfinite(cep50):
         sub += f", CEP50 {cep50:.0f} km"
@@ -231,30 +359,156 @@ def plot_landing(path, coastlines=True, tracks=20):
     return Plot(fig, data)
 
 
-def _draw_coast(ax, lat0, lon0, cx, cy, half):
-    """Draws GSHHG shorelines inside the view; returns how many segments."""
+def _draw_tracks(ax, track_xy, lw, label=True):
+    for k, (tx, ty) in enumerate(track_xy):
+        ax.plot(tx, ty, color=OKABE_ITO["blue"], lw=lw, alpha=0.5, zorder=3, gid="member_track",
+                label="member tracks" if (k == 0 and label) else None)
+    return len(track_xy)
+
+
+def _emptiest_corner(ax, xs, ys):
+    """The corner of the axes (a third of its size) holding the fewest of the points."""
+    x = np.concatenate([np.ravel(v) for v in xs])
+    y = np.concatenate([np.ravel(v) for v in ys])
+    (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
+    u, v = (x - x0) / (x1 - x0), (y - y0) / (y1 - y0)
+    best, fewest = "lower left", None
+    for name, (lo_u, lo_v) in (("lower left", (0, 0)), ("upper left", (0, 0.62)),
+                               ("lower right", (0.62, 0)), ("upper right", (0.62, 0.62))):
+        inside = np.sum((u >= lo_u - 0.02) & (u <= lo_u + 0.4) & (v >= lo_v - 0.02) & (v <= lo_v + 0.4))
+        if fewest is None or inside < fewest:
+            best, fewest = name, inside
+    return best
+
+
+def _draw_overview(ax, corner, lat0, lon0, whole, view, track_xy, launch_xy, east, north,
+                   coastlines):
+    """An inset in ``corner`` with the whole flight and the main view framed."""
+    u = 0.02 if "left" in corner else 0.62
+    v = 0.02 if "lower" in corner else 0.62
+    ins = ax.inset_axes([u, v, 0.36, 0.36], zorder=9)
+    ins.set_facecolor(SEA_COLOUR if coastlines else "white")
+    cx, cy, half = whole
+    ins.set_xlim(cx - half, cx + half)
+    ins.set_ylim(cy - half, cy + half)
+    ins.set_aspect("equal")
+    ins.set_xticks([])
+    ins.set_yticks([])
+    ins.grid(False)
+    if coastlines:
+        _draw_land(ins, lat0, lon0, whole, 70)
+    _draw_graticule(ins, lat0, lon0, whole, labels=False)
+    _draw_tracks(ins, track_xy, lw=0.5, label=False)
+    ins.plot(east, north, ls="none", marker="o", ms=1.5, color=OKABE_ITO["black"], zorder=5)
+    if launch_xy is not None:
+        ins.plot([launch_xy[0]], [launch_xy[1]], marker="^", ms=7, color=OKABE_ITO["green"],
+                 mec="black", ls="none", zorder=6)
+    vx, vy, vh = view
+    import matplotlib.patches as mpatches
+    ins.add_patch(mpatches.Rectangle((vx - vh, vy - vh), 2 * vh, 2 * vh, fill=False,
+                                     ec=OKABE_ITO["vermillion"], lw=1.5, zorder=7, gid="view_frame"))
+    ins.text(0.03, 0.03, f"whole flight, {2 * half:.0f} km across;\nframe: the main map",
+             transform=ins.transAxes, fontsize=8, va="bottom", zorder=8,
+             bbox=dict(facecolor="white", alpha=0.8, lw=0, pad=1.5))
+    for spine in ins.spines.values():
+        spine.set_edgecolor("black")
+    return ins
+
+
+def _view_lonlat_box(lat0, lon0, view):
+    """(lat_min, lat_max, lon_min, lon_max) around a view (with a margin)."""
+    cx, cy, half = view
+    gx = np.linspace(cx - half, cx + half, 15)
+    gy = np.linspace(cy - half, cy + half, 15)
+    X, Y = np.meshgrid(gx, gy)
+    la, lo = geo.aeqd_inverse(lat0, lon0, X.ravel(), Y.ravel())
+    lat_min, lat_max = max(la.min() - 0.5, -90.0), min(la.max() + 0.5, 90.0)
+    dlo = ((lo - lon0 + 180.0) % 360.0) - 180.0
+    if lat_max > 89.0 or lat_min < -89.0 or np.ptp(dlo) > 300.0:
+        return lat_min, lat_max, -180.0, 180.0
+    return lat_min, lat_max, lon0 + dlo.min() - 1.0, lon0 + dlo.max() + 1.0
+
+
+def _draw_land(ax, lat0, lon0, view, n):
+    """GSHHG land filled (levels judged on an n x n grid over the view, the
+    rule of sabat's land/sea test) and the shorelines drawn over it. Returns
+    (shoreline segments, land cells of the grid)."""
+    cx, cy, half = view
     path = geo.gshhg_file(2 * half)
     if path is None:
         ax.text(0.01, 0.01, "coastlines: install gmt-gshhg", transform=ax.transAxes, fontsize=8)
-        return 0
-    # Lon/lat box of the view (frame corners and edge midpoints, with a margin).
-    gx = np.linspace(cx - half, cx + half, 9)
-    gy = np.linspace(cy - half, cy + half, 9)
+        return 0, 0
+    gx = np.linspace(cx - half, cx + half, n)
+    gy = np.linspace(cy - half, cy + half, n)
     X, Y = np.meshgrid(gx, gy)
-    la, lo = geo.aeqd_inverse(lat0, lon0, X.ravel(), Y.ravel())
-    lat_min, lat_max = max(la.min() - 1.0, -90.0), min(la.max() + 1.0, 90.0)
-    dlo = ((lo - lon0 + 180.0) % 360.0) - 180.0
-    if lat_max > 89.0 or lat_min < -89.0 or np.ptp(dlo) > 300.0:
-        lon_min, lon_max = -180.0, 180.0
-    else:
-        lon_min, lon_max = lon0 + dlo.min() - 2.0, lon0 + dlo.max() + 2.0
+    la, lo = geo.aeqd_inverse(lat0, lon0, X, Y)
+    land = (geo.gshhg_levels(path, la, lo) % 2 == 1).astype(float)
+    if land.any():
+        cs = ax.contourf(X, Y, land, levels=[0.5, 1.5], colors=[LAND_COLOUR], zorder=0.5)
+        for c in cs.collections:
+            c.set_gid("land")
+    lat_min, lat_max, lon_min, lon_max = _view_lonlat_box(lat0, lon0, view)
     count = 0
     for level, lat, lon in geo.gshhg_segments(path, lat_min, lat_max, lon_min, lon_max):
         x, y = geo.aeqd_forward(lat0, lon0, lat, lon)
         ax.plot(x, y, color="#444444" if level == 1 else OKABE_ITO["sky_blue"],
-                lw=0.9 if level == 1 else 0.6, zorder=3, gid="coastline")
+                lw=0.8 if level == 1 else 0.6, zorder=1, gid="coastline")
         count += 1
-    return count
+    return count, int(land.sum())
+
+
+def _draw_graticule(ax, lat0, lon0, view, labels=True):
+    """Parallels and meridians at round steps over the view, labelled where
+    they leave the map's bottom (meridians) and left (parallels) edges.
+    Returns {"lat": [...], "lon": [...]} of the lines drawn."""
+    cx, cy, half = view
+    x0, x1, y0, y1 = cx - half, cx + half, cy - half, cy + half
+    lat_min, lat_max, lon_min, lon_max = _view_lonlat_box(lat0, lon0, view)
+    lat_step = geo.nice_step_deg(lat_max - lat_min, 5)
+    lon_step = geo.nice_step_deg(lon_max - lon_min, 6)
+    drawn = {"lat": [], "lon": [], "labels": []}
+    style = dict(color="#6b6b6b", lw=0.6, alpha=0.8, zorder=1.5, gid="graticule")
+    lats = np.arange(np.ceil(lat_min / lat_step) * lat_step, lat_max + 1e-9, lat_step)
+    lons = np.arange(np.ceil(lon_min / lon_step) * lon_step, lon_max + 1e-9, lon_step)
+    lon_line = np.linspace(lon_min, lon_max, 400)
+    lat_line = np.linspace(max(lat_min, -89.9), min(lat_max, 89.9), 400)
+    box = dict(facecolor="white", alpha=0.8, lw=0, pad=1.0)
+    for la in lats:
+        if abs(la) >= 90.0:
+            continue
+        x, y = geo.aeqd_forward(lat0, lon0, np.full_like(lon_line, la), lon_line)
+        ax.plot(x, y, **style)
+        drawn["lat"].append(float(la))
+        if labels:
+            hit = _edge_crossing(y, x, x0, y0, y1)  # where x = x0 (left edge)
+            if hit is not None:
+                t = ax.text(x0, hit, " " + geo.format_lat(la), ha="left", va="center",
+                            fontsize=8, color="#333333", zorder=8, bbox=box, gid="graticule_label")
+                drawn["labels"].append(t)
+    for lo in lons:
+        x, y = geo.aeqd_forward(lat0, lon0, lat_line, np.full_like(lat_line, lo))
+        ax.plot(x, y, **style)
+        drawn["lon"].append(float(lo))
+        if labels:
+            hit = _edge_crossing(x, y, y0, x0, x1)  # where y = y0 (bottom edge)
+            if hit is not None:
+                t = ax.text(hit, y0, geo.format_lon(lo), ha="center", va="bottom", fontsize=8,
+                            color="#333333", zorder=8, bbox=box, gid="graticule_label")
+                drawn["labels"].append(t)
+    return drawn
+
+
+def _edge_crossing(along, across, edge, lo, hi):
+    """Where a polyline (along, across) crosses across == edge with along in
+    [lo, hi]: the value of `along` there (the first such), else None."""
+    d = across - edge
+    idx = np.flatnonzero(np.sign(d[:-1]) * np.sign(d[1:]) < 0)
+    for i in idx:
+        f = d[i] / (d[i] - d[i + 1])
+        v = along[i] + f * (along[i + 1] - along[i])
+        if lo + 0.04 * (hi - lo) <= v <= hi - 0.04 * (hi - lo):
+            return float(v)
+    return None
 
 
 PRETTY_OUTPUTS = {
