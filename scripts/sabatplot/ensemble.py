@@ -317,27 +317,12 @@ def plot_landing(path, coastlines=True, tracks=20):
     if coastlines:
         data["coastline_segments"], data["land_cells"] = _draw_land(ax, lat0, lon0, view, 150)
     data["graticule"] = _draw_graticule(ax, lat0, lon0, view)
-    scale_corner = "lower left"
     if inset:
-        corner = _emptiest_corner(ax, cl_x[:1] + cl_x[3:], cl_y[:1] + cl_y[3:])
-        scale_corner = "lower right" if corner == "lower left" else "lower left"
-        data["inset_corner"] = corner
-        data["inset_axes"] = _draw_overview(ax, corner, lat0, lon0, whole, view, track_xy, launch_xy,
-                                            east, north, coastlines)
-        # The graticule's labels under the inset would peek out of it: removed.
-        u0 = 0.0 if "left" in corner else 0.6
-        v0 = 0.0 if "lower" in corner else 0.6
-        kept_labels = []
-        for t in data["graticule"]["labels"]:
-            tu, tv = ax.transAxes.inverted().transform(ax.transData.transform(t.get_position()))
-            if u0 - 0.05 <= tu <= u0 + 0.45 and v0 - 0.05 <= tv <= v0 + 0.45:
-                t.remove()
-            else:
-                kept_labels.append(t)
-        data["graticule"]["labels"] = kept_labels
+        data["inset_axes"] = _draw_overview(ax_legend, lat0, lon0, whole, view, track_xy,
+                                            launch_xy, east, north, coastlines)
     # Scale bar.
     length = geo.nice_scale_km(2 * half)
-    x0 = cx - 0.92 * half if scale_corner == "lower left" else cx + 0.92 * half - length
+    x0 = cx + 0.92 * half - length  # lower right: the graticule labels are left and below
     y0 = cy - 0.9 * half
     ax.plot([x0, x0 + length], [y0, y0], color="black", lw=4, solid_capstyle="butt", zorder=8)
     ax.text(x0 + length / 2, y0 + 0.03 * half, f"{length:g} km", ha="center", va="bottom",
@@ -366,27 +351,10 @@ def _draw_tracks(ax, track_xy, lw, label=True):
     return len(track_xy)
 
 
-def _emptiest_corner(ax, xs, ys):
-    """The corner of the axes (a third of its size) holding the fewest of the points."""
-    x = np.concatenate([np.ravel(v) for v in xs])
-    y = np.concatenate([np.ravel(v) for v in ys])
-    (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
-    u, v = (x - x0) / (x1 - x0), (y - y0) / (y1 - y0)
-    best, fewest = "lower left", None
-    for name, (lo_u, lo_v) in (("lower left", (0, 0)), ("upper left", (0, 0.62)),
-                               ("lower right", (0.62, 0)), ("upper right", (0.62, 0.62))):
-        inside = np.sum((u >= lo_u - 0.02) & (u <= lo_u + 0.4) & (v >= lo_v - 0.02) & (v <= lo_v + 0.4))
-        if fewest is None or inside < fewest:
-            best, fewest = name, inside
-    return best
-
-
-def _draw_overview(ax, corner, lat0, lon0, whole, view, track_xy, launch_xy, east, north,
-                   coastlines):
-    """An inset in ``corner`` with the whole flight and the main view framed."""
-    u = 0.02 if "left" in corner else 0.62
-    v = 0.02 if "lower" in corner else 0.62
-    ins = ax.inset_axes([u, v, 0.36, 0.36], zorder=9)
+def _draw_overview(ax, lat0, lon0, whole, view, track_xy, launch_xy, east, north, coastlines):
+    """An overview map with the whole flight and the main view framed, in the
+    lower part of ``ax`` (the legend's column: it covers none of the map)."""
+    ins = ax.inset_axes([0.0, 0.02, 1.0, 0.5])
     ins.set_facecolor(SEA_COLOUR if coastlines else "white")
     cx, cy, half = whole
     ins.set_xlim(cx - half, cx + half)
@@ -407,19 +375,24 @@ def _draw_overview(ax, corner, lat0, lon0, whole, view, track_xy, launch_xy, eas
     import matplotlib.patches as mpatches
     ins.add_patch(mpatches.Rectangle((vx - vh, vy - vh), 2 * vh, 2 * vh, fill=False,
                                      ec=OKABE_ITO["vermillion"], lw=1.5, zorder=7, gid="view_frame"))
-    ins.text(0.03, 0.03, f"whole flight, {2 * half:.0f} km across;\nframe: the main map",
-             transform=ins.transAxes, fontsize=8, va="bottom", zorder=8,
-             bbox=dict(facecolor="white", alpha=0.8, lw=0, pad=1.5))
+    ins.set_title(f"whole flight ({2 * half:.0f} km across);\nframe: the map", fontsize=9)
     for spine in ins.spines.values():
         spine.set_edgecolor("black")
     return ins
 
 
+def _box(view):
+    """(cx, cy, half_x, half_y) of a view (cx, cy, half) or (cx, cy, half_x, half_y)."""
+    if len(view) == 3:
+        return view[0], view[1], view[2], view[2]
+    return tuple(view)
+
+
 def _view_lonlat_box(lat0, lon0, view):
     """(lat_min, lat_max, lon_min, lon_max) around a view (with a margin)."""
-    cx, cy, half = view
-    gx = np.linspace(cx - half, cx + half, 15)
-    gy = np.linspace(cy - half, cy + half, 15)
+    cx, cy, hx, hy = _box(view)
+    gx = np.linspace(cx - hx, cx + hx, 15)
+    gy = np.linspace(cy - hy, cy + hy, 15)
     X, Y = np.meshgrid(gx, gy)
     la, lo = geo.aeqd_inverse(lat0, lon0, X.ravel(), Y.ravel())
     lat_min, lat_max = max(la.min() - 0.5, -90.0), min(la.max() + 0.5, 90.0)
@@ -433,13 +406,13 @@ def _draw_land(ax, lat0, lon0, view, n):
     """GSHHG land filled (levels judged on an n x n grid over the view, the
     rule of sabat's land/sea test) and the shorelines drawn over it. Returns
     (shoreline segments, land cells of the grid)."""
-    cx, cy, half = view
-    path = geo.gshhg_file(2 * half)
+    cx, cy, hx, hy = _box(view)
+    path = geo.gshhg_file(2 * max(hx, hy))
     if path is None:
         ax.text(0.01, 0.01, "coastlines: install gmt-gshhg", transform=ax.transAxes, fontsize=8)
         return 0, 0
-    gx = np.linspace(cx - half, cx + half, n)
-    gy = np.linspace(cy - half, cy + half, n)
+    gx = np.linspace(cx - hx, cx + hx, n)
+    gy = np.linspace(cy - hy, cy + hy, max(int(n * hy / hx), 10))
     X, Y = np.meshgrid(gx, gy)
     la, lo = geo.aeqd_inverse(lat0, lon0, X, Y)
     land = (geo.gshhg_levels(path, la, lo) % 2 == 1).astype(float)
@@ -461,8 +434,8 @@ def _draw_graticule(ax, lat0, lon0, view, labels=True):
     """Parallels and meridians at round steps over the view, labelled where
     they leave the map's bottom (meridians) and left (parallels) edges.
     Returns {"lat": [...], "lon": [...]} of the lines drawn."""
-    cx, cy, half = view
-    x0, x1, y0, y1 = cx - half, cx + half, cy - half, cy + half
+    cx, cy, hx, hy = _box(view)
+    x0, x1, y0, y1 = cx - hx, cx + hx, cy - hy, cy + hy
     lat_min, lat_max, lon_min, lon_max = _view_lonlat_box(lat0, lon0, view)
     lat_step = geo.nice_step_deg(lat_max - lat_min, 5)
     lon_step = geo.nice_step_deg(lon_max - lon_min, 6)

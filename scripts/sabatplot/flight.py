@@ -5,7 +5,7 @@ import os
 import numpy as np
 
 from .reader import open_flight, SabatFileError
-from .style import CYCLE, OKABE_ITO, Plot, new_figure
+from .style import CYCLE, OKABE_ITO, Plot, apply_style, new_figure, plt
 
 #: Marker and colour per event kind (prefix match for ballast_* / valve_*).
 EVENT_STYLE = [
@@ -94,7 +94,18 @@ def plot_flight(path):
         status = f.attr("status", "summary", default="")
         drag = f.config().get("drag", {}).get("model", "")
     th = t["time"] / 3600.0
-    fig, axs = new_figure(12, 10, 3, 2, sharex=True)
+    # Six panels against time and, below them, the ground track.
+    apply_style()
+    fig = plt.figure(figsize=(12, 14), layout="constrained")
+    mosaic = fig.subplot_mosaic([["alt", "vup"], ["cd", "temp"], ["gas", "ballast"],
+                                 ["track", "track"]],
+                                gridspec_kw={"height_ratios": [1.0, 1.0, 1.0, 1.45]})
+    axs = np.array([[mosaic["alt"], mosaic["vup"]], [mosaic["cd"], mosaic["temp"]],
+                    [mosaic["gas"], mosaic["ballast"]]])
+    for a in axs.ravel()[1:]:
+        a.sharex(axs[0, 0])
+    for a in axs[:2].ravel():
+        a.tick_params(labelbottom=False)
     data = {"time_h": th, "altitude_km": t["altitude"] / 1000.0, "v_up_mps": t["v_up"],
             "gas_temperature_K": t["gas_temperature"], "film_temperature_K": t["film_temperature"],
             "air_temperature_K": t["air_temperature"], "gas_mass_kg": t["gas_mass"],
@@ -148,7 +159,64 @@ def plot_flight(path):
     sub = ", ".join(p for p in (launch, f"drag {drag}" if drag else "", status) if p)
     fig.suptitle(f"{parts[0]}\n{sub}" if sub else parts[0])
     axs[0, 0].set_xlim(th[0], th[-1])
+    data.update(_draw_ground_track(mosaic["track"], t, kinds, ev_t))
     return Plot(fig, data)
+
+
+#: Width / height of the ground-track panel's view.
+TRACK_ASPECT = 2.6
+
+
+def _draw_ground_track(ax, t, kinds, ev_t):
+    """The ground track in km east/north of the launch site (azimuthal
+    equidistant about it), coloured by altitude, with GSHHG land, coastlines
+    and a graticule, the events marked. Returns the data drawn."""
+    from matplotlib.collections import LineCollection
+    from . import ensemble
+    from . import geo
+
+    lat, lon, alt = t["latitude"], t["longitude"], t["altitude"] / 1000.0
+    ok = np.isfinite(lat) & np.isfinite(lon)
+    lat0, lon0 = float(lat[ok][0]), float(lon[ok][0])
+    x, y = geo.aeqd_forward(lat0, lon0, lat[ok], lon[ok])
+    hx = max(0.5 * 1.15 * np.ptp(x), 10.0)
+    hy = max(0.5 * 1.15 * np.ptp(y), 10.0)
+    hx, hy = max(hx, TRACK_ASPECT * hy), max(hy, hx / TRACK_ASPECT)
+    view = (0.5 * (x.min() + x.max()), 0.5 * (y.min() + y.max()), hx, hy)
+    ax.grid(False)
+    ax.set_facecolor(ensemble.SEA_COLOUR)
+    ax.set_xlim(view[0] - hx, view[0] + hx)
+    ax.set_ylim(view[1] - hy, view[1] + hy)
+    ax.set_aspect("equal")  # the panel fits the view (TRACK_ASPECT)
+    coast, land = ensemble._draw_land(ax, lat0, lon0, view, 160)
+    grat = ensemble._draw_graticule(ax, lat0, lon0, view)
+    pts = np.column_stack([x, y])
+    segs = np.stack([pts[:-1], pts[1:]], axis=1)
+    lc = LineCollection(segs, cmap="viridis", linewidths=2.5, zorder=4, gid="ground_track")
+    lc.set_array(0.5 * (alt[ok][:-1] + alt[ok][1:]))
+    ax.add_collection(lc)
+    cb = ax.figure.colorbar(lc, ax=ax, shrink=0.8, pad=0.01)
+    cb.set_label("altitude [km]")
+    # Events on the track (at the position of their time).
+    th = t["time"][ok]
+    seen = set()
+    for kind, te in zip(kinds, ev_t):
+        if kind in seen and not kind.startswith(("cut_down", "landing", "launch")):
+            continue
+        seen.add(kind)
+        marker, colour = event_style(kind)
+        ex, ey = np.interp(te, th, x), np.interp(te, th, y)
+        ax.plot([ex], [ey], marker=marker, color=colour, ms=9, ls="none", mec="black", mew=0.5,
+                zorder=6, label=kind)
+    if seen:
+        ax.legend(loc="upper left", bbox_to_anchor=(0.0, 1.0), fontsize=8, ncols=2,
+                  framealpha=0.9)
+    dist = float(np.hypot(x[-1], y[-1]))
+    ax.set_title(f"Ground track: {dist:.0f} km from the launch site at the end")
+    ax.set_xlabel("east of the launch site [km]")
+    ax.set_ylabel("north of the launch site [km]")
+    return {"track_east_km": x, "track_north_km": y, "track_coastline_segments": coast,
+            "track_land_cells": land, "track_graticule": grat, "track_end_distance_km": dist}
 
 
 def plot_compare(paths, labels=None):

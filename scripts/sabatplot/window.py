@@ -284,6 +284,43 @@ def _mesh_columns(lo, hi):
     return np.asarray(edges), np.asarray(cols)
 
 
+#: Up to this many go days are named above the go strip (in rows that keep
+#: the labels apart); more would be a list, not a label.
+MAX_GO_LABELS = 12
+
+
+def _label_go_days(fig, ax_go, tn, w):
+    """Names each go day above the go strip: a label in the lowest row where
+    it does not overlap the labels already placed (measured in the drawn
+    figure), with a leader line from its day when raised. Returns the
+    annotations."""
+    fig.canvas.draw()  # the layout, for the axes' width
+    renderer = fig.canvas.get_renderer()
+    width_px = ax_go.get_window_extent(renderer).width
+    x0, x1 = ax_go.get_xlim()
+    row_end = []  # per row: the right end of its last label [axes fraction]
+    placed = []
+    for j in np.flatnonzero(w["go"]):
+        text = w["launch_time"][j][:10]
+        probe = ax_go.text(0, 0, text, fontsize=8)
+        half = 0.5 * 1.2 * probe.get_window_extent(renderer).width / width_px + 0.004
+        probe.remove()
+        u = (tn[j] - x0) / (x1 - x0)
+        row = next((r for r, end in enumerate(row_end) if end < u - half), len(row_end))
+        if row == len(row_end):
+            row_end.append(0.0)
+        row_end[row] = u + half
+        rise = 2 + 11 * row
+        placed.append(ax_go.annotate(
+            text, (tn[j], 1.0), xytext=(0, rise), textcoords="offset points", ha="center",
+            va="bottom", fontsize=8, color="black", annotation_clip=False, gid="go_label",
+            # white behind the text, lower rows drawn over the leader lines of higher ones
+            bbox=dict(facecolor="white", lw=0, pad=0.6), zorder=20 - row,
+            arrowprops=None if row == 0 else dict(arrowstyle="-", lw=0.5, color="#555555",
+                                                   shrinkA=0, shrinkB=0)))
+    return placed
+
+
 def _draw_timeline(w, data):
     import matplotlib
     import matplotlib.dates as mdates
@@ -315,11 +352,8 @@ def _draw_timeline(w, data):
     ax_go.set_ylim(0, 1)
     ax_go.tick_params(axis="x", bottom=False)
     n_go = int(np.sum(w["go"]))
-    if 0 < n_go <= 6:  # name the few go days, a single day is hard to find otherwise
-        for j in np.flatnonzero(w["go"]):
-            ax_go.annotate(w["launch_time"][j][:10], (tn[j], 1.0), xytext=(0, 2),
-                           textcoords="offset points", ha="center", va="bottom", fontsize=8,
-                           color="black", annotation_clip=False)
+    if 0 < n_go <= MAX_GO_LABELS:  # name the few go days, a single day is hard to find otherwise
+        data["go_labels"] = _label_go_days(fig, ax_go, tn, w)
     # Risks.
     cmap = matplotlib.colormaps["cividis"].copy()
     cmap.set_bad("white")

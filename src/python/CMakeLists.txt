@@ -47,7 +47,9 @@ endif()
 target_link_libraries(sabat_pic PUBLIC ${sabat_links})
 
 set(SABAT_PYTHON_DIR ${PROJECT_BINARY_DIR}/python CACHE INTERNAL "")
-pybind11_add_module(sabat_python MODULE module.cpp)
+# NO_EXTRAS: no link-time optimisation of the module (its link would warn, and
+# the library it links is not LTO), no stripping.
+pybind11_add_module(sabat_python MODULE NO_EXTRAS module.cpp)
 set_target_properties(sabat_python PROPERTIES OUTPUT_NAME _sabat
                                               LIBRARY_OUTPUT_DIRECTORY ${SABAT_PYTHON_DIR}/sabat)
 target_compile_options(sabat_python PRIVATE ${SABAT_WARNINGS})

@@ -1,6 +1,7 @@
 """sabat-plot bands / landing / sensitivity on a small real ensemble."""
 
 import os
+import shutil
 import unittest
 
 import h5py
@@ -10,6 +11,7 @@ import common
 from common import SABAT_PLOT, run
 
 from sabatplot import ensemble as eplot  # noqa: E402
+from sabatplot import geo  # noqa: E402
 
 ENSEMBLE_TOML = """\
 name = "test ensemble"
@@ -65,6 +67,25 @@ def make_ensemble(folder):
     return out
 
 
+def check_map_elements(test, plot, ax):
+    """The landing map's graticule, land fill and legend outside the map."""
+    grat = plot.data["graticule"]
+    test.assertGreaterEqual(len(grat["lat"]) + len(grat["lon"]), 3)
+    test.assertTrue(any(ln.get_gid() == "graticule" for ln in ax.get_lines()))
+    test.assertTrue(grat["labels"], "the graticule is labelled")
+    for t in grat["labels"]:
+        test.assertRegex(t.get_text(), r"°[NSEW]$")
+    # Svalbard's land filled: the fill's cells agree with the land/sea rule.
+    test.assertGreater(plot.data["land_cells"], 0)
+    land = [c for c in ax.collections if c.get_gid() == "land"]
+    test.assertTrue(land and land[0].get_paths(), "land patches drawn")
+    # The legend (its own column) does not overlap the map.
+    plot.figure.canvas.draw()
+    renderer = plot.figure.canvas.get_renderer()
+    legend_box = plot.data["legend"].get_window_extent(renderer)
+    test.assertFalse(legend_box.overlaps(ax.get_window_extent(renderer)))
+
+
 class EnsemblePlotTest(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
@@ -81,33 +102,57 @@ class EnsemblePlotTest(unittest.TestCase):
         with h5py.File(self.h5, "r") as f:
             ts = f["timeseries"]
             pct = list(ts["percentiles"][:])
-            i5, i95 = pct.index(5.0), pct.index(95.0)
             for key, scale in (("altitude", 1000.0), ("v_up", 1.0)):
-                mean, std = ts[f"{key}_mean"][:], ts[f"{key}_std"][:]
                 pm = ts[f"{key}_percentiles"][:]
-                np.testing.assert_array_equal(plot.data[f"{key}_mean"], mean / scale)
-                np.testing.assert_array_equal(plot.data[f"{key}_plus_1sigma"], (mean + std) / scale)
-                np.testing.assert_array_equal(plot.data[f"{key}_minus_1sigma"], (mean - std) / scale)
-                np.testing.assert_array_equal(plot.data[f"{key}_p05"], pm[:, i5] / scale)
-                np.testing.assert_array_equal(plot.data[f"{key}_p95"], pm[:, i95] / scale)
+                for p in (5, 16, 84, 95):
+                    np.testing.assert_array_equal(plot.data[f"{key}_p{p:02d}"],
+                                                  pm[:, pct.index(float(p))] / scale)
+                self.assertEqual(plot.data[f"{key}_centre_name"], "median")
+                np.testing.assert_array_equal(plot.data[f"{key}_centre"],
+                                              pm[:, pct.index(50.0)] / scale)
             n_kept = int(f.attrs["n_kept"])
-            kept_rows = np.flatnonzero(f["members/kept"][:] > 0)[:20]
+            kept = f["members/kept"][:] > 0
+            kept_rows = np.flatnonzero(kept)[:20]
             np.testing.assert_array_equal(plot.data["track_altitude_km"],
                                           f["tracks/altitude_m"][:][kept_rows] / 1000.0)
-        # What is on the axes: the mean line and the band polygon.
+            highest_km = np.nanmax(f["members/ceiling_m"][:][kept]) / 1000.0
+            n_aloft = ts["n_aloft"][:]
+        # What is on the axes: the median line and the band polygons.
         ax = plot.figure.axes[0]
-        mean_line = [ln for ln in ax.get_lines() if ln.get_gid() == "altitude_mean"][0]
-        np.testing.assert_allclose(mean_line.get_ydata(), plot.data["altitude_mean"])
-        band = [c for c in ax.collections if c.get_gid() == "altitude_1sigma"][0]
-        verts = band.get_paths()[0].vertices
-        finite = np.isfinite(plot.data["altitude_plus_1sigma"])
-        self.assertAlmostEqual(np.nanmax(verts[:, 1]), np.max(plot.data["altitude_plus_1sigma"][finite]))
-        self.assertAlmostEqual(np.nanmin(verts[:, 1]), np.min(plot.data["altitude_minus_1sigma"][finite]))
+        centre = [ln for ln in ax.get_lines() if ln.get_gid() == "altitude_centre"][0]
+        np.testing.assert_allclose(centre.get_ydata(), plot.data["altitude_centre"])
+        finite = np.isfinite(plot.data["altitude_p95"])
+        for gid, hi in (("altitude_p05_p95", "altitude_p95"), ("altitude_p16_p84", "altitude_p84")):
+            band = [c for c in ax.collections if c.get_gid() == gid][0]
+            verts = band.get_paths()[0].vertices
+            self.assertAlmostEqual(np.nanmax(verts[:, 1]), np.max(plot.data[hi][finite]))
+        # No band, line or track above the highest altitude any member
+        # reached (the mean + 1 sigma over the members still aloft did exceed
+        # it after a cut-down); 1 mm of rounding in the ceiling's time.
+        drawn_top = max(np.nanmax(c.get_paths()[0].vertices[:, 1]) for c in ax.collections
+                        if c.get_gid() and c.get_gid().startswith("altitude_"))
+        drawn_top = max(drawn_top, max(np.nanmax(ln.get_ydata()) for ln in ax.get_lines()
+                                       if ln.get_gid() in ("altitude_centre", "member_track")))
+        self.assertLessEqual(drawn_top, highest_km + 1e-6)
+        self.assertAlmostEqual(plot.data["max_ceiling_m"] / 1000.0, highest_km)
+        # The members aloft: a panel, the shading where fewer than all are
+        # aloft, the phases labelled (the members are cut down at 1.5 h).
+        np.testing.assert_array_equal(plot.data["n_aloft"], n_aloft)
+        ax_n = plot.figure.axes[2]
+        step = [ln for ln in ax_n.get_lines() if ln.get_gid() == "n_aloft"][0]
+        np.testing.assert_array_equal(step.get_ydata(), n_aloft)
+        first_down = plot.data["time_h"][np.flatnonzero(n_aloft < n_aloft.max())[0]]
+        self.assertAlmostEqual(plot.data["fewer_aloft_from_h"], first_down)
+        self.assertTrue(any(p.get_gid() == "fewer_aloft" for p in ax.patches))
+        self.assertGreater(plot.data["descent_from_h"], 1.4)
+        self.assertLess(plot.data["descent_from_h"], 1.7)
+        phases = [t.get_text() for t in ax.texts if t.get_gid() == "phase_label"]
+        self.assertEqual(phases, ["ascent and float", "descent"])
         self.assertIn(f"{n_kept} of", plot.figure._suptitle.get_text())
         png = os.path.join(self.dir, "bands.png")
         r = run([SABAT_PLOT, "bands", self.h5, "-o", png])
         self.assertEqual(r.returncode, 0, r.stderr)
-        self.assertEqual(common.png_size(png), (1100, 900))
+        self.assertEqual(common.png_size(png), (1100, 1000))
 
     def test_landing_map(self):
         plot = eplot.plot_landing(self.h5)
@@ -127,10 +172,40 @@ class EnsemblePlotTest(unittest.TestCase):
         self.assertGreater(plot.data["scale_km"], 0)
         ax = plot.figure.axes[0]
         self.assertIn("[km]", ax.get_xlabel())
+        check_map_elements(self, plot, ax)
         png = os.path.join(self.dir, "landing.png")
         r = run([SABAT_PLOT, "landing", self.h5, "-o", png])
         self.assertEqual(r.returncode, 0, r.stderr)
-        self.assertEqual(common.png_size(png), (1000, 900))
+        self.assertEqual(common.png_size(png), (1200, 900))
+
+    def test_landing_map_zooms_on_the_cluster_with_an_inset(self):
+        # The landings moved 600 km east of the launch (the tracks with
+        # them): the map fits the cluster, an inset shows the whole flight.
+        far = os.path.join(self.dir, "far.h5")
+        shutil.copy(self.h5, far)
+        with h5py.File(far, "r+") as f:
+            lat0, lon0 = float(f["landing/mean_lat_deg"][()]), float(f["landing/mean_lon_deg"][()])
+            lat_new, lon_new = geo.aeqd_inverse(lat0, lon0, 600.0, 0.0)
+            f["landing/mean_lat_deg"][()] = lat_new
+            f["landing/mean_lon_deg"][()] = lon_new
+        plot = eplot.plot_landing(far)
+        self.assertTrue(plot.data["inset"])
+        ax = plot.figure.axes[0]
+        cx, cy, half = plot.data["view"]
+        east, north = plot.data["east_km"], plot.data["north_km"]
+        self.assertTrue(np.all(np.abs(east - cx) < half) and np.all(np.abs(north - cy) < half))
+        lx, ly = plot.data["launch_xy_km"]
+        self.assertGreater(max(abs(lx - cx), abs(ly - cy)), half, "the launch is off the zoom")
+        ins = plot.data["inset_axes"]
+        x0, x1 = ins.get_xlim()
+        self.assertTrue(x0 < lx < x1, "the inset shows the launch site")
+        frame = [p for p in ins.patches if p.get_gid() == "view_frame"][0]
+        self.assertAlmostEqual(frame.get_width(), 2 * half)
+        # The inset is beside the map, not over it.
+        plot.figure.canvas.draw()
+        renderer = plot.figure.canvas.get_renderer()
+        self.assertFalse(ins.get_window_extent(renderer).overlaps(ax.get_window_extent(renderer)))
+        check_map_elements(self, plot, ax)
 
     def test_sensitivity(self):
         plot = eplot.plot_sensitivity(self.h5)

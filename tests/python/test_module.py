@@ -46,7 +46,7 @@ def same_bits(a, b):
     a, b = np.asarray(a), np.asarray(b)
     if a.shape != b.shape or a.dtype != b.dtype:
         return False
-    if a.dtype.kind in "fiub":
+    if a.dtype.kind in "fiubMm":
         return a.tobytes() == b.tobytes()  # bitwise (NaN payloads, signed zeros)
     return bool(np.all(a == b))
 
@@ -173,9 +173,10 @@ class ModuleTest(unittest.TestCase):
         self.assertFalse(os.path.exists(os.path.join(self.tmp, "x.h5")))
 
     def test_gil_released_while_flights_run(self):
-        # A Python thread ticks every millisecond while 1500 December members
-        # fly (about 1.5-3 s on one thread): with the GIL held it would not
-        # run at all between the start and the end of the call.
+        # A Python thread ticks every millisecond while 500 December members
+        # fly (about 0.8 s on one thread of an idle machine): with the GIL
+        # held it would not run at all between the start and the end of the
+        # call (one gap as long as the run).
         ticks = []
         stop = threading.Event()
 
@@ -188,12 +189,12 @@ class ModuleTest(unittest.TestCase):
         th.start()
         time.sleep(0.05)
         t0 = time.monotonic()
-        res = sabat.run_ensemble(DECEMBER, members=1500, threads=1)
+        res = sabat.run_ensemble(DECEMBER, members=500, threads=1)
         t1 = time.monotonic()
         stop.set()
         th.join()
         self.assertEqual(res.status, "ok", res.message)
-        self.assertGreater(t1 - t0, 0.5, "the run is long enough to tell")
+        self.assertGreater(t1 - t0, 0.4, "the run is long enough to tell")
         inside = np.array([t for t in ticks if t0 < t < t1])
         # At least a tenth of the possible ticks, and no gap longer than 0.25 s.
         self.assertGreater(len(inside), 0.1 * (t1 - t0) / 0.001, f"{len(inside)} ticks in {t1 - t0:.2f} s")

@@ -123,10 +123,11 @@ def _fill(result, raw):
     if raw.get("summary_json"):
         result.summary = json.loads(raw["summary_json"])
     result.warnings = tuple(raw.get("warnings", ()))
+    # stacklevel 4: the caller of run_*(), through _run and _fill.
     for w in result.warnings:
-        warnings.warn(w, stacklevel=3)
+        warnings.warn(w, stacklevel=4)
     if result.status != "ok":
-        warnings.warn(f"the run failed: {result.message}", FailedRun, stacklevel=3)
+        warnings.warn(f"the run failed: {result.message}", FailedRun, stacklevel=4)
     return result
 
 
