@@ -28,6 +28,7 @@ PACKAGES=(
   libeccodes-dev libeccodes-tools libnetcdf-dev netcdf-bin
   python3 python3-h5py python3-numpy python3-matplotlib python3-xarray python3-h5netcdf
   gmt-gshhg-low
+  python3-dev pybind11-dev python3-pybind11
 )
 # CI (--werror, scripts/test.sh) also tests the MPI build unless
 # SABAT_TEST_MPI=0 (docs/mpi.md).
@@ -125,6 +126,16 @@ fi
 cmake -S . -B "$DIR" "${USER_OPTS[@]}" -DSABAT_LTO="$LTO" -DSABAT_PGO="$PGO" -DSABAT_PGO_DATA="$DATA" \
   > "$LOG" 2>&1 || { cat "$LOG"; exit 1; }
 cmake --build "$DIR" -j"$JOBS" --target sabat_cli >> "$LOG" 2>&1 || { tail -60 "$LOG"; echo "sabat setup: build failed (full log: $LOG)"; exit 1; }
+# 4) The Python module (docs/python.md): built in $DIR/python and made
+# importable for this user by a .pth file in Python's user site folder
+# (`import sabat` with /usr/bin/python3, no PYTHONPATH needed).
+# SABAT_PYTHON_MODULE=0 skips it.
+if [ "${SABAT_PYTHON_MODULE:-1}" != 0 ] && cmake --build "$DIR" --target help | grep -q sabat_python; then
+  cmake --build "$DIR" -j"$JOBS" --target sabat_python >> "$LOG" 2>&1 || { tail -60 "$LOG"; echo "sabat setup: Python module build failed (full log: $LOG)"; exit 1; }
+  site="$(/usr/bin/python3 -m site --user-site)"
+  mkdir -p "$site" && echo "$PWD/$DIR/python" > "$site/sabat.pth"
+  echo "sabat setup: built the Python module ($DIR/python/sabat; import sabat, via $site/sabat.pth)"
+fi
 how="Release"
 if [ "$LTO" = ON ]; then how="$how, LTO"; fi
 if [ "$PGO" = use ]; then how="$how, PGO"; fi
