@@ -290,10 +290,9 @@ MAX_GO_LABELS = 12
 
 
 def _label_go_days(fig, ax_go, tn, w):
-    """Names each go day above the go strip: a label in the lowest row where
-    it does not overlap the labels already placed (measured in the drawn
-    figure), with a leader line from its day when raised. Returns the
-    annotations."""
+    """Names each go day above the go strip, centred on its day, in the
+    lowest row where it does not overlap the labels already placed
+    (measured in the drawn figure). Returns the annotations."""
     fig.canvas.draw()  # the layout, for the axes' width
     renderer = fig.canvas.get_renderer()
     width_px = ax_go.get_window_extent(renderer).width
@@ -311,13 +310,10 @@ def _label_go_days(fig, ax_go, tn, w):
             row_end.append(0.0)
         row_end[row] = u + half
         rise = 2 + 11 * row
+        # Centred on its day (no leader line: it would cross the rows below).
         placed.append(ax_go.annotate(
             text, (tn[j], 1.0), xytext=(0, rise), textcoords="offset points", ha="center",
-            va="bottom", fontsize=8, color="black", annotation_clip=False, gid="go_label",
-            # white behind the text, lower rows drawn over the leader lines of higher ones
-            bbox=dict(facecolor="white", lw=0, pad=0.6), zorder=20 - row,
-            arrowprops=None if row == 0 else dict(arrowstyle="-", lw=0.5, color="#555555",
-                                                   shrinkA=0, shrinkB=0)))
+            va="bottom", fontsize=8, color="black", annotation_clip=False, gid="go_label"))
     return placed
 
 

@@ -9,6 +9,7 @@ import numpy as np
 import common
 from common import SABAT_PLOT, run
 
+from sabatplot import geo  # noqa: E402
 from sabatplot import flight as fplot  # noqa: E402
 from sabatplot import style  # noqa: E402
 
@@ -50,6 +51,25 @@ class FlightPlotTest(unittest.TestCase):
         for ax in plot.figure.axes:
             if ax.get_lines():
                 self.assertRegex(ax.get_ylabel(), r"\[.+\]", "every y label carries its unit")
+        # The ground track: the trajectory's positions in km about the launch
+        # site, coloured by altitude, over GSHHG land with a graticule.
+        track = [a for a in plot.figure.axes if a.get_title().startswith("Ground track")][0]
+        lc = [c for c in track.collections if c.get_gid() == "ground_track"][0]
+        with h5py.File(self.h5, "r") as f:
+            lat, lon = f["trajectory/latitude"][:], f["trajectory/longitude"][:]
+            alt = f["trajectory/altitude"][:] / 1000.0
+        x, y = geo.aeqd_forward(lat[0], lon[0], lat, lon)
+        np.testing.assert_allclose(plot.data["track_east_km"], x)
+        np.testing.assert_allclose(plot.data["track_north_km"], y)
+        segs = lc.get_segments()
+        self.assertEqual(len(segs), len(x) - 1)
+        np.testing.assert_allclose(segs[-1][1], [x[-1], y[-1]])
+        np.testing.assert_allclose(lc.get_array(), 0.5 * (alt[:-1] + alt[1:]))
+        self.assertAlmostEqual(plot.data["track_end_distance_km"], np.hypot(x[-1], y[-1]))
+        self.assertTrue(any(ln.get_gid() == "graticule" for ln in track.get_lines()))
+        # Ny-Alesund is on land: the launch site's cell of the fill is land.
+        self.assertGreater(plot.data["track_land_cells"], 0)
+        self.assertTrue([c for c in track.collections if c.get_gid() == "land"])
         style.save(plot, os.path.join(self.dir, "direct.png"))
 
     def test_flight_cli_png_and_pdf(self):
@@ -57,7 +77,7 @@ class FlightPlotTest(unittest.TestCase):
         r = run([SABAT_PLOT, "flight", self.h5, "-o", png])
         self.assertEqual(r.returncode, 0, r.stderr)
         self.assertGreater(os.path.getsize(png), 20000)
-        self.assertEqual(common.png_size(png), (1200, 1000))
+        self.assertEqual(common.png_size(png), (1200, 1400))
         pdf = os.path.join(self.dir, "flight.pdf")
         r = run([SABAT_PLOT, "flight", self.h5, "-o", pdf])
         self.assertEqual(r.returncode, 0, r.stderr)
@@ -147,6 +167,24 @@ class BadInputTest(unittest.TestCase):
         self.assertEqual(r.returncode, 2)
         self.assertIn(".png or .pdf", r.stderr)
         self.assertNotIn("Traceback", r.stderr)
+
+
+class GshhgLevelTest(unittest.TestCase):
+    def test_land_and_sea_of_known_places(self):
+        # The rule of sabat's land/sea test, in Python for the land fill:
+        # inland Spitsbergen and Nordaustlandet's ice cap are land; the
+        # Greenland Sea, Isfjorden and the Barents Sea are sea; at the
+        # intermediate and low resolutions.
+        places = [(78.50, 17.00, 1), (79.80, 23.00, 1), (78.20, 15.60, 1),
+                  (76.00, 0.00, 0), (78.30, 14.50, 0), (75.00, 40.00, 0)]
+        lat = np.array([p[0] for p in places])
+        lon = np.array([p[1] for p in places])
+        for res in ("i", "l"):
+            path = os.path.join(geo.GSHHG_DIR, f"binned_GSHHS_{res}.nc")
+            if not os.path.exists(path):
+                self.skipTest(f"{path} not installed")
+            levels = geo.gshhg_levels(path, lat, lon)
+            self.assertEqual(list(levels % 2), [p[2] for p in places], res)
 
 
 if __name__ == "__main__":

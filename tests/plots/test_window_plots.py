@@ -1,6 +1,7 @@
 """sabat-plot window on a small real launch window (6 candidates, 4 members)."""
 
 import os
+import time
 import unittest
 
 import h5py
@@ -173,6 +174,50 @@ class WindowPlotTest(unittest.TestCase):
         r = run([SABAT_PLOT, "window", big, "-o", png])
         self.assertEqual(r.returncode, 0, r.stderr)
         self.assertEqual(common.png_size(png)[0], 1500)
+
+    def test_go_day_labels_do_not_overlap(self):
+        # 300 daily candidates of which 9 close together are go (as the
+        # 2019 study's January-February go days): each is named once, and
+        # no two labels overlap on the drawn figure.
+        many = os.path.join(self.dir, "go-days.h5")
+        go_days = [20, 21, 23, 24, 25, 27, 30, 31, 150]
+        with h5py.File(self.h5, "r") as src, h5py.File(many, "w") as dst:
+            for k, v in src.attrs.items():
+                dst.attrs[k] = v
+            src.copy("mission", dst)
+            r = src["risks"]
+            n0 = len(r["launch_time_unix"])
+            reps = 50
+            t = r["launch_time_unix"][0] + 86400.0 * np.arange(n0 * reps)
+            g = dst.create_group("risks")
+            for k in r:
+                if k == "launch_time_unix":
+                    g.create_dataset(k, data=t)
+                elif k == "launch_time":
+                    iso = [time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime(s)) for s in t]
+                    g.create_dataset(k, data=np.array(iso, dtype="S"))
+                elif k == "go":
+                    go = np.zeros(n0 * reps, dtype=r[k].dtype)
+                    go[go_days] = 1
+                    g.create_dataset(k, data=go)
+                else:
+                    g.create_dataset(k, data=np.tile(r[k][:], reps))
+        plot = wplot.plot_window(many)
+        self.assertEqual(plot.data["layout"], "timeline")
+        labels = plot.data["go_labels"]
+        expected = [time.strftime("%Y-%m-%d", time.gmtime(t[j])) for j in go_days]
+        self.assertEqual([a.get_text() for a in labels], expected)
+        plot.figure.canvas.draw()
+        renderer = plot.figure.canvas.get_renderer()
+        boxes = [a.get_window_extent(renderer) for a in labels]
+        for i in range(len(boxes)):
+            for j in range(i + 1, len(boxes)):
+                self.assertFalse(boxes[i].overlaps(boxes[j]),
+                                 f"labels {expected[i]} and {expected[j]} overlap")
+        # Every label is inside the figure (none pushed off its top).
+        fig_box = plot.figure.bbox
+        for b in boxes:
+            self.assertTrue(fig_box.y1 >= b.y1 and b.y0 >= fig_box.y0)
 
     def test_ensemble_file_given_to_window(self):
         from test_ensemble_plots import make_ensemble
