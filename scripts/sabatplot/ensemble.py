@@ -87,8 +87,8 @@ def plot_bands(path, members=20):
     """Altitude and vertical speed against time: median, 16-84 % and 5-95 %
     bands of /timeseries (percentiles: never beyond what some member
     reached), up to ``members`` thin member tracks (when the file stores
-    tracks); when the file counts the members aloft, a third panel shows
-    them, the time where fewer than all are aloft is shaded, and the ascent
+    tracks); when the file counts the members aloft and some come down, a
+    third panel shows them, the time where fewer than all are aloft is shaded, and the ascent
     and float and the descent are labelled. The kept-member count is in the
     title. Returns a Plot."""
     with open_ensemble(path, "timeseries") as f:
@@ -112,7 +112,9 @@ def plot_bands(path, members=20):
             rows = np.flatnonzero(kept > 0)[:members]
             tracks = (tt, ta[rows] / 1000.0, rows)
     data = {"time_h": t_h, "n_kept": n_kept, "n_members": n_members, "max_ceiling_m": ceiling}
-    counts = n_aloft is not None and len(n_aloft) == len(t_h) and np.any(n_aloft > 0)
+    # The members-aloft panel when some come down within the grid.
+    counts = (n_aloft is not None and len(n_aloft) == len(t_h) and np.any(n_aloft > 0)
+              and np.any(n_aloft[int(np.argmax(n_aloft)):] < np.max(n_aloft)))
     if counts:
         fig, axs = new_figure(11, 10, 3, 1, sharex=True,
                               gridspec_kw={"height_ratios": [3.0, 2.2, 1.0]})

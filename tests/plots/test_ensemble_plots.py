@@ -67,7 +67,7 @@ def make_ensemble(folder):
     return out
 
 
-def check_map_elements(test, plot, ax):
+def check_map_elements(test, plot, ax, land_in_view=True):
     """The landing map's graticule, land fill and legend outside the map."""
     grat = plot.data["graticule"]
     test.assertGreaterEqual(len(grat["lat"]) + len(grat["lon"]), 3)
@@ -75,9 +75,11 @@ def check_map_elements(test, plot, ax):
     test.assertTrue(grat["labels"], "the graticule is labelled")
     for t in grat["labels"]:
         test.assertRegex(t.get_text(), r"°[NSEW]$")
-    # Svalbard's land filled: the fill's cells agree with the land/sea rule.
-    test.assertGreater(plot.data["land_cells"], 0)
-    land = [c for c in ax.collections if c.get_gid() == "land"]
+    # Svalbard's land filled (on the overview when the view is all sea).
+    if land_in_view:
+        test.assertGreater(plot.data["land_cells"], 0)
+    where = ax if land_in_view else plot.data["inset_axes"]
+    land = [c for c in where.collections if c.get_gid() == "land"]
     test.assertTrue(land and land[0].get_paths(), "land patches drawn")
     # The legend (its own column) does not overlap the map.
     plot.figure.canvas.draw()
@@ -205,7 +207,7 @@ class EnsemblePlotTest(unittest.TestCase):
         plot.figure.canvas.draw()
         renderer = plot.figure.canvas.get_renderer()
         self.assertFalse(ins.get_window_extent(renderer).overlaps(ax.get_window_extent(renderer)))
-        check_map_elements(self, plot, ax)
+        check_map_elements(self, plot, ax, land_in_view=False)
 
     def test_sensitivity(self):
         plot = eplot.plot_sensitivity(self.h5)
