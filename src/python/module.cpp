@@ -89,9 +89,12 @@ void rethrow_progress_error(const PySettings& ps) {
   if (ps.progress_error) std::rethrow_exception(ps.progress_error);
 }
 
-std::string status_name(sabat::Status s) { return s == sabat::Status::Ok ? "ok" : "failed"; }
+std::string status_name(sabat::Status s) {
+  return s == sabat::Status::Ok ? "ok" : "failed";
+}
 
-py::dict run_flight(const std::string& file, const std::string& output, std::optional<std::string> csv) {
+py::dict run_flight(const std::string& file, const std::string& output,
+                    std::optional<std::string> csv) {
   sabat::FlightOutcome o;
   {
     py::gil_scoped_release nogil;
@@ -102,8 +105,8 @@ py::dict run_flight(const std::string& file, const std::string& output, std::opt
     sabat::io::check_memory(sabat::io::estimate_flight_memory(cfg, csv.has_value()), file, 0.0,
                             cfg.run.max_memory_gb);
     o = sabat::run_flight(cfg);
-    sabat::io::write_flight_h5(output, o.config, o.result, o.atmosphere,
-                               "sabat.run_flight " + file, o.soundings);
+    sabat::io::write_flight_h5(output, o.config, o.result, o.atmosphere, "sabat.run_flight " + file,
+                               o.soundings);
     if (csv) sabat::io::write_flight_csv(*csv, o.result);
   }
   py::dict d;

@@ -103,16 +103,25 @@ def open_groups(path, load=False):
         f.visititems(visit)
     out = Result()
     out.attrs = root_attrs
-    with warnings.catch_warnings():
-        # NaN times (a member that never landed) decode to NaT with numpy's
-        # cast warning: expected, not the user's concern.
-        warnings.filterwarnings("ignore", "invalid value encountered in cast", RuntimeWarning)
-        for name in names:
-            ds = xr.open_dataset(path, group=name, engine="h5netcdf", phony_dims="sort")
-            if load:
-                ds = ds.load()
-                ds.close()
-            out[name.strip("/") or "/"] = ds
+    # The file opened once (h5netcdf walks the whole file on opening, so an
+    # open per group would walk it once per group), each group a store on it.
+    import h5netcdf
+
+    h5 = h5netcdf.File(path, "r", phony_dims="sort")
+    try:
+        with warnings.catch_warnings():
+            # NaN times (a member that never landed) decode to NaT with
+            # numpy's cast warning: expected, not the user's concern.
+            warnings.filterwarnings("ignore", "invalid value encountered in cast", RuntimeWarning)
+            for name in names:
+                store = xr.backends.H5NetCDFStore(h5 if name == "/" else h5[name])
+                ds = xr.open_dataset(store)
+                if load:
+                    ds = ds.load()
+                out[name.strip("/") or "/"] = ds
+    finally:
+        if load:
+            h5.close()
     return out
 
 
