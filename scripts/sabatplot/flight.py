@@ -209,7 +209,7 @@ def _draw_ground_track(ax, t, kinds, ev_t):
         ax.plot([ex], [ey], marker=marker, color=colour, ms=9, ls="none", mec="black", mew=0.5,
                 zorder=6, label=kind)
     if seen:
-        ax.legend(loc="upper left", bbox_to_anchor=(0.0, 1.0), fontsize=8, ncols=2,
+        ax.legend(loc="best", fontsize=8, ncols=2,
                   framealpha=0.9)
     dist = float(np.hypot(x[-1], y[-1]))
     ax.set_title(f"Ground track: {dist:.0f} km from the launch site at the end")
