@@ -130,7 +130,7 @@ cmake --build "$DIR" -j"$JOBS" --target sabat_cli >> "$LOG" 2>&1 || { tail -60 "
 # importable for this user by a .pth file in Python's user site folder
 # (`import sabat` with /usr/bin/python3, no PYTHONPATH needed).
 # SABAT_PYTHON_MODULE=0 skips it.
-if [ "${SABAT_PYTHON_MODULE:-1}" != 0 ] && cmake --build "$DIR" --target help | grep -q sabat_python; then
+if [ "${SABAT_PYTHON_MODULE:-1}" != 0 ] && cmake --build "$DIR" --target help | grep sabat_python > /dev/null; then
   cmake --build "$DIR" -j"$JOBS" --target sabat_python >> "$LOG" 2>&1 || { tail -60 "$LOG"; echo "sabat setup: Python module build failed (full log: $LOG)"; exit 1; }
   site="$(/usr/bin/python3 -m site --user-site)"
   mkdir -p "$site" && echo "$PWD/$DIR/python" > "$site/sabat.pth"
