@@ -32,6 +32,7 @@ void write_ensemble_hdf5(const std::filesystem::path& path, const PreparedEnsemb
   io::H5OutputFile f(path);
   f.attribute("file_type", std::string("sabat-ensemble"));
   f.attribute("format_version", kEnsembleFormatVersion);
+  f.attribute("Conventions", std::string(io::kConventions));
   f.attribute("sabat_version", std::string(kVersion));
   f.attribute("git_describe", std::string(kGitDescribe));
   f.attribute("seed", static_cast<std::int64_t>(c.seed));

@@ -708,6 +708,8 @@ EnsembleStatistics compute_statistics(const PreparedEnsemble& p, const EnsembleR
   // only, so the blocks do not change them).
   s.altitude = empty_grid_stats(r.n_grid, pct.size());
   s.v_up = empty_grid_stats(r.n_grid, pct.size());
+  s.altitude_all = empty_grid_stats(r.n_grid, pct.size());
+  s.v_up_all = empty_grid_stats(r.n_grid, pct.size());
   const std::size_t width =
       std::clamp<std::size_t>(block_bytes / (sizeof(float) * std::max<std::size_t>(kept.size(), 1)),
                               1, std::max<std::size_t>(r.n_grid, 1));
@@ -719,6 +721,18 @@ EnsembleStatistics compute_statistics(const PreparedEnsemble& p, const EnsembleR
         read_series(r, kept[j], q, g0, w, &block[j * w]);
       grid_stats_block(block.data(), kept.size(), w, g0,
                        q == Series::Altitude ? s.altitude : s.v_up, pct, r.threads);
+      // The same block with each member on the ground held there after its flight time.
+      for (std::size_t j = 0; j < kept.size(); ++j) {
+        const flight::FlightSummary& fs = r.members[kept[j]].summary;
+        if (!on_ground(fs.status)) continue;
+        const auto held = static_cast<float>(q == Series::Altitude ? fs.final_altitude_m : 0.0);
+        for (std::size_t k = 0; k < w; ++k) {
+          float& v = block[j * w + k];
+          if (std::isnan(v) && p.grid_t_s[g0 + k] >= fs.flight_time_s) v = held;
+        }
+      }
+      grid_stats_block(block.data(), kept.size(), w, g0,
+                       q == Series::Altitude ? s.altitude_all : s.v_up_all, pct, r.threads);
     }
   }
   for (const char* key : kScalarKeys) {

@@ -29,6 +29,7 @@ void write_members(const io::H5Location& g, const EnsembleRun& r,
     steps.push_back(static_cast<std::int64_t>(m.summary.steps));
     rhs.push_back(static_cast<std::int64_t>(m.summary.rhs_evaluations));
   }
+  g.write_coordinate("member", id, "1", "member id (RNG key; = id)");
   g.write("id", id, "1", "member id (RNG key)", member);
   g.write("sounding_index", di, "1", "index into /soundings of the member's date (-1: none)",
           member);
@@ -83,28 +84,64 @@ void write_members(const io::H5Location& g, const EnsembleRun& r,
 namespace {
 
 void write_grid(const io::H5Location& g, const std::string& what, const std::string& long_name,
-                const GridStats& s, std::size_t n_pct, const std::string& units) {
+                const std::string& over, const GridStats& s, std::size_t n_pct,
+                const std::string& units, bool min_max) {
   const io::Dims time{"time"};
-  g.write(what + "_mean", s.mean, units, long_name + ": mean over the kept members aloft", time);
-  g.write(what + "_std", s.std, units, long_name + ": sample standard deviation (n - 1)", time);
+  g.write(what + "_mean", s.mean, units, long_name + ": mean " + over, time);
+  g.write(what + "_std", s.std, units,
+          long_name + ": sample standard deviation (n - 1) " + over, time);
+  if (min_max) {
+    g.write(what + "_min", s.min, units, long_name + ": minimum " + over, time);
+    g.write(what + "_max", s.max, units, long_name + ": maximum " + over, time);
+  }
   std::vector<double> pm;
   pm.reserve(s.mean.size() * n_pct);
   for (std::size_t k = 0; k < s.mean.size(); ++k)
     for (std::size_t q = 0; q < n_pct; ++q) pm.push_back(s.percentiles[q][k]);
   g.write_2d(what + "_percentiles", pm, s.mean.size(), n_pct, units,
-             long_name + ": percentiles [time][percentile]", {"time", "percentile"}, true);
+             long_name + ": percentiles " + over + " [time][percentile]", {"time", "percentile"},
+             true);
 }
 
 }  // namespace
 
+const char* const kAloft = "over the kept members aloft";
+const char* const kAllHeld =
+    "over all kept members, those on the ground held at their landing altitude with vertical "
+    "speed 0";
+
+void write_time_coordinates(const io::H5Location& g, const std::vector<double>& grid_t_s,
+                            const std::vector<double>& percentiles) {
+  g.write_coordinate("time", grid_t_s, "s", "time since launch (each member's own launch)");
+  g.attribute_of("time", "axis", "T");
+  g.write_coordinate("percentile", percentiles, "%", "percentile");
+}
+
 void write_timeseries(const io::H5Location& g, const std::vector<double>& grid_t_s,
                       const std::vector<double>& percentiles, const EnsembleStatistics& s) {
-  g.write("t_s", grid_t_s, "s", "time since launch of each grid point", {"time"});
-  g.write("percentiles", percentiles, "%", "percentiles of the *_percentiles columns",
+  write_time_coordinates(g, grid_t_s, percentiles);
+  g.write("t_s", grid_t_s, "s", "time since launch of each grid point (= time)", {"time"});
+  g.write("percentiles", percentiles, "%", "percentiles of the *_percentiles columns (= percentile)",
           {"percentile"});
-  write_grid(g, "altitude", "altitude", s.altitude, percentiles.size(), "m");
-  write_grid(g, "v_up", "vertical speed", s.v_up, percentiles.size(), "m/s");
+  write_grid(g, "altitude", "altitude", kAloft, s.altitude, percentiles.size(), "m", false);
+  write_grid(g, "v_up", "vertical speed", kAloft, s.v_up, percentiles.size(), "m/s", false);
+  write_grid(g, "altitude_all", "altitude", kAllHeld, s.altitude_all, percentiles.size(), "m",
+             true);
+  write_grid(g, "v_up_all", "vertical speed", kAllHeld, s.v_up_all, percentiles.size(), "m/s",
+             true);
+  for (const char* a : {"altitude_mean", "altitude_all_mean", "altitude_all_min",
+                        "altitude_all_max", "altitude_percentiles", "altitude_all_percentiles"})
+    g.attribute_of(a, "standard_name", "altitude");
   g.write("n_aloft", s.altitude.n, "1", "kept members still aloft at each grid point", {"time"});
+  g.write("n_all", s.altitude_all.n, "1",
+          "kept members aloft or on the ground (the *_all statistics) at each grid point",
+          {"time"});
+}
+
+std::vector<double> cell_centres(const std::vector<double>& edges) {
+  std::vector<double> c;
+  for (std::size_t i = 0; i + 1 < edges.size(); ++i) c.push_back(0.5 * (edges[i] + edges[i + 1]));
+  return c;
 }
 
 void write_landing(const io::H5Location& g, const LandingZone& z) {
@@ -124,6 +161,7 @@ void write_landing(const io::H5Location& g, const LandingZone& z) {
     b.push_back(e.semi_minor_km);
     az.push_back(e.azimuth_deg);
   }
+  g.write_coordinate("ellipse", ks, "1", "k of the k-sigma ellipse (= ellipse_sigma)");
   const io::Dims ellipse{"ellipse"};
   g.write("ellipse_sigma", ks, "1", "k of the k-sigma ellipses (Mahalanobis distance)", ellipse);
   g.write("ellipse_semi_major_km", a, "km", "semi-major axis of each ellipse", ellipse);
@@ -139,6 +177,10 @@ void write_landing(const io::H5Location& g, const LandingZone& z) {
   g.write("grid_north_edges_km", z.north_edges_km, "km", "cell edges, north", {"grid_north_edge"});
   const std::size_t ne = z.east_edges_km.empty() ? 0 : z.east_edges_km.size() - 1;
   const std::size_t nn = z.north_edges_km.empty() ? 0 : z.north_edges_km.size() - 1;
+  g.write_coordinate("grid_north", cell_centres(z.north_edges_km), "km",
+                     "probability cell centre, north of the mean point");
+  g.write_coordinate("grid_east", cell_centres(z.east_edges_km), "km",
+                     "probability cell centre, east of the mean point");
   g.write_2d("probability", z.probability, nn, ne, "1",
              "fraction of the landings in each cell [north][east]", {"grid_north", "grid_east"});
 }

@@ -157,6 +157,8 @@ GridStats empty_grid_stats(std::size_t n_grid, std::size_t n_percentiles) {
   GridStats g;
   g.mean.assign(n_grid, kNaN);
   g.std.assign(n_grid, kNaN);
+  g.min.assign(n_grid, kNaN);
+  g.max.assign(n_grid, kNaN);
   g.percentiles.assign(n_percentiles, std::vector<double>(n_grid, kNaN));
   g.n.assign(n_grid, 0);
   return g;
@@ -188,6 +190,8 @@ void grid_stats_block(const float* values, std::size_t n_members, std::size_t n_
       if (s.n == 0) continue;
       g.mean[k] = s.mean;
       g.std[k] = s.std;
+      g.min[k] = s.min;
+      g.max[k] = s.max;
       for (std::size_t p = 0; p < percentiles.size(); ++p) g.percentiles[p][k] = s.percentiles[p];
     }
   }

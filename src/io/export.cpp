@@ -297,12 +297,101 @@ std::string kml_coords(const GeoLine& line) {
   return s;
 }
 
+
+// A launch-window file: per candidate the mean landing point and 2-sigma
+// ellipse (from /risks, every format version) and each member's landing point
+// (format 3: /members [candidate][member]; formats 1-2: /candidates/NNNN/members).
+GeoExport read_window(const H5InputFile& f, const ExportOptions& opt) {
+  for (const char* g : {"risks", "mission"}) require_group(f, "sabat-window", g);
+  GeoExport e;
+  e.file_type = "sabat-window";
+  const std::string name = f.has_attribute("/", "name") ? f.string_attribute("/", "name") : "";
+  e.title = name.empty() ? f.path().filename().string() : name;
+  const std::vector<std::string> when = f.strings("risks/launch_time");
+  const std::size_t n = when.size();
+  auto column = [&](const std::string& ds) {
+    std::vector<double> v = f.doubles("risks/" + ds);
+    if (v.size() != n)
+      fail(f.path(), fmt::format("/risks/{} has {} values, /risks/launch_time {}", ds, v.size(), n));
+    return v;
+  };
+  const std::vector<double> go = column("go"), la = column("landing_mean_lat_deg"),
+                            lo = column("landing_mean_lon_deg"),
+                            a = column("landing_ellipse2_major_km"),
+                            b = column("landing_ellipse2_minor_km"),
+                            az = column("landing_ellipse2_azimuth_deg"),
+                            fa = column("float_altitude_mean_m");
+  const std::vector<std::string> deciding = f.strings("risks/deciding_risk");
+  if (deciding.size() != n) fail(f.path(), "/risks/deciding_risk differs in length");
+  std::size_t n_go = 0;
+  for (double g : go) n_go += g > 0.5 ? 1 : 0;
+  e.description = fmt::format("sabat launch window: {} candidates, {} go", n, n_go);
+  if (const auto site = launch_site(f))
+    e.places.push_back({"launch site", "launch", "launch site", *site});
+  auto verdict = [&](std::size_t k) {
+    return fmt::format("{} {} (deciding risk {}), float {:.1f} km", when[k],
+                       go[k] > 0.5 ? "GO" : "no-go", deciding[k], fa[k] / 1000.0);
+  };
+  // The member landing points of each candidate.
+  const bool stacked = f.exists("members/landing_lat_deg") &&
+                       f.shape("members/landing_lat_deg").size() == 2;
+  std::vector<double> mla, mlo, mid;
+  std::size_t nm = 0;
+  if (stacked) {
+    std::size_t rows = 0, r2 = 0, c2 = 0;
+    mla = f.doubles_2d("members/landing_lat_deg", rows, nm);
+    mlo = f.doubles_2d("members/landing_lon_deg", r2, c2);
+    mid = f.doubles("members/member");
+    if (rows != n || r2 != n || c2 != nm || mid.size() != nm)
+      fail(f.path(), "/members/landing_lat_deg, landing_lon_deg and member differ in shape "
+                     "from /risks");
+  }
+  for (std::size_t k = 0; k < n; ++k) {
+    std::vector<double> lat, lon, id;
+    if (stacked) {
+      lat.assign(mla.begin() + static_cast<std::ptrdiff_t>(k * nm),
+                 mla.begin() + static_cast<std::ptrdiff_t>((k + 1) * nm));
+      lon.assign(mlo.begin() + static_cast<std::ptrdiff_t>(k * nm),
+                 mlo.begin() + static_cast<std::ptrdiff_t>((k + 1) * nm));
+      id = mid;
+    } else {
+      const std::string g = fmt::format("candidates/{:04d}/members/", k);
+      if (f.exists(g + "landing_lat_deg")) {
+        lat = f.doubles(g + "landing_lat_deg");
+        lon = f.doubles(g + "landing_lon_deg");
+        id = f.doubles(g + "id");
+      }
+    }
+    if (lon.size() != lat.size() || id.size() != lat.size())
+      fail(f.path(), fmt::format("the members of candidate {} differ in length", k));
+    for (std::size_t i = 0; i < lat.size(); ++i) {
+      if (!std::isfinite(lat[i]) || !std::isfinite(lon[i])) continue;
+      e.places.push_back({fmt::format("{} member {}", when[k], static_cast<long>(id[i])),
+                          "landing",
+                          fmt::format("candidate {}: {}", k, verdict(k)),
+                          {wrap_longitude(lon[i]), lat[i], 0.0}});
+    }
+    if (!std::isfinite(la[k]) || !std::isfinite(lo[k])) continue;
+    e.places.push_back({fmt::format("{} mean landing point", when[k]), "mean_landing",
+                        fmt::format("candidate {}: {}", k, verdict(k)),
+                        {wrap_longitude(lo[k]), la[k], 0.0}});
+    if (std::isfinite(a[k]) && std::isfinite(b[k]) && std::isfinite(az[k]))
+      e.areas.push_back({fmt::format("{} 2-sigma landing ellipse", when[k]),
+                         fmt::format("candidate {}: {}; semi-axes {:.1f} km x {:.1f} km, major "
+                                     "axis at {:.0f} deg",
+                                     k, verdict(k), a[k], b[k], az[k]),
+                         2.0, ellipse_ring(la[k], lo[k], a[k], b[k], az[k], opt.ellipse_vertices)});
+  }
+  return e;
+}
+
 }  // namespace
 
 // ---------------------------------------------------------------- public
 
 std::string check_export_input(const H5InputFile& f) {
-  const std::string expected = "expected file_type 'sabat-flight' or 'sabat-ensemble'";
+  const std::string expected =
+      "expected file_type 'sabat-flight', 'sabat-ensemble' or 'sabat-window'";
   if (!f.has_attribute("/", "file_type"))
     fail(f.path(), fmt::format("not a sabat output (no root attribute 'file_type'; {})", expected));
   const std::string type = f.string_attribute("/", "file_type");
@@ -311,6 +400,8 @@ std::string check_export_input(const H5InputFile& f) {
     supported = kExportFlightFormatVersion;
   else if (type == "sabat-ensemble")
     supported = kExportEnsembleFormatVersion;
+  else if (type == "sabat-window")
+    supported = kExportWindowFormatVersion;
   else
     fail(f.path(), fmt::format("file_type is '{}', {}", type, expected));
   if (!f.has_attribute("/", "format_version")) fail(f.path(), "no root attribute 'format_version'");
@@ -328,7 +419,9 @@ std::string check_export_input(const H5InputFile& f) {
 GeoExport read_geo_export(const std::filesystem::path& file, const ExportOptions& options) {
   const H5InputFile f(file);
   const std::string type = check_export_input(f);
-  GeoExport e = type == "sabat-flight" ? read_flight(f, options) : read_ensemble(f, options);
+  GeoExport e = type == "sabat-flight"     ? read_flight(f, options)
+                : type == "sabat-ensemble" ? read_ensemble(f, options)
+                                           : read_window(f, options);
   // A point without finite coordinates cannot be drawn: drop it and count
   // it (a track is split at such a vertex by split_antimeridian).
   std::erase_if(e.places, [&](const GeoPlace& p) {
@@ -496,15 +589,23 @@ std::string to_geojson(const GeoExport& e) {
 std::string table_csv(const std::filesystem::path& file) {
   const H5InputFile f(file);
   const std::string type = check_export_input(f);
-  const std::string group = type == "sabat-flight" ? "trajectory" : "members";
+  const std::string group = type == "sabat-flight"     ? "trajectory"
+                            : type == "sabat-ensemble" ? "members"
+                                                       : "risks";
   require_group(f, type, group);
-  // Columns: the group's 1-D datasets of the common length, time / id first.
-  const std::string first = type == "sabat-flight" ? "time" : "id";
+  // Columns: the group's 1-D datasets of the common length, time / id / launch time first.
+  const std::string first = type == "sabat-flight"     ? "time"
+                            : type == "sabat-ensemble" ? "id"
+                                                       : "launch_time";
   const std::size_t n = f.shape(group + "/" + first).empty() ? 0 : f.shape(group + "/" + first)[0];
   std::vector<std::string> names = f.children(group);
   // Known columns in a fixed order (as `sabat fly --csv`), any others after them.
   static const std::vector<std::string> order = {"time",
                                                  "id",
+                                                 "launch_time",
+                                                 "rank",
+                                                 "go",
+                                                 "deciding_risk",
                                                  "latitude",
                                                  "longitude",
                                                  "altitude",
@@ -533,7 +634,11 @@ std::string table_csv(const std::filesystem::path& file) {
   for (const std::string& name : names) {
     const std::string ds = group + "/" + name;
     if (name.starts_with("parameter_")) continue;  // per-parameter lists, not per-member
-    if (f.is_bare_dimension(ds)) continue;         // a dimension (format 2), not a column
+    // A dimension (format 2), or a coordinate variable other than the first column (format 3:
+    // members/member repeats id, risks/candidate is the row number); risks/ranking is a
+    // permutation of the rows, not a value per row.
+    if (f.is_bare_dimension(ds) || (name != first && f.is_dimension_scale(ds))) continue;
+    if (type == "sabat-window" && name == "ranking") continue;
     std::vector<std::size_t> dims;
     try {
       dims = f.shape(ds);

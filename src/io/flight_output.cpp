@@ -68,6 +68,7 @@ void write_flight_h5(const std::filesystem::path& path, const flight::FlightConf
   f.attribute("name", cfg.name);
   f.attribute("atmosphere", atmosphere_description);
   f.attribute("launch_time", iso8601(cfg.launch.time_unix));
+  f.attribute("Conventions", std::string(kConventions));
   f.attribute("config_file", cfg.source.string());
   f.attribute("config_toml", flight::to_toml(cfg));
   if (cfg.atmosphere.model == flight::AtmosphereModel::Sounding)
@@ -108,13 +109,19 @@ void write_flight_h5(const std::filesystem::path& path, const flight::FlightConf
   }
 
   const flight::Trajectory& t = r.trajectory;
+  // CF time: seconds since the launch (xarray decodes it to dates).
+  const std::string time_units = std::isfinite(cfg.launch.time_unix)
+                                     ? "seconds since " + iso8601(cfg.launch.time_unix)
+                                     : std::string("s");
   {
     H5Group g = f.group("trajectory");
     g.attribute(
         "description",
         std::string(
             "flight state sampled every integrator.output_interval_s, plus the final point"));
-    g.write_coordinate("time", t.t_s, "s", "time since launch");
+    g.write_coordinate("time", t.t_s, time_units, "time since launch");
+    g.attribute_of("time", "standard_name", "time");
+    g.attribute_of("time", "axis", "T");
     const Dims time{"time"};
     g.write("latitude", t.lat_deg, "degrees_north", "WGS84 geodetic latitude", time);
     g.write("longitude", t.lon_deg, "degrees_east", "WGS84 longitude, east positive, (-180, 180]",
@@ -137,6 +144,15 @@ void write_flight_h5(const std::filesystem::path& path, const flight::FlightConf
     g.write("vented_gas", t.vented_kg, "kg", "cumulative gas vented through the ducts", time);
     g.write("sun_elevation", t.sun_elevation_deg, "degree",
             "geometric solar elevation (no refraction)", time);
+    for (const auto& [ds, standard] :
+         {std::pair<const char*, const char*>{"latitude", "latitude"},
+          {"longitude", "longitude"},
+          {"altitude", "height_above_reference_ellipsoid"},
+          {"air_temperature", "air_temperature"},
+          {"air_pressure", "air_pressure"},
+          {"air_density", "air_density"},
+          {"sun_elevation", "solar_elevation_angle"}})
+      g.attribute_of(ds, "standard_name", standard);
   }
   {
     H5Group g = f.group("events");
@@ -155,7 +171,7 @@ void write_flight_h5(const std::filesystem::path& path, const flight::FlightConf
             "event kind (launch, full_inflation, ceiling, ballast_*, valve_*, float_end, cut_down, "
             "landing, time_limit)",
             event);
-    g.write("time", te, "s", "time since launch", event);
+    g.write("time", te, time_units, "time since launch", event);
     g.write("latitude", la, "degrees_north", "WGS84 latitude", event);
     g.write("longitude", lo, "degrees_east", "WGS84 longitude", event);
     g.write("altitude", al, "m", "geometric altitude", event);

@@ -97,6 +97,7 @@ void numeric_attribute(hid_t obj, const std::string& name, hid_t mem_type, hid_t
 
 hid_t make_dataset(hid_t loc, const std::string& name, hid_t file_type, int rank,
                    const hsize_t* dims, bool compress) {
+  if (rank > 3) throw RunError(fmt::format("HDF5: dataset {} has rank {} (at most 3)", name, rank));
   const hid_t space = rank == 0
                           ? check_id(H5Screate(H5S_SCALAR), "H5Screate")
                           : check_id(H5Screate_simple(rank, dims, nullptr), "H5Screate_simple");
@@ -106,11 +107,11 @@ hid_t make_dataset(hid_t loc, const std::string& name, hid_t file_type, int rank
   bool nonempty = rank > 0;
   for (int i = 0; i < rank; ++i) nonempty = nonempty && dims[i] > 0;
   if (compress && nonempty) {
-    hsize_t chunk[2] = {dims[0], rank > 1 ? dims[1] : 1};
-    if (rank > 1)
-      chunk[0] = std::min<hsize_t>(dims[0], std::max<hsize_t>(1, 65536 / dims[1]));
-    else
-      chunk[0] = std::min<hsize_t>(dims[0], 65536);
+    // Chunks of whole inner rows, at most 64 Ki values (or one inner row).
+    hsize_t chunk[3] = {dims[0], rank > 1 ? dims[1] : 1, rank > 2 ? dims[2] : 1};
+    hsize_t inner = 1;
+    for (int i = 1; i < rank; ++i) inner *= dims[i];
+    chunk[0] = std::min<hsize_t>(dims[0], std::max<hsize_t>(1, 65536 / inner));
     check(H5Pset_chunk(dcpl, rank, chunk), "H5Pset_chunk");
     check(H5Pset_shuffle(dcpl), "H5Pset_shuffle");
     check(H5Pset_deflate(dcpl, 4), "H5Pset_deflate");
@@ -232,6 +233,73 @@ void H5Location::write_coordinate(const std::string& name, const std::vector<dou
   check(H5DSset_scale(ds, name.c_str()), "H5DSset_scale " + name);
   string_attribute(ds, "units", units);
   string_attribute(ds, "long_name", long_name);
+}
+
+void H5Location::write_coordinate(const std::string& name, const std::vector<std::int64_t>& data,
+                                  const std::string& units, const std::string& long_name) const {
+  const hsize_t shape[1] = {data.size()};
+  const hid_t ds = make_dataset(id_, name, H5T_STD_I64LE, 1, shape, data.size() > 4096);
+  Closer cd{ds, H5Dclose};
+  if (!data.empty())
+    check(H5Dwrite(ds, H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, data.data()),
+          "writing " + name);
+  check(H5DSset_scale(ds, name.c_str()), "H5DSset_scale " + name);
+  string_attribute(ds, "units", units);
+  string_attribute(ds, "long_name", long_name);
+}
+
+namespace {
+std::vector<hsize_t> checked_shape(const std::string& name, std::size_t n,
+                                   const std::vector<std::size_t>& shape) {
+  std::size_t total = 1;
+  for (std::size_t d : shape) total *= d;
+  if (total != n || shape.empty())
+    throw RunError(fmt::format("HDF5: dataset {} has {} values, its shape holds {}", name, n,
+                               shape.empty() ? 0 : total));
+  return {shape.begin(), shape.end()};
+}
+}  // namespace
+
+void H5Location::write_nd(const std::string& name, const std::vector<double>& data,
+                          const std::vector<std::size_t>& shape, const std::string& units,
+                          const std::string& long_name, const Dims& dims, bool compress) const {
+  const std::vector<hsize_t> sh = checked_shape(name, data.size(), shape);
+  write_numeric(id_, name, data.data(), data.size(), H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE,
+                static_cast<int>(sh.size()), sh.data(), compress, units, long_name, dims);
+}
+
+void H5Location::write_nd(const std::string& name, const std::vector<std::int64_t>& data,
+                          const std::vector<std::size_t>& shape, const std::string& units,
+                          const std::string& long_name, const Dims& dims, bool compress) const {
+  const std::vector<hsize_t> sh = checked_shape(name, data.size(), shape);
+  write_numeric(id_, name, data.data(), data.size(), H5T_STD_I64LE, H5T_NATIVE_INT64,
+                static_cast<int>(sh.size()), sh.data(), compress, units, long_name, dims);
+}
+
+void H5Location::write_nd(const std::string& name, const std::vector<std::string>& data,
+                          const std::vector<std::size_t>& shape, const std::string& long_name,
+                          const Dims& dims) const {
+  const std::vector<hsize_t> sh = checked_shape(name, data.size(), shape);
+  const hid_t type = vlen_string_type();
+  Closer ct{type, H5Tclose};
+  const int rank = static_cast<int>(sh.size());
+  const hid_t ds = make_dataset(id_, name, type, rank, sh.data(), false);
+  Closer cd{ds, H5Dclose};
+  std::vector<const char*> ptrs;
+  ptrs.reserve(data.size());
+  for (const auto& s : data) ptrs.push_back(s.c_str());
+  if (!data.empty())
+    check(H5Dwrite(ds, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, ptrs.data()), "writing " + name);
+  string_attribute(ds, "units", "1");
+  string_attribute(ds, "long_name", long_name);
+  attach_dimensions(id_, ds, name, rank, sh.data(), dims);
+}
+
+void H5Location::attribute_of(const std::string& object, const std::string& name,
+                              const std::string& value) const {
+  const hid_t o = check_id(H5Oopen(id_, object.c_str(), H5P_DEFAULT), "opening " + object);
+  Closer co{o, H5Oclose};
+  string_attribute(o, name, value);
 }
 
 void H5Location::write_scalar(const std::string& name, double value, const std::string& units,
@@ -376,6 +444,14 @@ bool H5InputFile::is_bare_dimension(const std::string& dataset) const {
   char name[64] = {};
   if (H5DSget_scale_name(ds, name, sizeof name) <= 0) return false;
   return std::string_view(name).starts_with(kNotAVariable);
+}
+
+bool H5InputFile::is_dimension_scale(const std::string& dataset) const {
+  if (!exists(dataset)) return false;
+  const hid_t ds = H5Dopen2(id_, dataset.c_str(), H5P_DEFAULT);
+  if (ds < 0) return false;
+  Closer cd{ds, H5Dclose};
+  return H5DSis_scale(ds) > 0;
 }
 
 bool H5InputFile::has_attribute(const std::string& object, const std::string& name) const {

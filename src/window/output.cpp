@@ -2,9 +2,11 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
+#include "sabat/core/error.hpp"
 #include "sabat/core/time.hpp"
 #include "sabat/core/version.hpp"
 #include "sabat/ensemble/rng.hpp"
@@ -152,105 +154,333 @@ void write_window_csv(const std::filesystem::path& path, const PreparedWindow& w
 
 namespace {
 
-void write_candidate(const io::H5Group& g, const PreparedWindow& w, const CandidateResult& c) {
-  const ensemble::EnsembleStatistics& s = c.statistics;
-  const std::vector<double>& pct = w.config.ensemble.statistics.percentiles;
-  g.attribute("launch_time", iso8601(c.launch_time_unix));
-  g.attribute("launch_time_unix", c.launch_time_unix);
-  g.attribute("sounding_file", c.sounding.file.string());
-  g.attribute("sounding_time_unix", c.sounding.time_unix);
-  g.attribute("go", static_cast<std::int64_t>(c.risks.go ? 1 : 0));
-  g.attribute("deciding_risk", std::string(kRiskNames[c.risks.deciding]));
-  g.attribute("n_members", static_cast<std::int64_t>(s.n_members));
-  g.attribute("n_kept", static_cast<std::int64_t>(s.n_kept));
-  g.attribute("n_failed", static_cast<std::int64_t>(s.n_failed));
-  {  // Risk table of this candidate.
-    io::H5Group rg = g.group("risks");
-    std::vector<std::string> names;
-    std::vector<std::int64_t> k, n, app;
-    std::vector<double> p, lo, hi;
-    for (std::size_t q = 0; q < kNumRisks; ++q) {
-      const RiskEstimate& e = c.risks.risk[q];
-      names.emplace_back(kRiskNames[q]);
-      k.push_back(e.k);
-      n.push_back(e.n);
-      app.push_back(e.applicable ? 1 : 0);
-      p.push_back(e.p);
-      lo.push_back(e.ci.lo);
-      hi.push_back(e.ci.hi);
+using Shape = std::vector<std::size_t>;
+
+// A table [candidate][inner...] filled candidate by candidate, padded with `pad`
+// where a candidate has fewer values than the widest (landings, grid cells).
+template <class T>
+struct Stack {
+  std::vector<std::vector<T>> rows;
+  std::size_t width() const {
+    std::size_t w = 0;
+    for (const auto& r : rows) w = std::max(w, r.size());
+    return w;
+  }
+  std::vector<T> flat(std::size_t w, const T& pad) const {
+    std::vector<T> out;
+    out.reserve(rows.size() * w);
+    for (const auto& r : rows) {
+      out.insert(out.end(), r.begin(), r.end());
+      out.insert(out.end(), w - r.size(), pad);
     }
-    const io::Dims risk{"risk"};
-    rg.write("name", names, "risk names (row order)", risk);
-    rg.write("k", k, "1", "members failing this requirement", risk);
-    rg.write("n", n, "1", "members evaluated (flights that ran)", risk);
-    rg.write("applicable", app, "1", "0 when the mission sets no such requirement", risk);
-    rg.write("p", p, "1", "probability k / n", risk);
-    rg.write("p_lo", lo, "1", "lower end of the 95 % Wilson interval", risk);
-    rg.write("p_hi", hi, "1", "upper end of the 95 % Wilson interval", risk);
+    return out;
   }
-  {  // Time-grid statistics (the ensemble file's /timeseries).
-    io::H5Group tg = g.group("timeseries");
-    ensemble::write_timeseries(tg, w.base.grid_t_s, pct, s);
-  }
-  {  // Scalar statistics over the kept members (the ensemble file's /distributions, as a table).
-    io::H5Group sg = g.group("scalars");
-    std::vector<std::int64_t> sn;
-    std::vector<std::string> units;
+};
+
+std::vector<std::int64_t> iota64(std::size_t n) {
+  std::vector<std::int64_t> v(n);
+  for (std::size_t i = 0; i < n; ++i) v[i] = static_cast<std::int64_t>(i);
+  return v;
+}
+
+void candidate_coordinate(const io::H5Location& g, std::size_t n) {
+  g.write_coordinate("candidate", iota64(n), "1",
+                     "candidate index (row of /risks, launch-time order)");
+}
+
+// The candidates' launch times as a CF time along `candidate` (xarray decodes them to dates).
+void candidate_times(const io::H5Location& g, const WindowResult& r) {
+  std::vector<double> t;
+  for (const CandidateResult& c : r.candidates) t.push_back(c.launch_time_unix);
+  g.write("launch_time_unix", t, kUnixTimeUnits, "candidate launch time (UTC)", {"candidate"});
+  g.attribute_of("launch_time_unix", "standard_name", "time");
+}
+
+void write_window_timeseries(const io::H5Location& g, const PreparedWindow& w,
+                             const WindowResult& r) {
+  const std::vector<double>& pct = w.config.ensemble.statistics.percentiles;
+  const std::size_t nc = r.candidates.size(), nt = w.base.grid_t_s.size(), np = pct.size();
+  candidate_coordinate(g, nc);
+  ensemble::write_time_coordinates(g, w.base.grid_t_s, pct);
+  candidate_times(g, r);
+  const io::Dims ct{"candidate", "time"};
+  const io::Dims ctp{"candidate", "time", "percentile"};
+  struct Grid {
+    const char* name;
+    const char* long_name;
+    const char* units;
+    const char* over;
+    ensemble::GridStats ensemble::EnsembleStatistics::*stats;
+    bool min_max;
+  };
+  using ES = ensemble::EnsembleStatistics;
+  const Grid grids[] = {
+      {"altitude", "altitude", "m", ensemble::kAloft, &ES::altitude, false},
+      {"v_up", "vertical speed", "m/s", ensemble::kAloft, &ES::v_up, false},
+      {"altitude_all", "altitude", "m", ensemble::kAllHeld, &ES::altitude_all, true},
+      {"v_up_all", "vertical speed", "m/s", ensemble::kAllHeld, &ES::v_up_all, true},
+  };
+  for (const Grid& gr : grids) {
     std::vector<double> mean, sd, mn, mx, pm;
-    for (std::size_t i = 0; i < s.scalars.size(); ++i) {
-      const ensemble::ScalarStats& x = s.scalars[i];
-      const ensemble::MemberField* fld = ensemble::find_member_field(s.scalar_names[i]);
-      units.emplace_back(fld != nullptr ? fld->units : "1");
+    for (const CandidateResult& c : r.candidates) {
+      const ensemble::GridStats& s = c.statistics.*(gr.stats);
+      mean.insert(mean.end(), s.mean.begin(), s.mean.end());
+      sd.insert(sd.end(), s.std.begin(), s.std.end());
+      mn.insert(mn.end(), s.min.begin(), s.min.end());
+      mx.insert(mx.end(), s.max.begin(), s.max.end());
+      for (std::size_t k = 0; k < nt; ++k)
+        for (std::size_t q = 0; q < np; ++q) pm.push_back(s.percentiles[q][k]);
+    }
+    const std::string n = gr.name, ln = gr.long_name, over = gr.over;
+    g.write_nd(n + "_mean", mean, {nc, nt}, gr.units, ln + ": mean " + over, ct, true);
+    g.write_nd(n + "_std", sd, {nc, nt}, gr.units,
+               ln + ": sample standard deviation (n - 1) " + over, ct, true);
+    if (gr.min_max) {
+      g.write_nd(n + "_min", mn, {nc, nt}, gr.units, ln + ": minimum " + over, ct, true);
+      g.write_nd(n + "_max", mx, {nc, nt}, gr.units, ln + ": maximum " + over, ct, true);
+    }
+    g.write_nd(n + "_percentiles", pm, {nc, nt, np}, gr.units,
+               ln + ": percentiles " + over + " [candidate][time][percentile]", ctp, true);
+  }
+  std::vector<std::int64_t> aloft, all;
+  for (const CandidateResult& c : r.candidates) {
+    aloft.insert(aloft.end(), c.statistics.altitude.n.begin(), c.statistics.altitude.n.end());
+    all.insert(all.end(), c.statistics.altitude_all.n.begin(), c.statistics.altitude_all.n.end());
+  }
+  g.write_nd("n_aloft", aloft, {nc, nt}, "1", "kept members still aloft", ct, true);
+  g.write_nd("n_all", all, {nc, nt}, "1",
+             "kept members aloft or on the ground (the *_all statistics)", ct, true);
+}
+
+void write_window_scalars(const io::H5Location& g, const PreparedWindow& w,
+                          const WindowResult& r) {
+  const std::vector<double>& pct = w.config.ensemble.statistics.percentiles;
+  const std::size_t nc = r.candidates.size(), np = pct.size();
+  const std::vector<std::string>& names = r.candidates.front().statistics.scalar_names;
+  const std::size_t ns = names.size();
+  candidate_coordinate(g, nc);
+  g.write_coordinate("percentile", pct, "%", "percentile");
+  std::vector<std::string> units;
+  for (const std::string& nm : names) {
+    const ensemble::MemberField* fld = ensemble::find_member_field(nm);
+    units.emplace_back(fld != nullptr ? fld->units : "1");
+  }
+  const io::Dims scalar{"scalar"};
+  g.write("name", names, "scalar outputs (members/ datasets), column order", scalar);
+  g.write("units", units, "units of each scalar output (columns differ: see this)", scalar);
+  std::vector<std::int64_t> sn;
+  std::vector<double> mean, sd, mn, mx, pm;
+  for (const CandidateResult& c : r.candidates) {
+    const ensemble::EnsembleStatistics& s = c.statistics;
+    if (s.scalar_names != names)
+      throw RunError("window output: the candidates' scalar outputs differ");
+    for (const ensemble::ScalarStats& x : s.scalars) {
       sn.push_back(static_cast<std::int64_t>(x.n));
       mean.push_back(x.mean);
       sd.push_back(x.std);
       mn.push_back(x.min);
       mx.push_back(x.max);
-      for (std::size_t q = 0; q < pct.size(); ++q)
+      for (std::size_t q = 0; q < np; ++q)
         pm.push_back(q < x.percentiles.size() ? x.percentiles[q] : kNaN);
     }
-    const io::Dims scalar{"scalar"};
-    sg.write("percentiles", pct, "%", "percentiles of the percentiles column", {"percentile"});
-    sg.write("name", s.scalar_names, "scalar outputs (members/ datasets), row order", scalar);
-    sg.write("units", units, "units of each scalar output (rows differ: see this)", scalar);
-    sg.write("n", sn, "1", "kept members with a value", scalar);
-    sg.write("mean", mean, "see units", "mean over the kept members", scalar);
-    sg.write("std", sd, "see units", "sample standard deviation (n - 1)", scalar);
-    sg.write("min", mn, "see units", "minimum", scalar);
-    sg.write("max", mx, "see units", "maximum", scalar);
-    sg.write_2d("percentiles_value", pm, s.scalars.size(), pct.size(), "see units",
-                "percentiles [scalar][percentile]", {"scalar", "percentile"});
   }
-  {
-    io::H5Group lg = g.group("landing");
-    ensemble::write_landing(lg, s.landing);
-  }
-  {  // Members: the ensemble file's members group, and how each member fares.
-    io::H5Group mg = g.group("members");
-    const ensemble::EnsembleRun& run = c.run;
-    ensemble::write_members(mg, run, w.config.ensemble.uncertain);
-    std::vector<std::int64_t> level, rec, forb, landed;
-    std::vector<double> fails;
-    for (std::size_t i = 0; i < run.members.size(); ++i) {
-      const MemberOutcome& o = c.outcomes[i];
-      landed.push_back(o.landed ? 1 : 0);
-      level.push_back(o.gshhg_level);
-      rec.push_back(o.in_recovery ? 1 : 0);
-      forb.push_back(o.in_forbidden ? 1 : 0);
-      for (bool f : o.fails) fails.push_back(f ? 1.0 : 0.0);
+  const io::Dims cs{"candidate", "scalar"};
+  g.write_nd("n", sn, {nc, ns}, "1", "kept members with a value", cs);
+  g.write_nd("mean", mean, {nc, ns}, "see units", "mean over the kept members", cs);
+  g.write_nd("std", sd, {nc, ns}, "see units", "sample standard deviation (n - 1)", cs);
+  g.write_nd("min", mn, {nc, ns}, "see units", "minimum", cs);
+  g.write_nd("max", mx, {nc, ns}, "see units", "maximum", cs);
+  g.write_nd("percentiles_value", pm, {nc, ns, np}, "see units",
+             "percentiles [candidate][scalar][percentile]", {"candidate", "scalar", "percentile"});
+}
+
+void write_window_landing(const io::H5Location& g, const WindowResult& r) {
+  const std::size_t nc = r.candidates.size();
+  candidate_coordinate(g, nc);
+  candidate_times(g, r);
+  std::vector<double> n, mla, mlo, cep50, cep90, cell, cov;
+  Stack<double> ks, a, b, az, east, north, ee, ne, prob;
+  std::size_t n_north = 0, n_east = 0;
+  for (const CandidateResult& c : r.candidates) {
+    const ensemble::LandingZone& z = c.statistics.landing;
+    n.push_back(static_cast<double>(z.n));
+    mla.push_back(z.mean_lat_deg);
+    mlo.push_back(z.mean_lon_deg);
+    cep50.push_back(z.cep50_km);
+    cep90.push_back(z.cep90_km);
+    cell.push_back(z.cell_km);
+    cov.insert(cov.end(), {z.cov_ee_km2, z.cov_en_km2, z.cov_en_km2, z.cov_nn_km2});
+    ks.rows.emplace_back();
+    a.rows.emplace_back();
+    b.rows.emplace_back();
+    az.rows.emplace_back();
+    for (const ensemble::Ellipse& e : z.ellipses) {
+      ks.rows.back().push_back(e.sigma);
+      a.rows.back().push_back(e.semi_major_km);
+      b.rows.back().push_back(e.semi_minor_km);
+      az.rows.back().push_back(e.azimuth_deg);
     }
-    const io::Dims member{"member"};
-    mg.write("landed", landed, "1", "1 when on the ground with a landing point", member);
-    mg.write("gshhg_level", level, "1",
-             "GSHHG level at the landing point: 0 ocean, 1 land, 2 lake, 3 island, 4 pond, "
-             "-1 no landing",
-             member);
-    mg.write("in_recovery_area", rec, "1", "1 when the landing counts as recovered", member);
-    mg.write("in_forbidden_zone", forb, "1", "1 when the landing is in a forbidden zone", member);
-    mg.write_2d("fails", fails, run.members.size(), kNumRisks, "1",
-                "1 when the member fails the risk [member][risk] (see /mission/risk_names)",
-                {"member", "risk"});
+    east.rows.push_back(z.east_km);
+    north.rows.push_back(z.north_km);
+    ee.rows.push_back(z.east_edges_km);
+    ne.rows.push_back(z.north_edges_km);
+    n_east = std::max(n_east, z.east_edges_km.empty() ? 0 : z.east_edges_km.size() - 1);
+    n_north = std::max(n_north, z.north_edges_km.empty() ? 0 : z.north_edges_km.size() - 1);
   }
+  // The probability grids, each padded with NaN to the widest [north][east].
+  std::vector<double> pg(nc * n_north * n_east, kNaN);
+  for (std::size_t i = 0; i < nc; ++i) {
+    const ensemble::LandingZone& z = r.candidates[i].statistics.landing;
+    const std::size_t e = z.east_edges_km.empty() ? 0 : z.east_edges_km.size() - 1;
+    const std::size_t nn = z.north_edges_km.empty() ? 0 : z.north_edges_km.size() - 1;
+    for (std::size_t j = 0; j < nn; ++j)
+      for (std::size_t k = 0; k < e; ++k)
+        pg[(i * n_north + j) * n_east + k] = z.probability[j * e + k];
+  }
+  const io::Dims cand{"candidate"};
+  g.write("n", n, "1", "non-failed members that ended on the ground (landed or cut down)", cand);
+  g.write("mean_lat_deg", mla, "degrees_north", "mean landing point, latitude (WGS84)", cand);
+  g.write("mean_lon_deg", mlo, "degrees_east", "mean landing point, longitude (WGS84)", cand);
+  g.attribute_of("mean_lat_deg", "standard_name", "latitude");
+  g.attribute_of("mean_lon_deg", "standard_name", "longitude");
+  g.write("cep50_km", cep50, "km", "median geodesic distance from the mean point", cand);
+  g.write("cep90_km", cep90, "km", "90th percentile distance from the mean point", cand);
+  g.write("cell_km", cell, "km", "probability grid cell size", cand);
+  g.write_nd("covariance_km2", cov, {nc, 2, 2}, "km^2",
+             "covariance of (east, north) in the azimuthal equidistant frame at the mean",
+             {"candidate", "axis", "axis2"});
+  const std::size_t ne_ = ks.width();
+  const io::Dims ce{"candidate", "ellipse"};
+  g.write_nd("ellipse_sigma", ks.flat(ne_, kNaN), {nc, ne_}, "1",
+             "k of the k-sigma ellipses (Mahalanobis distance)", ce);
+  g.write_nd("ellipse_semi_major_km", a.flat(ne_, kNaN), {nc, ne_}, "km",
+             "semi-major axis of each ellipse", ce);
+  g.write_nd("ellipse_semi_minor_km", b.flat(ne_, kNaN), {nc, ne_}, "km",
+             "semi-minor axis of each ellipse", ce);
+  g.write_nd("ellipse_azimuth_deg", az.flat(ne_, kNaN), {nc, ne_}, "degree",
+             "major-axis azimuth, clockwise from north, in [0, 180)", ce);
+  const std::size_t nl = east.width();
+  const io::Dims cl{"candidate", "landing"};
+  g.write_nd("east_km", east.flat(nl, kNaN), {nc, nl}, "km",
+             "each landing, east of the mean point (NaN padded to the most landings)", cl, true);
+  g.write_nd("north_km", north.flat(nl, kNaN), {nc, nl}, "km",
+             "each landing, north of the mean point (NaN padded)", cl, true);
+  g.write_nd("grid_east_edges_km", ee.flat(n_east + 1, kNaN), {nc, n_east + 1}, "km",
+             "cell edges, east (NaN padded)", {"candidate", "grid_east_edge"}, true);
+  g.write_nd("grid_north_edges_km", ne.flat(n_north + 1, kNaN), {nc, n_north + 1}, "km",
+             "cell edges, north (NaN padded)", {"candidate", "grid_north_edge"}, true);
+  g.write_nd("probability", pg, {nc, n_north, n_east}, "1",
+             "fraction of the landings in each cell [candidate][north][east] (NaN padded: each "
+             "candidate's grid has its own edges)",
+             {"candidate", "grid_north", "grid_east"}, true);
+}
+
+void write_window_members(const io::H5Location& g, const PreparedWindow& w,
+                          const WindowResult& r) {
+  const std::size_t nc = r.candidates.size();
+  std::size_t nm = 0;
+  for (const CandidateResult& c : r.candidates) nm = std::max(nm, c.run.members.size());
+  const std::vector<ensemble::UncertainParameter>& uncertain = w.config.ensemble.uncertain;
+  const std::size_t npar = uncertain.size();
+  candidate_coordinate(g, nc);
+  // Every candidate flies the same member ids (common random numbers).
+  std::vector<std::int64_t> ids(nm, -1);
+  for (const CandidateResult& c : r.candidates)
+    for (std::size_t i = 0; i < c.run.members.size(); ++i) ids[i] = c.run.members[i].id;
+  g.write_coordinate("member", ids, "1", "member id (RNG key; the same in every candidate)");
+  const io::Dims cm{"candidate", "member"};
+  const Shape shape{nc, nm};
+  auto ints = [&](const char* name, const char* long_name, auto value) {
+    std::vector<std::int64_t> v(nc * nm, -1);
+    for (std::size_t k = 0; k < nc; ++k)
+      for (std::size_t i = 0; i < r.candidates[k].run.members.size(); ++i)
+        v[k * nm + i] = value(r.candidates[k], i);
+    g.write_nd(name, v, shape, "1", long_name, cm, true);
+  };
+  auto strings = [&](const char* name, const char* long_name, auto value) {
+    std::vector<std::string> v(nc * nm);
+    for (std::size_t k = 0; k < nc; ++k)
+      for (std::size_t i = 0; i < r.candidates[k].run.members.size(); ++i)
+        v[k * nm + i] = value(r.candidates[k].run.members[i]);
+    g.write_nd(name, v, shape, long_name, cm);
+  };
+  using MR = ensemble::MemberRecord;
+  using CR = CandidateResult;
+  auto rec = [](const CR& c, std::size_t i) -> const MR& { return c.run.members[i]; };
+  ints("id", "member id (RNG key; -1: padding)",
+       [&](const CR& c, std::size_t i) { return rec(c, i).id; });
+  ints("kept", "1 when the member enters the statistics",
+       [&](const CR& c, std::size_t i) -> std::int64_t { return rec(c, i).kept ? 1 : 0; });
+  ints("failed", "1 for input or numerical failure",
+       [&](const CR& c, std::size_t i) -> std::int64_t { return rec(c, i).failed ? 1 : 0; });
+  ints("rejected", "1 when the launch C_d left statistics.launch_cd_min/max",
+       [&](const CR& c, std::size_t i) -> std::int64_t { return rec(c, i).rejected ? 1 : 0; });
+  ints("status_code", "0 landed, 1 cut_down, 2 time_limit, 3 numerical_failure, 4 input_failure",
+       [&](const CR& c, std::size_t i) {
+         return static_cast<std::int64_t>(rec(c, i).summary.status);
+       });
+  ints("steps", "accepted integrator steps", [&](const CR& c, std::size_t i) {
+    return static_cast<std::int64_t>(rec(c, i).summary.steps);
+  });
+  ints("rhs_evaluations", "right-hand-side evaluations of the flight",
+       [&](const CR& c, std::size_t i) {
+         return static_cast<std::int64_t>(rec(c, i).summary.rhs_evaluations);
+       });
+  strings("status", "how the flight ended",
+          [](const MR& m) { return std::string(flight::to_string(m.summary.status)); });
+  strings("message", "status message (failure reason)",
+          [](const MR& m) { return m.summary.message; });
+  std::vector<std::string> fnames, funits, flong;
+  for (const ensemble::MemberField& f : ensemble::kMemberFields) {
+    std::vector<double> v(nc * nm, kNaN);
+    for (std::size_t k = 0; k < nc; ++k)
+      for (std::size_t i = 0; i < r.candidates[k].run.members.size(); ++i)
+        v[k * nm + i] = ensemble::field_value(f, r.candidates[k].run.members[i]);
+    g.write_nd(f.name, v, shape, f.units, f.long_name, cm, true);
+    fnames.emplace_back(f.name);
+    funits.emplace_back(f.units);
+    flong.emplace_back(f.long_name);
+  }
+  for (const auto& [ds, standard] : {std::pair<const char*, const char*>{"final_lat_deg", "latitude"},
+                                     {"final_lon_deg", "longitude"},
+                                     {"landing_lat_deg", "latitude"},
+                                     {"landing_lon_deg", "longitude"}})
+    g.attribute_of(ds, "standard_name", standard);
+  g.attribute("fields", fnames);
+  g.attribute("field_units", funits);
+  g.attribute("field_long_names", flong);
+  // How each member fares against the mission.
+  ints("landed", "1 when on the ground with a landing point",
+       [](const CR& c, std::size_t i) -> std::int64_t { return c.outcomes[i].landed ? 1 : 0; });
+  ints("gshhg_level",
+       "GSHHG level at the landing point: 0 ocean, 1 land, 2 lake, 3 island, 4 pond, -1 no "
+       "landing",
+       [](const CR& c, std::size_t i) -> std::int64_t { return c.outcomes[i].gshhg_level; });
+  ints("in_recovery_area", "1 when the landing counts as recovered",
+       [](const CR& c, std::size_t i) -> std::int64_t {
+         return c.outcomes[i].in_recovery ? 1 : 0;
+       });
+  ints("in_forbidden_zone", "1 when the landing is in a forbidden zone",
+       [](const CR& c, std::size_t i) -> std::int64_t {
+         return c.outcomes[i].in_forbidden ? 1 : 0;
+       });
+  std::vector<double> fails(nc * nm * kNumRisks, kNaN), sampled(nc * nm * npar, kNaN);
+  for (std::size_t k = 0; k < nc; ++k) {
+    const CandidateResult& c = r.candidates[k];
+    for (std::size_t i = 0; i < c.run.members.size(); ++i) {
+      for (std::size_t q = 0; q < kNumRisks; ++q)
+        fails[(k * nm + i) * kNumRisks + q] = c.outcomes[i].fails[q] ? 1.0 : 0.0;
+      const std::vector<double>& sv = c.run.members[i].sampled;
+      for (std::size_t q = 0; q < npar && q < sv.size(); ++q)
+        sampled[(k * nm + i) * npar + q] = sv[q];
+    }
+  }
+  g.write_nd("fails", fails, {nc, nm, kNumRisks}, "1",
+             "1 when the member fails the risk [candidate][member][risk] (see /mission/risk_names)",
+             {"candidate", "member", "risk"}, true);
+  g.write_nd("sampled", sampled, {nc, nm, npar}, "see /parameter_units",
+             "sampled value of each parameter [candidate][member][parameter]",
+             {"candidate", "member", "parameter"}, true);
 }
 
 }  // namespace
@@ -263,6 +493,7 @@ void write_window_hdf5(const std::filesystem::path& path, const PreparedWindow& 
   io::H5OutputFile f(path);
   f.attribute("file_type", std::string(kWindowFileType));
   f.attribute("format_version", kWindowFormatVersion);
+  f.attribute("Conventions", std::string(io::kConventions));
   f.attribute("sabat_version", std::string(kVersion));
   f.attribute("git_describe", std::string(kGitDescribe));
   f.attribute("seed", static_cast<std::int64_t>(e.seed));
@@ -357,8 +588,10 @@ void write_window_hdf5(const std::filesystem::path& path, const PreparedWindow& 
       az.push_back(el.azimuth_deg);
       cep.push_back(z.n ? z.cep50_km : kNaN);
     }
+    candidate_coordinate(g, n);
     const io::Dims cand{"candidate"};
     g.write("launch_time_unix", t, kUnixTimeUnits, "candidate launch time (UTC)", cand);
+    g.attribute_of("launch_time_unix", "standard_name", "time");
     g.write("launch_time", ts, "candidate launch time, ISO 8601 UTC", cand);
     g.write("sounding_time_unix", st, kUnixTimeUnits, "nominal time of the sounding flown", cand);
     g.write("sounding_file", file, "the sounding flown", cand);
@@ -400,11 +633,22 @@ void write_window_hdf5(const std::filesystem::path& path, const PreparedWindow& 
   }
   f.write("skipped_time_unix", w.skipped_time_unix, kUnixTimeUnits,
           "candidate launch times without a sounding (not flown)", {"skipped"});
-  {
-    io::H5Group g = f.group("candidates");
-    for (std::size_t k = 0; k < r.candidates.size(); ++k) {
-      io::H5Group cg = g.group(fmt::format("{:04d}", k));
-      write_candidate(cg, w, r.candidates[k]);
+  if (!r.candidates.empty()) {  // Each kind of data along the dimension `candidate`.
+    {
+      io::H5Group g = f.group("timeseries");
+      write_window_timeseries(g, w, r);
+    }
+    {
+      io::H5Group g = f.group("scalars");
+      write_window_scalars(g, w, r);
+    }
+    {
+      io::H5Group g = f.group("landing");
+      write_window_landing(g, r);
+    }
+    {
+      io::H5Group g = f.group("members");
+      write_window_members(g, w, r);
     }
   }
   f.commit();

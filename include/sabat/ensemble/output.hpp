@@ -12,7 +12,7 @@
 
 namespace sabat::ensemble {
 
-inline constexpr std::int64_t kEnsembleFormatVersion = 2;
+inline constexpr std::int64_t kEnsembleFormatVersion = 3;
 
 //! Writes the HDF5 file (atomically: nothing under `path` on failure).
 void write_ensemble_hdf5(const std::filesystem::path& path, const PreparedEnsemble& p,

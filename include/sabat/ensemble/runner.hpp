@@ -194,6 +194,13 @@ struct EnsembleStatistics {
   std::size_t n_at_drag_floor = 0;
   double drag_floor_max_s = 0.0, drag_floor_mean_s = 0.0;
   GridStats altitude, v_up;  //!< over kept members; altitude.n = members aloft
+  //! Over every kept member at every grid time: a member that ended on the
+  //! ground (landed, cut down) is held there after its flight time, at its
+  //! final (landing) altitude with vertical speed 0, so that no statistic
+  //! shows an altitude no member had at that time (the percentiles, min and
+  //! max lie within the members' values). altitude_all.n = members with a
+  //! value (aloft or on the ground).
+  GridStats altitude_all, v_up_all;
   std::vector<std::string> scalar_names;
   std::vector<ScalarStats> scalars;  //!< over kept members, per scalar_names
   LandingZone landing;               //!< over all non-failed members that ended on the ground

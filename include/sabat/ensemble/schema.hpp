@@ -120,9 +120,19 @@ const MemberField* find_member_field(std::string_view name);
 void write_members(const io::H5Location& g, const EnsembleRun& r,
                    const std::vector<UncertainParameter>& uncertain);
 
-//! The time-grid statistics of altitude and vertical speed: t_s, percentiles,
-//! <what>_mean, _std, _percentiles [time][percentile] (compressed), n_aloft.
-//! Dimensions: time, percentile.
+//! The coordinate variables `time` (grid_t_s, s since launch) and `percentile` [%].
+void write_time_coordinates(const io::H5Location& g, const std::vector<double>& grid_t_s,
+                            const std::vector<double>& percentiles);
+
+//! The long-name tails of the two kinds of time-grid statistics.
+extern const char* const kAloft;    //!< over the kept members aloft
+extern const char* const kAllHeld;  //!< over all kept members, landed ones held on the ground
+
+//! The time-grid statistics of altitude and vertical speed: the coordinates
+//! time and percentile, t_s, percentiles, <what>_mean, _std, _percentiles
+//! [time][percentile] (compressed) over the members aloft, the same with
+//! _min, _max as <what>_all_* over all kept members (landed ones held on the
+//! ground), n_aloft, n_all. Dimensions: time, percentile.
 void write_timeseries(const io::H5Location& g, const std::vector<double>& grid_t_s,
                       const std::vector<double>& percentiles, const EnsembleStatistics& s);
 
@@ -131,5 +141,8 @@ void write_timeseries(const io::H5Location& g, const std::vector<double>& grid_t
 //! Dimensions: landing, ellipse, axis/axis2 (east, north), grid_north, grid_east,
 //! grid_north_edge, grid_east_edge.
 void write_landing(const io::H5Location& g, const LandingZone& z);
+
+//! The centres of the cells between consecutive edges.
+std::vector<double> cell_centres(const std::vector<double>& edges);
 
 }  // namespace sabat::ensemble

@@ -53,6 +53,7 @@ double spearman(const std::vector<double>& x, const std::vector<double>& y,
 //! the member has no value there (landed, failed).
 struct GridStats {
   std::vector<double> mean, std;
+  std::vector<double> min, max;                  //!< of the members with a value
   std::vector<std::vector<double>> percentiles;  //!< [percentile][grid point]
   std::vector<std::int64_t> n;                   //!< members with a value
 };

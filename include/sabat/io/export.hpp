@@ -11,6 +11,12 @@
 //     landing ellipses as polygons and, when the file stores tracks, the
 //     tracks of a subset of members; CSV: the per-member table with the
 //     sampled parameters as columns.
+//   * window file ("sabat-window"): the launch site and, per candidate, the
+//     landing point of each member on the ground, the mean landing point and
+//     the 2-sigma landing ellipse, named by the launch time and described by
+//     go / no-go, deciding risk and mean float altitude; CSV: the candidate
+//     table (/risks: launch time, rank, go, deciding risk, members, each
+//     risk's k, p and 95 % interval, float and landing statistics).
 //
 // Coordinates: longitude, latitude [deg] (WGS84), altitude [m] above the
 // ellipsoid, in that order (KML and GeoJSON both put longitude first).
@@ -41,12 +47,13 @@ namespace sabat::io {
 
 class H5InputFile;
 
-//! Format versions this reader understands.
-//! The newest format version read (format 1 files are read too: the datasets
-//! an export uses kept their names; they have no /launch_site, so an
-//! ensemble of format 1 exports without its launch site).
-inline constexpr std::int64_t kExportFlightFormatVersion = 2;
-inline constexpr std::int64_t kExportEnsembleFormatVersion = 2;
+//! The newest format version read (formats 1 and 2 are read too: the datasets
+//! an export uses kept their names; format 1 files have no /launch_site, so an
+//! ensemble of format 1 exports without its launch site; window files of
+//! formats 1-2 keep their members per candidate in /candidates/NNNN).
+inline constexpr std::int64_t kExportFlightFormatVersion = 3;
+inline constexpr std::int64_t kExportEnsembleFormatVersion = 3;
+inline constexpr std::int64_t kExportWindowFormatVersion = 3;
 inline constexpr std::int64_t kExportOldestFormatVersion = 1;
 
 // The geodesy of the exports (geo/geodesy.hpp), under their former names.
@@ -92,7 +99,7 @@ struct ExportOptions {
 };
 
 //! Opens `file`, checks file_type and format_version and returns its
-//! type ("sabat-flight" or "sabat-ensemble"). Throws InputError saying what
+//! type ("sabat-flight", "sabat-ensemble" or "sabat-window"). Throws InputError saying what
 //! was found and what was expected.
 std::string check_export_input(const H5InputFile& file);
 
@@ -106,7 +113,8 @@ std::string to_kml(const GeoExport& e);
 //! name, kind, description.
 std::string to_geojson(const GeoExport& e);
 
-//! CSV table: the trajectory of a flight, the member table of an ensemble.
+//! CSV table: the trajectory of a flight, the member table of an ensemble, the candidate
+//! table of a window (launch-time order).
 //! The header names carry the units ("altitude_m"). Throws InputError, also
 //! for a column whose length is not the table's (the first column's).
 std::string table_csv(const std::filesystem::path& file);

@@ -17,7 +17,7 @@
 namespace sabat::io {
 
 inline constexpr const char* kFlightFileType = "sabat-flight";
-inline constexpr std::int64_t kFlightFormatVersion = 2;
+inline constexpr std::int64_t kFlightFormatVersion = 3;
 
 //! The summary keys of `sabat fly --summary-json` (SI units, null where it did not happen).
 nlohmann::json summary_json(const flight::FlightSummary& s);

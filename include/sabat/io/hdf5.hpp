@@ -31,6 +31,9 @@
 
 namespace sabat::io {
 
+//! The root attribute `Conventions` of every sabat output file.
+inline constexpr const char* kConventions = "CF-1.10";
+
 //! The dimension names of a dataset, one per axis (outermost first).
 using Dims = std::vector<std::string>;
 
@@ -56,6 +59,25 @@ class H5Location {
   //! coordinate variable: other datasets of the group along `name` attach to it).
   void write_coordinate(const std::string& name, const std::vector<double>& data,
                         const std::string& units, const std::string& long_name) const;
+  //! Integer coordinate variable (e.g. member ids, candidate indices).
+  void write_coordinate(const std::string& name, const std::vector<std::int64_t>& data,
+                        const std::string& units, const std::string& long_name) const;
+  //! Dataset of doubles of any rank: `shape` (outermost first, row-major data) along `dims`,
+  //! chunked + deflate-compressed when `compress`.
+  void write_nd(const std::string& name, const std::vector<double>& data,
+                const std::vector<std::size_t>& shape, const std::string& units,
+                const std::string& long_name, const Dims& dims, bool compress = false) const;
+  void write_nd(const std::string& name, const std::vector<std::int64_t>& data,
+                const std::vector<std::size_t>& shape, const std::string& units,
+                const std::string& long_name, const Dims& dims, bool compress = false) const;
+  //! Variable-length UTF-8 strings of any rank (units "1").
+  void write_nd(const std::string& name, const std::vector<std::string>& data,
+                const std::vector<std::size_t>& shape, const std::string& long_name,
+                const Dims& dims) const;
+  //! A string attribute on the object `object` of this location (a dataset or group written
+  //! before), e.g. CF standard_name, axis, coordinates.
+  void attribute_of(const std::string& object, const std::string& name,
+                    const std::string& value) const;
   //! Scalar dataset.
   void write_scalar(const std::string& name, double value, const std::string& units,
                     const std::string& long_name) const;
@@ -127,6 +149,8 @@ class H5InputFile {
   //! Whether the dataset is a dimension scale without values (a netCDF
   //! dimension that is not a variable).
   bool is_bare_dimension(const std::string& dataset) const;
+  //! Whether the dataset is a dimension scale (a coordinate variable or a bare dimension).
+  bool is_dimension_scale(const std::string& dataset) const;
   //! String attribute (fixed or variable length).
   std::string string_attribute(const std::string& object, const std::string& name) const;
   //! Numeric attribute (any integer or float type) as double.

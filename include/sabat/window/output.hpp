@@ -11,7 +11,7 @@
 namespace sabat::window {
 
 inline constexpr const char* kWindowFileType = "sabat-window";
-inline constexpr std::int64_t kWindowFormatVersion = 2;
+inline constexpr std::int64_t kWindowFormatVersion = 3;
 
 //! The ranked table (best first, with the deciding risk) and a summary line.
 std::string text_table(const PreparedWindow& w, const WindowResult& r);
