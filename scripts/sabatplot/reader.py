@@ -14,15 +14,16 @@ import h5py
 import numpy as np
 
 #: Format version sabat writes now, per file type (docs/output-*.md).
-CURRENT_VERSION = 2
+CURRENT_VERSION = 3
 
 #: Format versions this reader understands, per file type: the current one
-#: and the previous one (version 1: no dimension scales, no /launch_site, the
+#: and the previous ones (version 2: no coordinate variables, a window file with a
+#: group per candidate; version 1: no dimension scales, no /launch_site, the
 #: configuration echo under other names).
 SUPPORTED_VERSIONS = {
-    "sabat-flight": (1, 2),
-    "sabat-ensemble": (1, 2),
-    "sabat-window": (1, 2),
+    "sabat-flight": (1, 2, 3),
+    "sabat-ensemble": (1, 2, 3),
+    "sabat-window": (1, 2, 3),
 }
 
 #: What each file type is written by (for messages).
@@ -99,7 +100,7 @@ class SabatFile:
         supported = SUPPORTED_VERSIONS[found]
         if version not in supported:
             age = "an older" if version < min(supported) else "a newer"
-            listed = " and ".join(str(v) for v in supported)
+            listed = ", ".join(str(v) for v in supported[:-1]) + f" and {supported[-1]}"
             raise SabatFileError(
                 f"{self.path}: {found} format version {version} is {age} format than this "
                 f"sabat-plot reads (versions {listed}); re-create the file with this sabat "

@@ -237,3 +237,89 @@ TEST(EnsembleCli, OneAndTwoThreadsGiveIdenticalDatasets) {
   EXPECT_TRUE(same_bits(one[0], all_v[5]));
   EXPECT_EQ(all.size(), 12u);
 }
+
+// After a cut-down the members land one by one. The statistics over the
+// members aloft (altitude_mean, _percentiles) then describe fewer and fewer,
+// higher members; the *_all statistics hold each landed member at its
+// landing altitude with vertical speed 0, so that at every grid time their
+// percentiles, minimum and maximum lie within the members' own values (the
+// band never shows an altitude no member had) and, once every member is
+// down, equal the ground.
+TEST(EnsembleRunner, StatisticsOverAllMembersAfterCutDown) {
+  std::string t = test_util::small_ensemble_text(12, 5.0 * 3600.0);
+  t.replace(t.find("[flight.gas]"), 12, "[flight.termination]\nparachute_cd_area_m2 = 60.0\n[flight.gas]");
+  t +=
+      "[[uncertain]]\nname = \"termination.cutdown_time_s\"\ndistribution = \"uniform\"\n"
+      "min = 7200\nmax = 10800\n"
+      "[[uncertain]]\nname = \"gas.free_lift\"\ndistribution = \"uniform\"\nmin = 0.12\n"
+      "max = 0.2\n";
+  const PreparedEnsemble p = prepare(t);
+  RunOptions o1, o2;
+  o1.threads = 1;
+  o2.threads = 2;
+  const EnsembleRun r = run_ensemble(p, o1);
+  const EnsembleStatistics s = compute_statistics(p, r);
+  ASSERT_EQ(s.n_kept, 12u);
+  double last_landing_s = 0.0, last_cut_s = 0.0;
+  for (const MemberRecord& m : r.members) {
+    ASSERT_EQ(m.summary.status, flight::FlightStatus::CutDown) << m.summary.message;
+    last_landing_s = std::max(last_landing_s, m.summary.flight_time_s);
+    last_cut_s = std::max(last_cut_s, m.sampled[0]);
+  }
+  ASSERT_LT(last_landing_s, 5.0 * 3600.0 - 600.0);  // every member is down before the end
+  const std::size_t n = r.members.size();
+  bool aloft_band_above_members = false;
+  for (std::size_t k = 0; k < r.n_grid; ++k) {
+    // Each member's value at this time, held on the ground after landing.
+    double a_min = 1e300, a_max = -1e300, v_min = 1e300, v_max = -1e300;
+    for (std::size_t i = 0; i < n; ++i) {
+      const MemberRecord& m = r.members[i];
+      double a = r.altitude_m[i * r.n_grid + k], v = r.v_up_mps[i * r.n_grid + k];
+      if (std::isnan(a)) {
+        ASSERT_GE(p.grid_t_s[k], m.summary.flight_time_s);
+        a = static_cast<float>(m.summary.final_altitude_m);
+        v = 0.0;
+      }
+      a_min = std::min(a_min, a);
+      a_max = std::max(a_max, a);
+      v_min = std::min(v_min, v);
+      v_max = std::max(v_max, v);
+    }
+    EXPECT_EQ(s.altitude_all.n[k], 12);
+    EXPECT_EQ(s.altitude_all.max[k], a_max) << k;
+    EXPECT_EQ(s.altitude_all.min[k], a_min) << k;
+    EXPECT_EQ(s.v_up_all.max[k], v_max) << k;
+    for (const auto& pc : s.altitude_all.percentiles) {
+      EXPECT_LE(pc[k], a_max) << k;
+      EXPECT_GE(pc[k], a_min) << k;
+    }
+    for (const auto& pc : s.v_up_all.percentiles) {
+      EXPECT_LE(pc[k], v_max) << k;
+      EXPECT_GE(pc[k], v_min) << k;
+    }
+    if (s.altitude.n[k] > 1 && s.altitude.mean[k] + s.altitude.std[k] > a_max)
+      aloft_band_above_members = true;
+    if (p.grid_t_s[k] > last_cut_s) {
+      // After the last cut-down every member falls under its parachute or
+      // lies on the ground: no statistic of the vertical speed is upward.
+      EXPECT_LE(s.v_up_all.max[k], 0.0) << p.grid_t_s[k];
+      EXPECT_LE(s.v_up_all.percentiles.back()[k], 0.0) << p.grid_t_s[k];
+    }
+    if (p.grid_t_s[k] > last_landing_s) {
+      EXPECT_EQ(s.altitude.n[k], 0);  // nobody aloft: the aloft statistics are empty
+      EXPECT_EQ(s.v_up_all.mean[k], 0.0);
+      EXPECT_LT(s.altitude_all.max[k], 500.0);  // the ground near Ny-Alesund
+    }
+  }
+  // The defect the *_all statistics remove: mean + 1 sigma over the few
+  // members still aloft rose above every member at some time.
+  EXPECT_TRUE(aloft_band_above_members);
+  // Bitwise the same for any thread count.
+  const EnsembleStatistics s2 = compute_statistics(p, run_ensemble(p, o2));
+  EXPECT_EQ(std::memcmp(s.altitude_all.mean.data(), s2.altitude_all.mean.data(),
+                        s.altitude_all.mean.size() * sizeof(double)),
+            0);
+  EXPECT_EQ(std::memcmp(s.v_up_all.percentiles[0].data(), s2.v_up_all.percentiles[0].data(),
+                        r.n_grid * sizeof(double)),
+            0);
+}

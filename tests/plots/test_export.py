@@ -185,7 +185,7 @@ class ExportTest(unittest.TestCase):
             f.attrs["file_type"] = "something"
         r = sabat("export", other, "--csv", self.out("x.csv"))
         self.assertEqual(r.returncode, 2)
-        self.assertIn("expected file_type 'sabat-flight' or 'sabat-ensemble'", r.stderr)
+        self.assertIn("expected file_type 'sabat-flight', 'sabat-ensemble' or 'sabat-window'", r.stderr)
         self.assertFalse(any(os.path.exists(self.out(n)) for n in ("x.kml", "x.geojson", "x.csv")))
 
 
@@ -229,6 +229,86 @@ class EnsembleExportTest(unittest.TestCase):
         r = sabat("export", self.h5, "--geojson", gj, "--members", "999")
         self.assertEqual(r.returncode, 2)
         self.assertIn("member 999 is not in the file", r.stderr)
+
+
+class WindowExportTest(unittest.TestCase):
+    """`sabat export` of a launch-window file: the candidate table as CSV, the
+    landing points, mean landing points and 2-sigma ellipses of each candidate
+    as GeoJSON and KML; for the current format (candidates along a dimension)
+    and the older ones (a group per candidate, tests/data/format-v1 and -v2)."""
+
+    @classmethod
+    def setUpClass(cls):
+        from test_window_plots import make_window
+        cls.tmp = common.tempdir()
+        cls.dir = cls.tmp.name
+        cls.h5 = make_window(cls.dir)
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.tmp.cleanup()
+
+    def check_window(self, h5, tag):
+        gj, kml, csvp = (os.path.join(self.dir, f"{tag}.{n}") for n in ("geojson", "kml", "csv"))
+        r = sabat("export", h5, "--geojson", gj, "--kml", kml, "--csv", csvp)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        with h5py.File(h5, "r") as f:
+            version = int(f.attrs["format_version"])
+            risks = {k: f["risks"][k][:] for k in ("go", "p_at_sea", "landing_mean_lat_deg",
+                                                    "landing_mean_lon_deg", "rank")}
+            when = [v.decode() if isinstance(v, bytes) else str(v)
+                    for v in f["risks/launch_time"][:]]
+            deciding = [v.decode() if isinstance(v, bytes) else str(v)
+                        for v in f["risks/deciding_risk"][:]]
+            if version >= 3:
+                land = f["members/landing_lat_deg"][:]
+                n_land = [int(np.sum(np.isfinite(row))) for row in land]
+            else:
+                n_land = [int(np.sum(np.isfinite(f[f"candidates/{k:04d}/members/landing_lat_deg"][:])))
+                          for k in range(len(when))]
+        # CSV: one row per candidate in launch-time order, the /risks values.
+        with open(csvp) as fh:
+            rows = list(csv.DictReader(fh))
+        self.assertEqual([r["launch_time"] for r in rows], when)
+        self.assertEqual([r["deciding_risk"] for r in rows], deciding)
+        self.assertEqual([int(r["go"]) for r in rows], [int(g) for g in risks["go"]])
+        self.assertEqual([int(r["rank"]) for r in rows], [int(x) for x in risks["rank"]])
+        np.testing.assert_allclose([float(r["p_at_sea"]) for r in rows], risks["p_at_sea"],
+                                   rtol=1e-9)
+        for col in ("float_altitude_mean_m", "p_float_too_low_lo", "k_at_sea", "members"):
+            self.assertIn(col, rows[0], tag)
+        self.assertNotIn("candidate", rows[0])  # the row number, not a column
+        # GeoJSON: each candidate's member landings, its mean point and ellipse.
+        with open(gj) as fh:
+            kinds = validate_geojson(self, json.load(fh))
+        self.assertEqual(len(kinds["landing"]), sum(n_land))
+        self.assertGreater(sum(n_land), 0)
+        for k, t in enumerate(when):
+            mine = [p for p in kinds["landing"] if p["properties"]["name"].startswith(t + " ")]
+            self.assertEqual(len(mine), n_land[k], t)
+            if mine:
+                verdict = "GO" if risks["go"][k] else "no-go"
+                self.assertIn(f"{verdict} (deciding risk {deciding[k]})",
+                              mine[0]["properties"]["description"])
+        finite = np.isfinite(risks["landing_mean_lat_deg"])
+        self.assertEqual(len(kinds.get("mean_landing", [])), int(finite.sum()))
+        for p in kinds.get("mean_landing", []):
+            k = when.index(p["properties"]["name"].split(" ")[0])
+            self.assertAlmostEqual(p["geometry"]["coordinates"][1],
+                                   risks["landing_mean_lat_deg"][k], places=6)
+            self.assertAlmostEqual(p["geometry"]["coordinates"][0],
+                                   risks["landing_mean_lon_deg"][k], places=6)
+        self.assertEqual({e["properties"]["sigma"] for e in kinds.get("ellipse", [])} or {2.0},
+                         {2.0})
+        ET.parse(kml)
+
+    def test_window_exports(self):
+        self.check_window(self.h5, "v3")
+
+    def test_older_window_formats(self):
+        for version in (1, 2):
+            old = os.path.join(common.SOURCE, "tests", "data", f"format-v{version}", "window.h5")
+            self.check_window(old, f"v{version}")
 
 
 if __name__ == "__main__":

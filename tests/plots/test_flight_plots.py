@@ -129,7 +129,7 @@ class BadInputTest(unittest.TestCase):
             f.attrs["file_type"] = "sabat-flight"
             f.attrs["format_version"] = np.int64(0)
         self.check_fails(["flight", self.h5("old.h5", build)], "format version 0", "older",
-                         "versions 1 and 2")
+                         "versions 1, 2 and 3")
 
     def test_missing_group(self):
         path = os.path.join(self.dir, "nogroup.h5")

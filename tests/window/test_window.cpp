@@ -3,6 +3,7 @@
 // raised before any flight runs).
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
@@ -260,20 +261,41 @@ TEST(Window, EndToEndAndDeterminism) {
   sw::write_window_hdf5(h5, w, r1);
   sabat::io::H5InputFile f(h5);
   EXPECT_EQ(f.string_attribute("/", "file_type"), "sabat-window");
-  EXPECT_EQ(f.numeric_attribute("/", "format_version"), 2.0);
+  EXPECT_EQ(f.numeric_attribute("/", "format_version"), 3.0);
+  EXPECT_EQ(f.string_attribute("/", "Conventions"), "CF-1.10");
   EXPECT_EQ(f.numeric_attribute("/", "seed"), 7.0);
   EXPECT_NE(f.string_attribute("/", "config_toml").find("[mission]"), std::string::npos);
   EXPECT_EQ(f.doubles("risks/launch_time_unix").size(), 4u);
   EXPECT_EQ(f.doubles("risks/p_too_far").size(), 4u);
-  EXPECT_EQ(f.doubles("candidates/0002/timeseries/altitude_mean").size(), w.base.grid_t_s.size());
-  // The ensemble file's landing writer: a 2 x 2 covariance, symmetric.
-  EXPECT_EQ(f.shape("candidates/0002/landing/covariance_km2"), (std::vector<std::size_t>{2, 2}));
-  const std::vector<double> cov = f.doubles("candidates/0002/landing/covariance_km2");
-  EXPECT_EQ(cov[1], cov[2]);
+  // Format 3: every kind of data is one group along the dimension `candidate`
+  // (coordinate variable 0..n-1), no group per candidate.
+  EXPECT_FALSE(f.exists("candidates"));
+  EXPECT_EQ(f.doubles("risks/candidate"), (std::vector<double>{0, 1, 2, 3}));
+  const std::size_t nt = w.base.grid_t_s.size();
+  EXPECT_EQ(f.shape("timeseries/altitude_mean"), (std::vector<std::size_t>{4, nt}));
+  EXPECT_EQ(f.doubles("timeseries/time"), w.base.grid_t_s);
+  const std::vector<double> alt = f.doubles("timeseries/altitude_mean");
+  const std::vector<double>& alt2 = r1.candidates[2].statistics.altitude.mean;
+  for (std::size_t k = 0; k < nt; k += 37)
+    if (std::isfinite(alt2[k])) {
+      EXPECT_EQ(alt[2 * nt + k], alt2[k]) << k;
+    }
+  const std::size_t np = w.config.ensemble.statistics.percentiles.size();
+  EXPECT_EQ(f.shape("timeseries/altitude_all_percentiles"), (std::vector<std::size_t>{4, nt, np}));
+  // The ensemble file's landing zone, one row per candidate: a 2 x 2 covariance, symmetric.
+  EXPECT_EQ(f.shape("landing/covariance_km2"), (std::vector<std::size_t>{4, 2, 2}));
+  const std::vector<double> cov = f.doubles("landing/covariance_km2");
+  EXPECT_EQ(cov[2 * 4 + 1], cov[2 * 4 + 2]);
   const sabat::ensemble::LandingZone& z2 = r1.candidates[2].statistics.landing;
-  EXPECT_EQ(cov[0], z2.cov_ee_km2);
-  EXPECT_EQ(cov[3], z2.cov_nn_km2);
-  EXPECT_EQ(f.doubles("candidates/0002/members/float_altitude_m").size(), 8u);
+  EXPECT_EQ(cov[2 * 4 + 0], z2.cov_ee_km2);
+  EXPECT_EQ(cov[2 * 4 + 3], z2.cov_nn_km2);
+  EXPECT_EQ(f.doubles("landing/n")[2], static_cast<double>(z2.n));
+  EXPECT_EQ(f.shape("members/float_altitude_m"), (std::vector<std::size_t>{4, 8}));
+  const double fa_file = f.doubles("members/float_altitude_m")[2 * 8 + 5];
+  const double fa_run = r1.candidates[2].run.members[5].summary.float_altitude_m;
+  EXPECT_TRUE(fa_file == fa_run || (std::isnan(fa_file) && std::isnan(fa_run)));
+  EXPECT_EQ(f.shape("members/fails"), (std::vector<std::size_t>{4, 8, sw::kNumRisks}));
+  EXPECT_EQ(f.strings("members/status").size(), 32u);
   EXPECT_EQ(f.string_attribute("mission", "gshhg_resolution"), "i");
   fs::remove(h5);
 }
