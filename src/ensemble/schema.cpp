@@ -131,7 +131,7 @@ void write_timeseries(const io::H5Location& g, const std::vector<double>& grid_t
              true);
   for (const char* a : {"altitude_mean", "altitude_all_mean", "altitude_all_min",
                         "altitude_all_max", "altitude_percentiles", "altitude_all_percentiles"})
-    g.attribute_of(a, "standard_name", "altitude");
+    g.attribute_of(a, "standard_name", "height_above_reference_ellipsoid");
   g.write("n_aloft", s.altitude.n, "1", "kept members still aloft at each grid point", {"time"});
   g.write("n_all", s.altitude_all.n, "1",
           "kept members aloft or on the ground (the *_all statistics) at each grid point",

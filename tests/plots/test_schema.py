@@ -16,8 +16,12 @@ import os
 import subprocess
 import unittest
 
+import h5py
+import matplotlib
 import numpy as np
 import xarray as xr
+
+matplotlib.use("Agg")
 
 import common
 from common import SABAT_PLOT, run
@@ -86,7 +90,18 @@ class SchemaTest(unittest.TestCase):
             self.assertEqual(ds["altitude"].dims, ("time",))
             self.assertEqual(ds["altitude"].attrs["units"], "m")
             self.assertEqual(ds["latitude"].attrs["units"], "degrees_north")
-            self.assertEqual(float(ds["time"][1]), 30.0)
+            # CF time since the launch: xarray decodes it to dates.
+            self.assertEqual(units_of(ds["time"]), "seconds since 2020-06-21T12:00:00Z")
+            self.assertEqual(ds["time"].values[0], np.datetime64("2020-06-21T12:00:00"))
+            self.assertEqual(ds["time"].values[1], np.datetime64("2020-06-21T12:00:30"))
+            self.assertEqual(ds["time"].attrs["standard_name"], "time")
+            self.assertEqual(ds["latitude"].attrs["standard_name"], "latitude")
+            self.assertEqual(ds["longitude"].attrs["standard_name"], "longitude")
+            self.assertEqual(ds["altitude"].attrs["standard_name"],
+                             "height_above_reference_ellipsoid")
+            # .plot() draws against time.
+            line = ds.altitude.plot()[0]
+            self.assertEqual(line.axes.get_xlabel().split(" ")[0], "time")
             # The launch-site elevation, through the geodetic round trip (1 um).
             self.assertAlmostEqual(float(ds["altitude"][0]), 15.5, delta=1e-6)
         with open_group(self.flight, "events") as ds:
@@ -111,7 +126,8 @@ class SchemaTest(unittest.TestCase):
             self.assertEqual(float(ds["max_ascent_speed"]), summary["max_ascent_speed_mps"])
             self.assertEqual(float(ds["ceiling"]), summary["ceiling_m"])
         with xr.open_dataset(self.flight, engine="h5netcdf") as root:
-            self.assertEqual(root.attrs["format_version"], 2)
+            self.assertEqual(root.attrs["format_version"], 3)
+            self.assertEqual(root.attrs["Conventions"], "CF-1.10")
             self.assertIn("[launch]", root.attrs["config_toml"])
 
     # --------------------------------------------------------------- ensemble
@@ -140,6 +156,8 @@ class SchemaTest(unittest.TestCase):
             self.assertAlmostEqual(np.nanmean(vmax), want, delta=1e-12 * want)
             # The field table is in the file: the reader takes it from there.
             fields = list(ds.attrs["fields"])
+            # The member ids are the coordinate of `member`.
+            np.testing.assert_array_equal(ds["member"].values, ds["id"].values)
             self.assertIn("float_altitude_m", fields)
             self.assertEqual(len(fields), len(ds.attrs["field_units"]))
         with reader.SabatFile(self.ensemble, "sabat-ensemble") as f:
@@ -153,12 +171,36 @@ class SchemaTest(unittest.TestCase):
             self.assertEqual(ds.sizes["percentile"], 5)
             self.assertEqual(ds["altitude_percentiles"].dims, ("time", "percentile"))
             self.assertEqual(float(ds["altitude_mean"][0]), 15.5)  # all on the launch site
+            # Coordinate variables: time [s since launch] and percentile [%].
+            self.assertEqual(set(ds.coords), {"time", "percentile"})
+            self.assertEqual(ds["time"].attrs["units"], "s")
+            self.assertEqual(float(ds["time"][1]), 60.0)
+            np.testing.assert_array_equal(ds["time"].values, ds["t_s"].values)
+            np.testing.assert_array_equal(ds["percentile"].values, [5, 16, 50, 84, 95])
+            self.assertEqual(ds["percentile"].attrs["units"], "%")
+            line = ds.altitude_mean.plot()[0]
+            self.assertEqual(line.axes.get_xlabel().split(" ")[0], "time")
+            np.testing.assert_array_equal(line.get_xdata(), ds["t_s"].values)
+            self.assertEqual(float(ds.altitude_all_percentiles.sel(percentile=50)[0]), 15.5)
+            # The statistics over all members (landed ones held on the ground):
+            # every member counts at every time, the band lies within the members.
+            self.assertTrue((ds["n_all"].values == summary["n_kept"]).all())
+            self.assertTrue((ds["n_aloft"].values <= ds["n_all"].values).all())
+            top = ds.altitude_all_percentiles.sel(percentile=95)
+            self.assertTrue((top <= ds.altitude_all_max).all())
+            self.assertTrue((ds.altitude_all_percentiles.sel(percentile=5)
+                             >= ds.altitude_all_min).all())
+            self.assertEqual(ds["altitude_all_mean"].attrs["standard_name"],
+                             "height_above_reference_ellipsoid")
         with open_group(self.ensemble, "landing") as ds:
             self.check_cf(ds, "landing")
             self.assertEqual(ds["covariance_km2"].shape, (2, 2))
             self.assertEqual(int(ds["n"]), ds.sizes["landing"])
             self.assertEqual(ds["probability"].dims, ("grid_north", "grid_east"))
             self.assertAlmostEqual(float(ds["probability"].sum()), 1.0, places=12)
+            np.testing.assert_array_equal(ds["ellipse"].values, [1.0, 2.0, 3.0])
+            edges = ds["grid_east_edges_km"].values
+            np.testing.assert_allclose(ds["grid_east"].values, 0.5 * (edges[1:] + edges[:-1]))
         with open_group(self.ensemble, "sensitivity") as ds:
             self.check_cf(ds, "sensitivity")
             self.assertEqual(ds["spearman"].dims, ("parameter", "output"))
@@ -205,19 +247,49 @@ class SchemaTest(unittest.TestCase):
                 # The CSV prints 6 significant digits.
                 self.assertAlmostEqual(float(ds["p_at_sea"][i]), float(row["p_at_sea"]),
                                        delta=1e-6)
-        for c in ("0000", "0005"):
-            base = f"candidates/{c}"
-            for g in ("risks", "timeseries", "scalars", "landing", "members"):
-                with open_group(self.window, f"{base}/{g}") as ds:
-                    self.check_cf(ds, f"{base}/{g}")
-            with open_group(self.window, f"{base}/members") as ds:
-                self.assertEqual(ds.sizes["member"], 4)
-                self.assertEqual(ds["fails"].dims, ("member", "risk"))
-                self.assertIn("float_altitude_m", ds.attrs["fields"])
-            with open_group(self.window, f"{base}/landing") as ds:
-                self.assertEqual(ds["covariance_km2"].shape, (2, 2))
-            with open_group(self.window, f"{base}/timeseries") as ds:
-                self.assertEqual(ds["altitude_percentiles"].dims, ("time", "percentile"))
+        # Format 3: one group per kind of data, along the dimension `candidate`.
+        with h5py.File(self.window, "r") as f:
+            self.assertNotIn("candidates", f)
+        with open_group(self.window, "risks") as risks:
+            launch = risks["launch_time_unix"].values
+            np.testing.assert_array_equal(risks["candidate"].values, np.arange(6))
+        for g in ("timeseries", "scalars", "landing", "members"):
+            with open_group(self.window, g) as ds:
+                self.check_cf(ds, g)
+                self.assertEqual(ds.sizes["candidate"], 6, g)
+                np.testing.assert_array_equal(ds["candidate"].values, np.arange(6))
+        with open_group(self.window, "members") as ds:
+            self.assertEqual(ds.sizes["member"], 4)
+            self.assertEqual(ds["fails"].dims, ("candidate", "member", "risk"))
+            self.assertEqual(ds["float_altitude_m"].dims, ("candidate", "member"))
+            self.assertEqual(ds["status"].dims, ("candidate", "member"))
+            self.assertIn("float_altitude_m", ds.attrs["fields"])
+            np.testing.assert_array_equal(ds["member"].values, ds["id"].values[0])
+            # A member fails a risk where the risk table counts it.
+            with open_group(self.window, "risks") as risks:
+                k_sea = risks["k_at_sea"].values
+            self.assertEqual(ds.sizes["risk"], 6)
+            with open_group(self.window, "mission") as mission:
+                names = [str(n) for n in mission["risk_names"].values]
+            np.testing.assert_array_equal(
+                ds["fails"].isel(risk=names.index("at_sea")).sum("member").values, k_sea)
+        with open_group(self.window, "landing") as ds:
+            self.assertEqual(ds["covariance_km2"].dims, ("candidate", "axis", "axis2"))
+            self.assertEqual(ds["launch_time_unix"].values.tolist(), launch.tolist())
+            for i in range(6):
+                row = rows[str(np.datetime_as_string(launch[i], unit="s")) + "Z"]
+                if row["landing_cep50_km"]:
+                    self.assertAlmostEqual(float(ds["cep50_km"][i]), float(row["landing_cep50_km"]),
+                                           delta=1e-5 * float(row["landing_cep50_km"]))
+        with open_group(self.window, "timeseries") as ds:
+            self.assertEqual(ds["altitude_percentiles"].dims, ("candidate", "time", "percentile"))
+            self.assertEqual(ds["altitude_mean"].dims, ("candidate", "time"))
+            self.assertEqual(ds["time"].attrs["units"], "s")
+            # One candidate's band against time.
+            line = ds.altitude_all_mean.isel(candidate=0).plot()[0]
+            self.assertEqual(line.axes.get_xlabel().split(" ")[0], "time")
+            self.assertTrue((ds.altitude_all_percentiles.sel(percentile=95)
+                             <= ds.altitude_all_max).all())
 
     # ------------------------------------------------------- same run, same bytes
     def test_same_run_same_bytes(self):
@@ -277,6 +349,36 @@ class SchemaTest(unittest.TestCase):
         added = [c for c in headers[1] if c not in headers[0]]
         self.assertEqual(sorted(added), sorted(ADDED_IN_FORMAT_2))
         self.assertEqual(headers[0], [c for c in headers[1] if c not in ADDED_IN_FORMAT_2])
+
+    def test_reads_format_version_2(self):
+        """Files written by sabat just before format 3 (tests/data/format-v2/):
+        sabat-plot draws every figure from them and sabat export reads them."""
+        old2 = os.path.join(common.SOURCE, "tests", "data", "format-v2")
+        with reader.SabatFile(os.path.join(old2, "ensemble.h5"), "sabat-ensemble") as f:
+            self.assertEqual(f.format_version, 2)
+            self.assertEqual(f.launch_site(), (78.925, 11.922, 15.5))
+        for cmd, name in (("flight", "flight.h5"), ("bands", "ensemble.h5"),
+                          ("landing", "ensemble.h5"), ("sensitivity", "ensemble.h5"),
+                          ("window", "window.h5")):
+            png = os.path.join(self.dir, f"v2-{cmd}.png")
+            r = run([SABAT_PLOT, cmd, os.path.join(old2, name), "-o", png])
+            self.assertEqual(r.returncode, 0, f"{cmd}: {r.stderr}")
+            self.assertGreater(common.png_size(png)[0], 500)
+        headers = []
+        for h5 in (os.path.join(old2, "ensemble.h5"), self.ensemble):
+            out = os.path.join(self.dir, "v2-" + os.path.basename(h5) + ".csv")
+            r = run([common.sabat_binary(), "export", h5, "--csv", out])
+            self.assertEqual(r.returncode, 0, r.stderr)
+            with open(out) as f:
+                headers.append(f.readline().strip().split(","))
+        # The member table has the same columns in formats 2 and 3.
+        self.assertEqual(headers[0], headers[1])
+        for name in ("flight.h5", "ensemble.h5"):
+            out = os.path.join(self.dir, f"v2-{name}.geojson")
+            r = run([common.sabat_binary(), "export", os.path.join(old2, name), "--geojson", out])
+            self.assertEqual(r.returncode, 0, r.stderr)
+            with open(out) as f:
+                self.assertGreater(len(json.load(f)["features"]), 1)
 
     def test_reads_format_version_1(self):
         with reader.SabatFile(os.path.join(OLD, "ensemble.h5"), "sabat-ensemble") as f:
