@@ -151,7 +151,12 @@ void write_ensemble_hdf5(const std::filesystem::path& path, const PreparedEnsemb
 
   if (r.n_track > 0) {
     io::H5Group g = f.group("tracks");
-    g.write("t_s", p.track_t_s, "s", "time since launch of each track point", {"time"});
+    std::vector<std::int64_t> ids;
+    for (const MemberRecord& m : r.members) ids.push_back(m.id);
+    g.write_coordinate("member", ids, "1", "member id (RNG key)");
+    g.write_coordinate("time", p.track_t_s, "s", "time since launch (each member's own launch)");
+    g.attribute_of("time", "axis", "T");
+    g.write("t_s", p.track_t_s, "s", "time since launch of each track point (= time)", {"time"});
     const bool z = !r.members.empty();
     const io::Dims mt{"member", "time"};
     g.write_2d("lat_deg", series_doubles(r, Series::TrackLat), r.members.size(), r.n_track,
@@ -160,6 +165,9 @@ void write_ensemble_hdf5(const std::filesystem::path& path, const PreparedEnsemb
                "degrees_east", "longitude [member][point]", mt, z);
     g.write_2d("altitude_m", series_doubles(r, Series::TrackAlt), r.members.size(), r.n_track, "m",
                "altitude [member][point]", mt, z);
+    g.attribute_of("lat_deg", "standard_name", "latitude");
+    g.attribute_of("lon_deg", "standard_name", "longitude");
+    g.attribute_of("altitude_m", "standard_name", "height_above_reference_ellipsoid");
   }
   f.commit();
 }
