@@ -28,15 +28,17 @@ struct ExportArgs {
 
 void register_export(CLI::App& app, Action& action) {
   auto* cmd = app.add_subcommand(
-      "export", "Export a flight or ensemble file as KML (Google Earth), GeoJSON (GIS) or CSV");
+      "export",
+      "Export a flight, ensemble or window file as KML (Google Earth), GeoJSON (GIS) or CSV");
   auto a = std::make_shared<ExportArgs>();
-  cmd->add_option("FILE", a->file, "sabat output (flight or ensemble HDF5 file)")
+  cmd->add_option("FILE", a->file, "sabat output (flight, ensemble or window HDF5 file)")
       ->required()
       ->check(CLI::ExistingFile);
   cmd->add_option("--kml", a->kml, "write tracks, points and landing ellipses as KML");
   cmd->add_option("--geojson", a->geojson, "write them as GeoJSON (RFC 7946)");
-  cmd->add_option("--csv", a->csv,
-                  "write the table (flight: trajectory; ensemble: members) as CSV");
+  cmd->add_option(
+      "--csv", a->csv,
+      "write the table (flight: trajectory; ensemble: members; window: candidates) as CSV");
   cmd->add_option("--members", a->members, "ensemble: ids of the members whose tracks to export")
       ->delimiter(',');
   cmd->add_option("--max-tracks", a->max_tracks,

@@ -88,8 +88,8 @@ void write_grid(const io::H5Location& g, const std::string& what, const std::str
                 const std::string& units, bool min_max) {
   const io::Dims time{"time"};
   g.write(what + "_mean", s.mean, units, long_name + ": mean " + over, time);
-  g.write(what + "_std", s.std, units,
-          long_name + ": sample standard deviation (n - 1) " + over, time);
+  g.write(what + "_std", s.std, units, long_name + ": sample standard deviation (n - 1) " + over,
+          time);
   if (min_max) {
     g.write(what + "_min", s.min, units, long_name + ": minimum " + over, time);
     g.write(what + "_max", s.max, units, long_name + ": maximum " + over, time);
@@ -121,8 +121,8 @@ void write_timeseries(const io::H5Location& g, const std::vector<double>& grid_t
                       const std::vector<double>& percentiles, const EnsembleStatistics& s) {
   write_time_coordinates(g, grid_t_s, percentiles);
   g.write("t_s", grid_t_s, "s", "time since launch of each grid point (= time)", {"time"});
-  g.write("percentiles", percentiles, "%", "percentiles of the *_percentiles columns (= percentile)",
-          {"percentile"});
+  g.write("percentiles", percentiles, "%",
+          "percentiles of the *_percentiles columns (= percentile)", {"percentile"});
   write_grid(g, "altitude", "altitude", kAloft, s.altitude, percentiles.size(), "m", false);
   write_grid(g, "v_up", "vertical speed", kAloft, s.v_up, percentiles.size(), "m/s", false);
   write_grid(g, "altitude_all", "altitude", kAllHeld, s.altitude_all, percentiles.size(), "m",

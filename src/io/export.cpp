@@ -297,7 +297,6 @@ std::string kml_coords(const GeoLine& line) {
   return s;
 }
 
-
 // A launch-window file: per candidate the mean landing point and 2-sigma
 // ellipse (from /risks, every format version) and each member's landing point
 // (format 3: /members [candidate][member]; formats 1-2: /candidates/NNNN/members).
@@ -312,7 +311,8 @@ GeoExport read_window(const H5InputFile& f, const ExportOptions& opt) {
   auto column = [&](const std::string& ds) {
     std::vector<double> v = f.doubles("risks/" + ds);
     if (v.size() != n)
-      fail(f.path(), fmt::format("/risks/{} has {} values, /risks/launch_time {}", ds, v.size(), n));
+      fail(f.path(),
+           fmt::format("/risks/{} has {} values, /risks/launch_time {}", ds, v.size(), n));
     return v;
   };
   const std::vector<double> go = column("go"), la = column("landing_mean_lat_deg"),
@@ -333,8 +333,8 @@ GeoExport read_window(const H5InputFile& f, const ExportOptions& opt) {
                        go[k] > 0.5 ? "GO" : "no-go", deciding[k], fa[k] / 1000.0);
   };
   // The member landing points of each candidate.
-  const bool stacked = f.exists("members/landing_lat_deg") &&
-                       f.shape("members/landing_lat_deg").size() == 2;
+  const bool stacked =
+      f.exists("members/landing_lat_deg") && f.shape("members/landing_lat_deg").size() == 2;
   std::vector<double> mla, mlo, mid;
   std::size_t nm = 0;
   if (stacked) {
@@ -343,8 +343,9 @@ GeoExport read_window(const H5InputFile& f, const ExportOptions& opt) {
     mlo = f.doubles_2d("members/landing_lon_deg", r2, c2);
     mid = f.doubles("members/member");
     if (rows != n || r2 != n || c2 != nm || mid.size() != nm)
-      fail(f.path(), "/members/landing_lat_deg, landing_lon_deg and member differ in shape "
-                     "from /risks");
+      fail(f.path(),
+           "/members/landing_lat_deg, landing_lon_deg and member differ in shape "
+           "from /risks");
   }
   for (std::size_t k = 0; k < n; ++k) {
     std::vector<double> lat, lon, id;
@@ -372,7 +373,8 @@ GeoExport read_window(const H5InputFile& f, const ExportOptions& opt) {
                           {wrap_longitude(lon[i]), lat[i], 0.0}});
     }
     if (!std::isfinite(la[k]) || !std::isfinite(lo[k])) continue;
-    e.places.push_back({fmt::format("{} mean landing point", when[k]), "mean_landing",
+    e.places.push_back({fmt::format("{} mean landing point", when[k]),
+                        "mean_landing",
                         fmt::format("candidate {}: {}", k, verdict(k)),
                         {wrap_longitude(lo[k]), la[k], 0.0}});
     if (std::isfinite(a[k]) && std::isfinite(b[k]) && std::isfinite(az[k]))

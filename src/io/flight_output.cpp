@@ -105,7 +105,8 @@ void write_flight_h5(const std::filesystem::path& path, const flight::FlightConf
     g.write("time_unix", times, "seconds since 1970-01-01T00:00:00Z",
             "nominal time (UTC) of each sounding", {"sounding"});
     g.write("weight_at_launch", w, "1",
-            "weight of each sounding at the launch (linear in time along the flight)", {"sounding"});
+            "weight of each sounding at the launch (linear in time along the flight)",
+            {"sounding"});
   }
 
   const flight::Trajectory& t = r.trajectory;
@@ -144,14 +145,13 @@ void write_flight_h5(const std::filesystem::path& path, const flight::FlightConf
     g.write("vented_gas", t.vented_kg, "kg", "cumulative gas vented through the ducts", time);
     g.write("sun_elevation", t.sun_elevation_deg, "degree",
             "geometric solar elevation (no refraction)", time);
-    for (const auto& [ds, standard] :
-         {std::pair<const char*, const char*>{"latitude", "latitude"},
-          {"longitude", "longitude"},
-          {"altitude", "height_above_reference_ellipsoid"},
-          {"air_temperature", "air_temperature"},
-          {"air_pressure", "air_pressure"},
-          {"air_density", "air_density"},
-          {"sun_elevation", "solar_elevation_angle"}})
+    for (const auto& [ds, standard] : {std::pair<const char*, const char*>{"latitude", "latitude"},
+                                       {"longitude", "longitude"},
+                                       {"altitude", "height_above_reference_ellipsoid"},
+                                       {"air_temperature", "air_temperature"},
+                                       {"air_pressure", "air_pressure"},
+                                       {"air_density", "air_density"},
+                                       {"sun_elevation", "solar_elevation_angle"}})
       g.attribute_of(ds, "standard_name", standard);
   }
   {

@@ -13,8 +13,8 @@
 #include "sabat/ensemble/schema.hpp"
 #include "sabat/flight/config.hpp"
 #include "sabat/io/flight_output.hpp"
-#include "sabat/io/output_file.hpp"
 #include "sabat/io/hdf5.hpp"
+#include "sabat/io/output_file.hpp"
 
 namespace sabat::window {
 
@@ -252,8 +252,7 @@ void write_window_timeseries(const io::H5Location& g, const PreparedWindow& w,
              "kept members aloft or on the ground (the *_all statistics)", ct, true);
 }
 
-void write_window_scalars(const io::H5Location& g, const PreparedWindow& w,
-                          const WindowResult& r) {
+void write_window_scalars(const io::H5Location& g, const PreparedWindow& w, const WindowResult& r) {
   const std::vector<double>& pct = w.config.ensemble.statistics.percentiles;
   const std::size_t nc = r.candidates.size(), np = pct.size();
   const std::vector<std::string>& names = r.candidates.front().statistics.scalar_names;
@@ -375,8 +374,7 @@ void write_window_landing(const io::H5Location& g, const WindowResult& r) {
              {"candidate", "grid_north", "grid_east"}, true);
 }
 
-void write_window_members(const io::H5Location& g, const PreparedWindow& w,
-                          const WindowResult& r) {
+void write_window_members(const io::H5Location& g, const PreparedWindow& w, const WindowResult& r) {
   const std::size_t nc = r.candidates.size();
   std::size_t nm = 0;
   for (const CandidateResult& c : r.candidates) nm = std::max(nm, c.run.members.size());
@@ -441,10 +439,11 @@ void write_window_members(const io::H5Location& g, const PreparedWindow& w,
     funits.emplace_back(f.units);
     flong.emplace_back(f.long_name);
   }
-  for (const auto& [ds, standard] : {std::pair<const char*, const char*>{"final_lat_deg", "latitude"},
-                                     {"final_lon_deg", "longitude"},
-                                     {"landing_lat_deg", "latitude"},
-                                     {"landing_lon_deg", "longitude"}})
+  for (const auto& [ds, standard] :
+       {std::pair<const char*, const char*>{"final_lat_deg", "latitude"},
+        {"final_lon_deg", "longitude"},
+        {"landing_lat_deg", "latitude"},
+        {"landing_lon_deg", "longitude"}})
     g.attribute_of(ds, "standard_name", standard);
   g.attribute("fields", fnames);
   g.attribute("field_units", funits);
@@ -456,10 +455,9 @@ void write_window_members(const io::H5Location& g, const PreparedWindow& w,
        "GSHHG level at the landing point: 0 ocean, 1 land, 2 lake, 3 island, 4 pond, -1 no "
        "landing",
        [](const CR& c, std::size_t i) -> std::int64_t { return c.outcomes[i].gshhg_level; });
-  ints("in_recovery_area", "1 when the landing counts as recovered",
-       [](const CR& c, std::size_t i) -> std::int64_t {
-         return c.outcomes[i].in_recovery ? 1 : 0;
-       });
+  ints(
+      "in_recovery_area", "1 when the landing counts as recovered",
+      [](const CR& c, std::size_t i) -> std::int64_t { return c.outcomes[i].in_recovery ? 1 : 0; });
   ints("in_forbidden_zone", "1 when the landing is in a forbidden zone",
        [](const CR& c, std::size_t i) -> std::int64_t {
          return c.outcomes[i].in_forbidden ? 1 : 0;

@@ -192,7 +192,9 @@ TEST(EnsembleCli, OneAndTwoThreadsGiveIdenticalDatasets) {
                          "/members/max_ascent_speed_mps", "/timeseries/altitude_mean",
                          "/timeseries/altitude_std", "/timeseries/altitude_percentiles",
                          "/timeseries/v_up_mean", "/distributions/float_altitude_m/percentiles",
-                         "/sensitivity/spearman", "/tracks/lat_deg", "/tracks/altitude_m"}) {
+                         "/sensitivity/spearman", "/tracks/lat_deg", "/tracks/altitude_m",
+                         "/timeseries/altitude_all_percentiles", "/timeseries/altitude_all_max",
+                         "/timeseries/v_up_all_mean", "/timeseries/time", "/members/member"}) {
     const std::vector<double> a = io::read_double_dataset(f1, ds);
     const std::vector<double> b = io::read_double_dataset(f2, ds);
     ASSERT_EQ(a.size(), b.size()) << ds;
@@ -200,8 +202,7 @@ TEST(EnsembleCli, OneAndTwoThreadsGiveIdenticalDatasets) {
     EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size() * sizeof(double)), 0) << ds;
   }
   EXPECT_EQ(io::read_string_attribute(f1, "/", "file_type"), "sabat-ensemble");
-  EXPECT_NE(io::read_string_attribute(f1, "/", "config_toml").find("drag.K_CD"),
-            std::string::npos);
+  EXPECT_NE(io::read_string_attribute(f1, "/", "config_toml").find("drag.K_CD"), std::string::npos);
   // The same run gives the same bytes, whatever the thread count: the files
   // hold no object timestamps (H5Pset_obj_track_times off) and no wall time.
   {
@@ -247,12 +248,12 @@ TEST(EnsembleCli, OneAndTwoThreadsGiveIdenticalDatasets) {
 // down, equal the ground.
 TEST(EnsembleRunner, StatisticsOverAllMembersAfterCutDown) {
   std::string t = test_util::small_ensemble_text(12, 5.0 * 3600.0);
-  t.replace(t.find("[flight.gas]"), 12, "[flight.termination]\nparachute_cd_area_m2 = 60.0\n[flight.gas]");
-  t +=
-      "[[uncertain]]\nname = \"termination.cutdown_time_s\"\ndistribution = \"uniform\"\n"
-      "min = 7200\nmax = 10800\n"
-      "[[uncertain]]\nname = \"gas.free_lift\"\ndistribution = \"uniform\"\nmin = 0.12\n"
-      "max = 0.2\n";
+  t.replace(t.find("[flight.gas]"), 12,
+            "[flight.termination]\nparachute_cd_area_m2 = 60.0\n[flight.gas]");
+  t += "[[uncertain]]\nname = \"termination.cutdown_time_s\"\ndistribution = \"uniform\"\n"
+       "min = 7200\nmax = 10800\n"
+       "[[uncertain]]\nname = \"gas.free_lift\"\ndistribution = \"uniform\"\nmin = 0.12\n"
+       "max = 0.2\n";
   const PreparedEnsemble p = prepare(t);
   RunOptions o1, o2;
   o1.threads = 1;

@@ -18,6 +18,7 @@
 #include "sabat/io/hdf5.hpp"
 
 namespace fs = std::filesystem;
+using sabat::RunError;
 using sabat::io::H5Group;
 using sabat::io::H5InputFile;
 using sabat::io::H5OutputFile;
@@ -101,6 +102,45 @@ TEST(Hdf5, DimensionScalesAndCfAttributes) {
   EXPECT_FALSE(in.is_bare_dimension("members/x"));
   EXPECT_EQ(in.doubles("members/m"), (std::vector<double>{1, 2, 3, 4, 5, 6}));
   EXPECT_EQ(in.strings("members/s"), (std::vector<std::string>{"a", "bb", "ccc"}));
+  fs::remove(p);
+}
+
+// Tables of rank 2 and 3 along named dimensions (the window file's
+// [candidate][member][...] datasets), integer coordinates, string tables
+// and attributes on written objects.
+TEST(Hdf5, RankThreeTablesAndIntegerCoordinates) {
+  const fs::path p = temp("nd.h5");
+  {
+    H5OutputFile f(p);
+    H5Group g = f.group("members");
+    g.write_coordinate("candidate", std::vector<std::int64_t>{0, 1}, "1", "candidate index");
+    std::vector<double> v(2 * 3 * 4);
+    for (std::size_t i = 0; i < v.size(); ++i) v[i] = static_cast<double>(i);
+    g.write_nd("fails", v, {2, 3, 4}, "1", "a cube", {"candidate", "member", "risk"}, true);
+    g.write_nd("status", std::vector<std::string>{"a", "b", "c", "d", "e", "f"}, {2, 3},
+               "labels", {"candidate", "member"});
+    g.write_nd("k", std::vector<std::int64_t>{1, 2, 3, 4, 5, 6}, {2, 3}, "1", "counts",
+               {"candidate", "member"});
+    g.attribute_of("fails", "standard_name", "none");
+    // A shape that does not hold the values, or a dimension of another length: errors.
+    EXPECT_THROW(g.write_nd("bad", v, {2, 3}, "1", "x", {"candidate", "member"}), RunError);
+    EXPECT_THROW(g.write_nd("bad2", std::vector<double>(9), {3, 3}, "1", "x",
+                            {"candidate", "member"}),
+                 RunError);
+    f.commit();
+  }
+  const H5InputFile in(p);
+  EXPECT_EQ(in.shape("members/fails"), (std::vector<std::size_t>{2, 3, 4}));
+  EXPECT_EQ(in.doubles("members/fails")[23], 23.0);
+  EXPECT_EQ(in.doubles("members/candidate"), (std::vector<double>{0, 1}));
+  EXPECT_TRUE(in.is_dimension_scale("members/candidate"));
+  EXPECT_FALSE(in.is_bare_dimension("members/candidate"));  // it has values
+  EXPECT_TRUE(in.is_bare_dimension("members/member"));
+  EXPECT_FALSE(in.is_dimension_scale("members/fails"));
+  EXPECT_EQ(in.strings("members/status")[4], "e");
+  EXPECT_EQ(in.shape("members/status"), (std::vector<std::size_t>{2, 3}));
+  EXPECT_EQ(in.string_attribute("members/fails", "standard_name"), "none");
+  EXPECT_EQ(in.string_attribute("members/fails", "units"), "1");
   fs::remove(p);
 }
 
