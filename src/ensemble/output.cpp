@@ -153,7 +153,7 @@ void write_ensemble_hdf5(const std::filesystem::path& path, const PreparedEnsemb
     io::H5Group g = f.group("tracks");
     std::vector<std::int64_t> ids;
     for (const MemberRecord& m : r.members) ids.push_back(m.id);
-    g.write_coordinate("member", ids, "1", "member id (RNG key)");
+    g.write_int_coordinate("member", ids, "1", "member id (RNG key)");
     g.write_coordinate("time", p.track_t_s, "s", "time since launch (each member's own launch)");
     g.attribute_of("time", "axis", "T");
     g.write("t_s", p.track_t_s, "s", "time since launch of each track point (= time)", {"time"});

@@ -29,7 +29,7 @@ void write_members(const io::H5Location& g, const EnsembleRun& r,
     steps.push_back(static_cast<std::int64_t>(m.summary.steps));
     rhs.push_back(static_cast<std::int64_t>(m.summary.rhs_evaluations));
   }
-  g.write_coordinate("member", id, "1", "member id (RNG key; = id)");
+  g.write_int_coordinate("member", id, "1", "member id (RNG key; = id)");
   g.write("id", id, "1", "member id (RNG key)", member);
   g.write("sounding_index", di, "1", "index into /soundings of the member's date (-1: none)",
           member);

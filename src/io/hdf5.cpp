@@ -235,8 +235,10 @@ void H5Location::write_coordinate(const std::string& name, const std::vector<dou
   string_attribute(ds, "long_name", long_name);
 }
 
-void H5Location::write_coordinate(const std::string& name, const std::vector<std::int64_t>& data,
-                                  const std::string& units, const std::string& long_name) const {
+void H5Location::write_int_coordinate(const std::string& name,
+                                      const std::vector<std::int64_t>& data,
+                                      const std::string& units,
+                                      const std::string& long_name) const {
   const hsize_t shape[1] = {data.size()};
   const hid_t ds = make_dataset(id_, name, H5T_STD_I64LE, 1, shape, data.size() > 4096);
   Closer cd{ds, H5Dclose};

@@ -184,8 +184,8 @@ std::vector<std::int64_t> iota64(std::size_t n) {
 }
 
 void candidate_coordinate(const io::H5Location& g, std::size_t n) {
-  g.write_coordinate("candidate", iota64(n), "1",
-                     "candidate index (row of /risks, launch-time order)");
+  g.write_int_coordinate("candidate", iota64(n), "1",
+                         "candidate index (row of /risks, launch-time order)");
 }
 
 // The candidates' launch times as a CF time along `candidate` (xarray decodes them to dates).
@@ -385,7 +385,7 @@ void write_window_members(const io::H5Location& g, const PreparedWindow& w, cons
   std::vector<std::int64_t> ids(nm, -1);
   for (const CandidateResult& c : r.candidates)
     for (std::size_t i = 0; i < c.run.members.size(); ++i) ids[i] = c.run.members[i].id;
-  g.write_coordinate("member", ids, "1", "member id (RNG key; the same in every candidate)");
+  g.write_int_coordinate("member", ids, "1", "member id (RNG key; the same in every candidate)");
   const io::Dims cm{"candidate", "member"};
   const Shape shape{nc, nm};
   auto ints = [&](const char* name, const char* long_name, auto value) {

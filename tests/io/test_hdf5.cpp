@@ -113,20 +113,20 @@ TEST(Hdf5, RankThreeTablesAndIntegerCoordinates) {
   {
     H5OutputFile f(p);
     H5Group g = f.group("members");
-    g.write_coordinate("candidate", std::vector<std::int64_t>{0, 1}, "1", "candidate index");
+    g.write_int_coordinate("candidate", std::vector<std::int64_t>{0, 1}, "1", "candidate index");
     std::vector<double> v(2 * 3 * 4);
     for (std::size_t i = 0; i < v.size(); ++i) v[i] = static_cast<double>(i);
     g.write_nd("fails", v, {2, 3, 4}, "1", "a cube", {"candidate", "member", "risk"}, true);
-    g.write_nd("status", std::vector<std::string>{"a", "b", "c", "d", "e", "f"}, {2, 3},
-               "labels", {"candidate", "member"});
+    g.write_nd("status", std::vector<std::string>{"a", "b", "c", "d", "e", "f"}, {2, 3}, "labels",
+               {"candidate", "member"});
     g.write_nd("k", std::vector<std::int64_t>{1, 2, 3, 4, 5, 6}, {2, 3}, "1", "counts",
                {"candidate", "member"});
     g.attribute_of("fails", "standard_name", "none");
     // A shape that does not hold the values, or a dimension of another length: errors.
     EXPECT_THROW(g.write_nd("bad", v, {2, 3}, "1", "x", {"candidate", "member"}), RunError);
-    EXPECT_THROW(g.write_nd("bad2", std::vector<double>(9), {3, 3}, "1", "x",
-                            {"candidate", "member"}),
-                 RunError);
+    EXPECT_THROW(
+        g.write_nd("bad2", std::vector<double>(9), {3, 3}, "1", "x", {"candidate", "member"}),
+        RunError);
     f.commit();
   }
   const H5InputFile in(p);

@@ -60,8 +60,8 @@ class H5Location {
   void write_coordinate(const std::string& name, const std::vector<double>& data,
                         const std::string& units, const std::string& long_name) const;
   //! Integer coordinate variable (e.g. member ids, candidate indices).
-  void write_coordinate(const std::string& name, const std::vector<std::int64_t>& data,
-                        const std::string& units, const std::string& long_name) const;
+  void write_int_coordinate(const std::string& name, const std::vector<std::int64_t>& data,
+                            const std::string& units, const std::string& long_name) const;
   //! Dataset of doubles of any rank: `shape` (outermost first, row-major data) along `dims`,
   //! chunked + deflate-compressed when `compress`.
   void write_nd(const std::string& name, const std::vector<double>& data,
