@@ -107,6 +107,7 @@ void write_ensemble_hdf5(const std::filesystem::path& path, const PreparedEnsemb
 
   {  // Scalar distributions over the kept members.
     io::H5Group g = f.group("distributions");
+    g.write_coordinate("percentile", pct, "%", "percentile");
     g.write("percentiles", pct, "%", "percentiles of each /distributions/<key>/percentiles",
             {"percentile"});
     for (std::size_t k = 0; k < s.scalar_names.size(); ++k) {
@@ -116,6 +117,7 @@ void write_ensemble_hdf5(const std::filesystem::path& path, const PreparedEnsemb
       const std::string units = field != nullptr ? field->units : "1";
       const std::string what = field != nullptr ? field->long_name : key;
       io::H5Group h = g.group(key);
+      h.write_coordinate("percentile", pct, "%", "percentile");
       h.write_scalar("n", static_cast<double>(st.n), "1", "kept members with a value");
       h.write_scalar("mean", st.mean, units, "mean of " + key);
       h.write_scalar("std", st.std, units, "sample standard deviation (n - 1) of " + key);

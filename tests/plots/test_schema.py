@@ -218,6 +218,8 @@ class SchemaTest(unittest.TestCase):
             self.assertEqual(ds["mean"].attrs["units"], "m/s")
             self.assertEqual(float(ds["mean"]), summary["max_ascent_speed_mps"]["mean"])
             self.assertEqual(float(ds["percentiles"][2]), summary["max_ascent_speed_mps"]["p50"])
+            self.assertEqual(float(ds["percentiles"].sel(percentile=50)),
+                             summary["max_ascent_speed_mps"]["p50"])
         with open_group(self.ensemble, "launch_site") as ds:
             self.assertEqual(float(ds["latitude_deg"]), 78.925)
 
