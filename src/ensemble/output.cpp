@@ -32,6 +32,7 @@ void write_ensemble_hdf5(const std::filesystem::path& path, const PreparedEnsemb
   io::H5OutputFile f(path);
   f.attribute("file_type", std::string("sabat-ensemble"));
   f.attribute("format_version", kEnsembleFormatVersion);
+  f.attribute("Conventions", std::string(io::kConventions));
   f.attribute("sabat_version", std::string(kVersion));
   f.attribute("git_describe", std::string(kGitDescribe));
   f.attribute("seed", static_cast<std::int64_t>(c.seed));
@@ -106,6 +107,7 @@ void write_ensemble_hdf5(const std::filesystem::path& path, const PreparedEnsemb
 
   {  // Scalar distributions over the kept members.
     io::H5Group g = f.group("distributions");
+    g.write_coordinate("percentile", pct, "%", "percentile");
     g.write("percentiles", pct, "%", "percentiles of each /distributions/<key>/percentiles",
             {"percentile"});
     for (std::size_t k = 0; k < s.scalar_names.size(); ++k) {
@@ -115,6 +117,7 @@ void write_ensemble_hdf5(const std::filesystem::path& path, const PreparedEnsemb
       const std::string units = field != nullptr ? field->units : "1";
       const std::string what = field != nullptr ? field->long_name : key;
       io::H5Group h = g.group(key);
+      h.write_coordinate("percentile", pct, "%", "percentile");
       h.write_scalar("n", static_cast<double>(st.n), "1", "kept members with a value");
       h.write_scalar("mean", st.mean, units, "mean of " + key);
       h.write_scalar("std", st.std, units, "sample standard deviation (n - 1) of " + key);
@@ -150,7 +153,12 @@ void write_ensemble_hdf5(const std::filesystem::path& path, const PreparedEnsemb
 
   if (r.n_track > 0) {
     io::H5Group g = f.group("tracks");
-    g.write("t_s", p.track_t_s, "s", "time since launch of each track point", {"time"});
+    std::vector<std::int64_t> ids;
+    for (const MemberRecord& m : r.members) ids.push_back(m.id);
+    g.write_int_coordinate("member", ids, "1", "member id (RNG key)");
+    g.write_coordinate("time", p.track_t_s, "s", "time since launch (each member's own launch)");
+    g.attribute_of("time", "axis", "T");
+    g.write("t_s", p.track_t_s, "s", "time since launch of each track point (= time)", {"time"});
     const bool z = !r.members.empty();
     const io::Dims mt{"member", "time"};
     g.write_2d("lat_deg", series_doubles(r, Series::TrackLat), r.members.size(), r.n_track,
@@ -159,6 +167,9 @@ void write_ensemble_hdf5(const std::filesystem::path& path, const PreparedEnsemb
                "degrees_east", "longitude [member][point]", mt, z);
     g.write_2d("altitude_m", series_doubles(r, Series::TrackAlt), r.members.size(), r.n_track, "m",
                "altitude [member][point]", mt, z);
+    g.attribute_of("lat_deg", "standard_name", "latitude");
+    g.attribute_of("lon_deg", "standard_name", "longitude");
+    g.attribute_of("altitude_m", "standard_name", "height_above_reference_ellipsoid");
   }
   f.commit();
 }
