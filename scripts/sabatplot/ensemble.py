@@ -46,8 +46,14 @@ def _percentile_column(f, pcts, want):
 def read_bands(f, what):
     """mean, std and the percentile columns (p05, p16, p50, p84, p95 where the
     file has them; p05 and p95 are required) of /timeseries/<what>
-    (what = altitude | v_up)."""
+    (what = altitude | v_up), over every kept member where the file has
+    them (format 3), else over the members aloft."""
     ts = "timeseries"
+    # Format 3 also has the statistics over every kept member, with landed
+    # ones held on the ground (<what>_all_*): after a cut-down they never
+    # show an altitude or a climb no member had. Older files: members aloft.
+    if f.has(f"{ts}/{what}_all_percentiles"):
+        what = f"{what}_all"
     t = f.dataset(f"{ts}/t_s")
     mean = f.dataset(f"{ts}/{what}_mean")
     std = f.dataset(f"{ts}/{what}_std")
