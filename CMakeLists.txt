@@ -123,6 +123,7 @@ add_subdirectory(src/io)
 add_subdirectory(src/geo)
 add_subdirectory(src/window)
 add_subdirectory(src/api)
+add_subdirectory(src/fetch)
 
 # The thin executable.
 add_executable(sabat_cli)

@@ -1,0 +1,377 @@
+#include "sabat/fetch/index.hpp"
+
+#include <eccodes.h>
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <map>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+namespace sabat::fetch {
+
+namespace {
+
+std::vector<std::string> split(const std::string& s, char sep) {
+  std::vector<std::string> out;
+  std::string cur;
+  for (char ch : s) {
+    if (ch == sep) {
+      out.push_back(cur);
+      cur.clear();
+    } else {
+      cur += ch;
+    }
+  }
+  out.push_back(cur);
+  return out;
+}
+
+bool parse_u64(const std::string& s, std::uint64_t& v) {
+  if (s.empty()) return false;
+  const auto [p, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
+  return ec == std::errc() && p == s.data() + s.size();
+}
+
+//! A NOAA LEVEL "N mb" as ecCodes' (typeOfLevel, level), or nullopt.
+std::optional<std::pair<std::string, long>> noaa_pressure(const std::string& level) {
+  if (level.size() < 4 || level.substr(level.size() - 3) != " mb") return std::nullopt;
+  const std::string num = level.substr(0, level.size() - 3);
+  char* end = nullptr;
+  const double hpa = std::strtod(num.c_str(), &end);
+  if (end != num.c_str() + num.size() || !(hpa > 0.0)) return std::nullopt;
+  const double pa = hpa * 100.0;
+  if (std::fabs(hpa - std::round(hpa)) < 1e-9)
+    return std::make_pair(std::string("isobaricInhPa"), std::lround(hpa));
+  return std::make_pair(std::string("isobaricInPa"), std::lround(pa));
+}
+
+struct SurfaceRule {
+  const char* var;
+  const char* level;
+  const char* short_name;
+  const char* level_type;
+  long level_value;
+};
+
+// The surface and radiation fields of docs/gridded-weather.md "What is
+// read", by their NOAA inventory names (wgrib2) and ecCodes keys.
+constexpr SurfaceRule kNoaaSurface[] = {
+    {"HGT", "surface", "orog", "surface", 0},
+    {"PRES", "surface", "sp", "surface", 0},
+    {"TMP", "surface", "t", "surface", 0},
+    {"TMP", "2 m above ground", "2t", "heightAboveGround", 2},
+    {"UGRD", "10 m above ground", "10u", "heightAboveGround", 10},
+    {"VGRD", "10 m above ground", "10v", "heightAboveGround", 10},
+    {"ULWRF", "top of atmosphere", "ulwrf", "nominalTop", 0},
+    {"USWRF", "surface", "uswrf", "surface", 0},
+    {"DSWRF", "surface", "dswrf", "surface", 0},
+};
+
+const char* noaa_pressure_short(const std::string& var) {
+  if (var == "HGT") return "gh";
+  if (var == "TMP") return "t";
+  if (var == "UGRD") return "u";
+  if (var == "VGRD") return "v";
+  return nullptr;
+}
+
+std::uint64_t read_be(const std::string& b, std::size_t pos, int n) {
+  std::uint64_t v = 0;
+  for (int i = 0; i < n; ++i) v = (v << 8) | static_cast<unsigned char>(b[pos + static_cast<std::size_t>(i)]);
+  return v;
+}
+
+std::string codes_string(codes_handle* h, const char* key) {
+  char buf[256];
+  size_t len = sizeof buf;
+  if (codes_get_string(h, key, buf, &len) != 0) return {};
+  return std::string(buf);
+}
+
+}  // namespace
+
+std::vector<IndexEntry> parse_noaa_idx(const std::string& text, const std::string& url) {
+  std::vector<IndexEntry> out;
+  std::istringstream in(text);
+  std::string line;
+  int n = 0;
+  while (std::getline(in, line)) {
+    ++n;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.empty()) continue;
+    const auto parts = split(line, ':');
+    // N:OFFSET:d=YYYYMMDDHH:VAR:LEVEL:FORECAST[:...]
+    if (parts.size() < 6)
+      throw InputError(fmt::format("{} line {}: '{}': expected N:OFFSET:d=YYYYMMDDHH:VAR:LEVEL:"
+                                   "FORECAST:",
+                                   url, n, quote_input(line)));
+    IndexEntry e;
+    e.line = n;
+    e.record = parts[0];
+    if (!parse_u64(parts[1], e.offset))
+      throw InputError(fmt::format("{} line {}: offset '{}' is not a non-negative integer", url, n,
+                                   quote_input(parts[1])));
+    if (parts[2].rfind("d=", 0) != 0)
+      throw InputError(fmt::format("{} line {}: '{}': expected the date field d=YYYYMMDDHH", url,
+                                   n, quote_input(parts[2])));
+    e.var = parts[3];
+    e.level = parts[4];
+    e.forecast = parts[5];
+    if (!out.empty() && e.offset < out.back().offset)
+      throw InputError(fmt::format("{} line {}: offset {} is before the previous line's {}: an "
+                                   "inventory lists messages in file order",
+                                   url, n, e.offset, out.back().offset));
+    out.push_back(std::move(e));
+  }
+  if (out.empty()) throw InputError(fmt::format("{}: the inventory is empty", url));
+  // Lengths: up to the next larger offset; the last message(s) to the end.
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    std::size_t j = i + 1;
+    while (j < out.size() && out[j].offset == out[i].offset) ++j;
+    out[i].length = j < out.size() ? out[j].offset - out[i].offset : 0;
+  }
+  return out;
+}
+
+std::vector<IndexEntry> parse_ecmwf_index(const std::string& text, const std::string& url) {
+  std::vector<IndexEntry> out;
+  std::istringstream in(text);
+  std::string line;
+  int n = 0;
+  while (std::getline(in, line)) {
+    ++n;
+    if (line.empty() || line == "\r") continue;
+    nlohmann::json j;
+    try {
+      j = nlohmann::json::parse(line);
+    } catch (const std::exception& ex) {
+      throw InputError(fmt::format("{} line {}: not a JSON object: {}", url, n, ex.what()));
+    }
+    IndexEntry e;
+    e.line = n;
+    e.record = std::to_string(n);
+    auto text_of = [&](const char* key, bool required) -> std::string {
+      if (!j.contains(key)) {
+        if (required)
+          throw InputError(fmt::format("{} line {}: no key \"{}\" (expected _offset, _length, "
+                                       "param, levtype)",
+                                       url, n, key));
+        return {};
+      }
+      const auto& v = j[key];
+      if (v.is_string()) return v.get<std::string>();
+      if (v.is_number_integer()) return std::to_string(v.get<long long>());
+      throw InputError(fmt::format("{} line {}: \"{}\" is {}, expected a string", url, n, key,
+                                   v.dump()));
+    };
+    auto number_of = [&](const char* key) -> std::uint64_t {
+      if (!j.contains(key) || !j[key].is_number_unsigned())
+        throw InputError(fmt::format("{} line {}: \"{}\" missing or not a non-negative integer",
+                                     url, n, key));
+      return j[key].get<std::uint64_t>();
+    };
+    e.offset = number_of("_offset");
+    e.length = number_of("_length");
+    if (e.length == 0) throw InputError(fmt::format("{} line {}: \"_length\" is 0", url, n));
+    e.var = text_of("param", true);
+    e.level = text_of("levtype", true);
+    e.levelist = text_of("levelist", false);
+    const std::string num = text_of("number", false);
+    if (!num.empty()) {
+      std::uint64_t v = 0;
+      if (!parse_u64(num, v) || v > 1000)
+        throw InputError(fmt::format("{} line {}: \"number\" '{}' is not a member number", url, n,
+                                     quote_input(num)));
+      e.number = static_cast<int>(v);
+    }
+    out.push_back(std::move(e));
+  }
+  if (out.empty()) throw InputError(fmt::format("{}: the index is empty", url));
+  return out;
+}
+
+std::vector<ExpectedField> select_noaa(const std::vector<IndexEntry>& entries,
+                                       const std::string& url) {
+  std::vector<ExpectedField> out;
+  std::set<std::string> seen;
+  std::set<std::uint64_t> offsets;
+  std::map<std::string, int> pressure_count;
+  for (std::size_t i = 0; i < entries.size(); ++i) {
+    const IndexEntry& e = entries[i];
+    ExpectedField f;
+    bool wanted = false;
+    if (const char* sn = noaa_pressure_short(e.var); sn != nullptr) {
+      if (auto p = noaa_pressure(e.level)) {
+        f.short_name = sn;
+        f.level_type = p->first;
+        f.level = p->second;
+        wanted = true;
+        ++pressure_count[e.var];
+      }
+    }
+    if (!wanted) {
+      for (const SurfaceRule& r : kNoaaSurface) {
+        if (e.var == r.var && e.level == r.level) {
+          f.short_name = r.short_name;
+          f.level_type = r.level_type;
+          f.level = r.level_value;
+          wanted = true;
+        }
+      }
+    }
+    if (!wanted) continue;
+    const std::string key = e.var + ":" + e.level;
+    if (!seen.insert(key).second) continue;
+    if (!offsets.insert(e.offset).second) continue;  // second field of a message already taken
+    // The message's first field (N.1, or N) is what ecCodes decodes first.
+    std::size_t first = i;
+    while (first > 0 && entries[first - 1].offset == e.offset) --first;
+    if (first != i) {
+      const IndexEntry& head = entries[first];
+      const char* sn = noaa_pressure_short(head.var);
+      auto p = noaa_pressure(head.level);
+      if (sn != nullptr && p) {
+        f.short_name = sn;
+        f.level_type = p->first;
+        f.level = p->second;
+      } else {
+        f.short_name.clear();  // a message led by a field sabat does not map: keys not checked
+        f.level_type.clear();
+      }
+    }
+    f.label = fmt::format("{} (line {} of the inventory)", key, e.line);
+    f.offset = e.offset;
+    f.length = e.length;
+    out.push_back(std::move(f));
+  }
+  for (const char* v : {"HGT", "TMP", "UGRD", "VGRD"})
+    if (pressure_count[v] == 0)
+      throw RunError(fmt::format("{}: no {} on pressure levels (\"N mb\") in the inventory: sabat "
+                                 "needs HGT, TMP, UGRD and VGRD on pressure levels",
+                                 url, v));
+  return out;
+}
+
+std::vector<ExpectedField> select_ecmwf(const std::vector<IndexEntry>& entries,
+                                        const std::set<int>& members, const std::string& url) {
+  static const std::set<std::string> kPl = {"gh", "t", "u", "v"};
+  static const std::set<std::string> kSfc = {"sp", "2t", "10u", "10v", "skt", "z"};
+  std::vector<ExpectedField> out;
+  std::map<std::string, int> pl_count;
+  std::set<int> numbers;
+  for (const IndexEntry& e : entries) {
+    numbers.insert(e.number);
+    if (!members.empty() && members.count(e.number) == 0) continue;
+    ExpectedField f;
+    if (e.level == "pl" && kPl.count(e.var)) {
+      std::uint64_t lev = 0;
+      if (!parse_u64(e.levelist, lev))
+        throw InputError(fmt::format("{} line {}: pressure-level field {} without a levelist",
+                                     url, e.line, e.var));
+      f.short_name = e.var;
+      f.level_type = "isobaricInhPa";
+      f.level = static_cast<long>(lev);
+      ++pl_count[e.var];
+    } else if (e.level == "sfc" && kSfc.count(e.var)) {
+      f.short_name = e.var;
+    } else {
+      continue;
+    }
+    f.number = e.number;
+    f.label = fmt::format("{} {}{}{} (line {} of the index)", e.var, e.level,
+                          e.levelist.empty() ? "" : " " + e.levelist,
+                          e.number ? fmt::format(" number {}", e.number) : "", e.line);
+    f.offset = e.offset;
+    f.length = e.length;
+    out.push_back(std::move(f));
+  }
+  for (int m : members)
+    if (numbers.count(m) == 0)
+      throw InputError(fmt::format("{}: member (number) {} is not in the index (numbers {}..{})",
+                                   url, m, *numbers.begin(), *numbers.rbegin()));
+  for (const char* v : {"gh", "t", "u", "v"})
+    if (pl_count[v] == 0)
+      throw RunError(fmt::format("{}: no {} on pressure levels (levtype pl) in the index: sabat "
+                                 "needs gh, t, u and v on pressure levels",
+                                 url, v));
+  std::sort(out.begin(), out.end(),
+            [](const ExpectedField& a, const ExpectedField& b) { return a.offset < b.offset; });
+  return out;
+}
+
+std::vector<RangeRequest> merge_ranges(std::vector<ExpectedField> fields) {
+  std::sort(fields.begin(), fields.end(),
+            [](const ExpectedField& a, const ExpectedField& b) { return a.offset < b.offset; });
+  std::vector<RangeRequest> out;
+  for (ExpectedField& f : fields) {
+    const std::uint64_t last = f.length == 0 ? kOpenEnd : f.offset + f.length - 1;
+    if (!out.empty() && out.back().range.last != kOpenEnd &&
+        out.back().range.last + 1 == f.offset) {
+      out.back().range.last = last;
+    } else {
+      out.push_back({{f.offset, last}, {}});
+    }
+    out.back().fields.push_back(std::move(f));
+  }
+  return out;
+}
+
+void verify_messages(const std::string& bytes, const RangeRequest& request,
+                     const std::string& url) {
+  const std::string span =
+      request.range.last == kOpenEnd
+          ? fmt::format("{} bytes {}-", url, request.range.first)
+          : fmt::format("{} bytes {}-{}", url, request.range.first, request.range.last);
+  std::size_t end_of_previous = 0;
+  for (const ExpectedField& f : request.fields) {
+    const std::size_t pos = static_cast<std::size_t>(f.offset - request.range.first);
+    auto fail = [&](const std::string& what) {
+      throw RunError(fmt::format("{}: the message at offset {} {}; the index says {} is there",
+                                 span, f.offset, what, f.label));
+    };
+    if (pos != end_of_previous) fail("does not follow the previous message");
+    if (pos + 16 > bytes.size() || bytes.compare(pos, 4, "GRIB") != 0)
+      fail("does not start with 'GRIB'");
+    const int edition = static_cast<unsigned char>(bytes[pos + 7]);
+    std::uint64_t total = 0;
+    if (edition == 2)
+      total = read_be(bytes, pos + 8, 8);
+    else if (edition == 1)
+      total = read_be(bytes, pos + 4, 3);
+    else
+      fail(fmt::format("has GRIB edition {}", edition));
+    if (f.length != 0 && total != f.length)
+      fail(fmt::format("is {} bytes long, the index's extent is {}", total, f.length));
+    if (pos + total > bytes.size() || total < 8 || bytes.compare(pos + total - 4, 4, "7777") != 0)
+      fail(fmt::format("of {} bytes does not end with '7777' within the {} bytes received", total,
+                       bytes.size()));
+    std::unique_ptr<codes_handle, decltype(&codes_handle_delete)> h(
+        codes_handle_new_from_message(nullptr, bytes.data() + pos, total), &codes_handle_delete);
+    if (!h) fail("cannot be decoded by ecCodes");
+    if (!f.short_name.empty()) {
+      const std::string sn = codes_string(h.get(), "shortName");
+      const std::string lt = codes_string(h.get(), "typeOfLevel");
+      long lev = 0;
+      codes_get_long(h.get(), "level", &lev);
+      if (sn != f.short_name || (!f.level_type.empty() && (lt != f.level_type || lev != f.level)))
+        fail(fmt::format("decodes as {} {} {}, expected {} {} {}", sn, lt, lev, f.short_name,
+                         f.level_type, f.level));
+    }
+    if (f.number >= 0) {
+      long num = 0;
+      if (codes_get_long(h.get(), "number", &num) != 0) num = 0;
+      if (num != f.number)
+        fail(fmt::format("is ensemble member {}, expected {}", num, f.number));
+    }
+    end_of_previous = pos + static_cast<std::size_t>(total);
+  }
+  if (end_of_previous != bytes.size())
+    throw RunError(fmt::format("{}: {} bytes received, the messages of the index end at byte {}",
+                               span, bytes.size(), end_of_previous));
+}
+
+}  // namespace sabat::fetch
