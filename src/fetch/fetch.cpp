@@ -257,10 +257,21 @@ class Fetcher {
       skipped.push_back(fmt::format("{} ({} {})", cycle_name(c), missing,
                                     o_.offline ? "not in the cache" : "not published, HTTP 404"));
     }
-    throw RunError(fmt::format(
-        "no {} cycle from {} back {:g} h has all {} requested step(s) {}: {}",
-        src_.name, cycle_name(start), o_.lookback_h, steps.size(),
-        o_.offline ? "in the cache (--offline)" : "published", fmt::join(skipped, "; ")));
+    const char* where = o_.offline ? "in the cache (--offline)" : "published";
+    if (given)
+      throw RunError(fmt::format("cycle {} is not {}: {}; no cycle up to {:g} h older has all {} "
+                                 "requested step(s) either",
+                                 cycle_name(start), o_.offline ? "in the cache (--offline)"
+                                                               : "published yet",
+                                 skipped.front(), o_.lookback_h, steps.size()));
+    if (skipped.size() > 3) {
+      const std::size_t more = skipped.size() - 3;
+      skipped.resize(3);
+      skipped.push_back(fmt::format("and {} older", more));
+    }
+    throw RunError(fmt::format("no {} cycle from {} back {:g} h has all {} requested step(s) {}: {}",
+                               src_.name, cycle_name(start), o_.lookback_h, steps.size(), where,
+                               fmt::join(skipped, "; ")));
   }
 
   std::string base() const {

@@ -201,6 +201,13 @@ HttpClient::Reply HttpClient::request(const std::string& method, const std::stri
             expected_known = true;
           }
           data += chunk;
+          // All the bytes asked for, and yet the server claimed more and
+          // closed: its Content-Length is wrong, so are perhaps the bytes.
+          // Start again from the first byte.
+          if (expected_known && data.size() >= expected) {
+            data.clear();
+            expected_known = range.has_value() && !open_range;
+          }
         }
       }
       last_problem = fmt::format("{}{}: {} ({} bytes of the body received so far)", url,
@@ -230,39 +237,41 @@ HttpClient::Reply HttpClient::request(const std::string& method, const std::stri
     } else if (head) {
       return {status, {}};
     } else {
-      if (!range_text.empty() && status == 200) {
-        if (range)
-          throw HttpError(fmt::format("{}: the server ignored the Range header (asked for bytes "
-                                      "{}, answered 200 with the whole file)",
-                                      url, range_text),
-                          status);
-        data.clear();  // a resume answered with the whole file: start again from it
-      }
-      if (!resuming && !range && content_length >= 0) {
-        expected = static_cast<std::uint64_t>(content_length);
-        expected_known = true;
-      }
-      data += chunk;
       const bool html_type = content_type.find("text/html") != std::string::npos;
-      if (body != Body::Html && (looks_like_html(data) || (body == Body::Binary && html_type))) {
-        const std::string title = html_title(data);
+      if (body != Body::Html && (looks_like_html(chunk) || (body == Body::Binary && html_type))) {
+        const std::string title = html_title(chunk);
         last_problem = fmt::format(
             "{}{}: the server sent an HTML page{} ({} bytes, Content-Type '{}') where {} was "
             "expected",
-            url, where_range, title.empty() ? "" : fmt::format(" \"{}\"", title), data.size(),
+            url, where_range, title.empty() ? "" : fmt::format(" \"{}\"", title), chunk.size(),
             content_type, body == Body::Binary ? "a data file" : "a text index");
         data.clear();
         expected_known = range.has_value() && !open_range;
         retry = true;
-      } else if (expected_known && data.size() != expected) {
-        last_problem = fmt::format("{}{}: the body has {} bytes, expected {}{}", url, where_range,
-                                   data.size(), expected,
-                                   range ? " (the requested range)" : " (Content-Length)");
-        data.clear();
-        expected_known = range.has_value() && !open_range;
-        retry = true;
       } else {
-        return {status, std::move(data)};
+        if (!range_text.empty() && status == 200) {
+          if (range)
+            throw HttpError(fmt::format("{}: the server ignored the Range header (asked for bytes "
+                                        "{}, answered 200 with the whole file)",
+                                        url, range_text),
+                            status);
+          data.clear();  // a resume answered with the whole file: start again from it
+        }
+        if (!resuming && !range && content_length >= 0) {
+          expected = static_cast<std::uint64_t>(content_length);
+          expected_known = true;
+        }
+        data += chunk;
+        if (expected_known && data.size() != expected) {
+          last_problem = fmt::format("{}{}: the body has {} bytes, expected {}{}", url,
+                                     where_range, data.size(), expected,
+                                     range ? " (the requested range)" : " (Content-Length)");
+          data.clear();
+          expected_known = range.has_value() && !open_range;
+          retry = true;
+        } else {
+          return {status, std::move(data)};
+        }
       }
     }
     if (!retry) break;

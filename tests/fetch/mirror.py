@@ -8,8 +8,8 @@ As a program: python3 mirror.py serve ROOT PORT_FILE LOG_FILE FAULTS_JSON
 binds 127.0.0.1 on a free port, writes the port to PORT_FILE, logs each
 request as a JSON line to LOG_FILE, and exits by itself after 300 s.
 
-Faults (FAULTS_JSON: a list of {"path": SUBSTRING, "actions": [...]}): each
-request whose path contains SUBSTRING takes the rule's next action, then
+Faults (FAULTS_JSON: a list of {"path": REGEX, "actions": [...]}): each
+request whose path matches REGEX (re.search) takes the rule's next action, then
 normal service once the list is used up. Actions: "500", "503", "404",
 "429:SECONDS" (with Retry-After), "slow:SECONDS" (wait before answering),
 "drop" (send half the body, then close), "short" (a Content-Length 1000
@@ -134,6 +134,15 @@ def build(root, work):
     write(gfs, open(GFS_SAMPLE, "rb").read())
     write(gfs + ".idx", noaa_idx(gfs))
     orig["gfs"] = GFS_SAMPLE
+    # inventories that do not match the messages: two labels swapped, offsets shifted
+    for name, text in (("gfs-swapped", noaa_idx(gfs, rename={("HGT", "500 mb"): "TMP",
+                                                            ("TMP", "500 mb"): "HGT"})),
+                       ("gfs-shifted", "".join(
+                           re.sub(r"^([0-9.]+):(\d+):", lambda m: f"{m.group(1)}:{int(m.group(2)) + 8}:", line)
+                           + "\n" for line in noaa_idx(gfs).splitlines()))):
+        bad = os.path.join(root, name, "gfs.20110110", "12", "atmos", "gfs.t12z.pgrb2.0p25.f120")
+        write(bad, open(GFS_SAMPLE, "rb").read())
+        write(bad + ".idx", text)
     # the 18 UTC cycle is being published: f000 only
     g18 = os.path.join(root, "gfs", "gfs.20110110", "18", "atmos", "gfs.t18z.pgrb2.0p25.f000")
     write(g18, open(GFS_SAMPLE, "rb").read())
@@ -141,10 +150,23 @@ def build(root, work):
     # single-field messages (ECMWF files have one field per message)
     split = os.path.join(work, "split.grib2")
     run(["grib_copy", GFS_SAMPLE, split])
-    orig["ecmwf"] = split
+    # the ECMWF file: the fields that open data has under these names (pressure
+    # levels; sp, 2t, 10u, 10v, tp at the surface), not GFS's orog, t at the
+    # surface or radiation fluxes
+    ecmwf_like = os.path.join(work, "ecmwf-like.grib2")
+    data = open(split, "rb").read()
+    keep = b""
+    for off, length, fields in messages(split):
+        f = fields[0]
+        if f["typeOfLevel"] == "isobaricInhPa" or (f["shortName"], f["typeOfLevel"]) in {
+                ("sp", "surface"), ("2t", "heightAboveGround"), ("10u", "heightAboveGround"),
+                ("10v", "heightAboveGround"), ("tp", "surface")}:
+            keep += data[off:off + length]
+    write(ecmwf_like, keep)
+    orig["ecmwf"] = ecmwf_like
     ec = os.path.join(root, "ecmwf", "20110110", "12z", "ifs", "0p25", "oper",
                       "20110110120000-120h-oper-fc.grib2")
-    write(ec, open(split, "rb").read())
+    write(ec, keep)
     write(ec[:-len(".grib2")] + ".index", ecmwf_index(ec))
     # GEFS: members 1 and 2 (perturbationNumber set with grib_set), split into
     # the a (pgrb2ap5) and b (pgrb2bp5) files by pressure level
@@ -186,6 +208,12 @@ class Handler(http.server.BaseHTTPRequestHandler):
     rules = []
     lock = threading.Lock()
 
+    def setup(self):
+        super().setup()
+        # headers and body go out in separate writes: without TCP_NODELAY
+        # each response waits for the client's delayed ACK (~40 ms)
+        self.connection.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+
     def log_message(self, fmt, *args):  # quiet
         pass
 
@@ -199,7 +227,7 @@ class Handler(http.server.BaseHTTPRequestHandler):
     def action(self):
         with self.lock:
             for r in self.rules:
-                if r["path"] in self.path:
+                if re.search(r["path"], self.path):
                     if r["actions"] and r["actions"][0].startswith("always-"):
                         return r["actions"][0][len("always-"):]
                     if r["actions"]:
