@@ -28,7 +28,7 @@ PACKAGES=(
   libeccodes-dev libeccodes-tools libnetcdf-dev netcdf-bin
   python3 python3-h5py python3-numpy python3-matplotlib python3-xarray python3-h5netcdf
   gmt-gshhg-low
-  libcurl4-openssl-dev libssl-dev
+  libcurl4-openssl-dev libssl-dev libzip-dev
 )
 # CI (--werror, scripts/test.sh) also tests the MPI build unless
 # SABAT_TEST_MPI=0 (docs/mpi.md).

@@ -29,7 +29,11 @@ void register_fetch(CLI::App& app, Action& action) {
       "fetch", "Download a forecast cycle (GFS, GEFS, ECMWF open data) for sabat's gridded "
                "weather: only the fields it reads, through a cache");
   auto a = std::make_shared<FetchArgs>();
-  cmd->add_option("SOURCE", a->o.source, "gfs, gfs-0p50, gefs, ecmwf or ecmwf-ens")->required();
+  cmd->add_option("SOURCE", a->o.source,
+                  "gfs, gfs-0p50, gefs, ecmwf, ecmwf-ens; soundings: wyoming, igra2")
+      ->required();
+  cmd->add_option("--station", a->o.station,
+                  "wyoming: WMO number (01004); igra2: station identifier (SVM00001004)");
   cmd->add_option("-o,--output", a->o.out_dir, "folder to write the files into")->required();
   cmd->add_option("--cycle", a->o.cycle,
                   "latest (the newest cycle with every requested step published) or "
@@ -89,9 +93,13 @@ void register_fetch(CLI::App& app, Action& action) {
                   r.source.c_str(), r.cycle.c_str(), r.files.size(), o.out_dir.c_str(), cached,
                   static_cast<unsigned long long>(r.bytes_downloaded),
                   static_cast<unsigned long long>(r.requests));
-      std::printf("sabat fetch: for a flight or ensemble: [atmosphere] model = \"grid\", glob = "
-                  "\"%s/*.grib2\"\n",
-                  o.out_dir.c_str());
+      if (o.source == "wyoming" || o.source == "igra2")
+        std::printf("sabat fetch: for an ensemble: [soundings] folder = \"%s\"\n",
+                    o.out_dir.c_str());
+      else
+        std::printf("sabat fetch: for a flight or ensemble: [atmosphere] model = \"grid\", "
+                    "glob = \"%s/*.grib2\"\n",
+                    o.out_dir.c_str());
       return 0;
     };
   });

@@ -14,6 +14,7 @@
 #include "sabat/fetch/cache.hpp"
 #include "sabat/fetch/index.hpp"
 #include "sabat/io/output_file.hpp"
+#include "soundings.hpp"
 
 namespace fs = std::filesystem;
 
@@ -49,6 +50,7 @@ const SourceInfo& source_info(const std::string& name) {
     if (name == s.name) return s;
   std::string names;
   for (const SourceInfo& s : kSources) names += (names.empty() ? "" : ", ") + std::string(s.name);
+  names += ", wyoming, igra2";
   throw InputError(fmt::format("sabat fetch: unknown source '{}': expected one of {}",
                                quote_input(name), names));
 }
@@ -527,9 +529,18 @@ std::string cycle_name(double t) {
 }
 
 void FetchOptions::validate() const {
-  source_info(source);
+  const bool sounding = source == "wyoming" || source == "igra2";
+  if (!sounding) source_info(source);
   parse_cycle(cycle);
   parse_steps(steps);
+  if (sounding && !members.empty())
+    throw InputError(fmt::format("--members: {} soundings have no members", source));
+  if (!sounding && !station.empty())
+    throw InputError(fmt::format("--station: {} is a gridded source, --station is for wyoming "
+                                 "and igra2",
+                                 source));
+  if (sounding && station.empty())
+    throw InputError(fmt::format("sabat fetch {}: --station is required", source));
   if (out_dir.empty()) throw InputError("sabat fetch: -o DIR is required");
   if (!(cache_max_gb >= 0.0) || !std::isfinite(cache_max_gb))
     throw InputError(fmt::format("--cache-max-gb {}: must be >= 0", cache_max_gb));
@@ -544,14 +555,19 @@ void FetchOptions::validate() const {
 
 FetchResult run_fetch(const FetchOptions& options, const Log& log) {
   options.validate();
-  const SourceInfo& src = source_info(options.source);
   std::error_code ec;
   if (!fs::is_directory(options.out_dir, ec))
     throw InputError(fmt::format("-o {}: not a folder (create it first)", options.out_dir.string()));
   std::string why;
   if (!io::folder_is_writable(options.out_dir, &why))
     throw InputError(fmt::format("-o {}: cannot write there: {}", options.out_dir.string(), why));
-  Fetcher f(options, src, log);
+  if (options.source == "wyoming" || options.source == "igra2") {
+    HttpClient http(options.http, log);
+    Cache cache(options.cache_dir.empty() ? default_cache_dir() : options.cache_dir,
+                static_cast<std::uint64_t>(options.cache_max_gb * 1e9));
+    return fetch_sounding(options, http, cache, log);
+  }
+  Fetcher f(options, source_info(options.source), log);
   return f.run();
 }
 

@@ -27,6 +27,8 @@ import subprocess
 import sys
 import threading
 import time
+import urllib.parse
+import zipfile
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 SOURCE = os.path.normpath(os.path.join(HERE, "..", ".."))
@@ -113,6 +115,11 @@ def ecmwf_index(path, number=None):
     return "\n".join(lines) + "\n"
 
 
+def read(path):
+    with open(path, "rb") as f:
+        return f.read()
+
+
 def write(path, data):
     os.makedirs(os.path.dirname(path), exist_ok=True)
     mode = "wb" if isinstance(data, bytes) else "w"
@@ -131,7 +138,7 @@ def build(root, work):
     orig = {}
     # GFS 0.25 deg layout (the sample is 2.5 deg: the layout is what is tested)
     gfs = os.path.join(root, "gfs", "gfs.20110110", "12", "atmos", "gfs.t12z.pgrb2.0p25.f120")
-    write(gfs, open(GFS_SAMPLE, "rb").read())
+    write(gfs, read(GFS_SAMPLE))
     write(gfs + ".idx", noaa_idx(gfs))
     orig["gfs"] = GFS_SAMPLE
     # inventories that do not match the messages: two labels swapped, offsets shifted
@@ -141,11 +148,11 @@ def build(root, work):
                            re.sub(r"^([0-9.]+):(\d+):", lambda m: f"{m.group(1)}:{int(m.group(2)) + 8}:", line)
                            + "\n" for line in noaa_idx(gfs).splitlines()))):
         bad = os.path.join(root, name, "gfs.20110110", "12", "atmos", "gfs.t12z.pgrb2.0p25.f120")
-        write(bad, open(GFS_SAMPLE, "rb").read())
+        write(bad, read(GFS_SAMPLE))
         write(bad + ".idx", text)
     # the 18 UTC cycle is being published: f000 only
     g18 = os.path.join(root, "gfs", "gfs.20110110", "18", "atmos", "gfs.t18z.pgrb2.0p25.f000")
-    write(g18, open(GFS_SAMPLE, "rb").read())
+    write(g18, read(GFS_SAMPLE))
     write(g18 + ".idx", noaa_idx(g18))
     # single-field messages (ECMWF files have one field per message)
     split = os.path.join(work, "split.grib2")
@@ -154,7 +161,7 @@ def build(root, work):
     # levels; sp, 2t, 10u, 10v, tp at the surface), not GFS's orog, t at the
     # surface or radiation fluxes
     ecmwf_like = os.path.join(work, "ecmwf-like.grib2")
-    data = open(split, "rb").read()
+    data = read(split)
     keep = b""
     for off, length, fields in messages(split):
         f = fields[0]
@@ -180,7 +187,7 @@ def build(root, work):
         run(["grib_set", "-w", "stepType!=instant", "-s",
              "productDefinitionTemplateNumber=11," + keys, tmp, mem])
         orig["gefs"].append(mem)
-        data = open(mem, "rb").read()
+        data = read(mem)
         a, b = b"", b""
         for off, length, fields in messages(mem):
             f = fields[0]
@@ -196,6 +203,19 @@ def build(root, work):
         write(fa + ".idx", noaa_idx(fa))
         write(fb, b)
         write(fb + ".idx", noaa_idx(fb))
+    # soundings: a Wyoming TEXT:LIST page (answered by the cgi-bin/sounding
+    # query) and an IGRA2 period-of-record archive (zip)
+    wy = os.path.join(SOURCE, "soundings", "wyoming_text_list", "72357_OUN_2023-05-22_12Z.html")
+    write(os.path.join(root, "wyoming", "72357_2023-05-22_12Z.html"), read(wy))
+    orig["wyoming"] = wy
+    ig = os.path.join(SOURCE, "soundings", "igra2", "USM00070026-data.txt")
+    zpath = os.path.join(root, "igra2", "data-por", "USM00070026-data.txt.zip")
+    os.makedirs(os.path.dirname(zpath), exist_ok=True)
+    with zipfile.ZipFile(zpath, "w", zipfile.ZIP_DEFLATED) as z:
+        z.write(ig, "USM00070026-data.txt")
+    write(os.path.join(root, "igra2", "data-por", "USM00070027-data.txt.zip"),
+          read(zpath)[:-40])  # a truncated archive
+    orig["igra2"] = ig
     return orig
 
 
@@ -251,6 +271,19 @@ class Handler(http.server.BaseHTTPRequestHandler):
         if act and act.startswith("slow:"):
             time.sleep(float(act.split(":")[1]))
         path = os.path.normpath(os.path.join(self.root, self.path.split("?")[0].lstrip("/")))
+        if self.path.split("?")[0].endswith("/cgi-bin/sounding"):
+            # University of Wyoming: the page of the query's station and time,
+            # or (as the real server does) a 200 page saying it cannot
+            q = urllib.parse.parse_qs(urllib.parse.urlparse(self.path).query)
+            frm = q["FROM"][0]
+            name = (f"{q['STNM'][0]}_{q['YEAR'][0]}-{q['MONTH'][0]}-{frm[:2]}_{frm[2:]}Z.html")
+            path = os.path.join(os.path.dirname(os.path.dirname(path)), name)
+            if not os.path.isfile(path):
+                self.record(status=200, action="cannot")
+                return self.simple(200, b"<HTML>\n<TITLE>University of Wyoming - Radiosonde Data"
+                                   b"</TITLE>\n<BODY>\nCan't get " + q["STNM"][0].encode() +
+                                   b" Observations at " + frm[2:].encode() + b"Z.\n</BODY>"
+                                   b"</HTML>\n", [("Content-Type", "text/html")])
         if not path.startswith(os.path.abspath(self.root)) or not os.path.isfile(path):
             self.record(status=404, action=act)
             return self.simple(404, b"not found\n")
@@ -268,7 +301,7 @@ class Handler(http.server.BaseHTTPRequestHandler):
                     b"</head><body>maintenance</body></html>\n")
             self.record(status=200, action=act)
             return self.simple(200, page, [("Content-Type", "text/html")])
-        data = open(path, "rb").read()
+        data = read(path)
         status, first, last = 200, 0, len(data) - 1
         rng = self.headers.get("Range")
         if rng:
@@ -317,7 +350,10 @@ class Server(socketserver.ThreadingMixIn, http.server.HTTPServer):
 def serve(root, port_file, log_file, faults_file, lifetime_s=300.0):
     Handler.root = os.path.abspath(root)
     Handler.log_file = log_file
-    Handler.rules = json.load(open(faults_file)) if faults_file and os.path.exists(faults_file) else []
+    Handler.rules = []
+    if faults_file and os.path.exists(faults_file):
+        with open(faults_file) as f:
+            Handler.rules = json.load(f)
     srv = Server(("127.0.0.1", 0), Handler)
     with open(port_file + ".tmp", "w") as f:
         f.write(str(srv.server_address[1]))
@@ -346,7 +382,7 @@ class Mirror:
         else:
             self.stop()
             raise RuntimeError("the mirror server did not start")
-        self.url = "http://127.0.0.1:" + open(self.port_file).read().strip()
+        self.url = "http://127.0.0.1:" + read(self.port_file).decode().strip()
 
     def requests(self):
         with open(self.log) as f:

@@ -29,6 +29,11 @@ GFS_FILE = "gfs.20110110.t12z.pgrb2.0p25.f120.grib2"
 FAST = ["--backoff-s", "0.05", "--retries", "3"]
 
 
+def read(path):
+    with open(path, "rb") as f:
+        return f.read()
+
+
 def datasets(path):
     """{name: raw bytes} of every dataset of an HDF5 file."""
     out = {}
@@ -328,6 +333,46 @@ class FetchTest(unittest.TestCase):
         self.assertLessEqual(sum(x["bytes"] for x in recs), 2_000_000)
         files = glob.glob(os.path.join(d, "cache", "data", "*"))
         self.assertEqual(len(files), len(recs))
+
+    # ------------------------------------------------------------- soundings
+
+    def sounding(self, url, d, *args):
+        return subprocess.run([SABAT, "fetch", *args, "--cache", os.path.join(d, "cache"),
+                               "-o", os.path.join(d, "out")] + FAST,
+                              capture_output=True, text=True, timeout=60)
+
+    def test_wyoming_page(self):
+        d = self.fresh("wyoming")
+        with mirror.Mirror(self.root, d) as m:
+            r = self.sounding(m.url, d, "wyoming", "--station", "72357", "--cycle",
+                              "2023-05-22T12Z", "--base-url", m.url + "/wyoming")
+            self.ok(r)
+            q = [x for x in m.requests() if "cgi-bin" in x["path"]][0]
+            self.assertIn("TYPE=TEXT%3ALIST&YEAR=2023&MONTH=05&FROM=2212&TO=2212&STNM=72357",
+                          q["path"])
+            out = os.path.join(d, "out", "72357_2023-05-22_12Z.html")
+            self.assertEqual(read(out), read(self.orig["wyoming"]))
+            self.assertIn("[soundings] folder", r.stdout)
+            # no sounding at that time: Wyoming answers 200 "Can't get ..."
+            r = self.sounding(m.url, d, "wyoming", "--station", "72357", "--cycle",
+                              "2023-05-23T00Z", "--base-url", m.url + "/wyoming")
+            self.assertEqual(r.returncode, 1, r.stderr)
+            self.assertIn("the answer is not a sounding sabat reads", r.stderr)
+            self.assertFalse(os.path.exists(os.path.join(d, "out", "72357_2023-05-23_00Z.html")))
+
+    def test_igra2_archive(self):
+        d = self.fresh("igra2")
+        with mirror.Mirror(self.root, d) as m:
+            r = self.sounding(m.url, d, "igra2", "--station", "USM00070026", "--base-url",
+                              m.url + "/igra2")
+            self.ok(r)
+            out = os.path.join(d, "out", "USM00070026-data.txt")
+            self.assertEqual(read(out), read(self.orig["igra2"]))
+            self.assertIn("2 sounding(s), 2010-06-01T00:00:00Z to 2010-06-01T12:00:00Z", r.stderr)
+            r = self.sounding(m.url, d, "igra2", "--station", "USM00070027", "--base-url",
+                              m.url + "/igra2")
+            self.assertEqual(r.returncode, 1, r.stderr)
+            self.assertIn("USM00070027-data.txt.zip: not a valid zip archive", r.stderr)
 
     # ------------------------------------------------------------ bad options
 

@@ -1,0 +1,14 @@
+#pragma once
+// Radiosonde sources of `sabat fetch` (internal to src/fetch).
+#include "sabat/fetch/cache.hpp"
+#include "sabat/fetch/fetch.hpp"
+
+namespace sabat::fetch {
+
+//! wyoming: one TEXT:LIST page (--station WMO number, --cycle the time);
+//! igra2: a station's period-of-record archive (data-por/ID-data.txt.zip),
+//! unzipped. Each checked with sabat's sounding reader before it is cached
+//! or written.
+FetchResult fetch_sounding(const FetchOptions& o, HttpClient& http, Cache& cache, const Log& log);
+
+}  // namespace sabat::fetch
