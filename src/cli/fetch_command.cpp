@@ -30,7 +30,7 @@ void register_fetch(CLI::App& app, Action& action) {
                "weather: only the fields it reads, through a cache");
   auto a = std::make_shared<FetchArgs>();
   cmd->add_option("SOURCE", a->o.source,
-                  "gfs, gfs-0p50, gefs, ecmwf, ecmwf-ens; soundings: wyoming, igra2")
+                  "gfs, gfs-0p50, gefs, ecmwf, ecmwf-ens, era5; soundings: wyoming, igra2")
       ->required();
   cmd->add_option("--station", a->o.station,
                   "wyoming: WMO number (01004); igra2: station identifier (SVM00001004)");
@@ -44,7 +44,13 @@ void register_fetch(CLI::App& app, Action& action) {
   cmd->add_option("--members", a->o.members,
                   "ensemble members (gefs 0-30, 0 = gec00; ecmwf-ens 0-50): a list or ranges; "
                   "default all");
-  cmd->add_option("--region", a->region, "N,W,S,E in degrees (not implemented: refused)");
+  cmd->add_option("--region", a->region, "N,W,S,E in degrees (era5: the CDS crops to it)");
+  cmd->add_option("--years", a->o.years,
+                  "era5: years (2003-2016, 2010,2012) of --cycle's month, day and hour");
+  cmd->add_option("--cds-poll-s", a->o.cds_poll_s, "era5: seconds between polls of a job")
+      ->capture_default_str();
+  cmd->add_option("--cds-max-wait-h", a->o.cds_max_wait_h, "era5: longest wait for a job")
+      ->capture_default_str();
   cmd->add_option("--base-url", a->o.base_url, "server root of the provider's layout");
   cmd->add_option("--cache", a->o.cache_dir, "cache folder (default $XDG_CACHE_HOME/sabat)");
   cmd->add_flag("--offline", a->o.offline, "use the cache only, no network");
@@ -93,7 +99,11 @@ void register_fetch(CLI::App& app, Action& action) {
                   r.source.c_str(), r.cycle.c_str(), r.files.size(), o.out_dir.c_str(), cached,
                   static_cast<unsigned long long>(r.bytes_downloaded),
                   static_cast<unsigned long long>(r.requests));
-      if (o.source == "wyoming" || o.source == "igra2")
+      if (o.source == "era5")
+        std::printf("sabat fetch: for a flight or ensemble: [atmosphere] model = \"grid\", "
+                    "glob = \"%s/*.grib\"\n",
+                    o.out_dir.c_str());
+      else if (o.source == "wyoming" || o.source == "igra2")
         std::printf("sabat fetch: for an ensemble: [soundings] folder = \"%s\"\n",
                     o.out_dir.c_str());
       else

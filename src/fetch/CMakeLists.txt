@@ -1,5 +1,5 @@
 # sabat fetch (docs/fetch.md): HTTP with libcurl, SHA-256 with OpenSSL, zip with libzip.
-target_sources(sabat PRIVATE http.cpp index.cpp cache.cpp fetch.cpp soundings.cpp)
+target_sources(sabat PRIVATE http.cpp index.cpp cache.cpp fetch.cpp soundings.cpp era5.cpp)
 find_package(CURL REQUIRED)
 find_package(OpenSSL REQUIRED COMPONENTS Crypto)
 # IGRA2 station archives are zip files (Debian libzip-dev). Through

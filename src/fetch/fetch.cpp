@@ -50,7 +50,7 @@ const SourceInfo& source_info(const std::string& name) {
     if (name == s.name) return s;
   std::string names;
   for (const SourceInfo& s : kSources) names += (names.empty() ? "" : ", ") + std::string(s.name);
-  names += ", wyoming, igra2";
+  names += ", era5, wyoming, igra2";
   throw InputError(fmt::format("sabat fetch: unknown source '{}': expected one of {}",
                                quote_input(name), names));
 }
@@ -530,7 +530,16 @@ std::string cycle_name(double t) {
 
 void FetchOptions::validate() const {
   const bool sounding = source == "wyoming" || source == "igra2";
-  if (!sounding) source_info(source);
+  const bool era5 = source == "era5";
+  if (!sounding && !era5) source_info(source);
+  if (era5 && !members.empty())
+    throw InputError("--members: sabat fetch era5 fetches the reanalysis (no ensemble members)");
+  if (!era5 && !years.empty())
+    throw InputError(fmt::format("--years: only for era5, not {}", source));
+  if (!(cds_poll_s > 0.0 && cds_poll_s <= 3600.0))
+    throw InputError(fmt::format("--cds-poll-s {}: must be in (0, 3600]", cds_poll_s));
+  if (!(cds_max_wait_h > 0.0 && cds_max_wait_h <= 24.0 * 30))
+    throw InputError(fmt::format("--cds-max-wait-h {}: must be in (0, 720]", cds_max_wait_h));
   parse_cycle(cycle);
   parse_steps(steps);
   if (sounding && !members.empty())
@@ -546,10 +555,11 @@ void FetchOptions::validate() const {
     throw InputError(fmt::format("--cache-max-gb {}: must be >= 0", cache_max_gb));
   if (!(lookback_h >= 0.0 && lookback_h <= 24.0 * 30))
     throw InputError(fmt::format("--lookback-h {}: must be in 0..720", lookback_h));
-  if (region)
+  if (region && !era5)
     throw InputError(
-        "--region: cropping is not implemented in this version of sabat fetch; the whole grid "
-        "is fetched and a flight's [atmosphere] region key reads only its box");
+        "--region: cropping is implemented for era5 only (the CDS crops, key area); for the "
+        "other sources the whole grid is fetched and a flight's [atmosphere] region key reads "
+        "only its box");
   http.validate();
 }
 
@@ -561,10 +571,11 @@ FetchResult run_fetch(const FetchOptions& options, const Log& log) {
   std::string why;
   if (!io::folder_is_writable(options.out_dir, &why))
     throw InputError(fmt::format("-o {}: cannot write there: {}", options.out_dir.string(), why));
-  if (options.source == "wyoming" || options.source == "igra2") {
+  if (options.source == "wyoming" || options.source == "igra2" || options.source == "era5") {
     HttpClient http(options.http, log);
     Cache cache(options.cache_dir.empty() ? default_cache_dir() : options.cache_dir,
                 static_cast<std::uint64_t>(options.cache_max_gb * 1e9));
+    if (options.source == "era5") return fetch_era5(options, http, cache, log);
     return fetch_sounding(options, http, cache, log);
   }
   Fetcher f(options, source_info(options.source), log);

@@ -216,6 +216,23 @@ def build(root, work):
     write(os.path.join(root, "igra2", "data-por", "USM00070027-data.txt.zip"),
           read(zpath)[:-40])  # a truncated archive
     orig["igra2"] = ig
+    # ERA5 through the CDS API mock: the result of a pressure-levels job is
+    # the sample's isobaric messages, of a single-levels job its surface ones
+    pl, sl = b"", b""
+    data = read(split)
+    for off, length, fields in messages(split):
+        f = fields[0]
+        if f["typeOfLevel"] == "isobaricInhPa":
+            pl += data[off:off + length]
+        elif (f["shortName"], f["typeOfLevel"]) in {("sp", "surface"), ("orog", "surface"),
+                                                    ("t", "surface"), ("2t", "heightAboveGround"),
+                                                    ("10u", "heightAboveGround"),
+                                                    ("10v", "heightAboveGround")}:
+            sl += data[off:off + length]
+    write(os.path.join(root, "cds-data", "reanalysis-era5-pressure-levels.grib"), pl)
+    write(os.path.join(root, "cds-data", "reanalysis-era5-single-levels.grib"), sl)
+    write(os.path.join(work, "era5-like.grib"), pl + sl)
+    orig["era5"] = os.path.join(work, "era5-like.grib")
     return orig
 
 
@@ -266,7 +283,12 @@ class Handler(http.server.BaseHTTPRequestHandler):
     def do_HEAD(self):
         self.do_GET()
 
+    def do_POST(self):
+        cds_post(self)
+
     def do_GET(self):
+        if self.path.startswith("/cds/api/"):
+            return cds_get(self)
         act = self.action()
         if act and act.startswith("slow:"):
             time.sleep(float(act.split(":")[1]))
@@ -340,6 +362,60 @@ class Handler(http.server.BaseHTTPRequestHandler):
             self.wfile.flush()
             self.connection.shutdown(socket.SHUT_RDWR)
             self.close_connection = True
+
+
+class CdsMock:
+    """The Climate Data Store API flow (docs/fetch.md): POST
+    .../retrieve/v1/processes/DATASET/execute with PRIVATE-TOKEN and
+    {"inputs": ...} -> a job; GET .../retrieve/v1/jobs/ID -> accepted, then
+    running, then successful (failed when the request's year is 1999); GET
+    .../jobs/ID/results -> asset.value.href and file:size."""
+    KEY = "test-key"
+    jobs = {}
+
+
+def cds_post(h):
+    m = re.fullmatch(r"/cds/api/retrieve/v1/processes/([\w-]+)/execute", h.path)
+    body = h.rfile.read(int(h.headers.get("Content-Length", "0")))
+    if not m:
+        h.record(status=404, body=body.decode(errors="replace"))
+        return h.simple(404, b'{"title": "not found"}')
+    if h.headers.get("PRIVATE-TOKEN") != CdsMock.KEY:
+        h.record(status=401, body=body.decode(errors="replace"))
+        return h.simple(401, b'{"title": "Authentication failed"}',
+                        [("Content-Type", "application/json")])
+    req = json.loads(body)
+    jid = f"job-{len(CdsMock.jobs) + 1}"
+    CdsMock.jobs[jid] = {"dataset": m.group(1), "polls": 0,
+                         "fail": "1999" in req["inputs"].get("year", [])}
+    h.record(status=201, body=req)
+    return h.simple(201, json.dumps({"processID": m.group(1), "jobID": jid,
+                                     "status": "accepted"}).encode(),
+                    [("Content-Type", "application/json")])
+
+
+def cds_get(h):
+    m = re.fullmatch(r"/cds/api/retrieve/v1/jobs/([\w-]+)(/results)?", h.path)
+    if h.headers.get("PRIVATE-TOKEN") != CdsMock.KEY:
+        return h.simple(401, b'{"title": "Authentication failed"}')
+    job = CdsMock.jobs.get(m.group(1)) if m else None
+    if job is None:
+        return h.simple(404, b'{"title": "job not found"}')
+    if m.group(2):
+        name = f"{job['dataset']}.grib"
+        size = os.path.getsize(os.path.join(h.root, "cds-data", name))
+        host = h.headers.get("Host")
+        h.record(status=200)
+        return h.simple(200, json.dumps({"asset": {"value": {
+            "type": "application/x-grib", "href": f"http://{host}/cds-data/{name}",
+            "file:size": size}}}).encode(), [("Content-Type", "application/json")])
+    job["polls"] += 1
+    status = "running" if job["polls"] == 1 else ("failed" if job["fail"] else "successful")
+    reply = {"jobID": m.group(1), "status": status}
+    if status == "failed":
+        reply["metadata"] = {"results": {"message": "no data for 1999 in this mock"}}
+    h.record(status=200, job_status=status)
+    return h.simple(200, json.dumps(reply).encode(), [("Content-Type", "application/json")])
 
 
 class Server(socketserver.ThreadingMixIn, http.server.HTTPServer):

@@ -374,6 +374,56 @@ class FetchTest(unittest.TestCase):
             self.assertEqual(r.returncode, 1, r.stderr)
             self.assertIn("USM00070027-data.txt.zip: not a valid zip archive", r.stderr)
 
+    # ------------------------------------------------------------------ ERA5
+
+    def era5(self, d, url, *extra, key=mirror.CdsMock.KEY):
+        home = os.path.join(d, "home")
+        os.makedirs(home, exist_ok=True)
+        with open(os.path.join(home, ".cdsapirc"), "w") as f:
+            f.write(f"url: {url}/cds/api\nkey: {key}\n")
+        env = {k: v for k, v in os.environ.items() if not k.startswith("CDSAPI_")}
+        env["HOME"] = home
+        return subprocess.run([SABAT, "fetch", "era5", "--cds-poll-s", "0.05", "--cache",
+                               os.path.join(d, "cache"), "-o", os.path.join(d, "out")] + FAST +
+                              list(extra), capture_output=True, text=True, timeout=60, env=env)
+
+    def test_era5_cds_api_flow(self):
+        d = self.fresh("era5")
+        with mirror.Mirror(self.root, d) as m:
+            r = self.era5(d, m.url, "--cycle", "2011-01-15T12Z", "--region", "90,-180,60,180")
+            self.ok(r)
+            posts = [q for q in m.requests() if q["method"] == "POST"]
+            polls = [q for q in m.requests() if q.get("job_status")]
+            out = os.path.join(d, "out", "era5.2011011512.grib")
+            self.assertEqual(read(out), read(self.orig["era5"]))
+            self.assertEqual(len(posts), 2)
+            pl = posts[0]["body"]["inputs"]
+            self.assertTrue(posts[0]["path"].endswith("reanalysis-era5-pressure-levels/execute"))
+            self.assertEqual(pl["variable"], ["geopotential", "temperature",
+                                              "u_component_of_wind", "v_component_of_wind"])
+            self.assertEqual(len(pl["pressure_level"]), 37)
+            self.assertEqual((pl["year"], pl["month"], pl["day"], pl["time"]),
+                             (["2011"], ["01"], ["15"], ["12:00"]))
+            self.assertEqual(pl["area"], [90, -180, 60, 180])
+            self.assertEqual(pl["data_format"], "grib")
+            self.assertTrue(posts[1]["path"].endswith("reanalysis-era5-single-levels/execute"))
+            self.assertEqual([q["job_status"] for q in polls],
+                             ["running", "successful", "running", "successful"])
+            # the same request again: from the cache, no job
+            r = self.era5(d, m.url, "--cycle", "2011-01-15T12Z", "--region", "90,-180,60,180")
+            self.ok(r)
+            self.assertEqual(len([q for q in m.requests() if q["method"] == "POST"]), 2)
+            # a failed job, a wrong key
+            r = self.era5(d, m.url, "--cycle", "1999-01-15T12Z")
+            self.assertEqual(r.returncode, 1)
+            self.assertRegex(r.stderr, r"/retrieve/v1/jobs/job-3: job job-3 ended 'failed', "
+                             r"expected 'successful'.*no data for 1999")
+            r = self.era5(d, m.url, "--cycle", "2011-01-16T12Z", key="wrong")
+            self.assertEqual(r.returncode, 1)
+            self.assertIn("reanalysis-era5-pressure-levels/execute: HTTP 401", r.stderr)
+        # a flight through the fetched file is the flight through the original
+        self.assert_same_runs(d, [self.orig["era5"]], [out])
+
     # ------------------------------------------------------------ bad options
 
     def test_bad_options_exit_2(self):
