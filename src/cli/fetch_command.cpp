@@ -44,7 +44,7 @@ void register_fetch(CLI::App& app, Action& action) {
   cmd->add_option("--members", a->o.members,
                   "ensemble members (gefs 0-30, 0 = gec00; ecmwf-ens 0-50): a list or ranges; "
                   "default all");
-  cmd->add_option("--region", a->region, "N,W,S,E in degrees (era5: the CDS crops to it)");
+  cmd->add_option("--region", a->region, "N,W,S,E in degrees: crop (era5: by the CDS; the others with ecCodes after download)");
   cmd->add_option("--years", a->o.years,
                   "era5: years (2003-2016, 2010,2012) of --cycle's month, day and hour");
   cmd->add_option("--cds-poll-s", a->o.cds_poll_s, "era5: seconds between polls of a job")

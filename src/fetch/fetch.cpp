@@ -329,7 +329,10 @@ class Fetcher {
       fields += join_labels(plans.back().ranges) + "|";
       urls += (urls.empty() ? "" : " ") + part.url;
     }
-    const CacheRecord rec = record(src_.name, urls, cycle, fields, p.name);
+    CacheRecord rec = record(src_.name, urls, cycle, fields, p.name);
+    if (o_.region)
+      rec.region = fmt::format("{:g},{:g},{:g},{:g}", o_.region->north, o_.region->west,
+                               o_.region->south, o_.region->east);
     FetchedFile out;
     out.path = o_.out_dir / p.name;
     out.url = urls;
@@ -353,6 +356,9 @@ class Fetcher {
       }
       if (data.empty())
         throw RunError(fmt::format("{}: none of the fields sabat reads is in its index", urls));
+      if (o_.region)
+        data = crop_grib(data, o_.region->north, o_.region->west, o_.region->south,
+                         o_.region->east, urls);
       cache_.store(rec, data);
     }
     io::write_output_text(out.path, data);
@@ -555,11 +561,8 @@ void FetchOptions::validate() const {
     throw InputError(fmt::format("--cache-max-gb {}: must be >= 0", cache_max_gb));
   if (!(lookback_h >= 0.0 && lookback_h <= 24.0 * 30))
     throw InputError(fmt::format("--lookback-h {}: must be in 0..720", lookback_h));
-  if (region && !era5)
-    throw InputError(
-        "--region: cropping is implemented for era5 only (the CDS crops, key area); for the "
-        "other sources the whole grid is fetched and a flight's [atmosphere] region key reads "
-        "only its box");
+  if (region && sounding)
+    throw InputError(fmt::format("--region: {} soundings are not gridded", source));
   http.validate();
 }
 

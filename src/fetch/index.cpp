@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <charconv>
+#include <cstring>
 #include <cmath>
 #include <map>
 #include <memory>
@@ -372,6 +373,126 @@ void verify_messages(const std::string& bytes, const RangeRequest& request,
   if (end_of_previous != bytes.size())
     throw RunError(fmt::format("{}: {} bytes received, the messages of the index end at byte {}",
                                span, bytes.size(), end_of_previous));
+}
+
+}  // namespace sabat::fetch
+
+namespace sabat::fetch {
+
+namespace {
+
+double wrap360(double x) {
+  x = std::fmod(x, 360.0);
+  return x < 0.0 ? x + 360.0 : x;
+}
+
+}  // namespace
+
+std::string crop_grib(const std::string& grib, double north, double west, double south,
+                      double east, const std::string& what) {
+  std::FILE* f = fmemopen(const_cast<char*>(grib.data()), grib.size(), "rb");
+  if (f == nullptr) throw RunError(fmt::format("{}: cannot read the GRIB bytes (fmemopen)", what));
+  std::unique_ptr<std::FILE, int (*)(std::FILE*)> file(f, &std::fclose);
+  // Every field of a multi-field message (GFS u/v) becomes one message.
+  codes_grib_multi_support_on(nullptr);
+  std::string out;
+  int err = 0;
+  int n = 0;
+  while (true) {
+    codes_handle* raw = codes_handle_new_from_file(nullptr, f, PRODUCT_GRIB, &err);
+    if (raw == nullptr) break;
+    std::unique_ptr<codes_handle, decltype(&codes_handle_delete)> h(raw, &codes_handle_delete);
+    ++n;
+    const std::string grid = codes_string(h.get(), "gridType");
+    const std::string label = fmt::format("{} field {} ({} {})", what, n,
+                                          codes_string(h.get(), "shortName"),
+                                          codes_string(h.get(), "typeOfLevel"));
+    if (grid != "regular_ll")
+      throw RunError(fmt::format("{}: grid type '{}', --region crops regular_ll grids only", label,
+                                 grid));
+    long ni = 0, nj = 0, ineg = 0, jcons = 0;
+    double lat0 = 0, lat1 = 0, lon0 = 0, lon1 = 0;
+    codes_get_long(h.get(), "Ni", &ni);
+    codes_get_long(h.get(), "Nj", &nj);
+    codes_get_long(h.get(), "iScansNegatively", &ineg);
+    codes_get_long(h.get(), "jPointsAreConsecutive", &jcons);
+    codes_get_double(h.get(), "latitudeOfFirstGridPointInDegrees", &lat0);
+    codes_get_double(h.get(), "latitudeOfLastGridPointInDegrees", &lat1);
+    codes_get_double(h.get(), "longitudeOfFirstGridPointInDegrees", &lon0);
+    codes_get_double(h.get(), "longitudeOfLastGridPointInDegrees", &lon1);
+    if (ineg != 0 || jcons != 0 || ni < 2 || nj < 2)
+      throw RunError(fmt::format("{}: a scanning mode or size --region does not crop (Ni {}, Nj "
+                                 "{}, iScansNegatively {}, jPointsAreConsecutive {})",
+                                 label, ni, nj, ineg, jcons));
+    const double dlat = (lat1 - lat0) / static_cast<double>(nj - 1);
+    const double tol = std::fabs(dlat) * (1.0 - 1e-6);
+    std::vector<long> rows;
+    for (long j = 0; j < nj; ++j) {
+      const double lat = lat0 + dlat * static_cast<double>(j);
+      if (lat >= south - tol && lat <= north + tol) rows.push_back(j);
+    }
+    double span = wrap360(lon1 - lon0);
+    if (span < 1e-9) span = 360.0;
+    const double dlon = span / static_cast<double>(ni - 1);
+    const bool periodic = std::fabs(dlon * static_cast<double>(ni) - 360.0) < 1e-3;
+    double width = east - west;
+    if (width <= 0.0) width += 360.0;
+    long i0 = static_cast<long>(std::floor(wrap360(west - lon0) / dlon + 1e-9));
+    long i1 = static_cast<long>(std::ceil((wrap360(west - lon0) + width) / dlon - 1e-9));
+    if (periodic && i1 - i0 + 1 >= ni) {
+      i0 = 0;
+      i1 = ni - 1;
+    }
+    if (!periodic) {
+      i1 = std::min(i1, ni - 1);
+      if (i0 > ni - 1) i0 = ni;  // misses
+    }
+    if (rows.empty() || i0 > i1)
+      throw RunError(fmt::format("{}: the box N {} W {} S {} E {} misses the grid (latitudes {} .. "
+                                 "{}, longitudes {} .. {})",
+                                 label, north, west, south, east, lat0, lat1, lon0, lon1));
+    size_t count = 0;
+    codes_get_size(h.get(), "values", &count);
+    std::vector<double> v(count);
+    if (count != static_cast<size_t>(ni * nj) ||
+        codes_get_double_array(h.get(), "values", v.data(), &count) != 0)
+      throw RunError(fmt::format("{}: cannot decode {} values", label, ni * nj));
+    const long nc = i1 - i0 + 1;
+    std::vector<double> w;
+    w.reserve(rows.size() * static_cast<std::size_t>(nc));
+    for (long j : rows)
+      for (long i = i0; i <= i1; ++i) w.push_back(v[static_cast<std::size_t>(j * ni + (i % ni))]);
+    std::unique_ptr<codes_handle, decltype(&codes_handle_delete)> c(codes_handle_clone(h.get()),
+                                                                    &codes_handle_delete);
+    if (!c) throw RunError(fmt::format("{}: cannot copy the message", label));
+    const double first_lon = wrap360(lon0 + static_cast<double>(i0) * dlon);
+    const double last_lon = wrap360(lon0 + static_cast<double>(i1) * dlon);
+    int e = 0;
+    e |= codes_set_long(c.get(), "Ni", nc);
+    e |= codes_set_long(c.get(), "Nj", static_cast<long>(rows.size()));
+    e |= codes_set_double(c.get(), "latitudeOfFirstGridPointInDegrees",
+                          lat0 + dlat * static_cast<double>(rows.front()));
+    e |= codes_set_double(c.get(), "latitudeOfLastGridPointInDegrees",
+                          lat0 + dlat * static_cast<double>(rows.back()));
+    e |= codes_set_double(c.get(), "longitudeOfFirstGridPointInDegrees", first_lon);
+    e |= codes_set_double(c.get(), "longitudeOfLastGridPointInDegrees", last_lon);
+    // Simple packing with the field's decimal scale and 32 bits per value:
+    // the decoded values (integers times 10^-D) are stored exactly (ecCodes'
+    // repacking of complex spatial differencing changed some GFS fields).
+    size_t plen = std::strlen("grid_simple");
+    e |= codes_set_string(c.get(), "packingType", "grid_simple", &plen);
+    e |= codes_set_long(c.get(), "bitsPerValue", 32);
+    e |= codes_set_double_array(c.get(), "values", w.data(), w.size());
+    const void* msg = nullptr;
+    size_t len = 0;
+    if (e != 0 || codes_get_message(c.get(), &msg, &len) != 0)
+      throw RunError(fmt::format("{}: ecCodes could not write the cropped message", label));
+    out.append(static_cast<const char*>(msg), len);
+  }
+  if (err != 0 || n == 0)
+    throw RunError(fmt::format("{}: cannot read its GRIB messages for --region ({})", what,
+                               codes_get_error_message(err)));
+  return out;
 }
 
 }  // namespace sabat::fetch

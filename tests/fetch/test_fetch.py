@@ -172,6 +172,62 @@ class FetchTest(unittest.TestCase):
         self.assert_same_runs(d, self.orig["gefs"], files, weather="[weather]\nmembers = [1, 2]\n",
                               member=1)
 
+    def test_region_crop(self):
+        d = self.fresh("crop")
+        with mirror.Mirror(self.root, d) as m:
+            r = self.fetch(m.url, d, "--region", "88,-10,65,100")
+        self.ok(r)
+        out = os.path.join(d, "out", GFS_FILE)
+        # every field one message on the rows and columns covering the box:
+        # 90 .. 62.5 N (12 rows of 2.5 deg), 350 .. 100 E across 0 deg (45 columns)
+        keys = subprocess.run(["grib_get", "-p", "Ni,Nj,latitudeOfFirstGridPointInDegrees,"
+                               "latitudeOfLastGridPointInDegrees,longitudeOfFirstGridPointInDegrees,"
+                               "longitudeOfLastGridPointInDegrees", out],
+                              capture_output=True, text=True, timeout=60).stdout.split("\n")
+        keys = [k for k in keys if k.strip()]
+        self.assertEqual(len(keys), 26 * 4 + 9)  # u and v apart, 10u and 10v apart
+        self.assertEqual(set(keys), {"45 11 90 65 350 100"})
+        # values: those of the original at the same points, within the rounding
+        # of GRIB's reference value R (the field's minimum, stored as float32:
+        # 2^-24 |R| <= 6e-8 max |field|), allowed twice
+        def values(path, w):
+            txt = subprocess.run(["grib_get_data", "-F", "%.10g", "-w", w, path],
+                                 capture_output=True, text=True, timeout=60).stdout
+            rows = [line.split() for line in txt.splitlines() if line.strip() and not line.startswith("Lat")]
+            return {(round(float(a), 3), round(float(b) % 360, 3)): float(v) for a, b, v in rows}
+        for w in ("shortName=gh,level=500", "shortName=u,level=10", "shortName=orog",
+                  "shortName=gh,level=1000", "shortName=ulwrf,typeOfLevel=nominalTop"):
+            c, o = values(out, w), values(self.orig["gfs"], w)
+            self.assertEqual(len(c), 45 * 11, w)
+            bound = 1.2e-7 * max(abs(x) for x in o.values())
+            for k, v in c.items():
+                self.assertLessEqual(abs(v - o[k]), bound, (w, k))
+        # a flight through the cropped file and through the original read with
+        # the same region: the same flight within the values' rounding
+        summaries = []
+        for name, files in (("orig", [self.orig["gfs"]]), ("crop", [out])):
+            flight = self.flight_toml(d, name, files)
+            with open(flight) as f:
+                text = re.sub(r"^region = .*$", "region = [65.0, 88.0, -10.0, 100.0]", f.read(),
+                              flags=re.M)
+            with open(flight, "w") as f:
+                f.write(text)
+            js = os.path.join(d, name + ".json")
+            r = subprocess.run([SABAT, "fly", flight, "-o", os.path.join(d, name + ".h5"),
+                                "--summary-json", js], capture_output=True, text=True, timeout=120)
+            self.assertEqual(r.returncode, 0, r.stderr)
+            with open(js) as f:
+                summaries.append(json.load(f))
+        a, b = summaries
+        self.assertEqual(a["status"], b["status"])
+        # the values differ by ~1e-7 relative; the float phase amplifies it
+        # (measured: ceiling 0.002 m, float altitude 0.17 m, final altitude 3.8 m,
+        # float duration 15 s): bounds about five times that
+        for key, tol in (("ceiling_m", 0.05), ("float_altitude_m", 1.0),
+                         ("final_altitude_m", 20.0), ("float_duration_s", 80.0),
+                         ("max_ascent_speed_mps", 0.01)):
+            self.assertLessEqual(abs(a[key] - b[key]), tol, key)
+
     # ------------------------------------------------------------- the cycle
 
     def test_latest_skips_a_cycle_still_being_published(self):

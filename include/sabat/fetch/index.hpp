@@ -82,4 +82,14 @@ std::vector<RangeRequest> merge_ranges(std::vector<ExpectedField> fields);
 void verify_messages(const std::string& bytes, const RangeRequest& request,
                      const std::string& url);
 
+//! Crops every field of `grib` (regular_ll, the usual scanning) to the rows
+//! and columns covering the box (one grid step beyond each edge at most; a
+//! box across the antimeridian or 0 deg is one run of columns of a global
+//! grid) with ecCodes, each field as one message (a multi-field message
+//! becomes several). The values are repacked by ecCodes with the field's
+//! packing: equal to the original's within its packing precision. RunError
+//! naming `what` and the field otherwise.
+std::string crop_grib(const std::string& grib, double north, double west, double south,
+                      double east, const std::string& what);
+
 }  // namespace sabat::fetch
