@@ -59,6 +59,9 @@ void register_fetch(CLI::App& app, Action& action) {
       ->capture_default_str();
   cmd->add_option("--lookback-h", a->o.lookback_h, "how far back latest looks")
       ->capture_default_str();
+  cmd->add_option("--merge-gap-kb", a->o.merge_gap_kb,
+                  "messages at most this far apart are fetched in one request (fewer requests)")
+      ->capture_default_str();
   cmd->add_option("--now", a->now,
                   "the time latest counts back from (YYYY-MM-DDTHH:MMZ; default the clock)");
   cmd->add_option("--timeout-s", a->o.http.timeout_s, "longest time of one request")

@@ -325,7 +325,9 @@ class Fetcher {
                                 std::to_string(f.level) + "/" + std::to_string(f.number);
         if (taken.insert(key).second) kept.push_back(std::move(f));
       }
-      plans.push_back({&part, merge_ranges(std::move(kept))});
+      plans.push_back(
+          {&part, merge_ranges(std::move(kept),
+                               static_cast<std::uint64_t>(o_.merge_gap_kb * 1024.0))});
       fields += join_labels(plans.back().ranges) + "|";
       urls += (urls.empty() ? "" : " ") + part.url;
     }
@@ -350,8 +352,7 @@ class Fetcher {
       for (const Plan& plan : plans) {
         for (const RangeRequest& r : plan.ranges) {
           const std::string bytes = http_.get(plan.part->url, Body::Binary, r.range);
-          verify_messages(bytes, r, plan.part->url);
-          data += bytes;
+          data += verify_messages(bytes, r, plan.part->url);
         }
       }
       if (data.empty())
@@ -559,6 +560,8 @@ void FetchOptions::validate() const {
   if (out_dir.empty()) throw InputError("sabat fetch: -o DIR is required");
   if (!(cache_max_gb >= 0.0) || !std::isfinite(cache_max_gb))
     throw InputError(fmt::format("--cache-max-gb {}: must be >= 0", cache_max_gb));
+  if (!(merge_gap_kb >= 0.0 && merge_gap_kb <= 1e6))
+    throw InputError(fmt::format("--merge-gap-kb {}: must be in 0..1000000", merge_gap_kb));
   if (!(lookback_h >= 0.0 && lookback_h <= 24.0 * 30))
     throw InputError(fmt::format("--lookback-h {}: must be in 0..720", lookback_h));
   if (region && sounding)

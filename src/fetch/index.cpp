@@ -304,14 +304,16 @@ std::vector<ExpectedField> select_ecmwf(const std::vector<IndexEntry>& entries,
   return out;
 }
 
-std::vector<RangeRequest> merge_ranges(std::vector<ExpectedField> fields) {
+std::vector<RangeRequest> merge_ranges(std::vector<ExpectedField> fields,
+                                       std::uint64_t max_gap_bytes) {
   std::sort(fields.begin(), fields.end(),
             [](const ExpectedField& a, const ExpectedField& b) { return a.offset < b.offset; });
   std::vector<RangeRequest> out;
   for (ExpectedField& f : fields) {
     const std::uint64_t last = f.length == 0 ? kOpenEnd : f.offset + f.length - 1;
     if (!out.empty() && out.back().range.last != kOpenEnd &&
-        out.back().range.last + 1 == f.offset) {
+        out.back().range.last + 1 <= f.offset &&
+        f.offset - (out.back().range.last + 1) <= max_gap_bytes) {
       out.back().range.last = last;
     } else {
       out.push_back({{f.offset, last}, {}});
@@ -321,8 +323,9 @@ std::vector<RangeRequest> merge_ranges(std::vector<ExpectedField> fields) {
   return out;
 }
 
-void verify_messages(const std::string& bytes, const RangeRequest& request,
-                     const std::string& url) {
+std::string verify_messages(const std::string& bytes, const RangeRequest& request,
+                            const std::string& url) {
+  std::string kept;
   const std::string span =
       request.range.last == kOpenEnd
           ? fmt::format("{} bytes {}-", url, request.range.first)
@@ -334,7 +337,7 @@ void verify_messages(const std::string& bytes, const RangeRequest& request,
       throw RunError(fmt::format("{}: the message at offset {} {}; the index says {} is there",
                                  span, f.offset, what, f.label));
     };
-    if (pos != end_of_previous) fail("does not follow the previous message");
+    if (pos < end_of_previous) fail("overlaps the previous message");
     if (pos + 16 > bytes.size() || bytes.compare(pos, 4, "GRIB") != 0)
       fail("does not start with 'GRIB'");
     const int edition = static_cast<unsigned char>(bytes[pos + 7]);
@@ -369,10 +372,12 @@ void verify_messages(const std::string& bytes, const RangeRequest& request,
         fail(fmt::format("is ensemble member {}, expected {}", num, f.number));
     }
     end_of_previous = pos + static_cast<std::size_t>(total);
+    kept.append(bytes, pos, static_cast<std::size_t>(total));
   }
   if (end_of_previous != bytes.size())
     throw RunError(fmt::format("{}: {} bytes received, the messages of the index end at byte {}",
                                span, bytes.size(), end_of_previous));
+  return kept;
 }
 
 }  // namespace sabat::fetch

@@ -64,6 +64,12 @@ TEST(FetchIndex, NoaaSelectionAndRanges) {
   EXPECT_EQ(r[1].range.last, 559u);
   EXPECT_EQ(r[2].range.first, 640u);
   EXPECT_EQ(r[2].range.last, kOpenEnd);
+  // with gaps of up to 50 bytes fetched and dropped: RH (250-299) joins
+  const auto g = merge_ranges(sel, 50);
+  ASSERT_EQ(g.size(), 2u);
+  EXPECT_EQ(g[0].range.last, 559u);
+  EXPECT_EQ(g[0].fields.size(), 5u);
+  EXPECT_EQ(merge_ranges(sel, 80).size(), 1u);
 }
 
 TEST(FetchIndex, NoaaErrorsNameTheLine) {

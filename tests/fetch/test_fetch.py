@@ -74,6 +74,8 @@ class FetchTest(unittest.TestCase):
                "--cache", cache or os.path.join(d, "cache"), "-o", os.path.join(d, "out")]
         if "--cycle" not in extra:
             cmd += ["--cycle", CYCLE]
+        if "--merge-gap-kb" not in extra:
+            cmd += ["--merge-gap-kb", "0"]  # one request per run of adjacent messages
         cmd += FAST + list(extra)
         return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
 
@@ -147,6 +149,20 @@ class FetchTest(unittest.TestCase):
         self.assertEqual(n, str(26 * 3 + 8))
         self.assertEqual(self.manifest(d)["cycle"], CYCLE)
         self.assert_same_runs(d, [self.orig["gfs"]], [out])
+
+    def test_messages_close_together_in_one_request(self):
+        d = self.fresh("gap")
+        with mirror.Mirror(self.root, d) as m:
+            self.ok(self.fetch(m.url, d, cache=os.path.join(d, "c0")))
+            n0 = len([q for q in m.requests() if q["path"].endswith("f120") and q["range"]])
+            sha0 = self.manifest(d)["files"][0]["sha256"]
+            self.ok(self.fetch(m.url, d, "--merge-gap-kb", "64", cache=os.path.join(d, "c1")))
+            n1 = len([q for q in m.requests() if q["path"].endswith("f120") and q["range"]]) - n0
+        # the sample's messages are 7-17 kB: a 64 KiB gap spans the 2-4 unused
+        # messages between two used ones
+        self.assertGreater(n0, 40)
+        self.assertLess(n1, 10)
+        self.assertEqual(self.manifest(d)["files"][0]["sha256"], sha0)
 
     def test_ecmwf_flight_and_ensemble_bitwise(self):
         d = self.fresh("ecmwf")

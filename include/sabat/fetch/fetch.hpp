@@ -39,6 +39,9 @@ struct FetchOptions {
   bool offline = false;             //!< the cache only, no network
   double cache_max_gb = 50.0;       //!< cache size limit (0: none)
   double lookback_h = 48.0;         //!< how far back `latest` searches
+  //! Messages at most this far apart [KiB] are fetched in one request (the
+  //! bytes between them dropped): fewer requests for rate-limited servers.
+  double merge_gap_kb = 512.0;
   std::optional<double> now_unix;   //!< the clock for `latest` (default: the system's)
   std::string station;              //!< wyoming: WMO number ("01004"); igra2: "SVM00001004"
   std::string years;                //!< era5: "2003-2016": --cycle's month, day, hour in each

@@ -67,20 +67,25 @@ std::vector<ExpectedField> select_noaa(const std::vector<IndexEntry>& entries,
 std::vector<ExpectedField> select_ecmwf(const std::vector<IndexEntry>& entries,
                                         const std::set<int>& members, const std::string& url);
 
-//! Consecutive messages merged into one byte range each (fewer requests).
+//! Messages merged into one byte range each when they are consecutive, or
+//! when the bytes between them are at most max_gap_bytes (fetched and then
+//! dropped): fewer requests, as servers that limit requests per minute
+//! (NOMADS) ask.
 struct RangeRequest {
   ByteRange range;
   std::vector<ExpectedField> fields;  //!< in file order
 };
-std::vector<RangeRequest> merge_ranges(std::vector<ExpectedField> fields);
+std::vector<RangeRequest> merge_ranges(std::vector<ExpectedField> fields,
+                                       std::uint64_t max_gap_bytes = 0);
 
-//! Checks that `bytes`, the body of `request`, is its messages: each starts
+//! Checks that `bytes`, the body of `request`, holds its messages (the bytes
+//! between them aside) and returns them, concatenated: each starts
 //! with "GRIB" at the offset the index gave, has the GRIB length of the
 //! index's extent (when known), ends with "7777", and decodes (ecCodes) as
 //! the expected field. RunError "URL bytes A-B: message at offset O is ...,
 //! the index says ..." otherwise.
-void verify_messages(const std::string& bytes, const RangeRequest& request,
-                     const std::string& url);
+std::string verify_messages(const std::string& bytes, const RangeRequest& request,
+                            const std::string& url);
 
 //! Crops every field of `grib` (regular_ll, the usual scanning) to the rows
 //! and columns covering the box (one grid step beyond each edge at most; a
