@@ -26,8 +26,9 @@ struct FetchArgs {
 
 void register_fetch(CLI::App& app, Action& action) {
   auto* cmd = app.add_subcommand(
-      "fetch", "Download a forecast cycle (GFS, GEFS, ECMWF open data) for sabat's gridded "
-               "weather: only the fields it reads, through a cache");
+      "fetch",
+      "Download a forecast cycle (GFS, GEFS, ECMWF open data) for sabat's gridded "
+      "weather: only the fields it reads, through a cache");
   auto a = std::make_shared<FetchArgs>();
   cmd->add_option("SOURCE", a->o.source,
                   "gfs, gfs-0p50, gefs, ecmwf, ecmwf-ens, era5; soundings: wyoming, igra2")
@@ -44,7 +45,9 @@ void register_fetch(CLI::App& app, Action& action) {
   cmd->add_option("--members", a->o.members,
                   "ensemble members (gefs 0-30, 0 = gec00; ecmwf-ens 0-50): a list or ranges; "
                   "default all");
-  cmd->add_option("--region", a->region, "N,W,S,E in degrees: crop (era5: by the CDS; the others with ecCodes after download)");
+  cmd->add_option(
+      "--region", a->region,
+      "N,W,S,E in degrees: crop (era5: by the CDS; the others with ecCodes after download)");
   cmd->add_option("--years", a->o.years,
                   "era5: years (2003-2016, 2010,2012) of --cycle's month, day and hour");
   cmd->add_option("--cds-poll-s", a->o.cds_poll_s, "era5: seconds between polls of a job")
@@ -66,8 +69,7 @@ void register_fetch(CLI::App& app, Action& action) {
                   "the time latest counts back from (YYYY-MM-DDTHH:MMZ; default the clock)");
   cmd->add_option("--timeout-s", a->o.http.timeout_s, "longest time of one request")
       ->capture_default_str();
-  cmd->add_option("--connect-timeout-s", a->o.http.connect_timeout_s,
-                  "longest time to connect")
+  cmd->add_option("--connect-timeout-s", a->o.http.connect_timeout_s, "longest time to connect")
       ->capture_default_str();
   cmd->add_option("--stall-s", a->o.http.stall_time_s,
                   "a transfer that stalls this long is cut and retried")
@@ -89,30 +91,33 @@ void register_fetch(CLI::App& app, Action& action) {
         try {
           o.now_unix = parse_iso8601(a->now);
         } catch (const std::exception&) {
-          throw InputError(fmt::format("--now {}: expected YYYY-MM-DDTHH:MMZ",
-                                       quote_input(a->now)));
+          throw InputError(
+              fmt::format("--now {}: expected YYYY-MM-DDTHH:MMZ", quote_input(a->now)));
         }
       }
       const fetch::FetchResult r =
           fetch::run_fetch(o, [](const std::string& line) { print_note("fetch: " + line); });
       std::size_t cached = 0;
       for (const auto& f : r.files) cached += f.from_cache ? 1 : 0;
-      std::printf("sabat fetch: %s cycle %s: %zu file(s) in %s (%zu from the cache), %llu bytes "
-                  "downloaded in %llu request(s)\n",
-                  r.source.c_str(), r.cycle.c_str(), r.files.size(), o.out_dir.c_str(), cached,
-                  static_cast<unsigned long long>(r.bytes_downloaded),
-                  static_cast<unsigned long long>(r.requests));
+      std::printf(
+          "sabat fetch: %s cycle %s: %zu file(s) in %s (%zu from the cache), %llu bytes "
+          "downloaded in %llu request(s)\n",
+          r.source.c_str(), r.cycle.c_str(), r.files.size(), o.out_dir.c_str(), cached,
+          static_cast<unsigned long long>(r.bytes_downloaded),
+          static_cast<unsigned long long>(r.requests));
       if (o.source == "era5")
-        std::printf("sabat fetch: for a flight or ensemble: [atmosphere] model = \"grid\", "
-                    "glob = \"%s/*.grib\"\n",
-                    o.out_dir.c_str());
+        std::printf(
+            "sabat fetch: for a flight or ensemble: [atmosphere] model = \"grid\", "
+            "glob = \"%s/*.grib\"\n",
+            o.out_dir.c_str());
       else if (o.source == "wyoming" || o.source == "igra2")
         std::printf("sabat fetch: for an ensemble: [soundings] folder = \"%s\"\n",
                     o.out_dir.c_str());
       else
-        std::printf("sabat fetch: for a flight or ensemble: [atmosphere] model = \"grid\", "
-                    "glob = \"%s/*.grib2\"\n",
-                    o.out_dir.c_str());
+        std::printf(
+            "sabat fetch: for a flight or ensemble: [atmosphere] model = \"grid\", "
+            "glob = \"%s/*.grib2\"\n",
+            o.out_dir.c_str());
       return 0;
     };
   });

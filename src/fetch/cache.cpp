@@ -64,13 +64,17 @@ class Lock {
   int fd_ = -1;
 };
 
-std::int64_t now_unix() { return static_cast<std::int64_t>(std::time(nullptr)); }
+std::int64_t now_unix() {
+  return static_cast<std::int64_t>(std::time(nullptr));
+}
 
 nlohmann::json to_json(const CacheRecord& r) {
-  return {{"source", r.source}, {"url", r.url},       {"cycle", r.cycle},
-          {"fields", r.fields}, {"region", r.region}, {"name", r.name},
-          {"file", r.file},     {"bytes", r.bytes},   {"sha256", r.sha256},
-          {"stored_unix", r.stored_unix}, {"used_unix", r.used_unix}, {"key", r.key()}};
+  return {{"source", r.source},       {"url", r.url},
+          {"cycle", r.cycle},         {"fields", r.fields},
+          {"region", r.region},       {"name", r.name},
+          {"file", r.file},           {"bytes", r.bytes},
+          {"sha256", r.sha256},       {"stored_unix", r.stored_unix},
+          {"used_unix", r.used_unix}, {"key", r.key()}};
 }
 
 }  // namespace
@@ -110,8 +114,8 @@ Cache::Cache(fs::path dir, std::uint64_t max_bytes) : dir_(std::move(dir)), max_
   std::error_code ec;
   fs::create_directories(dir_ / "data", ec);
   if (ec)
-    throw RunError(fmt::format("cache {}: cannot create the folder: {}", dir_.string(),
-                               ec.message()));
+    throw RunError(
+        fmt::format("cache {}: cannot create the folder: {}", dir_.string(), ec.message()));
 }
 
 std::vector<CacheRecord> Cache::load() const {
@@ -138,9 +142,10 @@ std::vector<CacheRecord> Cache::load() const {
       out.push_back(std::move(r));
     }
   } catch (const std::exception& ex) {
-    throw InputError(fmt::format("{}: not a sabat cache manifest ({}); remove the cache folder or "
-                                 "give another --cache",
-                                 manifest.string(), ex.what()));
+    throw InputError(
+        fmt::format("{}: not a sabat cache manifest ({}); remove the cache folder or "
+                    "give another --cache",
+                    manifest.string(), ex.what()));
   }
   return out;
 }
@@ -189,19 +194,18 @@ fs::path Cache::store(CacheRecord record, const std::string& data) {
   record.sha256 = sha256_hex(data);
   record.stored_unix = record.used_unix = now_unix();
   io::write_output_text(dir_ / record.file, data);
-  all.erase(std::remove_if(all.begin(), all.end(),
-                           [&](const CacheRecord& r) { return r.key() == key; }),
-            all.end());
+  all.erase(
+      std::remove_if(all.begin(), all.end(), [&](const CacheRecord& r) { return r.key() == key; }),
+      all.end());
   all.push_back(record);
   if (max_bytes_ > 0) {
     std::uint64_t total = 0;
     for (const CacheRecord& r : all) total += r.bytes;
     while (total > max_bytes_ && all.size() > 1) {
       // The least recently used record other than the new one (the last).
-      auto oldest = std::min_element(all.begin(), all.end() - 1,
-                                     [](const CacheRecord& a, const CacheRecord& b) {
-                                       return a.used_unix < b.used_unix;
-                                     });
+      auto oldest = std::min_element(
+          all.begin(), all.end() - 1,
+          [](const CacheRecord& a, const CacheRecord& b) { return a.used_unix < b.used_unix; });
       std::error_code ec;
       fs::remove(dir_ / oldest->file, ec);
       total -= oldest->bytes;

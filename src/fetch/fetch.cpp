@@ -38,8 +38,7 @@ struct SourceInfo {
 // portal. Both layouts are also served by public cloud mirrors: --base-url.
 constexpr SourceInfo kSources[] = {
     {"gfs", Kind::Gfs, "https://nomads.ncep.noaa.gov/pub/data/nccf/com/gfs/prod", -1, 384},
-    {"gfs-0p50", Kind::Gfs0p50, "https://nomads.ncep.noaa.gov/pub/data/nccf/com/gfs/prod", -1,
-     384},
+    {"gfs-0p50", Kind::Gfs0p50, "https://nomads.ncep.noaa.gov/pub/data/nccf/com/gfs/prod", -1, 384},
     {"gefs", Kind::Gefs, "https://nomads.ncep.noaa.gov/pub/data/nccf/com/gens/prod", 30, 384},
     {"ecmwf", Kind::Ecmwf, "https://data.ecmwf.int/forecasts", -1, 360},
     {"ecmwf-ens", Kind::EcmwfEns, "https://data.ecmwf.int/forecasts", 50, 360},
@@ -69,7 +68,9 @@ struct Product {
   int member = 0;
 };
 
-std::string ymd(const CivilTime& c) { return fmt::format("{:04d}{:02d}{:02d}", c.year, c.month, c.day); }
+std::string ymd(const CivilTime& c) {
+  return fmt::format("{:04d}{:02d}{:02d}", c.year, c.month, c.day);
+}
 
 std::string trim_slash(std::string s) {
   while (!s.empty() && s.back() == '/') s.pop_back();
@@ -92,8 +93,8 @@ std::vector<Product> products(const SourceInfo& src, const std::string& base, do
                                      ? fmt::format("gfs.t{}z.pgrb2.0p25.f{}", hh, fff)
                                      : fmt::format("gfs.t{}z.pgrb2full.0p50.f{}", hh, fff);
         const std::string url = fmt::format("{}/gfs.{}/{}/atmos/{}", base, d, hh, file);
-        out.push_back({fmt::format("gfs.{}.{}.grib2", d, file.substr(4)), {{url, url + ".idx"}},
-                       step, 0});
+        out.push_back(
+            {fmt::format("gfs.{}.{}.grib2", d, file.substr(4)), {{url, url + ".idx"}}, step, 0});
         break;
       }
       case Kind::Gefs:
@@ -120,10 +121,11 @@ std::vector<Product> products(const SourceInfo& src, const std::string& base, do
         const std::string stem =
             fmt::format("{}{}0000-{}h-{}-{}", d, hh, step, stream, ens ? "ef" : "fc");
         const std::string dir = fmt::format("{}/{}/{}z/ifs/0p25/{}", base, d, hh, stream);
-        out.push_back({stem + ".grib2",
-                       {{fmt::format("{}/{}.grib2", dir, stem), fmt::format("{}/{}.index", dir, stem)}},
-                       step,
-                       0});
+        out.push_back(
+            {stem + ".grib2",
+             {{fmt::format("{}/{}.grib2", dir, stem), fmt::format("{}/{}.index", dir, stem)}},
+             step,
+             0});
         break;
       }
     }
@@ -147,9 +149,9 @@ std::string join_labels(const std::vector<RangeRequest>& ranges) {
   for (const RangeRequest& r : ranges) {
     s += fmt::format("{}-{}:", r.range.first,
                      r.range.last == kOpenEnd ? std::string("end") : std::to_string(r.range.last));
-    for (const ExpectedField& f : r.fields) s += f.short_name + "/" + f.level_type + "/" +
-                                                 std::to_string(f.level) + "/" +
-                                                 std::to_string(f.number) + ",";
+    for (const ExpectedField& f : r.fields)
+      s += f.short_name + "/" + f.level_type + "/" + std::to_string(f.level) + "/" +
+           std::to_string(f.number) + ",";
     s += ";";
   }
   return s;
@@ -179,8 +181,8 @@ class Fetcher {
         *missing = true;
         return {};
       }
-      throw RunError(fmt::format("--offline: {} is not in the cache {}", url,
-                                 cache_.dir().string()));
+      throw RunError(
+          fmt::format("--offline: {} is not in the cache {}", url, cache_.dir().string()));
     }
     std::string text;
     try {
@@ -261,19 +263,19 @@ class Fetcher {
     }
     const char* where = o_.offline ? "in the cache (--offline)" : "published";
     if (given)
-      throw RunError(fmt::format("cycle {} is not {}: {}; no cycle up to {:g} h older has all {} "
-                                 "requested step(s) either",
-                                 cycle_name(start), o_.offline ? "in the cache (--offline)"
-                                                               : "published yet",
-                                 skipped.front(), o_.lookback_h, steps.size()));
+      throw RunError(
+          fmt::format("cycle {} is not {}: {}; no cycle up to {:g} h older has all {} "
+                      "requested step(s) either",
+                      cycle_name(start), o_.offline ? "in the cache (--offline)" : "published yet",
+                      skipped.front(), o_.lookback_h, steps.size()));
     if (skipped.size() > 3) {
       const std::size_t more = skipped.size() - 3;
       skipped.resize(3);
       skipped.push_back(fmt::format("and {} older", more));
     }
-    throw RunError(fmt::format("no {} cycle from {} back {:g} h has all {} requested step(s) {}: {}",
-                               src_.name, cycle_name(start), o_.lookback_h, steps.size(), where,
-                               fmt::join(skipped, "; ")));
+    throw RunError(fmt::format(
+        "no {} cycle from {} back {:g} h has all {} requested step(s) {}: {}", src_.name,
+        cycle_name(start), o_.lookback_h, steps.size(), where, fmt::join(skipped, "; ")));
   }
 
   std::string base() const {
@@ -306,8 +308,7 @@ class Fetcher {
       const std::string text = index(part.index_url, cycle, nullptr);
       std::vector<ExpectedField> sel;
       if (src_.kind == Kind::Ecmwf || src_.kind == Kind::EcmwfEns) {
-        sel = select_ecmwf(parse_ecmwf_index(text, part.index_url), ecmwf_members,
-                           part.index_url);
+        sel = select_ecmwf(parse_ecmwf_index(text, part.index_url), ecmwf_members, part.index_url);
       } else if (&part != &p.parts.front()) {
         // GEFS b file: more pressure levels and fields; HGT/TMP/UGRD/VGRD are
         // required of the a file, not of each part.
@@ -321,13 +322,12 @@ class Fetcher {
       }
       std::vector<ExpectedField> kept;
       for (ExpectedField& f : sel) {
-        const std::string key = f.short_name + "/" + f.level_type + "/" +
-                                std::to_string(f.level) + "/" + std::to_string(f.number);
+        const std::string key = f.short_name + "/" + f.level_type + "/" + std::to_string(f.level) +
+                                "/" + std::to_string(f.number);
         if (taken.insert(key).second) kept.push_back(std::move(f));
       }
-      plans.push_back(
-          {&part, merge_ranges(std::move(kept),
-                               static_cast<std::uint64_t>(o_.merge_gap_kb * 1024.0))});
+      plans.push_back({&part, merge_ranges(std::move(kept),
+                                           static_cast<std::uint64_t>(o_.merge_gap_kb * 1024.0))});
       fields += join_labels(plans.back().ranges) + "|";
       urls += (urls.empty() ? "" : " ") + part.url;
     }
@@ -346,9 +346,10 @@ class Fetcher {
       out.from_cache = true;
     } else {
       if (o_.offline)
-        throw RunError(fmt::format("--offline: {} (the selected fields of {}) is not in the cache "
-                                   "{}",
-                                   p.name, urls, cache_.dir().string()));
+        throw RunError(
+            fmt::format("--offline: {} (the selected fields of {}) is not in the cache "
+                        "{}",
+                        p.name, urls, cache_.dir().string()));
       for (const Plan& plan : plans) {
         for (const RangeRequest& r : plan.ranges) {
           const std::string bytes = http_.get(plan.part->url, Body::Binary, r.range);
@@ -358,8 +359,8 @@ class Fetcher {
       if (data.empty())
         throw RunError(fmt::format("{}: none of the fields sabat reads is in its index", urls));
       if (o_.region)
-        data = crop_grib(data, o_.region->north, o_.region->west, o_.region->south,
-                         o_.region->east, urls);
+        data = crop_grib(data, o_.region->north, o_.region->west, o_.region->south, o_.region->east,
+                         urls);
       cache_.store(rec, data);
     }
     io::write_output_text(out.path, data);
@@ -371,8 +372,8 @@ class Fetcher {
     const std::vector<int> steps = parse_steps(o_.steps);
     for (int s : steps)
       if (s > src_.max_step_h)
-        throw InputError(fmt::format("--steps: step {} h is beyond {}'s {} h", s, src_.name,
-                                     src_.max_step_h));
+        throw InputError(
+            fmt::format("--steps: step {} h is beyond {}'s {} h", s, src_.name, src_.max_step_h));
     std::vector<int> members{0};
     std::set<int> ecmwf_members;
     if (src_.max_member >= 0) {
@@ -393,8 +394,8 @@ class Fetcher {
     for (const Product& p : products(src_, base(), cycle, steps, members)) {
       result.files.push_back(fetch_product(p, result.cycle, ecmwf_members));
       const FetchedFile& f = result.files.back();
-      say(fmt::format("{} {} ({} bytes{})", f.from_cache ? "cached" : "fetched",
-                      f.path.string(), f.bytes, f.from_cache ? ", no download" : ""));
+      say(fmt::format("{} {} ({} bytes{})", f.from_cache ? "cached" : "fetched", f.path.string(),
+                      f.bytes, f.from_cache ? ", no download" : ""));
     }
     // The list of what was written, for `files` and for the record.
     nlohmann::json j;
@@ -439,22 +440,24 @@ std::vector<int> parse_steps(const std::string& text) {
   std::size_t start = 0;
   while (start <= text.size()) {
     const std::size_t comma = text.find(',', start);
-    const std::string item = text.substr(start, comma == std::string::npos ? std::string::npos
-                                                                           : comma - start);
+    const std::string item =
+        text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
     const std::size_t dash = item.find('-');
     if (dash == std::string::npos) {
       out.push_back(parse_int(item, "--steps", text));
     } else {
       const std::size_t slash = item.find('/');
       const int a = parse_int(item.substr(0, dash), "--steps", text);
-      const int b = parse_int(item.substr(dash + 1, slash == std::string::npos ? std::string::npos
-                                                                               : slash - dash - 1),
-                              "--steps", text);
-      const int by = slash == std::string::npos ? 1 : parse_int(item.substr(slash + 1), "--steps", text);
+      const int b = parse_int(
+          item.substr(dash + 1, slash == std::string::npos ? std::string::npos : slash - dash - 1),
+          "--steps", text);
+      const int by =
+          slash == std::string::npos ? 1 : parse_int(item.substr(slash + 1), "--steps", text);
       if (b < a || by < 1)
-        throw InputError(fmt::format("--steps {}: '{}': expected FIRST-LAST/EVERY with FIRST <= "
-                                     "LAST and EVERY >= 1",
-                                     quote_input(text), quote_input(item)));
+        throw InputError(
+            fmt::format("--steps {}: '{}': expected FIRST-LAST/EVERY with FIRST <= "
+                        "LAST and EVERY >= 1",
+                        quote_input(text), quote_input(item)));
       for (int s = a; s <= b; s += by) out.push_back(s);
     }
     if (comma == std::string::npos) break;
@@ -463,8 +466,8 @@ std::vector<int> parse_steps(const std::string& text) {
   std::sort(out.begin(), out.end());
   out.erase(std::unique(out.begin(), out.end()), out.end());
   if (out.size() > 1000)
-    throw InputError(fmt::format("--steps {}: {} steps, at most 1000", quote_input(text),
-                                 out.size()));
+    throw InputError(
+        fmt::format("--steps {}: {} steps, at most 1000", quote_input(text), out.size()));
   return out;
 }
 
@@ -477,9 +480,10 @@ std::vector<int> parse_members(const std::string& text, int max) {
   out = parse_steps(text);
   for (int m : out)
     if (m > max)
-      throw InputError(fmt::format("--members {}: member {} is beyond the ensemble's {} (0 is the "
-                                   "control)",
-                                   quote_input(text), m, max));
+      throw InputError(
+          fmt::format("--members {}: member {} is beyond the ensemble's {} (0 is the "
+                      "control)",
+                      quote_input(text), m, max));
   return out;
 }
 
@@ -490,14 +494,15 @@ Region parse_region(const std::string& text) {
   std::size_t start = 0;
   for (; n < 4; ++n) {
     const std::size_t comma = text.find(',', start);
-    const std::string item = text.substr(start, comma == std::string::npos ? std::string::npos
-                                                                           : comma - start);
+    const std::string item =
+        text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
     char* end = nullptr;
     v[n] = std::strtod(item.c_str(), &end);
     if (item.empty() || end != item.c_str() + item.size() || !std::isfinite(v[n]))
-      throw InputError(fmt::format("--region {}: '{}' is not a number; expected N,W,S,E in "
-                                   "degrees",
-                                   quote_input(text), quote_input(item)));
+      throw InputError(
+          fmt::format("--region {}: '{}' is not a number; expected N,W,S,E in "
+                      "degrees",
+                      quote_input(text), quote_input(item)));
     if (comma == std::string::npos) {
       ++n;
       break;
@@ -522,11 +527,13 @@ std::optional<double> parse_cycle(const std::string& text) {
   // YYYY-MM-DDTHHZ
   int y = 0, mo = 0, d = 0, h = 0;
   char z = 0;
-  if (text.size() != 14 || std::sscanf(text.c_str(), "%4d-%2d-%2dT%2d%c", &y, &mo, &d, &h, &z) != 5 ||
-      z != 'Z' || !valid_date(y, mo, d) || h < 0 || h > 23 || h % 6 != 0)
-    throw InputError(fmt::format("--cycle {}: expected latest or YYYY-MM-DDTHHZ with HH 00, 06, "
-                                 "12 or 18",
-                                 quote_input(text)));
+  if (text.size() != 14 ||
+      std::sscanf(text.c_str(), "%4d-%2d-%2dT%2d%c", &y, &mo, &d, &h, &z) != 5 || z != 'Z' ||
+      !valid_date(y, mo, d) || h < 0 || h > 23 || h % 6 != 0)
+    throw InputError(
+        fmt::format("--cycle {}: expected latest or YYYY-MM-DDTHHZ with HH 00, 06, "
+                    "12 or 18",
+                    quote_input(text)));
   return unix_time(y, mo, d, h);
 }
 
@@ -552,9 +559,10 @@ void FetchOptions::validate() const {
   if (sounding && !members.empty())
     throw InputError(fmt::format("--members: {} soundings have no members", source));
   if (!sounding && !station.empty())
-    throw InputError(fmt::format("--station: {} is a gridded source, --station is for wyoming "
-                                 "and igra2",
-                                 source));
+    throw InputError(
+        fmt::format("--station: {} is a gridded source, --station is for wyoming "
+                    "and igra2",
+                    source));
   if (sounding && station.empty())
     throw InputError(fmt::format("sabat fetch {}: --station is required", source));
   if (out_dir.empty()) throw InputError("sabat fetch: -o DIR is required");
@@ -573,7 +581,8 @@ FetchResult run_fetch(const FetchOptions& options, const Log& log) {
   options.validate();
   std::error_code ec;
   if (!fs::is_directory(options.out_dir, ec))
-    throw InputError(fmt::format("-o {}: not a folder (create it first)", options.out_dir.string()));
+    throw InputError(
+        fmt::format("-o {}: not a folder (create it first)", options.out_dir.string()));
   std::string why;
   if (!io::folder_is_writable(options.out_dir, &why))
     throw InputError(fmt::format("-o {}: cannot write there: {}", options.out_dir.string(), why));

@@ -91,7 +91,9 @@ HttpClient::HttpClient(HttpOptions options, std::function<void(const std::string
   if (curl_ == nullptr) throw RunError("http: curl_easy_init failed");
 }
 
-HttpClient::~HttpClient() { curl_easy_cleanup(static_cast<CURL*>(curl_)); }
+HttpClient::~HttpClient() {
+  curl_easy_cleanup(static_cast<CURL*>(curl_));
+}
 
 void HttpClient::note(const std::string& line) const {
   if (log_) log_(line);
@@ -115,15 +117,14 @@ long HttpClient::probe(const std::string& url) {
   return request("HEAD", url, Body::Text, std::nullopt, nullptr, {}).status;
 }
 
-HttpClient::Reply HttpClient::request(const std::string& method, const std::string& url,
-                                      Body body, std::optional<ByteRange> range,
-                                      const std::string* post_data,
+HttpClient::Reply HttpClient::request(const std::string& method, const std::string& url, Body body,
+                                      std::optional<ByteRange> range, const std::string* post_data,
                                       const std::vector<std::string>& headers) {
   CURL* c = static_cast<CURL*>(curl_);
   const bool head = method == "HEAD";
   const bool resumable = post_data == nullptr && !head;
-  std::string data;             // the body received so far (resumed attempts append)
-  std::uint64_t expected = 0;   // the whole body's length, once a response told it
+  std::string data;            // the body received so far (resumed attempts append)
+  std::uint64_t expected = 0;  // the whole body's length, once a response told it
   bool expected_known = false;
   const bool open_range = range && range->last == kOpenEnd;
   if (range && !open_range) {
@@ -154,8 +155,7 @@ HttpClient::Reply HttpClient::request(const std::string& method, const std::stri
     if (head) curl_easy_setopt(c, CURLOPT_NOBODY, 1L);
     if (post_data != nullptr) {
       curl_easy_setopt(c, CURLOPT_POSTFIELDS, post_data->c_str());
-      curl_easy_setopt(c, CURLOPT_POSTFIELDSIZE_LARGE,
-                       static_cast<curl_off_t>(post_data->size()));
+      curl_easy_setopt(c, CURLOPT_POSTFIELDSIZE_LARGE, static_cast<curl_off_t>(post_data->size()));
     }
     curl_slist* list = nullptr;
     for (const std::string& h : headers) list = curl_slist_append(list, h.c_str());
@@ -185,7 +185,8 @@ HttpClient::Reply HttpClient::request(const std::string& method, const std::stri
     const std::string content_type = ctype != nullptr ? ctype : "";
     bytes_received_ += chunk.size();
     last_status = status;
-    const std::string where_range = range_text.empty() ? "" : fmt::format(" (bytes {})", range_text);
+    const std::string where_range =
+        range_text.empty() ? "" : fmt::format(" (bytes {})", range_text);
 
     bool retry = false;
     double wait_s = 0.0;
@@ -210,9 +211,9 @@ HttpClient::Reply HttpClient::request(const std::string& method, const std::stri
           }
         }
       }
-      last_problem = fmt::format("{}{}: {} ({} bytes of the body received so far)", url,
-                                 where_range, *errbuf ? errbuf : curl_easy_strerror(rc),
-                                 data.size());
+      last_problem =
+          fmt::format("{}{}: {} ({} bytes of the body received so far)", url, where_range,
+                      *errbuf ? errbuf : curl_easy_strerror(rc), data.size());
       if (!transient(rc)) throw HttpError(last_problem, status);
       retry = true;
     } else if (status == 404 || status == 410) {
@@ -263,8 +264,8 @@ HttpClient::Reply HttpClient::request(const std::string& method, const std::stri
         }
         data += chunk;
         if (expected_known && data.size() != expected) {
-          last_problem = fmt::format("{}{}: the body has {} bytes, expected {}{}", url,
-                                     where_range, data.size(), expected,
+          last_problem = fmt::format("{}{}: the body has {} bytes, expected {}{}", url, where_range,
+                                     data.size(), expected,
                                      range ? " (the requested range)" : " (Content-Length)");
           data.clear();
           expected_known = range.has_value() && !open_range;
@@ -276,16 +277,16 @@ HttpClient::Reply HttpClient::request(const std::string& method, const std::stri
     }
     if (!retry) break;
     if (attempt == options_.max_attempts) break;
-    const double backoff = std::min(options_.backoff_max_s,
-                                    options_.backoff_initial_s * std::ldexp(1.0, attempt - 1));
+    const double backoff =
+        std::min(options_.backoff_max_s, options_.backoff_initial_s * std::ldexp(1.0, attempt - 1));
     wait_s = std::max(wait_s, backoff);
     note(fmt::format("retry {}/{} in {:g} s: {}", attempt + 1, options_.max_attempts, wait_s,
                      last_problem));
     std::this_thread::sleep_for(std::chrono::duration<double>(wait_s));
   }
-  throw HttpError(fmt::format("{} (gave up after {} attempts)", last_problem,
-                              options_.max_attempts),
-                  last_status);
+  throw HttpError(
+      fmt::format("{} (gave up after {} attempts)", last_problem, options_.max_attempts),
+      last_status);
 }
 
 }  // namespace sabat::fetch

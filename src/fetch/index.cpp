@@ -5,8 +5,8 @@
 
 #include <algorithm>
 #include <charconv>
-#include <cstring>
 #include <cmath>
+#include <cstring>
 #include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -82,7 +82,8 @@ const char* noaa_pressure_short(const std::string& var) {
 
 std::uint64_t read_be(const std::string& b, std::size_t pos, int n) {
   std::uint64_t v = 0;
-  for (int i = 0; i < n; ++i) v = (v << 8) | static_cast<unsigned char>(b[pos + static_cast<std::size_t>(i)]);
+  for (int i = 0; i < n; ++i)
+    v = (v << 8) | static_cast<unsigned char>(b[pos + static_cast<std::size_t>(i)]);
   return v;
 }
 
@@ -107,9 +108,10 @@ std::vector<IndexEntry> parse_noaa_idx(const std::string& text, const std::strin
     const auto parts = split(line, ':');
     // N:OFFSET:d=YYYYMMDDHH:VAR:LEVEL:FORECAST[:...]
     if (parts.size() < 6)
-      throw InputError(fmt::format("{} line {}: '{}': expected N:OFFSET:d=YYYYMMDDHH:VAR:LEVEL:"
-                                   "FORECAST:",
-                                   url, n, quote_input(line)));
+      throw InputError(
+          fmt::format("{} line {}: '{}': expected N:OFFSET:d=YYYYMMDDHH:VAR:LEVEL:"
+                      "FORECAST:",
+                      url, n, quote_input(line)));
     IndexEntry e;
     e.line = n;
     e.record = parts[0];
@@ -117,15 +119,16 @@ std::vector<IndexEntry> parse_noaa_idx(const std::string& text, const std::strin
       throw InputError(fmt::format("{} line {}: offset '{}' is not a non-negative integer", url, n,
                                    quote_input(parts[1])));
     if (parts[2].rfind("d=", 0) != 0)
-      throw InputError(fmt::format("{} line {}: '{}': expected the date field d=YYYYMMDDHH", url,
-                                   n, quote_input(parts[2])));
+      throw InputError(fmt::format("{} line {}: '{}': expected the date field d=YYYYMMDDHH", url, n,
+                                   quote_input(parts[2])));
     e.var = parts[3];
     e.level = parts[4];
     e.forecast = parts[5];
     if (!out.empty() && e.offset < out.back().offset)
-      throw InputError(fmt::format("{} line {}: offset {} is before the previous line's {}: an "
-                                   "inventory lists messages in file order",
-                                   url, n, e.offset, out.back().offset));
+      throw InputError(
+          fmt::format("{} line {}: offset {} is before the previous line's {}: an "
+                      "inventory lists messages in file order",
+                      url, n, e.offset, out.back().offset));
     out.push_back(std::move(e));
   }
   if (out.empty()) throw InputError(fmt::format("{}: the inventory is empty", url));
@@ -158,21 +161,22 @@ std::vector<IndexEntry> parse_ecmwf_index(const std::string& text, const std::st
     auto text_of = [&](const char* key, bool required) -> std::string {
       if (!j.contains(key)) {
         if (required)
-          throw InputError(fmt::format("{} line {}: no key \"{}\" (expected _offset, _length, "
-                                       "param, levtype)",
-                                       url, n, key));
+          throw InputError(
+              fmt::format("{} line {}: no key \"{}\" (expected _offset, _length, "
+                          "param, levtype)",
+                          url, n, key));
         return {};
       }
       const auto& v = j[key];
       if (v.is_string()) return v.get<std::string>();
       if (v.is_number_integer()) return std::to_string(v.get<long long>());
-      throw InputError(fmt::format("{} line {}: \"{}\" is {}, expected a string", url, n, key,
-                                   v.dump()));
+      throw InputError(
+          fmt::format("{} line {}: \"{}\" is {}, expected a string", url, n, key, v.dump()));
     };
     auto number_of = [&](const char* key) -> std::uint64_t {
       if (!j.contains(key) || !j[key].is_number_unsigned())
-        throw InputError(fmt::format("{} line {}: \"{}\" missing or not a non-negative integer",
-                                     url, n, key));
+        throw InputError(
+            fmt::format("{} line {}: \"{}\" missing or not a non-negative integer", url, n, key));
       return j[key].get<std::uint64_t>();
     };
     e.offset = number_of("_offset");
@@ -251,9 +255,10 @@ std::vector<ExpectedField> select_noaa(const std::vector<IndexEntry>& entries,
   }
   for (const char* v : {"HGT", "TMP", "UGRD", "VGRD"})
     if (pressure_count[v] == 0)
-      throw RunError(fmt::format("{}: no {} on pressure levels (\"N mb\") in the inventory: sabat "
-                                 "needs HGT, TMP, UGRD and VGRD on pressure levels",
-                                 url, v));
+      throw RunError(
+          fmt::format("{}: no {} on pressure levels (\"N mb\") in the inventory: sabat "
+                      "needs HGT, TMP, UGRD and VGRD on pressure levels",
+                      url, v));
   return out;
 }
 
@@ -271,8 +276,8 @@ std::vector<ExpectedField> select_ecmwf(const std::vector<IndexEntry>& entries,
     if (e.level == "pl" && kPl.count(e.var)) {
       std::uint64_t lev = 0;
       if (!parse_u64(e.levelist, lev))
-        throw InputError(fmt::format("{} line {}: pressure-level field {} without a levelist",
-                                     url, e.line, e.var));
+        throw InputError(fmt::format("{} line {}: pressure-level field {} without a levelist", url,
+                                     e.line, e.var));
       f.short_name = e.var;
       f.level_type = "isobaricInhPa";
       f.level = static_cast<long>(lev);
@@ -296,9 +301,10 @@ std::vector<ExpectedField> select_ecmwf(const std::vector<IndexEntry>& entries,
                                    url, m, *numbers.begin(), *numbers.rbegin()));
   for (const char* v : {"gh", "t", "u", "v"})
     if (pl_count[v] == 0)
-      throw RunError(fmt::format("{}: no {} on pressure levels (levtype pl) in the index: sabat "
-                                 "needs gh, t, u and v on pressure levels",
-                                 url, v));
+      throw RunError(
+          fmt::format("{}: no {} on pressure levels (levtype pl) in the index: sabat "
+                      "needs gh, t, u and v on pressure levels",
+                      url, v));
   std::sort(out.begin(), out.end(),
             [](const ExpectedField& a, const ExpectedField& b) { return a.offset < b.offset; });
   return out;
@@ -368,8 +374,7 @@ std::string verify_messages(const std::string& bytes, const RangeRequest& reques
     if (f.number >= 0) {
       long num = 0;
       if (codes_get_long(h.get(), "number", &num) != 0) num = 0;
-      if (num != f.number)
-        fail(fmt::format("is ensemble member {}, expected {}", num, f.number));
+      if (num != f.number) fail(fmt::format("is ensemble member {}, expected {}", num, f.number));
     }
     end_of_previous = pos + static_cast<std::size_t>(total);
     kept.append(bytes, pos, static_cast<std::size_t>(total));
@@ -393,8 +398,8 @@ double wrap360(double x) {
 
 }  // namespace
 
-std::string crop_grib(const std::string& grib, double north, double west, double south,
-                      double east, const std::string& what) {
+std::string crop_grib(const std::string& grib, double north, double west, double south, double east,
+                      const std::string& what) {
   std::FILE* f = fmemopen(const_cast<char*>(grib.data()), grib.size(), "rb");
   if (f == nullptr) throw RunError(fmt::format("{}: cannot read the GRIB bytes (fmemopen)", what));
   std::unique_ptr<std::FILE, int (*)(std::FILE*)> file(f, &std::fclose);
@@ -409,12 +414,12 @@ std::string crop_grib(const std::string& grib, double north, double west, double
     std::unique_ptr<codes_handle, decltype(&codes_handle_delete)> h(raw, &codes_handle_delete);
     ++n;
     const std::string grid = codes_string(h.get(), "gridType");
-    const std::string label = fmt::format("{} field {} ({} {})", what, n,
-                                          codes_string(h.get(), "shortName"),
-                                          codes_string(h.get(), "typeOfLevel"));
+    const std::string label =
+        fmt::format("{} field {} ({} {})", what, n, codes_string(h.get(), "shortName"),
+                    codes_string(h.get(), "typeOfLevel"));
     if (grid != "regular_ll")
-      throw RunError(fmt::format("{}: grid type '{}', --region crops regular_ll grids only", label,
-                                 grid));
+      throw RunError(
+          fmt::format("{}: grid type '{}', --region crops regular_ll grids only", label, grid));
     long ni = 0, nj = 0, ineg = 0, jcons = 0;
     double lat0 = 0, lat1 = 0, lon0 = 0, lon1 = 0;
     codes_get_long(h.get(), "Ni", &ni);
@@ -426,9 +431,10 @@ std::string crop_grib(const std::string& grib, double north, double west, double
     codes_get_double(h.get(), "longitudeOfFirstGridPointInDegrees", &lon0);
     codes_get_double(h.get(), "longitudeOfLastGridPointInDegrees", &lon1);
     if (ineg != 0 || jcons != 0 || ni < 2 || nj < 2)
-      throw RunError(fmt::format("{}: a scanning mode or size --region does not crop (Ni {}, Nj "
-                                 "{}, iScansNegatively {}, jPointsAreConsecutive {})",
-                                 label, ni, nj, ineg, jcons));
+      throw RunError(
+          fmt::format("{}: a scanning mode or size --region does not crop (Ni {}, Nj "
+                      "{}, iScansNegatively {}, jPointsAreConsecutive {})",
+                      label, ni, nj, ineg, jcons));
     const double dlat = (lat1 - lat0) / static_cast<double>(nj - 1);
     const double tol = std::fabs(dlat) * (1.0 - 1e-6);
     std::vector<long> rows;
@@ -453,9 +459,10 @@ std::string crop_grib(const std::string& grib, double north, double west, double
       if (i0 > ni - 1) i0 = ni;  // misses
     }
     if (rows.empty() || i0 > i1)
-      throw RunError(fmt::format("{}: the box N {} W {} S {} E {} misses the grid (latitudes {} .. "
-                                 "{}, longitudes {} .. {})",
-                                 label, north, west, south, east, lat0, lat1, lon0, lon1));
+      throw RunError(
+          fmt::format("{}: the box N {} W {} S {} E {} misses the grid (latitudes {} .. "
+                      "{}, longitudes {} .. {})",
+                      label, north, west, south, east, lat0, lat1, lon0, lon1));
     size_t count = 0;
     codes_get_size(h.get(), "values", &count);
     std::vector<double> v(count);

@@ -29,14 +29,15 @@ std::string unzip_member(const std::string& zip_bytes, const std::string& name,
   zip_error_init(&err);
   zip_source_t* src = zip_source_buffer_create(zip_bytes.data(), zip_bytes.size(), 0, &err);
   if (src == nullptr)
-    throw RunError(fmt::format("{}: cannot read the zip archive: {}", url, zip_error_strerror(&err)));
+    throw RunError(
+        fmt::format("{}: cannot read the zip archive: {}", url, zip_error_strerror(&err)));
   zip_t* za = zip_open_from_source(src, ZIP_RDONLY | ZIP_CHECKCONS, &err);
   if (za == nullptr) {
     zip_source_free(src);
     const std::string why = zip_error_strerror(&err);
     zip_error_fini(&err);
-    throw RunError(fmt::format("{}: not a valid zip archive ({}, {} bytes)", url, why,
-                               zip_bytes.size()));
+    throw RunError(
+        fmt::format("{}: not a valid zip archive ({}, {} bytes)", url, why, zip_bytes.size()));
   }
   std::unique_ptr<zip_t, decltype(&zip_discard)> archive(za, &zip_discard);
   zip_stat_t st;
@@ -51,9 +52,10 @@ std::string unzip_member(const std::string& zip_bytes, const std::string& name,
   std::string out(static_cast<std::size_t>(st.size), '\0');
   const zip_int64_t n = zip_fread(f.get(), out.data(), st.size);
   if (n < 0 || static_cast<std::uint64_t>(n) != st.size)
-    throw RunError(fmt::format("{}: member '{}' is damaged (read {} of {} bytes; CRC checked by "
-                               "libzip)",
-                               url, name, n, st.size));
+    throw RunError(
+        fmt::format("{}: member '{}' is damaged (read {} of {} bytes; CRC checked by "
+                    "libzip)",
+                    url, name, n, st.size));
   return out;
 }
 
@@ -74,31 +76,34 @@ FetchResult fetch_sounding(const FetchOptions& o, HttpClient& http, Cache& cache
   CacheRecord rec;
   if (o.source == "wyoming") {
     if (!digits(o.station, 5))
-      throw InputError(fmt::format("--station {}: a Wyoming station is a 5-digit WMO number "
-                                   "(01004 Ny-Alesund)",
-                                   quote_input(o.station)));
+      throw InputError(
+          fmt::format("--station {}: a Wyoming station is a 5-digit WMO number "
+                      "(01004 Ny-Alesund)",
+                      quote_input(o.station)));
     const std::optional<double> t = parse_cycle(o.cycle);
-    if (!t)
-      throw InputError("--cycle latest: give the sounding time for wyoming, YYYY-MM-DDTHHZ");
+    if (!t) throw InputError("--cycle latest: give the sounding time for wyoming, YYYY-MM-DDTHHZ");
     const CivilTime c = civil_time(*t);
     const std::string base = o.base_url.empty() ? "http://weather.uwyo.edu" : o.base_url;
-    url = fmt::format("{}/cgi-bin/sounding?region=naconf&TYPE=TEXT%3ALIST&YEAR={:04d}&MONTH={:02d}"
-                      "&FROM={:02d}{:02d}&TO={:02d}{:02d}&STNM={}",
-                      base, c.year, c.month, c.day, c.hour, c.day, c.hour, o.station);
+    url = fmt::format(
+        "{}/cgi-bin/sounding?region=naconf&TYPE=TEXT%3ALIST&YEAR={:04d}&MONTH={:02d}"
+        "&FROM={:02d}{:02d}&TO={:02d}{:02d}&STNM={}",
+        base, c.year, c.month, c.day, c.hour, c.day, c.hour, o.station);
     cycle = cycle_name(*t);
     name = fmt::format("{}_{:04d}-{:02d}-{:02d}_{:02d}Z.html", o.station, c.year, c.month, c.day,
                        c.hour);
     result.cycle_unix = *t;
   } else {  // igra2
     if (o.station.size() != 11)
-      throw InputError(fmt::format("--station {}: an IGRA2 station is an 11-character identifier "
-                                   "(SVM00001004 Ny-Alesund)",
-                                   quote_input(o.station)));
+      throw InputError(
+          fmt::format("--station {}: an IGRA2 station is an 11-character identifier "
+                      "(SVM00001004 Ny-Alesund)",
+                      quote_input(o.station)));
     if (o.cycle != "latest")
-      throw InputError(fmt::format("--cycle {}: igra2 fetches a station's whole period of record "
-                                   "(data-por); leave --cycle out and choose dates in the "
-                                   "ensemble's [soundings]",
-                                   quote_input(o.cycle)));
+      throw InputError(
+          fmt::format("--cycle {}: igra2 fetches a station's whole period of record "
+                      "(data-por); leave --cycle out and choose dates in the "
+                      "ensemble's [soundings]",
+                      quote_input(o.cycle)));
     const std::string base =
         o.base_url.empty() ? "https://www.ncei.noaa.gov/data/integrated-global-radiosonde-archive/"
                              "access"
@@ -124,7 +129,8 @@ FetchResult fetch_sounding(const FetchOptions& o, HttpClient& http, Cache& cache
     out.from_cache = true;
   } else {
     if (o.offline)
-      throw RunError(fmt::format("--offline: {} is not in the cache {}", url, cache.dir().string()));
+      throw RunError(
+          fmt::format("--offline: {} is not in the cache {}", url, cache.dir().string()));
     if (o.source == "wyoming") {
       text = http.get(url, Body::Html);
     } else {
@@ -136,13 +142,14 @@ FetchResult fetch_sounding(const FetchOptions& o, HttpClient& http, Cache& cache
     try {
       s = atmosphere::parse_sounding_bytes(text, url);
     } catch (const InputError& e) {
-      throw RunError(fmt::format("{}: the answer is not a sounding sabat reads: {}", url, e.what()));
+      throw RunError(
+          fmt::format("{}: the answer is not a sounding sabat reads: {}", url, e.what()));
     }
     if (o.source == "wyoming") {
       if (s.size() != 1 || !(std::fabs(s[0].time_unix - result.cycle_unix) < 1.0))
-        throw RunError(fmt::format("{}: expected the sounding of {}, the page holds {} sounding(s){}",
-                                   url, cycle, s.size(),
-                                   s.empty() ? "" : " of " + iso8601(s[0].time_unix)));
+        throw RunError(
+            fmt::format("{}: expected the sounding of {}, the page holds {} sounding(s){}", url,
+                        cycle, s.size(), s.empty() ? "" : " of " + iso8601(s[0].time_unix)));
     }
     say(fmt::format("{}: {} sounding(s), {} to {}", url, s.size(), iso8601(s.front().time_unix),
                     iso8601(s.back().time_unix)));

@@ -166,7 +166,8 @@ TEST(FetchCache, Sha256KnownVector) {
 }
 
 TEST(FetchCache, FindStoreAndEvictLeastRecentlyUsed) {
-  const fs::path dir = fs::temp_directory_path() / ("sabat-cache-test-" + std::to_string(::getpid()));
+  const fs::path dir =
+      fs::temp_directory_path() / ("sabat-cache-test-" + std::to_string(::getpid()));
   fs::remove_all(dir);
   {
     Cache c(dir, 250);
@@ -186,7 +187,7 @@ TEST(FetchCache, FindStoreAndEvictLeastRecentlyUsed) {
     std::this_thread::sleep_for(std::chrono::milliseconds(1100));
     c.store(b, std::string(100, 'b'));
     std::this_thread::sleep_for(std::chrono::milliseconds(1100));
-    ASSERT_TRUE(c.find(a));  // a used now: b is the least recently used
+    ASSERT_TRUE(c.find(a));              // a used now: b is the least recently used
     c.store(cc, std::string(100, 'c'));  // 300 > 250: evicts b
     EXPECT_TRUE(c.find(a));
     EXPECT_FALSE(c.find(b));

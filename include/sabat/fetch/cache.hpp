@@ -22,9 +22,9 @@ struct CacheRecord {
   std::string region;  //!< "N,W,S,E" or empty
   std::string name;    //!< file name (the output's)
   // Filled by the cache:
-  std::string file;            //!< path relative to the cache folder
+  std::string file;  //!< path relative to the cache folder
   std::uint64_t bytes = 0;
-  std::string sha256;          //!< hex
+  std::string sha256;  //!< hex
   std::int64_t stored_unix = 0;
   std::int64_t used_unix = 0;
   //! The identity of the request: SHA-256 of source, URL, cycle, fields,

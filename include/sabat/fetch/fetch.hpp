@@ -42,11 +42,11 @@ struct FetchOptions {
   //! Messages at most this far apart [KiB] are fetched in one request (the
   //! bytes between them dropped): fewer requests for rate-limited servers.
   double merge_gap_kb = 512.0;
-  std::optional<double> now_unix;   //!< the clock for `latest` (default: the system's)
-  std::string station;              //!< wyoming: WMO number ("01004"); igra2: "SVM00001004"
-  std::string years;                //!< era5: "2003-2016": --cycle's month, day, hour in each
-  double cds_poll_s = 5.0;          //!< era5: wait between two polls of a CDS job
-  double cds_max_wait_h = 12.0;     //!< era5: give up on a job queued longer
+  std::optional<double> now_unix;  //!< the clock for `latest` (default: the system's)
+  std::string station;             //!< wyoming: WMO number ("01004"); igra2: "SVM00001004"
+  std::string years;               //!< era5: "2003-2016": --cycle's month, day, hour in each
+  double cds_poll_s = 5.0;         //!< era5: wait between two polls of a CDS job
+  double cds_max_wait_h = 12.0;    //!< era5: give up on a job queued longer
   HttpOptions http;
   //! InputError naming the option and what was expected.
   void validate() const;

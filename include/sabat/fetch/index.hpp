@@ -24,15 +24,15 @@ namespace sabat::fetch {
 
 //! One field of an index.
 struct IndexEntry {
-  int line = 0;                //!< 1-based line in the index file
-  std::string record;          //!< "12" or "12.2" (NOAA); the line number (ECMWF)
-  std::uint64_t offset = 0;    //!< of its message in the file
-  std::uint64_t length = 0;    //!< of its message (0: to the end of the file)
-  std::string var;             //!< NOAA VAR ("HGT") or ECMWF param ("gh")
-  std::string level;           //!< NOAA LEVEL ("500 mb") or ECMWF levtype ("pl", "sfc")
-  std::string levelist;        //!< ECMWF levelist ("500"; empty on the surface)
-  std::string forecast;        //!< NOAA FORECAST ("120 hour fcst")
-  int number = 0;              //!< ECMWF ensemble number (0 without one)
+  int line = 0;              //!< 1-based line in the index file
+  std::string record;        //!< "12" or "12.2" (NOAA); the line number (ECMWF)
+  std::uint64_t offset = 0;  //!< of its message in the file
+  std::uint64_t length = 0;  //!< of its message (0: to the end of the file)
+  std::string var;           //!< NOAA VAR ("HGT") or ECMWF param ("gh")
+  std::string level;         //!< NOAA LEVEL ("500 mb") or ECMWF levtype ("pl", "sfc")
+  std::string levelist;      //!< ECMWF levelist ("500"; empty on the surface)
+  std::string forecast;      //!< NOAA FORECAST ("120 hour fcst")
+  int number = 0;            //!< ECMWF ensemble number (0 without one)
 };
 
 //! Parses a NOAA .idx. InputError "URL line N: ..." on a malformed line or
@@ -94,7 +94,7 @@ std::string verify_messages(const std::string& bytes, const RangeRequest& reques
 //! becomes several). The values are repacked by ecCodes with the field's
 //! packing: equal to the original's within its packing precision. RunError
 //! naming `what` and the field otherwise.
-std::string crop_grib(const std::string& grib, double north, double west, double south,
-                      double east, const std::string& what);
+std::string crop_grib(const std::string& grib, double north, double west, double south, double east,
+                      const std::string& what);
 
 }  // namespace sabat::fetch
