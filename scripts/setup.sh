@@ -29,6 +29,7 @@ PACKAGES=(
   python3 python3-h5py python3-numpy python3-matplotlib python3-xarray python3-h5netcdf
   gmt-gshhg-low
   python3-dev pybind11-dev python3-pybind11
+  libcurl4-openssl-dev libssl-dev libzip-dev
 )
 # CI (--werror, scripts/test.sh) also tests the MPI build unless
 # SABAT_TEST_MPI=0 (docs/mpi.md).
