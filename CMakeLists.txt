@@ -122,6 +122,7 @@ add_subdirectory(src/ensemble)
 add_subdirectory(src/io)
 add_subdirectory(src/geo)
 add_subdirectory(src/window)
+add_subdirectory(src/track)
 add_subdirectory(src/api)
 
 # The thin executable.

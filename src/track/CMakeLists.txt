@@ -1,0 +1,1 @@
+target_sources(sabat PRIVATE telemetry.cpp)

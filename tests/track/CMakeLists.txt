@@ -1,0 +1,1 @@
+sabat_add_test(test_track test_telemetry.cpp)
