@@ -10,3 +10,7 @@ if(benchmark_FOUND)
   target_link_libraries(bench_ensemble PRIVATE sabat::sabat benchmark::benchmark)
   target_compile_options(bench_ensemble PRIVATE ${SABAT_WARNINGS})
 endif()
+# Twin experiments of the tracker (docs/tracking.md; scripts/twin-experiments.sh).
+add_executable(twin_experiments twin_experiments.cpp)
+target_link_libraries(twin_experiments PRIVATE sabat::sabat)
+target_compile_options(twin_experiments PRIVATE ${SABAT_WARNINGS})

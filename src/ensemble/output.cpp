@@ -26,7 +26,8 @@ std::string pct_name(double p) {
 }  // namespace
 
 void write_ensemble_hdf5(const std::filesystem::path& path, const PreparedEnsemble& p,
-                         const EnsembleRun& r, const EnsembleStatistics& s) {
+                         const EnsembleRun& r, const EnsembleStatistics& s,
+                         const EnsembleOutputExtras& extras) {
   const EnsembleConfig& c = p.config;
   const std::vector<double>& pct = c.statistics.percentiles;
   io::H5OutputFile f(path);
@@ -97,6 +98,7 @@ void write_ensemble_hdf5(const std::filesystem::path& path, const PreparedEnsemb
   {
     io::H5Group g = f.group("members");
     write_members(g, r, c.uncertain);
+    if (extras.members) extras.members(g);
     write_blend_weights(g, p, r);
   }
   {
@@ -160,6 +162,7 @@ void write_ensemble_hdf5(const std::filesystem::path& path, const PreparedEnsemb
     g.write_2d("altitude_m", series_doubles(r, Series::TrackAlt), r.members.size(), r.n_track, "m",
                "altitude [member][point]", mt, z);
   }
+  if (extras.root) extras.root(f);
   f.commit();
 }
 

@@ -377,16 +377,7 @@ flight::FlightConfig member_config(const PreparedEnsemble& p, std::int64_t membe
   const std::uint64_t di = draw_mode(c) == DrawMode::Each
                                ? static_cast<std::uint64_t>(member) % n_dates
                                : rng.index(static_cast<std::uint64_t>(Stream::DateChoice), n_dates);
-  const SoundingDate& d = p.dates[di];
-  flight::FlightConfig fc = c.flight;
-  if (fc.atmosphere.model == flight::AtmosphereModel::Grid) {
-    fc.atmosphere.grid_member = d.grid_member;
-  } else {
-    fc.atmosphere.model = flight::AtmosphereModel::Sounding;
-    fc.atmosphere.sounding_file = d.file;
-    fc.atmosphere.sounding_time_unix = d.time_unix;
-  }
-  fc.launch.time_unix = d.time_unix;
+  if (date_index) *date_index = static_cast<std::int64_t>(di);
   // Every value is drawn (and recorded) before any is checked, so that a
   // member failing on one bound still reports all its sampled values.
   std::vector<double> xs;
@@ -401,9 +392,24 @@ flight::FlightConfig member_config(const PreparedEnsemble& p, std::int64_t membe
         u.distribution.sample(rng.uniform(static_cast<std::uint64_t>(Stream::ParameterBase) +
                                           static_cast<std::uint64_t>(stream_id))));
   }
-  if (date_index) *date_index = static_cast<std::int64_t>(di);
   if (sampled) *sampled = xs;
-  for (std::size_t i = 0; i < xs.size(); ++i) {
+  return draw_config(p, di, xs, member);
+}
+
+flight::FlightConfig draw_config(const PreparedEnsemble& p, std::size_t di,
+                                 const std::vector<double>& xs, std::int64_t member) {
+  const EnsembleConfig& c = p.config;
+  const SoundingDate& d = p.dates.at(di);
+  flight::FlightConfig fc = c.flight;
+  if (fc.atmosphere.model == flight::AtmosphereModel::Grid) {
+    fc.atmosphere.grid_member = d.grid_member;
+  } else {
+    fc.atmosphere.model = flight::AtmosphereModel::Sounding;
+    fc.atmosphere.sounding_file = d.file;
+    fc.atmosphere.sounding_time_unix = d.time_unix;
+  }
+  fc.launch.time_unix = d.time_unix;
+  for (std::size_t i = 0; i < xs.size() && i < c.uncertain.size(); ++i) {
     const UncertainParameter& u = c.uncertain[i];
     const ParameterInfo* info = find_parameter(u.name);
     if (const std::string why = info->violation(xs[i]); !why.empty())
@@ -557,7 +563,9 @@ EnsembleRun run_ensemble(const PreparedEnsemble& p, const RunOptions& options) {
       continue;
     }
     try {
-      flight::FlightConfig fc = member_config(p, rec.id, &rec.date_index, &rec.sampled);
+      flight::FlightConfig fc =
+          options.member_config ? options.member_config(rec.id, &rec.date_index, &rec.sampled)
+                                : member_config(p, rec.id, &rec.date_index, &rec.sampled);
       const auto di = static_cast<std::size_t>(rec.date_index);
       rec.sounding_time_unix = p.dates[di].time_unix;
       if (p.dates[di].grid_member >= 0) {

@@ -1,1 +1,1 @@
-target_sources(sabat PRIVATE telemetry.cpp)
+target_sources(sabat PRIVATE telemetry.cpp tracker.cpp twin.cpp)

@@ -92,6 +92,13 @@ struct MemberRecord {
 flight::FlightConfig member_config(const PreparedEnsemble& p, std::int64_t member,
                                    std::int64_t* date_index, std::vector<double>* sampled);
 
+//! The configuration of a draw given explicitly: weather `date_index` of
+//! PreparedEnsemble::dates and one value per uncertain parameter (file
+//! order), applied as member_config applies its samples (InputError naming
+//! `member` and the parameter when a value is outside its key's bounds).
+flight::FlightConfig draw_config(const PreparedEnsemble& p, std::size_t date_index,
+                                 const std::vector<double>& values, std::int64_t member);
+
 struct EnsembleRun;
 
 //! Members' series of more than this many bytes in all go to a scratch file.
@@ -111,6 +118,12 @@ struct RunOptions {
   std::int64_t member_count = -1;
   //! Called now and then from one thread with (done, total).
   std::function<void(std::int64_t, std::int64_t)> progress;
+  //! When set, replaces member_config: the configuration member `id` flies,
+  //! with its date index and sampled values (the tracker's particles,
+  //! track/tracker.hpp). Must be a pure function of id.
+  std::function<flight::FlightConfig(std::int64_t id, std::int64_t* date_index,
+                                     std::vector<double>* sampled)>
+      member_config;
   //! Test hook: members whose id is listed throw inside their slot.
   std::vector<std::int64_t> inject_failure;
   //! Members finished by an earlier, interrupted run (checkpoint.hpp):

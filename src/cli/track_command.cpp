@@ -1,0 +1,157 @@
+// `sabat track ENSEMBLE.toml TELEMETRY [-o OUT.h5] [--members N] [--seed S]
+//  [--threads N] [--format F] [--date D] [--launch-time T] [--now T]
+//  [--sigma-altitude-m ...] [--follow ...]` (docs/tracking.md): the
+//  arguments, the printing and the outputs; the run is track::run_track.
+#include <fmt/format.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <thread>
+
+#include "commands.hpp"
+#include "sabat/core/error.hpp"
+#include "sabat/core/time.hpp"
+#include "sabat/ensemble/config.hpp"
+#include "sabat/io/output_file.hpp"
+#include "sabat/io/run_checks.hpp"
+#include "sabat/track/tracker.hpp"
+
+namespace sabat::cli {
+
+namespace {
+struct TrackArgs {
+  std::string file, telemetry, output;
+  long long members = 0;
+  std::optional<std::uint64_t> seed;
+  int threads = 0;
+  std::string format = "auto", date, launch_time, now;
+  track::TrackOptions options;
+  bool quiet = false;
+  bool follow = false;
+  double follow_interval_s = 10.0;
+  long long follow_updates = 0;     // 0: until idle
+  double follow_idle_s = 600.0;     // stop after this long without a new fix
+};
+
+double time_arg(const std::string& s, const char* option) {
+  try {
+    return parse_iso8601(s);
+  } catch (const std::exception&) {
+    throw InputError(fmt::format("{} {}: expected an ISO 8601 time (2026-12-20T12:00:00Z)",
+                                 option, s));
+  }
+}
+
+track::Telemetry read(const TrackArgs& a) {
+  track::TelemetryOptions to;
+  to.format = track::parse_telemetry_format(a.format);
+  if (!a.date.empty()) to.date_unix = std::floor(time_arg(a.date, "--date") / 86400.0) * 86400.0;
+  track::Telemetry t = track::read_telemetry(a.telemetry, to);
+  return t;
+}
+
+int run(const TrackArgs& a) {
+  ensemble::EnsembleConfig cfg = ensemble::load_ensemble_file(a.file);
+  if (a.members > 0) cfg.members = a.members;
+  if (a.seed) cfg.seed = *a.seed;
+  const std::string out =
+      a.output.empty() ? std::filesystem::path(a.file).stem().string() + "-track.h5" : a.output;
+  {
+    io::RunInputs inputs;
+    io::add_inputs(inputs, cfg);
+    inputs.add_file(a.telemetry, "the telemetry file");
+    io::check_outputs({{out, a.output.empty() ? "output" : "-o"}}, inputs);
+  }
+  track::TrackOptions o = a.options;
+  o.threads = a.threads;
+  if (!a.launch_time.empty()) o.launch_time_unix = time_arg(a.launch_time, "--launch-time");
+  if (!a.now.empty()) o.now_unix = time_arg(a.now, "--now");
+  o.validate();
+  const ensemble::PreparedEnsemble p = ensemble::prepare_ensemble(cfg);
+  for (const std::string& w : p.warnings) print_warning(w);
+
+  std::size_t last_fixes = 0, updates = 0;
+  auto last_new = std::chrono::steady_clock::now();
+  bool consistent = true;
+  std::string verdict;
+  while (true) {
+    const track::Telemetry t = read(a);
+    if (t.fixes.size() > last_fixes || updates == 0) {
+      if (updates == 0 || !a.quiet) {
+        for (const std::string& w : t.warnings) print_warning(w);
+      }
+      for (std::size_t k = 0; k < t.rejected.size(); ++k)
+        print_warning(fmt::format("{}:{}: row left out: {}", t.source, t.rejected[k].line,
+                                  t.rejected[k].reason));
+      const track::TrackResult r = track::run_track(p, t, o);
+      track::write_track_hdf5(out, r, t, o);
+      ++updates;
+      last_fixes = t.fixes.size();
+      last_new = std::chrono::steady_clock::now();
+      consistent = r.consistent;
+      verdict = r.consistency;
+      if (!a.quiet) {
+        if (a.follow) std::printf("update %zu (%zu fixes)\n", updates, t.fixes.size());
+        std::fputs(track::track_report(r).c_str(), stdout);
+        std::printf("output: %s\n", out.c_str());
+        std::fflush(stdout);
+      }
+      if (!r.consistent) print_warning(r.consistency);
+      for (const std::string& w : r.warnings) print_warning(w);
+    }
+    if (!a.follow) break;
+    if (a.follow_updates > 0 && updates >= static_cast<std::size_t>(a.follow_updates)) break;
+    if (std::chrono::duration<double>(std::chrono::steady_clock::now() - last_new).count() >
+        a.follow_idle_s)
+      break;
+    std::this_thread::sleep_for(std::chrono::duration<double>(a.follow_interval_s));
+  }
+  if (!consistent) throw RunError(verdict + "; the output was written");
+  return 0;
+}
+}  // namespace
+
+void register_track(CLI::App& app, Action& action) {
+  auto a = std::make_shared<TrackArgs>();
+  auto* cmd = app.add_subcommand(
+      "track", "Condition an ensemble on a flight's telemetry and re-forecast from now");
+  cmd->add_option("ENSEMBLE", a->file, "ensemble file (TOML, docs/ensemble-file.md)")->required();
+  cmd->add_option("TELEMETRY", a->telemetry, "telemetry: CSV, NMEA or APRS (docs/tracking.md)")
+      ->required();
+  cmd->add_option("-o,--output", a->output, "HDF5 output (default: <ensemble stem>-track.h5)");
+  cmd->add_option("--members", a->members, "particles (overrides the file's members)")
+      ->check(integer_at_least(1));
+  add_seed_option(cmd, a->seed);
+  cmd->add_option("--threads", a->threads, "OpenMP threads (default: all cores)")
+      ->check(integer_at_least(1));
+  cmd->add_option("--format", a->format, "telemetry format: auto, csv, nmea, aprs");
+  cmd->add_option("--date", a->date, "UTC date of NMEA/APRS times without one (YYYY-MM-DD)");
+  cmd->add_option("--launch-time", a->launch_time, "launch time (default: the first fix)");
+  cmd->add_option("--now", a->now, "use the fixes up to this time only (default: all)");
+  track::NoiseModel& n = a->options.noise;
+  cmd->add_option("--sigma-altitude-m", n.sigma_altitude_m, "altitude error, 1 sigma [m]")
+      ->check(number_above(0.0));
+  cmd->add_option("--sigma-vertical-speed-mps", n.sigma_vertical_speed_mps,
+                  "vertical speed error, 1 sigma [m/s]")
+      ->check(number_above(0.0));
+  cmd->add_option("--sigma-horizontal-m", n.sigma_horizontal_m, "position error, 1 sigma [m]")
+      ->check(number_above(0.0));
+  cmd->add_option("--decorrelation-s", n.decorrelation_s, "model-error correlation time [s]")
+      ->check(number_above(0.0));
+  cmd->add_option("--ess-fraction", a->options.ess_fraction,
+                  "target effective sample size / particles of each tempering step");
+  cmd->add_option("--forecast-hours", a->options.forecast_hours, "lead times after now [h]");
+  cmd->add_flag("--quiet", a->quiet, "no report");
+  cmd->add_flag("--follow", a->follow, "re-read the growing file and update at each new fix");
+  cmd->add_option("--follow-interval-s", a->follow_interval_s, "seconds between reads")
+      ->check(number_above(0.0));
+  cmd->add_option("--follow-updates", a->follow_updates, "stop after this many updates")
+      ->check(integer_at_least(1));
+  cmd->add_option("--follow-idle-s", a->follow_idle_s, "stop after this long without a new fix")
+      ->check(number_above(0.0));
+  cmd->callback([&action, a]() { action = [a]() { return run(*a); }; });
+}
+
+}  // namespace sabat::cli

@@ -1,0 +1,742 @@
+#include "sabat/track/tracker.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <numeric>
+
+#include "sabat/core/error.hpp"
+#include "sabat/core/time.hpp"
+#include "sabat/ensemble/output.hpp"
+#include "sabat/ensemble/parameters.hpp"
+#include "sabat/ensemble/rng.hpp"
+#include "sabat/io/hdf5.hpp"
+
+namespace sabat::track {
+
+namespace {
+
+using ensemble::EnsembleRun;
+using ensemble::MemberRng;
+using ensemble::PreparedEnsemble;
+using ensemble::Series;
+
+constexpr double kEarthRadiusM = 6371008.8;  // IUGG mean radius (local distances only)
+constexpr double kDeg = 3.14159265358979323846 / 180.0;
+constexpr double kZMax = 8.0;  // normal scores kept in [-8, 8] (u within 1e-15 of 0 and 1)
+
+std::uint64_t stage_stream(int stage, int move, int purpose) {
+  return 2000000u + 1000u * static_cast<std::uint64_t>(stage) +
+         10u * static_cast<std::uint64_t>(move) + static_cast<std::uint64_t>(purpose);
+}
+
+//! Local east/north distance [m] (equirectangular about the mean latitude).
+double local_distance_m(double lat1, double lon1, double lat2, double lon2) {
+  double dlon = lon2 - lon1;
+  while (dlon > 180.0) dlon -= 360.0;
+  while (dlon < -180.0) dlon += 360.0;
+  const double x = dlon * kDeg * std::cos(0.5 * (lat1 + lat2) * kDeg);
+  const double y = (lat2 - lat1) * kDeg;
+  return kEarthRadiusM * std::sqrt(x * x + y * y);
+}
+
+//! Linear interpolation on a uniform grid t = k step; NaN outside or at a NaN.
+double grid_interp(const std::vector<float>& y, double step, double t) {
+  if (!(t >= 0.0) || y.empty()) return kNoValue;
+  const double k = t / step;
+  const auto i = static_cast<std::size_t>(k);
+  if (i + 1 >= y.size()) return i + 1 == y.size() && k == static_cast<double>(i) ? y[i] : kNoValue;
+  const double f = k - static_cast<double>(i);
+  return static_cast<double>(y[i]) * (1.0 - f) + static_cast<double>(y[i + 1]) * f;
+}
+
+std::vector<double> uniform_grid(double end, double step) {
+  std::vector<double> t;
+  const auto n = static_cast<std::size_t>(std::ceil(end / step - 1e-9));
+  for (std::size_t k = 0; k <= n; ++k) t.push_back(static_cast<double>(k) * step);
+  return t;
+}
+
+//! The observations in time since launch.
+struct Obs {
+  double t_s, lat, lon, alt;
+  double weight;                    // min(1, dt / decorrelation)
+  double vz = kNoValue;             // mean vertical speed since the previous fix
+  double vz_t0 = kNoValue;          // the previous fix's time
+  double ascent_rate = kNoValue;    // the column, when given
+};
+
+struct Groups {
+  std::vector<std::vector<std::size_t>> members;  // parameter indices per group
+  std::vector<int> of_param;                      // group of each parameter
+  std::vector<int> stream_id;                     // RNG stream id per group (lowest id)
+  std::vector<bool> free;                         // not all fixed
+};
+
+Groups make_groups(const ensemble::EnsembleConfig& c) {
+  Groups g;
+  g.of_param.assign(c.uncertain.size(), -1);
+  for (std::size_t i = 0; i < c.uncertain.size(); ++i) {
+    if (g.of_param[i] >= 0) continue;
+    const int gi = static_cast<int>(g.members.size());
+    g.members.push_back({i});
+    g.of_param[i] = gi;
+    int sid = c.uncertain[i].id;
+    if (!c.uncertain[i].deviate.empty())
+      for (std::size_t k = i + 1; k < c.uncertain.size(); ++k)
+        if (c.uncertain[k].deviate == c.uncertain[i].deviate) {
+          g.members.back().push_back(k);
+          g.of_param[k] = gi;
+          sid = std::min(sid, c.uncertain[k].id);
+        }
+    g.stream_id.push_back(sid);
+    bool any = false;
+    for (std::size_t k : g.members.back())
+      any = any || c.uncertain[k].distribution.kind != ensemble::DistributionKind::Fixed;
+    g.free.push_back(any);
+  }
+  return g;
+}
+
+std::vector<double> values_of(const ensemble::EnsembleConfig& c, const Groups& g,
+                              const Particle& p) {
+  std::vector<double> xs(c.uncertain.size());
+  for (std::size_t i = 0; i < xs.size(); ++i) {
+    const double z = std::clamp(p.z[static_cast<std::size_t>(g.of_param[i])], -kZMax, kZMax);
+    const double u = std::clamp(ensemble::normal_cdf(z), 1e-15, 1.0 - 1e-15);
+    xs[i] = c.uncertain[i].distribution.sample(u);
+  }
+  return xs;
+}
+
+//! Flies every particle through the member machinery.
+EnsembleRun fly(const PreparedEnsemble& p, const std::vector<Particle>& ps, const Groups& g,
+                double max_time_s, int threads) {
+  ensemble::RunOptions o;
+  o.threads = threads;
+  o.member_config = [&](std::int64_t id, std::int64_t* date_index, std::vector<double>* sampled) {
+    const Particle& q = ps[static_cast<std::size_t>(id)];
+    *date_index = static_cast<std::int64_t>(q.date_index);
+    *sampled = values_of(p.config, g, q);
+    flight::FlightConfig fc = ensemble::draw_config(p, q.date_index, *sampled, id);
+    fc.termination.max_flight_time_s = std::min(fc.termination.max_flight_time_s, max_time_s);
+    return fc;
+  };
+  return ensemble::run_ensemble(p, o);
+}
+
+//! -2 log L (the chi^2) of each particle of a run against the observations.
+std::vector<double> chi2_of(const EnsembleRun& r, const PreparedEnsemble& p,
+                            const std::vector<Obs>& obs, const NoiseModel& n) {
+  const double gstep = p.grid_t_s.size() > 1 ? p.grid_t_s[1] : 60.0;
+  const double tstep = p.track_t_s.size() > 1 ? p.track_t_s[1] : 60.0;
+  std::vector<double> out(r.members.size(), std::numeric_limits<double>::infinity());
+  std::vector<float> alt(r.n_grid), vup(r.n_grid), lat(r.n_track), lon(r.n_track);
+  for (std::size_t j = 0; j < r.members.size(); ++j) {
+    const ensemble::MemberRecord& m = r.members[j];
+    if (m.failed) continue;
+    read_series(r, j, Series::Altitude, 0, r.n_grid, alt.data());
+    read_series(r, j, Series::VUp, 0, r.n_grid, vup.data());
+    read_series(r, j, Series::TrackLat, 0, r.n_track, lat.data());
+    read_series(r, j, Series::TrackLon, 0, r.n_track, lon.data());
+    const double end_alt = std::isfinite(m.summary.final_altitude_m) ? m.summary.final_altitude_m : 0.0;
+    auto z_at = [&](double t) {
+      const double z = grid_interp(alt, gstep, t);
+      return std::isfinite(z) ? z : end_alt;
+    };
+    double chi2 = 0.0;
+    for (const Obs& o : obs) {
+      const double zm = z_at(o.t_s);
+      double s = (zm - o.alt) * (zm - o.alt) / (n.sigma_altitude_m * n.sigma_altitude_m);
+      if (std::isfinite(o.vz)) {
+        const double vm = (zm - z_at(o.vz_t0)) / (o.t_s - o.vz_t0);
+        s += (vm - o.vz) * (vm - o.vz) /
+             (n.sigma_vertical_speed_mps * n.sigma_vertical_speed_mps);
+      }
+      if (std::isfinite(o.ascent_rate)) {
+        double vm = grid_interp(vup, gstep, o.t_s);
+        if (!std::isfinite(vm)) vm = 0.0;
+        s += (vm - o.ascent_rate) * (vm - o.ascent_rate) /
+             (n.sigma_vertical_speed_mps * n.sigma_vertical_speed_mps);
+      }
+      double la = grid_interp(lat, tstep, o.t_s), lo = grid_interp(lon, tstep, o.t_s);
+      if (!std::isfinite(la) || !std::isfinite(lo)) {
+        la = m.summary.final_lat_deg;
+        lo = m.summary.final_lon_deg;
+      }
+      // Longitudes interpolated across the antimeridian are not positions.
+      const double d = local_distance_m(la, lo, o.lat, o.lon);
+      s += d * d / (n.sigma_horizontal_m * n.sigma_horizontal_m);
+      chi2 += o.weight * s;
+    }
+    out[j] = std::isfinite(chi2) ? chi2 : std::numeric_limits<double>::infinity();
+  }
+  return out;
+}
+
+double ess_of(const std::vector<double>& logw) {
+  double mx = -std::numeric_limits<double>::infinity();
+  for (double v : logw) mx = std::max(mx, v);
+  if (!std::isfinite(mx)) return 0.0;
+  double s = 0.0, s2 = 0.0;
+  for (double v : logw) {
+    const double w = std::exp(v - mx);
+    s += w;
+    s2 += w * w;
+  }
+  return s * s / s2;
+}
+
+std::vector<double> normalise(const std::vector<double>& logw) {
+  double mx = -std::numeric_limits<double>::infinity();
+  for (double v : logw) mx = std::max(mx, v);
+  std::vector<double> w(logw.size(), 0.0);
+  if (!std::isfinite(mx)) return w;
+  double s = 0.0;
+  for (std::size_t j = 0; j < w.size(); ++j) s += (w[j] = std::exp(logw[j] - mx));
+  for (double& v : w) v /= s;
+  return w;
+}
+
+}  // namespace
+
+void position_summary(const std::vector<double>& lat, const std::vector<double>& lon,
+                      const std::vector<double>& w, PositionForecast& f) {
+  double sw = 0.0, sl = 0.0, so = 0.0, ref = kNoValue;
+  for (std::size_t j = 0; j < lat.size(); ++j) {
+    if (!(w[j] > 0.0) || !std::isfinite(lat[j]) || !std::isfinite(lon[j])) continue;
+    if (!std::isfinite(ref)) ref = lon[j];
+    double lo = lon[j];
+    while (lo - ref > 180.0) lo -= 360.0;
+    while (lo - ref < -180.0) lo += 360.0;
+    sw += w[j];
+    sl += w[j] * lat[j];
+    so += w[j] * lo;
+  }
+  if (!(sw > 0.0)) return;
+  f.lat_deg = sl / sw;
+  f.lon_deg = so / sw;
+  if (f.lon_deg > 180.0) f.lon_deg -= 360.0;
+  if (f.lon_deg < -180.0) f.lon_deg += 360.0;
+  std::vector<double> d(lat.size(), kNoValue);
+  for (std::size_t j = 0; j < lat.size(); ++j)
+    if (std::isfinite(lat[j]) && std::isfinite(lon[j]))
+      d[j] = local_distance_m(f.lat_deg, f.lon_deg, lat[j], lon[j]) / 1000.0;
+  std::vector<std::size_t> idx;
+  for (std::size_t j = 0; j < d.size(); ++j)
+    if (std::isfinite(d[j]) && w[j] > 0.0) idx.push_back(j);
+  std::stable_sort(idx.begin(), idx.end(), [&](std::size_t a, std::size_t b) { return d[a] < d[b]; });
+  double c = 0.0;
+  for (std::size_t j : idx) {
+    c += w[j] / sw;
+    if (!std::isfinite(f.r50_km) && c >= 0.5) f.r50_km = d[j];
+    if (!std::isfinite(f.r90_km) && c >= 0.9) f.r90_km = d[j];
+  }
+  if (!idx.empty() && !std::isfinite(f.r90_km)) f.r90_km = d[idx.back()];
+  if (!idx.empty() && !std::isfinite(f.r50_km)) f.r50_km = d[idx.back()];
+}
+
+Summary weighted_summary(const std::vector<double>& x, const std::vector<double>& w) {
+  Summary s;
+  std::vector<std::size_t> idx;
+  double sw = 0.0, sx = 0.0;
+  for (std::size_t j = 0; j < x.size(); ++j)
+    if (std::isfinite(x[j]) && w[j] > 0.0) {
+      idx.push_back(j);
+      sw += w[j];
+      sx += w[j] * x[j];
+    }
+  if (!(sw > 0.0)) return s;
+  s.mean = sx / sw;
+  double v = 0.0;
+  for (std::size_t j : idx) v += w[j] * (x[j] - s.mean) * (x[j] - s.mean);
+  s.std = std::sqrt(v / sw);
+  std::stable_sort(idx.begin(), idx.end(), [&](std::size_t a, std::size_t b) { return x[a] < x[b]; });
+  double c = 0.0;
+  for (std::size_t j : idx) {
+    c += w[j] / sw;
+    if (!std::isfinite(s.p05) && c >= 0.05) s.p05 = x[j];
+    if (!std::isfinite(s.p50) && c >= 0.5) s.p50 = x[j];
+    if (!std::isfinite(s.p95) && c >= 0.95) s.p95 = x[j];
+  }
+  if (!std::isfinite(s.p95)) s.p95 = x[idx.back()];
+  if (!std::isfinite(s.p50)) s.p50 = x[idx.back()];
+  return s;
+}
+
+void NoiseModel::validate() const {
+  auto positive = [](const char* name, double v) {
+    if (!(v > 0.0) || !std::isfinite(v))
+      throw InputError(fmt::format("{} = {}: must be a number > 0", name, v));
+  };
+  positive("sigma_altitude_m", sigma_altitude_m);
+  positive("sigma_vertical_speed_mps", sigma_vertical_speed_mps);
+  positive("sigma_horizontal_m", sigma_horizontal_m);
+  positive("decorrelation_s", decorrelation_s);
+  positive("max_speed_interval_s", max_speed_interval_s);
+}
+
+void TrackOptions::validate() const {
+  noise.validate();
+  if (!(ess_fraction > 0.0 && ess_fraction <= 1.0))
+    throw InputError(fmt::format("ess_fraction = {}: must be in (0, 1]", ess_fraction));
+  if (max_stages < 1) throw InputError(fmt::format("max_stages = {}: must be >= 1", max_stages));
+  if (moves_per_stage < 1)
+    throw InputError(fmt::format("moves_per_stage = {}: must be >= 1", moves_per_stage));
+  if (!(weather_move_probability >= 0.0 && weather_move_probability <= 1.0))
+    throw InputError(fmt::format("weather_move_probability = {}: must be in [0, 1]",
+                                 weather_move_probability));
+  if (!(consistency_sigmas > 0.0))
+    throw InputError(fmt::format("consistency_sigmas = {}: must be > 0", consistency_sigmas));
+  for (double h : forecast_hours)
+    if (!(h > 0.0)) throw InputError(fmt::format("forecast hour {}: must be > 0", h));
+}
+
+TrackResult run_track(const PreparedEnsemble& prepared, const Telemetry& tel,
+                      const TrackOptions& opt) {
+  opt.validate();
+  const auto t0 = std::chrono::steady_clock::now();
+  TrackResult res;
+  const ensemble::EnsembleConfig& c = prepared.config;
+  const auto n = static_cast<std::size_t>(c.members);
+  if (tel.fixes.empty())
+    throw InputError(fmt::format("{}: no usable fix ({} rows rejected)", tel.source,
+                                 tel.rejected.size()));
+  res.launch_time_unix =
+      std::isfinite(opt.launch_time_unix) ? opt.launch_time_unix : tel.fixes.front().time_unix;
+  res.now_unix = std::isfinite(opt.now_unix) ? opt.now_unix : tel.fixes.back().time_unix;
+  // The observations: fixes from launch to now.
+  std::vector<Obs> obs;
+  for (const Fix& f : tel.fixes) {
+    const double t = f.time_unix - res.launch_time_unix;
+    if (t < 0.0 || f.time_unix > res.now_unix) continue;
+    Obs o{t, f.lat_deg, f.lon_deg, f.altitude_m, 1.0};
+    o.ascent_rate = f.ascent_rate_mps;
+    if (!obs.empty()) {
+      const Obs& p = obs.back();
+      const double dt = t - p.t_s;
+      o.weight = std::min(1.0, dt / opt.noise.decorrelation_s);
+      if (dt <= opt.noise.max_speed_interval_s) {
+        o.vz = (f.altitude_m - p.alt) / dt;
+        o.vz_t0 = p.t_s;
+      }
+    }
+    obs.push_back(o);
+  }
+  if (obs.empty())
+    throw InputError(fmt::format("{}: no fix between the launch ({}) and now ({})", tel.source,
+                                 iso8601(res.launch_time_unix), iso8601(res.now_unix)));
+  res.fixes_used = obs.size();
+  const double t_now = obs.back().t_s;
+  if (t_now >= c.duration_s)
+    throw InputError(fmt::format("{}: the telemetry reaches {:.0f} s after launch, beyond the "
+                                 "ensemble's duration_s = {}",
+                                 tel.source, t_now, c.duration_s));
+  // Expected chi^2 under the noise model: sum of weight x components.
+  double e = 0.0, v = 0.0;
+  for (const Obs& o : obs) {
+    const double k = 2.0 /*horizontal*/ + 1.0 + (std::isfinite(o.vz) ? 1.0 : 0.0) +
+                     (std::isfinite(o.ascent_rate) ? 1.0 : 0.0);
+    e += o.weight * k;
+    v += 2.0 * o.weight * o.weight * k;
+  }
+  res.chi2_expected = e;
+  res.chi2_sd = std::sqrt(v);
+
+  // The stage flights: to now (and a grid step), positions every grid step.
+  PreparedEnsemble ps = prepared;
+  const double gstep = c.statistics.grid_step_s;
+  ps.grid_t_s = uniform_grid(t_now + gstep, gstep);
+  ps.track_t_s = ps.grid_t_s;
+  const double stage_end = t_now + gstep;
+
+  const Groups g = make_groups(c);
+  res.groups = g.members;
+  const std::size_t ng = g.members.size();
+  // Stage 0: the ensemble's own members (their dates and uniforms).
+  std::vector<Particle> parts(n);
+  const auto nd = static_cast<std::uint64_t>(prepared.dates.size());
+  for (std::size_t j = 0; j < n; ++j) {
+    const MemberRng rng(c.seed, j);
+    parts[j].date_index = static_cast<std::size_t>(
+        c.soundings.draw == ensemble::DrawMode::Each && c.weather.draw == ensemble::DrawMode::Each
+            ? j % nd
+            : rng.index(static_cast<std::uint64_t>(ensemble::Stream::DateChoice), nd));
+    parts[j].z.resize(ng);
+    for (std::size_t k = 0; k < ng; ++k)
+      parts[j].z[k] = std::clamp(
+          ensemble::normal_quantile(rng.uniform(
+              static_cast<std::uint64_t>(ensemble::Stream::ParameterBase) +
+              static_cast<std::uint64_t>(g.stream_id[k]))),
+          -kZMax, kZMax);
+  }
+  std::vector<double> prior_values;  // [particle][parameter]
+  for (const Particle& p : parts) {
+    const auto xs = values_of(c, g, p);
+    prior_values.insert(prior_values.end(), xs.begin(), xs.end());
+  }
+  std::vector<double> chi2 = chi2_of(fly(ps, parts, g, stage_end, opt.threads), ps, obs, opt.noise);
+  res.flights += static_cast<int>(n);
+  std::vector<double> logw(n, 0.0);
+  for (std::size_t j = 0; j < n; ++j)
+    if (!std::isfinite(chi2[j])) logw[j] = -std::numeric_limits<double>::infinity();
+  double phi = 0.0;
+  const double target = opt.ess_fraction * static_cast<double>(n);
+  int stage = 0;
+  while (phi < 1.0) {
+    auto ess_at = [&](double ph) {
+      std::vector<double> lw(n);
+      for (std::size_t j = 0; j < n; ++j) lw[j] = logw[j] - 0.5 * (ph - phi) * chi2[j];
+      return ess_of(lw);
+    };
+    double next = 1.0;
+    if (ess_at(1.0) < target) {
+      double lo = phi, hi = 1.0;
+      for (int it = 0; it < 60; ++it) {
+        const double mid = 0.5 * (lo + hi);
+        (ess_at(mid) >= target ? lo : hi) = mid;
+      }
+      next = std::max(lo, phi + 1e-12);
+    }
+    for (std::size_t j = 0; j < n; ++j) logw[j] -= 0.5 * (next - phi) * chi2[j];
+    phi = std::min(1.0, next);
+    StageInfo si;
+    si.phi = phi;
+    si.ess = ess_of(logw);
+    si.acceptance = kNoValue;
+    ++stage;
+    if (phi >= 1.0 && si.ess >= target) {
+      res.stages.push_back(si);
+      break;
+    }
+    if (stage > opt.max_stages) {
+      res.stages.push_back(si);
+      res.warnings.push_back(fmt::format(
+          "the tempering stopped at phi = {:.3g} after {} stages (max_stages): the weights "
+          "are those of the tempered likelihood L^phi, wider than the posterior",
+          phi, opt.max_stages));
+      break;
+    }
+    // Systematic resampling.
+    const std::vector<double> w = normalise(logw);
+    if (!(si.ess > 0.0))
+      throw RunError("every particle failed or has zero likelihood: nothing to resample");
+    const double u0 = MemberRng(c.seed, 0).uniform(3000000u + static_cast<std::uint64_t>(stage));
+    std::vector<Particle> np(n);
+    std::vector<double> nchi2(n);
+    {
+      double cum = w[0];
+      std::size_t i = 0;
+      for (std::size_t j = 0; j < n; ++j) {
+        const double u = (static_cast<double>(j) + u0) / static_cast<double>(n);
+        while (u > cum && i + 1 < n) cum += w[++i];
+        np[j] = parts[i];
+        nchi2[j] = chi2[i];
+      }
+    }
+    parts = std::move(np);
+    chi2 = std::move(nchi2);
+    std::fill(logw.begin(), logw.end(), 0.0);
+    // Metropolis-Hastings moves at phi.
+    std::size_t accepted = 0, proposed = 0;
+    for (int mv = 0; mv < opt.moves_per_stage; ++mv) {
+      std::vector<double> sd(ng, 0.0);
+      std::size_t n_free = 0;
+      for (std::size_t k = 0; k < ng; ++k) {
+        if (!g.free[k]) continue;
+        ++n_free;
+        double m1 = 0.0, m2 = 0.0;
+        for (const Particle& p : parts) m1 += p.z[k];
+        m1 /= static_cast<double>(n);
+        for (const Particle& p : parts) m2 += (p.z[k] - m1) * (p.z[k] - m1);
+        sd[k] = std::clamp(std::sqrt(m2 / static_cast<double>(n)), 0.02, 1.0);
+      }
+      const double scale = 2.38 / std::sqrt(static_cast<double>(std::max<std::size_t>(n_free, 1)));
+      std::vector<Particle> prop = parts;
+      for (std::size_t j = 0; j < n; ++j) {
+        const MemberRng rng(c.seed, j);
+        const bool weather = nd > 1 && rng.uniform(stage_stream(stage, mv, 0)) <
+                                           opt.weather_move_probability;
+        if (weather) {
+          prop[j].date_index =
+              static_cast<std::size_t>(rng.index(stage_stream(stage, mv, 1), nd, ng));
+        } else {
+          for (std::size_t k = 0; k < ng; ++k)
+            if (g.free[k])
+              prop[j].z[k] = std::clamp(
+                  parts[j].z[k] + scale * sd[k] * rng.normal(stage_stream(stage, mv, 1), k),
+                  -kZMax, kZMax);
+        }
+      }
+      const std::vector<double> pchi2 =
+          chi2_of(fly(ps, prop, g, stage_end, opt.threads), ps, obs, opt.noise);
+      res.flights += static_cast<int>(n);
+      for (std::size_t j = 0; j < n; ++j) {
+        double log_a = -0.5 * phi * (pchi2[j] - chi2[j]);
+        for (std::size_t k = 0; k < ng; ++k)
+          log_a -= 0.5 * (prop[j].z[k] * prop[j].z[k] - parts[j].z[k] * parts[j].z[k]);
+        if (!std::isfinite(pchi2[j])) log_a = -std::numeric_limits<double>::infinity();
+        ++proposed;
+        const double u = MemberRng(c.seed, j).uniform(stage_stream(stage, mv, 2));
+        if (std::log(u) < log_a) {
+          parts[j] = prop[j];
+          chi2[j] = pchi2[j];
+          ++accepted;
+        }
+      }
+    }
+    si.acceptance = static_cast<double>(accepted) / static_cast<double>(proposed);
+    res.stages.push_back(si);
+  }
+  res.weight = normalise(logw);
+  res.ess = ess_of(logw);
+  res.particles = parts;
+  res.log_likelihood.resize(n);
+  for (std::size_t j = 0; j < n; ++j) res.log_likelihood[j] = -0.5 * chi2[j];
+
+  // Consistency: the best particle against the noise model's chi^2.
+  res.chi2_best = *std::min_element(chi2.begin(), chi2.end());
+  const double limit = res.chi2_expected + opt.consistency_sigmas * res.chi2_sd;
+  res.consistent = res.chi2_best <= limit;
+  res.consistency = fmt::format(
+      "best particle chi^2 = {:.1f}, expected {:.1f} +- {:.1f} under the noise model (sigma "
+      "altitude {} m, vertical speed {} m/s, horizontal {} m): {}",
+      res.chi2_best, res.chi2_expected, res.chi2_sd, opt.noise.sigma_altitude_m,
+      opt.noise.sigma_vertical_speed_mps, opt.noise.sigma_horizontal_m,
+      res.consistent ? "consistent"
+                     : fmt::format("INCONSISTENT: the track is more than {} sigma from every "
+                                   "particle; the forecast below is not to be trusted",
+                                   opt.consistency_sigmas));
+
+  // The final flights: to the end, tracks every track step (at most 300 s).
+  res.prepared = prepared;
+  const double tstep = c.statistics.tracks ? c.statistics.track_step_s
+                                           : std::min(300.0, c.statistics.track_step_s);
+  res.prepared.config.statistics.tracks = true;
+  res.prepared.config.statistics.track_step_s = tstep;
+  res.prepared.track_t_s = uniform_grid(c.duration_s, tstep);
+  res.run = fly(res.prepared, parts, g, c.duration_s, opt.threads);
+  res.flights += static_cast<int>(n);
+  res.statistics = ensemble::compute_statistics(res.prepared, res.run);
+
+  // Posterior of the parameters (the prior: the stage-0 members, equal weights).
+  const std::vector<double> flat(n, 1.0);
+  for (std::size_t i = 0; i < c.uncertain.size(); ++i) {
+    ParameterPosterior pp;
+    pp.name = c.uncertain[i].name;
+    pp.unit = c.uncertain[i].unit;
+    std::vector<double> pr(n), po(n);
+    for (std::size_t j = 0; j < n; ++j) {
+      pr[j] = prior_values[j * c.uncertain.size() + i];
+      po[j] = res.run.members[j].sampled.size() > i ? res.run.members[j].sampled[i] : kNoValue;
+    }
+    pp.prior = weighted_summary(pr, flat);
+    pp.posterior = weighted_summary(po, res.weight);
+    res.parameters.push_back(pp);
+  }
+  res.weather_probability.assign(prepared.dates.size(), 0.0);
+  for (std::size_t j = 0; j < n; ++j) res.weather_probability[parts[j].date_index] += res.weight[j];
+
+  // Forecasts from now.
+  std::vector<float> la(res.run.n_track), lo(res.run.n_track), al(res.run.n_track);
+  std::vector<std::vector<float>> tla(n), tlo(n), tal(n);
+  for (std::size_t j = 0; j < n; ++j) {
+    read_series(res.run, j, Series::TrackLat, 0, res.run.n_track, la.data());
+    read_series(res.run, j, Series::TrackLon, 0, res.run.n_track, lo.data());
+    read_series(res.run, j, Series::TrackAlt, 0, res.run.n_track, al.data());
+    tla[j] = la;
+    tlo[j] = lo;
+    tal[j] = al;
+  }
+  for (double h : opt.forecast_hours) {
+    PositionForecast f;
+    f.t_since_launch_s = t_now + 3600.0 * h;
+    f.t_unix = res.launch_time_unix + f.t_since_launch_s;
+    if (f.t_since_launch_s > c.duration_s) continue;
+    std::vector<double> lat(n), lon(n), alt(n), aloft(n);
+    for (std::size_t j = 0; j < n; ++j) {
+      const ensemble::MemberRecord& m = res.run.members[j];
+      lat[j] = grid_interp(tla[j], tstep, f.t_since_launch_s);
+      lon[j] = grid_interp(tlo[j], tstep, f.t_since_launch_s);
+      alt[j] = grid_interp(tal[j], tstep, f.t_since_launch_s);
+      aloft[j] = std::isfinite(alt[j]) ? 1.0 : 0.0;
+      if (!std::isfinite(lat[j]) && !m.failed) {  // ended before: where it ended
+        lat[j] = m.summary.final_lat_deg;
+        lon[j] = m.summary.final_lon_deg;
+        alt[j] = m.summary.final_altitude_m;
+      }
+    }
+    position_summary(lat, lon, res.weight, f);
+    f.altitude_m = weighted_summary(alt, res.weight);
+    double pa = 0.0;
+    for (std::size_t j = 0; j < n; ++j) pa += res.weight[j] * aloft[j];
+    f.p_aloft = pa;
+    res.forecast.push_back(f);
+  }
+  {
+    std::vector<double> lat(n), lon(n), llat(n), llon(n), fd(n), fa(n);
+    double pl = 0.0;
+    for (std::size_t j = 0; j < n; ++j) {
+      const flight::FlightSummary& s = res.run.members[j].summary;
+      lat[j] = s.final_lat_deg;
+      lon[j] = s.final_lon_deg;
+      fa[j] = s.final_altitude_m;
+      llat[j] = s.landing_lat_deg;
+      llon[j] = s.landing_lon_deg;
+      fd[j] = s.float_duration_s;
+      if (std::isfinite(llat[j])) pl += res.weight[j];
+    }
+    res.final_position.t_since_launch_s = c.duration_s;
+    res.final_position.t_unix = res.launch_time_unix + c.duration_s;
+    position_summary(lat, lon, res.weight, res.final_position);
+    res.final_position.altitude_m = weighted_summary(fa, res.weight);
+    res.final_position.p_aloft = 1.0 - pl;
+    position_summary(llat, llon, res.weight, res.landing);
+    res.landing.p_aloft = 1.0 - pl;
+    res.float_duration_s = weighted_summary(fd, res.weight);
+  }
+  res.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return res;
+}
+
+namespace {
+void write_summary(const io::H5Location& g, const std::string& name, const Summary& s,
+                   const std::string& units) {
+  io::H5Group h = g.group(name);
+  h.write_scalar("mean", s.mean, units, "weighted mean");
+  h.write_scalar("std", s.std, units, "weighted standard deviation");
+  h.write_scalar("p05", s.p05, units, "weighted 5th percentile");
+  h.write_scalar("p50", s.p50, units, "weighted median");
+  h.write_scalar("p95", s.p95, units, "weighted 95th percentile");
+}
+void write_position(const io::H5Location& g, const std::string& name, const PositionForecast& f) {
+  io::H5Group h = g.group(name);
+  h.write_scalar("lat_deg", f.lat_deg, "degrees_north", "weighted mean latitude");
+  h.write_scalar("lon_deg", f.lon_deg, "degrees_east", "weighted mean longitude");
+  h.write_scalar("r50_km", f.r50_km, "km", "radius about the mean holding 50 % of the weight");
+  h.write_scalar("r90_km", f.r90_km, "km", "radius about the mean holding 90 % of the weight");
+  h.write_scalar("p_aloft", f.p_aloft, "1", "weight of the particles still flying");
+  write_summary(h, "altitude_m", f.altitude_m, "m");
+}
+}  // namespace
+
+void write_track_hdf5(const std::filesystem::path& path, const TrackResult& r,
+                      const Telemetry& tel, const TrackOptions& o) {
+  ensemble::EnsembleOutputExtras x;
+  x.members = [&](const io::H5Location& m) {
+    m.write("weight", r.weight, "1", "normalised importance weight of each particle (sum 1)",
+            {"member"});
+    m.write("log_likelihood", r.log_likelihood, "1",
+            "log-likelihood of the telemetry (up to a constant: -chi^2/2)", {"member"});
+  };
+  x.root = [&](const io::H5Location& file) {
+    file.attribute("file_type_detail", std::string("sabat-track"));
+    io::H5Group t = file.group("track");
+    t.attribute("telemetry_file", tel.source);
+    t.attribute("telemetry_format", to_string(tel.format));
+    t.attribute("rng_scheme", std::string(kTrackRngScheme));
+    t.attribute("launch_time", iso8601(r.launch_time_unix));
+    t.attribute("now", iso8601(r.now_unix));
+    t.attribute("consistent", static_cast<std::int64_t>(r.consistent ? 1 : 0));
+    t.attribute("consistency", r.consistency);
+    t.attribute("warnings", r.warnings);
+    t.attribute("rejected_rows", tel.rejection_messages());
+    t.write_scalar("launch_time_unix", r.launch_time_unix, "s", "launch (time of the first fix)");
+    t.write_scalar("now_unix", r.now_unix, "s", "time of the last fix used");
+    t.write_scalar("fixes_used", static_cast<double>(r.fixes_used), "1", "fixes in the likelihood");
+    t.write_scalar("fixes_rejected", static_cast<double>(tel.rejected.size()), "1",
+                   "rows left out (track/rejected_rows)");
+    t.write_scalar("ess", r.ess, "1", "effective sample size of the final weights");
+    t.write_scalar("chi2_best", r.chi2_best, "1", "chi^2 of the best particle");
+    t.write_scalar("chi2_expected", r.chi2_expected, "1", "expected chi^2 under the noise model");
+    t.write_scalar("chi2_sd", r.chi2_sd, "1", "its standard deviation");
+    t.write_scalar("sigma_altitude_m", o.noise.sigma_altitude_m, "m", "noise model");
+    t.write_scalar("sigma_vertical_speed_mps", o.noise.sigma_vertical_speed_mps, "m/s",
+                   "noise model");
+    t.write_scalar("sigma_horizontal_m", o.noise.sigma_horizontal_m, "m", "noise model");
+    t.write_scalar("decorrelation_s", o.noise.decorrelation_s, "s", "noise model");
+    {
+      io::H5Group s = t.group("stages");
+      std::vector<double> phi, ess, acc;
+      for (const StageInfo& si : r.stages) {
+        phi.push_back(si.phi);
+        ess.push_back(si.ess);
+        acc.push_back(si.acceptance);
+      }
+      s.write("phi", phi, "1", "tempering exponent reached by each stage", {"stage"});
+      s.write("ess", ess, "1", "effective sample size at phi, before resampling", {"stage"});
+      s.write("acceptance", acc, "1", "Metropolis-Hastings acceptance of the moves", {"stage"});
+    }
+    {
+      io::H5Group s = t.group("posterior");
+      for (const ParameterPosterior& p : r.parameters) {
+        io::H5Group h = s.group(p.name);
+        write_summary(h, "prior", p.prior, p.unit);
+        write_summary(h, "posterior", p.posterior, p.unit);
+      }
+      s.write("weather_probability", r.weather_probability, "1",
+              "posterior weight of each weather draw (index = soundings/ dates)", {"date"});
+    }
+    {
+      io::H5Group s = t.group("forecast");
+      std::vector<double> tu, ts, lat, lon, r50, r90, pa, a50;
+      for (const PositionForecast& f : r.forecast) {
+        tu.push_back(f.t_unix);
+        ts.push_back(f.t_since_launch_s);
+        lat.push_back(f.lat_deg);
+        lon.push_back(f.lon_deg);
+        r50.push_back(f.r50_km);
+        r90.push_back(f.r90_km);
+        pa.push_back(f.p_aloft);
+        a50.push_back(f.altitude_m.p50);
+      }
+      s.write("t_unix", tu, "s", "forecast time", {"lead"});
+      s.write("t_s", ts, "s", "forecast time since launch", {"lead"});
+      s.write("lat_deg", lat, "degrees_north", "weighted mean latitude", {"lead"});
+      s.write("lon_deg", lon, "degrees_east", "weighted mean longitude", {"lead"});
+      s.write("r50_km", r50, "km", "50 % radius", {"lead"});
+      s.write("r90_km", r90, "km", "90 % radius", {"lead"});
+      s.write("p_aloft", pa, "1", "probability still flying", {"lead"});
+      s.write("altitude_p50_m", a50, "m", "weighted median altitude", {"lead"});
+      write_position(s, "final", r.final_position);
+      write_position(s, "landing", r.landing);
+      write_summary(s, "float_duration_s", r.float_duration_s, "s");
+    }
+  };
+  ensemble::write_ensemble_hdf5(path, r.prepared, r.run, r.statistics, x);
+}
+
+std::string track_report(const TrackResult& r) {
+  std::string s = fmt::format(
+      "{} fixes from {} to {}; {} particles, {} stages, {} flights, ESS {:.0f}, {:.2f} s\n",
+      r.fixes_used, iso8601(r.launch_time_unix), iso8601(r.now_unix), r.weight.size(),
+      r.stages.size(), r.flights, r.ess, r.wall_s);
+  s += r.consistency + "\n";
+  s += fmt::format("{:<28} {:>12} {:>12} {:>12} {:>12}\n", "parameter", "prior mean", "prior sd",
+                   "post. mean", "post. sd");
+  for (const ParameterPosterior& p : r.parameters)
+    s += fmt::format("{:<28} {:>12.5g} {:>12.5g} {:>12.5g} {:>12.5g}\n", p.name, p.prior.mean,
+                     p.prior.std, p.posterior.mean, p.posterior.std);
+  s += fmt::format("{:<22} {:>9} {:>10} {:>8} {:>8} {:>9} {:>7}\n", "forecast", "lat", "lon",
+                   "r50 km", "r90 km", "alt p50", "aloft");
+  for (const PositionForecast& f : r.forecast)
+    s += fmt::format("{:<22} {:>9.4f} {:>10.4f} {:>8.1f} {:>8.1f} {:>9.0f} {:>7.2f}\n",
+                     iso8601(f.t_unix), f.lat_deg, f.lon_deg, f.r50_km, f.r90_km,
+                     f.altitude_m.p50, f.p_aloft);
+  const PositionForecast& f = r.final_position;
+  s += fmt::format("{:<22} {:>9.4f} {:>10.4f} {:>8.1f} {:>8.1f} {:>9.0f} {:>7.2f}\n",
+                   "end of flight", f.lat_deg, f.lon_deg, f.r50_km, f.r90_km, f.altitude_m.p50,
+                   f.p_aloft);
+  if (std::isfinite(r.landing.lat_deg))
+    s += fmt::format("landing zone: {:.4f} {:.4f}, r50 {:.1f} km, r90 {:.1f} km (P landed {:.2f})\n",
+                     r.landing.lat_deg, r.landing.lon_deg, r.landing.r50_km, r.landing.r90_km,
+                     1.0 - r.landing.p_aloft);
+  s += fmt::format("float duration: median {:.0f} s (5-95 %: {:.0f}-{:.0f} s)\n",
+                   r.float_duration_s.p50, r.float_duration_s.p05, r.float_duration_s.p95);
+  for (const std::string& w : r.warnings) s += "warning: " + w + "\n";
+  return s;
+}
+
+}  // namespace sabat::track
