@@ -1,1 +1,1 @@
-sabat_add_test(test_track test_telemetry.cpp)
+sabat_add_test(test_track test_telemetry.cpp test_tracker.cpp)

@@ -1,0 +1,203 @@
+// The tracker (docs/tracking.md): twin experiments in small (a hidden truth
+// from the prior, its noisy telemetry), reproducibility over thread counts,
+// a track no particle can explain, and the command with --follow.
+
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <thread>
+
+#include "sabat/core/error.hpp"
+#include "sabat/ensemble/statistics.hpp"
+#include "sabat/io/hdf5.hpp"
+#include "sabat/track/tracker.hpp"
+#include "sabat/track/twin.hpp"
+
+using namespace sabat;
+
+namespace {
+
+// The shipped December study, 5 h flights, `members` particles.
+ensemble::PreparedEnsemble december(std::int64_t members) {
+  ensemble::EnsembleConfig c = ensemble::load_ensemble_file(std::string(SABAT_SOURCE_DIR) +
+                                                            "/ensembles/ny-alesund-december.toml");
+  c.members = members;
+  c.duration_s = 5 * 3600.0;
+  c.flight.termination.max_flight_time_s = c.duration_s;
+  return ensemble::prepare_ensemble(c);
+}
+
+std::string run_cli(const std::string& args) {
+  const std::string cmd = std::string(SABAT_BINARY) + " " + args + " 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  std::string out;
+  char buf[4096];
+  while (std::fgets(buf, sizeof buf, p)) out += buf;
+  const int rc = pclose(p);
+  return out + "\n[exit " + std::to_string(WEXITSTATUS(rc)) + "]";
+}
+
+}  // namespace
+
+// Four twins, 1 h of telemetry each: the end-of-flight position error and
+// the 90 % radius shrink far below the prior's. The bounds are loose (a
+// third; the 50-twin study in docs/tracking.md measures ~0.05) but fail for
+// an unconditioned ensemble, whose ratio is 1 by construction.
+TEST(Tracker, TwinsShrinkTheErrorAndTheRegion) {
+  const ensemble::PreparedEnsemble p = december(80);
+  const ensemble::EnsembleRun prior_run = ensemble::run_ensemble(p, {});
+  std::vector<double> la, lo, w(prior_run.members.size(), 1.0);
+  for (const auto& m : prior_run.members) {
+    la.push_back(m.summary.final_lat_deg);
+    lo.push_back(m.summary.final_lon_deg);
+  }
+  track::PositionForecast prior;
+  track::position_summary(la, lo, w, prior);
+  double e0 = 0.0, e1 = 0.0, r90 = 0.0;
+  int inside = 0;
+  const int twins = 4;
+  for (int tw = 0; tw < twins; ++tw) {
+    const track::TwinTruth truth = track::fly_truth(p, 4242, tw);
+    const std::string csv = track::twin_telemetry_csv(truth, 3600.0, {}, 99);
+    const track::Telemetry tel = track::parse_telemetry(csv, "twin.csv");
+    ASSERT_TRUE(tel.rejected.empty()) << tel.rejection_messages()[0];
+    ASSERT_GT(tel.fixes.size(), 40u);  // 1 h at 30-60 s, 10 % lost, a 15 min gap
+    const track::TrackResult r = track::run_track(p, tel, {});
+    EXPECT_TRUE(r.consistent) << r.consistency;
+    const auto& ts = truth.result.summary;
+    e0 += ensemble::geodesic_distance_km(prior.lat_deg, prior.lon_deg, ts.final_lat_deg,
+                                         ts.final_lon_deg);
+    const double e = ensemble::geodesic_distance_km(
+        r.final_position.lat_deg, r.final_position.lon_deg, ts.final_lat_deg, ts.final_lon_deg);
+    e1 += e;
+    r90 += r.final_position.r90_km;
+    inside += e <= r.final_position.r90_km;
+    // The weather draw of the truth carries most of the posterior weight.
+    EXPECT_GT(r.weather_probability[truth.date_index], 0.5) << "twin " << tw;
+  }
+  EXPECT_LT(e1, e0 / 3.0) << "posterior " << e1 / twins << " km, prior " << e0 / twins << " km";
+  EXPECT_LT(r90 / twins, prior.r90_km / 3.0);
+  EXPECT_GE(inside, 2);  // of 4: a 90 % region that misses half the truths is not calibrated
+}
+
+// Same inputs and seed: bitwise the same weights, posterior and forecast on
+// 1 and 2 threads.
+TEST(Tracker, BitwiseTheSameForAnyThreadCount) {
+  const ensemble::PreparedEnsemble p = december(24);
+  const track::TwinTruth truth = track::fly_truth(p, 5, 1);
+  const track::Telemetry tel =
+      track::parse_telemetry(track::twin_telemetry_csv(truth, 1800.0, {}, 3), "twin.csv");
+  track::TrackOptions o;
+  o.threads = 1;
+  const track::TrackResult a = track::run_track(p, tel, o);
+  o.threads = 2;
+  const track::TrackResult b = track::run_track(p, tel, o);
+  ASSERT_EQ(a.weight.size(), b.weight.size());
+  for (std::size_t j = 0; j < a.weight.size(); ++j) {
+    EXPECT_EQ(a.weight[j], b.weight[j]);
+    EXPECT_EQ(a.log_likelihood[j], b.log_likelihood[j]);
+    EXPECT_EQ(a.run.members[j].summary.final_lat_deg, b.run.members[j].summary.final_lat_deg);
+  }
+  EXPECT_EQ(a.final_position.lat_deg, b.final_position.lat_deg);
+  EXPECT_EQ(a.parameters[0].posterior.mean, b.parameters[0].posterior.mean);
+  EXPECT_EQ(a.stages.size(), b.stages.size());
+}
+
+// A track 3 km higher than any balloon of the ensemble can fly: the
+// tracker says so instead of returning a confident forecast.
+TEST(Tracker, InconsistentTrackIsReported) {
+  const ensemble::PreparedEnsemble p = december(24);
+  const track::TwinTruth truth = track::fly_truth(p, 5, 2);
+  track::Telemetry tel =
+      track::parse_telemetry(track::twin_telemetry_csv(truth, 1800.0, {}, 3), "twin.csv");
+  const track::TrackResult ok = track::run_track(p, tel, {});
+  EXPECT_TRUE(ok.consistent) << ok.consistency;
+  for (std::size_t i = 1; i < tel.fixes.size(); ++i) tel.fixes[i].altitude_m += 3000.0;
+  const track::TrackResult bad = track::run_track(p, tel, {});
+  EXPECT_FALSE(bad.consistent);
+  EXPECT_NE(bad.consistency.find("INCONSISTENT"), std::string::npos);
+  EXPECT_GT(bad.chi2_best, bad.chi2_expected + 5.0 * bad.chi2_sd);
+}
+
+TEST(Tracker, NoUsableFixIsAnInputError) {
+  const ensemble::PreparedEnsemble p = december(4);
+  const track::Telemetry tel = track::parse_telemetry(
+      "time,latitude_deg,longitude_deg,altitude_m\nnot,a,fix,row\n", "empty.csv");
+  try {
+    track::run_track(p, tel, {});
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("empty.csv: no usable fix (1 rows rejected)"),
+              std::string::npos);
+  }
+  track::TrackOptions o;
+  o.noise.sigma_altitude_m = -1.0;
+  EXPECT_THROW(o.validate(), InputError);
+}
+
+// The command: the ensemble file with /members/weight and /track; a bad
+// row named by file:line; --follow updating as the test appends fixes.
+TEST(Tracker, CommandAndFollow) {
+  const ensemble::PreparedEnsemble p = december(16);
+  const track::TwinTruth truth = track::fly_truth(p, 11, 3);
+  const std::string csv = track::twin_telemetry_csv(truth, 3600.0, {}, 1);
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("sabat-track-" + std::to_string(getpid()));
+  std::filesystem::create_directories(dir);
+  // The header and the first 24 fixes plus a bad row, then the rest appended later.
+  std::vector<std::string> lines;
+  {
+    std::size_t a = 0;
+    while (a < csv.size()) {
+      const auto b = csv.find('\n', a);
+      lines.push_back(csv.substr(a, b - a));
+      a = b + 1;
+    }
+  }
+  ASSERT_GT(lines.size(), 35u);
+  const auto tel = dir / "live.csv";
+  {
+    std::ofstream f(tel);
+    for (std::size_t i = 0; i < 25; ++i) f << lines[i] << "\n";
+    f << "1797768060,78.9,11.9\n";  // line 26: a field missing
+  }
+  const std::string ens = std::string(SABAT_SOURCE_DIR) + "/ensembles/ny-alesund-december.toml";
+  const auto out = dir / "t.h5";
+  std::string follow_out;
+  std::thread runner([&] {
+    follow_out = run_cli("track " + ens + " " + tel.string() + " -o " + out.string() +
+                         " --members 16 --threads 2 --follow --follow-interval-s 0.3 "
+                         "--follow-updates 2 --follow-idle-s 120");
+  });
+  // Wait for the first update, then append the rest.
+  for (int i = 0; i < 600 && !std::filesystem::exists(out); ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  {  // Appended in one step (a new file renamed over it), so that no read sees half a line.
+    std::ofstream f(dir / "next.csv");
+    for (std::size_t i = 0; i < 25; ++i) f << lines[i] << "\n";
+    f << "1797768060,78.9,11.9\n";
+    for (std::size_t i = 25; i < lines.size(); ++i) f << lines[i] << "\n";
+  }
+  std::filesystem::rename(dir / "next.csv", tel);
+  runner.join();
+  EXPECT_NE(follow_out.find("live.csv:26: row left out: 3 fields"), std::string::npos)
+      << follow_out;
+  EXPECT_NE(follow_out.find("update 1 (24 fixes)"), std::string::npos) << follow_out;
+  EXPECT_NE(follow_out.find(fmt::format("update 2 ({} fixes)", lines.size() - 1)),
+            std::string::npos)
+      << follow_out;
+  EXPECT_NE(follow_out.find("[exit 0]"), std::string::npos) << follow_out;
+  const std::vector<double> w = io::read_double_dataset(out, "members/weight");
+  ASSERT_EQ(w.size(), 16u);
+  double s = 0.0;
+  for (double x : w) s += x;
+  EXPECT_NEAR(s, 1.0, 1e-12);
+  const std::vector<double> now = io::read_double_dataset(out, "track/now_unix");
+  EXPECT_NEAR(now[0], truth.launch_time_unix + 3600.0, 60.0);
+  std::filesystem::remove_all(dir);
+}
