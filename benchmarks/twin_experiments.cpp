@@ -1,5 +1,6 @@
 // Twin experiments of the tracker (docs/tracking.md, "Validation"):
 //   twin_experiments ENSEMBLE.toml [--twins N] [--members M] [--hours 1,2,4] [--threads T]
+//   twin_experiments ENSEMBLE.toml --telemetry K --hours H   (twin K's telemetry CSV to stdout)
 // For each twin: a hidden truth (the ensemble's member drawn with another
 // seed), its noisy telemetry (track::TwinNoise defaults: GPS 15 m, 30-60 s,
 // 10 % lost, one 15 min gap), the tracker on the first H hours; the error
@@ -30,7 +31,7 @@ int main(int argc, char** argv) try {
                  "[--hours 1,2,4] [--threads T]\n");
     return 2;
   }
-  int twins = 50, threads = 0;
+  int twins = 50, threads = 0, telemetry = -1;
   long long members = 0;
   std::vector<double> hours = {1, 2, 4};
   for (int i = 2; i + 1 < argc; i += 2) {
@@ -39,6 +40,8 @@ int main(int argc, char** argv) try {
       twins = std::atoi(v.c_str());
     } else if (k == "--members") {
       members = std::atoll(v.c_str());
+    } else if (k == "--telemetry") {
+      telemetry = std::atoi(v.c_str());
     } else if (k == "--threads") {
       threads = std::atoi(v.c_str());
     } else if (k == "--hours") {
@@ -57,6 +60,18 @@ int main(int argc, char** argv) try {
   ensemble::EnsembleConfig cfg = ensemble::load_ensemble_file(argv[1]);
   if (members > 0) cfg.members = members;
   const ensemble::PreparedEnsemble p = ensemble::prepare_ensemble(cfg);
+  if (telemetry >= 0) {
+    const track::TwinTruth truth = track::fly_truth(p, cfg.seed + 7777, telemetry);
+    std::fputs(track::twin_telemetry_csv(truth, hours.at(0) * 3600.0, {}, cfg.seed + 999).c_str(),
+               stdout);
+    const flight::FlightSummary& s = truth.result.summary;
+    std::fprintf(stderr, "twin %d: weather draw %zu, end of flight %.4f %.4f, float %.0f m\n",
+                 telemetry, truth.date_index, s.final_lat_deg, s.final_lon_deg,
+                 s.float_altitude_m);
+    for (std::size_t i = 0; i < cfg.uncertain.size(); ++i)
+      std::fprintf(stderr, "  %s = %.6g\n", cfg.uncertain[i].name.c_str(), truth.values[i]);
+    return 0;
+  }
   // The prior: the ensemble's members, unconditioned, equal weights.
   ensemble::RunOptions ro;
   ro.threads = threads;

@@ -285,6 +285,11 @@ void TrackOptions::validate() const {
   if (max_stages < 1) throw InputError(fmt::format("max_stages = {}: must be >= 1", max_stages));
   if (moves_per_stage < 1)
     throw InputError(fmt::format("moves_per_stage = {}: must be >= 1", moves_per_stage));
+  if (max_moves_per_stage < moves_per_stage)
+    throw InputError(fmt::format("max_moves_per_stage = {}: must be >= moves_per_stage = {}",
+                                 max_moves_per_stage, moves_per_stage));
+  if (!(moves_per_particle >= 0.0))
+    throw InputError(fmt::format("moves_per_particle = {}: must be >= 0", moves_per_particle));
   if (!(weather_move_probability >= 0.0 && weather_move_probability <= 1.0))
     throw InputError(fmt::format("weather_move_probability = {}: must be in [0, 1]",
                                  weather_move_probability));
@@ -385,6 +390,7 @@ TrackResult run_track(const PreparedEnsemble& prepared, const Telemetry& tel,
   double phi = 0.0;
   const double target = opt.ess_fraction * static_cast<double>(n);
   int stage = 0;
+  double step_factor = 1.0;
   while (phi < 1.0) {
     auto ess_at = [&](double ph) {
       std::vector<double> lw(n);
@@ -441,7 +447,10 @@ TrackResult run_track(const PreparedEnsemble& prepared, const Telemetry& tel,
     std::fill(logw.begin(), logw.end(), 0.0);
     // Metropolis-Hastings moves at phi.
     std::size_t accepted = 0, proposed = 0;
-    for (int mv = 0; mv < opt.moves_per_stage; ++mv) {
+    double moved = 0.0;  // sum of the moves' acceptance rates: moves per particle
+    for (int mv = 0; mv < opt.max_moves_per_stage &&
+                     (mv < opt.moves_per_stage || moved < opt.moves_per_particle);
+         ++mv) {
       std::vector<double> sd(ng, 0.0);
       std::size_t n_free = 0;
       for (std::size_t k = 0; k < ng; ++k) {
@@ -453,7 +462,8 @@ TrackResult run_track(const PreparedEnsemble& prepared, const Telemetry& tel,
         for (const Particle& p : parts) m2 += (p.z[k] - m1) * (p.z[k] - m1);
         sd[k] = std::clamp(std::sqrt(m2 / static_cast<double>(n)), 0.02, 1.0);
       }
-      const double scale = 2.38 / std::sqrt(static_cast<double>(std::max<std::size_t>(n_free, 1)));
+      const double scale =
+          step_factor * 2.38 / std::sqrt(static_cast<double>(std::max<std::size_t>(n_free, 1)));
       std::vector<Particle> prop = parts;
       for (std::size_t j = 0; j < n; ++j) {
         const MemberRng rng(c.seed, j);
@@ -473,6 +483,7 @@ TrackResult run_track(const PreparedEnsemble& prepared, const Telemetry& tel,
       const std::vector<double> pchi2 =
           chi2_of(fly(ps, prop, g, stage_end, opt.threads), ps, obs, opt.noise);
       res.flights += static_cast<int>(n);
+      std::size_t acc_move = 0;
       for (std::size_t j = 0; j < n; ++j) {
         double log_a = -0.5 * phi * (pchi2[j] - chi2[j]);
         for (std::size_t k = 0; k < ng; ++k)
@@ -484,8 +495,15 @@ TrackResult run_track(const PreparedEnsemble& prepared, const Telemetry& tel,
           parts[j] = prop[j];
           chi2[j] = pchi2[j];
           ++accepted;
+          ++acc_move;
         }
       }
+      // The step follows the acceptance (Roberts & Rosenthal 2001: ~0.23 is
+      // efficient for a random walk in several dimensions).
+      const double a = static_cast<double>(acc_move) / static_cast<double>(n);
+      moved += a;
+      if (a < 0.15) step_factor = std::max(0.05, step_factor * 0.6);
+      if (a > 0.4) step_factor = std::min(2.0, step_factor * 1.5);
     }
     si.acceptance = static_cast<double>(accepted) / static_cast<double>(proposed);
     res.stages.push_back(si);
@@ -714,6 +732,10 @@ std::string track_report(const TrackResult& r) {
       r.fixes_used, iso8601(r.launch_time_unix), iso8601(r.now_unix), r.weight.size(),
       r.stages.size(), r.flights, r.ess, r.wall_s);
   s += r.consistency + "\n";
+  s += "stages (phi, ESS, MH acceptance):";
+  for (const StageInfo& si : r.stages)
+    s += fmt::format(" ({:.3g}, {:.0f}, {:.2f})", si.phi, si.ess, si.acceptance);
+  s += "\n";
   s += fmt::format("{:<28} {:>12} {:>12} {:>12} {:>12}\n", "parameter", "prior mean", "prior sd",
                    "post. mean", "post. sd");
   for (const ParameterPosterior& p : r.parameters)

@@ -65,7 +65,12 @@ struct TrackOptions {
   double now_unix = kNoValue;          //!< [s] NaN: the last fix's; later fixes are not used
   double ess_fraction = 0.5;           //!< (0, 1]: target ESS / N of each tempering step
   int max_stages = 40;                 //!< tempering steps at most (then it stops, with a warning)
-  int moves_per_stage = 2;             //!< MH moves after each resampling
+  //! MH moves after each resampling: at least moves_per_stage, then more
+  //! until the particles have moved moves_per_particle times on average
+  //! (the sum of the moves' acceptance rates), at most max_moves_per_stage.
+  int moves_per_stage = 2;
+  double moves_per_particle = 1.0;
+  int max_moves_per_stage = 8;
   double weather_move_probability = 0.2;  //!< of a move proposing another weather draw
   //! A track is inconsistent with every particle when the best particle's
   //! chi^2 exceeds its expectation under the noise model by this many
