@@ -16,6 +16,8 @@
 #include "sabat/ensemble/config.hpp"
 #include "sabat/io/output_file.hpp"
 #include "sabat/io/run_checks.hpp"
+#include "sabat/geo/gshhg.hpp"
+#include "sabat/track/terminate.hpp"
 #include "sabat/track/tracker.hpp"
 
 namespace sabat::cli {
@@ -33,7 +35,34 @@ struct TrackArgs {
   double follow_interval_s = 10.0;
   long long follow_updates = 0;     // 0: until idle
   double follow_idle_s = 600.0;     // stop after this long without a new fix
+  // The termination planner.
+  bool terminate = false;
+  double every_min = 15.0, horizon_h = 4.0, max_risk = 0.1;
+  std::vector<std::string> recovery, forbidden, recovery_points;
+  std::string shoreline = geo::kDefaultGshhgFile, terminate_geojson;
 };
+
+track::TerminateOptions terminate_options(const TrackArgs& a) {
+  track::TerminateOptions t;
+  t.every_s = a.every_min * 60.0;
+  t.horizon_s = a.horizon_h * 3600.0;
+  t.max_risk = a.max_risk;
+  t.threads = a.threads;
+  for (const std::string& f : a.recovery) t.recovery.emplace_back(f);
+  for (const std::string& f : a.forbidden) t.forbidden.emplace_back(f);
+  if (a.shoreline != "none") t.shoreline = a.shoreline;
+  for (const std::string& pt : a.recovery_points) {
+    const auto comma = pt.find(',');
+    try {
+      if (comma == std::string::npos) throw std::invalid_argument(pt);
+      t.recovery_points.emplace_back(std::stod(pt.substr(0, comma)), std::stod(pt.substr(comma + 1)));
+    } catch (const std::exception&) {
+      throw InputError(fmt::format("--recovery-point {}: expected LAT,LON in degrees", pt));
+    }
+  }
+  t.validate();
+  return t;
+}
 
 double time_arg(const std::string& s, const char* option) {
   try {
@@ -62,13 +91,16 @@ int run(const TrackArgs& a) {
     io::RunInputs inputs;
     io::add_inputs(inputs, cfg);
     inputs.add_file(a.telemetry, "the telemetry file");
-    io::check_outputs({{out, a.output.empty() ? "output" : "-o"}}, inputs);
+    io::check_outputs({{out, a.output.empty() ? "output" : "-o"},
+                       {a.terminate_geojson, "--terminate-geojson"}},
+                      inputs);
   }
   track::TrackOptions o = a.options;
   o.threads = a.threads;
   if (!a.launch_time.empty()) o.launch_time_unix = time_arg(a.launch_time, "--launch-time");
   if (!a.now.empty()) o.now_unix = time_arg(a.now, "--now");
   o.validate();
+  const track::TerminateOptions topt = terminate_options(a);
   const ensemble::PreparedEnsemble p = ensemble::prepare_ensemble(cfg);
   for (const std::string& w : p.warnings) print_warning(w);
 
@@ -100,6 +132,12 @@ int run(const TrackArgs& a) {
       }
       if (!r.consistent) print_warning(r.consistency);
       for (const std::string& w : r.warnings) print_warning(w);
+      if (a.terminate) {
+        const track::TerminatePlan plan = track::plan_termination(r, topt);
+        if (!a.quiet) std::fputs(track::terminate_table(plan).c_str(), stdout);
+        if (!a.terminate_geojson.empty())
+          io::write_output_text(a.terminate_geojson, track::terminate_geojson(plan));
+      }
     }
     if (!a.follow) break;
     if (a.follow_updates > 0 && updates >= static_cast<std::size_t>(a.follow_updates)) break;
@@ -151,6 +189,19 @@ void register_track(CLI::App& app, Action& action) {
       ->check(integer_at_least(1));
   cmd->add_option("--follow-idle-s", a->follow_idle_s, "stop after this long without a new fix")
       ->check(number_above(0.0));
+  cmd->add_flag("--terminate", a->terminate,
+                "plan the cut-down: candidate times from now to --horizon-h every --every-min");
+  cmd->add_option("--every-min", a->every_min, "minutes between candidate cut-down times")
+      ->check(number_above(0.0));
+  cmd->add_option("--horizon-h", a->horizon_h, "hours after now of the last candidate");
+  cmd->add_option("--recovery", a->recovery, "GeoJSON recovery zone(s): landing must be inside one");
+  cmd->add_option("--forbidden", a->forbidden, "GeoJSON forbidden zone(s)");
+  cmd->add_option("--recovery-point", a->recovery_points, "LAT,LON of a recovery base (repeatable)");
+  cmd->add_option("--shoreline", a->shoreline,
+                  "GSHHG binned file for land/sea ('none': not judged)");
+  cmd->add_option("--max-risk", a->max_risk, "risk threshold of the last safe cut-down (0-1)");
+  cmd->add_option("--terminate-geojson", a->terminate_geojson,
+                  "write the 90 % landing ellipse of every candidate here (GeoJSON)");
   cmd->callback([&action, a]() { action = [a]() { return run(*a); }; });
 }
 

@@ -113,7 +113,7 @@ std::vector<double> values_of(const ensemble::EnsembleConfig& c, const Groups& g
 
 //! Flies every particle through the member machinery.
 EnsembleRun fly(const PreparedEnsemble& p, const std::vector<Particle>& ps, const Groups& g,
-                double max_time_s, int threads) {
+                double max_time_s, int threads, double cutdown_s = kNoValue) {
   ensemble::RunOptions o;
   o.threads = threads;
   o.member_config = [&](std::int64_t id, std::int64_t* date_index, std::vector<double>* sampled) {
@@ -121,7 +121,10 @@ EnsembleRun fly(const PreparedEnsemble& p, const std::vector<Particle>& ps, cons
     *date_index = static_cast<std::int64_t>(q.date_index);
     *sampled = values_of(p.config, g, q);
     flight::FlightConfig fc = ensemble::draw_config(p, q.date_index, *sampled, id);
-    fc.termination.max_flight_time_s = std::min(fc.termination.max_flight_time_s, max_time_s);
+    fc.termination.max_flight_time_s =
+        std::isfinite(cutdown_s) ? max_time_s
+                                 : std::min(fc.termination.max_flight_time_s, max_time_s);
+    if (std::isfinite(cutdown_s)) fc.termination.cutdown_time_s = cutdown_s;
     return fc;
   };
   return ensemble::run_ensemble(p, o);
@@ -617,6 +620,15 @@ TrackResult run_track(const PreparedEnsemble& prepared, const Telemetry& tel,
   }
   res.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return res;
+}
+
+ensemble::EnsembleRun fly_particles(const TrackResult& r, double max_time_s, double cutdown_s,
+                                    int threads) {
+  ensemble::PreparedEnsemble p = r.prepared;
+  p.config.members = static_cast<std::int64_t>(r.particles.size());
+  p.grid_t_s = uniform_grid(max_time_s, std::max(60.0, max_time_s / 100.0));
+  p.track_t_s.clear();
+  return fly(p, r.particles, make_groups(p.config), max_time_s, threads, cutdown_s);
 }
 
 namespace {

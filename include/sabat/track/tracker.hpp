@@ -148,6 +148,12 @@ TrackResult run_track(const ensemble::PreparedEnsemble& prepared, const Telemetr
 void write_track_hdf5(const std::filesystem::path& path, const TrackResult& r,
                       const Telemetry& telemetry, const TrackOptions& options);
 
+//! The particles of a track run flown again from launch to max_time_s after
+//! it, cut down at cutdown_s after launch (NaN: no cut-down), coarse series
+//! (the summaries are what counts: the termination planner).
+ensemble::EnsembleRun fly_particles(const TrackResult& r, double max_time_s, double cutdown_s,
+                                    int threads);
+
 //! The text report of a track run.
 std::string track_report(const TrackResult& r);
 
