@@ -15,6 +15,9 @@
 #include "sabat/core/error.hpp"
 #include "sabat/ensemble/statistics.hpp"
 #include "sabat/io/hdf5.hpp"
+#include "sabat/geo/gshhg.hpp"
+#include "sabat/geo/polygon.hpp"
+#include "sabat/track/terminate.hpp"
 #include "sabat/track/tracker.hpp"
 #include "sabat/track/twin.hpp"
 
@@ -200,4 +203,40 @@ TEST(Tracker, CommandAndFollow) {
   const std::vector<double> now = io::read_double_dataset(out, "track/now_unix");
   EXPECT_NEAR(now[0], truth.launch_time_unix + 3600.0, 60.0);
   std::filesystem::remove_all(dir);
+}
+
+// The planner on a twin 1 h after a Ny-Alesund launch: a cut-down now
+// lands on Spitsbergen (GSHHG land, inside the shipped recovery zone); the
+// balloon then drifts west over the Greenland Sea, so a cut-down 4 h later
+// lands at sea. The ellipses read back as GeoJSON polygons around their
+// landing means.
+TEST(Tracker, TerminationPlanner) {
+  const ensemble::PreparedEnsemble p = december(16);
+  // Twin 3 of twin_experiments on this ensemble (seeds: file seed + 7777, + 999).
+  const track::TwinTruth truth = track::fly_truth(p, 20191215 + 7777, 3);
+  const track::Telemetry tel = track::parse_telemetry(
+      track::twin_telemetry_csv(truth, 3600.0, {}, 20191215 + 999), "twin.csv");
+  const track::TrackResult r = track::run_track(p, tel, {});
+  track::TerminateOptions o;
+  o.every_s = 4 * 3600.0;
+  o.horizon_s = 4 * 3600.0;
+  o.recovery = {std::string(SABAT_SOURCE_DIR) + "/ensembles/svalbard-recovery.geojson"};
+  o.forbidden = {std::string(SABAT_SOURCE_DIR) + "/ensembles/longyearbyen-forbidden.geojson"};
+  o.shoreline = geo::kDefaultGshhgFile;
+  o.recovery_points = {{78.2232, 15.6267}};  // Longyearbyen
+  const track::TerminatePlan plan = track::plan_termination(r, o);
+  ASSERT_EQ(plan.candidates.size(), 2u);
+  const track::CutCandidate &now = plan.candidates[0], &later = plan.candidates[1];
+  EXPECT_NEAR(now.p_landed, 1.0, 1e-12);
+  EXPECT_LT(now.p_sea, 0.5);
+  EXPECT_GT(later.p_sea, 0.9);
+  EXPECT_LT(now.risk, later.risk);
+  EXPECT_EQ(plan.last_safe, 0);
+  EXPECT_EQ(plan.ranked[0], 0u);
+  EXPECT_GT(later.distance_km, now.distance_km);
+  EXPECT_EQ(now.p_forbidden, 0.0);  // Ny-Alesund is 100 km from Longyearbyen's zone
+  const geo::Area a = geo::parse_geojson(track::terminate_geojson(plan), "ellipses");
+  ASSERT_EQ(a.polygons.size(), 2u);
+  EXPECT_TRUE(a.polygons[1].contains(later.landing.lat_deg, later.landing.lon_deg));
+  EXPECT_FALSE(a.polygons[1].contains(now.landing.lat_deg, now.landing.lon_deg));
 }
