@@ -66,8 +66,7 @@ int main(int argc, char** argv) try {
                stdout);
     const flight::FlightSummary& s = truth.result.summary;
     std::fprintf(stderr, "twin %d: weather draw %zu, end of flight %.4f %.4f, float %.0f m\n",
-                 telemetry, truth.date_index, s.final_lat_deg, s.final_lon_deg,
-                 s.float_altitude_m);
+                 telemetry, truth.date_index, s.final_lat_deg, s.final_lon_deg, s.float_altitude_m);
     for (std::size_t i = 0; i < cfg.uncertain.size(); ++i)
       std::fprintf(stderr, "  %s = %.6g\n", cfg.uncertain[i].name.c_str(), truth.values[i]);
     return 0;
@@ -84,8 +83,9 @@ int main(int argc, char** argv) try {
   track::PositionForecast prior;
   track::position_summary(la0, lo0, w0, prior);
 
-  std::printf("twin,hours,prior_err_km,prior_r50_km,prior_r90_km,prior_in90,post_err_km,"
-              "post_r50_km,post_r90_km,post_in50,post_in90,ess,stages,consistent,wall_s\n");
+  std::printf(
+      "twin,hours,prior_err_km,prior_r50_km,prior_r90_km,prior_in90,post_err_km,"
+      "post_r50_km,post_r90_km,post_in50,post_in90,ess,stages,consistent,wall_s\n");
   struct Acc {
     std::vector<double> e0, e1, r50, r90;
     int in0 = 0, in50 = 0, in90 = 0, n = 0, consistent = 0;
@@ -95,8 +95,8 @@ int main(int argc, char** argv) try {
   for (int tw = 0; tw < twins; ++tw) {
     const track::TwinTruth truth = track::fly_truth(p, cfg.seed + 7777, tw);
     const flight::FlightSummary& ts = truth.result.summary;
-    const double e0 = ensemble::geodesic_distance_km(prior.lat_deg, prior.lon_deg,
-                                                     ts.final_lat_deg, ts.final_lon_deg);
+    const double e0 = ensemble::geodesic_distance_km(prior.lat_deg, prior.lon_deg, ts.final_lat_deg,
+                                                     ts.final_lon_deg);
     for (std::size_t h = 0; h < hours.size(); ++h) {
       const std::string csv =
           track::twin_telemetry_csv(truth, hours[h] * 3600.0, {}, cfg.seed + 999);
@@ -136,18 +136,19 @@ int main(int argc, char** argv) try {
   };
   std::printf("\n# %lld particles, %d twins; end-of-flight position (t = %g h or landing)\n",
               static_cast<long long>(cfg.members), twins, cfg.duration_s / 3600.0);
-  std::printf("# prior: r50 %.1f km, r90 %.1f km, mean error %.1f km, median %.1f km, truth in "
-              "90 %%: %d/%d\n",
-              prior.r50_km, prior.r90_km, mean(acc[0].e0), median(acc[0].e0), acc[0].in0,
-              acc[0].n);
+  std::printf(
+      "# prior: r50 %.1f km, r90 %.1f km, mean error %.1f km, median %.1f km, truth in "
+      "90 %%: %d/%d\n",
+      prior.r50_km, prior.r90_km, mean(acc[0].e0), median(acc[0].e0), acc[0].in0, acc[0].n);
   for (std::size_t h = 0; h < hours.size(); ++h) {
     const Acc& a = acc[h];
-    std::printf("# after %g h: mean error %.1f km (%.2f of the prior's), median %.1f km; mean r50 "
-                "%.1f km (%.2f), r90 %.1f km (%.2f); truth in 50 %%: %d/%d, in 90 %%: %d/%d; "
-                "consistent %d/%d; %.2f s per run\n",
-                hours[h], mean(a.e1), mean(a.e1) / mean(a.e0), median(a.e1), mean(a.r50),
-                mean(a.r50) / prior.r50_km, mean(a.r90), mean(a.r90) / prior.r90_km, a.in50, a.n,
-                a.in90, a.n, a.consistent, a.n, a.wall / a.n);
+    std::printf(
+        "# after %g h: mean error %.1f km (%.2f of the prior's), median %.1f km; mean r50 "
+        "%.1f km (%.2f), r90 %.1f km (%.2f); truth in 50 %%: %d/%d, in 90 %%: %d/%d; "
+        "consistent %d/%d; %.2f s per run\n",
+        hours[h], mean(a.e1), mean(a.e1) / mean(a.e0), median(a.e1), mean(a.r50),
+        mean(a.r50) / prior.r50_km, mean(a.r90), mean(a.r90) / prior.r90_km, a.in50, a.n, a.in90,
+        a.n, a.consistent, a.n, a.wall / a.n);
   }
   return 0;
 } catch (const std::exception& e) {

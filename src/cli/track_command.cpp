@@ -14,9 +14,9 @@
 #include "sabat/core/error.hpp"
 #include "sabat/core/time.hpp"
 #include "sabat/ensemble/config.hpp"
+#include "sabat/geo/gshhg.hpp"
 #include "sabat/io/output_file.hpp"
 #include "sabat/io/run_checks.hpp"
-#include "sabat/geo/gshhg.hpp"
 #include "sabat/track/terminate.hpp"
 #include "sabat/track/tracker.hpp"
 
@@ -33,8 +33,8 @@ struct TrackArgs {
   bool quiet = false;
   bool follow = false;
   double follow_interval_s = 10.0;
-  long long follow_updates = 0;     // 0: until idle
-  double follow_idle_s = 600.0;     // stop after this long without a new fix
+  long long follow_updates = 0;  // 0: until idle
+  double follow_idle_s = 600.0;  // stop after this long without a new fix
   // The termination planner.
   bool terminate = false;
   double every_min = 15.0, horizon_h = 4.0, max_risk = 0.1;
@@ -55,7 +55,8 @@ track::TerminateOptions terminate_options(const TrackArgs& a) {
     const auto comma = pt.find(',');
     try {
       if (comma == std::string::npos) throw std::invalid_argument(pt);
-      t.recovery_points.emplace_back(std::stod(pt.substr(0, comma)), std::stod(pt.substr(comma + 1)));
+      t.recovery_points.emplace_back(std::stod(pt.substr(0, comma)),
+                                     std::stod(pt.substr(comma + 1)));
     } catch (const std::exception&) {
       throw InputError(fmt::format("--recovery-point {}: expected LAT,LON in degrees", pt));
     }
@@ -68,8 +69,8 @@ double time_arg(const std::string& s, const char* option) {
   try {
     return parse_iso8601(s);
   } catch (const std::exception&) {
-    throw InputError(fmt::format("{} {}: expected an ISO 8601 time (2026-12-20T12:00:00Z)",
-                                 option, s));
+    throw InputError(
+        fmt::format("{} {}: expected an ISO 8601 time (2026-12-20T12:00:00Z)", option, s));
   }
 }
 
@@ -91,9 +92,9 @@ int run(const TrackArgs& a) {
     io::RunInputs inputs;
     io::add_inputs(inputs, cfg);
     inputs.add_file(a.telemetry, "the telemetry file");
-    io::check_outputs({{out, a.output.empty() ? "output" : "-o"},
-                       {a.terminate_geojson, "--terminate-geojson"}},
-                      inputs);
+    io::check_outputs(
+        {{out, a.output.empty() ? "output" : "-o"}, {a.terminate_geojson, "--terminate-geojson"}},
+        inputs);
   }
   track::TrackOptions o = a.options;
   o.threads = a.threads;
@@ -194,9 +195,11 @@ void register_track(CLI::App& app, Action& action) {
   cmd->add_option("--every-min", a->every_min, "minutes between candidate cut-down times")
       ->check(number_above(0.0));
   cmd->add_option("--horizon-h", a->horizon_h, "hours after now of the last candidate");
-  cmd->add_option("--recovery", a->recovery, "GeoJSON recovery zone(s): landing must be inside one");
+  cmd->add_option("--recovery", a->recovery,
+                  "GeoJSON recovery zone(s): landing must be inside one");
   cmd->add_option("--forbidden", a->forbidden, "GeoJSON forbidden zone(s)");
-  cmd->add_option("--recovery-point", a->recovery_points, "LAT,LON of a recovery base (repeatable)");
+  cmd->add_option("--recovery-point", a->recovery_points,
+                  "LAT,LON of a recovery base (repeatable)");
   cmd->add_option("--shoreline", a->shoreline,
                   "GSHHG binned file for land/sea ('none': not judged)");
   cmd->add_option("--max-risk", a->max_risk, "risk threshold of the last safe cut-down (0-1)");

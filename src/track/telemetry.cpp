@@ -79,8 +79,8 @@ double nmea_angle(std::string_view value, std::string_view hemi, int deg_digits,
   const auto dot = v.find('.');
   const std::size_t int_len = dot == std::string::npos ? v.size() : dot;
   if (int_len != static_cast<std::size_t>(deg_digits + 2))
-    throw RowError{fmt::format("angle '{}': expected {}mm.mmmm", v, std::string(
-                                                                         static_cast<std::size_t>(deg_digits), 'd'))};
+    throw RowError{fmt::format("angle '{}': expected {}mm.mmmm", v,
+                               std::string(static_cast<std::size_t>(deg_digits), 'd'))};
   const auto d = digits(std::string_view(v).substr(0, static_cast<std::size_t>(deg_digits)),
                         static_cast<std::size_t>(deg_digits));
   const auto m = number(std::string_view(v).substr(static_cast<std::size_t>(deg_digits)));
@@ -98,7 +98,9 @@ double nmea_angle(std::string_view value, std::string_view hemi, int deg_digits,
   return deg;
 }
 
-bool is_comment(const std::string& t) { return t.empty() || t[0] == '#'; }
+bool is_comment(const std::string& t) {
+  return t.empty() || t[0] == '#';
+}
 
 // ---------------------------------------------------------------------------
 // The reader shared by the formats: the order and jump checks.
@@ -171,9 +173,10 @@ double csv_time(const std::string& s) {
   try {
     return parse_iso8601(trim(s));
   } catch (const std::exception&) {
-    throw RowError{fmt::format("time '{}': expected ISO 8601 (2026-12-20T15:04:05Z) or Unix "
-                               "seconds",
-                               trim(s))};
+    throw RowError{
+        fmt::format("time '{}': expected ISO 8601 (2026-12-20T15:04:05Z) or Unix "
+                    "seconds",
+                    trim(s))};
   }
 }
 
@@ -191,11 +194,12 @@ void read_csv(const std::vector<std::string>& lines, Telemetry& t, Collector& c)
         const auto it = std::find_if(std::begin(kColumns), std::end(kColumns),
                                      [&](const ColName& k) { return name == k.name; });
         if (it == std::end(kColumns)) {
-          t.warnings.push_back(fmt::format("{}:{}: column '{}' is not read (known: time, "
-                                           "latitude_deg, longitude_deg, altitude_m, pressure_Pa, "
-                                           "ascent_rate_mps, gas_temperature_K, "
-                                           "film_temperature_K, ballast_dropped_kg, valve_time_s)",
-                                           t.source, ln, name));
+          t.warnings.push_back(
+              fmt::format("{}:{}: column '{}' is not read (known: time, "
+                          "latitude_deg, longitude_deg, altitude_m, pressure_Pa, "
+                          "ascent_rate_mps, gas_temperature_K, "
+                          "film_temperature_K, ballast_dropped_kg, valve_time_s)",
+                          t.source, ln, name));
           cols.emplace_back();
         } else {
           if (std::find(cols.begin(), cols.end(), std::optional<Col>(it->col)) != cols.end())
@@ -207,17 +211,18 @@ void read_csv(const std::vector<std::string>& lines, Telemetry& t, Collector& c)
         const auto it = std::find_if(std::begin(kColumns), std::end(kColumns),
                                      [&](const ColName& k) { return std::string(req) == k.name; });
         if (std::find(cols.begin(), cols.end(), std::optional<Col>(it->col)) == cols.end())
-          throw InputError(fmt::format("{}:{}: the header has no '{}' column (required: time, "
-                                       "latitude_deg, longitude_deg, altitude_m)",
-                                       t.source, ln, req));
+          throw InputError(
+              fmt::format("{}:{}: the header has no '{}' column (required: time, "
+                          "latitude_deg, longitude_deg, altitude_m)",
+                          t.source, ln, req));
       }
       continue;
     }
     try {
       const std::vector<std::string> f = split(row, ',');
       if (f.size() != cols.size())
-        throw RowError{fmt::format("{} fields, the header (line {}) has {}", f.size(),
-                                   header_line, cols.size())};
+        throw RowError{fmt::format("{} fields, the header (line {}) has {}", f.size(), header_line,
+                                   cols.size())};
       Fix x;
       x.line = ln;
       for (std::size_t k = 0; k < f.size(); ++k) {
@@ -232,16 +237,35 @@ void read_csv(const std::vector<std::string>& lines, Telemetry& t, Collector& c)
           throw RowError{fmt::format("field {} '{}': expected a number", k + 1, trim(f[k]))};
         const double val = v ? *v : kNoValue;
         switch (*cols[k]) {
-          case Col::Lat: x.lat_deg = val; break;
-          case Col::Lon: x.lon_deg = val; break;
-          case Col::Alt: x.altitude_m = val; break;
-          case Col::Pressure: x.pressure_Pa = val; break;
-          case Col::Ascent: x.ascent_rate_mps = val; break;
-          case Col::GasT: x.gas_temperature_K = val; break;
-          case Col::FilmT: x.film_temperature_K = val; break;
-          case Col::Ballast: x.ballast_dropped_kg = val; break;
-          case Col::Valve: x.valve_time_s = val; break;
-          case Col::Time: break;
+          case Col::Lat:
+            x.lat_deg = val;
+            break;
+          case Col::Lon:
+            x.lon_deg = val;
+            break;
+          case Col::Alt:
+            x.altitude_m = val;
+            break;
+          case Col::Pressure:
+            x.pressure_Pa = val;
+            break;
+          case Col::Ascent:
+            x.ascent_rate_mps = val;
+            break;
+          case Col::GasT:
+            x.gas_temperature_K = val;
+            break;
+          case Col::FilmT:
+            x.film_temperature_K = val;
+            break;
+          case Col::Ballast:
+            x.ballast_dropped_kg = val;
+            break;
+          case Col::Valve:
+            x.valve_time_s = val;
+            break;
+          case Col::Time:
+            break;
         }
       }
       c.offer(x);
@@ -272,8 +296,7 @@ std::vector<std::string> nmea_fields(const std::string& s) {
   return split(body, ',');
 }
 
-void read_nmea(const std::vector<std::string>& lines, Collector& c,
-               const TelemetryOptions& o) {
+void read_nmea(const std::vector<std::string>& lines, Collector& c, const TelemetryOptions& o) {
   double date = o.date_unix;  // UTC midnight of the current day
   double last_tod = kNoValue;
   for (std::size_t i = 0; i < lines.size(); ++i) {
@@ -298,8 +321,7 @@ void read_nmea(const std::vector<std::string>& lines, Collector& c,
       }
       if (type != "GGA") continue;  // GSV, GSA, VTG...: no position fix
       if (f.size() < 10) throw RowError{"GGA with fewer than 10 fields"};
-      if (trim(f[6]) == "0" || trim(f[6]).empty())
-        throw RowError{"GGA fix quality 0 (no fix)"};
+      if (trim(f[6]) == "0" || trim(f[6]).empty()) throw RowError{"GGA fix quality 0 (no fix)"};
       if (!std::isfinite(date))
         throw RowError{"GGA without a date: no RMC before it and no --date given"};
       const double tod = time_of_day(trim(f[1]));
@@ -327,8 +349,7 @@ void read_nmea(const std::vector<std::string>& lines, Collector& c,
 // APRS (TNC2 monitor format)
 
 //! "CALL-SSID>DEST,PATH:INFO" -> INFO position; optional log prefix time.
-void read_aprs(const std::vector<std::string>& lines, Collector& c,
-               const TelemetryOptions& o) {
+void read_aprs(const std::vector<std::string>& lines, Collector& c, const TelemetryOptions& o) {
   for (std::size_t i = 0; i < lines.size(); ++i) {
     std::string row = trim(lines[i]);
     if (is_comment(row)) continue;
@@ -389,9 +410,10 @@ void read_aprs(const std::vector<std::string>& lines, Collector& c,
             throw RowError{fmt::format("timestamp '{}z': not a day, hour and minute", ts)};
           time = unix_time(cv.year, cv.month, *a, *b, *d);
         } else {
-          throw RowError{fmt::format("timestamp kind '{}': only 'h' (HHMMSS UTC) and 'z' (DDHHMM "
-                                     "UTC) are read",
-                                     kind)};
+          throw RowError{
+              fmt::format("timestamp kind '{}': only 'h' (HHMMSS UTC) and 'z' (DDHHMM "
+                          "UTC) are read",
+                          kind)};
         }
       } else if (dti != '!' && dti != '=') {
         throw RowError{fmt::format("data type '{}': not a position report (!, =, / or @)", dti)};
@@ -442,31 +464,36 @@ TelemetryFormat detect(const std::vector<std::string>& lines) {
 
 std::string to_string(TelemetryFormat f) {
   switch (f) {
-    case TelemetryFormat::Auto: return "auto";
-    case TelemetryFormat::Csv: return "csv";
-    case TelemetryFormat::Nmea: return "nmea";
-    case TelemetryFormat::Aprs: return "aprs";
+    case TelemetryFormat::Auto:
+      return "auto";
+    case TelemetryFormat::Csv:
+      return "csv";
+    case TelemetryFormat::Nmea:
+      return "nmea";
+    case TelemetryFormat::Aprs:
+      return "aprs";
   }
   return "?";
 }
 
 TelemetryFormat parse_telemetry_format(const std::string& name) {
-  for (TelemetryFormat f : {TelemetryFormat::Auto, TelemetryFormat::Csv, TelemetryFormat::Nmea,
-                            TelemetryFormat::Aprs})
+  for (TelemetryFormat f :
+       {TelemetryFormat::Auto, TelemetryFormat::Csv, TelemetryFormat::Nmea, TelemetryFormat::Aprs})
     if (name == to_string(f)) return f;
   throw InputError(fmt::format("telemetry format '{}': expected auto, csv, nmea or aprs", name));
 }
 
 std::vector<std::string> Telemetry::rejection_messages() const {
   std::vector<std::string> out;
-  for (const RejectedRow& r : rejected) out.push_back(fmt::format("{}:{}: {}", source, r.line, r.reason));
+  for (const RejectedRow& r : rejected)
+    out.push_back(fmt::format("{}:{}: {}", source, r.line, r.reason));
   return out;
 }
 
 void TelemetryOptions::validate() const {
   if (!(max_horizontal_speed_mps > 0.0))
-    throw InputError(fmt::format("max_horizontal_speed_mps = {}: must be > 0",
-                                 max_horizontal_speed_mps));
+    throw InputError(
+        fmt::format("max_horizontal_speed_mps = {}: must be > 0", max_horizontal_speed_mps));
   if (!(max_vertical_speed_mps > 0.0))
     throw InputError(
         fmt::format("max_vertical_speed_mps = {}: must be > 0", max_vertical_speed_mps));
@@ -489,10 +516,17 @@ Telemetry parse_telemetry(const std::string& text, const std::string& source,
   t.format = options.format == TelemetryFormat::Auto ? detect(lines) : options.format;
   Collector c(t, options);
   switch (t.format) {
-    case TelemetryFormat::Csv: read_csv(lines, t, c); break;
-    case TelemetryFormat::Nmea: read_nmea(lines, c, options); break;
-    case TelemetryFormat::Aprs: read_aprs(lines, c, options); break;
-    case TelemetryFormat::Auto: break;
+    case TelemetryFormat::Csv:
+      read_csv(lines, t, c);
+      break;
+    case TelemetryFormat::Nmea:
+      read_nmea(lines, c, options);
+      break;
+    case TelemetryFormat::Aprs:
+      read_aprs(lines, c, options);
+      break;
+    case TelemetryFormat::Auto:
+      break;
   }
   return t;
 }

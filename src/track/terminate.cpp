@@ -31,7 +31,8 @@ void TerminateOptions::validate() const {
     throw InputError(fmt::format("--max-risk {}: must be in [0, 1]", max_risk));
   for (const auto& [lat, lon] : recovery_points)
     if (!(lat >= -90.0 && lat <= 90.0 && std::isfinite(lon)))
-      throw InputError(fmt::format("recovery point {}, {}: latitude must be in [-90, 90]", lat, lon));
+      throw InputError(
+          fmt::format("recovery point {}, {}: latitude must be in [-90, 90]", lat, lon));
 }
 
 TerminatePlan plan_termination(const TrackResult& tr, const TerminateOptions& o) {
@@ -96,7 +97,8 @@ TerminatePlan plan_termination(const TrackResult& tr, const TerminateOptions& o)
         double dl = lon[j] - c.landing.lon_deg;
         if (dl > 180) dl -= 360;
         if (dl < -180) dl += 360;
-        const double x = dl * kDeg * cl * kEarthRadiusKm, y = (lat[j] - c.landing.lat_deg) * kDeg * kEarthRadiusKm;
+        const double x = dl * kDeg * cl * kEarthRadiusKm,
+                     y = (lat[j] - c.landing.lat_deg) * kDeg * kEarthRadiusKm;
         const double w = tr.weight[j];
         sw += w;
         sxx += w * x * x;
@@ -106,7 +108,8 @@ TerminatePlan plan_termination(const TrackResult& tr, const TerminateOptions& o)
       sxx /= sw;
       syy /= sw;
       sxy /= sw;
-      const double tr2 = 0.5 * (sxx + syy), det = std::sqrt(std::max(0.0, 0.25 * (sxx - syy) * (sxx - syy) + sxy * sxy));
+      const double tr2 = 0.5 * (sxx + syy),
+                   det = std::sqrt(std::max(0.0, 0.25 * (sxx - syy) * (sxx - syy) + sxy * sxy));
       c.major_km = kEllipse90 * std::sqrt(std::max(0.0, tr2 + det));
       c.minor_km = kEllipse90 * std::sqrt(std::max(0.0, tr2 - det));
       // Azimuth of the major axis, clockwise from north.
@@ -130,16 +133,18 @@ TerminatePlan plan_termination(const TrackResult& tr, const TerminateOptions& o)
 }
 
 std::string terminate_table(const TerminatePlan& p) {
-  auto pct = [](double v) { return std::isfinite(v) ? fmt::format("{:.0f} %", 100.0 * v) : std::string("-"); };
-  std::string s = fmt::format("{:>4} {:<22} {:>7} {:>7} {:>8} {:>9} {:>7} {:>9} {:>10} {:>8} {:>8}\n",
-                              "rank", "cut-down", "risk", "at sea", "outside", "forbidden",
-                              "landed", "lat", "lon", "r90 km", "dist km");
+  auto pct = [](double v) {
+    return std::isfinite(v) ? fmt::format("{:.0f} %", 100.0 * v) : std::string("-");
+  };
+  std::string s = fmt::format(
+      "{:>4} {:<22} {:>7} {:>7} {:>8} {:>9} {:>7} {:>9} {:>10} {:>8} {:>8}\n", "rank", "cut-down",
+      "risk", "at sea", "outside", "forbidden", "landed", "lat", "lon", "r90 km", "dist km");
   for (std::size_t r = 0; r < p.ranked.size(); ++r) {
     const CutCandidate& c = p.candidates[p.ranked[r]];
-    s += fmt::format("{:>4} {:<22} {:>7} {:>7} {:>8} {:>9} {:>7} {:>9.4f} {:>10.4f} {:>8.1f} {:>8.1f}\n",
-                     r + 1, iso8601(c.t_unix), pct(c.risk), pct(c.p_sea), pct(c.p_outside_recovery),
-                     pct(c.p_forbidden), pct(c.p_landed), c.landing.lat_deg, c.landing.lon_deg,
-                     c.landing.r90_km, c.distance_km);
+    s += fmt::format(
+        "{:>4} {:<22} {:>7} {:>7} {:>8} {:>9} {:>7} {:>9.4f} {:>10.4f} {:>8.1f} {:>8.1f}\n", r + 1,
+        iso8601(c.t_unix), pct(c.risk), pct(c.p_sea), pct(c.p_outside_recovery), pct(c.p_forbidden),
+        pct(c.p_landed), c.landing.lat_deg, c.landing.lon_deg, c.landing.r90_km, c.distance_km);
   }
   if (p.last_safe >= 0)
     s += fmt::format("last cut-down with risk <= {:.0f} %: {}\n", 100.0 * p.max_risk,
@@ -163,12 +168,15 @@ std::string terminate_geojson(const TerminatePlan& p) {
       const double east = u * std::sin(az) + v * std::cos(az);
       const double north = u * std::cos(az) - v * std::sin(az);
       const double lat = c.landing.lat_deg + north / kEarthRadiusKm / kDeg;
-      const double lon = c.landing.lon_deg + east / (kEarthRadiusKm * std::cos(c.landing.lat_deg * kDeg)) / kDeg;
+      const double lon =
+          c.landing.lon_deg + east / (kEarthRadiusKm * std::cos(c.landing.lat_deg * kDeg)) / kDeg;
       ring += fmt::format("{}[{:.5f}, {:.5f}]", k ? ", " : "", lon, lat);
     }
     s += fmt::format(
-        "{}\n {{\"type\": \"Feature\", \"properties\": {{\"name\": \"cut-down {}\", \"cutdown_time\": "
-        "\"{}\", \"risk\": {:.4f}, \"p_landed\": {:.4f}, \"major_km\": {:.2f}, \"minor_km\": {:.2f}}}, "
+        "{}\n {{\"type\": \"Feature\", \"properties\": {{\"name\": \"cut-down {}\", "
+        "\"cutdown_time\": "
+        "\"{}\", \"risk\": {:.4f}, \"p_landed\": {:.4f}, \"major_km\": {:.2f}, \"minor_km\": "
+        "{:.2f}}}, "
         "\"geometry\": {{\"type\": \"Polygon\", \"coordinates\": [[{}]]}}}}",
         first ? "" : ",", iso8601(c.t_unix), iso8601(c.t_unix), c.risk, c.p_landed, c.major_km,
         c.minor_km, ring);

@@ -62,10 +62,10 @@ std::vector<double> uniform_grid(double end, double step) {
 //! The observations in time since launch.
 struct Obs {
   double t_s, lat, lon, alt;
-  double weight;                    // min(1, dt / decorrelation)
-  double vz = kNoValue;             // mean vertical speed since the previous fix
-  double vz_t0 = kNoValue;          // the previous fix's time
-  double ascent_rate = kNoValue;    // the column, when given
+  double weight;                  // min(1, dt / decorrelation)
+  double vz = kNoValue;           // mean vertical speed since the previous fix
+  double vz_t0 = kNoValue;        // the previous fix's time
+  double ascent_rate = kNoValue;  // the column, when given
 };
 
 struct Groups {
@@ -121,9 +121,9 @@ EnsembleRun fly(const PreparedEnsemble& p, const std::vector<Particle>& ps, cons
     *date_index = static_cast<std::int64_t>(q.date_index);
     *sampled = values_of(p.config, g, q);
     flight::FlightConfig fc = ensemble::draw_config(p, q.date_index, *sampled, id);
-    fc.termination.max_flight_time_s =
-        std::isfinite(cutdown_s) ? max_time_s
-                                 : std::min(fc.termination.max_flight_time_s, max_time_s);
+    fc.termination.max_flight_time_s = std::isfinite(cutdown_s)
+                                           ? max_time_s
+                                           : std::min(fc.termination.max_flight_time_s, max_time_s);
     if (std::isfinite(cutdown_s)) fc.termination.cutdown_time_s = cutdown_s;
     return fc;
   };
@@ -144,7 +144,8 @@ std::vector<double> chi2_of(const EnsembleRun& r, const PreparedEnsemble& p,
     read_series(r, j, Series::VUp, 0, r.n_grid, vup.data());
     read_series(r, j, Series::TrackLat, 0, r.n_track, lat.data());
     read_series(r, j, Series::TrackLon, 0, r.n_track, lon.data());
-    const double end_alt = std::isfinite(m.summary.final_altitude_m) ? m.summary.final_altitude_m : 0.0;
+    const double end_alt =
+        std::isfinite(m.summary.final_altitude_m) ? m.summary.final_altitude_m : 0.0;
     auto z_at = [&](double t) {
       const double z = grid_interp(alt, gstep, t);
       return std::isfinite(z) ? z : end_alt;
@@ -155,8 +156,7 @@ std::vector<double> chi2_of(const EnsembleRun& r, const PreparedEnsemble& p,
       double s = (zm - o.alt) * (zm - o.alt) / (n.sigma_altitude_m * n.sigma_altitude_m);
       if (std::isfinite(o.vz)) {
         const double vm = (zm - z_at(o.vz_t0)) / (o.t_s - o.vz_t0);
-        s += (vm - o.vz) * (vm - o.vz) /
-             (n.sigma_vertical_speed_mps * n.sigma_vertical_speed_mps);
+        s += (vm - o.vz) * (vm - o.vz) / (n.sigma_vertical_speed_mps * n.sigma_vertical_speed_mps);
       }
       if (std::isfinite(o.ascent_rate)) {
         double vm = grid_interp(vup, gstep, o.t_s);
@@ -230,7 +230,8 @@ void position_summary(const std::vector<double>& lat, const std::vector<double>&
   std::vector<std::size_t> idx;
   for (std::size_t j = 0; j < d.size(); ++j)
     if (std::isfinite(d[j]) && w[j] > 0.0) idx.push_back(j);
-  std::stable_sort(idx.begin(), idx.end(), [&](std::size_t a, std::size_t b) { return d[a] < d[b]; });
+  std::stable_sort(idx.begin(), idx.end(),
+                   [&](std::size_t a, std::size_t b) { return d[a] < d[b]; });
   double c = 0.0;
   for (std::size_t j : idx) {
     c += w[j] / sw;
@@ -256,7 +257,8 @@ Summary weighted_summary(const std::vector<double>& x, const std::vector<double>
   double v = 0.0;
   for (std::size_t j : idx) v += w[j] * (x[j] - s.mean) * (x[j] - s.mean);
   s.std = std::sqrt(v / sw);
-  std::stable_sort(idx.begin(), idx.end(), [&](std::size_t a, std::size_t b) { return x[a] < x[b]; });
+  std::stable_sort(idx.begin(), idx.end(),
+                   [&](std::size_t a, std::size_t b) { return x[a] < x[b]; });
   double c = 0.0;
   for (std::size_t j : idx) {
     c += w[j] / sw;
@@ -294,8 +296,8 @@ void TrackOptions::validate() const {
   if (!(moves_per_particle >= 0.0))
     throw InputError(fmt::format("moves_per_particle = {}: must be >= 0", moves_per_particle));
   if (!(weather_move_probability >= 0.0 && weather_move_probability <= 1.0))
-    throw InputError(fmt::format("weather_move_probability = {}: must be in [0, 1]",
-                                 weather_move_probability));
+    throw InputError(
+        fmt::format("weather_move_probability = {}: must be in [0, 1]", weather_move_probability));
   if (!(consistency_sigmas > 0.0))
     throw InputError(fmt::format("consistency_sigmas = {}: must be > 0", consistency_sigmas));
   for (double h : forecast_hours)
@@ -310,8 +312,8 @@ TrackResult run_track(const PreparedEnsemble& prepared, const Telemetry& tel,
   const ensemble::EnsembleConfig& c = prepared.config;
   const auto n = static_cast<std::size_t>(c.members);
   if (tel.fixes.empty())
-    throw InputError(fmt::format("{}: no usable fix ({} rows rejected)", tel.source,
-                                 tel.rejected.size()));
+    throw InputError(
+        fmt::format("{}: no usable fix ({} rows rejected)", tel.source, tel.rejected.size()));
   res.launch_time_unix =
       std::isfinite(opt.launch_time_unix) ? opt.launch_time_unix : tel.fixes.front().time_unix;
   res.now_unix = std::isfinite(opt.now_unix) ? opt.now_unix : tel.fixes.back().time_unix;
@@ -339,9 +341,10 @@ TrackResult run_track(const PreparedEnsemble& prepared, const Telemetry& tel,
   res.fixes_used = obs.size();
   const double t_now = obs.back().t_s;
   if (t_now >= c.duration_s)
-    throw InputError(fmt::format("{}: the telemetry reaches {:.0f} s after launch, beyond the "
-                                 "ensemble's duration_s = {}",
-                                 tel.source, t_now, c.duration_s));
+    throw InputError(
+        fmt::format("{}: the telemetry reaches {:.0f} s after launch, beyond the "
+                    "ensemble's duration_s = {}",
+                    tel.source, t_now, c.duration_s));
   // Expected chi^2 under the noise model: sum of weight x components.
   double e = 0.0, v = 0.0;
   for (const Obs& o : obs) {
@@ -374,11 +377,10 @@ TrackResult run_track(const PreparedEnsemble& prepared, const Telemetry& tel,
             : rng.index(static_cast<std::uint64_t>(ensemble::Stream::DateChoice), nd));
     parts[j].z.resize(ng);
     for (std::size_t k = 0; k < ng; ++k)
-      parts[j].z[k] = std::clamp(
-          ensemble::normal_quantile(rng.uniform(
-              static_cast<std::uint64_t>(ensemble::Stream::ParameterBase) +
-              static_cast<std::uint64_t>(g.stream_id[k]))),
-          -kZMax, kZMax);
+      parts[j].z[k] = std::clamp(ensemble::normal_quantile(rng.uniform(
+                                     static_cast<std::uint64_t>(ensemble::Stream::ParameterBase) +
+                                     static_cast<std::uint64_t>(g.stream_id[k]))),
+                                 -kZMax, kZMax);
   }
   std::vector<double> prior_values;  // [particle][parameter]
   for (const Particle& p : parts) {
@@ -470,8 +472,8 @@ TrackResult run_track(const PreparedEnsemble& prepared, const Telemetry& tel,
       std::vector<Particle> prop = parts;
       for (std::size_t j = 0; j < n; ++j) {
         const MemberRng rng(c.seed, j);
-        const bool weather = nd > 1 && rng.uniform(stage_stream(stage, mv, 0)) <
-                                           opt.weather_move_probability;
+        const bool weather =
+            nd > 1 && rng.uniform(stage_stream(stage, mv, 0)) < opt.weather_move_probability;
         if (weather) {
           prop[j].date_index =
               static_cast<std::size_t>(rng.index(stage_stream(stage, mv, 1), nd, ng));
@@ -479,8 +481,8 @@ TrackResult run_track(const PreparedEnsemble& prepared, const Telemetry& tel,
           for (std::size_t k = 0; k < ng; ++k)
             if (g.free[k])
               prop[j].z[k] = std::clamp(
-                  parts[j].z[k] + scale * sd[k] * rng.normal(stage_stream(stage, mv, 1), k),
-                  -kZMax, kZMax);
+                  parts[j].z[k] + scale * sd[k] * rng.normal(stage_stream(stage, mv, 1), k), -kZMax,
+                  kZMax);
         }
       }
       const std::vector<double> pchi2 =
@@ -533,8 +535,8 @@ TrackResult run_track(const PreparedEnsemble& prepared, const Telemetry& tel,
 
   // The final flights: to the end, tracks every track step (at most 300 s).
   res.prepared = prepared;
-  const double tstep = c.statistics.tracks ? c.statistics.track_step_s
-                                           : std::min(300.0, c.statistics.track_step_s);
+  const double tstep =
+      c.statistics.tracks ? c.statistics.track_step_s : std::min(300.0, c.statistics.track_step_s);
   res.prepared.config.statistics.tracks = true;
   res.prepared.config.statistics.track_step_s = tstep;
   res.prepared.track_t_s = uniform_grid(c.duration_s, tstep);
@@ -652,8 +654,8 @@ void write_position(const io::H5Location& g, const std::string& name, const Posi
 }
 }  // namespace
 
-void write_track_hdf5(const std::filesystem::path& path, const TrackResult& r,
-                      const Telemetry& tel, const TrackOptions& o) {
+void write_track_hdf5(const std::filesystem::path& path, const TrackResult& r, const Telemetry& tel,
+                      const TrackOptions& o) {
   ensemble::EnsembleOutputExtras x;
   x.members = [&](const io::H5Location& m) {
     m.write("weight", r.weight, "1", "normalised importance weight of each particle (sum 1)",
@@ -757,16 +759,17 @@ std::string track_report(const TrackResult& r) {
                    "r50 km", "r90 km", "alt p50", "aloft");
   for (const PositionForecast& f : r.forecast)
     s += fmt::format("{:<22} {:>9.4f} {:>10.4f} {:>8.1f} {:>8.1f} {:>9.0f} {:>7.2f}\n",
-                     iso8601(f.t_unix), f.lat_deg, f.lon_deg, f.r50_km, f.r90_km,
-                     f.altitude_m.p50, f.p_aloft);
+                     iso8601(f.t_unix), f.lat_deg, f.lon_deg, f.r50_km, f.r90_km, f.altitude_m.p50,
+                     f.p_aloft);
   const PositionForecast& f = r.final_position;
   s += fmt::format("{:<22} {:>9.4f} {:>10.4f} {:>8.1f} {:>8.1f} {:>9.0f} {:>7.2f}\n",
                    "end of flight", f.lat_deg, f.lon_deg, f.r50_km, f.r90_km, f.altitude_m.p50,
                    f.p_aloft);
   if (std::isfinite(r.landing.lat_deg))
-    s += fmt::format("landing zone: {:.4f} {:.4f}, r50 {:.1f} km, r90 {:.1f} km (P landed {:.2f})\n",
-                     r.landing.lat_deg, r.landing.lon_deg, r.landing.r50_km, r.landing.r90_km,
-                     1.0 - r.landing.p_aloft);
+    s +=
+        fmt::format("landing zone: {:.4f} {:.4f}, r50 {:.1f} km, r90 {:.1f} km (P landed {:.2f})\n",
+                    r.landing.lat_deg, r.landing.lon_deg, r.landing.r50_km, r.landing.r90_km,
+                    1.0 - r.landing.p_aloft);
   s += fmt::format("float duration: median {:.0f} s (5-95 %: {:.0f}-{:.0f} s)\n",
                    r.float_duration_s.p50, r.float_duration_s.p05, r.float_duration_s.p95);
   for (const std::string& w : r.warnings) s += "warning: " + w + "\n";

@@ -101,13 +101,13 @@ TEST(Telemetry, NmeaChecksumOfThePublishedExample) {
 
 TEST(Telemetry, NmeaBadSentencesDateAndMidnight) {
   const std::string text =
-      "$GPGGA,123519.00,7855.12345,N,01156.54321,E,1,09,0.9,1234.5,M,31.2,M,,*5C\n"  // 1 no date
-      "$GPRMC,235950.00,A,7855.12345,N,01156.54321,E,022.4,084.4,201226,,,A*53\n"    // 2 date
-      "$GPGGA,235950.00,7855.12345,N,01156.54321,E,1,09,0.9,1234.5,M,31.2,M,,*59\n"  // 3 ok
-      "$GPGSV,3,1,11,03,03,111,00,04,15,270,00,06,01,010,00,13,06,292,00*74\n"       // 4 ignored
-      "$GPGGA,123719.00,,,,,0,00,99.9,,M,,M,,*50\n"                                  // 5 no fix
-      "$GPGGA,123619.00,7855.22345,N,01157.54321,E,1,09,0.9,1534.5,M,31.2,M,,*5B\n"  // 6 bad sum
-      "GPGGA,123619.00,7855.22345,N,01157.54321\n"                                   // 7 no $
+      "$GPGGA,123519.00,7855.12345,N,01156.54321,E,1,09,0.9,1234.5,M,31.2,M,,*5C\n"   // 1 no date
+      "$GPRMC,235950.00,A,7855.12345,N,01156.54321,E,022.4,084.4,201226,,,A*53\n"     // 2 date
+      "$GPGGA,235950.00,7855.12345,N,01156.54321,E,1,09,0.9,1234.5,M,31.2,M,,*59\n"   // 3 ok
+      "$GPGSV,3,1,11,03,03,111,00,04,15,270,00,06,01,010,00,13,06,292,00*74\n"        // 4 ignored
+      "$GPGGA,123719.00,,,,,0,00,99.9,,M,,M,,*50\n"                                   // 5 no fix
+      "$GPGGA,123619.00,7855.22345,N,01157.54321,E,1,09,0.9,1534.5,M,31.2,M,,*5B\n"   // 6 bad sum
+      "GPGGA,123619.00,7855.22345,N,01157.54321\n"                                    // 7 no $
       "$GNGGA,000010.00,7855.32345,N,01158.54321,E,1,09,0.9,1834.5,M,31.2,M,,*48\n";  // 8 next day
   const Telemetry t = parse_telemetry(text, "g.nmea");
   EXPECT_EQ(t.format, TelemetryFormat::Nmea);
@@ -136,8 +136,8 @@ TEST(Telemetry, AprsTnc2Reports) {
       "2026-12-20 12:01:05: SB1-11>APRS,qAR,LYR:/120100h4903.60N/07201.65WO/A=003280 B=4.1V\n"
       "SB1-11>APRS,qAR,LYR:/201202z4903.70N/07201.55WO000/000/A=005000\n"  // 3 z: needs --date
       "2026-12-20T12:03:00Z SB1-11>APRS,qAR,LYR:!4903.80N/07201.45WO no altitude\n"
-      "2026-12-20T12:04:00Z SB1-11>APRS,qAR,LYR:!/5L!!<*e7O   \n"  // 5 compressed
-      "2026-12-20T12:05:00Z SB1-11>APRS,qAR,LYR:>status text\n"     // 6 status
+      "2026-12-20T12:04:00Z SB1-11>APRS,qAR,LYR:!/5L!!<*e7O   \n"                  // 5 compressed
+      "2026-12-20T12:05:00Z SB1-11>APRS,qAR,LYR:>status text\n"                    // 6 status
       "2026-12-20T12:06:00Z SB1-11>APRS,qAR,LYR:!4903.  N/07201.  WO/A=006000\n";  // 7 ambiguity
   const Telemetry t = parse_telemetry(text, "lyr.log");
   EXPECT_EQ(t.format, TelemetryFormat::Aprs);

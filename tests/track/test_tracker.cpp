@@ -14,9 +14,9 @@
 
 #include "sabat/core/error.hpp"
 #include "sabat/ensemble/statistics.hpp"
-#include "sabat/io/hdf5.hpp"
 #include "sabat/geo/gshhg.hpp"
 #include "sabat/geo/polygon.hpp"
+#include "sabat/io/hdf5.hpp"
 #include "sabat/track/terminate.hpp"
 #include "sabat/track/tracker.hpp"
 #include "sabat/track/twin.hpp"
@@ -149,8 +149,8 @@ TEST(Tracker, CommandAndFollow) {
   const ensemble::PreparedEnsemble p = december(16);
   const track::TwinTruth truth = track::fly_truth(p, 11, 3);
   const std::string csv = track::twin_telemetry_csv(truth, 3600.0, {}, 1);
-  const auto dir = std::filesystem::temp_directory_path() /
-                   ("sabat-track-" + std::to_string(getpid()));
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("sabat-track-" + std::to_string(getpid()));
   std::filesystem::create_directories(dir);
   // The header and the first 24 fixes plus a bad row, then the rest appended later.
   std::vector<std::string> lines;

@@ -45,7 +45,7 @@ struct RejectedRow {
 };
 
 struct Telemetry {
-  std::string source;  //!< file name (messages)
+  std::string source;                              //!< file name (messages)
   TelemetryFormat format = TelemetryFormat::Auto;  //!< the format read (never Auto)
   std::vector<Fix> fixes;                          //!< accepted, strictly increasing in time
   std::vector<RejectedRow> rejected;

@@ -42,7 +42,7 @@ struct CutCandidate {
 struct TerminatePlan {
   std::vector<CutCandidate> candidates;  //!< in time order
   std::vector<std::size_t> ranked;       //!< by risk, then distance, then time
-  std::ptrdiff_t last_safe = -1;  //!< last candidate with risk <= max_risk (-1: none)
+  std::ptrdiff_t last_safe = -1;         //!< last candidate with risk <= max_risk (-1: none)
   double max_risk = 0.1;
   int flights = 0;
 };

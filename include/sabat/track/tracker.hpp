@@ -113,13 +113,13 @@ struct PositionForecast {
 };
 
 struct TrackResult {
-  ensemble::PreparedEnsemble prepared;  //!< the final flights' (full duration, tracks)
-  ensemble::EnsembleRun run;            //!< the particles flown to the end, in particle order
+  ensemble::PreparedEnsemble prepared;      //!< the final flights' (full duration, tracks)
+  ensemble::EnsembleRun run;                //!< the particles flown to the end, in particle order
   ensemble::EnsembleStatistics statistics;  //!< unweighted over the particles (ensemble schema)
   std::vector<Particle> particles;
   std::vector<std::vector<std::size_t>> groups;  //!< uncertain-parameter indices per group
-  std::vector<double> weight;          //!< normalised, sum 1
-  std::vector<double> log_likelihood;  //!< of each final particle (full likelihood)
+  std::vector<double> weight;                    //!< normalised, sum 1
+  std::vector<double> log_likelihood;            //!< of each final particle (full likelihood)
   std::vector<StageInfo> stages;
   std::vector<ParameterPosterior> parameters;
   std::vector<double> weather_probability;  //!< per date of prepared.dates

@@ -17,15 +17,15 @@ struct TwinNoise {
   double sigma_vertical_m = 15.0;    //!< [m] GPS altitude, 1 sigma
   double cadence_min_s = 30.0;       //!< [s] the next fix follows after U(min, max)
   double cadence_max_s = 60.0;
-  double drop_probability = 0.1;     //!< of each fix being lost
-  double gap_s = 900.0;              //!< [s] one telemetry gap of this length at a random time
+  double drop_probability = 0.1;  //!< of each fix being lost
+  double gap_s = 900.0;           //!< [s] one telemetry gap of this length at a random time
 };
 
 struct TwinTruth {
   std::int64_t twin = 0;
   std::size_t date_index = 0;
-  std::vector<double> values;    //!< its sampled parameters
-  flight::FlightResult result;   //!< full trajectory (every output_interval_s)
+  std::vector<double> values;   //!< its sampled parameters
+  flight::FlightResult result;  //!< full trajectory (every output_interval_s)
   double launch_time_unix = 0.0;
 };
 
