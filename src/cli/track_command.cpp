@@ -181,6 +181,8 @@ void register_track(CLI::App& app, Action& action) {
       ->check(number_above(0.0));
   cmd->add_option("--ess-fraction", a->options.ess_fraction,
                   "target effective sample size / particles of each tempering step");
+  cmd->add_option("--moves-per-particle", a->options.moves_per_particle,
+                  "MH moves per stage continue until the particles moved this often on average");
   cmd->add_option("--forecast-hours", a->options.forecast_hours, "lead times after now [h]");
   cmd->add_flag("--quiet", a->quiet, "no report");
   cmd->add_flag("--follow", a->follow, "re-read the growing file and update at each new fix");
