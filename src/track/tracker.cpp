@@ -371,10 +371,15 @@ TrackResult run_track(const PreparedEnsemble& prepared, const Telemetry& tel,
   const auto nd = static_cast<std::uint64_t>(prepared.dates.size());
   for (std::size_t j = 0; j < n; ++j) {
     const MemberRng rng(c.seed, j);
-    parts[j].date_index = static_cast<std::size_t>(
-        c.soundings.draw == ensemble::DrawMode::Each && c.weather.draw == ensemble::DrawMode::Each
-            ? j % nd
-            : rng.index(static_cast<std::uint64_t>(ensemble::Stream::DateChoice), nd));
+    // The member's own weather draw (member_config decides it first; a
+    // sampled value out of bounds throws after it, and then fails the
+    // particle's flight with the same message).
+    std::int64_t di = -1;
+    try {
+      ensemble::member_config(prepared, static_cast<std::int64_t>(j), &di, nullptr);
+    } catch (const InputError&) {
+    }
+    parts[j].date_index = di >= 0 ? static_cast<std::size_t>(di) : j % nd;
     parts[j].z.resize(ng);
     for (std::size_t k = 0; k < ng; ++k)
       parts[j].z[k] = std::clamp(ensemble::normal_quantile(rng.uniform(
