@@ -26,7 +26,8 @@ std::string pct_name(double p) {
 }  // namespace
 
 void write_ensemble_hdf5(const std::filesystem::path& path, const PreparedEnsemble& p,
-                         const EnsembleRun& r, const EnsembleStatistics& s) {
+                         const EnsembleRun& r, const EnsembleStatistics& s,
+                         const EnsembleOutputExtras& extras) {
   const EnsembleConfig& c = p.config;
   const std::vector<double>& pct = c.statistics.percentiles;
   io::H5OutputFile f(path);
@@ -98,6 +99,7 @@ void write_ensemble_hdf5(const std::filesystem::path& path, const PreparedEnsemb
   {
     io::H5Group g = f.group("members");
     write_members(g, r, c.uncertain);
+    if (extras.members) extras.members(g);
     write_blend_weights(g, p, r);
   }
   {
@@ -171,6 +173,7 @@ void write_ensemble_hdf5(const std::filesystem::path& path, const PreparedEnsemb
     g.attribute_of("lon_deg", "standard_name", "longitude");
     g.attribute_of("altitude_m", "standard_name", "height_above_reference_ellipsoid");
   }
+  if (extras.root) extras.root(f);
   f.commit();
 }
 
