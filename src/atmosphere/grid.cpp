@@ -54,6 +54,59 @@ std::string level_text(double p_Pa) {
 
 bool isobaric(GridVar v) { return static_cast<int>(v) <= static_cast<int>(GridVar::V); }
 
+//! [m'] The US Standard Atmosphere 1976 geopotential height of pressure p.
+double us76_height_of(double p_Pa) {
+  double lo = -5000.0, hi = 84000.0;
+  for (int i = 0; i < 60; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (us76(geometric_from_geopotential(mid)).p > p_Pa ? lo : hi) = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+
+//! The physical range of a field (docs/gridded-weather.md, "Checks"):
+//! values outside it are an input error naming the field, level and point.
+//! The temperature, height and wind bounds are the sounding readers' own
+//! (readers.cpp); the surface ones span the Earth's records with margin.
+struct Range {
+  double lo, hi;
+  const char* unit;
+};
+Range range_of(GridVar v) {
+  switch (v) {
+    case GridVar::Gh:
+      return {-1000.0, 100000.0, "gpm"};
+    case GridVar::T:
+      return {100.0, 400.0, "K"};
+    case GridVar::U:
+    case GridVar::V:
+      return {-250.0, 250.0, "m/s"};
+    case GridVar::Orog:
+      return {-1000.0, 9000.0, "m"};
+    case GridVar::Sp:
+      return {25000.0, 115000.0, "Pa"};
+    case GridVar::Tskin:
+    case GridVar::T2:
+      return {150.0, 380.0, "K"};
+    case GridVar::U10:
+    case GridVar::V10:
+      return {-150.0, 150.0, "m/s"};
+    case GridVar::Olr:
+      return {40.0, 450.0, "W/m^2"};
+    case GridVar::SwUp:
+    case GridVar::SwDn:
+      return {-1.0, 1500.0, "W/m^2"};
+    case GridVar::Count:
+      break;
+  }
+  return {-INFINITY, INFINITY, ""};
+}
+
+//! [gpm] How far a level's geopotential height may be from the standard
+//! atmosphere's at its pressure: 2 km + 15 % (the Earth's range: 1000 hPa
+//! at -700 .. +600 m against 111 m, 10 hPa at 28-33 km against 31 km).
+double gh_tolerance(double H_std) { return 2000.0 + 0.15 * std::fabs(H_std); }
+
 //! USSA-1976-shaped hydrostatic continuation from an anchor (H0 [m'], T0, p0)
 //! to H [m'] (the rule of SoundingProfile's extension, profile.hpp), no allocation.
 void extend_us76(double H0, double T0, double p0, double H, double& T, double& p) {
@@ -100,6 +153,12 @@ GridGeometry normalise(const RawGrid& g) {
   n.dlon = g.ni > 1 ? span / (g.ni - 1) : 0.0;
   n.lon0 = wrap_lon(west);
   n.periodic = g.ni > 1 && std::fabs(n.dlon * g.ni - 360.0) < 1e-3;
+  if (g.ni > 2 && std::fabs(n.dlon * (g.ni - 1) - 360.0) < 1e-3) {
+    // 0 .. 360 (or -180 .. 180) with the first column repeated at the end:
+    // a periodic grid of ni - 1 columns (the repeated one is not read).
+    n.nlon = g.ni - 1;
+    n.periodic = true;
+  }
   return n;
 }
 
@@ -173,6 +232,32 @@ void GridDataset::Builder::add(const std::string& where, const RawGrid& grid, in
   if (grid.ni < 2 || grid.nj < 2)
     throw InputError(fmt::format("{}: {}: a grid of {} x {} points is too small (at least 2 x 2)",
                                  where, grid_var_name(var), grid.ni, grid.nj));
+  if (grid.ni > 100000 || grid.nj > 100000)
+    throw InputError(fmt::format("{}: {}: a grid of {} x {} points is larger than any model's "
+                                 "(at most 100 000 points a side)",
+                                 where, grid_var_name(var), grid.ni, grid.nj));
+  for (const auto& [x, lim, what] : {std::tuple{grid.lat_first, 90.0, "first latitude"},
+                                     std::tuple{grid.lat_last, 90.0, "last latitude"},
+                                     std::tuple{grid.lon_first, 720.0, "first longitude"},
+                                     std::tuple{grid.lon_last, 720.0, "last longitude"}})
+    if (!(std::fabs(x) <= lim + 1e-6))
+      throw InputError(fmt::format("{}: {}: {} {:g} deg is not a coordinate (expected |x| <= {:g})",
+                                   where, grid_var_name(var), what, x, lim));
+  if (grid.lat_first == grid.lat_last)
+    throw InputError(fmt::format("{}: {}: the first and last latitudes are the same ({:g} deg) "
+                                 "for {} rows",
+                                 where, grid_var_name(var), grid.lat_first, grid.nj));
+  // Valid times between 1800 and 2200: anything else is a corrupt time
+  // coordinate (and a NaN would break the ordering of the fields).
+  if (!(t_unix >= -5364662400.0 && t_unix <= 7258118400.0))
+    throw InputError(fmt::format("{}: {}: valid time {:g} s since 1970 is not a date between "
+                                 "1800 and 2200 (a corrupt time coordinate?)",
+                                 where, grid_var_name(var), t_unix));
+  if (isobaric(var) && !(p_Pa >= 1.0 && p_Pa <= 110000.0))
+    throw InputError(fmt::format("{}: {}: level {:g} Pa is not a pressure level of the atmosphere "
+                                 "(expected 1 .. 110000 Pa: levels in hPa labelled Pa, or "
+                                 "the reverse?)",
+                                 where, grid_var_name(var), p_Pa));
   const GridGeometry g = normalise(grid);
   if (!have_grid_) {
     have_grid_ = true;
@@ -228,6 +313,30 @@ void GridDataset::Builder::add(const std::string& where, const RawGrid& grid, in
                                  describe_grid(first_)));
   }
   const bool lat_up = grid.lat_last > grid.lat_first;
+  const Range rg = range_of(var);
+  const double H_std = var == GridVar::Gh ? us76_height_of(p_Pa) : 0.0;
+  const double gh_tol = gh_tolerance(H_std);
+  auto out_of_range = [&](double x, double lat, double lon) {
+    const std::string at = isobaric(var) ? " at " + level_text(p_Pa) : std::string();
+    std::string hint;
+    if (var == GridVar::Gh) {
+      hint = fmt::format(" (the standard atmosphere has {:.0f} gpm there, within {:.0f})", H_std,
+                         gh_tol);
+      if (std::fabs(x / c::kG0 - H_std) <= gh_tol)
+        hint += ": the values are geopotential (m^2/s^2) labelled as geopotential height (gpm)";
+      else if (std::fabs(x * c::kG0 - H_std) <= gh_tol)
+        hint += ": the values are geopotential height (gpm) labelled as geopotential (m^2/s^2)";
+      else
+        hint += ": are the levels in the unit they say (Pa or hPa)?";
+    } else if ((var == GridVar::T || var == GridVar::T2 || var == GridVar::Tskin) &&
+               x + 273.15 >= rg.lo && x + 273.15 <= rg.hi) {
+      hint = ": in degrees Celsius, not kelvin?";
+    }
+    throw InputError(fmt::format("{}: {}{} is {:g} {} at latitude {:g}, longitude {:g} (member {}, "
+                                 "{}): outside the physical range {:g} .. {:g} {}{}",
+                                 where, grid_var_name(var), at, x, rg.unit, lat, lon, member,
+                                 iso8601(t_unix), rg.lo, rg.hi, rg.unit, hint));
+  };
   Field f;
   f.where = where;
   f.v.resize(static_cast<std::size_t>(geo_.nlat) * static_cast<std::size_t>(geo_.nlon));
@@ -249,6 +358,9 @@ void GridDataset::Builder::add(const std::string& where, const RawGrid& grid, in
               where, grid_var_name(var), level_text(p_Pa), geo_.lat0 + j * geo_.dlat,
               wrap_lon(geo_.lon0 + i * geo_.dlon)));
         x = kNaN;
+      } else if (!(x >= rg.lo && x <= rg.hi) ||
+                 (var == GridVar::Gh && !(std::fabs(x - H_std) <= gh_tol))) {
+        out_of_range(x, geo_.lat0 + j * geo_.dlat, wrap_lon(geo_.lon0 + i * geo_.dlon));
       }
       f.v[static_cast<std::size_t>(j) * geo_.nlon + i] = static_cast<float>(x);
     }
@@ -323,29 +435,53 @@ std::shared_ptr<GridDataset> GridDataset::Builder::finish(const std::string& for
   if (!has(GridVar::T))
     throw InputError(
         fmt::format("no temperature t on isobaric levels in {} (fields found: {})", list, found()));
-  const int m0 = *members.begin();
-  const double t0 = *times.begin();
+  // The levels: every level any isobaric field is given on. Each of gh/z,
+  // t, u and v must then be given on every one of them at every member and
+  // valid time: a gap anywhere is an error naming it (never a level
+  // silently dropped for all).
   std::set<double> common;
-  bool first = true;
-  for (GridVar v : {GridVar::Gh, GridVar::T, GridVar::U, GridVar::V}) {
-    std::set<double> lv;
-    for (const auto& [k, f] : fields_)
-      if (std::get<0>(k) == m0 && std::get<1>(k) == t0 && std::get<2>(k) == static_cast<int>(v))
-        lv.insert(std::get<3>(k));
-    if (first) {
-      common = lv;
-      first = false;
-    } else {
-      std::set<double> x;
-      std::set_intersection(common.begin(), common.end(), lv.begin(), lv.end(),
-                            std::inserter(x, x.begin()));
-      common = x;
+  for (const auto& [k, f] : fields_)
+    if (isobaric(static_cast<GridVar>(std::get<2>(k)))) common.insert(std::get<3>(k));
+  const char* const iso_names = "gh/z, t, u and v";
+  for (int m : members)
+    for (double t : times) {
+      std::string present, absent;
+      std::vector<GridVar> partial;
+      for (GridVar v : {GridVar::Gh, GridVar::T, GridVar::U, GridVar::V}) {
+        std::size_t n = 0;
+        for (double p : common) n += fields_.count(Key{m, t, static_cast<int>(v), p});
+        std::string& names = n == 0 ? absent : present;
+        names += fmt::format("{}{}", names.empty() ? "" : ", ", grid_var_name(v));
+        if (n > 0 && n < common.size()) partial.push_back(v);
+      }
+      if (!absent.empty()) {
+        std::string all;
+        for (double x : times) all += fmt::format("{}{}", all.empty() ? "" : ", ", iso8601(x));
+        throw InputError(fmt::format(
+            "{}: at {} member {} only {} are given, {} at no level: every valid time and member "
+            "needs all of {} (is a field given at another valid time than the rest? valid times "
+            "in the data: {})",
+            list, iso8601(t), m, present, absent, iso_names, all));
+      }
+      for (GridVar v : partial)
+        for (double p : common)
+          if (!fields_.count(Key{m, t, static_cast<int>(v), p})) {
+            std::string where_given;
+            for (GridVar w : {GridVar::Gh, GridVar::T, GridVar::U, GridVar::V})
+              if (auto it = fields_.find(Key{m, t, static_cast<int>(w), p}); it != fields_.end()) {
+                where_given = fmt::format(" ({} at that level is in {})", grid_var_name(w),
+                                          it->second.where);
+                break;
+              }
+            throw InputError(fmt::format(
+                "{}: {} at {} is missing for {} member {}{}: every level must carry all of {} at "
+                "every valid time and member",
+                list, grid_var_name(v), level_text(p), iso8601(t), m, where_given, iso_names));
+          }
     }
-  }
   if (common.size() < 2)
-    throw InputError(fmt::format("{}: fewer than 2 isobaric levels carry all of gh/z, t, u and v "
-                                 "(at {} member {})",
-                                 list, iso8601(t0), m0));
+    throw InputError(fmt::format("{}: fewer than 2 isobaric levels carry all of gh/z, t, u and v",
+                                 list));
   ds->geo_ = geo_;
   ds->members_.assign(members.begin(), members.end());
   ds->times_.assign(times.begin(), times.end());
@@ -381,10 +517,9 @@ std::shared_ptr<GridDataset> GridDataset::Builder::finish(const std::string& for
         int vi = 0;
         for (GridVar v : {GridVar::Gh, GridVar::T, GridVar::U, GridVar::V}) {
           const auto* f = get(m, t, v, ds->p_[static_cast<std::size_t>(l)]);
-          if (!f)
-            throw InputError(fmt::format("{}: {} at {} is missing for {} member {} (the first "
-                                         "time and member have it)",
-                                         list, grid_var_name(v),
+          if (!f)  // checked above; kept as a guard
+            throw InputError(fmt::format("{}: {} at {} is missing for {} member {}", list,
+                                         grid_var_name(v),
                                          level_text(ds->p_[static_cast<std::size_t>(l)]),
                                          iso8601(t), m));
           lev[static_cast<std::size_t>(l)][static_cast<std::size_t>(vi++)] = f;
@@ -491,6 +626,18 @@ std::shared_ptr<const GridDataset> GridDataset::load(const GridOptions& options)
   std::set<std::string> formats;
   for (const auto& path : options.files) {
     const std::string f = path.string();
+    // A folder, a device (/dev/zero) or a FIFO is no weather file: the
+    // readers would fail obscurely or never return.
+    std::error_code ec;
+    const auto st = std::filesystem::status(path, ec);
+    if (ec || !std::filesystem::exists(st))
+      throw InputError(fmt::format("{}: cannot open the weather file ({})", f,
+                                   ec ? ec.message() : std::string("no such file")));
+    if (std::filesystem::is_directory(st))
+      throw InputError(fmt::format("{}: is a folder, expected a GRIB or NetCDF file", f));
+    if (!std::filesystem::is_regular_file(st))
+      throw InputError(fmt::format(
+          "{}: is a device, a FIFO or another special file, expected a GRIB or NetCDF file", f));
     const FileKind k = sniff(f);
     if (k == FileKind::NetCDF) {
       read_netcdf_file(f, b);
@@ -725,6 +872,13 @@ GridAtmosphere::Stencil GridAtmosphere::stencil(double lat_rad, double lon_rad,
                                                 double t_unix) const {
   const GridDataset& d = *data_;
   const GridGeometry& g = d.geometry();
+  // A NaN or infinite position or time has no grid cell: every index below
+  // would be a cast of NaN. The flight ends as a numerical failure.
+  if (!(std::isfinite(lat_rad) && std::isfinite(lon_rad) && std::isfinite(t_unix)))
+    throw NumericalError(fmt::format(
+        "non-finite state handed to the gridded atmosphere (latitude {} rad, longitude {} rad, "
+        "time {} s)",
+        lat_rad, lon_rad, t_unix));
   Stencil s{};
   s.outside = false;
   double y = (lat_rad * c::kRadToDeg - g.lat0) / g.dlat;

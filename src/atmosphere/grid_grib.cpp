@@ -7,6 +7,8 @@
 #include <cstdio>
 #include <limits>
 #include <memory>
+#include <mutex>
+#include <stdexcept>
 #include <optional>
 #include <string>
 #include <vector>
@@ -21,6 +23,25 @@
 namespace sabat::atmosphere {
 
 namespace {
+
+//! What ecCodes' assertion handler throws: by default ecCodes calls abort()
+//! on an internal assertion (a corrupt message can trip one); this handler
+//! turns it into an exception that read_grib_file reports as an input
+//! error naming the file and the message. ecCodes (C) leaves the handle's
+//! memory to the caller: what it held is lost, a corrupt file costs a few kB.
+class EccodesAssertion : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+void on_eccodes_assertion(const char* message) {
+  throw EccodesAssertion(message ? message : "ecCodes assertion failed");
+}
+
+void install_assertion_handler() {
+  static std::once_flag once;
+  std::call_once(once, [] { codes_set_codes_assertion_failed_proc(&on_eccodes_assertion); });
+}
 
 struct FileCloser {
   void operator()(std::FILE* f) const { std::fclose(f); }
@@ -103,17 +124,41 @@ std::optional<GridVar> classify(const std::string& name, const std::string& leve
 
 }  // namespace
 
+namespace {
+
+void read_grib_messages(const std::string& file, std::FILE* f, GridDataset::Builder& b, int& n,
+                        int& current);
+
+}  // namespace
+
 void read_grib_file(const std::string& file, GridDataset::Builder& b) {
   std::unique_ptr<std::FILE, FileCloser> f(std::fopen(file.c_str(), "rb"));
   if (!f) throw InputError(fmt::format("{}: cannot open the GRIB file", file));
+  install_assertion_handler();
   // GFS packs u and v into one multi-field message: read every field of it.
   codes_grib_multi_support_on(nullptr);
-  int n = 0;
+  int n = 0, current = 0;
+  try {
+    read_grib_messages(file, f.get(), b, n, current);
+  } catch (const EccodesAssertion& e) {
+    throw InputError(fmt::format("{}: message {}: ecCodes cannot decode it: {} (a corrupt or "
+                                 "truncated message)",
+                                 file, current, e.what()));
+  }
+  if (n == 0) throw InputError(fmt::format("{}: not a GRIB or NetCDF file (no GRIB message)", file));
+}
+
+namespace {
+
+// n: messages read so far; current: the one being decoded (for the error).
+void read_grib_messages(const std::string& file, std::FILE* fp, GridDataset::Builder& b, int& n,
+                        int& current) {
   std::vector<double> values;
   for (;;) {
     int err = 0;
+    current = n + 1;
     std::unique_ptr<codes_handle, HandleDeleter> h(
-        codes_handle_new_from_file(nullptr, f.get(), PRODUCT_GRIB, &err));
+        codes_handle_new_from_file(nullptr, fp, PRODUCT_GRIB, &err));
     if (!h) {
       if (err != CODES_SUCCESS)
         throw InputError(fmt::format("{}: message {}: ecCodes cannot decode it ({})", file, n + 1,
@@ -187,7 +232,8 @@ void read_grib_file(const std::string& file, GridDataset::Builder& b) {
         if (!(bitmap && x == missing)) x *= scale;
     b.add(where, g, member, t_unix, *var, p_Pa, values.data(), bitmap, missing, cycle_unix);
   }
-  if (n == 0) throw InputError(fmt::format("{}: not a GRIB or NetCDF file (no GRIB message)", file));
 }
+
+}  // namespace
 
 }  // namespace sabat::atmosphere

@@ -10,6 +10,8 @@
 #include <netcdf.h>
 
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <map>
 #include <optional>
 #include <string>
@@ -22,9 +24,15 @@
 #include "sabat/core/error.hpp"
 #include "sabat/core/time.hpp"
 
+#include <sys/stat.h>
+
 namespace sabat::atmosphere {
 
 namespace {
+
+// A coordinate (latitude, longitude, time, level, number) of more values
+// than this is corrupt: 10^5 is a 0.0036-degree global grid.
+constexpr std::size_t kMaxCoordinateValues = 100000;
 
 class NcFile {
  public:
@@ -46,18 +54,55 @@ class NcFile {
     if (nc_inq_varid(id_, name.c_str(), &v) != NC_NOERR) return std::nullopt;
     return v;
   }
+  //! A text attribute, NC_CHAR or NC_STRING (as xarray's h5netcdf engine
+  //! writes them); "" when absent.
   std::string att_text(int var, const char* name) const {
+    nc_type type = NC_NAT;
     std::size_t len = 0;
-    if (nc_inq_attlen(id_, var, name, &len) != NC_NOERR) return {};
-    std::string s(len, '\0');
-    if (nc_get_att_text(id_, var, name, s.data()) != NC_NOERR) return {};
-    while (!s.empty() && s.back() == '\0') s.pop_back();
+    if (nc_inq_att(id_, var, name, &type, &len) != NC_NOERR) return {};
+    std::string s;
+    if (type == NC_CHAR) {
+      s.assign(len, '\0');
+      if (len && nc_get_att_text(id_, var, name, s.data()) != NC_NOERR) return {};
+    } else if (type == NC_STRING) {
+      std::vector<char*> v(len, nullptr);
+      if (len && nc_get_att_string(id_, var, name, v.data()) == NC_NOERR) {
+        for (char* x : v) s += x ? x : "";
+        nc_free_string(len, v.data());
+      }
+    } else {
+      throw InputError(fmt::format("{}: variable {}: attribute {} is not text (expected a string)",
+                                   file_, var_name(var), name));
+    }
+    while (!s.empty() && (s.back() == '\0' || s.back() == ' ')) s.pop_back();
     return s;
   }
+  //! A numeric attribute of one value; nullopt when absent; an InputError
+  //! when it is text or holds several values (it would be ignored otherwise).
   std::optional<double> att_double(int var, const char* name) const {
+    nc_type type = NC_NAT;
+    std::size_t len = 0;
+    if (nc_inq_att(id_, var, name, &type, &len) != NC_NOERR) return std::nullopt;
+    if (type == NC_CHAR || type == NC_STRING || len != 1)
+      throw InputError(fmt::format("{}: variable {}: attribute {} is {} ('{}'), expected one number",
+                                   file_, var_name(var), name,
+                                   len != 1 && type != NC_CHAR && type != NC_STRING
+                                       ? fmt::format("{} values", len)
+                                       : std::string("text"),
+                                   quote_input(type == NC_CHAR || type == NC_STRING
+                                                   ? att_text(var, name)
+                                                   : std::string())));
     double x = 0;
-    if (nc_get_att_double(id_, var, name, &x) != NC_NOERR) return std::nullopt;
+    check(nc_get_att_double(id_, var, name, &x), std::string("attribute ") + name);
+    if (!std::isfinite(x))
+      throw InputError(fmt::format("{}: variable {}: attribute {} is {} (expected a finite number)",
+                                   file_, var_name(var), name, x));
     return x;
+  }
+  std::string var_name(int var) const {
+    char buf[NC_MAX_NAME + 1] = {};
+    if (var == NC_GLOBAL || nc_inq_varname(id_, var, buf) != NC_NOERR) return "(global)";
+    return buf;
   }
   std::vector<int> dims(int var) const {
     int nd = 0;
@@ -78,7 +123,12 @@ class NcFile {
   }
   std::vector<double> read_all(int var, const std::string& name) const {
     std::size_t n = 1;
-    for (int d : dims(var)) n *= dim_len(d);
+    for (int d : dims(var)) {
+      n *= dim_len(d);
+      if (n > kMaxCoordinateValues)
+        throw InputError(fmt::format("{}: variable {} has more than {} values: not a coordinate",
+                                     file_, name, kMaxCoordinateValues));
+    }
     std::vector<double> x(n);
     check(nc_get_var_double(id_, var, x.data()), "reading variable " + name);
     return x;
@@ -100,6 +150,10 @@ std::optional<std::pair<std::string, int>> find_var(const NcFile& nc,
 //! [s] Unix times of the values of a time coordinate with CF units.
 std::vector<double> unix_times(const NcFile& nc, int var, const std::string& name) {
   const std::vector<double> raw = nc.read_all(var, name);
+  for (double x : raw)
+    if (!std::isfinite(x))
+      throw InputError(fmt::format("{}: variable {} holds {} (expected finite times)", nc.file(),
+                                   name, x));
   const std::string units = nc.att_text(var, "units");
   const auto since = units.find(" since ");
   if (since == std::string::npos)
@@ -135,16 +189,193 @@ std::vector<double> unix_times(const NcFile& nc, int var, const std::string& nam
   return t;
 }
 
+//! value_SI = file_value * mult + add for a variable's CF `units`.
+struct UnitConversion {
+  double mult = 1.0, add = 0.0;
+};
+
+bool one_of(const std::string& u, std::initializer_list<const char*> names) {
+  for (const char* n : names)
+    if (u == n) return true;
+  return false;
+}
+
+//! The conversion of a variable's units into sabat's (gh in gpm, T in K,
+//! winds in m/s, sp in Pa); an empty `units` is the ERA5 unit (z in
+//! m^2/s^2, the rest SI). Other units are refused, naming them.
+UnitConversion conversion(const NcFile& nc, const std::string& var, GridVar v,
+                          const std::string& units) {
+  static const std::initializer_list<const char*> kGeopotential = {
+      "m**2 s**-2", "m2 s-2", "m^2/s^2", "m2/s2", "m^2 s^-2", "m**2/s**2", "J kg-1", "J/kg",
+      "J kg**-1"};
+  static const std::initializer_list<const char*> kHeight = {"gpm", "m", "meters", "metres"};
+  auto refuse = [&](const char* expected) -> UnitConversion {
+    throw InputError(fmt::format("{}: variable {}: units '{}' are not supported (expected {})",
+                                 nc.file(), var, quote_input(units), expected));
+  };
+  switch (v) {
+    case GridVar::Gh:
+    case GridVar::Orog:
+      if ((units.empty() && var == "z") || one_of(units, kGeopotential))
+        return {1.0 / constants::kG0, 0.0};
+      if (units.empty() || one_of(units, kHeight)) return {1.0, 0.0};
+      if (units == "dam") return {10.0, 0.0};
+      return refuse("m**2 s**-2 for geopotential, gpm or m for geopotential height");
+    case GridVar::T:
+    case GridVar::T2:
+    case GridVar::Tskin:
+      if (units.empty() || one_of(units, {"K", "kelvin", "Kelvin", "degK", "degrees_K"}))
+        return {1.0, 0.0};
+      if (one_of(units, {"degC", "Celsius", "celsius", "degree_Celsius", "degrees_Celsius", "C",
+                         "deg_C", "\u00b0C"}))
+        return {1.0, 273.15};
+      return refuse("K or degC");
+    case GridVar::U:
+    case GridVar::V:
+    case GridVar::U10:
+    case GridVar::V10:
+      if (units.empty() || one_of(units, {"m s**-1", "m/s", "m s-1", "m s^-1", "m.s-1",
+                                          "meters/second", "metres/second", "m sec-1"}))
+        return {1.0, 0.0};
+      if (one_of(units, {"knots", "knot", "kt", "kts"})) return {0.514444, 0.0};
+      return refuse("m s**-1 or knots");
+    case GridVar::Sp:
+      if (units.empty() || one_of(units, {"Pa", "pascal", "pascals"})) return {1.0, 0.0};
+      if (one_of(units, {"hPa", "mbar", "millibars", "millibar", "mb"})) return {100.0, 0.0};
+      return refuse("Pa or hPa");
+    default:
+      return {1.0, 0.0};
+  }
+}
+
+//! [Pa] per unit of a pressure-level coordinate.
+double level_factor(const NcFile& nc, const std::string& var, const std::string& units) {
+  if (units.empty() || one_of(units, {"hPa", "millibars", "millibar", "mbar", "mb", "hectopascal",
+                                      "hectopascals"}))
+    return 100.0;
+  if (one_of(units, {"Pa", "pascal", "pascals"})) return 1.0;
+  throw InputError(fmt::format("{}: variable {}: level units '{}' are not supported (expected hPa "
+                               "or Pa)",
+                               nc.file(), var, quote_input(units)));
+}
+
+//! A classic-format file (CDF1, CDF2, CDF5) shorter than its header says:
+//! netcdf-c would read the missing tail as zeros (fill values). The size
+//! the header implies is at least the header's own bytes (the format's
+//! layout, names and attribute values padded to 4 bytes) plus every
+//! variable's data (each padded to 4 bytes; the records numrecs times).
+void check_classic_size(const NcFile& nc) {
+  int fmt_id = 0;
+  if (nc_inq_format(nc.id(), &fmt_id) != NC_NOERR) return;
+  if (fmt_id != NC_FORMAT_CLASSIC && fmt_id != NC_FORMAT_64BIT_OFFSET &&
+      fmt_id != NC_FORMAT_CDF5)
+    return;
+  const bool cdf5 = fmt_id == NC_FORMAT_CDF5;
+  const std::uint64_t w = cdf5 ? 8 : 4;  // NON_NEG width
+  const std::uint64_t begin_w = fmt_id == NC_FORMAT_CLASSIC ? 4 : 8;
+  auto pad4 = [](std::uint64_t x) { return (x + 3) / 4 * 4; };
+  auto type_size = [](nc_type t) -> std::uint64_t {
+    switch (t) {
+      case NC_BYTE:
+      case NC_CHAR:
+      case NC_UBYTE:
+        return 1;
+      case NC_SHORT:
+      case NC_USHORT:
+        return 2;
+      case NC_INT:
+      case NC_UINT:
+      case NC_FLOAT:
+        return 4;
+      default:
+        return 8;
+    }
+  };
+  auto name_size = [&](const char* n) { return w + pad4(std::strlen(n)); };
+  const int id = nc.id();
+  int ndims = 0, nvars = 0, ngatts = 0, unlim = -1;
+  if (nc_inq(id, &ndims, &nvars, &ngatts, &unlim) != NC_NOERR) return;
+  std::uint64_t header = 4 + w;  // magic, numrecs
+  auto att_list = [&](int var, int natts) {
+    std::uint64_t b = 4 + w;
+    for (int a = 0; a < natts; ++a) {
+      char name[NC_MAX_NAME + 1] = {};
+      nc_type t = NC_NAT;
+      std::size_t len = 0;
+      if (nc_inq_attname(id, var, a, name) != NC_NOERR ||
+          nc_inq_att(id, var, name, &t, &len) != NC_NOERR)
+        return b;
+      b += name_size(name) + 4 + w + pad4(len * type_size(t));
+    }
+    return b;
+  };
+  header += 4 + w;
+  for (int d = 0; d < ndims; ++d) {
+    char name[NC_MAX_NAME + 1] = {};
+    if (nc_inq_dimname(id, d, name) != NC_NOERR) return;
+    header += name_size(name) + w;
+  }
+  header += att_list(NC_GLOBAL, ngatts);
+  header += 4 + w;
+  std::size_t numrecs = 0;
+  if (unlim >= 0 && nc_inq_dimlen(id, unlim, &numrecs) != NC_NOERR) return;
+  std::uint64_t fixed = 0, recsize = 0;
+  int n_rec_vars = 0;
+  for (int v = 0; v < nvars; ++v) {
+    char name[NC_MAX_NAME + 1] = {};
+    nc_type t = NC_NAT;
+    int nd = 0, natts = 0;
+    int dimids[NC_MAX_VAR_DIMS] = {};
+    if (nc_inq_var(id, v, name, &t, &nd, dimids, &natts) != NC_NOERR) return;
+    header += name_size(name) + w + static_cast<std::uint64_t>(nd) * w + att_list(v, natts) + 4 +
+              w + begin_w;
+    std::uint64_t n = type_size(t);
+    bool record = false;
+    for (int k = 0; k < nd; ++k) {
+      if (dimids[k] == unlim) {
+        record = true;
+        continue;
+      }
+      std::size_t len = 0;
+      if (nc_inq_dimlen(id, dimids[k], &len) != NC_NOERR) return;
+      n *= len;
+      if (n > (std::uint64_t{1} << 50)) break;  // absurd; the size check below refuses it
+    }
+    if (record) {
+      recsize += pad4(n);
+      ++n_rec_vars;
+    } else {
+      fixed += pad4(n);
+    }
+  }
+  const std::uint64_t want = header + fixed + static_cast<std::uint64_t>(numrecs) * recsize;
+  struct stat st {};
+  if (::stat(nc.file().c_str(), &st) != 0) return;
+  const auto have = static_cast<std::uint64_t>(st.st_size);
+  // A single record variable's records are not padded: allow 3 bytes a record.
+  const std::uint64_t slack = n_rec_vars == 1 ? 3 * static_cast<std::uint64_t>(numrecs) : 0;
+  if (have + slack < want)
+    throw InputError(fmt::format("{}: the file is truncated: its header describes at least {} "
+                                 "bytes, the file has {} (an interrupted download?)",
+                                 nc.file(), want, have));
+}
+
 }  // namespace
 
 void read_netcdf_file(const std::string& file, GridDataset::Builder& b) {
   const NcFile nc(file);
+  check_classic_size(nc);
   const auto lat = find_var(nc, {"latitude", "lat"});
   const auto lon = find_var(nc, {"longitude", "lon"});
   if (!lat || !lon)
     throw InputError(fmt::format("{}: no latitude/longitude coordinate variables", file));
   const std::vector<double> la = nc.read_all(lat->second, lat->first);
   const std::vector<double> lo = nc.read_all(lon->second, lon->first);
+  for (const auto* c : {&la, &lo})
+    for (double x : *c)
+      if (!std::isfinite(x) || std::fabs(x) > 720.0)
+        throw InputError(fmt::format("{}: variable {} holds {} (expected degrees)", file,
+                                     c == &la ? lat->first : lon->first, x));
   if (la.size() < 2 || lo.size() < 2)
     throw InputError(fmt::format("{}: a grid of {} x {} points is too small (at least 2 x 2)",
                                  file, lo.size(), la.size()));
@@ -176,28 +407,34 @@ void read_netcdf_file(const std::string& file, GridDataset::Builder& b) {
   const auto lv = find_var(nc, {"pressure_level", "level", "isobaricInhPa", "plev"});
   if (lv) {
     const std::vector<double> raw = nc.read_all(lv->second, lv->first);
-    const std::string units = nc.att_text(lv->second, "units");
-    const double f = units == "Pa" ? 1.0 : 100.0;
+    const double f = level_factor(nc, lv->first, nc.att_text(lv->second, "units"));
     for (double x : raw) levels_Pa.push_back(x * f);
   }
   std::vector<double> numbers;
   if (const auto nv = find_var(nc, {"number"})) numbers = nc.read_all(nv->second, "number");
+  for (double x : numbers)
+    if (!(x >= 0.0 && x <= 100000.0 && x == std::floor(x)))
+      throw InputError(fmt::format("{}: variable number holds {} (expected ensemble member "
+                                   "numbers 0, 1, 2, ...)",
+                                   file, x));
 
   struct Spec {
     const char* name;
     GridVar var;
-    double scale;
     bool needs_level;
   };
+  // Units: from each variable's `units` (conversion()).
   const Spec specs[] = {
-      {"z", GridVar::Gh, 1.0 / constants::kG0, true}, {"gh", GridVar::Gh, 1.0, true},
-      {"t", GridVar::T, 1.0, true},                   {"u", GridVar::U, 1.0, true},
-      {"v", GridVar::V, 1.0, true},                   {"z", GridVar::Orog, 1.0 / constants::kG0, false},
-      {"sp", GridVar::Sp, 1.0, false},                {"t2m", GridVar::T2, 1.0, false},
-      {"skt", GridVar::Tskin, 1.0, false},            {"u10", GridVar::U10, 1.0, false},
-      {"v10", GridVar::V10, 1.0, false},
+      {"z", GridVar::Gh, true},      {"gh", GridVar::Gh, true},     {"t", GridVar::T, true},
+      {"u", GridVar::U, true},       {"v", GridVar::V, true},       {"z", GridVar::Orog, false},
+      {"sp", GridVar::Sp, false},    {"t2m", GridVar::T2, false},   {"skt", GridVar::Tskin, false},
+      {"u10", GridVar::U10, false},  {"v10", GridVar::V10, false},
   };
   const std::size_t npt = la.size() * lo.size();
+  if (npt > 50000000)
+    throw InputError(fmt::format("{}: a grid of {} x {} points is larger than sabat reads (at most "
+                                 "5e7 points; cut a region)",
+                                 file, lo.size(), la.size()));
   std::vector<double> buf(npt);
   for (const Spec& s : specs) {
     const auto id = nc.var(s.name);
@@ -222,6 +459,26 @@ void read_netcdf_file(const std::string& file, GridDataset::Builder& b) {
       throw InputError(fmt::format("{}: variable {}: expected (..., {}, {}) as the last "
                                    "dimensions",
                                    file, s.name, lat->first, lon->first));
+    if (d_number >= 0 &&
+        numbers.size() != nc.dim_len(dims[static_cast<std::size_t>(d_number)]))
+      throw InputError(fmt::format(
+          "{}: variable {}: its dimension 'number' has {} members but the coordinate variable "
+          "'number' {}: the member numbers are unknown",
+          file, s.name, nc.dim_len(dims[static_cast<std::size_t>(d_number)]),
+          numbers.empty() ? std::string("is missing")
+                          : fmt::format("holds {} values", numbers.size())));
+    if (d_level >= 0 &&
+        levels_Pa.size() != nc.dim_len(dims[static_cast<std::size_t>(d_level)]))
+      throw InputError(fmt::format("{}: variable {}: its level dimension has {} levels, the "
+                                   "coordinate variable {} {}",
+                                   file, s.name, nc.dim_len(dims[static_cast<std::size_t>(d_level)]),
+                                   lv->first, levels_Pa.size()));
+    if (d_time >= 0 && times.size() != nc.dim_len(dims[static_cast<std::size_t>(d_time)]))
+      throw InputError(fmt::format("{}: variable {}: its time dimension has {} values, the "
+                                   "coordinate variable {} {}",
+                                   file, s.name, nc.dim_len(dims[static_cast<std::size_t>(d_time)]),
+                                   tv->first, times.size()));
+    const UnitConversion uc = conversion(nc, s.name, s.var, nc.att_text(*id, "units"));
     const double sf = nc.att_double(*id, "scale_factor").value_or(1.0);
     const double ao = nc.att_double(*id, "add_offset").value_or(0.0);
     const auto fill = nc.att_double(*id, "_FillValue");
@@ -246,7 +503,7 @@ void read_netcdf_file(const std::string& file, GridDataset::Builder& b) {
             if ((fill && x == *fill) || (miss && x == *miss))
               x = std::numeric_limits<double>::quiet_NaN();
             else
-              x = (x * sf + ao) * s.scale;
+              x = (x * sf + ao) * uc.mult + uc.add;
           }
           const int member = d_number >= 0 ? static_cast<int>(numbers.at(im))
                              : numbers.size() == 1 ? static_cast<int>(numbers[0])

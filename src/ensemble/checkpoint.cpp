@@ -3,6 +3,7 @@
 #include <fcntl.h>
 #include <fmt/format.h>
 #include <signal.h>
+#include <sys/file.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -54,10 +55,16 @@ bool get(const std::vector<std::byte>& in, std::size_t& pos, T& v) {
 }
 
 std::vector<std::byte> read_all(const std::filesystem::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::vector<char> c((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  std::vector<std::byte> out(c.size());
-  if (!c.empty()) std::memcpy(out.data(), c.data(), c.size());
+  // One copy of the file in memory (a window's checkpoint can be GBs).
+  std::ifstream in(p, std::ios::binary | std::ios::ate);
+  std::vector<std::byte> out;
+  if (!in) return out;
+  const std::streamoff n = in.tellg();
+  if (n <= 0) return out;
+  out.resize(static_cast<std::size_t>(n));
+  in.seekg(0);
+  in.read(reinterpret_cast<char*>(out.data()), n);
+  out.resize(static_cast<std::size_t>(in.gcount()));
   return out;
 }
 
@@ -67,15 +74,18 @@ std::uint64_t file_hash(const std::filesystem::path& p) {
 }
 
 std::vector<std::byte> header_bytes(const RunFingerprint& fp) {
-  std::vector<std::byte> h;
-  h.insert(h.end(), reinterpret_cast<const std::byte*>(kMagic),
-           reinterpret_cast<const std::byte*>(kMagic) + sizeof kMagic);
-  put(h, kLayout);
-  put(h, fp.hash);
-  put(h, static_cast<std::uint32_t>(fp.description.size()));
-  const auto* d = reinterpret_cast<const std::byte*>(fp.description.data());
-  h.insert(h.end(), d, d + fp.description.size());
-  put(h, fnv1a(h.data(), h.size()));
+  // magic, layout (u32), fingerprint (u64), description length (u32) and
+  // text, checksum (u64); written with memcpy into a sized buffer.
+  const auto dlen = static_cast<std::uint32_t>(fp.description.size());
+  std::vector<std::byte> h(sizeof kMagic + 4 + 8 + 4 + dlen + 8);
+  std::byte* p = h.data();
+  std::memcpy(p, kMagic, sizeof kMagic);
+  std::memcpy(p + 8, &kLayout, 4);
+  std::memcpy(p + 12, &fp.hash, 8);
+  std::memcpy(p + 20, &dlen, 4);
+  if (dlen) std::memcpy(p + 24, fp.description.data(), dlen);
+  const std::uint64_t sum = fnv1a(p, 24 + dlen);
+  std::memcpy(p + 24 + dlen, &sum, 8);
   return h;
 }
 
@@ -118,6 +128,65 @@ RunFingerprint fingerprint(const PreparedEnsemble& p) {
                                       p.config.members, p.config.seed));
 }
 
+std::vector<std::byte> checkpoint_header(const RunFingerprint& fp) { return header_bytes(fp); }
+
+std::vector<std::byte> checkpoint_record(std::uint64_t key, const std::vector<std::byte>& image) {
+  const std::uint64_t len = image.size();
+  std::vector<std::byte> rec(16 + image.size() + 8);
+  std::memcpy(rec.data(), &key, 8);
+  std::memcpy(rec.data() + 8, &len, 8);
+  if (!image.empty()) std::memcpy(rec.data() + 16, image.data(), image.size());
+  const std::uint64_t sum = fnv1a(rec.data(), 16 + image.size());
+  std::memcpy(rec.data() + 16 + image.size(), &sum, 8);
+  return rec;
+}
+
+CheckpointScan scan_checkpoint(const std::vector<std::byte>& have) {
+  CheckpointScan r;
+  if (have.size() < sizeof kMagic || std::memcmp(have.data(), kMagic, sizeof kMagic) != 0)
+    return r;
+  std::size_t pos = sizeof kMagic;
+  std::uint32_t dlen = 0;
+  std::uint64_t sum = 0;
+  if (!get(have, pos, r.layout) || !get(have, pos, r.hash) || !get(have, pos, dlen)) return r;
+  if (dlen > have.size() - pos) return r;
+  std::string desc(reinterpret_cast<const char*>(have.data() + pos), dlen);
+  pos += dlen;
+  if (!get(have, pos, sum) || sum != fnv1a(have.data(), pos - sizeof sum)) return r;
+  r.header = true;
+  r.description = std::move(desc);
+  r.good = pos;
+  for (;;) {
+    std::size_t q = pos;
+    std::uint64_t key = 0, len = 0, check = 0;
+    if (!get(have, q, key) || !get(have, q, len)) {
+      r.torn_tail = true;  // not even a record's head: a torn write
+      break;
+    }
+    if (len > kMaxPayload) break;  // a length no record has: corrupt
+    if (len > have.size() - q || have.size() - q - len < sizeof check) {
+      r.torn_tail = true;  // the file ends inside the record
+      break;
+    }
+    const std::size_t payload = q;
+    q += static_cast<std::size_t>(len);
+    get(have, q, check);
+    if (check != fnv1a(have.data() + pos, payload + static_cast<std::size_t>(len) - pos)) {
+      // A complete record that fails its checksum: a torn write only when
+      // it is the last thing in the file.
+      r.torn_tail = q == have.size();
+      break;
+    }
+    r.records[key].emplace_back(have.begin() + static_cast<std::ptrdiff_t>(payload),
+                                have.begin() + static_cast<std::ptrdiff_t>(payload + len));
+    ++r.count;
+    pos = r.good = q;
+  }
+  if (r.good == have.size()) r.torn_tail = false;
+  r.dropped_bytes = have.size() - r.good;
+  return r;
+}
+
 std::filesystem::path checkpoint_path(const std::filesystem::path& output) {
   std::filesystem::path p = output;
   p += ".checkpoint";
@@ -135,48 +204,30 @@ Checkpoint::Checkpoint(std::filesystem::path path, const RunFingerprint& fp, boo
   const std::vector<std::byte> want = header_bytes(fp);
   std::size_t good = 0;  // bytes of the existing file to keep
   if (resume && std::filesystem::exists(path_)) {
-    const std::vector<std::byte> have = read_all(path_);
-    if (have.size() >= want.size() && std::memcmp(have.data(), kMagic, sizeof kMagic) == 0) {
-      std::size_t pos = sizeof kMagic;
-      std::uint32_t layout = 0, dlen = 0;
-      std::uint64_t hash = 0;
-      get(have, pos, layout);
-      get(have, pos, hash);
-      get(have, pos, dlen);
-      std::string desc;
-      std::uint64_t sum = 0;
-      bool whole = dlen <= have.size() - pos;
-      if (whole) {
-        desc.assign(reinterpret_cast<const char*>(have.data() + pos), dlen);
-        pos += dlen;
-        whole = get(have, pos, sum) && sum == fnv1a(have.data(), pos - sizeof sum);
-      }
-      if (whole) {
-        if (layout != kLayout || hash != fp.hash)
-          throw InputError(fmt::format(
-              "--resume: {} was made by another run ({}); this run ({}) differs from it in its "
-              "configuration, options, soundings or code version: refusing to mix them; delete "
-              "the checkpoint or run without --resume",
-              path_.string(), desc, fp.description));
-        good = pos;
-        for (;;) {
-          std::size_t q = pos;
-          std::uint64_t key = 0, len = 0, check = 0;
-          if (!get(have, q, key) || !get(have, q, len) || len > kMaxPayload ||
-              len > have.size() - q)
-            break;
-          const std::size_t payload = q;
-          q += static_cast<std::size_t>(len);
-          if (!get(have, q, check) ||
-              check != fnv1a(have.data() + pos, payload + static_cast<std::size_t>(len) - pos))
-            break;
-          restored_[key].emplace_back(have.begin() + static_cast<std::ptrdiff_t>(payload),
-                                      have.begin() + static_cast<std::ptrdiff_t>(payload + len));
-          ++restored_count_;
-          pos = good = q;
-        }
-        repaired_ = good != have.size();
-      }
+    // Locked before it is read: a second run resuming the same output
+    // would otherwise read a checkpoint that the first one is appending to.
+    lock_fd_ = ::open(path_.c_str(), O_RDONLY | O_CLOEXEC | O_NOFOLLOW);
+    if (lock_fd_ >= 0) lock_or_refuse(lock_fd_);
+    const CheckpointScan scan = scan_checkpoint(read_all(path_));
+    if (scan.header) {
+      if (scan.layout != kLayout || scan.hash != fp.hash)
+        throw InputError(fmt::format(
+            "--resume: {} was made by another run ({}); this run ({}) differs from it in its "
+            "configuration, options, soundings or code version: refusing to mix them; delete "
+            "the checkpoint or run without --resume",
+            path_.string(), scan.description, fp.description));
+      good = scan.good;
+      restored_ = scan.records;
+      restored_count_ = scan.count;
+      repaired_ = scan.dropped_bytes > 0;
+      if (repaired_)
+        repair_note_ =
+            scan.torn_tail
+                ? fmt::format("a torn last record ({} bytes) was dropped", scan.dropped_bytes)
+                : fmt::format("the record at byte {} is corrupt (its checksum or length does not "
+                              "hold): it and the {} bytes after it were dropped, their members "
+                              "are flown again",
+                              scan.good, scan.dropped_bytes);
     }
   }
   if (good > 0) {
@@ -187,8 +238,18 @@ Checkpoint::Checkpoint(std::filesystem::path path, const RunFingerprint& fp, boo
       fd_ = -1;
     }
   } else {
-    fd_ = ::open(path_.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC | O_NOFOLLOW, 0644);
-    if (fd_ >= 0) append(want);
+    // Opened without O_TRUNC and locked first: a checkpoint that another
+    // live run is appending to is refused, never truncated under it.
+    fd_ = ::open(path_.c_str(), O_WRONLY | O_CREAT | O_CLOEXEC | O_NOFOLLOW, 0644);
+    if (fd_ >= 0) {
+      if (lock_fd_ < 0) lock_or_refuse(fd_);
+      if (::ftruncate(fd_, 0) != 0) {
+        ::close(fd_);
+        fd_ = -1;
+      } else {
+        append(want);
+      }
+    }
   }
   if (fd_ < 0)
     throw RunError(
@@ -203,6 +264,22 @@ Checkpoint::~Checkpoint() {
     ::fsync(fd_);
     ::close(fd_);
   }
+  if (lock_fd_ >= 0) ::close(lock_fd_);
+}
+
+void Checkpoint::lock_or_refuse(int fd) {
+  // An advisory lock (flock) held for the run's life: a second run on the
+  // same output sees it and stops before it reads or truncates anything.
+  if (::flock(fd, LOCK_EX | LOCK_NB) == 0) return;
+  const int e = errno;
+  ::close(fd);  // the constructor throws: nothing else closes it
+  (fd == fd_ ? fd_ : lock_fd_) = -1;
+  if (e == EWOULDBLOCK)
+    throw InputError(fmt::format(
+        "{}: the checkpoint is in use by another running sabat (it holds its lock): refusing to "
+        "truncate or resume it; wait for that run to end, or write another output",
+        path_.string()));
+  throw RunError(fmt::format("cannot lock the checkpoint {}: {}", path_.string(), errno_text(e)));
 }
 
 EnsembleRun Checkpoint::restored(std::uint64_t key, std::size_t n_grid, std::size_t n_track) const {
@@ -229,13 +306,7 @@ void Checkpoint::append(const std::vector<std::byte>& bytes) {
 }
 
 void Checkpoint::record(std::uint64_t key, const EnsembleRun& one) {
-  const std::vector<std::byte> image = pack_members(one);
-  std::vector<std::byte> rec;
-  rec.reserve(image.size() + 24);
-  put(rec, key);
-  put(rec, static_cast<std::uint64_t>(image.size()));
-  rec.insert(rec.end(), image.begin(), image.end());
-  put(rec, fnv1a(rec.data(), rec.size()));
+  const std::vector<std::byte> rec = checkpoint_record(key, pack_members(one));
   const std::lock_guard<std::mutex> lock(mutex_);
   append(rec);  // one write: a SIGKILL loses no finished member
   ++written_;
@@ -288,12 +359,17 @@ void Checkpoint::flush() {
 void Checkpoint::remove() {
   stop_syncer();
   const std::lock_guard<std::mutex> lock(mutex_);
+  // Removed while still locked: no other run can take it over in between.
+  std::error_code ec;
+  std::filesystem::remove(path_, ec);
   if (fd_ >= 0) {
     ::close(fd_);
     fd_ = -1;
   }
-  std::error_code ec;
-  std::filesystem::remove(path_, ec);
+  if (lock_fd_ >= 0) {
+    ::close(lock_fd_);
+    lock_fd_ = -1;
+  }
 }
 
 std::unique_ptr<Checkpoint> open_checkpoint(const std::filesystem::path& output,
@@ -316,7 +392,7 @@ std::unique_ptr<Checkpoint> open_checkpoint(const std::filesystem::path& output,
     if (resume && ck->restored_count() > 0)
       *note = fmt::format("resuming from {}: {} member(s) already done{}", path.string(),
                           ck->restored_count(),
-                          ck->repaired() ? " (a torn last record was dropped)" : "");
+                          ck->repaired() ? " (" + ck->repair_note() + ")" : "");
     else if (resume)
       *note = fmt::format("--resume: no usable checkpoint {}: starting from the first member",
                           path.string());

@@ -214,12 +214,20 @@ FlightResult FlightRunner::run() {
   FlightState s = launch();
   while (!s.ended) {
     Step step;
-    if (!advance(s, step)) break;  // one accepted step of the integrator, or a failure
-    locate_events(s, step);        // crossings inside it; truncated at the first action event
-    record(s, step);               // trajectory samples and running statistics over the step
-    note_markers(s, step);         // ceiling, float end: reported, the state does not change
-    commit(s, step);               // the flight moves to the end of the step
-    apply_actions(s, step);        // the action event, the schedule, cut-down, time limit
+    try {
+      if (!advance(s, step)) break;  // one accepted step of the integrator, or a failure
+      locate_events(s, step);        // crossings inside it; truncated at the first action event
+      record(s, step);               // trajectory samples and running statistics over the step
+      note_markers(s, step);         // ceiling, float end: reported, the state does not change
+      commit(s, step);               // the flight moves to the end of the step
+      apply_actions(s, step);        // the action event, the schedule, cut-down, time limit
+    } catch (const NumericalError& e) {
+      // A non-finite trial state met the atmosphere (a NaN position or
+      // time): the flight ends here as a numerical failure, as a non-finite
+      // step result does.
+      fail(s, e.what());
+      break;
+    }
   }
   return summarize(s);
 }

@@ -438,8 +438,14 @@ TEST(GridGrib, LinearInTimeBetweenDerivedValidTimes) {
 TEST(GridGrib, Grib1MembersAndTimes) {
   const std::string et =
       derived("era5-t.grib", fmt::format("grib_copy -w shortName=t {} era5-t.grib", kEra5));
-  const std::string eu = derived("era5-u.grib", "grib_set -s paramId=131 era5-t.grib era5-u.grib");
-  const std::string ev = derived("era5-v.grib", "grib_set -s paramId=132 era5-t.grib era5-v.grib");
+  // Winds made from the temperatures, shifted into the physical range
+  // (T - 230 K: -20 .. 70 m/s; the grid readers refuse |u| > 250 m/s).
+  const std::string eu = derived("era5-u.grib",
+                                 "grib_set -s paramId=131 era5-t.grib era5-u0.grib && grib_set -s "
+                                 "offsetValuesBy=-230 era5-u0.grib era5-u.grib");
+  const std::string ev = derived("era5-v.grib",
+                                 "grib_set -s paramId=132 era5-t.grib era5-v0.grib && grib_set -s "
+                                 "offsetValuesBy=-230 era5-v0.grib era5-v.grib");
   const auto ds = load({kEra5, eu, ev});
   EXPECT_EQ(ds->members().size(), 10u);
   EXPECT_EQ(ds->times_unix().size(), 4u);

@@ -7,10 +7,17 @@
 #include <string>
 #include <string_view>
 
+#include <unistd.h>
+
+#include <fstream>
+
+#include "sabat/atmosphere/grid.hpp"
 #include "sabat/atmosphere/profile.hpp"
 #include "sabat/atmosphere/readers.hpp"
 #include "sabat/core/error.hpp"
+#include "sabat/ensemble/checkpoint.hpp"
 #include "sabat/ensemble/config.hpp"
+#include "sabat/ensemble/run_buffer.hpp"
 #include "sabat/flight/config.hpp"
 #include "sabat/geo/gshhg.hpp"
 #include "sabat/geo/polygon.hpp"
@@ -213,6 +220,131 @@ void gshhg(const std::uint8_t* d, std::size_t n) {
   }
 }
 
+//! The bytes as a weather file on disk (the readers take a path: ecCodes
+//! reads a FILE*, netcdf-c opens the file itself), in the temporary folder,
+//! one file per process, rewritten for every input.
+std::string weather_file(const std::uint8_t* d, std::size_t n) {
+  static const std::string path = [] {
+    const char* dir = ::access("/dev/shm", W_OK) == 0 ? "/dev/shm" : "/tmp";
+    return std::string(dir) + "/sabat-fuzz-weather-" + std::to_string(::getpid());
+  }();
+  std::ofstream(path, std::ios::binary | std::ios::trunc)
+      .write(reinterpret_cast<const char*>(d), static_cast<std::streamsize>(n));
+  return path;
+}
+
+//! A gridded dataset that loads gives, for its first member and valid time
+//! at the middle of its grid, a finite positive T, p and rho and a finite
+//! wind from 1 km below sea level to 60 km, T within the grid readers'
+//! bounds (100-400 K) between the lowest and the highest level; a NaN
+//! position is a NumericalError, not a crash.
+void grid(const std::uint8_t* d, std::size_t n) {
+  atmosphere::GridOptions o;
+  o.files = {weather_file(d, n)};
+  std::shared_ptr<const atmosphere::GridDataset> ds;
+  try {
+    ds = atmosphere::GridDataset::load(o);
+  } catch (const InputError&) {
+    return;
+  }
+  if (ds->members().empty() || ds->times_unix().empty() || ds->pressures_Pa().size() < 2)
+    property_failed("a grid was accepted without a member, a time or two levels");
+  const atmosphere::GridGeometry& g = ds->geometry();
+  const double lat = g.lat0 + 0.5 * (g.nlat - 1) * g.dlat;
+  const double lon = g.lon0 + 0.5 * (g.nlon - 1) * g.dlon;
+  const double t = ds->times_unix().front();
+  try {
+    const atmosphere::GridAtmosphere a(ds, ds->members().front(), lat, lon, t, 0.0);
+    constexpr double kD2R = 0.017453292519943295;
+    for (int k = 0; k <= 61; ++k) {
+      const double h = -1000.0 + 1000.0 * k;
+      const atmosphere::AirState s = a.at(h, lat * kD2R, lon * kD2R, t);
+      if (!(std::isfinite(s.T) && s.T > 0.0 && std::isfinite(s.p) && s.p > 0.0 &&
+            std::isfinite(s.rho) && s.rho >= 0.0 && std::isfinite(s.wind_e) &&
+            std::isfinite(s.wind_n)))
+        property_failed("grid gives a non-physical state at h = " + std::to_string(h));
+      if (!s.extrapolated && !(s.T >= 100.0 && s.T <= 400.0))
+        property_failed("grid temperature outside 100-400 K inside the data at h = " +
+                        std::to_string(h));
+    }
+    try {
+      (void)a.at(1000.0, NAN, lon * kD2R, t);
+      property_failed("a NaN latitude was accepted by the grid");
+    } catch (const NumericalError&) {
+    }
+  } catch (const InputError&) {
+  }
+}
+
+//! GRIB: the bytes as a GRIB file (inputs that start as a NetCDF file are
+//! the netcdf target's).
+void grib(const std::uint8_t* d, std::size_t n) {
+  const std::string_view head(reinterpret_cast<const char*>(d), std::min<std::size_t>(n, 4));
+  if (head.substr(0, 3) == "CDF" || head == "\x89HDF") return;
+  grid(d, n);
+}
+
+//! NetCDF classic (CDF1, CDF2, CDF5: netcdf-c's own parser). The netCDF-4
+//! container (HDF5) is libhdf5's and is not fuzzed here.
+void netcdf(const std::uint8_t* d, std::size_t n) {
+  if (n < 4 || std::string_view(reinterpret_cast<const char*>(d), 3) != "CDF") return;
+  grid(d, n);
+}
+
+//! Checkpoints. First byte even: the bytes are a checkpoint file as read
+//! back (scan_checkpoint). Odd: they are made into a valid header and
+//! records with correct checksums (the fuzzer cannot forge FNV-1a), each
+//! payload then read as a member image for grids and tracks whose sizes
+//! come from the bytes, so that the member-image reader (run_buffer) is
+//! reached. Properties: the scan keeps a prefix of the file; every record
+//! with a correct checksum is kept; a record refused is a RunError.
+void checkpoint(const std::uint8_t* d, std::size_t n) {
+  if (n == 0) return;
+  Bytes b(d + 1, n - 1);
+  std::vector<std::byte> file;
+  std::size_t made = 0;
+  std::size_t n_grid = 0, n_track = 0;
+  if ((d[0] & 1) == 0) {
+    file.assign(reinterpret_cast<const std::byte*>(d + 1), reinterpret_cast<const std::byte*>(d + n));
+  } else {
+    n_grid = b.u8();
+    n_track = b.u8() % 64;
+    file = ensemble::checkpoint_header({0x1234, "fuzz"});
+    while (b.more()) {
+      const std::uint64_t key = b.u8() % 3;
+      std::size_t len = b.u16();
+      std::vector<std::byte> payload;
+      while (len-- > 0 && b.more()) payload.push_back(static_cast<std::byte>(b.u8()));
+      const std::vector<std::byte> rec = ensemble::checkpoint_record(key, payload);
+      file.insert(file.end(), rec.begin(), rec.end());
+      ++made;
+    }
+  }
+  const ensemble::CheckpointScan s = ensemble::scan_checkpoint(file);
+  if (s.good > file.size() || s.dropped_bytes != (s.header ? file.size() - s.good : 0))
+    property_failed("checkpoint scan keeps more than the file");
+  std::size_t listed = 0;
+  for (const auto& [key, images] : s.records) listed += images.size();
+  if (listed != s.count || (!s.header && s.count != 0))
+    property_failed("checkpoint scan counts records it does not hold");
+  if ((d[0] & 1) != 0 && (!s.header || s.count != made || s.dropped_bytes != 0))
+    property_failed("a checkpoint of valid records was not read back whole");
+  for (const auto& [key, images] : s.records)
+    for (const std::vector<std::byte>& image : images) {
+      ensemble::EnsembleRun r;
+      r.n_grid = n_grid;
+      r.n_track = n_track;
+      try {
+        ensemble::append_packed_members(image, r);
+      } catch (const RunError&) {
+        continue;
+      }
+      if (r.altitude_m.size() != r.members.size() * n_grid ||
+          r.track_lat_deg.size() != r.members.size() * n_track)
+        property_failed("a member image gives arrays of the wrong size");
+    }
+}
+
 }  // namespace
 
 const std::vector<Target>& targets() {
@@ -226,7 +358,10 @@ const std::vector<Target>& targets() {
                                         {"toml_ensemble", toml_ensemble},
                                         {"toml_window", toml_window},
                                         {"geojson", geojson},
-                                        {"gshhg", gshhg}};
+                                        {"gshhg", gshhg},
+                                        {"grib", grib},
+                                        {"netcdf", netcdf},
+                                        {"checkpoint", checkpoint}};
   return t;
 }
 

@@ -9,6 +9,7 @@
 #include <iterator>
 #include <cstring>
 #include <string>
+#include <vector>
 
 #include "harness.hpp"
 #include "sabat/core/error.hpp"
@@ -44,6 +45,69 @@ TEST(FuzzCorpus, EveryTargetHasASeedCorpus) {
     const fs::path dir = fs::path(SABAT_SOURCE_DIR) / "tests/fuzz/corpus" / t.name;
     EXPECT_TRUE(fs::is_directory(dir) && !fs::is_empty(dir)) << dir;
   }
+}
+
+// The CI check that every reader of user input has a fuzz target: every
+// source file of the library that opens or parses files (the patterns
+// below) must be listed here, with the targets that fuzz it, or with the
+// reason it needs none; each target listed must exist and be built by
+// tests/fuzz/CMakeLists.txt. A new reader without a target fails here.
+TEST(FuzzCorpus, EveryReaderOfUserInputHasATarget) {
+  struct Reader {
+    const char* file;
+    std::vector<std::string> targets;
+    const char* reason;  // when no target
+  };
+  const std::vector<Reader> readers = {
+      {"src/atmosphere/readers.cpp",
+       {"wyoming_list", "wyoming_csv", "wyoming_derived_csv", "igra2", "sounding_any", "gzip"},
+       ""},
+      {"src/io/toml_reader.cpp", {"toml_flight", "toml_ensemble", "toml_window"}, ""},
+      {"src/geo/polygon.cpp", {"geojson"}, ""},
+      {"src/geo/gshhg.cpp", {"gshhg"}, ""},
+      {"src/atmosphere/grid.cpp", {"grib", "netcdf"}, ""},
+      {"src/atmosphere/grid_grib.cpp", {"grib"}, ""},
+      {"src/atmosphere/grid_netcdf.cpp", {"netcdf"}, ""},
+      {"src/ensemble/checkpoint.cpp", {"checkpoint"}, ""},
+      {"src/io/hdf5.cpp", {},
+       "reads sabat's own output files (sabat compare, plots) through libhdf5, and the shoreline "
+       "file's container (gshhg fuzzes what is read from it)"},
+      {"src/io/output_file.cpp", {}, "copies its own finished temporary file; parses nothing"},
+      {"src/io/run_checks.cpp", {}, "reads the cgroup memory limit of the machine, not user input"},
+  };
+  const fs::path root(SABAT_SOURCE_DIR);
+  std::ifstream cm(root / "tests/fuzz/CMakeLists.txt");
+  const std::string cmake((std::istreambuf_iterator<char>(cm)), std::istreambuf_iterator<char>());
+  const auto built = cmake.substr(0, cmake.find(')', cmake.find("set(SABAT_FUZZ_TARGETS")));
+  for (const Reader& r : readers) {
+    EXPECT_TRUE(fs::exists(root / r.file)) << r.file << " is listed but does not exist";
+    EXPECT_TRUE(!r.targets.empty() || std::strlen(r.reason) > 0) << r.file;
+    for (const std::string& t : r.targets) {
+      EXPECT_NE(sabat::fuzz::find(t), nullptr) << r.file << ": no harness " << t;
+      EXPECT_NE(built.find(" " + t), std::string::npos)
+          << r.file << ": target " << t << " is not in SABAT_FUZZ_TARGETS";
+    }
+  }
+  const char* const patterns[] = {"std::ifstream", "fopen(",  "nc_open",    "H5Fopen",
+                                  "codes_handle_new_from", "O_RDONLY", "gzopen", "mmap("};
+  std::size_t scanned = 0;
+  for (const auto& e : fs::recursive_directory_iterator(root / "src")) {
+    if (!e.is_regular_file() || e.path().extension() != ".cpp") continue;
+    std::ifstream f(e.path());
+    const std::string text((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+    ++scanned;
+    for (const char* p : patterns) {
+      if (text.find(p) == std::string::npos) continue;
+      const std::string rel = fs::relative(e.path(), root).string();
+      bool listed = false;
+      for (const Reader& r : readers) listed = listed || rel == r.file;
+      EXPECT_TRUE(listed) << rel << " reads files (" << p
+                          << ") but is not in the reader table: give it a fuzz target "
+                             "(tests/fuzz/harness.cpp) or the reason it needs none";
+      break;
+    }
+  }
+  EXPECT_GT(scanned, 30u);
 }
 
 TEST(FuzzCorpus, SeedInputsReplayCleanly) {

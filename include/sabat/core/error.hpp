@@ -24,6 +24,15 @@ class RunError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+//! A non-finite value met inside a flight (a NaN position or time handed to
+//! the atmosphere, a state the data cannot describe): the flight ends as a
+//! numerical failure with this message (FlightStatus::NumericalFailure),
+//! never as a crash; a RunError for the code outside a flight.
+class NumericalError : public RunError {
+ public:
+  using RunError::RunError;
+};
+
 //! An error already formatted for the terminal, or already reported by
 //! another process of an MPI job (what() empty): the executable prints
 //! what() as is when it is not empty, and exits with code().

@@ -66,6 +66,28 @@ RunFingerprint fingerprint(const PreparedEnsemble& p);
 //! The checkpoint file of an output.
 std::filesystem::path checkpoint_path(const std::filesystem::path& output);
 
+//! What the bytes of a checkpoint hold: the reader behind Checkpoint's
+//! constructor (and the checkpoint fuzz target). Never throws.
+struct CheckpointScan {
+  bool header = false;          //!< a complete header whose checksum holds
+  std::uint32_t layout = 0;     //!< of the header
+  std::uint64_t hash = 0;       //!< the fingerprint in the header
+  std::string description;      //!< of the run that wrote it
+  std::size_t good = 0;         //!< bytes up to the end of the last good record
+  std::size_t count = 0;        //!< good records
+  //! The good records' payloads by key, in file order.
+  std::map<std::uint64_t, std::vector<std::vector<std::byte>>> records;
+  //! When good < size: true when the rest is one incomplete record (a torn
+  //! last write), false when a complete record there fails its checksum or
+  //! declares an impossible length (corruption inside the file).
+  bool torn_tail = false;
+  std::size_t dropped_bytes = 0;  //!< size - good, once a header was read
+};
+CheckpointScan scan_checkpoint(const std::vector<std::byte>& bytes);
+//! The header of a checkpoint of the run `fp`, and one record (layout above).
+std::vector<std::byte> checkpoint_header(const RunFingerprint& fp);
+std::vector<std::byte> checkpoint_record(std::uint64_t key, const std::vector<std::byte>& payload);
+
 class Checkpoint {
  public:
   //! resume = false: starts a new checkpoint (an old one is replaced).
@@ -83,6 +105,8 @@ class Checkpoint {
   std::size_t restored_count() const { return restored_count_; }
   //! Whether a torn or corrupt tail was cut off when resuming.
   bool repaired() const { return repaired_; }
+  //! What was cut off, for the resume note ("" when nothing was).
+  const std::string& repair_note() const { return repair_note_; }
 
   //! The restored members of `key` (in checkpoint order), with grids of
   //! n_grid and tracks of n_track points. RunError when a record does not
@@ -108,15 +132,18 @@ class Checkpoint {
 
  private:
   void append(const std::vector<std::byte>& bytes);
+  void lock_or_refuse(int fd);  // flock(LOCK_EX | LOCK_NB), else InputError naming the file
   void sync_loop();    // the syncer thread: an fsync whenever one is asked for
   void stop_syncer();  // the pending fsync done, the syncer ended
 
   std::filesystem::path path_;
   int fd_ = -1;
+  int lock_fd_ = -1;  // the descriptor holding the lock when it is not fd_
   std::mutex mutex_;
   std::map<std::uint64_t, std::vector<std::vector<std::byte>>> restored_;
   std::size_t restored_count_ = 0;
   bool repaired_ = false;
+  std::string repair_note_;
   std::int64_t written_ = 0;
   std::int64_t unflushed_ = 0;
   double last_flush_s_ = 0.0;
