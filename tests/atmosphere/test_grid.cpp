@@ -7,6 +7,7 @@
 // temporary directory.
 
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cmath>
@@ -115,16 +116,19 @@ std::string error_of(const std::function<void()>& f) {
 std::string make_netcdf(const std::string& name, const std::vector<double>& lats,
                         const std::vector<double>& lons, const std::vector<double>& levels_hPa,
                         const std::function<double(char, double, double, double)>& f,
-                        double t_unix = unix_time(2011, 1, 15, 12)) {
+                        double t_unix = unix_time(2011, 1, 15, 12), const std::string& extra = "",
+                        const std::string& kind = "nc4", const std::string& level_units = "hPa") {
   std::ostringstream c;
   c << "netcdf x {\ndimensions:\n  valid_time = 1 ;\n  pressure_level = " << levels_hPa.size()
     << " ;\n  latitude = " << lats.size() << " ;\n  longitude = " << lons.size()
     << " ;\nvariables:\n  int64 valid_time(valid_time) ;\n"
     << "    valid_time:units = \"seconds since 1970-01-01\" ;\n"
-    << "  double pressure_level(pressure_level) ;\n    pressure_level:units = \"hPa\" ;\n"
+    << "  double pressure_level(pressure_level) ;\n    pressure_level:units = \"" << level_units
+    << "\" ;\n"
     << "  double latitude(latitude) ;\n  double longitude(longitude) ;\n";
   for (char v : {'z', 't', 'u', 'v'})
     c << "  double " << v << "(valid_time, pressure_level, latitude, longitude) ;\n";
+  c << extra;
   c << "data:\n  valid_time = " << static_cast<long long>(t_unix) << " ;\n";
   auto list = [&](const char* n, const std::vector<double>& x) {
     c << "  " << n << " = ";
@@ -149,7 +153,7 @@ std::string make_netcdf(const std::string& name, const std::vector<double>& lats
   const fs::path cdl = tmp() / (name + ".cdl");
   std::ofstream(cdl) << c.str();
   const fs::path nc = tmp() / name;
-  run(fmt::format("ncgen -k nc4 -o {} {}", nc.string(), cdl.string()));
+  run(fmt::format("ncgen -k {} -o {} {}", kind, nc.string(), cdl.string()));
   return nc.string();
 }
 
@@ -822,4 +826,273 @@ TEST(GridFlight, LandsOnTheTerrain) {
   const auto r0 = sabat::flight::simulate_flight(cfg, b);
   EXPECT_EQ(r0.summary.status, sabat::flight::FlightStatus::CutDown) << r0.summary.message;
   EXPECT_NEAR(r0.summary.final_altitude_m, 0.0, 1.0);
+}
+
+// ---------------------------------------------------------------------------
+// Gridded data checked like soundings (docs/gridded-weather.md, "Checks").
+
+namespace {
+
+constexpr double kNaNd = std::numeric_limits<double>::quiet_NaN();
+const std::vector<double> kChkLats = {90, 80, 70};
+const std::vector<double> kChkLevels = {1000, 850, 700, 500, 300, 200, 100, 50, 30, 20, 10};
+std::vector<double> chk_lons() {
+  std::vector<double> l;
+  for (int i = 0; i < 72; ++i) l.push_back(5.0 * i);
+  return l;
+}
+double chk_value(char v, double p, double la, double) { return uniform_value(v, p, la); }
+
+}  // namespace
+
+// Every field is held to a physical range (the sounding readers' bounds for
+// T, heights and winds); the message names the field, level, value, point
+// and, where it can tell, the likely cause.
+TEST(GridChecks, FieldsOutsideTheirPhysicalRangeAreRefused) {
+  const auto lons = chk_lons();
+  auto with = [&](const std::string& name, const std::function<double(char, double, double)>& f,
+                  const std::string& extra = "", const std::string& lu = "hPa") {
+    const std::string nc = make_netcdf(
+        name, kChkLats, lons, kChkLevels,
+        [&](char v, double p, double la, double) { return f(v, p, la); },
+        unix_time(2011, 1, 15, 12), extra, "nc4", lu);
+    return error_of([&] { load({nc}); });
+  };
+  // T in degrees Celsius without units: T < 100 K.
+  const std::string celsius = with("chk-celsius.nc", [](char v, double p, double la) {
+    return uniform_value(v, p, la) - (v == 't' ? 273.15 : 0.0);
+  });
+  EXPECT_NE(celsius.find("t at 1000 hPa is"), std::string::npos) << celsius;
+  EXPECT_NE(celsius.find("outside the physical range 100 .. 400 K: in degrees Celsius"),
+            std::string::npos)
+      << celsius;
+  // A wind of 3e5 m/s.
+  const std::string wind = with("chk-wind.nc", [](char v, double p, double la) {
+    return v == 'u' && p == 300 ? 3e5 : uniform_value(v, p, la);
+  });
+  EXPECT_NE(wind.find("u at 300 hPa is 300000 m/s"), std::string::npos) << wind;
+  // Geopotential height stored as z (geopotential): recognised by value.
+  const std::string gh_as_z = with("chk-gh-as-z.nc", [](char v, double p, double la) {
+    return uniform_value(v, p, la) / (v == 'z' ? sabat::constants::kG0 : 1.0);
+  });
+  EXPECT_NE(gh_as_z.find("geopotential height (gpm) labelled as geopotential"), std::string::npos)
+      << gh_as_z;
+  // Geopotential declared as geopotential height by its units.
+  const std::string z_as_gh = with(
+      "chk-z-as-gh.nc", [](char v, double p, double la) { return uniform_value(v, p, la); },
+      "  z:units = \"gpm\" ;\n");
+  EXPECT_NE(z_as_gh.find("geopotential (m^2/s^2) labelled as geopotential height"),
+            std::string::npos)
+      << z_as_gh;
+  // Levels in hPa labelled Pa: the heights do not fit the levels.
+  const std::string pa = with(
+      "chk-levels-pa.nc", [](char v, double p, double la) { return uniform_value(v, p, la); }, "",
+      "Pa");
+  EXPECT_NE(pa.find("are the levels in the unit they say"), std::string::npos) << pa;
+  // Units sabat does not know are refused, naming them.
+  const std::string furlong = with(
+      "chk-furlong.nc", [](char v, double p, double la) { return uniform_value(v, p, la); },
+      "  u:units = \"furlongs per fortnight\" ;\n");
+  EXPECT_NE(furlong.find("variable u: units 'furlongs per fortnight' are not supported"),
+            std::string::npos)
+      << furlong;
+  // A text scale_factor is an error, not ignored.
+  const std::string text_sf = with(
+      "chk-text-sf.nc", [](char v, double p, double la) { return uniform_value(v, p, la); },
+      "  t:scale_factor = \"2\" ;\n");
+  EXPECT_NE(text_sf.find("variable t: attribute scale_factor is text ('2'), expected one number"),
+            std::string::npos)
+      << text_sf;
+}
+
+// Units are read and converted: T in degC (an NC_STRING attribute, as
+// xarray's h5netcdf engine writes it), sp-free; the air equals the kelvin
+// file's to float rounding (values are stored as float: 1e-4 K).
+TEST(GridChecks, UnitsAreConvertedNcStringIncluded) {
+  const auto lons = chk_lons();
+  const double t0 = unix_time(2011, 1, 15, 12);
+  const std::string k = make_netcdf("chk-kelvin.nc", kChkLats, lons, kChkLevels, chk_value, t0);
+  const std::string c = make_netcdf(
+      "chk-degc.nc", kChkLats, lons, kChkLevels,
+      [](char v, double p, double la, double) {
+        return uniform_value(v, p, la) - (v == 't' ? 273.15 : 0.0);
+      },
+      t0, "  string t:units = \"degC\" ;\n  string u:units = \"m s**-1\" ;\n");
+  const sa::GridAtmosphere a(load({k}), 0, 78.9, 11.9, t0, 0.0);
+  const sa::GridAtmosphere b(load({c}), 0, 78.9, 11.9, t0, 0.0);
+  for (double h : {500.0, 5000.0, 20000.0}) {
+    const auto x = a.at(h, 78.9 * kD2R, 11.9 * kD2R, t0), y = b.at(h, 78.9 * kD2R, 11.9 * kD2R, t0);
+    EXPECT_NEAR(x.T, y.T, 1e-4) << h;
+    EXPECT_NEAR(x.p, y.p, 1e-6 * x.p) << h;
+  }
+}
+
+// The level set is checked for every variable at every member and time: a
+// level missing for one variable at the first member and time is an error
+// naming variable, level, time and member (it used to remove that level for
+// all); a field at another valid time is reported as what it is.
+TEST(GridChecks, ALevelMissingAnywhereIsAnError) {
+  const auto [a, b] = two_valid_times();
+  (void)b;
+  const std::string gap = derived(
+      "gap-u500.grib2", "printf 'if (!(shortName is \"u\" && level == 500)) { write; }\\n' > "
+                        "gap.filter && grib_filter -o gap-u500.grib2 gap.filter iso.grib2");
+  const std::string e = error_of([&] { load({gap}); });
+  EXPECT_NE(e.find("u at 500 hPa is missing for 2011-01-15T12:00:00Z member 0"), std::string::npos)
+      << e;
+  // t of the next day alone: at the first time t is absent at every level.
+  const std::string t_next = derived(
+      "t-next.grib2", "grib_copy -w shortName=t iso-next.grib2 t-next.grib2 && printf 'if "
+                      "(!(shortName is \"t\")) { write; }\\n' > not-t.filter && grib_filter -o "
+                      "no-t.grib2 not-t.filter iso.grib2");
+  const std::string no_t = (tmp() / "no-t.grib2").string();
+  const std::string e2 = error_of([&] { load({no_t, t_next}); });
+  EXPECT_NE(e2.find("at 2011-01-15T12:00:00Z member 0 only gh, u, v are given, t at no level"),
+            std::string::npos)
+      << e2;
+  EXPECT_NE(e2.find("another valid time"), std::string::npos) << e2;
+}
+
+// A global grid stored 0 .. 360 with the 0-degree column repeated at 360:
+// periodic with 72 columns, whatever the region, and the same air as the
+// grid without the repeated column (1e-9 K: the same values).
+TEST(GridChecks, DuplicatedLongitudeColumnIsPeriodic) {
+  std::vector<double> lons_dup = chk_lons(), lons = chk_lons();
+  lons_dup.push_back(360.0);
+  const double t0 = unix_time(2011, 1, 15, 12);
+  auto field = [](char v, double p, double la, double lo) {
+    return uniform_value(v, p, la) + (v == 't' ? 5.0 * std::cos(lo * kD2R) : 0.0);
+  };
+  const std::string dup = make_netcdf("chk-dup360.nc", kChkLats, lons_dup, kChkLevels, field, t0);
+  const std::string one = make_netcdf("chk-nodup.nc", kChkLats, lons, kChkLevels, field, t0);
+  for (const auto& [w, e] : {std::pair{-180.0, 180.0}, std::pair{-30.0, 30.0},
+                             std::pair{kNaNd, kNaNd}}) {
+    sa::GridOptions o;
+    o.files = {dup};
+    o.lat_min = 70;
+    o.lat_max = 90;
+    o.lon_min = w;
+    o.lon_max = e;
+    if (std::isnan(w)) o.lat_min = o.lat_max = NAN;
+    const auto ds = sa::GridDataset::load(o);
+    if (w == -180.0 || std::isnan(w)) {
+      EXPECT_EQ(ds->geometry().nlon, 72) << w;
+      EXPECT_TRUE(ds->geometry().periodic) << w;
+    }
+    const sa::GridAtmosphere a(ds, 0, 78.9, 11.9, t0, 0.0);
+    const sa::GridAtmosphere b(load({one}), 0, 78.9, 11.9, t0, 0.0);
+    for (double lon : {-170.0, -20.0, -2.5, 0.0, 11.9, 25.0, 175.0}) {
+      if (!std::isnan(w) && (lon < w || lon > e)) continue;
+      EXPECT_NEAR(a.at(5000, 79 * kD2R, lon * kD2R, t0).T, b.at(5000, 79 * kD2R, lon * kD2R, t0).T,
+                  1e-9)
+          << w << " " << lon;
+    }
+  }
+}
+
+// A classic NetCDF cut short is refused (netcdf-c would read zeros for
+// the missing tail); the whole file loads.
+TEST(GridChecks, TruncatedClassicNetcdfIsRefused) {
+  const auto lons = chk_lons();
+  const std::string nc = make_netcdf("chk-classic.nc", kChkLats, lons, kChkLevels, chk_value,
+                                     unix_time(2011, 1, 15, 12), "", "classic");
+  EXPECT_NO_THROW(load({nc}));
+  const fs::path cut = tmp() / "chk-classic-cut.nc";
+  fs::copy_file(nc, cut, fs::copy_options::overwrite_existing);
+  fs::resize_file(cut, fs::file_size(cut) - 1000);
+  const std::string e = error_of([&] { load({cut.string()}); });
+  EXPECT_NE(e.find(cut.string() + ": the file is truncated"), std::string::npos) << e;
+}
+
+// Structural errors in a NetCDF file, and files that are no weather files
+// at all, are input errors naming the cause (and a FIFO or /dev/zero does
+// not hang the reader).
+TEST(GridChecks, MalformedNetcdfAndSpecialFilesAreClearErrors) {
+  const std::string cdl = tmp() / "chk-number.cdl";
+  std::ofstream(cdl) << "netcdf n {\ndimensions:\n  valid_time = 1 ;\n  number = 2 ;\n"
+                        "  pressure_level = 2 ;\n  latitude = 2 ;\n  longitude = 2 ;\nvariables:\n"
+                        "  int64 valid_time(valid_time) ;\n"
+                        "    valid_time:units = \"seconds since 1970-01-01\" ;\n"
+                        "  double pressure_level(pressure_level) ;\n  double latitude(latitude) ;\n"
+                        "  double longitude(longitude) ;\n"
+                        "  double t(valid_time, number, pressure_level, latitude, longitude) ;\n"
+                        "data:\n  valid_time = 0 ;\n  pressure_level = 500, 300 ;\n"
+                        "  latitude = 0, 1 ;\n  longitude = 0, 1 ;\n"
+                        "  t = 250, 250, 250, 250, 250, 250, 250, 250, 250, 250, 250, 250, 250, "
+                        "250, 250, 250 ;\n}\n";
+  const std::string number = (tmp() / "chk-number.nc").string();
+  run(fmt::format("ncgen -k nc4 -o {} {}", number, cdl));
+  const std::string e = error_of([&] { load({number}); });
+  EXPECT_NE(e.find("its dimension 'number' has 2 members but the coordinate variable 'number' is "
+                   "missing"),
+            std::string::npos)
+      << e;
+  // NaN latitudes.
+  const std::string nan_lat = make_netcdf("chk-nanlat.nc", {90, NAN, 70}, chk_lons(), kChkLevels,
+                                          chk_value);
+  const std::string e_nan = error_of([&] { load({nan_lat}); });
+  EXPECT_NE(e_nan.find("variable latitude holds nan"), std::string::npos) << e_nan;
+  // A folder, /dev/zero, a FIFO.
+  EXPECT_NE(error_of([&] { load({tmp().string()}); }).find("is a folder"), std::string::npos);
+  EXPECT_NE(error_of([&] { load({"/dev/zero"}); }).find("/dev/zero: is a device, a FIFO"),
+            std::string::npos);
+  const fs::path fifo = tmp() / "chk.fifo";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  EXPECT_NE(error_of([&] { load({fifo.string()}); }).find("is a device, a FIFO"),
+            std::string::npos);
+}
+
+// ecCodes' assertions are input errors naming the file and message: a GFS
+// message with a corrupt complex-packing section (found by byte mutation;
+// the same bytes abort grib_get_data with "ecCodes assertion failed").
+TEST(GridChecks, CorruptGribMessageIsAnInputError) {
+  const std::string f =
+      std::string(SABAT_SOURCE_DIR) +
+      "/tests/fuzz/regressions/grib/eccodes-assertion-g22order-packing.grib2";
+  const std::string e = error_of([&] { load({f}); });
+  EXPECT_NE(e.find(f + ": message 1: ecCodes cannot decode it: ecCodes assertion failed"),
+            std::string::npos)
+      << e;
+  // Again: the handler stays installed and ecCodes keeps working.
+  EXPECT_NE(error_of([&] { load({f}); }).find("message 1"), std::string::npos);
+  EXPECT_EQ(load({kGfs})->pressures_Pa().size(), 26u);
+}
+
+namespace {
+//! The grid, with the latitude NaN after t_nan (a NaN state reaching it).
+class NanAfter : public sabat::atmosphere::Atmosphere {
+ public:
+  NanAfter(const sa::GridAtmosphere& g, double t_nan) : g_(g), t_nan_(t_nan) {}
+  sa::AirState at(double h, double lat, double lon, double t) const override {
+    return g_.at(h, t > t_nan_ ? NAN : lat, lon, t);
+  }
+  double surface_temperature() const override { return g_.surface_temperature(); }
+  double top_m() const override { return g_.top_m(); }
+  std::string describe() const override { return "nan"; }
+
+ private:
+  const sa::GridAtmosphere& g_;
+  double t_nan_;
+};
+}  // namespace
+
+// A NaN in a grid flight's state is the flight's numerical_failure with its
+// reason, never an index cast of NaN (which crashed the process).
+TEST(GridChecks, NanStateIsANumericalFailure) {
+  const double t0 = unix_time(2019, 12, 15, 12);
+  const std::string air = make_netcdf("chk-nan-air.nc", kChkLats, chk_lons(), kChkLevels,
+                                      chk_value, t0);
+  const sa::GridAtmosphere g(load({air}), 0, 78.925, 11.922, t0, 0.0);
+  EXPECT_THROW((void)g.at(1000.0, NAN, 0.2, t0), sabat::NumericalError);
+  EXPECT_THROW((void)g.at(1000.0, 1.3, 0.2, NAN), sabat::NumericalError);
+  sabat::flight::FlightConfig cfg = sabat::flight::load_flight_file(
+      std::string(SABAT_SOURCE_DIR) + "/ensembles/isa-per-axis.toml");
+  cfg.launch.time_unix = t0;
+  cfg.termination.max_flight_time_s = 3600.0;
+  const NanAfter nan(g, t0 + 600.0);
+  const auto r = sabat::flight::simulate_flight(cfg, nan);
+  EXPECT_EQ(r.summary.status, sabat::flight::FlightStatus::NumericalFailure);
+  EXPECT_NE(r.summary.message.find("non-finite state handed to the gridded atmosphere"),
+            std::string::npos)
+      << r.summary.message;
 }
