@@ -223,7 +223,7 @@ Checkpoint::Checkpoint(std::filesystem::path path, const RunFingerprint& fp, boo
       if (repaired_)
         repair_note_ =
             scan.torn_tail
-                ? fmt::format("a torn last record ({} bytes) was dropped", scan.dropped_bytes)
+                ? std::string("a torn last record was dropped")
                 : fmt::format("the record at byte {} is corrupt (its checksum or length does not "
                               "hold): it and the {} bytes after it were dropped, their members "
                               "are flown again",

@@ -7,7 +7,9 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cstdio>
 #include <cstring>
+#include <mutex>
 #include <system_error>
 
 #include "sabat/core/error.hpp"
@@ -96,7 +98,47 @@ void copy_into(const fs::path& from, const fs::path& to) {
     throw RunError(fmt::format("writing into '{}' failed: {}", to.string(), errno_text(err)));
 }
 
+// The inputs of this run, as check_outputs() last saw them: the final
+// rename checks its target against them again (a path can be replaced by a
+// symlink or a hard link to an input while the flights run).
+std::mutex g_inputs_mutex;
+std::vector<RunInputs::Entry> g_inputs;
+
+const RunInputs::Entry* input_with(dev_t dev, ino_t ino) {
+  const std::lock_guard<std::mutex> lock(g_inputs_mutex);
+  for (const RunInputs::Entry& e : g_inputs)
+    if (e.dev == dev && e.ino == ino) return &e;
+  return nullptr;
+}
+
+[[noreturn]] void refuse_input(const fs::path& target, const RunInputs::Entry& e) {
+  throw RunError(fmt::format(
+      "output {}: is now {} ('{}'), an input of this run (the path changed during the run): "
+      "refusing to overwrite it; nothing was written",
+      target.string(), e.what, e.path));
+}
+
+class DirFd {
+ public:
+  explicit DirFd(const fs::path& dir)
+      : fd_(::open(dir.c_str(), O_PATH | O_DIRECTORY | O_CLOEXEC)) {}
+  ~DirFd() {
+    if (fd_ >= 0) ::close(fd_);
+  }
+  DirFd(const DirFd&) = delete;
+  DirFd& operator=(const DirFd&) = delete;
+  int get() const { return fd_; }
+
+ private:
+  int fd_;
+};
+
 }  // namespace
+
+void set_run_inputs(const RunInputs& inputs) {
+  const std::lock_guard<std::mutex> lock(g_inputs_mutex);
+  g_inputs = inputs.entries();
+}
 
 OutputTarget resolve_output(const fs::path& path, const std::string& option) {
   OutputTarget t;
@@ -178,6 +220,7 @@ bool folder_is_writable(const fs::path& folder, std::string* why) {
 }
 
 void check_outputs(const std::vector<OutputRequest>& outputs, const RunInputs& inputs) {
+  set_run_inputs(inputs);
   std::vector<std::pair<Identity, const OutputRequest*>> seen;
   for (const OutputRequest& o : outputs) {
     if (o.path.empty()) continue;
@@ -213,7 +256,29 @@ void check_outputs(const std::vector<OutputRequest>& outputs, const RunInputs& i
   }
 }
 
-AtomicOutput::AtomicOutput(const fs::path& target) : target_(resolve_output(target, "output")) {
+namespace {
+
+// The output path resolved again when the write starts, after the flights:
+// what was checked before them may have changed (the folder removed, the
+// file replaced by a symlink): a run error then, not an input error.
+OutputTarget resolve_at_write(const fs::path& target) {
+  OutputTarget t;
+  try {
+    t = resolve_output(target, "output");
+  } catch (const InputError& e) {
+    throw RunError(fmt::format("{} (it was checked before the run: it changed during the run; "
+                               "nothing was written)",
+                               e.what()));
+  }
+  struct stat st {};
+  if (t.kind == OutputTarget::Kind::Regular && ::stat(t.path.c_str(), &st) == 0)
+    if (const RunInputs::Entry* e = input_with(st.st_dev, st.st_ino)) refuse_input(target, *e);
+  return t;
+}
+
+}  // namespace
+
+AtomicOutput::AtomicOutput(const fs::path& target) : target_(resolve_at_write(target)) {
   if (target_.kind == OutputTarget::Kind::WriteThrough) {
     temp_ = fs::temp_directory_path() / fmt::format("sabat-{}.partial-{}",
                                                     target_.path.filename().string(),
@@ -251,17 +316,66 @@ void AtomicOutput::commit() {
     }
     fs::remove(temp_, ec);
   } else {
-    fs::rename(temp_, target_.path, ec);
-    if (ec) {
-      const std::string msg = ec.message();
-      fs::remove(temp_, ec);
-      throw RunError(fmt::format("cannot rename '{}' to '{}': {}", temp_.string(),
-                                 target_.path.string(), msg));
-    }
+    rename_into_place();
   }
   committed_ = true;
   release_pending_file(slot_);
   slot_ = -1;
+}
+
+// The rename, with the target checked against the run's inputs atomically
+// where Linux allows: renameat2(RENAME_EXCHANGE) swaps the new file and the
+// directory entry in one step; the entry that comes out is then checked,
+// and swapped back if it is an input (the input was never modified, only
+// renamed away and back). A new target: RENAME_NOREPLACE (whatever
+// appeared there meanwhile goes through the exchange). A file system
+// without renameat2 (EINVAL, ENOSYS): the entry is checked, then renamed
+// over (a window of microseconds between the two).
+void AtomicOutput::rename_into_place() {
+  const fs::path dir = folder_of(target_.path);
+  const std::string name = target_.path.filename().string();
+  const std::string tmp = temp_.filename().string();
+  std::error_code ec;
+  auto fail = [&](const std::string& msg) {
+    fs::remove(temp_, ec);
+    throw RunError(fmt::format("cannot rename '{}' to '{}': {}", temp_.string(),
+                               target_.path.string(), msg));
+  };
+  const DirFd d(dir);
+  if (d.get() < 0) {
+    const int e = errno;
+    fs::remove(temp_, ec);
+    throw RunError(fmt::format("output {}: its folder '{}' cannot be opened: {} (it changed "
+                               "during the run; nothing was written)",
+                               target_.requested.string(), dir.string(), errno_text(e)));
+  }
+  if (::renameat2(d.get(), tmp.c_str(), d.get(), name.c_str(), RENAME_NOREPLACE) == 0) return;
+  if (errno != EEXIST && errno != EINVAL && errno != ENOSYS) fail(errno_text(errno));
+  if (::renameat2(d.get(), tmp.c_str(), d.get(), name.c_str(), RENAME_EXCHANGE) == 0) {
+    struct stat st {};
+    const bool got = ::fstatat(d.get(), tmp.c_str(), &st, AT_SYMLINK_NOFOLLOW) == 0;
+    const RunInputs::Entry* in = got && S_ISREG(st.st_mode) ? input_with(st.st_dev, st.st_ino)
+                                                            : nullptr;
+    if (in || (got && S_ISLNK(st.st_mode))) {
+      // Back as it was; the new file is removed.
+      ::renameat2(d.get(), tmp.c_str(), d.get(), name.c_str(), RENAME_EXCHANGE);
+      fs::remove(temp_, ec);
+      if (in) refuse_input(target_.requested, *in);
+      throw RunError(fmt::format("output {}: '{}' was replaced by a symlink during the run: "
+                                 "refusing to replace it; nothing was written",
+                                 target_.requested.string(), target_.path.string()));
+    }
+    ::unlinkat(d.get(), tmp.c_str(), 0);  // the old file, now under the temporary name
+    return;
+  }
+  if (errno != EINVAL && errno != ENOSYS) fail(errno_text(errno));
+  struct stat st {};
+  if (::fstatat(d.get(), name.c_str(), &st, 0) == 0)
+    if (const RunInputs::Entry* in = input_with(st.st_dev, st.st_ino)) {
+      fs::remove(temp_, ec);
+      refuse_input(target_.requested, *in);
+    }
+  if (::renameat(d.get(), tmp.c_str(), d.get(), name.c_str()) != 0) fail(errno_text(errno));
 }
 
 void write_output_text(const fs::path& path, const std::string& text) {

@@ -258,6 +258,68 @@ TEST(OutputIsInput, FlightFileAndSoundingAreRefusedByInode) {
   EXPECT_TRUE(partial_files(d).empty());
 }
 
+// The input check is repeated when the output is written, and atomically
+// with its rename: a path replaced during the run by a symlink or a hard
+// link to an input is refused (RunError), the input left byte for byte.
+TEST(OutputIsInput, InputSwappedInDuringTheRunIsNeverOverwritten) {
+  namespace io = sabat::io;
+  const fs::path d = temp_dir("swap");
+  spit(d / "input.txt", "precious");
+  io::RunInputs in;
+  in.add_file(d / "input.txt", "the sounding file");
+  io::check_outputs({{d / "out.txt", "-o"}}, in);  // passes: out.txt is new
+  // Replaced by a symlink to the input after the check (during the flights).
+  fs::create_symlink("input.txt", d / "out.txt");
+  try {
+    io::write_output_text(d / "out.txt", "result");
+    ADD_FAILURE() << "the write went through";
+  } catch (const sabat::RunError& e) {
+    EXPECT_NE(std::string(e.what()).find("is now the sounding file"), std::string::npos)
+        << e.what();
+  }
+  EXPECT_EQ(slurp(d / "input.txt"), "precious");
+  fs::remove(d / "out.txt");
+  // Replaced by a hard link to the input between the start of the write
+  // and the rename: the exchange sees the input come out and swaps back.
+  {
+    io::AtomicOutput out(d / "out.txt");
+    spit(out.temp_path(), "result");
+    fs::create_hard_link(d / "input.txt", d / "out.txt");
+    EXPECT_THROW(out.commit(), sabat::RunError);
+  }
+  EXPECT_EQ(slurp(d / "input.txt"), "precious");
+  EXPECT_EQ(slurp(d / "out.txt"), "precious");  // the link, as it was
+  EXPECT_TRUE(partial_files(d).empty());
+  // An ordinary output is still replaced, and a new one created.
+  fs::remove(d / "out.txt");
+  spit(d / "out.txt", "old");
+  io::write_output_text(d / "out.txt", "new");
+  EXPECT_EQ(slurp(d / "out.txt"), "new");
+  io::write_output_text(d / "new.txt", "fresh");
+  EXPECT_EQ(slurp(d / "new.txt"), "fresh");
+  EXPECT_TRUE(partial_files(d).empty());
+  io::set_run_inputs({});
+}
+
+// The output folder removed during the run: a run error (exit 1) saying
+// so, not an input error after the flights.
+TEST(OutputIsInput, OutputFolderRemovedDuringTheRunIsARunError) {
+  namespace io = sabat::io;
+  const fs::path d = temp_dir("gone");
+  fs::create_directories(d / "sub");
+  io::check_outputs({{d / "sub/out.txt", "-o"}});
+  fs::remove_all(d / "sub");
+  try {
+    io::write_output_text(d / "sub/out.txt", "result");
+    ADD_FAILURE() << "no error";
+  } catch (const sabat::RunError& e) {
+    EXPECT_NE(std::string(e.what()).find("does not exist (it was checked before the run: it "
+                                         "changed during the run"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
 TEST(OutputIsInput, EnsembleFileAndSoundingFolderAreRefused) {
   const fs::path d = temp_dir("ens-input");
   fs::create_directories(d / "snd");

@@ -19,6 +19,10 @@
 #include <thread>
 #include <vector>
 
+#include <fmt/format.h>
+
+#include "sabat/core/error.hpp"
+#include "sabat/ensemble/checkpoint.hpp"
 #include "sabat/io/hdf5.hpp"
 
 namespace fs = std::filesystem;
@@ -363,3 +367,89 @@ TEST(Resume, WindowKilledAndResumedGivesTheSameDatasets) {
 }
 
 }  // namespace
+
+namespace {
+sabat::ensemble::EnsembleRun one_member(std::int64_t id) {
+  sabat::ensemble::EnsembleRun r;
+  sabat::ensemble::MemberRecord m;
+  m.id = id;
+  m.summary.message = "member " + std::to_string(id);
+  r.members.push_back(m);
+  return r;
+}
+}  // namespace
+
+// A live checkpoint is locked (flock): a second run on the same output is
+// refused with the file named, before it truncates or reads anything; once
+// the first run ends, the file can be taken over.
+TEST(Resume, LiveCheckpointIsLockedAgainstASecondRun) {
+  namespace se = sabat::ensemble;
+  const fs::path d = temp_dir("lock");
+  const fs::path ck = d / "out.h5.checkpoint";
+  const se::RunFingerprint fp{42, "test run"};
+  {
+    se::Checkpoint a(ck, fp, false);
+    a.record(0, one_member(0));
+    a.flush();
+    const auto size = fs::file_size(ck);
+    for (bool resume : {false, true}) {
+      try {
+        se::Checkpoint b(ck, fp, resume);
+        ADD_FAILURE() << "a second checkpoint on a live one was opened";
+      } catch (const sabat::InputError& e) {
+        EXPECT_NE(std::string(e.what()).find(ck.string() + ": the checkpoint is in use by another "
+                                                            "running sabat"),
+                  std::string::npos)
+            << e.what();
+      }
+      EXPECT_EQ(fs::file_size(ck), size) << resume;  // not truncated
+    }
+  }
+  se::Checkpoint c(ck, fp, true);
+  EXPECT_EQ(c.restored_count(), 1u);
+}
+
+// The resume note says what was dropped: a torn last record, or a corrupt
+// record inside the file (with the members after it flown again).
+TEST(Resume, RepairNotesTellTornTailFromCorruptionInside) {
+  namespace se = sabat::ensemble;
+  const fs::path d = temp_dir("notes");
+  const fs::path ck = d / "out.h5.checkpoint";
+  const se::RunFingerprint fp{7, "test run"};
+  {
+    se::Checkpoint a(ck, fp, false);
+    for (int k = 0; k < 3; ++k) a.record(0, one_member(k));
+  }
+  std::string bytes = slurp(ck);
+  const auto header = se::checkpoint_header(fp).size();
+  const auto rec = (bytes.size() - header) / 3;
+  // Torn: the last record loses 7 bytes.
+  {
+    std::ofstream(ck, std::ios::binary) << bytes.substr(0, bytes.size() - 7);
+    const se::Checkpoint c(ck, fp, true);
+    EXPECT_EQ(c.restored_count(), 2u);
+    EXPECT_EQ(c.repair_note(), "a torn last record was dropped");
+  }
+  // Corrupt inside: a byte of the second record's payload flipped.
+  {
+    std::string bad = bytes;
+    bad[header + rec + 20] = static_cast<char>(bad[header + rec + 20] ^ 0x5a);
+    std::ofstream(ck, std::ios::binary) << bad;
+    const se::Checkpoint c(ck, fp, true);
+    EXPECT_EQ(c.restored_count(), 1u);
+    EXPECT_NE(c.repair_note().find(fmt::format("the record at byte {} is corrupt", header + rec)),
+              std::string::npos)
+        << c.repair_note();
+    EXPECT_NE(c.repair_note().find(fmt::format("the {} bytes after it were dropped", 2 * rec)),
+              std::string::npos)
+        << c.repair_note();
+  }
+  // The scan itself: the whole file, every record.
+  const se::CheckpointScan s =
+      se::scan_checkpoint(std::vector<std::byte>(reinterpret_cast<const std::byte*>(bytes.data()),
+                                                 reinterpret_cast<const std::byte*>(bytes.data()) +
+                                                     bytes.size()));
+  EXPECT_TRUE(s.header);
+  EXPECT_EQ(s.count, 3u);
+  EXPECT_EQ(s.dropped_bytes, 0u);
+}

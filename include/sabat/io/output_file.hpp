@@ -76,7 +76,14 @@ struct OutputRequest {
 
 //! The checks of the file comment, before the first flight. Throws
 //! InputError "OPTION PATH: reason" on the first problem.
+//! Also remembers `inputs` (set_run_inputs) for the final renames.
 void check_outputs(const std::vector<OutputRequest>& outputs, const RunInputs& inputs = {});
+
+//! The run's inputs that every AtomicOutput checks its target against when
+//! it starts writing and again, atomically with the rename, when it
+//! commits: a path replaced during the run by a symlink or a hard link to
+//! an input is refused (RunError), the input left as it was.
+void set_run_inputs(const RunInputs& inputs);
 
 //! One output file being written (see the file comment). Write the data to
 //! temp_path(), then commit(). The destructor removes the temporary file
@@ -98,6 +105,7 @@ class AtomicOutput {
   void commit();
 
  private:
+  void rename_into_place();
   OutputTarget target_;
   std::filesystem::path temp_;
   int slot_ = -1;
