@@ -178,6 +178,20 @@ MemoryEstimate estimate_ensemble_memory(const ensemble::EnsembleConfig& cfg, int
   return total(t);
 }
 
+// A window's output is assembled in memory (HDF5's core driver) until it
+// is complete: per candidate, a group of datasets whose object headers and
+// attributes take kCandidateGroupBytes besides the data. Measured on
+// ny-alesund soundings, 2 members, 121 grid points (7 200 s / 60 s), one
+// thread: the file grows by 94 kB per candidate, of which 16 kB are data;
+// the process's peak RSS by 214 kB per candidate (501 candidates: 177 MB,
+// 2 001: 498 MB): 2.3 times the file's growth (the image grown in 1 MiB
+// steps, HDF5's metadata and free lists). kCandidateMemoryFactor rounds it
+// up; kWindowBaseBytes is the peak RSS less the candidates' share (69 MB:
+// the program, the sounding archive, HDF5).
+constexpr double kCandidateGroupBytes = 80e3;
+constexpr double kCandidateMemoryFactor = 3.0;
+constexpr double kWindowBaseBytes = 100e6;
+
 MemoryEstimate estimate_window_memory(const window::WindowConfig& cfg, int threads, bool resume) {
   const ensemble::EnsembleConfig& c = cfg.ensemble;
   const double members = static_cast<double>(c.members);
@@ -194,6 +208,31 @@ MemoryEstimate estimate_window_memory(const window::WindowConfig& cfg, int threa
                    (kMemberRecordBytes + 8.0 * static_cast<double>(c.uncertain.size()) +
                     (in_memory ? n_track * 3 * 4 : 0.0)),
                fmt::format("{:.0f} candidates x {:.0f} members", candidates, members), "members"});
+  // Every candidate's state until the output is written: its statistics
+  // (mean, std, count and the percentiles of two grid series), its members'
+  // outcomes, and its share of the in-memory output file.
+  const double P = static_cast<double>(c.statistics.percentiles.size());
+  const double stats = 2.0 * n_grid * (3.0 + P) * 8.0;
+  const double member_out =
+      members * (kMemberRecordBytes + 8.0 * static_cast<double>(c.uncertain.size()) +
+                 n_track * 3 * 4 + 64.0);
+  t.push_back({candidates * (stats + kCandidateMemoryFactor *
+                                         (kCandidateGroupBytes + stats + member_out)),
+               fmt::format("{:.0f} candidates, each with its statistics ({:.0f} grid points) and "
+                           "its part of the output file, held until the output is written",
+                           candidates, n_grid),
+               "candidates"});
+  if (resume) {
+    // The checkpoint is read whole, and its records kept until each
+    // candidate is flown: two copies of every member's image.
+    const double image = 64.0 + kMemberRecordBytes + 8.0 * static_cast<double>(c.uncertain.size()) +
+                         (2 * n_grid + 3 * n_track) * 4;
+    t.push_back({2.0 * candidates * members * image,
+                 fmt::format("the checkpoint of {:.0f} candidates x {:.0f} members, read back",
+                             candidates, members),
+                 "candidates"});
+  }
+  t.push_back({kWindowBaseBytes, "the program, its soundings and the output's fixed part", ""});
   t.push_back(thread_term(c, threads));
   return total(t);
 }

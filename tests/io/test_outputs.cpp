@@ -24,12 +24,14 @@
 #include <vector>
 
 #include "sabat/core/error.hpp"
+#include "sabat/core/time.hpp"
 #include "sabat/ensemble/config.hpp"
 #include "sabat/ensemble/runner.hpp"
 #include "sabat/flight/config.hpp"
 #include "sabat/io/output_file.hpp"
 #include "sabat/io/pending_files.hpp"
 #include "sabat/io/run_checks.hpp"
+#include "sabat/window/config.hpp"
 
 namespace fs = std::filesystem;
 
@@ -489,6 +491,62 @@ TEST(RunChecks, MemoryEstimateRefusesBeforeAnyFlight) {
 
 // The limit in the files: [run] max_memory_gb of a flight or an ensemble
 // (and so of a window, whose ensemble part it is); --max-memory overrides it.
+namespace {
+//! A window of n candidates (one every `step_h` from 2019-12-01), 2 members,
+//! 121 grid points: the configuration whose memory was measured.
+sabat::window::WindowConfig many_candidates(double step_h, int n) {
+  const std::string text =
+      "name = \"many\"\nmembers = 2\nseed = 1\nflight = \"" + std::string(SABAT_SOURCE_DIR) +
+      "/ensembles/isa-per-axis.toml\"\n[soundings]\nfolder = \"" + kSoundings +
+      "\"\nhours = [12]\n[statistics]\ngrid_step_s = 60.0\n[candidates]\n"
+      "from = \"2019-12-01T00:00:00Z\"\nto = \"" +
+      sabat::iso8601(sabat::unix_time(2019, 12, 1, 0) + (n - 1) * step_h * 3600.0) +
+      "\"\nstep_h = " + std::to_string(step_h) +
+      "\nsounding_tolerance_h = 24\n[mission]\nmin_float_altitude_m = 30000.0\n"
+      "min_float_duration_s = 600.0\nflight_time_s = 3600.0\ndescent_allowance_s = 3600.0\n"
+      "[[uncertain]]\nname = \"gas.free_lift\"\ndistribution = \"uniform\"\nmin = 0.12\n"
+      "max = 0.2\n";
+  return sabat::window::parse_window_toml(text, "w.toml", SABAT_SOURCE_DIR);
+}
+}  // namespace
+
+// A window holds every candidate's statistics and its part of the output
+// (assembled in memory) until the end: the estimate counts them. Measured
+// (sabat window, 1 thread, /usr/bin/time): 501 candidates x 2 members
+// peaked at 177 MB, 2 001 at 498 MB; the estimate must cover both, within
+// 1.6 times. 10^4 candidates (which reached 2.2 GB when the estimate said
+// 0.002 GB) are refused at --max-memory 0.2, 10^5 at 1 GB; a resume counts
+// the checkpoint read back besides; both are accepted with room.
+TEST(RunChecks, WindowEstimateCoversEveryCandidate) {
+  namespace io = sabat::io;
+  for (const auto& [n, measured] : {std::pair{501, 176.7e6}, std::pair{2001, 498.4e6}}) {
+    const auto cfg = many_candidates(0.048, n);
+    ASSERT_EQ(cfg.candidates.times_unix.size(), static_cast<std::size_t>(n));
+    const double e = io::estimate_window_memory(cfg, 1, false).bytes;
+    EXPECT_GE(e, measured) << n;
+    EXPECT_LE(e, 1.6 * measured) << n;
+  }
+  const auto c4 = many_candidates(1.0, 10000), c5 = many_candidates(0.1, 100000);
+  ASSERT_EQ(c5.candidates.times_unix.size(), 100000u);
+  const io::MemoryEstimate e4 = io::estimate_window_memory(c4, 2, false);
+  EXPECT_GE(e4.bytes, 2.2e9);
+  EXPECT_EQ(e4.driver_key, "candidates");
+  EXPECT_THROW(io::check_memory(e4, "w.toml", 0.2e9), sabat::InputError);
+  EXPECT_NO_THROW(io::check_memory(e4, "w.toml", 4e9));
+  const io::MemoryEstimate e5 = io::estimate_window_memory(c5, 2, false);
+  const io::MemoryEstimate r5 = io::estimate_window_memory(c5, 2, true);
+  EXPECT_THROW(io::check_memory(e5, "w.toml", 1e9), sabat::InputError);
+  EXPECT_GT(r5.bytes, e5.bytes);
+  EXPECT_NO_THROW(io::check_memory(r5, "w.toml", 40e9));
+  try {
+    io::check_memory(e5, "w.toml", 1e9);
+  } catch (const sabat::InputError& x) {
+    EXPECT_NE(std::string(x.what()).find("w.toml: candidates: 100000 candidates"),
+              std::string::npos)
+        << x.what();
+  }
+}
+
 TEST(RunChecks, MemoryLimitFromTheRunTable) {
   const fs::path d = temp_dir("memory-key");
   // 2 members need a few hundred kB (MemoryEstimatesCountTheGrowingArrays):
