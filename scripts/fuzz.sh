@@ -40,9 +40,15 @@ for t in "${TARGETS[@]}"; do
   work="$BUILD/fuzz-work/$t"
   mkdir -p "$work/corpus"
   log="$work/log.txt"
+  # netcdf: netcdf-c allocates what a corrupt header declares (tens of GB):
+  # the allocation fails (NULL, an input error, as without the sanitizers:
+  # __asan_default_options in fuzz_target.cpp); libFuzzer's own malloc limit
+  # (2 GB) would report it first, so it is raised for that target.
+  EXTRA=()
+  [ "$t" = netcdf ] && EXTRA=(-malloc_limit_mb=1048576)
   start=$(date +%s)
   # The seed corpus is the second folder: libFuzzer adds new inputs to the first only.
-  if "$exe" "${LIMIT[@]}" "${SEED[@]}" -print_final_stats=1 -artifact_prefix="$work/" \
+  if "$exe" "${LIMIT[@]}" "${SEED[@]}" "${EXTRA[@]}" -print_final_stats=1 -artifact_prefix="$work/" \
       "$work/corpus" "tests/fuzz/corpus/$t" > "$log" 2>&1; then
     rc=0
   else

@@ -4,7 +4,9 @@
 // without decoding their values.
 #include <eccodes.h>
 
+#include <cstdint>
 #include <cstdio>
+#include <cstring>
 #include <limits>
 #include <memory>
 #include <mutex>
@@ -42,6 +44,31 @@ void install_assertion_handler() {
   static std::once_flag once;
   std::call_once(once, [] { codes_set_codes_assertion_failed_proc(&on_eccodes_assertion); });
 }
+
+}  // namespace
+
+}  // namespace sabat::atmosphere
+
+// Under LeakSanitizer (the sanitizer and fuzz builds): what ecCodes had
+// allocated inside a decode that its assertion handler left by the
+// exception above is lost by design (tens of kB per corrupt message);
+// those allocations, and only those (their stacks are in libeccodes), are
+// not reported as leaks.
+#if defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define SABAT_LSAN 1
+#endif
+#endif
+#if defined(__SANITIZE_ADDRESS__)
+#define SABAT_LSAN 1
+#endif
+#ifdef SABAT_LSAN
+extern "C" const char* __lsan_default_suppressions() { return "leak:libeccodes.so\n"; }
+#endif
+
+namespace sabat::atmosphere {
+
+namespace {
 
 struct FileCloser {
   void operator()(std::FILE* f) const { std::fclose(f); }
@@ -131,9 +158,62 @@ void read_grib_messages(const std::string& file, std::FILE* f, GridDataset::Buil
 
 }  // namespace
 
+namespace {
+
+//! The framing of every message, checked before ecCodes sees the file: each
+//! "GRIB" (after any bytes ecCodes also skips, such as a WMO bulletin
+//! header) starts a message whose declared length (GRIB1: 3 bytes, GRIB2:
+//! 8 bytes) ends inside the file with the "7777" end marker. ecCodes 2.28
+//! makes a handle of a message without it and then frees its buffer twice
+//! (found by the grib fuzz target): such a file is refused here. GRIB1
+//! messages over 8 MB (ECMWF's large-message length encoding) are left to
+//! ecCodes.
+void check_framing(const std::string& file, std::FILE* f) {
+  std::vector<unsigned char> d;
+  {
+    unsigned char buf[1 << 16];
+    for (std::size_t n; (n = std::fread(buf, 1, sizeof buf, f)) > 0;) d.insert(d.end(), buf, buf + n);
+    std::rewind(f);
+  }
+  std::size_t pos = 0;
+  int n = 0;
+  for (;;) {
+    std::size_t at = pos;
+    while (at + 4 <= d.size() && std::memcmp(d.data() + at, "GRIB", 4) != 0) ++at;
+    if (at + 4 > d.size()) return;
+    ++n;
+    if (at + 16 > d.size())
+      throw InputError(fmt::format("{}: message {} (byte {}): truncated within its first 16 bytes",
+                                   file, n, at));
+    const int edition = d[at + 7];
+    std::uint64_t len = 0;
+    if (edition == 1) {
+      len = (std::uint64_t{d[at + 4]} << 16) | (std::uint64_t{d[at + 5]} << 8) | d[at + 6];
+      if (len & 0x800000) return;  // a large GRIB1 message: ecCodes' own rules
+    } else if (edition == 2) {
+      for (int k = 8; k < 16; ++k) len = (len << 8) | d[at + static_cast<std::size_t>(k)];
+    } else {
+      throw InputError(fmt::format("{}: message {} (byte {}): GRIB edition {} (expected 1 or 2)",
+                                   file, n, at, edition));
+    }
+    if (len < 16 || len > d.size() - at)
+      throw InputError(fmt::format("{}: message {} (byte {}): declares {} bytes, {} are left in the "
+                                   "file (truncated or corrupt)",
+                                   file, n, at, len, d.size() - at));
+    if (std::memcmp(d.data() + at + len - 4, "7777", 4) != 0)
+      throw InputError(fmt::format("{}: message {} (byte {}): no end marker '7777' at its declared "
+                                   "length of {} bytes (corrupt)",
+                                   file, n, at, len));
+    pos = at + static_cast<std::size_t>(len);
+  }
+}
+
+}  // namespace
+
 void read_grib_file(const std::string& file, GridDataset::Builder& b) {
   std::unique_ptr<std::FILE, FileCloser> f(std::fopen(file.c_str(), "rb"));
   if (!f) throw InputError(fmt::format("{}: cannot open the GRIB file", file));
+  check_framing(file, f.get());
   install_assertion_handler();
   // GFS packs u and v into one multi-field message: read every field of it.
   codes_grib_multi_support_on(nullptr);

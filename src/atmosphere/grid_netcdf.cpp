@@ -9,6 +9,7 @@
 //   levels      in hPa (units "hPa" or "millibars"), or Pa (units "Pa").
 #include <netcdf.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -338,17 +339,19 @@ void check_classic_size(const NcFile& nc) {
       }
       std::size_t len = 0;
       if (nc_inq_dimlen(id, dimids[k], &len) != NC_NOERR) return;
-      n *= len;
-      if (n > (std::uint64_t{1} << 50)) break;  // absurd; the size check below refuses it
+      n = len > 0 && n > (std::uint64_t{1} << 60) / len ? (std::uint64_t{1} << 60) : n * len;
     }
     if (record) {
-      recsize += pad4(n);
+      recsize = std::min<std::uint64_t>(recsize + pad4(n), std::uint64_t{1} << 61);
       ++n_rec_vars;
     } else {
-      fixed += pad4(n);
+      fixed = std::min<std::uint64_t>(fixed + pad4(n), std::uint64_t{1} << 61);
     }
   }
-  const std::uint64_t want = header + fixed + static_cast<std::uint64_t>(numrecs) * recsize;
+  // In long double: a corrupt header's counts must not wrap around.
+  const long double want_ld = static_cast<long double>(header) + static_cast<long double>(fixed) +
+                              static_cast<long double>(numrecs) * static_cast<long double>(recsize);
+  const std::uint64_t want = want_ld > 1.8e19L ? UINT64_MAX : static_cast<std::uint64_t>(want_ld);
   struct stat st {};
   if (::stat(nc.file().c_str(), &st) != 0) return;
   const auto have = static_cast<std::uint64_t>(st.st_size);

@@ -128,7 +128,13 @@ void register_ensemble(CLI::App& app, Action& action) {
   auto* cmd = app.add_subcommand("ensemble", "Run a Monte Carlo ensemble of flights");
   cmd->add_option("ENSEMBLE", args->file, "ensemble file (TOML, docs/ensemble-file.md)")
       ->required();
-  cmd->add_option("-o,--output", args->output, "HDF5 output (default: <ensemble name>.h5)");
+  cmd->add_option("-o,--output", args->output, "HDF5 output (default: <ensemble name>.h5)")
+      ->check(CLI::Validator(
+          [](std::string& s) {
+            return s.empty() ? std::string("an empty file name (leave the option out for the default)")
+                             : std::string();
+          },
+          "PATH"));
   cmd->add_option("--members", args->members, "number of members (overrides the file)")
       ->check(integer_at_least(1));
   add_seed_option(cmd, args->seed);

@@ -84,7 +84,13 @@ void register_fly(CLI::App& app, Action& action) {
       ->required()
       ->check(CLI::ExistingFile);
   cmd->add_option("-o,--output", *out,
-                  "write the trajectory, events and configuration to this HDF5 file");
+                  "write the trajectory, events and configuration to this HDF5 file")
+      ->check(CLI::Validator(
+          [](std::string& s) {
+            return s.empty() ? std::string("an empty file name (leave the option out for the default)")
+                             : std::string();
+          },
+          "PATH"));
   cmd->add_option("--csv", *csv, "write the trajectory as CSV");
   cmd->add_option("--summary-json", *json, "write the summary scalars as JSON");
   cmd->add_flag("-q,--quiet", *quiet, "do not print the summary");

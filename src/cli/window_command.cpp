@@ -78,7 +78,13 @@ void register_window(CLI::App& app, Action& action) {
   auto args = std::make_shared<WindowArgs>();
   auto* cmd = app.add_subcommand("window", "Rank candidate launch times by their risks");
   cmd->add_option("WINDOW", args->file, "window file (TOML, docs/window-file.md)")->required();
-  cmd->add_option("-o,--output", args->output, "HDF5 output (default: <window file stem>.h5)");
+  cmd->add_option("-o,--output", args->output, "HDF5 output (default: <window file stem>.h5)")
+      ->check(CLI::Validator(
+          [](std::string& s) {
+            return s.empty() ? std::string("an empty file name (leave the option out for the default)")
+                             : std::string();
+          },
+          "PATH"));
   cmd->add_option("--csv", args->csv, "CSV table of the candidates");
   cmd->add_option("--members", args->members, "members per candidate (overrides the file)")
       ->check(integer_at_least(1));

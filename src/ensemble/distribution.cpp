@@ -118,6 +118,10 @@ std::string Distribution::check() const {
     case DistributionKind::Uniform:
       if (!finite(min) || !finite(max) || !(min < max))
         return fmt::format("min = {}, max = {}: must be finite with min < max", min, max);
+      // A draw is min + u (max - min): the width must be finite too (over
+      // +-1e308 it overflows to inf and every draw is inf or NaN).
+      if (!finite(max - min))
+        return fmt::format("min = {}, max = {}: max - min overflows (must be finite)", min, max);
       return {};
     case DistributionKind::Lognormal:
       if (!finite(median) || median <= 0.0) return fmt::format("median = {}: must be > 0", median);

@@ -17,6 +17,14 @@
 #include "sabat/flight/config_toml.hpp"
 #include "sabat/window/config.hpp"
 
+
+// A C library asked for an absurd amount of memory (netcdf-c allocates
+// what a corrupt header declares, e.g. 34 GB): without the sanitizers
+// calloc returns NULL and the reader an error (an InputError); the
+// sanitizer's allocator is made to do the same. C++ allocations (new)
+// that fail are still reported.
+extern "C" const char* __asan_default_options() { return "allocator_may_return_null=1"; }
+
 namespace fs = std::filesystem;
 
 namespace {
