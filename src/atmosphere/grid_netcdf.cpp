@@ -38,6 +38,14 @@ constexpr std::size_t kMaxCoordinateValues = 100000;
 class NcFile {
  public:
   explicit NcFile(const std::string& file) : file_(file) {
+    // netcdf-c copies a name of any length into the caller's buffer, and a
+    // corrupt classic header's name can be longer than NC_MAX_NAME: the
+    // buffers are as long as the file. (netcdf-c 4.9.0 can still copy more
+    // than that from a corrupt header: tests/fuzz/open-findings/netcdf/.)
+    struct stat st {};
+    name_cap_ = NC_MAX_NAME + 1;
+    if (::stat(file.c_str(), &st) == 0 && st.st_size > 0)
+      name_cap_ = std::max<std::size_t>(name_cap_, static_cast<std::size_t>(st.st_size) + 1);
     if (const int e = nc_open(file.c_str(), NC_NOWRITE, &id_); e != NC_NOERR)
       throw InputError(fmt::format("{}: cannot open the NetCDF file ({})", file, nc_strerror(e)));
   }
@@ -101,10 +109,12 @@ class NcFile {
     return x;
   }
   std::string var_name(int var) const {
-    char buf[NC_MAX_NAME + 1] = {};
-    if (var == NC_GLOBAL || nc_inq_varname(id_, var, buf) != NC_NOERR) return "(global)";
-    return buf;
+    std::string buf(name_cap_, '\0');
+    if (var == NC_GLOBAL || nc_inq_varname(id_, var, buf.data()) != NC_NOERR) return "(global)";
+    return buf.c_str();
   }
+  //! A buffer for netcdf-c's name queries (name_buffer().data()).
+  std::string name_buffer() const { return std::string(name_cap_, '\0'); }
   std::vector<int> dims(int var) const {
     int nd = 0;
     check(nc_inq_varndims(id_, var, &nd), "variable dimensions");
@@ -113,9 +123,9 @@ class NcFile {
     return d;
   }
   std::string dim_name(int dim) const {
-    char buf[NC_MAX_NAME + 1] = {};
-    check(nc_inq_dimname(id_, dim, buf), "dimension name");
-    return buf;
+    std::string buf = name_buffer();
+    check(nc_inq_dimname(id_, dim, buf.data()), "dimension name");
+    return buf.c_str();
   }
   std::size_t dim_len(int dim) const {
     std::size_t n = 0;
@@ -138,6 +148,7 @@ class NcFile {
  private:
   std::string file_;
   int id_ = -1;
+  std::size_t name_cap_ = NC_MAX_NAME + 1;
 };
 
 //! The first of the names that exists as a variable.
@@ -300,21 +311,21 @@ void check_classic_size(const NcFile& nc) {
   auto att_list = [&](int var, int natts) {
     std::uint64_t b = 4 + w;
     for (int a = 0; a < natts; ++a) {
-      char name[NC_MAX_NAME + 1] = {};
+      std::string name = nc.name_buffer();
       nc_type t = NC_NAT;
       std::size_t len = 0;
-      if (nc_inq_attname(id, var, a, name) != NC_NOERR ||
-          nc_inq_att(id, var, name, &t, &len) != NC_NOERR)
+      if (nc_inq_attname(id, var, a, name.data()) != NC_NOERR ||
+          nc_inq_att(id, var, name.c_str(), &t, &len) != NC_NOERR)
         return b;
-      b += name_size(name) + 4 + w + pad4(len * type_size(t));
+      b += name_size(name.c_str()) + 4 + w + pad4(len * type_size(t));
     }
     return b;
   };
   header += 4 + w;
   for (int d = 0; d < ndims; ++d) {
-    char name[NC_MAX_NAME + 1] = {};
-    if (nc_inq_dimname(id, d, name) != NC_NOERR) return;
-    header += name_size(name) + w;
+    std::string name = nc.name_buffer();
+    if (nc_inq_dimname(id, d, name.data()) != NC_NOERR) return;
+    header += name_size(name.c_str()) + w;
   }
   header += att_list(NC_GLOBAL, ngatts);
   header += 4 + w;
@@ -323,12 +334,13 @@ void check_classic_size(const NcFile& nc) {
   std::uint64_t fixed = 0, recsize = 0;
   int n_rec_vars = 0;
   for (int v = 0; v < nvars; ++v) {
-    char name[NC_MAX_NAME + 1] = {};
+    std::string name = nc.name_buffer();
     nc_type t = NC_NAT;
     int nd = 0, natts = 0;
+    if (nc_inq_varndims(id, v, &nd) != NC_NOERR || nd < 0 || nd > NC_MAX_VAR_DIMS) return;
     int dimids[NC_MAX_VAR_DIMS] = {};
-    if (nc_inq_var(id, v, name, &t, &nd, dimids, &natts) != NC_NOERR) return;
-    header += name_size(name) + w + static_cast<std::uint64_t>(nd) * w + att_list(v, natts) + 4 +
+    if (nc_inq_var(id, v, name.data(), &t, &nd, dimids, &natts) != NC_NOERR) return;
+    header += name_size(name.c_str()) + w + static_cast<std::uint64_t>(nd) * w + att_list(v, natts) + 4 +
               w + begin_w;
     std::uint64_t n = type_size(t);
     bool record = false;

@@ -147,6 +147,11 @@ TEST(EnsembleConfig, ImpossibleDistributions) {
       test_util::small_ensemble_text() +
           "[[uncertain]]\nname = \"drag.k1\"\ndistribution = \"uniform\"\nmin = 2\nmax = 1\n",
       {"min < max"});
+  // A uniform over +-1e308: max - min is inf, every draw would be inf or NaN.
+  expect_error(test_util::small_ensemble_text() +
+                   "[[uncertain]]\nname = \"gas.free_lift\"\ndistribution = \"uniform\"\n"
+                   "min = -1e308\nmax = 1e308\n",
+               {"max - min overflows"});
   expect_error(test_util::small_ensemble_text() +
                    "[[uncertain]]\nname = \"drag.k1\"\ndistribution = \"gauss\"\n",
                {"distribution", "gauss", "truncated-normal"});
