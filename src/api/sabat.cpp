@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "sabat/core/error.hpp"
+#include "sabat/core/keys.hpp"
 #include "sabat/flight/reference.hpp"
 
 namespace sabat {
@@ -38,6 +39,42 @@ void print_warnings(const std::vector<std::string>& warnings,
       warn(fmt::format("... and {} more files with \"{}\" (every warning is in the output's "
                        "/warnings)",
                        n - kShownPerKind, kind));
+}
+
+//! What a run that keeps fewer than all its members says on stderr: how many
+//! were left out of the statistics and why; a run that keeps none says so
+//! loudly, naming the key to change. Empty when every member is kept.
+std::string kept_message(const ensemble::EnsembleConfig& c, const ensemble::EnsembleStatistics& st,
+                         bool* none_kept) {
+  *none_kept = st.n_kept == 0 && st.n_members > 0;
+  if (st.n_kept >= st.n_members) return "";
+  std::vector<std::string> why;
+  if (st.n_discarded)
+    why.push_back(fmt::format(
+        "{} landed on their own before {} s (statistics.discard_landed_before_s)", st.n_discarded,
+        format_number(c.discard_before_s())));
+  if (st.n_rejected)
+    why.push_back(fmt::format("{} rejected: launch C_d outside [{}, {}] "
+                              "(statistics.launch_cd_min/max)",
+                              st.n_rejected, format_number(c.statistics.launch_cd_min),
+                              format_number(c.statistics.launch_cd_max)));
+  if (st.n_failed)
+    why.push_back(fmt::format("{} failed (status and message of each in /members)", st.n_failed));
+  std::string reasons;
+  for (const std::string& w : why) reasons += (reasons.empty() ? "" : "; ") + w;
+  if (!*none_kept)
+    return fmt::format("kept {} of {} members in the statistics: {}", st.n_kept, st.n_members,
+                       reasons);
+  std::string fix;
+  if (st.n_discarded)
+    fix = " To keep members that land, set statistics.discard_landed_before_s = 0 (or below "
+          "their flight times) in the ensemble file.";
+  else if (st.n_rejected)
+    fix = " To keep them, widen statistics.launch_cd_min/max.";
+  return fmt::format(
+      "NO MEMBER KEPT: 0 of {} members are in the statistics, so every float and time-series "
+      "statistic of this run is empty (\"-\"): {}.{}",
+      st.n_members, reasons, fix);
 }
 
 // The steps every process of a run executes, written once for ensembles and
@@ -186,6 +223,13 @@ EnsembleOutcome ensemble_impl(const std::function<ensemble::EnsembleConfig()>& r
     out.run = ensemble::run_ensemble(p, opt);
   }
   out.statistics = ensemble::compute_statistics(p, out.run);
+  bool none_kept = false;
+  if (const std::string m = kept_message(p.config, out.statistics, &none_kept); !m.empty()) {
+    if (none_kept && s.warn)
+      s.warn(m);
+    else if (!none_kept && s.note)
+      s.note(m);
+  }
   out.message = failed_fraction_violation(out.statistics, p.config.statistics.max_failed_fraction);
   if (!out.message.empty()) out.status = Status::Failed;
   return out;

@@ -29,6 +29,15 @@ void print_note(const std::string& text);
 
 //! A progress line on stderr: "\r12/100 members  3.1 flights/s  ETA 29 s".
 Progress progress_line(const std::string& what, bool rate);
+//! Progress for a log (stderr not a terminal): one line at most every
+//! interval_s, and one when the run is done: "sabat: progress 120/1000
+//! members (12 %), 30 s, 4.0 flights/s, ETA 220 s".
+Progress progress_log(const std::string& what, bool rate, double interval_s);
+//! [s] between progress lines in a log; SABAT_PROGRESS_INTERVAL_S overrides.
+inline constexpr double kProgressIntervalS = 15.0;
+//! The progress of `ensemble` and `window`: none with --quiet, the line on a
+//! terminal, else the log lines (InputError for a bad SABAT_PROGRESS_INTERVAL_S).
+Progress progress_for(const std::string& what, bool rate, bool quiet);
 
 //! Validators whose messages are readable ("--members 0: must be an
 //! integer >= 1", not "Value 0 not in range 1 to 9223372036854775807").

@@ -5,7 +5,9 @@
 #include <cmath>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <limits>
+#include <memory>
 
 #include "commands.hpp"
 #include "sabat/core/error.hpp"
@@ -38,6 +40,52 @@ Progress progress_line(const std::string& what, bool rate) {
     if (done == total) std::fprintf(stderr, "\n");
     std::fflush(stderr);
   };
+}
+
+Progress progress_log(const std::string& what, bool rate, double interval_s) {
+  using clock = std::chrono::steady_clock;
+  struct State {
+    clock::time_point t0 = clock::now();
+    clock::time_point last = t0;
+    bool finished = false;
+  };
+  auto st = std::make_shared<State>();
+  return [st, what, rate, interval_s](std::int64_t done, std::int64_t total) {
+    const clock::time_point now = clock::now();
+    const bool end = done >= total;
+    if (st->finished || (!end && std::chrono::duration<double>(now - st->last).count() < interval_s))
+      return;
+    st->last = now;
+    st->finished = end;
+    const double el = std::chrono::duration<double>(now - st->t0).count();
+    const double r = el > 0 ? static_cast<double>(done) / el : 0.0;
+    const double eta = r > 0 ? static_cast<double>(total - done) / r : 0.0;
+    const double pc = total > 0 ? 100.0 * static_cast<double>(done) / static_cast<double>(total)
+                                : 100.0;
+    std::fprintf(stderr, "sabat: progress %lld/%lld %s (%.0f %%), %.0f s, %.*f %s/s, ETA %.0f s\n",
+                 static_cast<long long>(done), static_cast<long long>(total), what.c_str(), pc,
+                 el, rate ? 1 : 2, r, rate ? "flights" : what.c_str(), eta);
+    std::fflush(stderr);
+  };
+}
+
+Progress progress_for(const std::string& what, bool rate, bool quiet) {
+  if (quiet) return {};
+  if (isatty(fileno(stderr)) != 0) return progress_line(what, rate);
+  double interval_s = kProgressIntervalS;
+  if (const char* env = std::getenv("SABAT_PROGRESS_INTERVAL_S"); env != nullptr && *env) {
+    const std::string text(env);
+    double v = 0.0;
+    const char* end = text.data() + text.size();
+    const auto [p, ec] = std::from_chars(text.data(), end, v);
+    if (ec != std::errc() || p != end || !std::isfinite(v) || !(v > 0.0) || v > 86400.0)
+      throw InputError(fmt::format(
+          "SABAT_PROGRESS_INTERVAL_S = '{}': expected seconds between progress lines, a number "
+          "in (0, 86400] (default {})",
+          printable(text), format_number(kProgressIntervalS)));
+    interval_s = v;
+  }
+  return progress_log(what, rate, interval_s);
 }
 
 namespace {

@@ -75,8 +75,7 @@ RunSettings settings(const EnsembleArgs& a) {
     io::check_memory(io::estimate_ensemble_memory(sized, a.threads, a.resume), a.file,
                      a.max_memory_gb, cfg.flight.run.max_memory_gb);
   };
-  if (!a.quiet && isatty(fileno(stderr)) != 0)
-    s.progress = progress_line("members", /*rate=*/true);
+  s.progress = progress_for("members", /*rate=*/true, a.quiet);
   return s;
 }
 

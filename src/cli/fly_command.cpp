@@ -1,8 +1,11 @@
-// `sabat fly FLIGHT.toml [-o OUT.h5] [--csv OUT.csv] [--summary-json OUT.json]`
+// `sabat fly FLIGHT.toml [-o OUT.h5] [--csv OUT.csv] [--summary-json OUT.json]`; without
+// -o the HDF5 output is <flight file stem>.h5 in the working folder, as for
+// `ensemble` and `window`.
 #include <fmt/format.h>
 
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <string>
 
 #include "commands.hpp"
@@ -84,7 +87,8 @@ void register_fly(CLI::App& app, Action& action) {
       ->required()
       ->check(CLI::ExistingFile);
   cmd->add_option("-o,--output", *out,
-                  "write the trajectory, events and configuration to this HDF5 file");
+                  "HDF5 output: trajectory, events, configuration (default: <flight file "
+                  "stem>.h5)");
   cmd->add_option("--csv", *csv, "write the trajectory as CSV");
   cmd->add_option("--summary-json", *json, "write the summary scalars as JSON");
   cmd->add_flag("-q,--quiet", *quiet, "do not print the summary");
@@ -97,19 +101,23 @@ void register_fly(CLI::App& app, Action& action) {
     (void)app;
     action = [=]() {
       const flight::FlightConfig cfg = flight::load_flight_file(*file);
+      const std::string h5 =
+          out->empty() ? std::filesystem::path(*file).stem().string() + ".h5" : *out;
       io::RunInputs inputs;
       io::add_inputs(inputs, cfg);
-      io::check_outputs({{*out, "-o"}, {*csv, "--csv"}, {*json, "--summary-json"}}, inputs);
+      io::check_outputs(
+          {{h5, out->empty() ? "output" : "-o"}, {*csv, "--csv"}, {*json, "--summary-json"}},
+          inputs);
       io::check_memory(io::estimate_flight_memory(cfg, !csv->empty()), *file, *max_memory_gb,
                        cfg.run.max_memory_gb);
       const FlightOutcome o = run_flight(cfg);
       for (const std::string& w : o.warnings) print_warning(w);
       const flight::FlightResult& r = o.result;
       if (!*quiet) print_summary(o.config, r, o.atmosphere);
-      if (!out->empty())
-        io::write_flight_h5(*out, o.config, r, o.atmosphere, "sabat fly " + *file, o.soundings);
+      io::write_flight_h5(h5, o.config, r, o.atmosphere, "sabat fly " + *file, o.soundings);
       if (!csv->empty()) io::write_flight_csv(*csv, r);
       if (!json->empty()) io::write_output_text(*json, io::summary_json(r.summary).dump(2) + "\n");
+      if (!*quiet) std::printf("output: %s\n", h5.c_str());
       return static_cast<int>(o.status);
     };
   });

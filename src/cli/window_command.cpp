@@ -54,8 +54,7 @@ RunSettings settings(const WindowArgs& a) {
     io::check_memory(io::estimate_window_memory(cfg, a.threads, a.resume), a.file,
                      a.max_memory_gb, cfg.ensemble.flight.run.max_memory_gb);
   };
-  if (!a.quiet && isatty(fileno(stderr)) != 0)
-    s.progress = progress_line("candidates", /*rate=*/false);
+  s.progress = progress_for("candidates", /*rate=*/false, a.quiet);
   return s;
 }
 

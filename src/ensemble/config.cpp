@@ -20,8 +20,9 @@
 namespace sabat::ensemble {
 
 double EnsembleConfig::discard_before_s() const {
+  // Unset: nothing is discarded (a landed member is a result, not a failure).
   return std::isfinite(statistics.discard_landed_before_s) ? statistics.discard_landed_before_s
-                                                           : duration_s;
+                                                           : 0.0;
 }
 
 namespace {
@@ -190,6 +191,7 @@ void read_weather(io::TableReader& t, WeatherSelection& w) {
 EnsembleConfig parse_ensemble_toml(const std::string& text, const std::string& source,
                                    const std::filesystem::path& base_dir) {
   const toml::table tbl = io::parse_toml(text, source);
+  io::check_input_kind(tbl, source, io::InputKind::Ensemble);
   io::TableReader root(tbl, source);
   EnsembleConfig c;
   c.source = source;

@@ -215,7 +215,7 @@ std::string text_report(const PreparedEnsemble& p, const EnsembleRun& r,
       c.name.empty() ? c.source.string() : c.name, s.n_members, p.dates.size(), r.threads, r.wall_s,
       r.wall_s > 0 ? static_cast<double>(s.n_members) / r.wall_s : 0.0);
   out += fmt::format(
-      "kept {} / {}; discarded {} (on the ground before {:.1f} h); rejected {} (launch C_d "
+      "kept {} / {}; discarded {} (landed on their own before {:.1f} h); rejected {} (launch C_d "
       "outside [{}, {}]); failed {}\n",
       s.n_kept, s.n_members, s.n_discarded, c.discard_before_s() / 3600.0, s.n_rejected,
       format_number(c.statistics.launch_cd_min), format_number(c.statistics.launch_cd_max),

@@ -594,7 +594,10 @@ EnsembleRun run_ensemble(const PreparedEnsemble& p, const RunOptions& options) {
         rec.landing_distance_km =
             geodesic_distance_km(fc.launch.latitude_deg, fc.launch.longitude_deg,
                                  rec.summary.landing_lat_deg, rec.summary.landing_lon_deg);
-      rec.kept = !rec.failed && !(on_ground(st) && rec.summary.flight_time_s < discard);
+      // Only a balloon that came down on its own is discarded early: a member
+      // ended by its own cut-down did what its flight file asked.
+      rec.kept = !rec.failed &&
+                 !(st == flight::FlightStatus::Landed && rec.summary.flight_time_s < discard);
       // An unphysical drag curve: the member flew, but its numbers are not
       // those of a balloon (statistics.launch_cd_min/max).
       if (!rec.failed && !(rec.summary.launch_cd >= c.statistics.launch_cd_min &&

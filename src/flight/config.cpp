@@ -423,6 +423,7 @@ FlightConfig parse_flight_table(io::TableReader& root, const std::filesystem::pa
 FlightConfig parse_flight_toml(const std::string& text, const std::string& source,
                                const std::filesystem::path& base_dir) {
   const toml::table tbl = io::parse_toml(text, source);
+  io::check_input_kind(tbl, source, io::InputKind::Flight);
   io::TableReader root(tbl, source);
   FlightConfig cfg = parse_flight_table(root, base_dir, nullptr);
   root.finish();

@@ -246,6 +246,47 @@ void TableReader::check_range(const std::string& key, double v, double lo, doubl
   if (!(v >= lo && v <= hi)) fail(key, "must be " + Bounds::closed(lo, hi).text());
 }
 
+void check_input_kind(const toml::table& t, const std::string& source, InputKind expected) {
+  auto first_of = [&t](std::initializer_list<const char*> keys) -> std::string {
+    for (const char* k : keys)
+      if (t.contains(k)) return k;
+    return "";
+  };
+  const std::string window = first_of({"candidates", "mission"});
+  const std::string ensemble =
+      first_of({"members", "duration_s", "uncertain", "soundings", "statistics", "weather", "flight"});
+  const std::string flight =
+      t.contains("flight") ? std::string()
+                           : first_of({"launch", "balloon", "gas", "payload", "ballast", "valve",
+                                       "termination", "thermal", "drag", "integrator"});
+  InputKind kind = expected;
+  std::string key;
+  if (!window.empty())
+    kind = InputKind::Window, key = window;
+  else if (!ensemble.empty())
+    kind = InputKind::Ensemble, key = ensemble;
+  else if (!flight.empty())
+    kind = InputKind::Flight, key = flight;
+  if (kind == expected) return;
+  auto name = [](InputKind k) {
+    return k == InputKind::Flight ? "a flight file" : k == InputKind::Ensemble ? "an ensemble file"
+                                                                               : "a window file";
+  };
+  const char* command = kind == InputKind::Flight     ? "fly"
+                        : kind == InputKind::Ensemble ? "ensemble"
+                                                      : "window";
+  const bool is_table = t.get(key) && t.get(key)->is_table();
+  std::string hint;
+  if (kind == InputKind::Flight && expected != InputKind::Flight)
+    hint = fmt::format(", or name it in {}'s `flight = \"...\"`", name(expected));
+  throw InputError(fmt::format(
+      "{}: this is {} (it has {}{}{}), not {}: run it with `sabat {} {}`{} "
+      "(docs/{}-file.md)",
+      source, name(kind), is_table ? "[" : "`", key, is_table ? "]" : "`", name(expected), command,
+      source, hint,
+      kind == InputKind::Flight ? "flight" : kind == InputKind::Ensemble ? "ensemble" : "window"));
+}
+
 toml::table parse_toml(const std::string& text, const std::string& source) {
   try {
     return toml::parse(text, source);

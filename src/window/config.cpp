@@ -215,6 +215,7 @@ Mission read_mission(io::TableReader& t, const std::filesystem::path& base_dir) 
 WindowConfig parse_window_toml(const std::string& text, const std::string& source,
                                const std::filesystem::path& base_dir) {
   const toml::table tbl = io::parse_toml(text, source);
+  io::check_input_kind(tbl, source, io::InputKind::Window);
   io::TableReader root(tbl, source);
   if (root.has("duration_s"))
     root.fail("duration_s",

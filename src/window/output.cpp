@@ -75,12 +75,14 @@ std::string text_table(const PreparedWindow& w, const WindowResult& r) {
   std::size_t rank_no = 0;
   for (std::size_t i : r.ranking) {
     const CandidateResult& c = r.candidates[i];
-    const RiskEstimate& d = c.risks.risk[c.risks.deciding];
-    std::string line =
-        fmt::format("{:>4} {:<20} {:<5} {:<26}", ++rank_no, iso8601(c.launch_time_unix),
-                    c.risks.go ? "GO" : "no",
-                    fmt::format("{} {:.1f} [{:.1f}, {:.1f}]", kRiskNames[c.risks.deciding],
-                                100.0 * d.p, 100.0 * d.ci.lo, 100.0 * d.ci.hi));
+    std::string deciding = "none";
+    if (c.risks.deciding < kNumRisks) {
+      const RiskEstimate& d = c.risks.risk[c.risks.deciding];
+      deciding = fmt::format("{} {:.1f} [{:.1f}, {:.1f}]", kRiskNames[c.risks.deciding],
+                             100.0 * d.p, 100.0 * d.ci.lo, 100.0 * d.ci.hi);
+    }
+    std::string line = fmt::format("{:>4} {:<20} {:<5} {:<26}", ++rank_no,
+                                   iso8601(c.launch_time_unix), c.risks.go ? "GO" : "no", deciding);
     for (std::size_t k = 0; k < kNumRisks; ++k)
       if (risk_applicable(static_cast<Risk>(k), m))
         line += fmt::format(" {:>7.1f}", 100.0 * c.risks.risk[k].p);
@@ -118,7 +120,7 @@ std::string csv_table(const PreparedWindow& w, const WindowResult& r) {
     const CandidateResult& c = r.candidates[i];
     std::string line =
         fmt::format("{},{},{},{},{},{},{},{}", iso8601(c.launch_time_unix), ++rank_no,
-                    c.risks.go ? "true" : "false", kRiskNames[c.risks.deciding], c.outcomes.size(),
+                    c.risks.go ? "true" : "false", deciding_risk_name(c.risks), c.outcomes.size(),
                     c.risks.risk[0].n, n_failed(c), n_not_landed(c));
     for (std::size_t k = 0; k < kNumRisks; ++k) {
       const RiskEstimate& e = c.risks.risk[k];
@@ -160,7 +162,7 @@ void write_candidate(const io::H5Group& g, const PreparedWindow& w, const Candid
   g.attribute("sounding_file", c.sounding.file.string());
   g.attribute("sounding_time_unix", c.sounding.time_unix);
   g.attribute("go", static_cast<std::int64_t>(c.risks.go ? 1 : 0));
-  g.attribute("deciding_risk", std::string(kRiskNames[c.risks.deciding]));
+  g.attribute("deciding_risk", std::string(deciding_risk_name(c.risks)));
   g.attribute("n_members", static_cast<std::int64_t>(s.n_members));
   g.attribute("n_kept", static_cast<std::int64_t>(s.n_kept));
   g.attribute("n_failed", static_cast<std::int64_t>(s.n_failed));
@@ -341,7 +343,7 @@ void write_window_hdf5(const std::filesystem::path& path, const PreparedWindow& 
       st.push_back(c.sounding.time_unix);
       file.push_back(c.sounding.file.string());
       go.push_back(c.risks.go ? 1 : 0);
-      dec.emplace_back(kRiskNames[c.risks.deciding]);
+      dec.emplace_back(deciding_risk_name(c.risks));
       members.push_back(static_cast<std::int64_t>(c.outcomes.size()));
       evaluated.push_back(c.risks.risk[0].n);
       failed.push_back(n_failed(c));

@@ -103,6 +103,9 @@ CandidateRisks assess(const std::vector<MemberOutcome>& outcomes, const Mission&
       c.deciding = r;
     }
   }
+  // All judged 0 (a go day with no failure seen): no risk decides, rather
+  // than the first in the table.
+  if (!(c.margin > 0.0)) c.deciding = kNoDecidingRisk;
   return c;
 }
 

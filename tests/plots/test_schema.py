@@ -102,7 +102,8 @@ class SchemaTest(unittest.TestCase):
         # The summary against the C++ summary JSON of the same flight.
         js = os.path.join(self.dir, "flight.json")
         toml = os.path.join(self.dir, "flight-per-axis.toml")
-        r = run([common.sabat_binary(), "fly", toml, "--summary-json", js, "-q"])
+        r = run([common.sabat_binary(), "fly", toml, "-o", os.path.join(self.dir, "again.h5"),
+                 "--summary-json", js, "-q"])
         self.assertEqual(r.returncode, 0, r.stderr)
         with open(js) as f:
             summary = json.load(f)

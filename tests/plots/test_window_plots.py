@@ -117,9 +117,11 @@ class WindowPlotTest(unittest.TestCase):
         self.assertEqual(image.get_clim(), (0.0, 1.0))
         go_row = [im for im in ax_go.get_images() if im.get_gid() == "go_row"][0]
         np.testing.assert_array_equal(np.asarray(go_row.get_array())[0], go.astype(float))
-        self.assertEqual(d["deciding_cells"], [(j, names.index(k)) for j, k in enumerate(deciding)])
+        # A candidate whose risks are all 0 has deciding risk "none": no frame.
+        framed = [(j, names.index(k)) for j, k in enumerate(deciding) if k != "none"]
+        self.assertEqual(d["deciding_cells"], framed)
         frames = [p for p in ax.patches if p.get_gid() == "deciding"]
-        self.assertEqual(len(frames), n)
+        self.assertEqual(len(frames), len(framed))
         for p, (j, i) in zip(frames, d["deciding_cells"]):
             self.assertAlmostEqual(p.get_x() + p.get_width() / 2, j)
             self.assertAlmostEqual(p.get_y() + p.get_height() / 2, i)

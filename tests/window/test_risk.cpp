@@ -134,9 +134,21 @@ TEST(Risk, AssessAndRank) {
   for (int i = 0; i < 20; ++i) b.push_back(sw::judge_member(member(31000, 25000, 5, 5, 50), m));
   const sw::CandidateRisks g = sw::assess(b, m);
   EXPECT_TRUE(g.go);
+  // Every p = 0: no risk decides (not the first risk of the table).
+  EXPECT_EQ(g.deciding, sw::kNoDecidingRisk);
+  EXPECT_STREQ(sw::deciding_risk_name(g), "none");
+  EXPECT_EQ(g.margin, 0.0);
+  // One member too low: that risk decides, although the day stays go (1/20 < 0.1).
+  std::vector<sw::MemberOutcome> one = b;
+  one[7] = sw::judge_member(member(25000, 25000, 5, 5, 50), m);
+  const sw::CandidateRisks g1 = sw::assess(one, m);
+  EXPECT_TRUE(g1.go);
+  EXPECT_STREQ(sw::deciding_risk_name(g1), "float_too_low");
   sw::Mission upper = m;
   upper.go_rule = sw::GoRule::Upper;  // 0/20: upper bound 0.16 > 0.1
   EXPECT_FALSE(sw::assess(b, upper).go);
+  // With the upper bound every risk is judged > 0: one decides.
+  EXPECT_LT(sw::assess(b, upper).deciding, sw::kNumRisks);
   const std::vector<std::size_t> order = sw::rank({c, g, c}, {1.0, 2.0, 0.5});
   ASSERT_EQ(order.size(), 3u);
   EXPECT_EQ(order[0], 1u);

@@ -52,8 +52,9 @@ struct WeatherSelection {
 struct StatisticsConfig {
   double grid_step_s = 60.0;  //!< [s] common time grid (also the trajectory output interval)
   std::vector<double> percentiles = {5.0, 16.0, 50.0, 84.0, 95.0};  //!< [%]
-  //! [s] members that end on the ground before this flight time are excluded
-  //! from the statistics (paper: 10 h); NaN = the duration (default); 0 keeps all.
+  //! [s] members that land on their own (no cut-down) before this flight time
+  //! are excluded from the statistics (paper: 10 h); a member ended by its own
+  //! cut-down is always kept. NaN (default) or 0 keeps all.
   double discard_landed_before_s = flight::kUnset;
   double max_failed_fraction = 0.5;  //!< [-] the run fails (exit 1) above this fraction
   double landing_cell_km = 10.0;     //!< [km] landing-probability grid cell

@@ -75,6 +75,17 @@ class TableReader {
   std::set<std::string> used_;
 };
 
+//! The three kinds of input file, each for its own command.
+enum class InputKind { Flight, Ensemble, Window };
+//! InputError "SOURCE: this is an ensemble file (it has `members`), not a
+//! flight file: run it with `sabat ensemble SOURCE`" when the top-level keys
+//! show that the file is of another kind than `expected` (a window file has
+//! [candidates] or [mission]; an ensemble file `flight`, `members`,
+//! `duration_s`, [soundings], [statistics] or [[uncertain]]; a flight file
+//! [launch], [balloon], [gas], ... and no `flight`). Silent otherwise: the
+//! strict reader then names any unknown key.
+void check_input_kind(const toml::table& table, const std::string& source, InputKind expected);
+
 //! Parses TOML text; syntax errors become InputError with file:line:column.
 toml::table parse_toml(const std::string& text, const std::string& source);
 //! The text of an input file; InputError "PATH: cannot open WHAT" when it

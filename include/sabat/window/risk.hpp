@@ -58,9 +58,19 @@ bool risk_applicable(Risk r, const Mission& mission);
 struct CandidateRisks {
   std::array<RiskEstimate, kNumRisks> risk;
   bool go = false;
-  std::size_t deciding = 0;  //!< the risk closest to (or furthest over) its threshold
+  //! The risk closest to (or furthest over) its threshold; kNoDecidingRisk
+  //! when every applicable risk is judged 0 (nothing stands in the way).
+  std::size_t deciding = 0;
   double margin = 0.0;       //!< max over risks of p / threshold (the ranking key)
 };
+
+//! CandidateRisks::deciding when no risk decides: every applicable
+//! probability (or, with go_rule = "upper", upper bound) is 0.
+inline constexpr std::size_t kNoDecidingRisk = kNumRisks;
+//! The name of the deciding risk: kRiskNames[deciding], or "none".
+inline const char* deciding_risk_name(const CandidateRisks& c) {
+  return c.deciding < kNumRisks ? kRiskNames[c.deciding] : "none";
+}
 
 //! Risks of a candidate from its member outcomes (member order).
 CandidateRisks assess(const std::vector<MemberOutcome>& outcomes, const Mission& mission);
