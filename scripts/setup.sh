@@ -3,20 +3,22 @@
 # configures and builds sabat (Release) in ./build, or with --werror
 # (warnings are errors, as in CI) in ./build-ci.
 #   bash scripts/setup.sh [--werror]
-# The user build (./build, the executable only) is optimised with the
-# profile of a training run and at link time (GCC -fprofile-use, -flto;
-# the same results, bit for bit, as a plain Release build): an
-# instrumented sabat is built in build/pgo, flies a short training
+# The user build (./build, the executable only) is a plain optimised
+# Release build (-O2, no -ffast-math, no -march), the same as CI's: the
+# quickest way to a first result. With SABAT_PGO=1 it is instead optimised
+# with the profile of a training run and at link time (GCC -fprofile-use,
+# -flto; the same results, bit for bit, 6-9 % faster, docs/performance.md):
+# an instrumented sabat is built in build/pgo, flies a short training
 # workload (a few hundred December and gridded-weather flights, a small
 # window study) that writes its profile into build/pgo-data, and build/ is
 # compiled with that profile. The training runs again only when the
 # instrumented executable changed; a second run with no source change
 # rebuilds nothing. The CI build (--werror) is a plain Release build.
+# ccache is used when it is installed.
 # Environment (optional, user build only):
-#   SABAT_PGO=0   no profile-guided optimisation (no build/pgo, no training);
-#                 1 (the default) with it; any other value is refused (exit 2)
-#   SABAT_LTO=0   no link-time optimisation
-#   (both 0: the plain Release build, as in CI)
+#   SABAT_PGO=1   the profile-guided build (with LTO unless SABAT_LTO=0);
+#                 0 (the default) without; any other value is refused (exit 2)
+#   SABAT_LTO=1   link-time optimisation (default: 1 with SABAT_PGO=1, else 0)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -70,18 +72,21 @@ fi
 
 # The user build builds only the executable (its tests and benchmarks stay
 # configured: `cmake --build build --target bench_ensemble`).
-for var in SABAT_PGO SABAT_LTO; do
-  val="${!var:-1}"
+PGO_ON="${SABAT_PGO:-0}"
+LTO_ON="${SABAT_LTO:-$PGO_ON}"
+for pair in "SABAT_PGO=$PGO_ON" "SABAT_LTO=$LTO_ON"; do
+  val="${pair#*=}"
   if [ "$val" != 0 ] && [ "$val" != 1 ]; then
-    echo "sabat setup: $var='$val': expected 0 (off) or 1 (on, the default)" >&2
+    echo "sabat setup: ${pair%%=*}='$val': expected 0 (off) or 1 (on)" >&2
     exit 2
   fi
 done
 USER_OPTS=(-DCMAKE_BUILD_TYPE=Release -DSABAT_WERROR=OFF)
-LTO=ON
-if [ "${SABAT_LTO:-1}" = 0 ]; then LTO=OFF; fi
-PGO=use
-if [ "${SABAT_PGO:-1}" = 0 ]; then PGO=""; fi
+if command -v ccache > /dev/null 2>&1; then USER_OPTS+=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache); fi
+LTO=OFF
+if [ "$LTO_ON" = 1 ]; then LTO=ON; fi
+PGO=""
+if [ "$PGO_ON" = 1 ]; then PGO=use; fi
 DATA="$PWD/$DIR/pgo-data"
 
 if [ "$PGO" = use ]; then

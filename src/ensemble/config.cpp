@@ -313,6 +313,8 @@ EnsembleConfig parse_ensemble_toml(const std::string& text, const std::string& s
     s.landing_cell_km = t->get_double("landing_cell_km", s.landing_cell_km);
     t->check("landing_cell_km", s.landing_cell_km, kCellBounds);
     s.tracks = t->get_bool("tracks", s.tracks);
+    if (auto g = t->get_string("gshhg"))
+      s.gshhg = (g->empty() || *g == "auto") ? *g : resolve(base_dir, *g).string();
     s.track_step_s = t->get_double("track_step_s", s.track_step_s);
     t->check("track_step_s", s.track_step_s, kStepBounds);
     s.compare_with_paper = t->get_bool("compare_with_paper", s.compare_with_paper);

@@ -1,5 +1,7 @@
 #include "sabat/ensemble/output.hpp"
 
+#include "sabat/geo/gshhg.hpp"
+
 #include <fmt/format.h>
 
 #include <cmath>
@@ -44,6 +46,7 @@ void write_ensemble_hdf5(const std::filesystem::path& path, const PreparedEnsemb
   f.attribute("members", static_cast<std::int64_t>(c.members));
   f.attribute("duration_s", c.duration_s);
   f.attribute("discard_landed_before_s", c.discard_before_s());
+  f.attribute("gshhg_file", p.shoreline ? p.shoreline->file().string() : std::string());
   f.attribute("n_members", static_cast<std::int64_t>(s.n_members));
   f.attribute("n_kept", static_cast<std::int64_t>(s.n_kept));
   f.attribute("n_failed", static_cast<std::int64_t>(s.n_failed));
@@ -175,6 +178,30 @@ nlohmann::json summary_json(const PreparedEnsemble& p, const EnsembleRun& r,
       {"n", s.n_above_top}, {"max_m", s.above_top_max_m}, {"mean_m", s.above_top_mean_m}};
   j["drag_floor"] = {
       {"n", s.n_at_drag_floor}, {"max_s", s.drag_floor_max_s}, {"mean_s", s.drag_floor_mean_s}};
+  if (s.landing.n > 0) {
+    nlohmann::json lz = {{"n", s.landing.n},
+                         {"mean_lat_deg", s.landing.mean_lat_deg},
+                         {"mean_lon_deg", s.landing.mean_lon_deg},
+                         {"cep50_km", s.landing.cep50_km},
+                         {"cep90_km", s.landing.cep90_km}};
+    nlohmann::json el = nlohmann::json::array();
+    for (const Ellipse& e : s.landing.ellipses)
+      el.push_back({{"sigma", e.sigma},
+                    {"semi_major_km", e.semi_major_km},
+                    {"semi_minor_km", e.semi_minor_km},
+                    {"azimuth_deg", e.azimuth_deg}});
+    lz["ellipses"] = el;
+    lz["n_judged"] = s.n_landings_judged;
+    lz["n_on_land"] = s.n_landed_on_land;
+    lz["n_at_sea"] = s.n_landed_at_sea;
+    lz["land_fraction"] = s.n_landings_judged > 0
+                              ? nlohmann::json(static_cast<double>(s.n_landed_on_land) /
+                                               static_cast<double>(s.n_landings_judged))
+                              : nlohmann::json();
+    j["landing_zone"] = lz;
+  } else {
+    j["landing_zone"] = nullptr;
+  }
   j["threads"] = r.threads;
   j["seed"] = p.config.seed;
   j["wall_s"] = r.wall_s;
@@ -215,9 +242,13 @@ std::string text_report(const PreparedEnsemble& p, const EnsembleRun& r,
       c.name.empty() ? c.source.string() : c.name, s.n_members, p.dates.size(), r.threads, r.wall_s,
       r.wall_s > 0 ? static_cast<double>(s.n_members) / r.wall_s : 0.0);
   out += fmt::format(
-      "kept {} / {}; discarded {} (landed on their own before {:.1f} h); rejected {} (launch C_d "
+      "kept {} / {}; discarded {} ({}); rejected {} (launch C_d "
       "outside [{}, {}]); failed {}\n",
-      s.n_kept, s.n_members, s.n_discarded, c.discard_before_s() / 3600.0, s.n_rejected,
+      s.n_kept, s.n_members, s.n_discarded,
+      c.discard_before_s() > 0.0
+          ? fmt::format("landed on their own before {:.1f} h", c.discard_before_s() / 3600.0)
+          : std::string("no discard rule: statistics.discard_landed_before_s not set"),
+      s.n_rejected,
       format_number(c.statistics.launch_cd_min), format_number(c.statistics.launch_cd_max),
       s.n_failed);
   std::set<std::string> shown;
@@ -281,12 +312,26 @@ std::string text_report(const PreparedEnsemble& p, const EnsembleRun& r,
                   100.0 * static_cast<double>(s.n_kept) /
                       static_cast<double>(std::max<std::size_t>(s.n_members, 1))),
       "11 of 14 (79 %)");
-  if (s.landing.n > 0)
+  if (s.landing.n > 0) {
     out += fmt::format(
         "landing zone ({} on the ground): mean {:.3f} N {:.3f} E, CEP50 {:.1f} km, "
         "CEP90 {:.1f} km\n",
         s.landing.n, s.landing.mean_lat_deg, s.landing.mean_lon_deg, s.landing.cep50_km,
         s.landing.cep90_km);
+    for (const Ellipse& e : s.landing.ellipses)
+      if (e.sigma <= 2.0)
+        out += fmt::format(
+            "  {:.0f}-sigma ellipse: semi-axes {:.1f} km x {:.1f} km, major axis {:.0f} deg from "
+            "north\n",
+            e.sigma, e.semi_major_km, e.semi_minor_km, e.azimuth_deg);
+    if (s.n_landings_judged > 0)
+      out += fmt::format(
+          "  on land {} of {} ({:.0f} %), at sea {}, in lakes {} (GSHHG, {})\n", s.n_landed_on_land,
+          s.n_landings_judged,
+          100.0 * static_cast<double>(s.n_landed_on_land) / static_cast<double>(s.n_landings_judged),
+          s.n_landed_at_sea, s.n_landings_judged - s.n_landed_on_land - s.n_landed_at_sea,
+          p.shoreline ? p.shoreline->file().filename().string() : std::string("?"));
+  }
   if (!c.uncertain.empty()) {
     out += "Spearman rank correlation with    float altitude  float duration  landing distance\n";
     auto rho = [](double v) {

@@ -1,5 +1,7 @@
 #include "sabat/ensemble/runner.hpp"
 
+#include "sabat/geo/gshhg.hpp"
+
 #include <fmt/format.h>
 #include <omp.h>
 
@@ -294,6 +296,20 @@ PreparedEnsemble prepare_ensemble(EnsembleConfig config) {
   p.config = std::move(config);
   const EnsembleConfig& c = p.config;
   p.warnings = c.warnings;
+  // The shoreline that judges land or sea at each landing (statistics.gshhg).
+  {
+    std::string file = c.statistics.gshhg;
+    std::error_code ec;
+    if (file == "auto") file = std::filesystem::exists(geo::kDefaultGshhgFile, ec) ? geo::kDefaultGshhgFile : "";
+    if (!file.empty()) {
+      try {
+        p.shoreline = std::make_shared<const geo::Shoreline>(file);
+      } catch (const InputError& e) {
+        throw InputError(fmt::format("{}: statistics.gshhg = \"{}\": {}", c.source.string(), file,
+                                     e.what()));
+      }
+    }
+  }
   if (c.flight.atmosphere.model == flight::AtmosphereModel::Grid) {
     prepare_grid_weather(p);
     flight::FlightConfig fc = c.flight;
@@ -594,6 +610,9 @@ EnsembleRun run_ensemble(const PreparedEnsemble& p, const RunOptions& options) {
         rec.landing_distance_km =
             geodesic_distance_km(fc.launch.latitude_deg, fc.launch.longitude_deg,
                                  rec.summary.landing_lat_deg, rec.summary.landing_lon_deg);
+      if (p.shoreline && on_ground(st) && std::isfinite(rec.summary.landing_lat_deg))
+        rec.landing_gshhg_level =
+            p.shoreline->level(rec.summary.landing_lat_deg, rec.summary.landing_lon_deg);
       // Only a balloon that came down on its own is discarded early: a member
       // ended by its own cut-down did what its flight file asked.
       rec.kept = !rec.failed &&
@@ -736,6 +755,12 @@ EnsembleStatistics compute_statistics(const PreparedEnsemble& p, const EnsembleR
     if (!m.failed && on_ground(m.summary.status) && std::isfinite(m.summary.landing_lat_deg)) {
       lat.push_back(m.summary.landing_lat_deg);
       lon.push_back(m.summary.landing_lon_deg);
+      if (std::isfinite(m.landing_gshhg_level)) {
+        ++s.n_landings_judged;
+        const auto level = static_cast<int>(m.landing_gshhg_level);
+        s.n_landed_on_land += level % 2 == 1 ? 1 : 0;
+        s.n_landed_at_sea += level == 0 ? 1 : 0;
+      }
     }
   s.landing = landing_zone(lat, lon, c.statistics.landing_cell_km);
   // Weather vs physics split, grouped by the weather draw.

@@ -245,6 +245,8 @@ WindowConfig parse_window_toml(const std::string& text, const std::string& sourc
   // Every member that flew counts: a flight that ends early is a risk, not noise.
   const toml::table* st = tbl.get_as<toml::table>("statistics");
   if (!st || !st->contains("discard_landed_before_s")) e.statistics.discard_landed_before_s = 0.0;
+  // The mission judges land and sea (mission.gshhg, /risks); no second file.
+  e.statistics.gshhg = "";
   return w;
 }
 

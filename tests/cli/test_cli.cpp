@@ -4,11 +4,14 @@
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
+#include <nlohmann/json.hpp>
+
 #include <array>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <tuple>
 
 #include "sabat/core/error.hpp"
 #include "sabat/ensemble/config.hpp"
@@ -26,6 +29,19 @@ struct CliRun {
 
 CliRun sabat_cli(const std::string& args) {
   const std::string cmd = std::string(SABAT_BINARY) + " " + args + " 2>&1";
+  CliRun r;
+  FILE* p = popen(cmd.c_str(), "r");
+  if (!p) return r;
+  std::array<char, 4096> buf{};
+  while (std::fgets(buf.data(), buf.size(), p)) r.out += buf.data();
+  const int st = pclose(p);
+  r.code = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  return r;
+}
+
+// The same with environment assignments before the command ("A=1 ").
+CliRun sabat_cli_env(const std::string& env, const std::string& args) {
+  const std::string cmd = env + std::string(SABAT_BINARY) + " " + args + " 2>&1";
   CliRun r;
   FILE* p = popen(cmd.c_str(), "r");
   if (!p) return r;
@@ -175,4 +191,137 @@ TEST(Api, TooManyFailedMembersIsTheRunsStatus) {
             std::string::npos)
       << r.out;
   EXPECT_TRUE(fs::exists(dir / "a.h5"));
+}
+
+TEST(Cli, FileForAnotherCommandNamesTheCommand) {
+  // An ensemble file given to fly said "unknown key 'duration_s'".
+  const std::string ens = std::string(SABAT_SOURCE_DIR) + "/ensembles/";
+  const fs::path dir = test_util::temp_dir("cli-kind");
+  for (const auto& [cmd, file, want] :
+       {std::tuple<std::string, std::string, std::string>{
+            "fly", "ny-alesund-december.toml",
+            "this is an ensemble file (it has `members`), not a flight file: run it with `sabat "
+            "ensemble "},
+        {"fly", "ny-alesund-2019-window.toml",
+         "this is a window file (it has [candidates]), not a flight file: run it with `sabat "
+         "window "},
+        {"ensemble", "isa-per-axis.toml",
+         "this is a flight file (it has [launch]), not an ensemble file: run it with `sabat fly "},
+        {"ensemble", "ny-alesund-2019-window.toml",
+         "this is a window file (it has [candidates]), not an ensemble file"},
+        {"window", "ny-alesund-december.toml",
+         "this is an ensemble file (it has `members`), not a window file"},
+        {"window", "isa-per-axis.toml", "this is a flight file (it has [launch]), not a window"}}) {
+    const CliRun r = sabat_cli(cmd + " " + ens + file + " -o " + (dir / "x.h5").string());
+    EXPECT_EQ(r.code, 2) << cmd << " " << file << ": " << r.out;
+    EXPECT_NE(r.out.find(ens + file + ": " + want), std::string::npos) << r.out;
+    EXPECT_EQ(r.out.find("unknown key"), std::string::npos) << r.out;
+    EXPECT_FALSE(fs::exists(dir / "x.h5"));
+  }
+}
+
+TEST(Cli, FlyWritesTheDefaultOutput) {
+  // Without -o, fly writes <flight file stem>.h5 in the working folder, as
+  // ensemble and window do.
+  const fs::path dir = test_util::temp_dir("cli-fly-default");
+  const fs::path f = write_file(dir, "short-flight.toml", kFlight);
+  const std::string cmd = "cd " + dir.string() + " && " + SABAT_BINARY + " fly short-flight.toml";
+  FILE* p = popen((cmd + " 2>&1").c_str(), "r");
+  ASSERT_NE(p, nullptr);
+  std::string out;
+  std::array<char, 4096> buf{};
+  while (std::fgets(buf.data(), buf.size(), p)) out += buf.data();
+  const int st = pclose(p);
+  ASSERT_TRUE(WIFEXITED(st) && WEXITSTATUS(st) == 0) << out;
+  EXPECT_NE(out.find("output: short-flight.h5"), std::string::npos) << out;
+  ASSERT_TRUE(fs::exists(dir / "short-flight.h5"));
+  std::ifstream h5(dir / "short-flight.h5", std::ios::binary);
+  std::array<char, 8> magic{};
+  h5.read(magic.data(), magic.size());
+  EXPECT_EQ(std::string(magic.data(), 8), std::string("\x89HDF\r\n\x1a\n", 8));
+}
+
+TEST(Cli, ProgressLinesInALog) {
+  // stderr is a pipe here (not a terminal): one line at most every
+  // SABAT_PROGRESS_INTERVAL_S and one at the end; --quiet silences them.
+  const fs::path dir = test_util::temp_dir("cli-progress");
+  // 120 members of 10 h on 1 thread: ~1.5 s (the runner reports every 0.5 s).
+  const fs::path e = write_file(dir, "e.toml", test_util::small_ensemble_text(120, 36000.0));
+  const std::string base = "ensemble " + e.string() + " --threads 1 -o " + (dir / "a.h5").string();
+  const CliRun r = sabat_cli(base);  // default interval 15 s: only the final line
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("sabat: progress 120/120 members (100 %), "), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find(" flights/s, ETA 0 s\n"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find('\r'), std::string::npos) << "no terminal line in a log";
+  // A short interval: lines as the run goes, each done/total with a rate and an ETA.
+  const std::string env = "SABAT_PROGRESS_INTERVAL_S=0.01 ";
+  const CliRun fast = sabat_cli_env(env, base);
+  ASSERT_EQ(fast.code, 0) << fast.out;
+  int lines = 0;
+  long long last = -1;
+  for (std::size_t at = fast.out.find("sabat: progress "); at != std::string::npos;
+       at = fast.out.find("sabat: progress ", at + 1)) {
+    const long long done = std::stoll(fast.out.substr(at + 16));
+    EXPECT_GT(done, last) << fast.out;
+    last = done;
+    ++lines;
+    const std::string line = fast.out.substr(at, fast.out.find('\n', at) - at);
+    EXPECT_NE(line.find("/120 members ("), std::string::npos) << line;
+    EXPECT_NE(line.find(" flights/s, ETA "), std::string::npos) << line;
+  }
+  EXPECT_GE(lines, 2) << fast.out;
+  EXPECT_EQ(last, 120);
+  EXPECT_EQ(sabat_cli_env(env, base + " --quiet").out.find("progress"), std::string::npos);
+  const CliRun bad = sabat_cli_env("SABAT_PROGRESS_INTERVAL_S=soon ", base);
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.out.find("SABAT_PROGRESS_INTERVAL_S = 'soon': expected seconds between progress "
+                         "lines"),
+            std::string::npos)
+      << bad.out;
+}
+
+TEST(Cli, RunKeepingNoMemberWarnsNamingTheKey) {
+  // The December study flown for 40 h: every member lands on its own after
+  // 25-35 h (test_runner.cpp). Discarding what lands before 40 h keeps none:
+  // a loud warning naming the key; before 30 h some: one line with the count.
+  const fs::path dir = test_util::temp_dir("cli-kept");
+  const std::string src = SABAT_SOURCE_DIR;
+  std::ifstream in(src + "/ensembles/ny-alesund-december.toml");
+  std::string t((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  auto replace = [&t](const std::string& a, const std::string& b) {
+    ASSERT_NE(t.find(a), std::string::npos) << a;
+    t.replace(t.find(a), a.size(), b);
+  };
+  replace("members = 1000", "members = 14");
+  replace("duration_s = 36000.0", "duration_s = 144000.0");
+  replace("../soundings/ny-alesund", src + "/soundings/ny-alesund");
+  replace("\"isa-per-axis.toml\"", "\"" + src + "/ensembles/isa-per-axis.toml\"");
+  replace("discard_landed_before_s = 36000.0", "discard_landed_before_s = 144000.0");
+  const fs::path e = write_file(dir, "e.toml", t);
+  const CliRun r = sabat_cli("ensemble " + e.string() + " --quiet -o " + (dir / "a.h5").string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("sabat: warning: NO MEMBER KEPT: 0 of 14 members are in the statistics"),
+            std::string::npos)
+      << r.out;
+  EXPECT_NE(
+      r.out.find("14 landed on their own before 144000 s (statistics.discard_landed_before_s)"),
+      std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("set statistics.discard_landed_before_s = 0"), std::string::npos) << r.out;
+  replace("discard_landed_before_s = 144000.0", "discard_landed_before_s = 108000.0");
+  write_file(dir, "e.toml", t);
+  const CliRun some = sabat_cli("ensemble " + e.string() + " --quiet -o " + (dir / "a.h5").string() +
+                                " --summary-json " + (dir / "a.json").string());
+  ASSERT_EQ(some.code, 0) << some.out;
+  std::ifstream js(dir / "a.json");
+  const nlohmann::json j = nlohmann::json::parse(js);
+  const auto kept = j["n_kept"].get<long long>();
+  EXPECT_GT(kept, 0);
+  EXPECT_LT(kept, 14);
+  EXPECT_NE(some.out.find(fmt::format("sabat: kept {} of 14 members in the statistics: {} landed "
+                                      "on their own before 108000 s",
+                                      kept, 14 - kept)),
+            std::string::npos)
+      << some.out;
+  EXPECT_EQ(some.out.find("NO MEMBER KEPT"), std::string::npos);
 }

@@ -28,6 +28,12 @@ TEST(EnsembleConfig, ShippedDecemberStudyParses) {
   EXPECT_EQ(c.uncertain[0].name, "drag.K_CD");
   EXPECT_EQ(c.uncertain[0].distribution.sigma, 1.2);
   EXPECT_EQ(c.discard_before_s(), 36000.0);
+  // Without the key nothing is discarded (it used to default to duration_s,
+  // which silently emptied every run with a cut-down).
+  const EnsembleConfig cut = load_ensemble_file(fs::path(SABAT_SOURCE_DIR) /
+                                                "ensembles/ny-alesund-december-cutdown.toml");
+  EXPECT_EQ(cut.discard_before_s(), 0.0);
+  EXPECT_EQ(cut.statistics.gshhg, "auto");
   std::vector<std::string> warnings;
   const auto dates = resolve_soundings(c.soundings, c.source.string(), warnings);
   EXPECT_EQ(dates.size(), 14u);  // December 2019 days 1-15 without the 5th

@@ -237,3 +237,132 @@ TEST(EnsembleCli, OneAndTwoThreadsGiveIdenticalDatasets) {
   EXPECT_TRUE(same_bits(one[0], all_v[5]));
   EXPECT_EQ(all.size(), 12u);
 }
+
+// ---------------------------------------------------------------- kept members
+// No default empties a run: members that end by their own cut-down are kept,
+// and only members that land on their own before discard_landed_before_s are
+// left out. The shipped December studies, adjusted through their text.
+namespace {
+std::string shipped(const std::string& name) {
+  std::ifstream in(fs::path(SABAT_SOURCE_DIR) / "ensembles" / name);
+  std::string t((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string dir = std::string(SABAT_SOURCE_DIR) + "/ensembles/";
+  auto replace = [&t](const std::string& a, const std::string& b) {
+    const std::size_t at = t.find(a);
+    if (at != std::string::npos) t.replace(at, a.size(), b);
+  };
+  replace("folder = \"../soundings/ny-alesund\"",
+          "folder = \"" + std::string(SABAT_SOURCE_DIR) + "/soundings/ny-alesund\"");
+  replace("flight = \"isa-per-axis.toml\"", "flight = \"" + dir + "isa-per-axis.toml\"");
+  return t;
+}
+void set_line(std::string& t, const std::string& start, const std::string& line) {
+  const std::size_t at = t.find("\n" + start);
+  ASSERT_NE(at, std::string::npos) << start;
+  t.replace(at + 1, t.find('\n', at + 1) - at - 1, line);
+}
+EnsembleStatistics run_text(const std::string& text, EnsembleRun* out = nullptr) {
+  const PreparedEnsemble p = prepare(text);
+  RunOptions o;
+  o.threads = 2;
+  EnsembleRun r = run_ensemble(p, o);
+  EnsembleStatistics s = compute_statistics(p, r);
+  if (out) *out = std::move(r);
+  return s;
+}
+}  // namespace
+
+TEST(KeptMembers, CutDownStudyKeepsAndLandsEveryMember) {
+  // The paper's 10 h, then the cut-down: with the old default
+  // (discard_landed_before_s = duration_s) this kept 0 of 200 silently.
+  std::string t = shipped("ny-alesund-december-cutdown.toml");
+  set_line(t, "members =", "members = 14");  // one member per date
+  EnsembleRun r;
+  const EnsembleStatistics s = run_text(t, &r);
+  EXPECT_EQ(s.n_members, 14u);
+  EXPECT_EQ(s.n_kept, 14u);
+  EXPECT_EQ(s.n_discarded, 0u);
+  EXPECT_EQ(s.landing.n, 14u);
+  for (const MemberRecord& m : r.members) {
+    EXPECT_EQ(m.summary.status, flight::FlightStatus::CutDown) << m.id;
+    // Cut down at 10 h from ~30 km: ~40 min under the parachute (docs/physics.md §6).
+    EXPECT_GT(m.summary.flight_time_s, 36000.0) << m.id;
+    EXPECT_LT(m.summary.flight_time_s, 36000.0 + 7200.0) << m.id;
+  }
+  // Landings are judged against the shoreline (gmt-gshhg-low is a set-up package).
+  if (fs::exists("/usr/share/gmt-gshhg/binned_GSHHS_i.nc")) {
+    EXPECT_EQ(s.n_landings_judged, 14u);
+    std::size_t land = 0;
+    for (const MemberRecord& m : r.members) {
+      ASSERT_TRUE(std::isfinite(m.landing_gshhg_level)) << m.id;
+      land += static_cast<int>(m.landing_gshhg_level) % 2 == 1 ? 1 : 0;
+    }
+    EXPECT_EQ(s.n_landed_on_land, land);
+  }
+  // With no shoreline nothing is judged.
+  set_line(t, "tracks =", "tracks = true\ngshhg = \"\"");
+  const EnsembleStatistics none = run_text(t);
+  EXPECT_EQ(none.n_landings_judged, 0u);
+  EXPECT_EQ(none.n_kept, 14u);
+}
+
+TEST(KeptMembers, FortyHourRunLandingAfter25To35HoursKeepsEveryMember) {
+  // The December study flown for 40 h: in the polar night every member
+  // comes down on its own after 25-35 h (measured on 28 members: 24.8-34.4 h).
+  // The old default (discard_landed_before_s = duration_s) discarded them all.
+  std::string t = shipped("ny-alesund-december.toml");
+  set_line(t, "members =", "members = 14");
+  set_line(t, "duration_s =", "duration_s = 144000.0");
+  set_line(t, "discard_landed_before_s =", "");
+  EnsembleRun r;
+  const EnsembleStatistics s = run_text(t, &r);
+  EXPECT_EQ(s.n_kept, 14u);
+  EXPECT_EQ(s.landing.n, 14u);
+  for (const MemberRecord& m : r.members) {
+    EXPECT_EQ(m.summary.status, flight::FlightStatus::Landed) << m.id;
+    EXPECT_GT(m.summary.flight_time_s, 24.0 * 3600.0) << m.id;
+    EXPECT_LT(m.summary.flight_time_s, 36.0 * 3600.0) << m.id;
+  }
+  // The old default, asked for: every member discarded (the CLI warns, test_cli).
+  std::string old = t;
+  set_line(old, "tracks =", "tracks = false\ndiscard_landed_before_s = 144000.0");
+  const EnsembleStatistics none = run_text(old);
+  EXPECT_EQ(none.n_kept, 0u);
+  EXPECT_EQ(none.n_discarded, 14u);
+  // Cut down at 20 h, before any lands on its own: kept under the same rule,
+  // as a member's own cut-down is the flight it was asked to fly.
+  old += "[[uncertain]]\nname = \"termination.cutdown_time_s\"\ndistribution = \"fixed\"\n"
+         "value = 72000.0\n";
+  EnsembleRun rc;
+  const EnsembleStatistics cut = run_text(old, &rc);
+  EXPECT_EQ(cut.n_kept, 14u);
+  for (const MemberRecord& m : rc.members)
+    EXPECT_EQ(m.summary.status, flight::FlightStatus::CutDown) << m.id;
+}
+
+TEST(KeptMembers, DecemberStudyKeepsAllAndTheDiscardRuleHitsOnlyOwnLandings) {
+  // The December study (paper rule: discard what lands before 10 h): in the
+  // polar night no member comes down, all are kept (README: 1000 of 1000).
+  std::string t = shipped("ny-alesund-december.toml");
+  set_line(t, "members =", "members = 14");
+  const EnsembleStatistics s = run_text(t);
+  EXPECT_EQ(s.n_kept, 14u);
+  EXPECT_EQ(s.n_discarded, 0u);
+  // The same balloon in March: the sunset takes its superheat and every
+  // member comes down on its own after 6-9 h (measured: 6.5-8.2 h), before
+  // the paper's 10 h: the rule discards them all ...
+  set_line(t, "months =", "months = [3]");
+  EnsembleRun r;
+  const EnsembleStatistics march = run_text(t, &r);
+  for (const MemberRecord& m : r.members) {
+    EXPECT_EQ(m.summary.status, flight::FlightStatus::Landed) << m.id;
+    EXPECT_LT(m.summary.flight_time_s, 36000.0) << m.id;
+  }
+  EXPECT_EQ(march.n_kept, 0u);
+  EXPECT_EQ(march.n_discarded, 14u);
+  // ... and without the rule (the default) they are all kept.
+  const std::size_t at = t.find("discard_landed_before_s = 36000.0");
+  ASSERT_NE(at, std::string::npos);
+  t.replace(at, std::string("discard_landed_before_s = 36000.0").size(), "");
+  EXPECT_EQ(run_text(t).n_kept, 14u);
+}

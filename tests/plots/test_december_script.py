@@ -8,6 +8,12 @@ Reference values (README, "The December study", 1 000 members, seed
 mode; in the paper mode (no air above the sounding tops) about a fifth of
 the members level off under their tops before full inflation, so its final
 altitude is lower and far wider (29.8 +- 1.3 km).
+
+The cut-down study (ensembles/ny-alesund-december-cutdown.toml, the same
+members cut down after 10 h) must keep and land every member (no member
+discarded by default), and the script prints its landing zone from the
+summary JSON: mean point, CEP50/CEP90 and the 1- and 2-sigma ellipses, and
+the fraction on land.
 """
 
 import json
@@ -37,17 +43,45 @@ def main():
         assert f"December study written to {out}/" in run.stdout, run.stdout[-2000:]
 
         for name in ("december.h5", "december.json", "december-paper.h5",
-                     "december-paper.json", "december-bands.png", "december-sensitivity.png"):
+                     "december-paper.json", "december-bands.png", "december-sensitivity.png",
+                     "december-cutdown.h5", "december-cutdown.json", "december-landing.png"):
             path = os.path.join(out, name)
             assert os.path.getsize(path) > 1000, f"{name} missing or nearly empty"
             if name.endswith(".png"):
                 with open(path, "rb") as f:
                     assert f.read(8) == PNG, f"{name} is not a PNG"
-        # The landing map exists exactly when a member came down.
         default = json.load(open(os.path.join(out, "december.json")))
         paper = json.load(open(os.path.join(out, "december-paper.json")))
-        landed = default["landing_distance_km"]["n"]
-        assert os.path.exists(os.path.join(out, "december-landing.png")) == (landed > 0)
+        cut = json.load(open(os.path.join(out, "december-cutdown.json")))
+        # Kept counts: the paper's rule keeps all (nothing lands within 10 h in
+        # polar night), the cut-down study keeps all by default, and all land.
+        for s in (default, paper, cut):
+            assert s["n_kept"] == MEMBERS and s["n_discarded"] == 0, s
+        assert default["landing_zone"] is None
+        z = cut["landing_zone"]
+        assert z["n"] == MEMBERS, z
+        # The printed landing zone is the summary's.
+        text = run.stdout
+        assert f"Where it lands (cut down after 10 h, {MEMBERS} members, {MEMBERS} on the ground)" \
+            in text, text[-2000:]
+        assert f"{z['mean_lat_deg']:.2f} N {z['mean_lon_deg']:.2f} E" in text
+        assert f"{z['cep50_km']:.0f} km / {z['cep90_km']:.0f} km" in text
+        e1, e2 = z["ellipses"][0], z["ellipses"][1]
+        assert f"1-sigma ellipse     {e1['semi_major_km']:.0f} km x {e1['semi_minor_km']:.0f} km" in text
+        assert abs(e2["semi_major_km"] - 2 * e1["semi_major_km"]) < 1e-6 * e2["semi_major_km"]
+        assert 0 < z["cep50_km"] <= z["cep90_km"]
+        assert z["n_judged"] == MEMBERS and z["n_on_land"] + z["n_at_sea"] <= MEMBERS
+        assert f"on land             {z['n_on_land']} of {MEMBERS}" in text
+        # 10 h of stratospheric drift at 15-60 m/s puts the landings hundreds of
+        # km from Ny-Alesund (README: 1 000 members, mean 72-73 N, CEP50 ~420 km);
+        # 24 members: the mean point within 5 deg of latitude of that.
+        assert 65.0 < z["mean_lat_deg"] < 80.0, z
+        with h5py.File(os.path.join(out, "december-cutdown.h5"), "r") as f:
+            status = [s.decode() for s in f["members/status"][...]]
+            assert status == ["cut_down"] * MEMBERS, status
+            level = f["members/landing_gshhg_level"][...]
+            assert ((level >= 0) & (level <= 4)).all(), level
+            assert int((level % 2 == 1).sum()) == z["n_on_land"]
 
         for s in (default, paper):
             assert s["n_members"] == MEMBERS and s["n_failed"] == 0, s

@@ -59,6 +59,10 @@ struct StatisticsConfig {
   double max_failed_fraction = 0.5;  //!< [-] the run fails (exit 1) above this fraction
   double landing_cell_km = 10.0;     //!< [km] landing-probability grid cell
   bool tracks = false;               //!< store decimated per-member tracks
+  //! GSHHG shoreline file judging land or sea at each landing
+  //! (members/landing_gshhg_level); "auto" (default): the intermediate file
+  //! of Debian's gmt-gshhg-low when installed, else none; "": none.
+  std::string gshhg = "auto";
   double track_step_s = 600.0;       //!< [s] track decimation
   bool compare_with_paper = false;   //!< print the SABAT paper's numbers side by side
   //! [-] physical range of a member's launch C_d (FlightSummary::launch_cd):

@@ -30,6 +30,10 @@
 #include "sabat/ensemble/statistics.hpp"
 #include "sabat/flight/flight.hpp"
 
+namespace sabat::geo {
+class Shoreline;
+}
+
 namespace sabat::ensemble {
 
 //! A date whose sounding could not be used (excluded from the draw).
@@ -47,6 +51,8 @@ struct PreparedEnsemble {
   std::vector<std::string> warnings;
   std::vector<double> grid_t_s;   //!< [s] 0, step, ..., >= duration
   std::vector<double> track_t_s;  //!< [s] when tracks are on
+  //! Judges land or sea at each landing (statistics.gshhg); null: not judged.
+  std::shared_ptr<const geo::Shoreline> shoreline;
 };
 
 //! Resolves the sounding dates and loads each distinct sounding once. Dates
@@ -84,6 +90,9 @@ struct MemberRecord {
   bool rejected = false;
   double landing_distance_km = flight::kUnset;  //!< [km] launch -> landing (on the ground only)
   double final_distance_km = flight::kUnset;    //!< [km] launch -> final position
+  //! GSHHG level at the landing point (0 ocean, 1 land, 2 lake, 3 island in
+  //! a lake, 4 pond); NaN when not on the ground or not judged.
+  double landing_gshhg_level = flight::kUnset;
   std::vector<double> sampled;                  //!< per uncertain parameter, in file order
 };
 
@@ -197,6 +206,10 @@ struct EnsembleStatistics {
   std::vector<std::string> scalar_names;
   std::vector<ScalarStats> scalars;  //!< over kept members, per scalar_names
   LandingZone landing;               //!< over all non-failed members that ended on the ground
+  //! Of those landings, how many were judged against the shoreline
+  //! (statistics.gshhg), and how many of them are on land (GSHHG level 1 or
+  //! 3) and at sea (level 0; lakes are neither).
+  std::size_t n_landings_judged = 0, n_landed_on_land = 0, n_landed_at_sea = 0;
   //! Spearman rho [parameter][output], outputs: float_altitude_m, float_duration_s,
   //! landing_distance_km; over kept members (landing: members on the ground).
   std::vector<std::string> sensitivity_outputs;

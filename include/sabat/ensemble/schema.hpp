@@ -71,6 +71,10 @@ inline constexpr MemberField kTable[] = {
      nullptr, &MR::landing_distance_km},
     {"final_distance_km", "km", "geodesic distance launch -> final position", nullptr,
      &MR::final_distance_km},
+    {"landing_gshhg_level", "1",
+     "GSHHG level at the landing point: 0 ocean, 1 land, 2 lake, 3 island in a lake, 4 pond "
+     "(NaN: not on the ground or no shoreline file, statistics.gshhg)",
+     nullptr, &MR::landing_gshhg_level},
     {"vented_gas_kg", "kg", "gas vented through the ducts", &FS::vented_gas_kg},
     {"valved_gas_kg", "kg", "gas released through the apex valve", &FS::valved_gas_kg},
     {"ballast_dropped_kg", "kg", "ballast dropped", &FS::ballast_dropped_kg},
