@@ -30,7 +30,7 @@ if [ -n "${SABAT_MEMBERS:-}" ]; then members=(--members "$SABAT_MEMBERS"); fi
 mkdir -p "$out"
 "$sabat" ensemble ensembles/ny-alesund-december.toml "${members[@]}" \
   -o "$out/december.h5" --summary-json "$out/december.json"
-# The same study with no air above each sounding's top (paper mode, README).
+# The same study with no air above each sounding's top (paper mode, docs/studies.md).
 "$sabat" ensemble ensembles/ny-alesund-december-paper.toml "${members[@]}" \
   -o "$out/december-paper.h5" --summary-json "$out/december-paper.json"
 # The same study as operations fly it: cut down after the 10 h, down under

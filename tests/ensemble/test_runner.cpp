@@ -342,7 +342,7 @@ TEST(KeptMembers, FortyHourRunLandingAfter25To35HoursKeepsEveryMember) {
 
 TEST(KeptMembers, DecemberStudyKeepsAllAndTheDiscardRuleHitsOnlyOwnLandings) {
   // The December study (paper rule: discard what lands before 10 h): in the
-  // polar night no member comes down, all are kept (README: 1000 of 1000).
+  // polar night no member comes down, all are kept (docs/studies.md: 1000 of 1000).
   std::string t = shipped("ny-alesund-december.toml");
   set_line(t, "members =", "members = 14");
   const EnsembleStatistics s = run_text(t);

@@ -58,7 +58,7 @@ double us76_altitude_of_density(double rho) {
 
 }  // namespace
 
-// --- The paper's validation (docs/physics.md §9, README "The paper's validation case").
+// --- The paper's validation (docs/physics.md §9, docs/studies.md "The paper's validation case").
 
 TEST(PaperValidation, PerAxisSaturatingDrag) {
   const FlightResult r = fly_file("isa-per-axis.toml");
@@ -76,7 +76,7 @@ TEST(PaperValidation, ConstantDrag) {
   EXPECT_NEAR(r.summary.float_reached_s / 3600.0, 0.8, 0.3);
   // The paper's 17 +- 3 m/s is not reached with the calibrated film optics
   // (11.6 m/s at 28 % free lift, 12.8 m/s at the 35 % upper end: the gas runs
-  // 10-14 K colder than the air in the troposphere; README, "The paper's
+  // 10-14 K colder than the air in the troposphere; docs/studies.md, "The paper's
   // validation case"). What must hold is the drag ratio: C_d 0.45 against
   // the saturated 1.6 of per-axis makes the terminal speed sqrt(1.6/0.45) =
   // 1.9 times higher for the same lift; the gas lag and the different

@@ -3,7 +3,7 @@ ensemble (SABAT_MEMBERS) with the suite's binary (SABAT_BINARY, so no set-up
 or build): it must finish with exit code 0 and write the files it announces,
 with the December study's physics in them.
 
-Reference values (README, "The December study", 1 000 members, seed
+Reference values (docs/studies.md, "The December study", 1 000 members, seed
 20191215): float altitude 30.4 +- 0.1 km (1 sigma 0.12 km) in the default
 mode; in the paper mode (no air above the sounding tops) about a fifth of
 the members level off under their tops before full inflation, so its final
@@ -73,7 +73,7 @@ def main():
         assert z["n_judged"] == MEMBERS and z["n_on_land"] + z["n_at_sea"] <= MEMBERS
         assert f"on land             {z['n_on_land']} of {MEMBERS}" in text
         # 10 h of stratospheric drift at 15-60 m/s puts the landings hundreds of
-        # km from Ny-Alesund (README: 1 000 members, mean 72-73 N, CEP50 ~420 km);
+        # km from Ny-Alesund (docs/studies.md: 1 000 members, mean 72.35 N, CEP50 415 km);
         # 24 members: the mean point within 5 deg of latitude of that.
         assert 65.0 < z["mean_lat_deg"] < 80.0, z
         with h5py.File(os.path.join(out, "december-cutdown.h5"), "r") as f:

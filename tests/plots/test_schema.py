@@ -40,6 +40,7 @@ ADDED_IN_FORMAT_2 = (
     "launch_cd",
     "launch_ascent_speed_mps",
     "drag_floor_time_s",
+    "landing_gshhg_level",
     "rejected",
     "rhs_evaluations",
 )
