@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "sabat/core/error.hpp"
+#include "sabat/core/time.hpp"
 #include "sabat/io/hdf5.hpp"
 
 namespace sabat::io {
@@ -19,6 +20,8 @@ namespace {
 [[noreturn]] void fail(const std::filesystem::path& file, const std::string& what) {
   throw InputError(fmt::format("{}: {}", file.string(), what));
 }
+
+constexpr double kNaNd = std::numeric_limits<double>::quiet_NaN();
 
 // ---------------------------------------------------------------- formatting
 
@@ -118,13 +121,20 @@ GeoExport read_flight(const H5InputFile& f, const ExportOptions& opt) {
   if (t.empty()) fail(f.path(), "/trajectory is empty");
   GeoTrack track{"flight track",
                  fmt::format("{} points, {:.2f} h", t.size(), (t.back() - t.front()) / 3600.0),
+                 {},
                  {}};
   for (std::size_t i = 0; i < t.size(); ++i) track.points.push_back({lon[i], lat[i], alt[i]});
+  // The launch time (format 2: /launch_site/time_unix) dates every point.
+  double t0 = kNaNd;
+  if (f.exists("launch_site/time_unix")) t0 = f.doubles("launch_site/time_unix").at(0);
+  if (std::isfinite(t0))
+    for (double ti : t) track.time_unix.push_back(t0 + ti);
   e.tracks.push_back(std::move(track));
   e.places.push_back({"launch site",
                       "launch",
                       fmt::format("launch {}", iso_or_empty(f, "launch_time")),
-                      {wrap_longitude(lon[0]), lat[0], alt[0]}});
+                      {wrap_longitude(lon[0]), lat[0], alt[0]},
+                      t0});
   if (opt.events) {
     const std::vector<std::string> kind = f.strings("events/kind");
     const std::vector<double> et = f.doubles("events/time");
@@ -139,7 +149,8 @@ GeoExport read_flight(const H5InputFile& f, const ExportOptions& opt) {
       e.places.push_back({kind[i],
                           "event",
                           fmt::format("{} at {:.3f} h, {:.0f} m", kind[i], et[i] / 3600.0, eal[i]),
-                          {wrap_longitude(elo[i]), ela[i], eal[i]}});
+                          {wrap_longitude(elo[i]), ela[i], eal[i]},
+                          t0 + et[i]});
     }
   }
   if (f.exists("summary/landing_latitude")) {
@@ -176,6 +187,14 @@ GeoExport read_ensemble(const H5InputFile& f, const ExportOptions& opt) {
   const std::size_t n = id.size();
   if (kept.size() != n || la.size() != n || lo.size() != n)
     fail(f.path(), "/members datasets differ in length");
+  // Landing times: launch + flight time (format 2), for the KML time slider.
+  std::vector<double> landed_at(n, kNaNd);
+  if (f.exists("members/launch_time_unix") && f.exists("members/flight_time_s")) {
+    const std::vector<double> lt = f.doubles("members/launch_time_unix");
+    const std::vector<double> ft = f.doubles("members/flight_time_s");
+    if (lt.size() == n && ft.size() == n)
+      for (std::size_t i = 0; i < n; ++i) landed_at[i] = lt[i] + ft[i];
+  }
   for (std::size_t i = 0; i < n; ++i) {
     if (!std::isfinite(la[i]) || !std::isfinite(lo[i])) continue;
     e.places.push_back(
@@ -183,7 +202,8 @@ GeoExport read_ensemble(const H5InputFile& f, const ExportOptions& opt) {
          "landing",
          fmt::format("member {} {}{}", static_cast<long>(id[i]),
                      i < status.size() ? status[i] : "landing", kept[i] > 0.5 ? "" : " (not kept)"),
-         {wrap_longitude(lo[i]), la[i], 0.0}});
+         {wrap_longitude(lo[i]), la[i], 0.0},
+         landed_at[i]});
   }
 
   const double mlat = f.doubles("landing/mean_lat_deg").at(0);
@@ -239,15 +259,26 @@ GeoExport read_ensemble(const H5InputFile& f, const ExportOptions& opt) {
     for (std::size_t i = 0; i < n && pick.size() < opt.max_tracks; ++i)
       if (kept[i] > 0.5) pick.push_back(i);
   }
+  // The track times (seconds since each member's launch) and the launch
+  // times date every point, when the file has both.
+  std::vector<double> tt, launch;
+  if (f.exists("tracks/t_s") && f.exists("members/launch_time_unix")) {
+    tt = f.doubles("tracks/t_s");
+    launch = f.doubles("members/launch_time_unix");
+    if (tt.size() != cols || launch.size() != n) tt.clear();
+  }
   for (std::size_t i : pick) {
     GeoTrack tr{
         fmt::format("member {}", static_cast<long>(id[i])),
         fmt::format("member {} {}", static_cast<long>(id[i]), i < status.size() ? status[i] : ""),
+        {},
         {}};
+    const bool dated = !tt.empty() && std::isfinite(launch[i]);
     for (std::size_t j = 0; j < cols; ++j) {
       const std::size_t k = i * cols + j;
       if (!std::isfinite(tla[k])) break;  // NaN once the member ended
       tr.points.push_back({tlo[k], tla[k], tal[k]});
+      if (dated) tr.time_unix.push_back(launch[i] + tt[j]);
     }
     e.tracks.push_back(std::move(tr));
   }
@@ -383,13 +414,33 @@ std::string csv_field(std::string_view text) {
 std::string to_kml(const GeoExport& e) {
   std::string s;
   s += "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n";
-  s += "<kml xmlns=\"http://www.opengis.net/kml/2.2\">\n<Document>\n";
+  s += "<kml xmlns=\"http://www.opengis.net/kml/2.2\" "
+       "xmlns:gx=\"http://www.google.com/kml/ext/2.2\">\n<Document>\n";
   s += fmt::format("  <name>{}</name>\n  <description>{}</description>\n", xml_escape(e.title),
                    xml_escape(e.description));
   s += kml_styles();
   if (!e.tracks.empty()) {
     s += "  <Folder><name>Tracks</name>\n";
     for (const GeoTrack& t : e.tracks) {
+      // A dated track: a gx:Track, one <when> per point (Google Earth's time
+      // slider), the points without finite coordinates left out.
+      if (!t.time_unix.empty() && t.time_unix.size() == t.points.size()) {
+        std::string whens, coords;
+        for (std::size_t i = 0; i < t.points.size(); ++i) {
+          if (!finite(t.points[i]) || !std::isfinite(t.time_unix[i])) continue;
+          whens += fmt::format("        <when>{}</when>\n", iso8601(t.time_unix[i]));
+          coords += fmt::format("        <gx:coord>{:.7f} {:.7f} {:.1f}</gx:coord>\n",
+                                wrap_longitude(t.points[i].lon_deg), t.points[i].lat_deg,
+                                t.points[i].alt_m);
+        }
+        if (whens.empty()) continue;
+        s += fmt::format(
+            "    <Placemark><name>{}</name><description>{}</description>"
+            "<styleUrl>#track</styleUrl>\n      <gx:Track><altitudeMode>absolute</altitudeMode>\n"
+            "{}{}      </gx:Track></Placemark>\n",
+            xml_escape(t.name), xml_escape(t.description), whens, coords);
+        continue;
+      }
       const std::vector<GeoLine> pieces = split_antimeridian(t.points);
       if (pieces.empty()) continue;
       s += fmt::format(
@@ -410,10 +461,13 @@ std::string to_kml(const GeoExport& e) {
     for (const GeoPlace& p : e.places) {
       const bool ground = p.kind == "landing" || p.kind == "mean_landing" || p.kind == "launch";
       s += fmt::format(
-          "    <Placemark><name>{}</name><description>{}</description>"
+          "    <Placemark><name>{}</name><description>{}</description>{}"
           "<styleUrl>#{}</styleUrl><Point><altitudeMode>{}</altitudeMode>"
           "<coordinates>{}</coordinates></Point></Placemark>\n",
           xml_escape(p.name), xml_escape(p.description),
+          std::isfinite(p.time_unix)
+              ? fmt::format("<TimeStamp><when>{}</when></TimeStamp>", iso8601(p.time_unix))
+              : std::string(),
           p.kind == "event" ? "event" : xml_escape(p.kind), ground ? "clampToGround" : "absolute",
           kml_coord(p.where));
     }

@@ -15,6 +15,7 @@ import common
 from common import run
 
 KML = "{http://www.opengis.net/kml/2.2}"
+GX = "{http://www.google.com/kml/ext/2.2}"
 
 
 def sabat(*args):
@@ -107,17 +108,29 @@ class ExportTest(unittest.TestCase):
             lat, lon = f["trajectory/latitude"][:], f["trajectory/longitude"][:]
             alt, t = f["trajectory/altitude"][:], f["trajectory/time"][:]
             n_events = len(f["events/kind"])
-        # KML: well-formed, one track with all points in lon,lat,alt order.
+        with h5py.File(self.flight, "r") as f:
+            t0 = float(f["launch_site/time_unix"][()])
+        # KML: well-formed, one dated track (gx:Track: Google Earth's time
+        # slider) with all points in lon lat alt order, one <when> each.
         root = ET.parse(self.out("f.kml")).getroot()
         self.assertEqual(root.tag, KML + "kml")
-        coords = root.findall(f".//{KML}LineString/{KML}coordinates")
-        self.assertEqual(len(coords), 1)
-        pts = np.array([[float(v) for v in p.split(",")] for p in coords[0].text.split()])
+        tracks = root.findall(f".//{GX}Track")
+        self.assertEqual(len(tracks), 1)
+        self.assertEqual(root.findall(f".//{KML}LineString"), [])
+        pts = np.array([[float(v) for v in c.text.split()] for c in tracks[0].findall(f"{GX}coord")])
         np.testing.assert_allclose(pts[:, 0], lon, atol=1e-7)
         np.testing.assert_allclose(pts[:, 1], lat, atol=1e-7)
         np.testing.assert_allclose(pts[:, 2], alt, atol=0.05)
+        whens = [w.text for w in tracks[0].findall(f"{KML}when")]
+        self.assertEqual(len(whens), len(t))
+        when_s = np.array([np.datetime64(w.rstrip("Z"), "s").astype(np.int64) for w in whens])
+        # ISO 8601 to the second: within 0.5 s (rounding) of launch + t.
+        np.testing.assert_allclose(when_s, t0 + t, atol=0.51)
+        self.assertEqual(whens[0], np.datetime_as_string(np.datetime64(int(round(t0)), "s")) + "Z")
         names = [p.find(f"{KML}name").text for p in root.iter(KML + "Placemark")]
         self.assertIn("launch site", names)
+        site = [p for p in root.iter(KML + "Placemark") if p.find(f"{KML}name").text == "launch site"]
+        self.assertEqual(site[0].find(f"{KML}TimeStamp/{KML}when").text, whens[0])
         # GeoJSON.
         with open(self.out("f.geojson")) as fh:
             doc = json.load(fh)
@@ -220,7 +233,15 @@ class EnsembleExportTest(unittest.TestCase):
         m = kinds["mean_landing"][0]["geometry"]["coordinates"]
         self.assertAlmostEqual(m[0], mean[0], places=6)
         self.assertAlmostEqual(m[1], mean[1], places=6)
-        ET.parse(kml)
+        # KML: the three member tracks dated (gx:Track), landings time-stamped.
+        root = ET.parse(kml).getroot()
+        tracks = root.findall(f".//{GX}Track")
+        self.assertEqual(len(tracks), 3)
+        for tr in tracks:
+            self.assertEqual(len(tr.findall(f"{KML}when")), len(tr.findall(f"{GX}coord")))
+            self.assertGreater(len(tr.findall(f"{KML}when")), 1)
+        stamps = root.findall(f".//{KML}Placemark/{KML}TimeStamp")
+        self.assertGreaterEqual(len(stamps), n_land)
         with open(csvp) as fh:
             rows = list(csv.DictReader(fh))
         self.assertEqual([int(r["id"]) for r in rows], list(ids))

@@ -31,6 +31,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
+#include <limits>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -60,10 +61,15 @@ using geo::wrap_longitude;
 struct GeoTrack {
   std::string name, description;
   GeoLine points;
+  //! [s since 1970, UTC] the time of each point (as many as points), or empty
+  //! when the file does not say: KML then draws a gx:Track with <when>s
+  //! (Google Earth's time slider) instead of a LineString.
+  std::vector<double> time_unix;
 };
 struct GeoPlace {
   std::string name, kind, description;  //!< kind: launch, landing, mean_landing, event
   GeoVertex where;
+  double time_unix = std::numeric_limits<double>::quiet_NaN();  //!< [s] KML TimeStamp; NaN: none
 };
 struct GeoArea {
   std::string name, description;
