@@ -20,8 +20,9 @@
 namespace sabat::ensemble {
 
 double EnsembleConfig::discard_before_s() const {
+  // Unset: nothing is discarded (a landed member is a result, not a failure).
   return std::isfinite(statistics.discard_landed_before_s) ? statistics.discard_landed_before_s
-                                                           : duration_s;
+                                                           : 0.0;
 }
 
 namespace {
@@ -190,6 +191,7 @@ void read_weather(io::TableReader& t, WeatherSelection& w) {
 EnsembleConfig parse_ensemble_toml(const std::string& text, const std::string& source,
                                    const std::filesystem::path& base_dir) {
   const toml::table tbl = io::parse_toml(text, source);
+  io::check_input_kind(tbl, source, io::InputKind::Ensemble);
   io::TableReader root(tbl, source);
   EnsembleConfig c;
   c.source = source;
@@ -311,6 +313,8 @@ EnsembleConfig parse_ensemble_toml(const std::string& text, const std::string& s
     s.landing_cell_km = t->get_double("landing_cell_km", s.landing_cell_km);
     t->check("landing_cell_km", s.landing_cell_km, kCellBounds);
     s.tracks = t->get_bool("tracks", s.tracks);
+    if (auto g = t->get_string("gshhg"))
+      s.gshhg = (g->empty() || *g == "auto") ? *g : resolve(base_dir, *g).string();
     s.track_step_s = t->get_double("track_step_s", s.track_step_s);
     t->check("track_step_s", s.track_step_s, kStepBounds);
     s.compare_with_paper = t->get_bool("compare_with_paper", s.compare_with_paper);

@@ -215,6 +215,7 @@ Mission read_mission(io::TableReader& t, const std::filesystem::path& base_dir) 
 WindowConfig parse_window_toml(const std::string& text, const std::string& source,
                                const std::filesystem::path& base_dir) {
   const toml::table tbl = io::parse_toml(text, source);
+  io::check_input_kind(tbl, source, io::InputKind::Window);
   io::TableReader root(tbl, source);
   if (root.has("duration_s"))
     root.fail("duration_s",
@@ -244,6 +245,8 @@ WindowConfig parse_window_toml(const std::string& text, const std::string& sourc
   // Every member that flew counts: a flight that ends early is a risk, not noise.
   const toml::table* st = tbl.get_as<toml::table>("statistics");
   if (!st || !st->contains("discard_landed_before_s")) e.statistics.discard_landed_before_s = 0.0;
+  // The mission judges land and sea (mission.gshhg, /risks); no second file.
+  e.statistics.gshhg = "";
   return w;
 }
 

@@ -44,6 +44,7 @@ ADDED_IN_FORMAT_2 = (
     "launch_cd",
     "launch_ascent_speed_mps",
     "drag_floor_time_s",
+    "landing_gshhg_level",
     "rejected",
     "rhs_evaluations",
 )
@@ -117,7 +118,8 @@ class SchemaTest(unittest.TestCase):
         # The summary against the C++ summary JSON of the same flight.
         js = os.path.join(self.dir, "flight.json")
         toml = os.path.join(self.dir, "flight-per-axis.toml")
-        r = run([common.sabat_binary(), "fly", toml, "--summary-json", js, "-q"])
+        r = run([common.sabat_binary(), "fly", toml, "-o", os.path.join(self.dir, "again.h5"),
+                 "--summary-json", js, "-q"])
         self.assertEqual(r.returncode, 0, r.stderr)
         with open(js) as f:
             summary = json.load(f)
