@@ -22,7 +22,9 @@ case "${SABAT_MEMBERS:-1}" in
     exit 2 ;;
 esac
 if [ -z "$sabat" ]; then
-  bash scripts/setup.sh
+  # The executable first (the Python module is built at the end: the
+  # first result does not wait for it).
+  SABAT_PYTHON_MODULE=0 bash scripts/setup.sh
   sabat=./build/sabat
 fi
 members=()
@@ -62,3 +64,9 @@ echo "december-paper.h5 and december-paper.json (the paper mode: no air above th
 echo "december-cutdown.h5 and december-cutdown.json (cut down after 10 h: the landings),"
 echo "december-bands.png (altitude and vertical speed bands), december-sensitivity.png, and"
 echo "december-landing.png (the landing map of the cut-down study)."
+if [ -z "${SABAT_BINARY:-}" ]; then
+  # The set-up's last part, now that the results are out: the Python module
+  # (docs/python.md).
+  echo
+  bash scripts/setup.sh
+fi

@@ -32,6 +32,7 @@ PACKAGES=(
   gmt-gshhg-low
   python3-dev pybind11-dev python3-pybind11
   libcurl4-openssl-dev libssl-dev libzip-dev
+  ccache
 )
 # CI (--werror, scripts/test.sh) also tests the MPI build unless
 # SABAT_TEST_MPI=0 (docs/mpi.md).
@@ -58,6 +59,15 @@ if [ ${#missing[@]} -gt 0 ]; then
   DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
 
+# Rebuilds through ccache: with paths taken relative to the checkout, so
+# that another clone of the same sources (a fresh CI clone) reuses the
+# objects. No change to the objects themselves.
+LAUNCHER=()
+if command -v ccache > /dev/null 2>&1; then
+  export CCACHE_BASEDIR="${CCACHE_BASEDIR:-$PWD}"
+  LAUNCHER=(-DCMAKE_C_COMPILER_LAUNCHER=ccache -DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
+fi
+
 WERROR=OFF
 DIR=build
 if [ "${1:-}" = "--werror" ]; then WERROR=ON; DIR=build-ci; fi
@@ -65,7 +75,7 @@ LOG="$DIR.log"
 JOBS="$(nproc)"
 
 if [ "$WERROR" = ON ]; then
-  cmake -S . -B "$DIR" -DCMAKE_BUILD_TYPE=Release -DSABAT_WERROR=ON > "$LOG" 2>&1 || { cat "$LOG"; exit 1; }
+  cmake -S . -B "$DIR" -DCMAKE_BUILD_TYPE=Release -DSABAT_WERROR=ON "${LAUNCHER[@]}" > "$LOG" 2>&1 || { cat "$LOG"; exit 1; }
   # The CI build builds everything (tests, benchmarks).
   cmake --build "$DIR" -j"$JOBS" >> "$LOG" 2>&1 || { tail -60 "$LOG"; echo "sabat setup: build failed (full log: $LOG)"; exit 1; }
   echo "sabat setup: built $DIR/sabat"
@@ -84,7 +94,7 @@ for pair in "SABAT_PGO=$PGO_ON" "SABAT_LTO=$LTO_ON"; do
   fi
 done
 USER_OPTS=(-DCMAKE_BUILD_TYPE=Release -DSABAT_WERROR=OFF)
-if command -v ccache > /dev/null 2>&1; then USER_OPTS+=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache); fi
+USER_OPTS+=("${LAUNCHER[@]}")
 LTO=OFF
 if [ "$LTO_ON" = 1 ]; then LTO=ON; fi
 PGO=""

@@ -19,6 +19,14 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh --werror
 
+# The stages' builds through ccache when it is there (scripts/setup.sh
+# installs it), with paths relative to the checkout.
+LAUNCHER=()
+if command -v ccache > /dev/null 2>&1; then
+  export CCACHE_BASEDIR="${CCACHE_BASEDIR:-$PWD}"
+  LAUNCHER=(-DCMAKE_C_COMPILER_LAUNCHER=ccache -DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
+fi
+
 stage_start=0
 stage() { stage_start=$(date +%s); echo "sabat test: $1"; }
 stage_done() { echo "sabat test: $1 took $(( $(date +%s) - stage_start )) s"; }
@@ -27,7 +35,7 @@ stage_done() { echo "sabat test: $1 took $(( $(date +%s) - stage_start )) s"; }
 # is the last thing printed.
 if [ "${SABAT_TEST_MPI:-1}" != 0 ]; then
   stage "MPI variant (build-mpi-ci)"
-  cmake -S . -B build-mpi-ci -DCMAKE_BUILD_TYPE=Release -DSABAT_MPI=ON -DSABAT_WERROR=ON \
+  cmake -S . -B build-mpi-ci -DCMAKE_BUILD_TYPE=Release -DSABAT_MPI=ON -DSABAT_WERROR=ON "${LAUNCHER[@]}" \
     > build-mpi-ci.log 2>&1 || { tail -40 build-mpi-ci.log; exit 1; }
   cmake --build build-mpi-ci -j"$(nproc)" --target sabat_cli >> build-mpi-ci.log 2>&1 ||
     { tail -60 build-mpi-ci.log; echo "sabat test: MPI build failed (full log: build-mpi-ci.log)"; exit 1; }
@@ -42,7 +50,7 @@ fi
 # exit code 86, which no test expects.
 if [ "${SABAT_TEST_SANITIZE:-1}" != 0 ]; then
   stage "sanitizers (build-asan: ASan + UBSan, whole suite)"
-  cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSABAT_SANITIZE=ON \
+  cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSABAT_SANITIZE=ON "${LAUNCHER[@]}" \
     -DSABAT_BUILD_BENCHMARKS=OFF > build-asan.log 2>&1 || { tail -40 build-asan.log; exit 1; }
   cmake --build build-asan -j"$(nproc)" >> build-asan.log 2>&1 ||
     { tail -60 build-asan.log; echo "sabat test: sanitizer build failed (full log: build-asan.log)"; exit 1; }
@@ -66,7 +74,7 @@ fi
 if [ "${SABAT_TEST_FUZZ:-1}" != 0 ]; then
   stage "fuzzing (build-fuzz: every target ${SABAT_FUZZ_RUNS:-50000} runs, seed ${SABAT_FUZZ_SEED:-1})"
   CC=clang-14 CXX=clang++-14 cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-    -DSABAT_FUZZ=ON -DSABAT_BUILD_TESTS=OFF -DSABAT_BUILD_BENCHMARKS=OFF \
+    -DSABAT_FUZZ=ON -DSABAT_BUILD_TESTS=OFF -DSABAT_BUILD_BENCHMARKS=OFF "${LAUNCHER[@]}" \
     > build-fuzz.log 2>&1 || { tail -40 build-fuzz.log; exit 1; }
   cmake --build build-fuzz -j"$(nproc)" --target fuzz_all >> build-fuzz.log 2>&1 ||
     { tail -60 build-fuzz.log; echo "sabat test: fuzz build failed (full log: build-fuzz.log)"; exit 1; }
