@@ -28,11 +28,17 @@ PACKAGES=(
   libeccodes-dev libeccodes-tools libnetcdf-dev netcdf-bin
   python3 python3-h5py python3-numpy python3-matplotlib python3-xarray python3-h5netcdf
   gmt-gshhg-low
+  libcpp-httplib-dev
 )
 # CI (--werror, scripts/test.sh) also tests the MPI build unless
 # SABAT_TEST_MPI=0 (docs/mpi.md).
 if [ "${1:-}" = "--werror" ] && [ "${SABAT_TEST_MPI:-1}" != 0 ]; then
   PACKAGES+=(libopenmpi-dev openmpi-bin)
+fi
+# ... and the browser test of `sabat serve`'s page (docs/serve.md), unless
+# SABAT_TEST_BROWSER=0: headless Chromium.
+if [ "${1:-}" = "--werror" ] && [ "${SABAT_TEST_BROWSER:-1}" != 0 ]; then
+  PACKAGES+=(chromium)
 fi
 # ... and runs the libFuzzer targets (docs/fuzzing.md) unless SABAT_TEST_FUZZ=0:
 # clang with its sanitizer and libFuzzer runtimes and its OpenMP.

@@ -18,6 +18,7 @@
 //
 // Public headers pull in neither toml++ nor hdf5.h (tested: PublicHeaders).
 
+#include <atomic>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -92,6 +93,9 @@ struct RunSettings {
   //! series go to the scratch file next to checkpoint_output).
   std::size_t spill_above_bytes = ensemble::kSpillAboveBytes;
   ensemble::mpi::DistributedOptions mpi;  //!< test hooks of the MPI build
+  //! One process only: set to true from any thread to stop the run
+  //! (ensemble::RunOptions::cancel); the run then throws Cancelled.
+  const std::atomic<bool>* cancel = nullptr;
 };
 
 //! What a run leaves to its caller besides its results.

@@ -155,6 +155,7 @@ EnsembleOutcome ensemble_impl(const std::function<ensemble::EnsembleConfig()>& r
   opt.only_member = s.only_member;
   opt.scratch_dir = ensemble::scratch_dir_for(s.checkpoint_output);
   opt.spill_above_bytes = s.spill_above_bytes;
+  opt.cancel = s.cancel;
   if (o.rank() == 0) opt.progress = s.progress;
   if (o.distributed()) {
 #ifdef SABAT_HAVE_MPI
@@ -212,6 +213,7 @@ WindowOutcome window_impl(const std::function<window::WindowConfig()>& read,
   opt.threads = s.threads;
   opt.scratch_dir = ensemble::scratch_dir_for(s.checkpoint_output);
   opt.spill_above_bytes = s.spill_above_bytes;
+  opt.cancel = s.cancel;
   if (o.rank() == 0 && s.progress)
     opt.progress = [f = s.progress](std::size_t done, std::size_t total) {
       f(static_cast<std::int64_t>(done), static_cast<std::int64_t>(total));

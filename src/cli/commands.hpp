@@ -22,6 +22,7 @@ void register_fly(CLI::App& app, Action& action);
 void register_ensemble(CLI::App& app, Action& action);
 void register_export(CLI::App& app, Action& action);
 void register_window(CLI::App& app, Action& action);
+void register_serve(CLI::App& app, Action& action);
 
 //! "sabat: warning: TEXT" / "sabat: TEXT" on stderr (made printable).
 void print_warning(const std::string& text);

@@ -25,6 +25,7 @@ int main(int argc, char** argv) {
   sabat::cli::register_ensemble(app, action);
   sabat::cli::register_export(app, action);
   sabat::cli::register_window(app, action);
+  sabat::cli::register_serve(app, action);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

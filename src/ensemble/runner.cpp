@@ -532,6 +532,10 @@ EnsembleRun run_ensemble(const PreparedEnsemble& p, const RunOptions& options) {
     MemberRecord& rec = r.members[slot];
     rec.id = ids[slot];
     if (stop.load(std::memory_order_relaxed)) continue;
+    if (options.cancel && options.cancel->load(std::memory_order_relaxed)) {
+      stop.store(true);
+      continue;
+    }
     std::vector<float>& series = buffers[static_cast<std::size_t>(omp_get_thread_num())];
     std::fill(series.begin(), series.end(), kNaNf);
     float* alt = series.data();
@@ -643,6 +647,7 @@ EnsembleRun run_ensemble(const PreparedEnsemble& p, const RunOptions& options) {
     }
   }
   if (stop_error) std::rethrow_exception(stop_error);
+  if (options.cancel && options.cancel->load()) throw Cancelled("the run was cancelled");
   r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (options.progress) options.progress(n, n);
   return r;

@@ -176,6 +176,7 @@ WindowResult run_window(const PreparedWindow& w, const WindowOptions& options) {
     ro.threads = options.threads;
     ro.scratch_dir = options.scratch_dir;
     ro.spill_above_bytes = options.spill_above_bytes;
+    ro.cancel = options.cancel;
     ensemble::EnsembleRun restored;
     if (options.checkpoint) {
       restored = options.checkpoint->restored(c, p.grid_t_s.size(), p.track_t_s.size());

@@ -24,6 +24,13 @@ class RunError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+//! A run stopped on request (RunOptions::cancel): members not yet started
+//! were not flown; nothing is returned.
+class Cancelled : public RunError {
+ public:
+  using RunError::RunError;
+};
+
 //! An error already formatted for the terminal, or already reported by
 //! another process of an MPI job (what() empty): the executable prints
 //! what() as is when it is not empty, and exits with code().

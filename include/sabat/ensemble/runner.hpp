@@ -14,6 +14,7 @@
 // beyond (scratch.hpp), from which the statistics read them in blocks of
 // grid times. The full trajectory is dropped as soon as it has been sampled.
 
+#include <atomic>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -128,6 +129,10 @@ struct RunOptions {
   std::size_t spill_above_bytes = kSpillAboveBytes;
   //! Where the scratch file goes; empty: the system's temporary directory.
   std::filesystem::path scratch_dir;
+  //! When set and true (from any thread), members not yet started are not
+  //! flown and run_ensemble throws Cancelled once the members in flight
+  //! are done: the same stop as a failing on_member.
+  const std::atomic<bool>* cancel = nullptr;
 };
 
 struct EnsembleRun {

@@ -30,6 +30,8 @@
 //
 // Immutable after construction: safe to query from many threads.
 
+#include <array>
+#include <cstddef>
 #include <cstdint>
 #include <filesystem>
 #include <string>
@@ -77,6 +79,20 @@ class Shoreline {
   double bin_size_deg() const { return bin_deg_; }
   //! The file's title, source and version attributes (provenance).
   const std::string& description() const { return description_; }
+
+  //! One shoreline piece of one bin: a polyline (closed: its last point
+  //! joins its first) of (longitude, latitude) [deg], longitudes in
+  //! [-180, 180], with its GSHHG level (1 coast, 2 lake shore, ...).
+  struct Piece {
+    int level = 0;
+    bool closed = false;
+    std::vector<std::array<double, 2>> lon_lat;
+  };
+  //! The pieces of the bins that overlap the box (south, north, west, east
+  //! [deg], west <= east, longitudes in [-180, 180]), at most max_points
+  //! points in all (then `truncated` is set): for drawing the coastlines.
+  std::vector<Piece> pieces(double lat_min, double lat_max, double lon_min, double lon_max,
+                            std::size_t max_points, bool* truncated = nullptr) const;
 
  private:
   struct Segment {

@@ -82,6 +82,7 @@ struct WindowOptions {
   //! Where a candidate's series go when large (ensemble::RunOptions::scratch_dir).
   std::filesystem::path scratch_dir;
   std::size_t spill_above_bytes = ensemble::kSpillAboveBytes;  //!< as RunOptions
+  const std::atomic<bool>* cancel = nullptr;                   //!< as RunOptions
 };
 
 struct WindowResult {
