@@ -422,6 +422,7 @@ struct Server::Impl {
         job->window = std::move(cfg);
       }
       for (const io::RunInputs::Entry& e : inputs.entries()) {
+        if (e.path == source) continue;  // the configuration itself: text, not a file read
         bool ok = false;
         for (const fs::path& root : read_roots) ok = ok || path_inside(e.path, root);
         if (!ok)
