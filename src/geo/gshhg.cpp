@@ -229,11 +229,11 @@ std::vector<Shoreline::Piece> Shoreline::pieces(double lat_min, double lat_max, 
   const double scale = bin_deg_ / kMaxDelta;
   for (std::int64_t row = 0; row < ny_; ++row) {
     const double lat_sw = 90.0 - static_cast<double>(row + 1) * bin_deg_;
-    if (lat_sw > lat_max || lat_sw + bin_deg_ < lat_min) continue;
+    if (lat_sw >= lat_max || lat_sw + bin_deg_ <= lat_min) continue;
     for (std::int64_t col = 0; col < nx_; ++col) {
       double lon_sw = static_cast<double>(col) * bin_deg_;
       if (lon_sw >= 180.0) lon_sw -= 360.0;  // bins are aligned with 180 deg
-      if (lon_sw > lon_max || lon_sw + bin_deg_ < lon_min) continue;
+      if (lon_sw >= lon_max || lon_sw + bin_deg_ <= lon_min) continue;
       const auto bin = static_cast<std::size_t>(row * nx_ + col);
       for (std::uint32_t k = 0; k < n_segments_[bin]; ++k) {
         const Segment& sg = segments_[first_segment_[bin] + k];
