@@ -25,7 +25,7 @@ async function getJSON(url, options) {
   return body;
 }
 function esc(s) { return String(s).replace(/[&<>"']/g, (c) => ({ '&': '&amp;', '<': '&lt;', '>': '&gt;', '"': '&quot;', "'": '&#39;' }[c])); }
-function fmt(x, d) { return x === null || x === undefined ? '–' : (typeof x === 'number' ? x.toFixed(d === undefined ? 1 : d) : esc(x)); }
+function fmt(x, d) { return x === null || x === undefined ? '–' : (typeof x === 'number' ? (Number.isInteger(x) ? String(x) : x.toFixed(d === undefined ? 1 : d)) : esc(x)); }
 
 // ------------------------------------------------------------------ map
 const map = L.map('map', { preferCanvas: true }).setView([78.9, 11.9], 4);
