@@ -28,9 +28,11 @@ class Server:
             sys.exit(f"sabat serve did not start: {line!r} {self.proc.stderr.read()!r}")
         self.url = line.split()[4].rstrip("/")
         self.port = int(self.url.rsplit(":", 1)[1])
+        self.requested = set()  # (method, path without the query) of every request
 
     def request(self, path, method="GET", body=None, headers=None, timeout=60):
         """(status, headers, bytes) of a request; HTTP errors are returned, not raised."""
+        self.requested.add((method, path.split("?")[0]))
         data = body if body is None or isinstance(body, bytes) else json.dumps(body).encode()
         req = urllib.request.Request(self.url + path, data=data, method=method, headers=headers or {})
         try:

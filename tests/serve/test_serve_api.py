@@ -75,6 +75,7 @@ try:
     # Server-sent events until "event: end".
     sock = socket.create_connection(("127.0.0.1", s.port), timeout=60)
     sock.sendall(f"GET /api/runs/{run}/events HTTP/1.1\r\nHost: x\r\n\r\n".encode())
+    s.requested.add(("GET", f"/api/runs/{run}/events"))
     buf = b""
     t0 = time.time()
     while b"event: end" not in buf and time.time() - t0 < 90:
@@ -184,7 +185,7 @@ try:
     bq = s.json("/api/runs", "POST", {"kind": "ensemble", "example": GFS, "config": {"members": 400}}, expect=202)
     error_of("/api/runs", "POST", {"kind": "ensemble", "example": GFS, "config": {"members": 4}}, expect=429,
              contains="limit")
-    cq = s.json(f"/api/runs/{bq['id']}", "DELETE", expect=202)
+    cq = s.json(f"/api/runs/{bq['id']}/cancel", "POST", expect=202)
     check(cq["state"] == "cancelled", f"queued run cancelled at once: {cq['state']}")
     t0 = time.time()
     while s.json(f"/api/runs/{a['id']}")["state"] == "queued" and time.time() - t0 < 20:
@@ -263,6 +264,22 @@ try:
     top = max(p["altitude"] for st_ in zp["prediction"] for p in st_["trajectory"])
     check(25000 < top < 35000, f"zero-pressure mean float altitude {top}")
     check(s.alive(), "server alive at the end")
+
+    # Every path and method of docs/openapi.yaml was exercised above.
+    import re
+    spec = open(os.path.join(source, "docs", "openapi.yaml")).read().split("\npaths:\n")[1]
+    path = None
+    for line in spec.splitlines():
+        m = re.match(r"^  (/\S*):$", line)
+        if m:
+            path = m.group(1)
+            continue
+        m = re.match(r"^    (get|post|delete):", line)
+        if m and path:
+            rx = re.escape(path).replace(r"\{id\}", "[A-Za-z0-9-]+").replace(
+                r"\{view\}", "(summary|bands|members|geojson|download)") + "$"
+            hit = any(meth == m.group(1).upper() and re.match(rx, p) for meth, p in s.requested)
+            check(hit, f"documented {m.group(1).upper()} {path} was not tested")
 finally:
     s.stop()
 
