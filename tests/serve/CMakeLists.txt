@@ -1,7 +1,7 @@
 # `sabat serve` (docs/serve.md): the Tawhiri module (GoogleTest), the HTTP
 # API against a running server, a bounded load test and the page in
 # headless Chromium (Python, urllib; skipped, exit 77, without chromium).
-sabat_add_test(test_serve test_tawhiri.cpp)
+sabat_add_test(test_serve test_tawhiri.cpp test_cancel.cpp)
 target_link_libraries(test_serve PRIVATE sabat::serve)
 
 foreach(t api load browser)
