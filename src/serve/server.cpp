@@ -33,6 +33,8 @@
 
 // Last: <httplib.h> pulls in <resolv.h>, whose _res macro breaks Eigen's headers.
 #include <httplib.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
 
 #ifndef SABAT_SERVE_WEB_DIR
 #define SABAT_SERVE_WEB_DIR ""
@@ -60,6 +62,8 @@ void ServeOptions::validate() const {
 }
 
 namespace {
+
+constexpr int kListenBacklog = 256;  // connections waiting to be accepted
 
 double now_unix() {
   return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
@@ -976,6 +980,23 @@ int Server::bind() {
   if (s.port <= 0)
     throw InputError(fmt::format("--bind {} --port {}: cannot listen there (in use, or not an address of this machine)",
                                  s.o.bind, s.o.port));
+  // cpp-httplib 0.11 listens with a backlog of 5 (CPPHTTPLIB_LISTEN_BACKLOG,
+  // fixed in Debian's compiled library): a burst of connections beyond it
+  // waits for the client's SYN retransmission (1 s). listen() again on the
+  // listening socket raises the backlog (Linux updates it in place); the
+  // socket is found by its port among this process's descriptors.
+  for (int fd = 3; fd < 4096; ++fd) {
+    int listening = 0;
+    socklen_t len = sizeof listening;
+    if (::getsockopt(fd, SOL_SOCKET, SO_ACCEPTCONN, &listening, &len) != 0 || !listening) continue;
+    sockaddr_storage addr{};
+    socklen_t alen = sizeof addr;
+    if (::getsockname(fd, reinterpret_cast<sockaddr*>(&addr), &alen) != 0) continue;
+    int port = -1;
+    if (addr.ss_family == AF_INET) port = ntohs(reinterpret_cast<sockaddr_in*>(&addr)->sin_port);
+    if (addr.ss_family == AF_INET6) port = ntohs(reinterpret_cast<sockaddr_in6*>(&addr)->sin6_port);
+    if (port == s.port) ::listen(fd, kListenBacklog);
+  }
   return s.port;
 }
 
