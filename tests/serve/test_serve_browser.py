@@ -66,7 +66,8 @@ try:
     g = s.json(f"/api/runs/{run['id']}/geojson")
     kinds = collections.Counter(f["properties"]["kind"] for f in g["features"])
 
-    st, dom = page_state(f"{s.url}/?file={file}")
+    clicked = next(m["id"] for m in members if m.get("landing_lat_deg") is not None)
+    st, dom = page_state(f"{s.url}/?file={file}&click={clicked}")
     check(st.get("ready") is True, f"page ready: {st}")
     check(st.get("errors") == [], f"console errors: {st.get('errors')}")
     check(st.get("landings") == n_land and n_land > 0, f"landing markers {st.get('landings')} vs {n_land}")
@@ -75,6 +76,9 @@ try:
     check(st.get("cells") == kinds["probability_cell"] > 0, f"probability cells {st.get('cells')}")
     check(st.get("coastlines", 0) >= 1, "coastlines drawn")
     check("<polyline" in dom and "chart-alt" in dom, "altitude band chart drawn")
+    panel = dom.split('id="member"')[1].split("</section>")[0]
+    check(st.get("member_shown") == clicked and "drag.K_CD" in panel and "landing_lat_deg" in panel,
+          f"a click on member {clicked}'s landing shows its parameters")
     print("ensemble page:", st)
 
     w = s.json("/api/runs", "POST", {"kind": "window", "example": "ensembles/ny-alesund-2019-window.toml",

@@ -53,6 +53,7 @@ async function drawCoastlines(bbox, resolution) {
 }
 
 let members = new Map();
+const markers = new Map();  // member id -> its landing marker
 function showMember(id) {
   const m = members.get(id);
   const el = document.getElementById('member');
@@ -61,10 +62,13 @@ function showMember(id) {
   for (const [k, v] of Object.entries(m)) if (k !== 'sampled') rows += `<tr><td>${esc(k)}</td><td>${fmt(v, 3)}</td></tr>`;
   for (const [k, v] of Object.entries(m.sampled || {})) rows += `<tr><td>${esc(k)}</td><td>${fmt(v, 4)}</td></tr>`;
   el.innerHTML = `<table>${rows}</table>`;
+  status.member_shown = id;
+  publish();
 }
 
 function drawResult(g) {
   for (const l of Object.values(layers)) l.clearLayers();
+  markers.clear();
   let maxP = 0;
   for (const f of g.features) if (f.properties.kind === 'probability_cell') maxP = Math.max(maxP, f.properties.probability);
   const counts = { landings: 0, ellipses: 0, tracks: 0, cells: 0, zones: 0 };
@@ -78,6 +82,7 @@ function drawResult(g) {
       mk.bindTooltip(p.description || p.name);
       mk.on('click', () => showMember(p.member));
       mk.addTo(layers.landings);
+      markers.set(p.member, mk);
       bounds.extend(mk.getLatLng());
       counts.landings++;
     } else if (p.kind === 'track') {
@@ -290,6 +295,8 @@ async function main() {
   const q = new URLSearchParams(location.search);
   if (q.get('file')) {
     await openFile(q.get('file'), q.get('candidate'));
+    // ?click=ID: a click on that member's landing marker (the browser test).
+    if (q.get('click') && markers.has(Number(q.get('click')))) markers.get(Number(q.get('click'))).fire('click');
   } else if (q.get('autorun')) {
     document.getElementById('example-select').value = q.get('autorun');
     if (q.get('members')) document.getElementById('members').value = q.get('members');
