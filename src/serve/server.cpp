@@ -833,6 +833,13 @@ struct Server::Impl {
   void routes() {
     http.new_task_queue = [n = o.http_threads] { return new httplib::ThreadPool(static_cast<std::size_t>(n)); };
     http.set_payload_max_length(o.max_body_bytes);
+    // SO_REUSEADDR only: cpp-httplib's default also sets SO_REUSEPORT, with
+    // which a second server (any local process) could bind the same port
+    // and take a share of the connections.
+    http.set_socket_options([](socket_t sock) {
+      int yes = 1;
+      ::setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof yes);
+    });
     http.set_read_timeout(10, 0);
     http.set_write_timeout(10, 0);
     http.set_keep_alive_max_count(100);

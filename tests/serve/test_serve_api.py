@@ -265,6 +265,13 @@ try:
     check(25000 < top < 35000, f"zero-pressure mean float altitude {top}")
     check(s.alive(), "server alive at the end")
 
+    # Start-up errors: exit 2 with the option named; the port is not shared.
+    import subprocess
+    for args, words in ((["--data", "/nonexistent"], "--data"), (["--data", s.data, "--port", str(s.port)], "cannot listen"),
+                        (["--data", s.data, "--bind", "192.0.2.1", "--port", "0"], "cannot listen")):
+        r = subprocess.run([binary, "serve", *args], capture_output=True, text=True, timeout=20)
+        check(r.returncode == 2 and words in r.stderr, f"serve {args}: exit {r.returncode} {r.stderr!r}")
+
     # Every path and method of docs/openapi.yaml was exercised above.
     import re
     spec = open(os.path.join(source, "docs", "openapi.yaml")).read().split("\npaths:\n")[1]
