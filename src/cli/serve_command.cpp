@@ -22,9 +22,11 @@ void register_serve(CLI::App& app, Action& action) {
   cmd->add_option("--data", *data,
                   "data folder: ensembles/ (examples), weather/, result files and results/ "
                   "(default: the working folder)");
-  cmd->add_option("--web", *web, "folder of the web page (default: the source tree's src/serve/web)");
-  cmd->add_option("--weather", o->weather_glob,
-                  "gridded weather of /api/v1/, a glob inside --data (default weather/gfs/*.grib2)");
+  cmd->add_option("--web", *web,
+                  "folder of the web page (default: the source tree's src/serve/web)");
+  cmd->add_option(
+      "--weather", o->weather_glob,
+      "gridded weather of /api/v1/, a glob inside --data (default weather/gfs/*.grib2)");
   cmd->add_option("--jobs", o->job_workers, "runs at the same time (default 1)")
       ->check(integer_at_least(1));
   cmd->add_option("--queue", o->job_queue, "runs waiting beyond those, then 429 (default 4)")
@@ -40,7 +42,7 @@ void register_serve(CLI::App& app, Action& action) {
     const int port = server.bind();
     std::printf("sabat serve: listening on http://%s:%d/ (data %s)\n",
                 o->bind.find(':') != std::string::npos ? fmt::format("[{}]", o->bind).c_str()
-                                                        : o->bind.c_str(),
+                                                       : o->bind.c_str(),
                 port, o->data_dir.string().c_str());
     std::fflush(stdout);
     server.run();

@@ -1,9 +1,9 @@
 // Result files as JSON for `sabat serve` (include/sabat/serve/results.hpp).
 #include "sabat/serve/results.hpp"
 
+#include <fmt/format.h>
 #include <GeographicLib/AzimuthalEquidistant.hpp>
 #include <GeographicLib/Geodesic.hpp>
-#include <fmt/format.h>
 
 #include <algorithm>
 #include <cmath>
@@ -25,7 +25,9 @@ using nlohmann::json;
 namespace {
 
 // NaN and infinities are not JSON: null.
-json num(double x) { return std::isfinite(x) ? json(x) : json(nullptr); }
+json num(double x) {
+  return std::isfinite(x) ? json(x) : json(nullptr);
+}
 
 json nums(const std::vector<double>& v) {
   json a = json::array();
@@ -35,7 +37,8 @@ json nums(const std::vector<double>& v) {
 
 std::string file_type(const io::H5InputFile& f) {
   if (!f.has_attribute("/", "file_type"))
-    throw InputError(fmt::format("{}: not a sabat file (no file_type attribute)", f.path().string()));
+    throw InputError(
+        fmt::format("{}: not a sabat file (no file_type attribute)", f.path().string()));
   const std::string t = f.string_attribute("/", "file_type");
   if (t != "sabat-ensemble" && t != "sabat-window")
     throw InputError(fmt::format("{}: file_type '{}', expected sabat-ensemble or sabat-window",
@@ -43,7 +46,9 @@ std::string file_type(const io::H5InputFile& f) {
   return t;
 }
 
-std::string candidate_group(int c) { return fmt::format("candidates/{:04d}", c); }
+std::string candidate_group(int c) {
+  return fmt::format("candidates/{:04d}", c);
+}
 
 // The group holding members/landing/timeseries: "" (ensemble) or candidates/NNNN/.
 std::string prefix(const io::H5InputFile& f, std::optional<int> candidate) {
@@ -52,7 +57,8 @@ std::string prefix(const io::H5InputFile& f, std::optional<int> candidate) {
   int c = 0;
   if (candidate) {
     if (*candidate < 0 || *candidate >= n)
-      throw InputError(fmt::format("candidate {}: the file has candidates 0 to {}", *candidate, n - 1));
+      throw InputError(
+          fmt::format("candidate {}: the file has candidates 0 to {}", *candidate, n - 1));
     c = *candidate;
   } else {
     const std::vector<double> ranking = f.doubles("risks/ranking");
@@ -95,7 +101,9 @@ json landing_json(const io::H5InputFile& f, const std::string& g) {
 }
 
 json feature(json geometry, json properties) {
-  return {{"type", "Feature"}, {"geometry", std::move(geometry)}, {"properties", std::move(properties)}};
+  return {{"type", "Feature"},
+          {"geometry", std::move(geometry)},
+          {"properties", std::move(properties)}};
 }
 
 json ring_json(const geo::GeoLine& ring) {
@@ -128,15 +136,15 @@ void landing_features(const io::H5InputFile& f, const std::string& g, json& feat
     for (double p : {0.5, 0.9}) {
       const double k = ellipse_sigma_for(p) / s[0];
       const geo::GeoLine ring = geo::ellipse_ring(lat0, lon0, k * a[0], k * b[0], az[0], 72);
-      features.push_back(feature(
-          polygon(ring),
-          {{"name", fmt::format("{:.0f} % landing ellipse", 100 * p)},
-           {"kind", "ellipse"},
-           {"probability", p},
-           {"sigma", ellipse_sigma_for(p)},
-           {"description", fmt::format("{:.0f} % of the landings of a normal law with the "
-                                       "landings' covariance ({:.1f} x {:.1f} km)",
-                                       100 * p, k * a[0], k * b[0])}}));
+      features.push_back(
+          feature(polygon(ring),
+                  {{"name", fmt::format("{:.0f} % landing ellipse", 100 * p)},
+                   {"kind", "ellipse"},
+                   {"probability", p},
+                   {"sigma", ellipse_sigma_for(p)},
+                   {"description", fmt::format("{:.0f} % of the landings of a normal law with the "
+                                               "landings' covariance ({:.1f} x {:.1f} km)",
+                                               100 * p, k * a[0], k * b[0])}}));
     }
   }
   std::size_t rows = 0, cols = 0;
@@ -157,17 +165,19 @@ void landing_features(const io::H5InputFile& f, const std::string& g, json& feat
         proj.Reverse(lat0, lon0, 1000.0 * xs[q], 1000.0 * ys[q], la, lo);
         ring.push_back({lon0 + std::remainder(lo - lon0, 360.0), la, 0.0});
       }
-      features.push_back(feature(polygon(ring), {{"name", fmt::format("cell {} {}", r, c)},
-                                                 {"kind", "probability_cell"},
-                                                 {"probability", p},
-                                                 {"description", fmt::format("{:.1f} % of the landings", 100 * p)}}));
+      features.push_back(feature(
+          polygon(ring), {{"name", fmt::format("cell {} {}", r, c)},
+                          {"kind", "probability_cell"},
+                          {"probability", p},
+                          {"description", fmt::format("{:.1f} % of the landings", 100 * p)}}));
     }
 }
 
 // Zone files of a window (GeoJSON), each feature tagged with kind.
 void zone_features(const io::H5InputFile& f, const fs::path& data_dir, json& features) {
-  for (const auto& [ds, kind] : {std::pair<std::string, std::string>{"mission/recovery_area_files", "recovery_area"},
-                                 {"mission/forbidden_zone_files", "forbidden_zone"}}) {
+  for (const auto& [ds, kind] :
+       {std::pair<std::string, std::string>{"mission/recovery_area_files", "recovery_area"},
+        {"mission/forbidden_zone_files", "forbidden_zone"}}) {
     if (!f.exists(ds)) continue;
     for (const std::string& name : f.strings(ds)) {
       fs::path p(name);
@@ -185,7 +195,9 @@ void zone_features(const io::H5InputFile& f, const fs::path& data_dir, json& fea
         items.push_back(doc);
       for (json& x : items) {
         if (!x.is_object() || !x.contains("geometry")) continue;
-        json props = {{"name", p.filename().string()}, {"kind", kind}, {"description", kind + " from " + p.filename().string()}};
+        json props = {{"name", p.filename().string()},
+                      {"kind", kind},
+                      {"description", kind + " from " + p.filename().string()}};
         features.push_back(feature(x["geometry"], props));
       }
     }
@@ -194,7 +206,9 @@ void zone_features(const io::H5InputFile& f, const fs::path& data_dir, json& fea
 
 }  // namespace
 
-double ellipse_sigma_for(double p) { return std::sqrt(-2.0 * std::log(1.0 - p)); }
+double ellipse_sigma_for(double p) {
+  return std::sqrt(-2.0 * std::log(1.0 - p));
+}
 
 bool path_inside(const fs::path& p, const fs::path& root) {
   std::error_code ec;
@@ -251,7 +265,8 @@ json result_summary(const fs::path& file) {
   const std::vector<std::string> risks = f.strings("mission/risk_names");
   const std::vector<double> threshold = f.doubles("mission/threshold");
   const std::vector<double> applicable = f.doubles("mission/applicable");
-  json mission = {{"risks", risks}, {"threshold", nums(threshold)}, {"applicable", nums(applicable)}};
+  json mission = {
+      {"risks", risks}, {"threshold", nums(threshold)}, {"applicable", nums(applicable)}};
   j["mission"] = mission;
   const std::vector<std::string> time = f.strings("risks/launch_time");
   const std::vector<std::string> deciding = f.strings("risks/deciding_risk");
@@ -271,7 +286,8 @@ json result_summary(const fs::path& file) {
                 {"float_altitude_mean_m", c < fa.size() ? num(fa[c]) : json(nullptr)},
                 {"landing_cep50_km", c < cep.size() ? num(cep[c]) : json(nullptr)}};
     json pr = json::object();
-    for (std::size_t r = 0; r < risks.size(); ++r) pr[risks[r]] = c < p[r].size() ? num(p[r][c]) : json(nullptr);
+    for (std::size_t r = 0; r < risks.size(); ++r)
+      pr[risks[r]] = c < p[r].size() ? num(p[r][c]) : json(nullptr);
     row["p"] = pr;
     cands.push_back(row);
   }
@@ -283,7 +299,8 @@ json result_summary(const fs::path& file) {
 json result_bands(const fs::path& file, std::optional<int> candidate) {
   const io::H5InputFile f(file);
   const std::string g = prefix(f, candidate) + "timeseries/";
-  json j = {{"t_s", nums(f.doubles(g + "t_s"))}, {"percentiles", nums(f.doubles(g + "percentiles"))}};
+  json j = {{"t_s", nums(f.doubles(g + "t_s"))},
+            {"percentiles", nums(f.doubles(g + "percentiles"))}};
   for (const char* q : {"altitude", "v_up"}) {
     j[std::string(q) + "_mean"] = nums(f.doubles(g + q + "_mean"));
     std::size_t rows = 0, cols = 0;
@@ -306,9 +323,18 @@ json result_members(const fs::path& file, std::optional<int> candidate) {
   const std::string g = pre + "members/";
   const std::vector<double> id = f.doubles(g + "id");
   const std::vector<std::string> status = f.strings(g + "status");
-  const std::vector<std::string> message = f.exists(g + "message") ? f.strings(g + "message") : std::vector<std::string>{};
-  const char* fields[] = {"kept", "failed", "landing_lat_deg", "landing_lon_deg", "float_altitude_m", "float_duration_s", "flight_time_s", "ceiling_m",
-                          "landing_distance_km", "free_lift"};
+  const std::vector<std::string> message =
+      f.exists(g + "message") ? f.strings(g + "message") : std::vector<std::string>{};
+  const char* fields[] = {"kept",
+                          "failed",
+                          "landing_lat_deg",
+                          "landing_lon_deg",
+                          "float_altitude_m",
+                          "float_duration_s",
+                          "flight_time_s",
+                          "ceiling_m",
+                          "landing_distance_km",
+                          "free_lift"};
   std::vector<std::pair<std::string, std::vector<double>>> cols;
   for (const char* c : fields)
     if (f.exists(g + c)) cols.emplace_back(c, f.doubles(g + c));
@@ -324,7 +350,8 @@ json result_members(const fs::path& file, std::optional<int> candidate) {
   }
   json out = json::array();
   for (std::size_t i = 0; i < id.size(); ++i) {
-    json m = {{"id", static_cast<std::int64_t>(id[i])}, {"status", i < status.size() ? status[i] : ""}};
+    json m = {{"id", static_cast<std::int64_t>(id[i])},
+              {"status", i < status.size() ? status[i] : ""}};
     if (i < message.size() && !message[i].empty()) m["message"] = message[i];
     for (const auto& [name, v] : cols)
       if (i < v.size()) m[name] = num(v[i]);
@@ -335,7 +362,8 @@ json result_members(const fs::path& file, std::optional<int> candidate) {
     }
     out.push_back(m);
   }
-  return {{"members", out}, {"candidate", pre.empty() ? json(nullptr) : json(std::stoi(pre.substr(11, 4)))}};
+  return {{"members", out},
+          {"candidate", pre.empty() ? json(nullptr) : json(std::stoi(pre.substr(11, 4)))}};
 }
 
 json result_geojson(const fs::path& file, const fs::path& data_dir, std::optional<int> candidate,
@@ -363,17 +391,20 @@ json result_geojson(const fs::path& file, const fs::path& data_dir, std::optiona
     for (std::size_t i = 0; i < id.size() && i < la.size() && i < lo.size(); ++i) {
       if (!std::isfinite(la[i]) || !std::isfinite(lo[i])) continue;
       const auto m = static_cast<std::int64_t>(id[i]);
-      features.push_back(feature({{"type", "Point"}, {"coordinates", {geo::wrap_longitude(lo[i]), la[i], 0.0}}},
-                                 {{"name", fmt::format("member {}", m)},
-                                  {"kind", "landing"},
-                                  {"member", m},
-                                  {"description", fmt::format("member {} {}", m, i < status.size() ? status[i] : "")}}));
+      features.push_back(feature(
+          {{"type", "Point"}, {"coordinates", {geo::wrap_longitude(lo[i]), la[i], 0.0}}},
+          {{"name", fmt::format("member {}", m)},
+           {"kind", "landing"},
+           {"member", m},
+           {"description", fmt::format("member {} {}", m, i < status.size() ? status[i] : "")}}));
     }
     if (f.exists("launch_site/latitude_deg"))
-      features.push_back(feature({{"type", "Point"},
-                                  {"coordinates", {geo::wrap_longitude(f.doubles("launch_site/longitude_deg").at(0)),
-                                                   f.doubles("launch_site/latitude_deg").at(0), 0.0}}},
-                                 {{"name", "launch"}, {"kind", "launch"}, {"description", "launch site"}}));
+      features.push_back(
+          feature({{"type", "Point"},
+                   {"coordinates",
+                    {geo::wrap_longitude(f.doubles("launch_site/longitude_deg").at(0)),
+                     f.doubles("launch_site/latitude_deg").at(0), 0.0}}},
+                  {{"name", "launch"}, {"kind", "launch"}, {"description", "launch site"}}));
     zone_features(f, data_dir, features);
     doc["candidate"] = std::stoi(pre.substr(11, 4));
   }

@@ -2,8 +2,8 @@
 #include "sabat/serve/server.hpp"
 
 #include <fmt/format.h>
-#include <nlohmann/json.hpp>
 #include <toml++/toml.h>
+#include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <atomic>
@@ -58,7 +58,8 @@ void ServeOptions::validate() const {
   if (threads_per_job < 0) bad("--threads", std::to_string(threads_per_job), ">= 0");
   if (max_members < 1) bad("--max-members", std::to_string(max_members), ">= 1");
   if (http_threads < 2) bad("--http-threads", std::to_string(http_threads), ">= 2");
-  if (!(weather_max_time_offset_h >= 0.0)) bad("weather_max_time_offset_h", fmt::format("{}", weather_max_time_offset_h), ">= 0");
+  if (!(weather_max_time_offset_h >= 0.0))
+    bad("weather_max_time_offset_h", fmt::format("{}", weather_max_time_offset_h), ">= 0");
 }
 
 namespace {
@@ -73,8 +74,9 @@ double now_unix() {
 void send_error(httplib::Response& res, int status, const std::string& type,
                 const std::string& message) {
   res.status = status;
-  res.set_content(json{{"error", {{"status", status}, {"type", type}, {"message", message}}}}.dump(),
-                  "application/json");
+  res.set_content(
+      json{{"error", {{"status", status}, {"type", type}, {"message", message}}}}.dump(),
+      "application/json");
 }
 void send_json(httplib::Response& res, const json& j, int status = 200) {
   res.status = status;
@@ -96,18 +98,24 @@ void merge_into(toml::table& t, const json& j, const std::string& where) {
       merge_into(*sub, v, key);
     } else {
       std::unique_ptr<toml::node> n = to_toml(v, key);
-      if (auto* a = n->as_array()) t.insert_or_assign(k, std::move(*a));
-      else if (auto* s = n->as_string()) t.insert_or_assign(k, s->get());
-      else if (auto* i = n->as_integer()) t.insert_or_assign(k, i->get());
-      else if (auto* d = n->as_floating_point()) t.insert_or_assign(k, d->get());
-      else if (auto* b = n->as_boolean()) t.insert_or_assign(k, b->get());
+      if (auto* a = n->as_array())
+        t.insert_or_assign(k, std::move(*a));
+      else if (auto* s = n->as_string())
+        t.insert_or_assign(k, s->get());
+      else if (auto* i = n->as_integer())
+        t.insert_or_assign(k, i->get());
+      else if (auto* d = n->as_floating_point())
+        t.insert_or_assign(k, d->get());
+      else if (auto* b = n->as_boolean())
+        t.insert_or_assign(k, b->get());
     }
   }
 }
 
 std::unique_ptr<toml::node> to_toml(const json& v, const std::string& key) {
   switch (v.type()) {
-    case json::value_t::boolean: return std::make_unique<toml::value<bool>>(v.get<bool>());
+    case json::value_t::boolean:
+      return std::make_unique<toml::value<bool>>(v.get<bool>());
     case json::value_t::number_integer:
       return std::make_unique<toml::value<std::int64_t>>(v.get<std::int64_t>());
     case json::value_t::number_unsigned: {
@@ -116,8 +124,10 @@ std::unique_ptr<toml::node> to_toml(const json& v, const std::string& key) {
         throw InputError(fmt::format("{} = {}: an integer must be at most {}", key, u, INT64_MAX));
       return std::make_unique<toml::value<std::int64_t>>(static_cast<std::int64_t>(u));
     }
-    case json::value_t::number_float: return std::make_unique<toml::value<double>>(v.get<double>());
-    case json::value_t::string: return std::make_unique<toml::value<std::string>>(v.get<std::string>());
+    case json::value_t::number_float:
+      return std::make_unique<toml::value<double>>(v.get<double>());
+    case json::value_t::string:
+      return std::make_unique<toml::value<std::string>>(v.get<std::string>());
     case json::value_t::array: {
       auto a = std::make_unique<toml::array>();
       for (std::size_t i = 0; i < v.size(); ++i) {
@@ -128,27 +138,34 @@ std::unique_ptr<toml::node> to_toml(const json& v, const std::string& key) {
           a->push_back(std::move(t));
         } else {
           std::unique_ptr<toml::node> n = to_toml(v[i], k);
-          if (auto* s = n->as_string()) a->push_back(s->get());
-          else if (auto* in = n->as_integer()) a->push_back(in->get());
-          else if (auto* d = n->as_floating_point()) a->push_back(d->get());
-          else if (auto* b = n->as_boolean()) a->push_back(b->get());
-          else if (auto* arr = n->as_array()) a->push_back(std::move(*arr));
+          if (auto* s = n->as_string())
+            a->push_back(s->get());
+          else if (auto* in = n->as_integer())
+            a->push_back(in->get());
+          else if (auto* d = n->as_floating_point())
+            a->push_back(d->get());
+          else if (auto* b = n->as_boolean())
+            a->push_back(b->get());
+          else if (auto* arr = n->as_array())
+            a->push_back(std::move(*arr));
         }
       }
       return a;
     }
     default:
-      throw InputError(fmt::format("{}: {} is not a value of a configuration key (expected a "
-                                   "number, a string, a boolean, an array or an object)",
-                                   key, v.dump()));
+      throw InputError(
+          fmt::format("{}: {} is not a value of a configuration key (expected a "
+                      "number, a string, a boolean, an array or an object)",
+                      key, v.dump()));
   }
 }
 
 // Keys whose string values are input files (flight, ensemble and window
 // files): checked to lie inside the allowed folders before anything reads them.
-const std::set<std::string> kPathKeys = {"flight", "folder", "path", "file", "files", "glob",
-                                         "sounding", "sounding_file", "blend_files", "soundings",
-                                         "recovery_area", "forbidden_zones", "gshhg"};
+const std::set<std::string> kPathKeys = {
+    "flight",        "folder",          "path",          "file",        "files",
+    "glob",          "sounding",        "sounding_file", "blend_files", "soundings",
+    "recovery_area", "forbidden_zones", "gshhg"};
 
 struct Job {
   std::string id, kind, source;
@@ -163,7 +180,9 @@ struct Job {
   std::int64_t members = 0;
 };
 
-bool terminal(const std::string& s) { return s == "done" || s == "failed" || s == "cancelled"; }
+bool terminal(const std::string& s) {
+  return s == "done" || s == "failed" || s == "cancelled";
+}
 
 }  // namespace
 
@@ -218,9 +237,10 @@ struct Server::Impl {
 
   json job_json(const Job& j) const {
     const double t = now_unix();
-    json r = {{"id", j.id},       {"kind", j.kind},   {"source", j.source}, {"state", j.state},
-              {"done", j.done},   {"total", j.total}, {"members", j.members},
-              {"submitted", iso8601(std::floor(j.submitted_unix))}};
+    json r = {{"id", j.id},           {"kind", j.kind},
+              {"source", j.source},   {"state", j.state},
+              {"done", j.done},       {"total", j.total},
+              {"members", j.members}, {"submitted", iso8601(std::floor(j.submitted_unix))}};
     r["fraction"] = j.total > 0 ? static_cast<double>(j.done) / static_cast<double>(j.total)
                                 : (j.state == "done" ? 1.0 : 0.0);
     if (j.started_unix > 0.0) {
@@ -237,12 +257,9 @@ struct Server::Impl {
     if (!j.message.empty()) r["message"] = j.message;
     if (!j.result.empty()) {
       const std::string base = "/api/runs/" + j.id;
-      r["result"] = {{"file", j.result.string()},
-                     {"summary", base + "/summary"},
-                     {"geojson", base + "/geojson"},
-                     {"bands", base + "/bands"},
-                     {"members", base + "/members"},
-                     {"hdf5", base + "/download"}};
+      r["result"] = {{"file", j.result.string()},    {"summary", base + "/summary"},
+                     {"geojson", base + "/geojson"}, {"bands", base + "/bands"},
+                     {"members", base + "/members"}, {"hdf5", base + "/download"}};
     }
     return r;
   }
@@ -323,7 +340,8 @@ struct Server::Impl {
   // The allowed-folder check of every path-like key of a submitted table.
   void check_paths(const toml::table& t, const fs::path& base, const std::string& where) {
     for (const auto& [k, v] : t) {
-      const std::string key = where.empty() ? std::string(k.str()) : where + "." + std::string(k.str());
+      const std::string key =
+          where.empty() ? std::string(k.str()) : where + "." + std::string(k.str());
       if (const toml::table* sub = v.as_table()) {
         check_paths(*sub, base, key);
         continue;
@@ -360,20 +378,25 @@ struct Server::Impl {
       return send_error(res, 400, "BadRequest", "the request body must be a JSON object");
     for (const auto& [k, v] : body.items())
       if (k != "kind" && k != "example" && k != "config")
-        return send_error(res, 400, "BadRequest",
-                          fmt::format("unknown field '{}' (expected kind, example, config)", quote_input(k)));
+        return send_error(
+            res, 400, "BadRequest",
+            fmt::format("unknown field '{}' (expected kind, example, config)", quote_input(k)));
     if (!body.contains("kind") || !body["kind"].is_string())
       return send_error(res, 400, "BadRequest", "field 'kind' must be \"ensemble\" or \"window\"");
     const std::string kind = body["kind"].get<std::string>();
     if (kind != "ensemble" && kind != "window")
-      return send_error(res, 400, "BadRequest",
-                        fmt::format("kind = \"{}\": expected \"ensemble\" or \"window\"", quote_input(kind)));
+      return send_error(
+          res, 400, "BadRequest",
+          fmt::format("kind = \"{}\": expected \"ensemble\" or \"window\"", quote_input(kind)));
     if (body.contains("example") && !body["example"].is_string())
-      return send_error(res, 400, "BadRequest", "field 'example' must be a string (a .toml file in the data folder)");
+      return send_error(res, 400, "BadRequest",
+                        "field 'example' must be a string (a .toml file in the data folder)");
     if (body.contains("config") && !body["config"].is_object())
-      return send_error(res, 400, "BadRequest", "field 'config' must be an object of configuration keys");
+      return send_error(res, 400, "BadRequest",
+                        "field 'config' must be an object of configuration keys");
     if (!body.contains("example") && !body.contains("config"))
-      return send_error(res, 400, "BadRequest", "give 'example' (a .toml file in the data folder), 'config' or both");
+      return send_error(res, 400, "BadRequest",
+                        "give 'example' (a .toml file in the data folder), 'config' or both");
 
     auto job = std::make_shared<Job>();
     job->kind = kind;
@@ -385,11 +408,12 @@ struct Server::Impl {
         const std::string ex = body["example"].get<std::string>();
         const fs::path p = data / ex;
         if (fs::path(ex).is_absolute() || !path_inside(p, data) || p.extension() != ".toml")
-          throw InputError(fmt::format("example = \"{}\": expected a .toml file inside the data folder",
-                                       quote_input(ex)));
+          throw InputError(fmt::format(
+              "example = \"{}\": expected a .toml file inside the data folder", quote_input(ex)));
         std::error_code ec;
         if (!fs::is_regular_file(p, ec))
-          throw InputError(fmt::format("example = \"{}\": no such file in the data folder", quote_input(ex)));
+          throw InputError(
+              fmt::format("example = \"{}\": no such file in the data folder", quote_input(ex)));
         table = io::parse_toml(io::read_input_text(p, "example"), ex);
         base = p.parent_path();
         source = ex;
@@ -397,7 +421,8 @@ struct Server::Impl {
       if (body.contains("config")) {
         merge_into(table, body["config"], "");
         // Line numbers of messages are those of the merged configuration.
-        source = body.contains("example") ? source + " with the request's config" : "request config";
+        source =
+            body.contains("example") ? source + " with the request's config" : "request config";
       }
       check_paths(table, base, "");
       std::ostringstream text;
@@ -406,8 +431,9 @@ struct Server::Impl {
       if (kind == "ensemble") {
         ensemble::EnsembleConfig cfg = ensemble::parse_ensemble_toml(text.str(), source, base);
         if (cfg.members > o.max_members)
-          throw InputError(fmt::format("members = {}: at most {} members per run on this server (--max-members)",
-                                       cfg.members, o.max_members));
+          throw InputError(
+              fmt::format("members = {}: at most {} members per run on this server (--max-members)",
+                          cfg.members, o.max_members));
         io::add_inputs(inputs, cfg);
         io::check_memory(io::estimate_ensemble_memory(cfg, o.threads_per_job, false), source, 0.0,
                          cfg.flight.run.max_memory_gb);
@@ -417,8 +443,9 @@ struct Server::Impl {
       } else {
         window::WindowConfig cfg = window::parse_window_toml(text.str(), source, base);
         if (cfg.ensemble.members > o.max_members)
-          throw InputError(fmt::format("members = {}: at most {} members per candidate on this server (--max-members)",
-                                       cfg.ensemble.members, o.max_members));
+          throw InputError(fmt::format(
+              "members = {}: at most {} members per candidate on this server (--max-members)",
+              cfg.ensemble.members, o.max_members));
         io::add_inputs(inputs, cfg);
         io::check_memory(io::estimate_window_memory(cfg, o.threads_per_job, false), source, 0.0,
                          cfg.ensemble.flight.run.max_memory_gb);
@@ -430,7 +457,8 @@ struct Server::Impl {
         bool ok = false;
         for (const fs::path& root : read_roots) ok = ok || path_inside(e.path, root);
         if (!ok)
-          throw InputError(fmt::format("{} {}: input files must lie inside the data folder", e.what, e.path));
+          throw InputError(
+              fmt::format("{} {}: input files must lie inside the data folder", e.what, e.path));
       }
       job->source = source;
     } catch (const InputError& e) {
@@ -445,13 +473,14 @@ struct Server::Impl {
         if (j->state == "running") ++active;
       if (active >= static_cast<std::size_t>(o.job_workers + o.job_queue)) {
         res.set_header("Retry-After", "10");
-        return send_error(res, 429, "TooManyJobs",
-                          fmt::format("{} jobs are running or waiting, the limit is {} (--jobs + --queue)",
-                                      active, o.job_workers + o.job_queue));
+        return send_error(
+            res, 429, "TooManyJobs",
+            fmt::format("{} jobs are running or waiting, the limit is {} (--jobs + --queue)",
+                        active, o.job_workers + o.job_queue));
       }
       const CivilTime c = civil_time(std::floor(now_unix()));
-      job->id = fmt::format("{:04d}{:02d}{:02d}T{:02d}{:02d}{:02d}-{}", c.year, c.month, c.day, c.hour,
-                            c.minute, static_cast<int>(c.second), ++counter);
+      job->id = fmt::format("{:04d}{:02d}{:02d}T{:02d}{:02d}{:02d}-{}", c.year, c.month, c.day,
+                            c.hour, c.minute, static_cast<int>(c.second), ++counter);
       job->result = fs::path("results") / (job->id + ".h5");
       job->submitted_unix = now_unix();
       jobs[job->id] = job;
@@ -475,17 +504,20 @@ struct Server::Impl {
   // the response set (403 outside, 404 missing) when it is not one.
   std::optional<fs::path> data_file(const std::string& rel, httplib::Response& res) {
     if (rel.empty()) {
-      send_error(res, 400, "BadRequest", "parameter 'path' (a result file in the data folder) is missing");
+      send_error(res, 400, "BadRequest",
+                 "parameter 'path' (a result file in the data folder) is missing");
       return std::nullopt;
     }
     const fs::path p = data / rel;
     if (fs::path(rel).is_absolute() || !path_inside(p, data)) {
-      send_error(res, 403, "Forbidden", fmt::format("path '{}' is outside the data folder", quote_input(rel)));
+      send_error(res, 403, "Forbidden",
+                 fmt::format("path '{}' is outside the data folder", quote_input(rel)));
       return std::nullopt;
     }
     std::error_code ec;
     if (p.extension() != ".h5" || !fs::is_regular_file(p, ec)) {
-      send_error(res, 404, "NotFound", fmt::format("no result file '{}' in the data folder", quote_input(rel)));
+      send_error(res, 404, "NotFound",
+                 fmt::format("no result file '{}' in the data folder", quote_input(rel)));
       return std::nullopt;
     }
     return fs::weakly_canonical(p);
@@ -497,7 +529,8 @@ struct Server::Impl {
     char* end = nullptr;
     const long c = std::strtol(v.c_str(), &end, 10);
     if (v.empty() || *end != '\0' || c < 0 || c > 100000)
-      throw InputError(fmt::format("candidate = '{}': expected a candidate index >= 0", quote_input(v)));
+      throw InputError(
+          fmt::format("candidate = '{}': expected a candidate index >= 0", quote_input(v)));
     return static_cast<int>(c);
   }
 
@@ -508,22 +541,25 @@ struct Server::Impl {
       if (what == "bands") return send_json(res, result_bands(file, candidate_param(req)));
       if (what == "members") return send_json(res, result_members(file, candidate_param(req)));
       if (what == "geojson") {
-        res.set_content(result_geojson(file, data, candidate_param(req)).dump(), "application/geo+json");
+        res.set_content(result_geojson(file, data, candidate_param(req)).dump(),
+                        "application/geo+json");
         return;
       }
       if (what == "download") {
         auto in = std::make_shared<std::ifstream>(file, std::ios::binary);
         if (!*in) return send_error(res, 404, "NotFound", "the file cannot be read");
         const auto size = static_cast<std::size_t>(fs::file_size(file));
-        res.set_header("Content-Disposition", "attachment; filename=\"" + file.filename().string() + "\"");
-        res.set_content_provider(size, "application/x-hdf5",
-                                 [in](std::size_t offset, std::size_t length, httplib::DataSink& sink) {
-                                   std::vector<char> buf(std::min<std::size_t>(length, 1 << 16));
-                                   in->seekg(static_cast<std::streamoff>(offset));
-                                   in->read(buf.data(), static_cast<std::streamsize>(buf.size()));
-                                   const auto n = static_cast<std::size_t>(in->gcount());
-                                   return n > 0 && sink.write(buf.data(), n);
-                                 });
+        res.set_header("Content-Disposition",
+                       "attachment; filename=\"" + file.filename().string() + "\"");
+        res.set_content_provider(
+            size, "application/x-hdf5",
+            [in](std::size_t offset, std::size_t length, httplib::DataSink& sink) {
+              std::vector<char> buf(std::min<std::size_t>(length, 1 << 16));
+              in->seekg(static_cast<std::streamoff>(offset));
+              in->read(buf.data(), static_cast<std::streamsize>(buf.size()));
+              const auto n = static_cast<std::size_t>(in->gcount());
+              return n > 0 && sink.write(buf.data(), n);
+            });
         return;
       }
       send_error(res, 404, "NotFound", "unknown view " + what);
@@ -570,7 +606,9 @@ struct Server::Impl {
     for (const fs::path& f : files) {
       try {
         const toml::table t = io::parse_toml(io::read_input_text(f, "example"), f.string());
-        std::string kind = t.contains("candidates") ? "window" : t.contains("members") ? "ensemble" : "";
+        std::string kind = t.contains("candidates") ? "window"
+                           : t.contains("members")  ? "ensemble"
+                                                    : "";
         if (kind.empty()) continue;
         json row = {{"example", fs::relative(f, data).generic_string()},
                     {"kind", kind},
@@ -629,10 +667,10 @@ struct Server::Impl {
     }
     json features = json::array();
     for (auto& [lvl, lines] : by_level.items())
-      features.push_back({{"type", "Feature"},
-                          {"geometry", {{"type", "MultiLineString"}, {"coordinates", lines}}},
-                          {"properties", {{"level", std::stoi(lvl)},
-                                          {"kind", lvl == "1" ? "coast" : "lake"}}}});
+      features.push_back(
+          {{"type", "Feature"},
+           {"geometry", {{"type", "MultiLineString"}, {"coordinates", lines}}},
+           {"properties", {{"level", std::stoi(lvl)}, {"kind", lvl == "1" ? "coast" : "lake"}}}});
     send_json(res, {{"type", "FeatureCollection"},
                     {"features", features},
                     {"source", s->description()},
@@ -647,14 +685,16 @@ struct Server::Impl {
     if (grid) return grid;
     const std::vector<fs::path> files = atmosphere::expand_glob((data / o.weather_glob).string());
     if (files.empty())
-      throw TawhiriError("InvalidDatasetException", 404,
-                         fmt::format("No weather data: nothing matches {} in the data folder.", o.weather_glob));
+      throw TawhiriError(
+          "InvalidDatasetException", 404,
+          fmt::format("No weather data: nothing matches {} in the data folder.", o.weather_glob));
     atmosphere::GridOptions go;
     go.files = files;
     try {
       grid = atmosphere::load_grid_cached(go);
     } catch (const InputError& e) {
-      throw TawhiriError("InternalException", 500, fmt::format("The weather data cannot be read: {}", e.what()));
+      throw TawhiriError("InternalException", 500,
+                         fmt::format("The weather data cannot be read: {}", e.what()));
     }
     return grid;
   }
@@ -679,8 +719,9 @@ struct Server::Impl {
         auto g = weather();
         const std::string ds = dataset_name(*g);
         if (r.dataset && std::abs(parse_rfc3339(*r.dataset) - parse_rfc3339(ds)) > 0.5)
-          throw TawhiriError("InvalidDatasetException", 404,
-                             fmt::format("Dataset {} is not available; this server has {}.", *r.dataset, ds));
+          throw TawhiriError(
+              "InvalidDatasetException", 404,
+              fmt::format("Dataset {} is not available; this server has {}.", *r.dataset, ds));
         const auto stages = predict_kinematic(r, g, o.weather_max_time_offset_h * 3600.0);
         out["request"] = tawhiri_request_json(r, ds);
         out["prediction"] = tawhiri_prediction_json(stages);
@@ -690,26 +731,32 @@ struct Server::Impl {
     } catch (const TawhiriError& e) {
       send_json(res, tawhiri_error_json(e, start, now_unix()), e.http_status());
     } catch (const std::exception& e) {
-      send_json(res, tawhiri_error_json(TawhiriError("PredictionException", 500, e.what()), start, now_unix()), 500);
+      send_json(
+          res,
+          tawhiri_error_json(TawhiriError("PredictionException", 500, e.what()), start, now_unix()),
+          500);
     }
   }
 
   // The extension: an ensemble of zero-pressure flights from the launch of
   // the request; the mean track and the landing spread.
   json zero_pressure(const TawhiriRequest& r) {
-    const std::string ex = r.ensemble.empty() ? "ensembles/gfs-2011-01-15-ensemble.toml" : r.ensemble;
+    const std::string ex =
+        r.ensemble.empty() ? "ensembles/gfs-2011-01-15-ensemble.toml" : r.ensemble;
     const fs::path p = data / ex;
     std::error_code ec;
     if (fs::path(ex).is_absolute() || !path_inside(p, data) || p.extension() != ".toml" ||
         !fs::is_regular_file(p, ec))
       throw TawhiriError("RequestException", 400,
-                         fmt::format("Invalid value for parameter 'ensemble': '{}' is not an ensemble file in the data folder.",
+                         fmt::format("Invalid value for parameter 'ensemble': '{}' is not an "
+                                     "ensemble file in the data folder.",
                                      quote_input(ex)));
     int running = physical_running.load();
     do {
       if (running >= o.job_workers)
-        throw TawhiriError("InternalException", 429,
-                           "The server is running as many zero-pressure ensembles as it may; try again later.");
+        throw TawhiriError(
+            "InternalException", 429,
+            "The server is running as many zero-pressure ensembles as it may; try again later.");
     } while (!physical_running.compare_exchange_weak(running, running + 1));
     struct Release {
       std::atomic<int>& n;
@@ -723,10 +770,12 @@ struct Server::Impl {
     }
     cfg.members = r.members > 0 ? r.members : std::min<std::int64_t>(cfg.members, 20);
     if (cfg.members > 200)
-      throw TawhiriError("RequestException", 400,
-                         fmt::format("Invalid value {} for parameter 'members': at most 200.", cfg.members));
+      throw TawhiriError(
+          "RequestException", 400,
+          fmt::format("Invalid value {} for parameter 'members': at most 200.", cfg.members));
     cfg.flight.launch.latitude_deg = r.launch_latitude;
-    cfg.flight.launch.longitude_deg = r.launch_longitude > 180.0 ? r.launch_longitude - 360.0 : r.launch_longitude;
+    cfg.flight.launch.longitude_deg =
+        r.launch_longitude > 180.0 ? r.launch_longitude - 360.0 : r.launch_longitude;
     cfg.flight.launch.time_unix = r.launch_time_unix;
     if (r.launch_altitude) cfg.flight.launch.elevation_m = *r.launch_altitude;
     cfg.statistics.tracks = true;
@@ -770,7 +819,8 @@ struct Server::Impl {
       double lo = std::atan2(y, x) * 180.0 / std::numbers::pi;
       if (lo < 0) lo += 360.0;
       mean.push_back({pe.config.flight.launch.time_unix + pe.track_t_s[k],
-                      std::atan2(z, std::hypot(x, y)) * 180.0 / std::numbers::pi, lo, sh[k] / n[k]});
+                      std::atan2(z, std::hypot(x, y)) * 180.0 / std::numbers::pi, lo,
+                      sh[k] / n[k]});
     }
     // Stages: ascent until the mean first reaches 95 % of its highest
     // altitude, descent from the last point above that, float between.
@@ -781,19 +831,23 @@ struct Server::Impl {
       std::size_t a = 0, d = mean.size() - 1;
       while (a + 1 < mean.size() && mean[a].altitude < 0.95 * top) ++a;
       while (d > a && mean[d].altitude < 0.95 * top) --d;
-      stages.push_back({"ascent", {mean.begin(), mean.begin() + static_cast<std::ptrdiff_t>(a + 1)}});
-      stages.push_back({"float", {mean.begin() + static_cast<std::ptrdiff_t>(a), mean.begin() + static_cast<std::ptrdiff_t>(d + 1)}});
+      stages.push_back(
+          {"ascent", {mean.begin(), mean.begin() + static_cast<std::ptrdiff_t>(a + 1)}});
+      stages.push_back({"float",
+                        {mean.begin() + static_cast<std::ptrdiff_t>(a),
+                         mean.begin() + static_cast<std::ptrdiff_t>(d + 1)}});
       if (d + 1 < mean.size())
         stages.push_back({"descent", {mean.begin() + static_cast<std::ptrdiff_t>(d), mean.end()}});
     }
     const ensemble::LandingZone& z = out.statistics.landing;
-    json spread = {{"n", z.n},
-                   {"members", run.members.size()},
-                   {"kept", kept},
-                   {"mean_latitude", std::isfinite(z.mean_lat_deg) ? json(z.mean_lat_deg) : json(nullptr)},
-                   {"mean_longitude", std::isfinite(z.mean_lon_deg) ? json(z.mean_lon_deg) : json(nullptr)},
-                   {"cep50_km", z.cep50_km},
-                   {"cep90_km", z.cep90_km}};
+    json spread = {
+        {"n", z.n},
+        {"members", run.members.size()},
+        {"kept", kept},
+        {"mean_latitude", std::isfinite(z.mean_lat_deg) ? json(z.mean_lat_deg) : json(nullptr)},
+        {"mean_longitude", std::isfinite(z.mean_lon_deg) ? json(z.mean_lon_deg) : json(nullptr)},
+        {"cep50_km", z.cep50_km},
+        {"cep90_km", z.cep90_km}};
     json el = json::array();
     if (!z.ellipses.empty() && z.ellipses[0].sigma > 0)
       for (double pr : {0.5, 0.9}) {
@@ -808,7 +862,9 @@ struct Server::Impl {
     req["ensemble"] = ex;
     req["members"] = run.members.size();
     req.erase("dataset");
-    return {{"request", req}, {"prediction", tawhiri_prediction_json(stages)}, {"landing_spread", spread}};
+    return {{"request", req},
+            {"prediction", tawhiri_prediction_json(stages)},
+            {"landing_spread", spread}};
   }
 
   // ------------------------------------------------------------- web files
@@ -820,10 +876,13 @@ struct Server::Impl {
       return send_error(res, 404, "NotFound", fmt::format("no file '{}'", quote_input(rel)));
     std::ifstream in(p, std::ios::binary);
     std::string body((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    static const std::map<std::string, std::string> types = {
-        {".html", "text/html; charset=utf-8"}, {".js", "application/javascript"},
-        {".css", "text/css"}, {".png", "image/png"}, {".svg", "image/svg+xml"},
-        {".json", "application/json"}, {".txt", "text/plain; charset=utf-8"}};
+    static const std::map<std::string, std::string> types = {{".html", "text/html; charset=utf-8"},
+                                                             {".js", "application/javascript"},
+                                                             {".css", "text/css"},
+                                                             {".png", "image/png"},
+                                                             {".svg", "image/svg+xml"},
+                                                             {".json", "application/json"},
+                                                             {".txt", "text/plain; charset=utf-8"}};
     const auto it = types.find(p.extension().string());
     res.set_content(body, it == types.end() ? "application/octet-stream" : it->second);
   }
@@ -831,7 +890,9 @@ struct Server::Impl {
   // ---------------------------------------------------------------- routes
 
   void routes() {
-    http.new_task_queue = [n = o.http_threads] { return new httplib::ThreadPool(static_cast<std::size_t>(n)); };
+    http.new_task_queue = [n = o.http_threads] {
+      return new httplib::ThreadPool(static_cast<std::size_t>(n));
+    };
     http.set_payload_max_length(o.max_body_bytes);
     // SO_REUSEADDR only: cpp-httplib's default also sets SO_REUSEPORT, with
     // which a second server (any local process) could bind the same port
@@ -847,30 +908,36 @@ struct Server::Impl {
       const std::size_t q = req.target.find('?');
       if (q != std::string::npos && req.target.size() - q - 1 > o.max_query_bytes) {
         send_error(res, 414, "QueryTooLong",
-                   fmt::format("the query string has {} bytes, the limit is {}", req.target.size() - q - 1,
-                               o.max_query_bytes));
+                   fmt::format("the query string has {} bytes, the limit is {}",
+                               req.target.size() - q - 1, o.max_query_bytes));
         return httplib::Server::HandlerResponse::Handled;
       }
       return httplib::Server::HandlerResponse::Unhandled;
     });
-    http.set_exception_handler([](const httplib::Request&, httplib::Response& res, std::exception_ptr ep) {
-      std::string what = "unknown error";
-      try {
-        if (ep) std::rethrow_exception(ep);
-      } catch (const std::exception& e) {
-        what = e.what();
-      } catch (...) {
-      }
-      send_error(res, 500, "InternalError", what);
-    });
+    http.set_exception_handler(
+        [](const httplib::Request&, httplib::Response& res, std::exception_ptr ep) {
+          std::string what = "unknown error";
+          try {
+            if (ep) std::rethrow_exception(ep);
+          } catch (const std::exception& e) {
+            what = e.what();
+          } catch (...) {
+          }
+          send_error(res, 500, "InternalError", what);
+        });
     http.set_error_handler([](const httplib::Request&, httplib::Response& res) {
       if (!res.body.empty()) return;
       const int s = res.status;
-      send_error(res, s, s == 413 ? "PayloadTooLarge" : s == 404 ? "NotFound" : "HttpError",
+      send_error(res, s,
+                 s == 413   ? "PayloadTooLarge"
+                 : s == 404 ? "NotFound"
+                            : "HttpError",
                  s == 413 ? "the request body is too large" : fmt::format("HTTP status {}", s));
     });
 
-    http.Get("/", [this](const httplib::Request&, httplib::Response& res) { static_file("index.html", res); });
+    http.Get("/", [this](const httplib::Request&, httplib::Response& res) {
+      static_file("index.html", res);
+    });
     http.Get(R"(/static/(.+))", [this](const httplib::Request& req, httplib::Response& res) {
       static_file(req.matches[1].str(), res);
     });
@@ -888,35 +955,39 @@ struct Server::Impl {
                const auto f = data_file(req.get_param_value("path"), res);
                if (f) result_view(req.matches[1].str(), *f, req, res);
              });
-    http.Post("/api/runs", [this](const httplib::Request& req, httplib::Response& res) { submit(req, res); });
+    http.Post("/api/runs",
+              [this](const httplib::Request& req, httplib::Response& res) { submit(req, res); });
     http.Get("/api/runs", [this](const httplib::Request&, httplib::Response& res) {
       json a = json::array();
       std::lock_guard<std::mutex> l(m);
       for (const auto& [id, j] : jobs) a.push_back(job_json(*j));
       send_json(res, {{"runs", a}});
     });
-    http.Get(R"(/api/runs/([A-Za-z0-9-]+))", [this](const httplib::Request& req, httplib::Response& res) {
-      const auto j = find_job(req.matches[1].str());
-      if (!j) return send_error(res, 404, "NotFound", "no run " + req.matches[1].str());
-      // ?wait=S (long polling): answer when the run changes or after S <= 10 s.
-      double wait_s = 0.0;
-      if (req.has_param("wait")) {
-        const std::string v = req.get_param_value("wait");
-        char* end = nullptr;
-        wait_s = std::strtod(v.c_str(), &end);
-        if (v.empty() || *end != '\0' || !(wait_s >= 0.0 && wait_s <= 10.0))
-          return send_error(res, 400, "BadRequest",
-                            fmt::format("wait = '{}': expected seconds in [0, 10]", quote_input(v)));
-      }
-      std::unique_lock<std::mutex> l(m);
-      if (wait_s > 0.0 && !terminal(j->state)) {
-        const std::int64_t done0 = j->done;
-        const std::string state0 = j->state;
-        progress_cv.wait_for(l, std::chrono::duration<double>(wait_s),
-                             [&] { return stopping || j->done != done0 || j->state != state0; });
-      }
-      send_json(res, job_json(*j));
-    });
+    http.Get(R"(/api/runs/([A-Za-z0-9-]+))",
+             [this](const httplib::Request& req, httplib::Response& res) {
+               const auto j = find_job(req.matches[1].str());
+               if (!j) return send_error(res, 404, "NotFound", "no run " + req.matches[1].str());
+               // ?wait=S (long polling): answer when the run changes or after S <= 10 s.
+               double wait_s = 0.0;
+               if (req.has_param("wait")) {
+                 const std::string v = req.get_param_value("wait");
+                 char* end = nullptr;
+                 wait_s = std::strtod(v.c_str(), &end);
+                 if (v.empty() || *end != '\0' || !(wait_s >= 0.0 && wait_s <= 10.0))
+                   return send_error(
+                       res, 400, "BadRequest",
+                       fmt::format("wait = '{}': expected seconds in [0, 10]", quote_input(v)));
+               }
+               std::unique_lock<std::mutex> l(m);
+               if (wait_s > 0.0 && !terminal(j->state)) {
+                 const std::int64_t done0 = j->done;
+                 const std::string state0 = j->state;
+                 progress_cv.wait_for(l, std::chrono::duration<double>(wait_s), [&] {
+                   return stopping || j->done != done0 || j->state != state0;
+                 });
+               }
+               send_json(res, job_json(*j));
+             });
     auto cancel = [this](const httplib::Request& req, httplib::Response& res) {
       const auto j = find_job(req.matches[1].str());
       if (!j) return send_error(res, 404, "NotFound", "no run " + req.matches[1].str());
@@ -937,24 +1008,28 @@ struct Server::Impl {
     };
     http.Delete(R"(/api/runs/([A-Za-z0-9-]+))", cancel);
     http.Post(R"(/api/runs/([A-Za-z0-9-]+)/cancel)", cancel);
-    http.Get(R"(/api/runs/([A-Za-z0-9-]+)/events)", [this](const httplib::Request& req, httplib::Response& res) {
-      const auto j = find_job(req.matches[1].str());
-      if (!j) return send_error(res, 404, "NotFound", "no run " + req.matches[1].str());
-      res.set_header("Cache-Control", "no-cache");
-      res.set_chunked_content_provider("text/event-stream", [this, j](std::size_t, httplib::DataSink& sink) {
-        std::string text;
-        bool end = false;
-        {
-          std::unique_lock<std::mutex> l(m);
-          progress_cv.wait_for(l, std::chrono::seconds(1));
-          end = terminal(j->state) || stopping;
-          text = fmt::format("event: {}\ndata: {}\n\n", end ? "end" : "progress", job_json(*j).dump());
-        }
-        if (!sink.write(text.data(), text.size())) return false;  // the client went away
-        if (end) sink.done();
-        return true;
-      });
-    });
+    http.Get(R"(/api/runs/([A-Za-z0-9-]+)/events)",
+             [this](const httplib::Request& req, httplib::Response& res) {
+               const auto j = find_job(req.matches[1].str());
+               if (!j) return send_error(res, 404, "NotFound", "no run " + req.matches[1].str());
+               res.set_header("Cache-Control", "no-cache");
+               res.set_chunked_content_provider(
+                   "text/event-stream", [this, j](std::size_t, httplib::DataSink& sink) {
+                     std::string text;
+                     bool end = false;
+                     {
+                       std::unique_lock<std::mutex> l(m);
+                       progress_cv.wait_for(l, std::chrono::seconds(1));
+                       end = terminal(j->state) || stopping;
+                       text = fmt::format("event: {}\ndata: {}\n\n", end ? "end" : "progress",
+                                          job_json(*j).dump());
+                     }
+                     if (!sink.write(text.data(), text.size()))
+                       return false;  // the client went away
+                     if (end) sink.done();
+                     return true;
+                   });
+             });
     http.Get(R"(/api/runs/([A-Za-z0-9-]+)/(summary|bands|members|geojson|download))",
              [this](const httplib::Request& req, httplib::Response& res) {
                const auto j = find_job(req.matches[1].str());
@@ -963,14 +1038,18 @@ struct Server::Impl {
                {
                  std::lock_guard<std::mutex> l(m);
                  if (j->state != "done")
-                   return send_error(res, 409, "NotDone", fmt::format("run {} is {}", j->id, j->state));
+                   return send_error(res, 409, "NotDone",
+                                     fmt::format("run {} is {}", j->id, j->state));
                  f = data / j->result;
                }
                result_view(req.matches[2].str(), f, req, res);
              });
-    http.Get("/api/coastlines", [this](const httplib::Request& req, httplib::Response& res) { coastlines(req, res); });
-    http.Get("/api/v1/", [this](const httplib::Request& req, httplib::Response& res) { tawhiri(req, res); });
-    http.Get("/api/v1", [this](const httplib::Request& req, httplib::Response& res) { tawhiri(req, res); });
+    http.Get("/api/coastlines",
+             [this](const httplib::Request& req, httplib::Response& res) { coastlines(req, res); });
+    http.Get("/api/v1/",
+             [this](const httplib::Request& req, httplib::Response& res) { tawhiri(req, res); });
+    http.Get("/api/v1",
+             [this](const httplib::Request& req, httplib::Response& res) { tawhiri(req, res); });
   }
 };
 
@@ -985,8 +1064,9 @@ int Server::bind() {
     s.port = s.http.bind_to_port(s.o.bind, s.o.port) ? s.o.port : -1;
   }
   if (s.port <= 0)
-    throw InputError(fmt::format("--bind {} --port {}: cannot listen there (in use, or not an address of this machine)",
-                                 s.o.bind, s.o.port));
+    throw InputError(fmt::format(
+        "--bind {} --port {}: cannot listen there (in use, or not an address of this machine)",
+        s.o.bind, s.o.port));
   // cpp-httplib 0.11 listens with a backlog of 5 (CPPHTTPLIB_LISTEN_BACKLOG,
   // fixed in Debian's compiled library): a burst of connections beyond it
   // waits for the client's SYN retransmission (1 s). listen() again on the
@@ -1012,6 +1092,8 @@ void Server::run() {
   impl_->http.listen_after_bind();
 }
 
-void Server::stop() { impl_->http.stop(); }
+void Server::stop() {
+  impl_->http.stop();
+}
 
 }  // namespace sabat::serve

@@ -38,8 +38,8 @@ double number(const std::map<std::string, std::string>& p, const std::string& na
   char* end = nullptr;
   const double x = std::strtod(b, &end);
   if (v->empty() || end != b + v->size() || !std::isfinite(x))
-    throw request_error(
-        fmt::format("Could not parse parameter '{}': '{}' is not a number.", name, quote_input(*v)));
+    throw request_error(fmt::format("Could not parse parameter '{}': '{}' is not a number.", name,
+                                    quote_input(*v)));
   return x;
 }
 
@@ -143,8 +143,8 @@ TawhiriRequest parse_tawhiri_request(const std::map<std::string, std::string>& p
     if (const std::string* v = find(p, "ensemble")) r.ensemble = *v;
     if (find(p, "members")) {
       const double m = number(p, "members");
-      check(m >= 1 && m <= static_cast<double>(limits.max_members) && m == std::floor(m),
-            "members", m, fmt::format("a whole number in [1, {}]", limits.max_members));
+      check(m >= 1 && m <= static_cast<double>(limits.max_members) && m == std::floor(m), "members",
+            m, fmt::format("a whole number in [1, {}]", limits.max_members));
       r.members = static_cast<std::int64_t>(m);
     }
     return r;
@@ -154,18 +154,19 @@ TawhiriRequest parse_tawhiri_request(const std::map<std::string, std::string>& p
         "greater than 0.0 (and at most 100 m/s)");
   if (r.profile == "standard_profile") {
     r.burst_altitude = number(p, "burst_altitude");
-    check(r.burst_altitude > h0 && r.burst_altitude <= 60000.0, "burst_altitude",
-          r.burst_altitude, fmt::format("greater than the launch altitude {} m (and at most 60000 m)", h0));
+    check(r.burst_altitude > h0 && r.burst_altitude <= 60000.0, "burst_altitude", r.burst_altitude,
+          fmt::format("greater than the launch altitude {} m (and at most 60000 m)", h0));
     r.descent_rate = number(p, "descent_rate");
     check(r.descent_rate > 0.0 && r.descent_rate <= 100.0, "descent_rate", r.descent_rate,
           "greater than 0.0 (and at most 100 m/s)");
   } else {
     r.float_altitude = number(p, "float_altitude");
-    check(r.float_altitude > h0 && r.float_altitude <= 60000.0, "float_altitude",
-          r.float_altitude, fmt::format("greater than the launch altitude {} m (and at most 60000 m)", h0));
+    check(r.float_altitude > h0 && r.float_altitude <= 60000.0, "float_altitude", r.float_altitude,
+          fmt::format("greater than the launch altitude {} m (and at most 60000 m)", h0));
     r.stop_time_unix = time_param(p, "stop_datetime");
     if (!(r.stop_time_unix > r.launch_time_unix))
-      throw request_error("Invalid value for parameter 'stop_datetime': must be after the launch datetime.");
+      throw request_error(
+          "Invalid value for parameter 'stop_datetime': must be after the launch datetime.");
     if (r.stop_time_unix - r.launch_time_unix > limits.max_duration_s)
       throw request_error(fmt::format(
           "Invalid value for parameter 'stop_datetime': at most {} h after the launch datetime.",
@@ -179,9 +180,9 @@ std::vector<TawhiriStage> predict_kinematic(const TawhiriRequest& r,
                                             double max_time_offset_s, int member_number) {
   std::unique_ptr<atmosphere::GridAtmosphere> atm;
   try {
-    atm = std::make_unique<atmosphere::GridAtmosphere>(
-        std::move(grid), member_number, r.launch_latitude, r.launch_longitude, r.launch_time_unix,
-        max_time_offset_s);
+    atm = std::make_unique<atmosphere::GridAtmosphere>(std::move(grid), member_number,
+                                                       r.launch_latitude, r.launch_longitude,
+                                                       r.launch_time_unix, max_time_offset_s);
   } catch (const InputError& e) {
     throw request_error(fmt::format("The weather data does not cover this launch: {}", e.what()));
   }
@@ -271,29 +272,31 @@ std::vector<TawhiriStage> predict_kinematic(const TawhiriRequest& r,
   if (r.profile == "standard_profile") {
     const double burst = r.burst_altitude;
     if (!(burst > s.h))
-      throw request_error(fmt::format(
-          "Invalid value {} for parameter 'burst_altitude': must be greater than the launch altitude {} m.",
-          burst, s.h));
-    out.push_back(stage("ascent", t, s, ascent,
-                        [burst](double, const State& q) { return burst - q.h; }));
+      throw request_error(
+          fmt::format("Invalid value {} for parameter 'burst_altitude': must be greater than the "
+                      "launch altitude {} m.",
+                      burst, s.h));
+    out.push_back(
+        stage("ascent", t, s, ascent, [burst](double, const State& q) { return burst - q.h; }));
     const double down = r.descent_rate;
     const VSpeed descent = [down](double, double rho) {
       return -down * std::sqrt(kRho0 / std::max(rho, 1e-6));
     };
-    out.push_back(stage("descent", t, s, descent, [&](double tq, const State& q) {
-      return q.h - ground(q.lat, q.lon, tq);
-    }));
+    out.push_back(stage("descent", t, s, descent,
+                        [&](double tq, const State& q) { return q.h - ground(q.lat, q.lon, tq); }));
   } else {
     const double top = r.float_altitude;
     if (!(top > s.h))
-      throw request_error(fmt::format(
-          "Invalid value {} for parameter 'float_altitude': must be greater than the launch altitude {} m.",
-          top, s.h));
-    out.push_back(stage("ascent", t, s, ascent,
-                        [top](double, const State& q) { return top - q.h; }));
+      throw request_error(
+          fmt::format("Invalid value {} for parameter 'float_altitude': must be greater than the "
+                      "launch altitude {} m.",
+                      top, s.h));
+    out.push_back(
+        stage("ascent", t, s, ascent, [top](double, const State& q) { return top - q.h; }));
     const double stop = r.stop_time_unix;
-    out.push_back(stage("float", t, s, [](double, double) { return 0.0; },
-                        [stop](double tq, const State&) { return stop - tq; }));
+    out.push_back(stage(
+        "float", t, s, [](double, double) { return 0.0; },
+        [stop](double tq, const State&) { return stop - tq; }));
   }
   return out;
 }

@@ -45,8 +45,8 @@ TEST(RunCancel, ThroughTheApiForEnsemblesAndWindows) {
   s.threads = 2;
   s.cancel = &cancel;
   EXPECT_THROW(run_ensemble(std::filesystem::path(kGfs), s), Cancelled);
-  window::WindowConfig w =
-      window::load_window_file(std::string(SABAT_SOURCE_DIR) + "/ensembles/ny-alesund-2019-window.toml");
+  window::WindowConfig w = window::load_window_file(std::string(SABAT_SOURCE_DIR) +
+                                                    "/ensembles/ny-alesund-2019-window.toml");
   w.ensemble.members = 2;
   EXPECT_THROW(run_window(std::move(w), s), Cancelled);
 }

@@ -22,15 +22,20 @@ std::shared_ptr<const atmosphere::GridDataset> gfs() {
 }
 
 std::map<std::string, std::string> standard() {
-  return {{"launch_latitude", "78.925"}, {"launch_longitude", "11.922"},
-          {"launch_datetime", "2011-01-15T12:00:00Z"}, {"launch_altitude", "15.5"},
-          {"ascent_rate", "5"}, {"burst_altitude", "30000"}, {"descent_rate", "5"}};
+  return {{"launch_latitude", "78.925"},
+          {"launch_longitude", "11.922"},
+          {"launch_datetime", "2011-01-15T12:00:00Z"},
+          {"launch_altitude", "15.5"},
+          {"ascent_rate", "5"},
+          {"burst_altitude", "30000"},
+          {"descent_rate", "5"}};
 }
 
 TEST(TawhiriTime, Rfc3339AsTawhirisDocumentation) {
   // The documentation's request: 2014-08-20T00:00:00+01:00 is echoed as 2014-08-19T23:00:00Z.
   EXPECT_EQ(format_rfc3339(parse_rfc3339("2014-08-20T00:00:00+01:00")), "2014-08-19T23:00:00Z");
-  EXPECT_EQ(format_rfc3339(parse_rfc3339("2014-08-20T00:39:59.53125Z")), "2014-08-20T00:39:59.53125Z");
+  EXPECT_EQ(format_rfc3339(parse_rfc3339("2014-08-20T00:39:59.53125Z")),
+            "2014-08-20T00:39:59.53125Z");
   EXPECT_DOUBLE_EQ(parse_rfc3339("2011-01-15T12:00:00-02:30"), unix_time(2011, 1, 15, 14, 30));
   EXPECT_THROW(parse_rfc3339("2011-01-15"), std::invalid_argument);
   EXPECT_THROW(parse_rfc3339("yesterday"), std::invalid_argument);
@@ -48,11 +53,11 @@ TEST(TawhiriRequest, ErrorsAsTawhiri) {
     EXPECT_STREQ(e.what(), "Parameter 'launch_datetime' not provided in request.");
   }
   for (const auto& [k, v] : std::map<std::string, std::string>{{"launch_latitude", "91"},
-                                                                {"ascent_rate", "-1"},
-                                                                {"burst_altitude", "10"},
-                                                                {"descent_rate", "abc"},
-                                                                {"profile", "rocket"},
-                                                                {"launch_datetime", "noon"}}) {
+                                                               {"ascent_rate", "-1"},
+                                                               {"burst_altitude", "10"},
+                                                               {"descent_rate", "abc"},
+                                                               {"profile", "rocket"},
+                                                               {"launch_datetime", "noon"}}) {
     auto q = standard();
     q[k] = v;
     try {
@@ -97,8 +102,9 @@ TEST(TawhiriPredict, StandardProfileThroughGfs) {
                                        r.launch_time_unix, 6 * 3600.0);
   constexpr double d = std::numbers::pi / 180.0;
   const auto& down = stages[1].trajectory;
-  const double ground = atm.surface_at(down.back().latitude * d, down.back().longitude * d,
-                                       down.back().t_unix).ground_m;
+  const double ground =
+      atm.surface_at(down.back().latitude * d, down.back().longitude * d, down.back().t_unix)
+          .ground_m;
   EXPECT_NEAR(down.back().altitude, std::isfinite(ground) ? ground : 0.0, 0.5);
   // The descent law dh/dt = -5 sqrt(1.225 / rho(h)): the first step's
   // duration is the integral of dh / |dh/dt| over the height it fell

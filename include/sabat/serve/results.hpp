@@ -36,8 +36,7 @@ nlohmann::json result_bands(const std::filesystem::path& file, std::optional<int
 
 //! The member table: id, status, kept, landing point, the main summary
 //! fields and the sampled parameters by name.
-nlohmann::json result_members(const std::filesystem::path& file,
-                              std::optional<int> candidate = {});
+nlohmann::json result_members(const std::filesystem::path& file, std::optional<int> candidate = {});
 
 //! The map as a GeoJSON FeatureCollection. Every feature has properties
 //! name, kind (track, launch, landing, mean_landing, ellipse,

@@ -22,8 +22,8 @@
 namespace sabat::serve {
 
 struct ServeOptions {
-  int port = 8080;                   //!< 0: any free port (the chosen one is reported)
-  std::string bind = "127.0.0.1";    //!< address to listen on
+  int port = 8080;                       //!< 0: any free port (the chosen one is reported)
+  std::string bind = "127.0.0.1";        //!< address to listen on
   std::filesystem::path data_dir = ".";  //!< examples, weather, result files (results/)
   //! The web page's folder; empty: the source tree's src/serve/web (compiled in).
   std::filesystem::path web_dir;
@@ -32,15 +32,15 @@ struct ServeOptions {
   //! [h] how far a Tawhiri launch may lie from the data's valid times (a
   //! one-time dataset is held constant within it; atmosphere.max_time_offset_h).
   double weather_max_time_offset_h = 6.0;
-  std::filesystem::path gshhg_file;  //!< coastlines; empty: geo::kDefaultGshhgFile
-  int job_workers = 1;               //!< jobs run at the same time
-  int job_queue = 4;                 //!< jobs waiting beyond those (then 429)
-  int threads_per_job = 0;           //!< OpenMP threads of a job; 0: all cores
-  std::int64_t max_members = 5000;   //!< members of a submitted run (ensemble or per candidate)
-  std::int64_t max_candidates = 400; //!< candidates of a submitted window
+  std::filesystem::path gshhg_file;   //!< coastlines; empty: geo::kDefaultGshhgFile
+  int job_workers = 1;                //!< jobs run at the same time
+  int job_queue = 4;                  //!< jobs waiting beyond those (then 429)
+  int threads_per_job = 0;            //!< OpenMP threads of a job; 0: all cores
+  std::int64_t max_members = 5000;    //!< members of a submitted run (ensemble or per candidate)
+  std::int64_t max_candidates = 400;  //!< candidates of a submitted window
   std::size_t max_body_bytes = 256 * 1024;  //!< request body (413 beyond)
   std::size_t max_query_bytes = 4096;       //!< query string (414 beyond)
-  int http_threads = 8;              //!< connections served at the same time
+  int http_threads = 8;                     //!< connections served at the same time
   //! Throws InputError naming the option and the bound.
   void validate() const;
 };

@@ -48,17 +48,18 @@ class TawhiriError : public std::runtime_error {
 };
 
 struct TawhiriRequest {
-  std::string profile = "standard_profile";  //!< standard_profile | float_profile | sabat_zero_pressure
-  std::optional<std::string> dataset;        //!< RFC 3339, as given
-  double launch_latitude = 0.0;              //!< [deg] -90..90
-  double launch_longitude = 0.0;             //!< [deg] 0..360 (as Tawhiri; -180..0 accepted too)
-  double launch_time_unix = 0.0;             //!< [s]
-  std::optional<double> launch_altitude;     //!< [m]; empty: the ground of the grid
-  double ascent_rate = 0.0;                  //!< [m/s] > 0
-  double burst_altitude = 0.0;               //!< [m] standard_profile
-  double descent_rate = 0.0;                 //!< [m/s] standard_profile, sea level
-  double float_altitude = 0.0;               //!< [m] float_profile
-  double stop_time_unix = 0.0;               //!< [s] float_profile
+  std::string profile =
+      "standard_profile";              //!< standard_profile | float_profile | sabat_zero_pressure
+  std::optional<std::string> dataset;  //!< RFC 3339, as given
+  double launch_latitude = 0.0;        //!< [deg] -90..90
+  double launch_longitude = 0.0;       //!< [deg] 0..360 (as Tawhiri; -180..0 accepted too)
+  double launch_time_unix = 0.0;       //!< [s]
+  std::optional<double> launch_altitude;  //!< [m]; empty: the ground of the grid
+  double ascent_rate = 0.0;               //!< [m/s] > 0
+  double burst_altitude = 0.0;            //!< [m] standard_profile
+  double descent_rate = 0.0;              //!< [m/s] standard_profile, sea level
+  double float_altitude = 0.0;            //!< [m] float_profile
+  double stop_time_unix = 0.0;            //!< [s] float_profile
   // sabat_zero_pressure (an extension): an ensemble of zero-pressure flights.
   std::string ensemble;      //!< ensemble file, relative to the data folder
   std::int64_t members = 0;  //!< members (0: the file's)
@@ -66,8 +67,8 @@ struct TawhiriRequest {
 
 //! Limits of a request (the server's protection, not Tawhiri's).
 struct TawhiriLimits {
-  double max_duration_s = 5.0 * 86400.0;      //!< of a prediction (float stop - launch)
-  std::int64_t max_members = 200;             //!< sabat_zero_pressure
+  double max_duration_s = 5.0 * 86400.0;  //!< of a prediction (float stop - launch)
+  std::int64_t max_members = 200;         //!< sabat_zero_pressure
 };
 
 //! Reads the query parameters (name -> value). Throws TawhiriError
