@@ -123,14 +123,15 @@ add_subdirectory(src/io)
 add_subdirectory(src/geo)
 add_subdirectory(src/window)
 add_subdirectory(src/api)
-add_subdirectory(src/serve)
 
 # The thin executable.
 add_executable(sabat_cli)
 set_target_properties(sabat_cli PROPERTIES OUTPUT_NAME sabat)
 add_subdirectory(src/cli)
+# `sabat serve` (its library and its command), after the executable it adds to.
+add_subdirectory(src/serve)
 target_compile_options(sabat_cli PRIVATE ${SABAT_WARNINGS} ${SABAT_MATH_FLAGS})
-target_link_libraries(sabat_cli PRIVATE sabat::sabat sabat::serve CLI11::CLI11)
+target_link_libraries(sabat_cli PRIVATE sabat::sabat CLI11::CLI11)
 
 # Link-time and profile-guided optimisation, of the library and the
 # executable only (scripts/setup.sh builds the user's build/sabat so; the

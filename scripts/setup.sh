@@ -24,11 +24,10 @@ PACKAGES=(
   g++ cmake make pkg-config git
   libeigen3-dev libhdf5-dev libtomlplusplus-dev libcli11-dev libfmt-dev
   libgeographiclib-dev librandom123-dev nlohmann-json3-dev zlib1g-dev
-  libgtest-dev libbenchmark-dev
+  libgtest-dev libbenchmark-dev libcpp-httplib-dev
   libeccodes-dev libeccodes-tools libnetcdf-dev netcdf-bin
   python3 python3-h5py python3-numpy python3-matplotlib python3-xarray python3-h5netcdf
   gmt-gshhg-low
-  libcpp-httplib-dev
 )
 # CI (--werror, scripts/test.sh) also tests the MPI build unless
 # SABAT_TEST_MPI=0 (docs/mpi.md).

@@ -14,11 +14,13 @@ function(sabat_add_test name)
 endfunction()
 
 include(GoogleTest)
-foreach(area core atmosphere physics flight ensemble io cli plots window serve)
+foreach(area core atmosphere physics flight ensemble io cli plots window)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt)
     add_subdirectory(${area})
   endif()
 endforeach()
+# `sabat serve` (docs/serve.md).
+add_subdirectory(serve)
 # The fuzz corpus replay (a fuzzing build adds tests/fuzz itself).
 if(NOT SABAT_FUZZ)
   add_subdirectory(fuzz)

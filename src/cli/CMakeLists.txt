@@ -1,1 +1,1 @@
-target_sources(sabat_cli PRIVATE main.cpp common.cpp fly_command.cpp ensemble_command.cpp export_command.cpp window_command.cpp serve_command.cpp)
+target_sources(sabat_cli PRIVATE main.cpp common.cpp fly_command.cpp ensemble_command.cpp export_command.cpp window_command.cpp)

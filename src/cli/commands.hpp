@@ -22,7 +22,6 @@ void register_fly(CLI::App& app, Action& action);
 void register_ensemble(CLI::App& app, Action& action);
 void register_export(CLI::App& app, Action& action);
 void register_window(CLI::App& app, Action& action);
-void register_serve(CLI::App& app, Action& action);
 
 //! "sabat: warning: TEXT" / "sabat: TEXT" on stderr (made printable).
 void print_warning(const std::string& text);
@@ -30,6 +29,9 @@ void print_note(const std::string& text);
 
 //! A progress line on stderr: "\r12/100 members  3.1 flights/s  ETA 29 s".
 Progress progress_line(const std::string& what, bool rate);
+
+//! `sabat serve` (src/cli/serve_command.cpp, docs/serve.md).
+void register_serve(CLI::App& app, Action& action);
 
 //! Validators whose messages are readable ("--members 0: must be an
 //! integer >= 1", not "Value 0 not in range 1 to 9223372036854775807").
