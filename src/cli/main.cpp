@@ -22,10 +22,10 @@ int main(int argc, char** argv) {
   app.allow_extras(false);
   sabat::cli::Action action;
   sabat::cli::register_fly(app, action);
-  sabat::cli::register_serve(app, action);
   sabat::cli::register_ensemble(app, action);
   sabat::cli::register_export(app, action);
   sabat::cli::register_window(app, action);
+  sabat::cli::register_serve(app, action);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
