@@ -24,13 +24,6 @@ class RunError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-//! A run stopped on request (RunOptions::cancel): members not yet started
-//! were not flown; nothing is returned.
-class Cancelled : public RunError {
- public:
-  using RunError::RunError;
-};
-
 //! An error already formatted for the terminal, or already reported by
 //! another process of an MPI job (what() empty): the executable prints
 //! what() as is when it is not empty, and exits with code().
@@ -41,6 +34,13 @@ class ReportedError : public std::runtime_error {
 
  private:
   int code_;
+};
+
+//! A run stopped on request (RunOptions::cancel): members not yet started
+//! were not flown; nothing is returned.
+class Cancelled : public RunError {
+ public:
+  using RunError::RunError;
 };
 
 //! "FILE:LINE: what" (LINE omitted when 0).
