@@ -132,6 +132,8 @@ add_subdirectory(src/fetch)
 add_executable(sabat_cli)
 set_target_properties(sabat_cli PROPERTIES OUTPUT_NAME sabat)
 add_subdirectory(src/cli)
+# `sabat serve` (its library and its command), after the executable it adds to.
+add_subdirectory(src/serve)
 target_compile_options(sabat_cli PRIVATE ${SABAT_WARNINGS} ${SABAT_MATH_FLAGS})
 target_link_libraries(sabat_cli PRIVATE sabat::sabat CLI11::CLI11)
 

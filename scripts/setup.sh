@@ -26,7 +26,7 @@ PACKAGES=(
   g++ cmake make pkg-config git
   libeigen3-dev libhdf5-dev libtomlplusplus-dev libcli11-dev libfmt-dev
   libgeographiclib-dev librandom123-dev nlohmann-json3-dev zlib1g-dev
-  libgtest-dev libbenchmark-dev
+  libgtest-dev libbenchmark-dev libcpp-httplib-dev
   libeccodes-dev libeccodes-tools libnetcdf-dev netcdf-bin
   python3 python3-h5py python3-numpy python3-matplotlib python3-xarray python3-h5netcdf
   gmt-gshhg-low
@@ -38,6 +38,11 @@ PACKAGES=(
 # SABAT_TEST_MPI=0 (docs/mpi.md).
 if [ "${1:-}" = "--werror" ] && [ "${SABAT_TEST_MPI:-1}" != 0 ]; then
   PACKAGES+=(libopenmpi-dev openmpi-bin)
+fi
+# ... and the browser test of `sabat serve`'s page (docs/serve.md), unless
+# SABAT_TEST_BROWSER=0: headless Chromium.
+if [ "${1:-}" = "--werror" ] && [ "${SABAT_TEST_BROWSER:-1}" != 0 ]; then
+  PACKAGES+=(chromium)
 fi
 # ... and runs the libFuzzer targets (docs/fuzzing.md) unless SABAT_TEST_FUZZ=0:
 # clang with its sanitizer and libFuzzer runtimes and its OpenMP.

@@ -19,6 +19,8 @@ foreach(area core atmosphere physics flight ensemble io cli plots window python 
     add_subdirectory(${area})
   endif()
 endforeach()
+# `sabat serve` (docs/serve.md).
+add_subdirectory(serve)
 # The fuzz corpus replay (a fuzzing build adds tests/fuzz itself).
 if(NOT SABAT_FUZZ)
   add_subdirectory(fuzz)

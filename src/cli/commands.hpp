@@ -41,6 +41,9 @@ inline constexpr double kProgressIntervalS = 15.0;
 //! terminal, else the log lines (InputError for a bad SABAT_PROGRESS_INTERVAL_S).
 Progress progress_for(const std::string& what, bool rate, bool quiet);
 
+//! `sabat serve` (src/cli/serve_command.cpp, docs/serve.md).
+void register_serve(CLI::App& app, Action& action);
+
 //! Validators whose messages are readable ("--members 0: must be an
 //! integer >= 1", not "Value 0 not in range 1 to 9223372036854775807").
 CLI::Validator integer_at_least(long long lo);

@@ -45,6 +45,13 @@ class ReportedError : public std::runtime_error {
   int code_;
 };
 
+//! A run stopped on request (RunOptions::cancel): members not yet started
+//! were not flown; nothing is returned.
+class Cancelled : public RunError {
+ public:
+  using RunError::RunError;
+};
+
 //! "FILE:LINE: what" (LINE omitted when 0).
 std::string where(const std::string& file, int line = 0);
 
