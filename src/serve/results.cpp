@@ -35,7 +35,98 @@ json nums(const std::vector<double>& v) {
   return a;
 }
 
-std::string file_type(const io::H5InputFile& f) {
+// A result file as the functions below read it. A window file of format 3
+// keeps its candidates along a candidate dimension (/members, /landing,
+// /timeseries: the candidate first); formats 1-2 in a group per candidate
+// (/candidates/NNNN/...). The readers below name a candidate's datasets in
+// the older form, "candidates/NNNN/<group>/<name>"; in a format-3 file such a
+// name is read as row NNNN of <group>/<name> (a dimension scale, such as
+// /members/member, is shared by every candidate and read whole).
+class ResultFile {
+ public:
+  explicit ResultFile(const fs::path& file) : f_(file) {
+    stacked_ = f_.has_attribute("/", "file_type") &&
+               f_.string_attribute("/", "file_type") == "sabat-window" &&
+               !f_.exists("candidates") && f_.exists("members/candidate");
+    if (stacked_) n_candidates_ = f_.shape("members/candidate").at(0);
+  }
+  const fs::path& path() const { return f_.path(); }
+  bool has_attribute(const std::string& o, const std::string& n) const {
+    return f_.has_attribute(o, n);
+  }
+  std::string string_attribute(const std::string& o, const std::string& n) const {
+    return f_.string_attribute(o, n);
+  }
+  double numeric_attribute(const std::string& o, const std::string& n) const {
+    return f_.numeric_attribute(o, n);
+  }
+  std::vector<std::string> children(const std::string& group) const {
+    return f_.children(group);
+  }
+  bool exists(const std::string& name) const {
+    const Where w = where(name);
+    return f_.exists(w.dataset);
+  }
+  std::vector<double> doubles(const std::string& name) const {
+    const Where w = where(name);
+    if (w.row < 0) return f_.doubles(w.dataset);
+    return row_of(f_.doubles(w.dataset), f_.shape(w.dataset), w);
+  }
+  std::vector<double> doubles_2d(const std::string& name, std::size_t& rows,
+                                 std::size_t& cols) const {
+    const Where w = where(name);
+    if (w.row < 0) return f_.doubles_2d(w.dataset, rows, cols);
+    const std::vector<std::size_t> sh = f_.shape(w.dataset);
+    if (sh.size() != 3)
+      throw InputError(fmt::format("{}: '{}' is not a table per candidate", path().string(),
+                                   w.dataset));
+    rows = sh[1];
+    cols = sh[2];
+    return row_of(f_.doubles(w.dataset), sh, w);
+  }
+  std::vector<std::string> strings(const std::string& name) const {
+    const Where w = where(name);
+    if (w.row < 0) return f_.strings(w.dataset);
+    return row_of(f_.strings(w.dataset), f_.shape(w.dataset), w);
+  }
+
+ private:
+  struct Where {
+    std::string dataset;
+    long row = -1;  // the candidate's row, or -1: read whole
+  };
+  Where where(const std::string& name) const {
+    if (!stacked_ || name.rfind("candidates/", 0) != 0) return {name, -1};
+    const std::size_t slash = name.find('/', 11);
+    if (slash == std::string::npos) return {name, -1};
+    const long row = std::stol(name.substr(11, slash - 11));
+    std::string ds = name.substr(slash + 1);
+    // Format 3 names the time and percentile coordinates so.
+    if (ds == "timeseries/t_s") ds = "timeseries/time";
+    if (ds == "timeseries/percentiles") ds = "timeseries/percentile";
+    if (!f_.exists(ds) || f_.is_dimension_scale(ds)) return {ds, -1};
+    const std::vector<std::size_t> sh = f_.shape(ds);
+    if (sh.empty() || sh[0] != n_candidates_) return {ds, -1};
+    return {ds, row};
+  }
+  template <class T>
+  std::vector<T> row_of(const std::vector<T>& all, const std::vector<std::size_t>& shape,
+                        const Where& w) const {
+    std::size_t width = 1;
+    for (std::size_t k = 1; k < shape.size(); ++k) width *= shape[k];
+    const auto r = static_cast<std::size_t>(w.row);
+    if (r >= n_candidates_ || all.size() < (r + 1) * width)
+      throw InputError(fmt::format("{}: no candidate {} in '{}'", path().string(), w.row,
+                                   w.dataset));
+    return std::vector<T>(all.begin() + static_cast<std::ptrdiff_t>(r * width),
+                          all.begin() + static_cast<std::ptrdiff_t>((r + 1) * width));
+  }
+  io::H5InputFile f_;
+  bool stacked_ = false;
+  std::size_t n_candidates_ = 0;
+};
+
+std::string file_type(const ResultFile& f) {
   if (!f.has_attribute("/", "file_type"))
     throw InputError(
         fmt::format("{}: not a sabat file (no file_type attribute)", f.path().string()));
@@ -51,7 +142,7 @@ std::string candidate_group(int c) {
 }
 
 // The group holding members/landing/timeseries: "" (ensemble) or candidates/NNNN/.
-std::string prefix(const io::H5InputFile& f, std::optional<int> candidate) {
+std::string prefix(const ResultFile& f, std::optional<int> candidate) {
   if (file_type(f) == "sabat-ensemble") return "";
   const auto n = static_cast<int>(f.numeric_attribute("/", "n_candidates"));
   int c = 0;
@@ -67,14 +158,14 @@ std::string prefix(const io::H5InputFile& f, std::optional<int> candidate) {
   return candidate_group(c) + "/";
 }
 
-json attribute_or_null(const io::H5InputFile& f, const std::string& obj, const std::string& name,
+json attribute_or_null(const ResultFile& f, const std::string& obj, const std::string& name,
                        bool text) {
   if (!f.has_attribute(obj, name)) return nullptr;
   if (text) return f.string_attribute(obj, name);
   return num(f.numeric_attribute(obj, name));
 }
 
-json landing_json(const io::H5InputFile& f, const std::string& g) {
+json landing_json(const ResultFile& f, const std::string& g) {
   json j;
   if (!f.exists(g + "landing/n")) return j;
   auto scalar = [&](const std::string& d) {
@@ -123,7 +214,7 @@ json polygon(const geo::GeoLine& ring) {
 }
 
 // The 50/90 % ellipses and the probability cells of a landing group.
-void landing_features(const io::H5InputFile& f, const std::string& g, json& features) {
+void landing_features(const ResultFile& f, const std::string& g, json& features) {
   if (!f.exists(g + "landing/n") || f.doubles(g + "landing/n").at(0) < 3) return;
   const double lat0 = f.doubles(g + "landing/mean_lat_deg").at(0);
   const double lon0 = f.doubles(g + "landing/mean_lon_deg").at(0);
@@ -174,7 +265,7 @@ void landing_features(const io::H5InputFile& f, const std::string& g, json& feat
 }
 
 // Zone files of a window (GeoJSON), each feature tagged with kind.
-void zone_features(const io::H5InputFile& f, const fs::path& data_dir, json& features) {
+void zone_features(const ResultFile& f, const fs::path& data_dir, json& features) {
   for (const auto& [ds, kind] :
        {std::pair<std::string, std::string>{"mission/recovery_area_files", "recovery_area"},
         {"mission/forbidden_zone_files", "forbidden_zone"}}) {
@@ -225,14 +316,14 @@ bool path_inside(const fs::path& p, const fs::path& root) {
 }
 
 int map_candidate(const fs::path& file, std::optional<int> candidate) {
-  const io::H5InputFile f(file);
+  const ResultFile f(file);
   const std::string p = prefix(f, candidate);
   if (p.empty()) return -1;
   return std::stoi(p.substr(11, 4));
 }
 
 json result_summary(const fs::path& file) {
-  const io::H5InputFile f(file);
+  const ResultFile f(file);
   const std::string type = file_type(f);
   json j = {{"file", file.filename().string()}, {"file_type", type}};
   for (const char* a : {"name", "sabat_version", "git_describe", "config_file", "flight_file"})
@@ -297,7 +388,7 @@ json result_summary(const fs::path& file) {
 }
 
 json result_bands(const fs::path& file, std::optional<int> candidate) {
-  const io::H5InputFile f(file);
+  const ResultFile f(file);
   const std::string g = prefix(f, candidate) + "timeseries/";
   json j = {{"t_s", nums(f.doubles(g + "t_s"))},
             {"percentiles", nums(f.doubles(g + "percentiles"))}};
@@ -318,7 +409,7 @@ json result_bands(const fs::path& file, std::optional<int> candidate) {
 }
 
 json result_members(const fs::path& file, std::optional<int> candidate) {
-  const io::H5InputFile f(file);
+  const ResultFile f(file);
   const std::string pre = prefix(f, candidate);
   const std::string g = pre + "members/";
   const std::vector<double> id = f.doubles(g + "id");
@@ -368,7 +459,7 @@ json result_members(const fs::path& file, std::optional<int> candidate) {
 
 json result_geojson(const fs::path& file, const fs::path& data_dir, std::optional<int> candidate,
                     std::size_t max_tracks) {
-  const io::H5InputFile f(file);
+  const ResultFile f(file);
   const std::string pre = prefix(f, candidate);
   json features = json::array();
   json doc = {{"type", "FeatureCollection"}, {"name", file.filename().string()}};

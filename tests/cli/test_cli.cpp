@@ -245,12 +245,14 @@ TEST(Cli, ProgressLinesInALog) {
   // stderr is a pipe here (not a terminal): one line at most every
   // SABAT_PROGRESS_INTERVAL_S and one at the end; --quiet silences them.
   const fs::path dir = test_util::temp_dir("cli-progress");
-  // 120 members of 10 h on 1 thread: ~1.5 s (the runner reports every 0.5 s).
-  const fs::path e = write_file(dir, "e.toml", test_util::small_ensemble_text(120, 36000.0));
+  // 600 members of 10 h on 1 thread: at least ~1.5 s on an idle machine
+  // (~400 flights/s), so that the runner, which reports every 0.5 s, reports
+  // during the run and not only at its end.
+  const fs::path e = write_file(dir, "e.toml", test_util::small_ensemble_text(600, 36000.0));
   const std::string base = "ensemble " + e.string() + " --threads 1 -o " + (dir / "a.h5").string();
   const CliRun r = sabat_cli(base);  // default interval 15 s: only the final line
   ASSERT_EQ(r.code, 0) << r.out;
-  EXPECT_NE(r.out.find("sabat: progress 120/120 members (100 %), "), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("sabat: progress 600/600 members (100 %), "), std::string::npos) << r.out;
   EXPECT_NE(r.out.find(" flights/s, ETA 0 s\n"), std::string::npos) << r.out;
   EXPECT_EQ(r.out.find('\r'), std::string::npos) << "no terminal line in a log";
   // A short interval: lines as the run goes, each done/total with a rate and an ETA.
@@ -266,11 +268,11 @@ TEST(Cli, ProgressLinesInALog) {
     last = done;
     ++lines;
     const std::string line = fast.out.substr(at, fast.out.find('\n', at) - at);
-    EXPECT_NE(line.find("/120 members ("), std::string::npos) << line;
+    EXPECT_NE(line.find("/600 members ("), std::string::npos) << line;
     EXPECT_NE(line.find(" flights/s, ETA "), std::string::npos) << line;
   }
   EXPECT_GE(lines, 2) << fast.out;
-  EXPECT_EQ(last, 120);
+  EXPECT_EQ(last, 600);
   EXPECT_EQ(sabat_cli_env(env, base + " --quiet").out.find("progress"), std::string::npos);
   const CliRun bad = sabat_cli_env("SABAT_PROGRESS_INTERVAL_S=soon ", base);
   EXPECT_EQ(bad.code, 2);

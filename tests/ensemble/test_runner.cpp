@@ -323,6 +323,8 @@ TEST(EnsembleRunner, StatisticsOverAllMembersAfterCutDown) {
   EXPECT_EQ(std::memcmp(s.v_up_all.percentiles[0].data(), s2.v_up_all.percentiles[0].data(),
                         r.n_grid * sizeof(double)),
             0);
+}
+
 // ---------------------------------------------------------------- kept members
 // No default empties a run: members that end by their own cut-down are kept,
 // and only members that land on their own before discard_landed_before_s are

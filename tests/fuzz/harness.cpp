@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <limits>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -18,9 +19,11 @@
 #include "sabat/ensemble/checkpoint.hpp"
 #include "sabat/ensemble/config.hpp"
 #include "sabat/ensemble/run_buffer.hpp"
+#include "sabat/fetch/index.hpp"
 #include "sabat/flight/config.hpp"
 #include "sabat/geo/gshhg.hpp"
 #include "sabat/geo/polygon.hpp"
+#include "sabat/track/telemetry.hpp"
 #include "sabat/window/config.hpp"
 
 namespace sabat::fuzz {
@@ -345,6 +348,69 @@ void checkpoint(const std::uint8_t* d, std::size_t n) {
     }
 }
 
+//! Telemetry (CSV, NMEA, APRS; the format detected, or forced by the first
+//! byte). A date is given so that undated NMEA and APRS rows are read too.
+//! Properties: every accepted fix has a finite time, a latitude in
+//! [-90, 90], a finite longitude and altitude and a source line within the
+//! text; the fixes are strictly increasing in time; every line read is
+//! accepted or rejected at most once.
+void telemetry(const std::uint8_t* d, std::size_t n) {
+  if (n == 0) return;
+  static const track::TelemetryFormat formats[] = {track::TelemetryFormat::Auto,
+                                                   track::TelemetryFormat::Csv,
+                                                   track::TelemetryFormat::Nmea,
+                                                   track::TelemetryFormat::Aprs};
+  track::TelemetryOptions o;
+  o.format = formats[d[0] % 4];
+  o.date_unix = 1575158400.0;  // 2019-12-01 00:00 UTC
+  track::Telemetry t;
+  try {
+    t = track::parse_telemetry(as_string(d + 1, n - 1), "fuzz.csv", o);
+  } catch (const InputError&) {
+    return;
+  }
+  double last = -std::numeric_limits<double>::infinity();
+  for (const track::Fix& f : t.fixes) {
+    if (!std::isfinite(f.time_unix) || !(f.lat_deg >= -90.0 && f.lat_deg <= 90.0) ||
+        !std::isfinite(f.lon_deg) || !std::isfinite(f.altitude_m))
+      property_failed("telemetry: a fix with a non-finite or impossible position was accepted");
+    if (!(f.time_unix > last)) property_failed("telemetry: fixes not increasing in time");
+    if (f.line == 0 || f.line > t.lines) property_failed("telemetry: a fix from no line");
+    last = f.time_unix;
+  }
+  if (t.fixes.size() + t.rejected.size() > t.lines)
+    property_failed("telemetry: more rows accepted and rejected than lines read");
+}
+
+//! The index files of `sabat fetch` (first byte even: a NOAA .idx, odd: an
+//! ECMWF .index). Properties: the entries come in the order of their
+//! lines, NOAA offsets do not decrease and every NOAA length reaches the
+//! next larger offset exactly (0, to the end of the file, for the last).
+void fetch_index(const std::uint8_t* d, std::size_t n) {
+  if (n == 0) return;
+  const bool noaa = (d[0] & 1) == 0;
+  std::vector<fetch::IndexEntry> e;
+  try {
+    e = noaa ? fetch::parse_noaa_idx(as_string(d + 1, n - 1), "fuzz.idx")
+             : fetch::parse_ecmwf_index(as_string(d + 1, n - 1), "fuzz.index");
+  } catch (const InputError&) {
+    return;
+  }
+  for (std::size_t k = 1; k < e.size(); ++k) {
+    if (e[k].line <= e[k - 1].line) property_failed("index: entries out of line order");
+    if (noaa && e[k].offset < e[k - 1].offset) property_failed("index: NOAA offsets decrease");
+  }
+  if (!noaa) return;
+  // Sub-messages ("3", "3.2") share their offset: a length reaches the next
+  // larger offset, or is 0 (to the end of the file) for the last message.
+  for (std::size_t k = 0; k < e.size(); ++k) {
+    std::size_t j = k + 1;
+    while (j < e.size() && e[j].offset == e[k].offset) ++j;
+    const std::uint64_t want = j < e.size() ? e[j].offset - e[k].offset : 0;
+    if (e[k].length != want) property_failed("index: a NOAA length does not reach the next message");
+  }
+}
+
 }  // namespace
 
 const std::vector<Target>& targets() {
@@ -361,7 +427,9 @@ const std::vector<Target>& targets() {
                                         {"gshhg", gshhg},
                                         {"grib", grib},
                                         {"netcdf", netcdf},
-                                        {"checkpoint", checkpoint}};
+                                        {"checkpoint", checkpoint},
+                                        {"telemetry", telemetry},
+                                        {"fetch_index", fetch_index}};
   return t;
 }
 

@@ -77,6 +77,24 @@ TEST(FuzzCorpus, EveryReaderOfUserInputHasATarget) {
       {"src/atmosphere/grid_grib.cpp", {"grib"}, ""},
       {"src/atmosphere/grid_netcdf.cpp", {"netcdf"}, ""},
       {"src/ensemble/checkpoint.cpp", {"checkpoint"}, ""},
+      {"src/track/telemetry.cpp", {"telemetry"}, ""},
+      {"src/fetch/index.cpp", {"fetch_index", "grib"},
+       "the downloaded messages are checked by ecCodes as the grid reader does (grib)"},
+      {"src/fetch/soundings.cpp", {"wyoming_list", "igra2"},
+       "a downloaded sounding is kept only once the sounding readers accept it; the IGRA2 zip "
+       "container is read by libzip"},
+      {"src/fetch/fetch.cpp", {}, "reads back the files it has just downloaded and checked"},
+      {"src/fetch/cache.cpp", {},
+       "reads its own manifest and cached files, each checked against its SHA-256 (a damaged "
+       "cache is tested in fetch_mirror)"},
+      {"src/fetch/era5.cpp", {},
+       "reads the user's own CDS key file (two 'key: value' lines) and its own cached result"},
+      {"src/serve/server.cpp", {},
+       "serves the page's files byte for byte and parses none; request bodies are JSON read by "
+       "nlohmann-json into the TOML key tables (toml_ensemble, toml_window)"},
+      {"src/serve/results.cpp", {},
+       "reads the recovery and forbidden zones a result file names (inside --data only) with "
+       "nlohmann-json, without exceptions, skipping anything that is not a GeoJSON object"},
       {"src/io/hdf5.cpp", {},
        "reads sabat's own output files (sabat compare, plots) through libhdf5, and the shoreline "
        "file's container (gshhg fuzzes what is read from it)"},

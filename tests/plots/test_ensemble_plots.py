@@ -105,7 +105,8 @@ class EnsemblePlotTest(unittest.TestCase):
             ts = f["timeseries"]
             pct = list(ts["percentiles"][:])
             for key, scale in (("altitude", 1000.0), ("v_up", 1.0)):
-                pm = ts[f"{key}_percentiles"][:]
+                # Format 3: the bands are those over every kept member.
+                pm = ts[f"{key}_all_percentiles"][:]
                 for p in (5, 16, 84, 95):
                     np.testing.assert_array_equal(plot.data[f"{key}_p{p:02d}"],
                                                   pm[:, pct.index(float(p))] / scale)

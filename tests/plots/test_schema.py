@@ -375,8 +375,9 @@ class SchemaTest(unittest.TestCase):
             self.assertEqual(r.returncode, 0, r.stderr)
             with open(out) as f:
                 headers.append(f.readline().strip().split(","))
-        # The member table has the same columns in formats 2 and 3.
-        self.assertEqual(headers[0], headers[1])
+        # The member table has the same columns in formats 2 and 3, but for
+        # the land/sea judgement of each landing that format 3 added.
+        self.assertEqual(headers[0], [c for c in headers[1] if c != "landing_gshhg_level"])
         for name in ("flight.h5", "ensemble.h5"):
             out = os.path.join(self.dir, f"v2-{name}.geojson")
             r = run([common.sabat_binary(), "export", os.path.join(old2, name), "--geojson", out])
