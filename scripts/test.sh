@@ -43,7 +43,11 @@ if [ "${SABAT_TEST_MPI:-1}" != 0 ]; then
   stage_done "MPI variant"
 fi
 
-# The whole suite under ASan + UBSan. Every sanitizer report, of a test or of
+# The whole suite under ASan + UBSan. ecCodes' own allocations, which it
+# leaves behind when a corrupt message ends in its assertion handler, are
+# suppressed as leaks on purpose (src/atmosphere/grid_grib.cpp); LeakSanitizer
+# would still write the count of what it suppressed into the report folder,
+# which is no report: print_suppressions=0. Every sanitizer report, of a test or of
 # a sabat process a test starts, is written to build-asan/sanitizer-reports/
 # and fails the stage, whatever the exit code the test expected; a report
 # also ends its process (-fno-sanitize-recover=all, halt_on_error) with
@@ -60,6 +64,7 @@ if [ "${SABAT_TEST_SANITIZE:-1}" != 0 ]; then
   (cd build-asan &&
     ASAN_OPTIONS="halt_on_error=1:exitcode=86:detect_leaks=1:log_path=$reports/asan" \
     UBSAN_OPTIONS="halt_on_error=1:exitcode=86:print_stacktrace=1:log_path=$reports/ubsan" \
+    LSAN_OPTIONS="print_suppressions=0" \
     ctest --output-on-failure -j"$(nproc)" --timeout 1800) || status=$?
   if [ -n "$(ls -A "$reports")" ]; then
     for f in "$reports"/*; do echo "== $f"; head -40 "$f"; done
