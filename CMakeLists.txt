@@ -102,20 +102,20 @@ target_include_directories(sabat PUBLIC
   $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/generated>)
 target_include_directories(sabat SYSTEM PUBLIC ${RANDOM123_INCLUDE_DIR} ${GeographicLib_INCLUDE_DIRS})
 target_compile_options(sabat PRIVATE ${SABAT_WARNINGS} ${SABAT_MATH_FLAGS})
+# Position-independent, so that the Python module (a shared object, src/python)
+# links this same library: one compilation of it per build. -fPIC changes no
+# arithmetic; -fno-semantic-interposition (GCC) lets the compiler inline and
+# call the library's own functions directly as in -fPIE code (no call through
+# the PLT: the speed of the executable is unchanged, docs/performance.md).
+set_target_properties(sabat PROPERTIES POSITION_INDEPENDENT_CODE ON)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  target_compile_options(sabat PRIVATE -fno-semantic-interposition)
+endif()
 target_link_libraries(sabat PUBLIC
   Eigen3::Eigen OpenMP::OpenMP_CXX hdf5::hdf5 hdf5::hdf5_hl tomlplusplus::tomlplusplus fmt::fmt
   nlohmann_json::nlohmann_json ZLIB::ZLIB ${GeographicLib_LIBRARIES})
 target_include_directories(sabat SYSTEM PRIVATE ${ECCODES_INCLUDE_DIR} ${NETCDF_INCLUDE_DIR})
 target_link_libraries(sabat PRIVATE ${ECCODES_LIBRARY} ${NETCDF_LIBRARY})
-if(SABAT_MPI)
-  # MPI only in this build: the C API (no C++ bindings), SABAT_HAVE_MPI for
-  # the code that chooses the distributed path (docs/mpi.md).
-  set(MPI_CXX_SKIP_MPICXX ON)
-  find_package(MPI REQUIRED COMPONENTS CXX)
-  target_link_libraries(sabat PUBLIC MPI::MPI_CXX)
-  target_compile_definitions(sabat PUBLIC SABAT_HAVE_MPI)
-endif()
-
 add_subdirectory(src/core)
 add_subdirectory(src/atmosphere)
 add_subdirectory(src/physics)
@@ -128,14 +128,32 @@ add_subdirectory(src/track)
 add_subdirectory(src/api)
 add_subdirectory(src/fetch)
 
-# The thin executable.
+# The commands (src/cli), compiled once for the thin executable sabat and,
+# in an MPI build, for sabat-mpi.
+add_library(sabat_commands OBJECT)
+add_subdirectory(src/cli)
+# `sabat serve` (its library and its command), after the commands it adds to.
+add_subdirectory(src/serve)
+target_compile_options(sabat_commands PRIVATE ${SABAT_WARNINGS} ${SABAT_MATH_FLAGS})
+target_link_libraries(sabat_commands PUBLIC sabat::sabat CLI11::CLI11)
 add_executable(sabat_cli)
 set_target_properties(sabat_cli PROPERTIES OUTPUT_NAME sabat)
-add_subdirectory(src/cli)
-# `sabat serve` (its library and its command), after the executable it adds to.
-add_subdirectory(src/serve)
-target_compile_options(sabat_cli PRIVATE ${SABAT_WARNINGS} ${SABAT_MATH_FLAGS})
-target_link_libraries(sabat_cli PRIVATE sabat::sabat CLI11::CLI11)
+target_link_libraries(sabat_cli PRIVATE sabat_commands)
+
+# sabat-mpi (docs/mpi.md): the same commands with the MPI backend of the
+# distributed runs (src/ensemble/mpi_runner.cpp, MPI's C API only) in place
+# of the library's single-process one (src/ensemble/mpi_none.cpp): its object
+# comes first on the link line and defines every symbol of the other, which
+# the linker then never takes from the archive. Nothing else is compiled
+# again, and nothing but this executable links MPI.
+if(SABAT_MPI)
+  set(MPI_CXX_SKIP_MPICXX ON)
+  find_package(MPI REQUIRED COMPONENTS CXX)
+  add_executable(sabat_mpi src/ensemble/mpi_runner.cpp)
+  set_target_properties(sabat_mpi PROPERTIES OUTPUT_NAME sabat-mpi)
+  target_compile_options(sabat_mpi PRIVATE ${SABAT_WARNINGS} ${SABAT_MATH_FLAGS})
+  target_link_libraries(sabat_mpi PRIVATE sabat_commands MPI::MPI_CXX)
+endif()
 
 # Link-time and profile-guided optimisation, of the library and the
 # executable only (scripts/setup.sh builds the user's build/sabat so; the
@@ -149,7 +167,10 @@ if(SABAT_LTO)
   if(NOT sabat_ipo_ok)
     message(FATAL_ERROR "SABAT_LTO=ON: link-time optimisation is not supported here: ${sabat_ipo_why}")
   endif()
-  set_target_properties(sabat sabat_cli PROPERTIES INTERPROCEDURAL_OPTIMIZATION ON)
+  set_target_properties(sabat sabat_commands sabat_cli PROPERTIES INTERPROCEDURAL_OPTIMIZATION ON)
+  if(SABAT_MPI)
+    set_target_properties(sabat_mpi PROPERTIES INTERPROCEDURAL_OPTIMIZATION ON)
+  endif()
 endif()
 if(NOT SABAT_PGO STREQUAL "")
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
@@ -193,7 +214,7 @@ if(NOT SABAT_PGO STREQUAL "")
       -Wno-coverage-mismatch)
     # A new training (scripts/setup.sh touches the stamp) recompiles every
     # source with the new profile.
-    foreach(sabat_pgo_target sabat sabat_cli)
+    foreach(sabat_pgo_target sabat sabat_commands)
       get_target_property(sabat_pgo_sources ${sabat_pgo_target} SOURCES)
       set_property(SOURCE ${sabat_pgo_sources} TARGET_DIRECTORY ${sabat_pgo_target}
                    APPEND PROPERTY OBJECT_DEPENDS "${sabat_pgo_dir}/trained.stamp")
@@ -202,7 +223,7 @@ if(NOT SABAT_PGO STREQUAL "")
     message(FATAL_ERROR "SABAT_PGO=${SABAT_PGO}: expected \"\", generate or use")
   endif()
   target_compile_options(sabat PRIVATE ${SABAT_PGO_FLAGS})
-  target_compile_options(sabat_cli PRIVATE ${SABAT_PGO_FLAGS})
+  target_compile_options(sabat_commands PRIVATE ${SABAT_PGO_FLAGS})
   # At the link too: the instrumented build links GCC's profiling runtime,
   # and with LTO the optimisation with the profile happens at the link.
   # INTERFACE: whatever links the library (the executable, tests) gets them.

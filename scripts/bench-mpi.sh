@@ -8,7 +8,7 @@
 # Not a test: run it on an otherwise idle machine.
 set -euo pipefail
 here="$(cd "$(dirname "$0")/.." && pwd)"
-bin="${1:-$here/build-mpi/sabat}"
+bin="${1:-$here/build-mpi/sabat-mpi}"
 members="${2:-2000}"
 file="${3:-$here/ensembles/ny-alesund-december.toml}"
 mpirun=(mpirun --allow-run-as-root --oversubscribe)

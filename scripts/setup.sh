@@ -80,7 +80,11 @@ LOG="$DIR.log"
 JOBS="$(nproc)"
 
 if [ "$WERROR" = ON ]; then
-  cmake -S . -B "$DIR" -DCMAKE_BUILD_TYPE=Release -DSABAT_WERROR=ON "${LAUNCHER[@]}" > "$LOG" 2>&1 || { cat "$LOG"; exit 1; }
+  # With sabat-mpi (the distributed runs, docs/mpi.md) and its tests, unless
+  # SABAT_TEST_MPI=0: two more objects and one more link, nothing else.
+  MPI=ON
+  if [ "${SABAT_TEST_MPI:-1}" = 0 ]; then MPI=OFF; fi
+  cmake -S . -B "$DIR" -DCMAKE_BUILD_TYPE=Release -DSABAT_WERROR=ON -DSABAT_MPI="$MPI" "${LAUNCHER[@]}" > "$LOG" 2>&1 || { cat "$LOG"; exit 1; }
   # The CI build builds everything (tests, benchmarks).
   cmake --build "$DIR" -j"$JOBS" >> "$LOG" 2>&1 || { tail -60 "$LOG"; echo "sabat setup: build failed (full log: $LOG)"; exit 1; }
   echo "sabat setup: built $DIR/sabat"

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# A Slurm batch job for a large ensemble with the MPI build of sabat
+# A Slurm batch job for a large ensemble with sabat-mpi, the MPI build of sabat
 # (docs/mpi.md): one MPI rank per node, the node's cores as OpenMP threads.
 #   sbatch scripts/slurm-ensemble.sh ENSEMBLE.toml [MEMBERS]
 # Build first (once, on a login node):
@@ -26,5 +26,5 @@ export OMP_PROC_BIND=close OMP_PLACES=cores
 # srun starts the ranks (PMI/PMIx); `mpirun -np "$SLURM_NTASKS"` works too.
 # Every rank reads the ensemble file and the soundings: keep them on a
 # shared file system. Rank 0 writes the output.
-srun --cpu-bind=cores ./build-mpi/sabat ensemble "$file" "${members[@]}" \
+srun --cpu-bind=cores ./build-mpi/sabat-mpi ensemble "$file" "${members[@]}" \
   --threads "$OMP_NUM_THREADS" -o "$out.h5" --summary-json "$out.json"

@@ -3,8 +3,8 @@
 # errors (in ./build-ci), runs every test (C++ and Python) with CTest.
 #   bash scripts/test.sh
 # Optional parts (the time each takes is printed at its end):
-#   SABAT_TEST_MPI=0       skips the MPI variant (./build-mpi-ci, ctest -L mpi,
-#                          docs/mpi.md): about 2.5 minutes on 2 idle cores
+#   SABAT_TEST_MPI=0       builds no sabat-mpi and so skips its tests (ctest -L
+#                          mpi, docs/mpi.md): about 30 s on 2 idle cores
 #   SABAT_TEST_FUZZ=0      skips the short fuzz runs: each libFuzzer target for
 #                          SABAT_FUZZ_RUNS (50 000) executions from seed
 #                          SABAT_FUZZ_SEED (1), repeatable (./build-fuzz,
@@ -30,18 +30,6 @@ fi
 stage_start=0
 stage() { stage_start=$(date +%s); echo "sabat test: $1"; }
 stage_done() { echo "sabat test: $1 took $(( $(date +%s) - stage_start )) s"; }
-
-# The MPI variant first (./build-mpi-ci), so that the main suite's summary
-# is the last thing printed.
-if [ "${SABAT_TEST_MPI:-1}" != 0 ]; then
-  stage "MPI variant (build-mpi-ci)"
-  cmake -S . -B build-mpi-ci -DCMAKE_BUILD_TYPE=Release -DSABAT_MPI=ON -DSABAT_WERROR=ON "${LAUNCHER[@]}" \
-    > build-mpi-ci.log 2>&1 || { tail -40 build-mpi-ci.log; exit 1; }
-  cmake --build build-mpi-ci -j"$(nproc)" --target sabat_cli >> build-mpi-ci.log 2>&1 ||
-    { tail -60 build-mpi-ci.log; echo "sabat test: MPI build failed (full log: build-mpi-ci.log)"; exit 1; }
-  (cd build-mpi-ci && ctest -L mpi --output-on-failure -j"$(nproc)" --timeout 900)
-  stage_done "MPI variant"
-fi
 
 # The whole suite under ASan + UBSan. ecCodes' own allocations, which it
 # leaves behind when a corrupt message ends in its assertion handler, are

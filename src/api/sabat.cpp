@@ -78,30 +78,26 @@ std::string kept_message(const ensemble::EnsembleConfig& c, const ensemble::Ense
 }
 
 // The steps every process of a run executes, written once for ensembles and
-// windows. Without an MPI launcher (or without the MPI build) both are plain
+// windows. Without an MPI launcher (and always in the single-process sabat,
+// whose backend, src/ensemble/mpi_none.cpp, sees no launcher) both are plain
 // calls. Under one, agreed() runs a step each rank does on its own (reading
 // the input) and makes every rank end with the same outcome, and
 // collective() runs a step that involves every rank.
 class Orchestrator {
  public:
   Orchestrator() {
-#ifdef SABAT_HAVE_MPI
     if (ensemble::mpi::launched_by_mpi_launcher())
       session_ = std::make_unique<ensemble::mpi::Session>();
-#endif
   }
 
   bool distributed() const { return session_ != nullptr; }
   int rank() const { return session_ ? session_->rank() : 0; }
   int size() const { return session_ ? session_->size() : 1; }
-#ifdef SABAT_HAVE_MPI
   const ensemble::mpi::Session& session() const { return *session_; }
-#endif
 
   template <class F>
   auto agreed(F&& step) -> decltype(step()) {
     if (!distributed()) return step();
-#ifdef SABAT_HAVE_MPI
     std::optional<decltype(step())> out;
     std::string error;
     int code = 0;
@@ -121,15 +117,11 @@ class Orchestrator {
         agreed != 0)
       throw ReportedError(agreed, line);
     return std::move(*out);
-#else
-    return step();
-#endif
   }
 
   template <class F>
   auto collective(F&& step) -> decltype(step()) {
     if (!distributed()) return step();
-#ifdef SABAT_HAVE_MPI
     try {
       return step();
     } catch (const ensemble::mpi::RankFailure& e) {
@@ -143,20 +135,10 @@ class Orchestrator {
       std::fprintf(stderr, "sabat: run failed: rank %d: %s\n", rank(), printable(e.what()).c_str());
       session_->abort(1);
     }
-#endif
-    return step();
   }
 
  private:
-#ifdef SABAT_HAVE_MPI
   std::unique_ptr<ensemble::mpi::Session> session_;
-#else
-  struct NoSession {  // never created: one process
-    int rank() const { return 0; }
-    int size() const { return 1; }
-  };
-  std::unique_ptr<NoSession> session_;
-#endif
 };
 
 void check_resume(const Orchestrator& o, const RunSettings& s) {
@@ -195,7 +177,6 @@ EnsembleOutcome ensemble_impl(const std::function<ensemble::EnsembleConfig()>& r
   opt.cancel = s.cancel;
   if (o.rank() == 0) opt.progress = s.progress;
   if (o.distributed()) {
-#ifdef SABAT_HAVE_MPI
     ensemble::mpi::DistributedRun d =
         o.collective([&] { return ensemble::mpi::run_distributed(o.session(), p, opt, s.mpi); });
     if (o.rank() != 0) {
@@ -204,7 +185,6 @@ EnsembleOutcome ensemble_impl(const std::function<ensemble::EnsembleConfig()>& r
     }
     out.run = std::move(d.run);
     out.extras.rank_reports = std::move(d.ranks);
-#endif
   } else {
     ensemble::EnsembleRun restored;
     if (!s.only_member && !s.checkpoint_output.empty()) {
@@ -263,7 +243,6 @@ WindowOutcome window_impl(const std::function<window::WindowConfig()>& read,
       f(static_cast<std::int64_t>(done), static_cast<std::int64_t>(total));
     };
   if (o.distributed()) {
-#ifdef SABAT_HAVE_MPI
     opt.run_members = [&o](const ensemble::PreparedEnsemble& p, const ensemble::RunOptions& ro) {
       return ensemble::mpi::run_distributed_everywhere(o.session(), p, ro);
     };
@@ -273,7 +252,6 @@ WindowOutcome window_impl(const std::function<window::WindowConfig()>& read,
       return out;
     }
     out.result = std::move(r);
-#endif
   } else {
     if (!s.checkpoint_output.empty()) {
       std::string note;

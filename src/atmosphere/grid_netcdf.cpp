@@ -12,6 +12,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <cstring>
 #include <map>
 #include <optional>
@@ -35,6 +36,130 @@ namespace {
 // than this is corrupt: 10^5 is a 0.0036-degree global grid.
 constexpr std::size_t kMaxCoordinateValues = 100000;
 
+//! The header of a classic-format file (CDF1, CDF2, CDF5: "CDF" and the
+//! version byte 1, 2 or 5), walked before netcdf-c reads it, by the layout
+//! of the NetCDF classic format specification (NetCDF User's Guide,
+//! "File Format Specifications"): every count, name length and attribute
+//! length must fit in the bytes that are left, every name in NC_MAX_NAME,
+//! every type and dimension id be one the file defines. netcdf-c 4.9.0
+//! allocates what a corrupt header declares and copies names of any length
+//! (tests/fuzz/regressions/netcdf/); a header that fails here is an input
+//! error naming the byte offset. Other files (HDF5-based NetCDF-4) are left
+//! to netcdf-c.
+void check_classic_header(const std::string& file) {
+  std::FILE* f = std::fopen(file.c_str(), "rb");
+  if (!f) return;  // nc_open says why
+  struct Closer {
+    std::FILE* f;
+    ~Closer() { std::fclose(f); }
+  } closer{f};
+  struct stat st {};
+  if (::fstat(fileno(f), &st) != 0) return;
+  const auto size = static_cast<std::uint64_t>(st.st_size);
+  unsigned char magic[4] = {};
+  if (std::fread(magic, 1, 4, f) != 4 || std::memcmp(magic, "CDF", 3) != 0) return;
+  const int version = magic[3];
+  if (version != 1 && version != 2 && version != 5) return;  // nc_open refuses it
+  const unsigned w = version == 5 ? 8 : 4;                    // NON_NEG width
+  std::uint64_t at = 4;
+  auto fail = [&](const std::string& what) {
+    throw InputError(fmt::format("{}: corrupt NetCDF header at byte {}: {}", file, at, what));
+  };
+  auto left = [&] { return size > at ? size - at : 0; };
+  auto read_uint = [&](unsigned n, const char* what) -> std::uint64_t {
+    unsigned char b[8] = {};
+    if (left() < n || std::fread(b, 1, n, f) != n)
+      fail(fmt::format("the file ends inside the header (reading {}; {} bytes)", what, size));
+    std::uint64_t x = 0;
+    for (unsigned i = 0; i < n; ++i) x = x << 8 | b[i];  // big-endian
+    at += n;
+    return x;
+  };
+  auto skip = [&](std::uint64_t n, const char* what) {
+    if (n > left())
+      fail(fmt::format("{} of {} bytes, but only {} bytes are left in the file", what, n, left()));
+    if (std::fseek(f, static_cast<long>(at + n), SEEK_SET) != 0) fail("cannot seek");
+    at += n;
+  };
+  auto pad4 = [](std::uint64_t x) { return (x + 3) / 4 * 4; };
+  // The list tags of the specification.
+  constexpr std::uint64_t kDimensionTag = 10, kVariableTag = 11, kAttributeTag = 12;
+  auto count = [&](const char* what, std::uint64_t min_bytes_each) {
+    const std::uint64_t n = read_uint(w, what);
+    if (n > left() / min_bytes_each)
+      fail(fmt::format("{} {}, but each takes at least {} bytes and {} are left", n, what,
+                       min_bytes_each, left()));
+    return n;
+  };
+  auto name = [&](const char* what) {
+    const std::uint64_t n = read_uint(w, what);
+    if (n == 0 || n > NC_MAX_NAME)
+      fail(fmt::format("a {} of {} characters (expected 1 to {})", what, n, NC_MAX_NAME));
+    skip(pad4(n), what);
+  };
+  auto type_size = [&](std::uint64_t t) -> std::uint64_t {
+    switch (t) {
+      case NC_BYTE: case NC_CHAR: return 1;
+      case NC_SHORT: return 2;
+      case NC_INT: case NC_FLOAT: return 4;
+      case NC_DOUBLE: return 8;
+      default: break;
+    }
+    if (version == 5) switch (t) {
+        case NC_UBYTE: return 1;
+        case NC_USHORT: return 2;
+        case NC_UINT: return 4;
+        case NC_INT64: case NC_UINT64: return 8;
+        default: break;
+      }
+    fail(fmt::format("type {} is not a type of the CDF-{} format", t, version));
+    return 0;
+  };
+  // ABSENT (ZERO ZERO) or the tag and a count of elements.
+  auto list = [&](std::uint64_t tag, const char* what, std::uint64_t min_bytes_each) {
+    const std::uint64_t t = read_uint(4, what);
+    if (t == 0) {
+      if (read_uint(w, what) != 0) fail(fmt::format("an absent {} with a nonzero count", what));
+      return std::uint64_t{0};
+    }
+    if (t != tag) fail(fmt::format("tag {} where the {} (tag {}) begins", t, what, tag));
+    return count(what, min_bytes_each);
+  };
+  auto attributes = [&](const char* what) {
+    const std::uint64_t n = list(kAttributeTag, what, 2 * w + 8);
+    for (std::uint64_t a = 0; a < n; ++a) {
+      name("attribute name");
+      const std::uint64_t ts = type_size(read_uint(4, "attribute type"));
+      const std::uint64_t len = read_uint(w, "attribute length");
+      if (len > left() / ts)
+        fail(fmt::format("an attribute of {} values of {} bytes, but {} bytes are left", len, ts,
+                         left()));
+      skip(pad4(len * ts), "attribute values");
+    }
+  };
+  read_uint(w, "the number of records");
+  const std::uint64_t ndims = list(kDimensionTag, "dimension list", 2 * w + 4);
+  for (std::uint64_t d = 0; d < ndims; ++d) {
+    name("dimension name");
+    read_uint(w, "dimension length");
+  }
+  attributes("global attribute list");
+  const std::uint64_t nvars = list(kVariableTag, "variable list", 4 * w + 12);
+  for (std::uint64_t v = 0; v < nvars; ++v) {
+    name("variable name");
+    const std::uint64_t nd = count("dimension ids", w);
+    if (nd > NC_MAX_VAR_DIMS) fail(fmt::format("a variable of {} dimensions (at most {})", nd,
+                                               NC_MAX_VAR_DIMS));
+    for (std::uint64_t k = 0; k < nd; ++k)
+      if (const std::uint64_t id = read_uint(w, "dimension id"); id >= ndims)
+        fail(fmt::format("dimension id {}, but the file defines {} dimensions", id, ndims));
+    attributes("variable attribute list");
+    type_size(read_uint(4, "variable type"));
+    read_uint(w, "variable size");
+    read_uint(version == 1 ? 4 : 8, "variable offset");
+  }
+}
+
 class NcFile {
  public:
   explicit NcFile(const std::string& file) : file_(file) {
@@ -46,6 +171,7 @@ class NcFile {
     name_cap_ = NC_MAX_NAME + 1;
     if (::stat(file.c_str(), &st) == 0 && st.st_size > 0)
       name_cap_ = std::max<std::size_t>(name_cap_, static_cast<std::size_t>(st.st_size) + 1);
+    check_classic_header(file);
     if (const int e = nc_open(file.c_str(), NC_NOWRITE, &id_); e != NC_NOERR)
       throw InputError(fmt::format("{}: cannot open the NetCDF file ({})", file, nc_strerror(e)));
   }

@@ -156,12 +156,11 @@ void register_ensemble(CLI::App& app, Action& action) {
   cmd->add_option("--test-kill-after", args->test_kill_after)->group("");
   // Test hook: the members' series go to the scratch file above this many bytes.
   cmd->add_option("--test-spill-above", args->test_spill_above)->group("");
-#ifdef SABAT_HAVE_MPI
-  // Test hooks of the MPI build (not shown in --help): this rank fails after
-  // flying its members; gather in rounds of this many bytes.
+  // Test hooks of a distributed run (sabat-mpi under a launcher; not shown in
+  // --help, no effect in one process): this rank fails after flying its
+  // members; gather in rounds of this many bytes.
   cmd->add_option("--test-fail-rank", args->fail_rank)->group("");
   cmd->add_option("--test-round-bytes", args->round_bytes)->group("");
-#endif
   cmd->callback([&action, args]() { action = [args]() { return run(*args); }; });
 }
 

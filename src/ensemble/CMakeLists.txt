@@ -1,7 +1,7 @@
 # Ensemble area: RNG streams, sampling, configuration, runner, statistics, output.
 target_sources(sabat PRIVATE rng.cpp distribution.cpp parameters.cpp statistics.cpp config.cpp
                              catalog.cpp runner.cpp output.cpp run_buffer.cpp accuracy.cpp
-                             checkpoint.cpp schema.cpp scratch.cpp spread_split.cpp spread_output.cpp)
-if(SABAT_MPI)
-  target_sources(sabat PRIVATE mpi_runner.cpp)
-endif()
+                             checkpoint.cpp schema.cpp scratch.cpp spread_split.cpp spread_output.cpp
+                             mpi_none.cpp)
+# mpi_runner.cpp, the MPI backend, is compiled only for sabat-mpi (the root
+# CMakeLists.txt, SABAT_MPI).

@@ -27,25 +27,6 @@ if(NOT pybind11_FOUND)
   return()
 endif()
 
-# The library again, position-independent (a shared module cannot link the
-# executable's -fPIE objects). Built only for the module; the same sources
-# and flags, so the same results bit for bit (-fPIC changes no arithmetic;
-# -fno-semantic-interposition keeps the inlining of the PIE build).
-get_target_property(sabat_sources sabat SOURCES)
-get_target_property(sabat_links sabat LINK_LIBRARIES)
-add_library(sabat_pic STATIC EXCLUDE_FROM_ALL ${sabat_sources})
-set_target_properties(sabat_pic PROPERTIES POSITION_INDEPENDENT_CODE ON)
-target_include_directories(sabat_pic PUBLIC ${PROJECT_SOURCE_DIR}/include
-                                            ${PROJECT_BINARY_DIR}/generated)
-target_include_directories(sabat_pic SYSTEM PUBLIC ${RANDOM123_INCLUDE_DIR}
-                                                   ${GeographicLib_INCLUDE_DIRS})
-target_include_directories(sabat_pic SYSTEM PRIVATE ${ECCODES_INCLUDE_DIR} ${NETCDF_INCLUDE_DIR})
-target_compile_options(sabat_pic PRIVATE ${SABAT_WARNINGS} ${SABAT_MATH_FLAGS})
-if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
-  target_compile_options(sabat_pic PRIVATE -fno-semantic-interposition)
-endif()
-target_link_libraries(sabat_pic PUBLIC ${sabat_links})
-
 set(SABAT_PYTHON_DIR ${PROJECT_BINARY_DIR}/python CACHE INTERNAL "")
 # NO_EXTRAS: no link-time optimisation of the module (its link would warn, and
 # the library it links is not LTO), no stripping.
@@ -53,7 +34,7 @@ pybind11_add_module(sabat_python MODULE NO_EXTRAS module.cpp)
 set_target_properties(sabat_python PROPERTIES OUTPUT_NAME _sabat
                                               LIBRARY_OUTPUT_DIRECTORY ${SABAT_PYTHON_DIR}/sabat)
 target_compile_options(sabat_python PRIVATE ${SABAT_WARNINGS})
-target_link_libraries(sabat_python PRIVATE sabat_pic)
+target_link_libraries(sabat_python PRIVATE sabat::sabat)
 # The package's Python files next to the module (copied again when edited).
 foreach(py __init__.py)
   configure_file(sabat/${py} ${SABAT_PYTHON_DIR}/sabat/${py} COPYONLY)

@@ -9,7 +9,7 @@ add_library(sabat::serve ALIAS sabat_serve)
 target_link_libraries(sabat_serve PUBLIC sabat::sabat PRIVATE PkgConfig::CPPHTTPLIB)
 target_compile_options(sabat_serve PRIVATE ${SABAT_WARNINGS} ${SABAT_MATH_FLAGS})
 # The command (src/cli/serve_command.cpp) and the library in the executable.
-target_sources(sabat_cli PRIVATE ${PROJECT_SOURCE_DIR}/src/cli/serve_command.cpp)
-target_link_libraries(sabat_cli PRIVATE sabat_serve)
+target_sources(sabat_commands PRIVATE ${PROJECT_SOURCE_DIR}/src/cli/serve_command.cpp)
+target_link_libraries(sabat_commands PUBLIC sabat_serve)
 # The page's folder in the source tree (served unless --web names another).
 target_compile_definitions(sabat_serve PRIVATE SABAT_SERVE_WEB_DIR="${CMAKE_CURRENT_SOURCE_DIR}/web")

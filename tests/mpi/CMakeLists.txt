@@ -1,25 +1,26 @@
 # Tests of the MPI build (-DSABAT_MPI=ON), label "mpi": `ctest -L mpi`.
-# `sabat ensemble` and `sabat window` under `mpirun -np 1/2/3` against the
-# single-process run (the same binary started without a launcher, or
-# SABAT_MPI_REFERENCE_BINARY, e.g. a plain build's sabat): every dataset and
-# attribute bitwise equal (compare_h5.py), the same summary statistics or CSV
-# table; a bad file gives exit 2 with one error line; a failing rank gives
+# `sabat-mpi ensemble` and `sabat-mpi window` under `mpirun -np 1/2/3` against
+# the single-process run (this build's sabat, or SABAT_MPI_REFERENCE_BINARY):
+# every dataset and attribute bitwise equal (compare_h5.py), the same summary
+# statistics or CSV table; a bad file gives exit 2 with one error line; a failing rank gives
 # exit 1 and no output file.
 # MPIEXEC_EXECUTABLE comes from find_package(MPI); the flags suit OpenMPI
 # as root on a machine with fewer cores than ranks.
 set(SABAT_MPIEXEC_FLAGS "--allow-run-as-root;--oversubscribe"
     CACHE STRING "flags for MPIEXEC_EXECUTABLE in the MPI tests")
 set(SABAT_MPI_REFERENCE_BINARY "" CACHE FILEPATH
-    "single-process sabat to compare with (default: this build's, without a launcher)")
+    "single-process sabat to compare with (default: this build's sabat)")
 find_program(SABAT_PYTHON3 NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH REQUIRED)
 
 set(check ${SABAT_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/check_mpi.py)
-set(common --sabat $<TARGET_FILE:sabat_cli> --mpiexec ${MPIEXEC_EXECUTABLE})
+set(common --sabat $<TARGET_FILE:sabat_mpi> --mpiexec ${MPIEXEC_EXECUTABLE})
 foreach(flag IN LISTS SABAT_MPIEXEC_FLAGS)
   list(APPEND common --mpiexec-flag=${flag})
 endforeach()
 if(SABAT_MPI_REFERENCE_BINARY)
   list(APPEND common --reference ${SABAT_MPI_REFERENCE_BINARY})
+else()
+  list(APPEND common --reference $<TARGET_FILE:sabat_cli>)
 endif()
 
 set(december ${PROJECT_SOURCE_DIR}/ensembles/ny-alesund-december.toml)

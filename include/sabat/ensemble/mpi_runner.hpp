@@ -8,7 +8,10 @@
 // EnsembleRun a single process would have produced, bit for bit, for any
 // rank and thread count.
 //
-// Only built with -DSABAT_MPI=ON; this header does not include mpi.h. Only
+// Two backends define these functions: src/ensemble/mpi_runner.cpp (MPI,
+// linked only into the `sabat-mpi` executable of a -DSABAT_MPI=ON build) and
+// src/ensemble/mpi_none.cpp (the library's: one process, no launcher is
+// ever seen). This header does not include mpi.h. Only
 // the thread that created the Session calls MPI (MPI_THREAD_FUNNELED); the
 // OpenMP threads never do.
 //
