@@ -90,7 +90,12 @@ if(SABAT_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
     message(FATAL_ERROR "SABAT_FUZZ needs clang (CC=clang-14 CXX=clang++-14), not ${CMAKE_CXX_COMPILER_ID}")
   endif()
+  # Coverage instrumentation for libFuzzer in every object, so that the same
+  # objects serve the fuzz targets and, under the sanitizers, the test suite
+  # (scripts/test.sh builds both in one tree); the sanitizer runtime
+  # provides the instrumentation's callbacks to the tests.
   add_compile_options(-fsanitize=fuzzer-no-link)
+  add_link_options(-fsanitize=fuzzer-no-link)
 endif()
 
 # The library: all physics, I/O and the ensemble driver. Each area adds its
@@ -242,7 +247,8 @@ if(SABAT_BUILD_TESTS)
   add_subdirectory(tests)
 endif()
 
-if(SABAT_FUZZ)
+# A fuzzing build without the tests: only the libFuzzer targets.
+if(SABAT_FUZZ AND NOT SABAT_BUILD_TESTS)
   add_subdirectory(tests/fuzz)
 endif()
 

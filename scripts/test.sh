@@ -1,23 +1,25 @@
 #!/usr/bin/env bash
 # The whole test suite: installs what is missing, builds with warnings as
-# errors (in ./build-ci), runs every test (C++ and Python) with CTest.
+# errors (in ./build-ci, with sabat-mpi), runs every test (C++, Python, MPI)
+# with CTest, and before that the suite once more under the sanitizers and
+# short fuzz runs (one clang build, ./build-asan). Each stage prints the
+# time it took.
 #   bash scripts/test.sh
-# Optional parts (the time each takes is printed at its end):
+# Optional parts:
 #   SABAT_TEST_MPI=0       builds no sabat-mpi and so skips its tests (ctest -L
-#                          mpi, docs/mpi.md): about 30 s on 2 idle cores
+#                          mpi, docs/mpi.md; about 45 s of tests)
 #   SABAT_TEST_FUZZ=0      skips the short fuzz runs: each libFuzzer target for
 #                          SABAT_FUZZ_RUNS (50 000) executions from seed
-#                          SABAT_FUZZ_SEED (1), repeatable (./build-fuzz,
-#                          clang; docs/fuzzing.md), 5-15 s each; a crash or a
-#                          broken property fails
-#   SABAT_TEST_SANITIZE=0  skips the whole suite once more under
-#                          AddressSanitizer + UndefinedBehaviorSanitizer
-#                          (./build-asan, docs/fuzzing.md; any report
-#                          fails): about 12 minutes of build and 1 minute of
-#                          tests on 2 cores
+#                          SABAT_FUZZ_SEED (1), repeatable (docs/fuzzing.md),
+#                          2-30 s each; a crash or a broken property fails
+#   SABAT_TEST_SANITIZE=0  skips the whole suite under AddressSanitizer +
+#                          UndefinedBehaviorSanitizer (docs/fuzzing.md; any
+#                          report fails); with both skipped, no build-asan
 set -euo pipefail
 cd "$(dirname "$0")/.."
+start_all=$(date +%s)
 bash scripts/setup.sh --werror
+echo "sabat test: set-up and build-ci took $(( $(date +%s) - start_all )) s"
 
 # The stages' builds through ccache when it is there (scripts/setup.sh
 # installs it), with paths relative to the checkout.
@@ -31,6 +33,28 @@ stage_start=0
 stage() { stage_start=$(date +%s); echo "sabat test: $1"; }
 stage_done() { echo "sabat test: $1 took $(( $(date +%s) - stage_start )) s"; }
 
+# One clang build (./build-asan) for the sanitizer and the fuzzing stages:
+# every object with AddressSanitizer + UndefinedBehaviorSanitizer and
+# libFuzzer's coverage instrumentation (-DSABAT_SANITIZE=ON -DSABAT_FUZZ=ON),
+# so that the library is compiled once for the whole suite under the
+# sanitizers and for the fuzz targets. Debug information: line tables only
+# (what a report's stack trace needs).
+SANITIZE="${SABAT_TEST_SANITIZE:-1}"
+FUZZ="${SABAT_TEST_FUZZ:-1}"
+if [ "$SANITIZE" != 0 ] || [ "$FUZZ" != 0 ]; then
+  stage "sanitizer build (build-asan: clang-14, ASan + UBSan + libFuzzer coverage)"
+  TESTS=ON
+  if [ "$SANITIZE" = 0 ]; then TESTS=OFF; fi
+  CC=clang-14 CXX=clang++-14 cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+    -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O2 -gline-tables-only -DNDEBUG" \
+    -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -gline-tables-only -DNDEBUG" \
+    -DSABAT_SANITIZE=ON -DSABAT_FUZZ=ON -DSABAT_BUILD_TESTS="$TESTS" -DSABAT_BUILD_BENCHMARKS=OFF \
+    "${LAUNCHER[@]}" > build-asan.log 2>&1 || { tail -40 build-asan.log; exit 1; }
+  cmake --build build-asan -j"$(nproc)" >> build-asan.log 2>&1 ||
+    { tail -60 build-asan.log; echo "sabat test: sanitizer build failed (full log: build-asan.log)"; exit 1; }
+  stage_done "sanitizer build"
+fi
+
 # The whole suite under ASan + UBSan. ecCodes' own allocations, which it
 # leaves behind when a corrupt message ends in its assertion handler, are
 # suppressed as leaks on purpose (src/atmosphere/grid_grib.cpp); LeakSanitizer
@@ -40,12 +64,8 @@ stage_done() { echo "sabat test: $1 took $(( $(date +%s) - stage_start )) s"; }
 # and fails the stage, whatever the exit code the test expected; a report
 # also ends its process (-fno-sanitize-recover=all, halt_on_error) with
 # exit code 86, which no test expects.
-if [ "${SABAT_TEST_SANITIZE:-1}" != 0 ]; then
-  stage "sanitizers (build-asan: ASan + UBSan, whole suite)"
-  cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSABAT_SANITIZE=ON "${LAUNCHER[@]}" \
-    -DSABAT_BUILD_BENCHMARKS=OFF > build-asan.log 2>&1 || { tail -40 build-asan.log; exit 1; }
-  cmake --build build-asan -j"$(nproc)" >> build-asan.log 2>&1 ||
-    { tail -60 build-asan.log; echo "sabat test: sanitizer build failed (full log: build-asan.log)"; exit 1; }
+if [ "$SANITIZE" != 0 ]; then
+  stage "sanitizers (build-asan: the whole suite)"
   reports="$PWD/build-asan/sanitizer-reports"
   rm -rf "$reports" && mkdir -p "$reports"
   status=0
@@ -64,18 +84,17 @@ if [ "${SABAT_TEST_SANITIZE:-1}" != 0 ]; then
 fi
 
 # Short fuzz runs: every target from its seed corpus (tests/fuzz/corpus).
-if [ "${SABAT_TEST_FUZZ:-1}" != 0 ]; then
-  stage "fuzzing (build-fuzz: every target ${SABAT_FUZZ_RUNS:-50000} runs, seed ${SABAT_FUZZ_SEED:-1})"
-  CC=clang-14 CXX=clang++-14 cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-    -DSABAT_FUZZ=ON -DSABAT_BUILD_TESTS=OFF -DSABAT_BUILD_BENCHMARKS=OFF "${LAUNCHER[@]}" \
-    > build-fuzz.log 2>&1 || { tail -40 build-fuzz.log; exit 1; }
-  cmake --build build-fuzz -j"$(nproc)" --target fuzz_all >> build-fuzz.log 2>&1 ||
-    { tail -60 build-fuzz.log; echo "sabat test: fuzz build failed (full log: build-fuzz.log)"; exit 1; }
+if [ "$FUZZ" != 0 ]; then
+  stage "fuzzing (build-asan: every target ${SABAT_FUZZ_RUNS:-50000} runs, seed ${SABAT_FUZZ_SEED:-1})"
   # A fresh corpus each time: with the same seed, the same inputs.
-  rm -rf build-fuzz/fuzz-work
-  bash scripts/fuzz.sh build-fuzz --runs "${SABAT_FUZZ_RUNS:-50000}" --seed "${SABAT_FUZZ_SEED:-1}"
+  rm -rf build-asan/fuzz-work
+  bash scripts/fuzz.sh build-asan --runs "${SABAT_FUZZ_RUNS:-50000}" --seed "${SABAT_FUZZ_SEED:-1}"
   stage_done "fuzz stage"
 fi
 
-cd build-ci
-ctest --output-on-failure -j"$(nproc)" --timeout 900
+stage "main suite (build-ci)"
+status=0
+(cd build-ci && ctest --output-on-failure -j"$(nproc)" --timeout 900) || status=$?
+stage_done "main suite"
+echo "sabat test: all stages took $(( $(date +%s) - start_all )) s"
+exit $status

@@ -21,10 +21,8 @@ foreach(area core atmosphere physics flight ensemble io cli plots window python 
 endforeach()
 # `sabat serve` (docs/serve.md).
 add_subdirectory(serve)
-# The fuzz corpus replay (a fuzzing build adds tests/fuzz itself).
-if(NOT SABAT_FUZZ)
-  add_subdirectory(fuzz)
-endif()
+# The fuzz corpus replay (and, in a fuzzing build, the libFuzzer targets).
+add_subdirectory(fuzz)
 
 # The MPI build's tests (mpirun against the single-process run): tests/mpi.
 if(SABAT_MPI)

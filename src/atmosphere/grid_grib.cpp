@@ -53,7 +53,10 @@ void install_assertion_handler() {
 // allocated inside a decode that its assertion handler left by the
 // exception above is lost by design (tens of kB per corrupt message);
 // those allocations, and only those (their stacks are in libeccodes), are
-// not reported as leaks.
+// not reported as leaks. Nor are LLVM's OpenMP runtime's (libomp, the clang
+// builds): it keeps a few kB of per-thread state of its worker threads, which
+// are still alive at exit, and never frees them (an allocation of libomp
+// itself, reached from no sabat code).
 #if defined(__has_feature)
 #if __has_feature(address_sanitizer)
 #define SABAT_LSAN 1
@@ -63,7 +66,9 @@ void install_assertion_handler() {
 #define SABAT_LSAN 1
 #endif
 #ifdef SABAT_LSAN
-extern "C" const char* __lsan_default_suppressions() { return "leak:libeccodes.so\n"; }
+extern "C" const char* __lsan_default_suppressions() {
+  return "leak:libeccodes.so\nleak:libomp.so\n";
+}
 #endif
 
 namespace sabat::atmosphere {

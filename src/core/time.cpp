@@ -48,7 +48,17 @@ double unix_time(int year, int month, int day, int hour, int minute, double seco
   return unix_time(CivilTime{year, month, day, hour, minute, second});
 }
 
+namespace {
+// [s] The largest |t_unix| civil_time accepts: 9999-12-31T23:59:59Z.
+constexpr double kMaxCivilSeconds = 253402300799.0;
+}  // namespace
+
 CivilTime civil_time(double t_unix) {
+  // Years -9999..9999 (int years, int64 days; a NaN or an infinity is no
+  // time, and its cast to an integer would be undefined).
+  if (!(std::fabs(t_unix) <= kMaxCivilSeconds))
+    throw std::invalid_argument(
+        fmt::format("{} s since 1970-01-01 is not a UTC time of years -9999 to 9999", t_unix));
   const double days_f = std::floor(t_unix / 86400.0);
   const std::int64_t z0 = static_cast<std::int64_t>(days_f);
   double sod = t_unix - days_f * 86400.0;
@@ -80,6 +90,9 @@ int day_of_year(double t_unix) {
 }
 
 std::string iso8601(double t_unix) {
+  // Also inside error messages, about a corrupt time coordinate: what it
+  // holds, not an exception or a garbled date.
+  if (!(std::fabs(t_unix) <= kMaxCivilSeconds)) return fmt::format("(not a time: {} s)", t_unix);
   const CivilTime c = civil_time(t_unix);
   const double whole = std::floor(c.second);
   if (std::fabs(c.second - whole) < 1e-6) {

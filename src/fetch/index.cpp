@@ -94,9 +94,12 @@ std::string codes_string(codes_handle* h, const char* key) {
   return std::string(buf);
 }
 
-}  // namespace
-
-std::vector<IndexEntry> parse_noaa_idx(const std::string& text, const std::string& url) {
+//! The entries of an index text, one a non-empty line (CR LF or LF): `entry`
+//! reads the line numbered n; an index without entries is an input error
+//! naming what it is (`kind`).
+template <class Entry>
+std::vector<IndexEntry> read_lines(const std::string& text, const std::string& url,
+                                   const char* kind, Entry&& entry) {
   std::vector<IndexEntry> out;
   std::istringstream in(text);
   std::string line;
@@ -105,6 +108,19 @@ std::vector<IndexEntry> parse_noaa_idx(const std::string& text, const std::strin
     ++n;
     if (!line.empty() && line.back() == '\r') line.pop_back();
     if (line.empty()) continue;
+    IndexEntry e = entry(line, n, out);
+    e.line = n;
+    out.push_back(std::move(e));
+  }
+  if (out.empty()) throw InputError(fmt::format("{}: the {} is empty", url, kind));
+  return out;
+}
+
+}  // namespace
+
+std::vector<IndexEntry> parse_noaa_idx(const std::string& text, const std::string& url) {
+  std::vector<IndexEntry> out = read_lines(text, url, "inventory", [&](const std::string& line,
+                                                                       int n, const auto& before) {
     const auto parts = split(line, ':');
     // N:OFFSET:d=YYYYMMDDHH:VAR:LEVEL:FORECAST[:...]
     if (parts.size() < 6)
@@ -113,7 +129,6 @@ std::vector<IndexEntry> parse_noaa_idx(const std::string& text, const std::strin
                       "FORECAST:",
                       url, n, quote_input(line)));
     IndexEntry e;
-    e.line = n;
     e.record = parts[0];
     if (!parse_u64(parts[1], e.offset))
       throw InputError(fmt::format("{} line {}: offset '{}' is not a non-negative integer", url, n,
@@ -124,14 +139,13 @@ std::vector<IndexEntry> parse_noaa_idx(const std::string& text, const std::strin
     e.var = parts[3];
     e.level = parts[4];
     e.forecast = parts[5];
-    if (!out.empty() && e.offset < out.back().offset)
+    if (!before.empty() && e.offset < before.back().offset)
       throw InputError(
           fmt::format("{} line {}: offset {} is before the previous line's {}: an "
                       "inventory lists messages in file order",
-                      url, n, e.offset, out.back().offset));
-    out.push_back(std::move(e));
-  }
-  if (out.empty()) throw InputError(fmt::format("{}: the inventory is empty", url));
+                      url, n, e.offset, before.back().offset));
+    return e;
+  });
   // Lengths: up to the next larger offset; the last message(s) to the end.
   for (std::size_t i = 0; i < out.size(); ++i) {
     std::size_t j = i + 1;
@@ -142,13 +156,7 @@ std::vector<IndexEntry> parse_noaa_idx(const std::string& text, const std::strin
 }
 
 std::vector<IndexEntry> parse_ecmwf_index(const std::string& text, const std::string& url) {
-  std::vector<IndexEntry> out;
-  std::istringstream in(text);
-  std::string line;
-  int n = 0;
-  while (std::getline(in, line)) {
-    ++n;
-    if (line.empty() || line == "\r") continue;
+  return read_lines(text, url, "index", [&](const std::string& line, int n, const auto&) {
     nlohmann::json j;
     try {
       j = nlohmann::json::parse(line);
@@ -156,7 +164,6 @@ std::vector<IndexEntry> parse_ecmwf_index(const std::string& text, const std::st
       throw InputError(fmt::format("{} line {}: not a JSON object: {}", url, n, ex.what()));
     }
     IndexEntry e;
-    e.line = n;
     e.record = std::to_string(n);
     auto text_of = [&](const char* key, bool required) -> std::string {
       if (!j.contains(key)) {
@@ -193,10 +200,8 @@ std::vector<IndexEntry> parse_ecmwf_index(const std::string& text, const std::st
                                      quote_input(num)));
       e.number = static_cast<int>(v);
     }
-    out.push_back(std::move(e));
-  }
-  if (out.empty()) throw InputError(fmt::format("{}: the index is empty", url));
-  return out;
+    return e;
+  });
 }
 
 std::vector<ExpectedField> select_noaa(const std::vector<IndexEntry>& entries,

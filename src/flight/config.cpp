@@ -455,7 +455,10 @@ std::string to_toml(const FlightConfig& cfg) {
   }
 
   if (!cfg.name.empty()) t.insert_or_assign("name", cfg.name);
-  section("launch").insert_or_assign("time", iso8601(cfg.launch.time_unix));
+  // Unset (NaN) in a prepared ensemble whose members take their launch time
+  // from their soundings: no key then.
+  if (std::isfinite(cfg.launch.time_unix))
+    section("launch").insert_or_assign("time", iso8601(cfg.launch.time_unix));
   toml::table& atm = section("atmosphere");
   atm.insert_or_assign("model", std::string(enum_name(kAtmosphereModels, cfg.atmosphere.model)));
   if (cfg.atmosphere.model == AtmosphereModel::Grid) {

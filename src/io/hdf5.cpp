@@ -222,32 +222,34 @@ void H5Location::write(const std::string& name, const std::vector<std::string>& 
   attach_dimensions(id_, ds, name, 1, shape, dims);
 }
 
-void H5Location::write_coordinate(const std::string& name, const std::vector<double>& data,
-                                  const std::string& units, const std::string& long_name) const {
-  const hsize_t shape[1] = {data.size()};
-  const hid_t ds = make_dataset(id_, name, H5T_IEEE_F64LE, 1, shape, data.size() > 4096);
+namespace {
+//! A one-dimensional dataset made a dimension scale, with its units and
+//! long_name: the coordinate variable of both element types.
+void write_scale(hid_t where, const std::string& name, const void* data, std::size_t n,
+                 hid_t file_type, hid_t mem_type, const std::string& units,
+                 const std::string& long_name) {
+  const hsize_t shape[1] = {n};
+  const hid_t ds = make_dataset(where, name, file_type, 1, shape, n > 4096);
   Closer cd{ds, H5Dclose};
-  if (!data.empty())
-    check(H5Dwrite(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, data.data()),
-          "writing " + name);
+  if (n) check(H5Dwrite(ds, mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), "writing " + name);
   check(H5DSset_scale(ds, name.c_str()), "H5DSset_scale " + name);
   string_attribute(ds, "units", units);
   string_attribute(ds, "long_name", long_name);
+}
+}  // namespace
+
+void H5Location::write_coordinate(const std::string& name, const std::vector<double>& data,
+                                  const std::string& units, const std::string& long_name) const {
+  write_scale(id_, name, data.data(), data.size(), H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, units,
+              long_name);
 }
 
 void H5Location::write_int_coordinate(const std::string& name,
                                       const std::vector<std::int64_t>& data,
                                       const std::string& units,
                                       const std::string& long_name) const {
-  const hsize_t shape[1] = {data.size()};
-  const hid_t ds = make_dataset(id_, name, H5T_STD_I64LE, 1, shape, data.size() > 4096);
-  Closer cd{ds, H5Dclose};
-  if (!data.empty())
-    check(H5Dwrite(ds, H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, data.data()),
-          "writing " + name);
-  check(H5DSset_scale(ds, name.c_str()), "H5DSset_scale " + name);
-  string_attribute(ds, "units", units);
-  string_attribute(ds, "long_name", long_name);
+  write_scale(id_, name, data.data(), data.size(), H5T_STD_I64LE, H5T_NATIVE_INT64, units,
+              long_name);
 }
 
 namespace {

@@ -1004,6 +1004,50 @@ TEST(GridChecks, TruncatedClassicNetcdfIsRefused) {
   EXPECT_NE(e.find(cut.string() + ": the file is truncated"), std::string::npos) << e;
 }
 
+// A classic header is walked before netcdf-c reads it (NetCDF classic format
+// specification): every count must fit in the bytes left and every name in
+// NC_MAX_NAME, else an input error naming the byte offset. The three
+// classic variants load; corruptions of a real header, and the input that
+// once made netcdf-c 4.9.0 copy a name past its buffer, are refused.
+TEST(GridChecks, CorruptClassicHeaderIsRefusedBeforeNetcdfReadsIt) {
+  const auto lons = chk_lons();
+  for (const char* kind : {"classic", "64-bit-offset", "cdf5"}) {
+    const std::string nc = make_netcdf(fmt::format("chk-hdr-{}.nc", kind[0] == '6' ? "64" : kind),
+                                       kChkLats, lons, kChkLevels, chk_value,
+                                       unix_time(2011, 1, 15, 12), "", kind);
+    EXPECT_NO_THROW(load({nc})) << kind;
+  }
+  const std::string nc = make_netcdf("chk-hdr.nc", kChkLats, lons, kChkLevels, chk_value,
+                                     unix_time(2011, 1, 15, 12), "", "classic");
+  std::ifstream in(nc, std::ios::binary);
+  const std::string good((std::istreambuf_iterator<char>(in)), {});
+  // CDF1: magic (4), numrecs (4), NC_DIMENSION tag (4) at byte 8, the
+  // number of dimensions at 12, the first name's length at 16.
+  ASSERT_EQ(good.substr(0, 4), std::string("CDF\x01", 4));
+  ASSERT_EQ(good[11], '\x0a');
+  auto corrupt = [&](const char* name, std::size_t at, std::uint32_t value) {
+    std::string b = good;
+    for (int k = 0; k < 4; ++k) b[at + static_cast<std::size_t>(k)] = static_cast<char>(value >> (24 - 8 * k));
+    const fs::path f = tmp() / name;
+    std::ofstream(f, std::ios::binary) << b;
+    return error_of([&] { load({f.string()}); });
+  };
+  const std::string dims = corrupt("chk-hdr-dims.nc", 12, 0x40000000u);
+  EXPECT_NE(dims.find(": corrupt NetCDF header at byte 16: 1073741824 dimension list"), std::string::npos)
+      << dims;
+  const std::string name = corrupt("chk-hdr-name.nc", 16, 1000u);
+  EXPECT_NE(name.find(": corrupt NetCDF header at byte 20: a dimension name of 1000 characters "
+                      "(expected 1 to 256)"),
+            std::string::npos)
+      << name;
+  const std::string tag = corrupt("chk-hdr-tag.nc", 8, 11u);
+  EXPECT_NE(tag.find("tag 11 where the dimension list (tag 10) begins"), std::string::npos) << tag;
+  const std::string finding =
+      std::string(SABAT_SOURCE_DIR) + "/tests/fuzz/regressions/netcdf/netcdf-c-inq-dim-strncpy-overflow.nc";
+  const std::string e = error_of([&] { load({finding}); });
+  EXPECT_NE(e.find("corrupt NetCDF header at byte"), std::string::npos) << e;
+}
+
 // Structural errors in a NetCDF file, and files that are no weather files
 // at all, are input errors naming the cause (and a FIFO or /dev/zero does
 // not hang the reader).

@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <limits>
 #include <stdexcept>
 
 #include "sabat/core/time.hpp"
@@ -32,4 +33,21 @@ TEST(Time, ParsesAndRejects) {
   EXPECT_THROW(parse_iso8601("2019-12-15T25:00"), std::invalid_argument);
   EXPECT_THROW(parse_iso8601("15/12/2019"), std::invalid_argument);
   EXPECT_THROW(parse_iso8601("2019-12-15T12:00junk"), std::invalid_argument);
+}
+
+// A NaN, an infinity or a time beyond the year 9999 is no civil time: its
+// conversion to whole days would be undefined behaviour (UBSan's
+// float-cast-overflow). civil_time refuses it; iso8601, used inside error
+// messages about corrupt time coordinates, says what it holds. The limits:
+// 9999-12-31T23:59:59Z (POSIX date -u -d 9999-12-31T23:59:59Z +%s) and its
+// negative.
+TEST(Time, NoCivilTimeOutsideTheYearsOfFourDigits) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const double inf = std::numeric_limits<double>::infinity();
+  for (double t : {nan, inf, -inf, 253402300800.0, -253402300800.0, 1e300})
+    EXPECT_THROW(civil_time(t), std::invalid_argument) << t;
+  EXPECT_EQ(iso8601(253402300799.0), "9999-12-31T23:59:59Z");
+  EXPECT_EQ(iso8601(nan), "(not a time: nan s)");
+  EXPECT_EQ(iso8601(1e300), "(not a time: 1e+300 s)");
+  EXPECT_THROW(day_of_year(nan), std::invalid_argument);
 }

@@ -1,6 +1,7 @@
 # Fuzzing (docs/fuzzing.md). The harnesses (harness.cpp) are shared by the
 # libFuzzer targets, built with -DSABAT_FUZZ=ON and clang, and by the CTest
-# replay of the seed corpus and of past crashes, built in every test build.
+# replay of the seed corpus and of past crashes, built in every test build
+# (a fuzzing build with the tests has both).
 add_library(sabat_fuzz_harness STATIC harness.cpp)
 target_link_libraries(sabat_fuzz_harness PUBLIC sabat::sabat)
 target_compile_options(sabat_fuzz_harness PRIVATE ${SABAT_WARNINGS})
@@ -20,7 +21,8 @@ if(SABAT_FUZZ)
   foreach(t IN LISTS SABAT_FUZZ_TARGETS)
     add_dependencies(fuzz_all fuzz_${t})
   endforeach()
-else()
+endif()
+if(SABAT_BUILD_TESTS)
   sabat_add_test(test_fuzz_corpus test_corpus.cpp)
   target_link_libraries(test_fuzz_corpus PRIVATE sabat_fuzz_harness)
 endif()

@@ -27,7 +27,8 @@ std::int64_t days_from_civil(int year, int month, int day);
 double unix_time(const CivilTime& c);
 double unix_time(int year, int month, int day, int hour = 0, int minute = 0, double second = 0.0);
 
-//! Civil time of a Unix time.
+//! Civil time of a Unix time. Throws std::invalid_argument for a NaN, an
+//! infinity or a time outside the years -9999..9999.
 CivilTime civil_time(double t_unix);
 
 //! Day of year, 1..366.
@@ -36,7 +37,8 @@ int day_of_year(double t_unix);
 //! True when (year, month, day) exists.
 bool valid_date(int year, int month, int day);
 
-//! "2019-12-15T12:00:00Z" (seconds printed as integers unless fractional).
+//! "2019-12-15T12:00:00Z" (seconds printed as integers unless fractional);
+//! "(not a time: nan s)" for what civil_time refuses.
 std::string iso8601(double t_unix);
 
 //! Parses "YYYY-MM-DD", "YYYY-MM-DDTHH:MM[:SS[.s]][Z]" or with a space
