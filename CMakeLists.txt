@@ -134,6 +134,8 @@ add_library(sabat_commands OBJECT)
 add_subdirectory(src/cli)
 # `sabat serve` (its library and its command), after the commands it adds to.
 add_subdirectory(src/serve)
+# `sabat forecast` (its library part and its command), after the commands it adds to.
+add_subdirectory(src/forecast)
 target_compile_options(sabat_commands PRIVATE ${SABAT_WARNINGS} ${SABAT_MATH_FLAGS})
 target_link_libraries(sabat_commands PUBLIC sabat::sabat CLI11::CLI11)
 add_executable(sabat_cli)

@@ -24,6 +24,7 @@ void register_export(CLI::App& app, Action& action);
 void register_window(CLI::App& app, Action& action);
 void register_fetch(CLI::App& app, Action& action);
 void register_track(CLI::App& app, Action& action);
+void register_forecast(CLI::App& app, Action& action);
 
 //! "sabat: warning: TEXT" / "sabat: TEXT" on stderr (made printable).
 void print_warning(const std::string& text);

@@ -26,6 +26,7 @@ int main(int argc, char** argv) {
   sabat::cli::register_export(app, action);
   sabat::cli::register_window(app, action);
   sabat::cli::register_fetch(app, action);
+  sabat::cli::register_forecast(app, action);
   sabat::cli::register_track(app, action);
   sabat::cli::register_serve(app, action);
   try {

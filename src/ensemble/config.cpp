@@ -189,7 +189,8 @@ void read_weather(io::TableReader& t, WeatherSelection& w) {
 }  // namespace
 
 EnsembleConfig parse_ensemble_toml(const std::string& text, const std::string& source,
-                                   const std::filesystem::path& base_dir) {
+                                   const std::filesystem::path& base_dir,
+                                   const FlightAdjust& adjust_flight) {
   const toml::table tbl = io::parse_toml(text, source);
   io::check_input_kind(tbl, source, io::InputKind::Ensemble);
   io::TableReader root(tbl, source);
@@ -218,6 +219,7 @@ EnsembleConfig parse_ensemble_toml(const std::string& text, const std::string& s
   } else {
     root.fail("flight", "is required: a flight file name or a [flight] table");
   }
+  if (adjust_flight) adjust_flight(c.flight);
 
   // [run]: as the flight file's, and in place of it.
   if (auto t = root.table("run")) {

@@ -213,7 +213,8 @@ Mission read_mission(io::TableReader& t, const std::filesystem::path& base_dir) 
 }  // namespace
 
 WindowConfig parse_window_toml(const std::string& text, const std::string& source,
-                               const std::filesystem::path& base_dir) {
+                               const std::filesystem::path& base_dir,
+                               const ensemble::FlightAdjust& adjust_flight) {
   const toml::table tbl = io::parse_toml(text, source);
   io::check_input_kind(tbl, source, io::InputKind::Window);
   io::TableReader root(tbl, source);
@@ -229,7 +230,7 @@ WindowConfig parse_window_toml(const std::string& text, const std::string& sourc
   WindowConfig w;
   w.source = source;
   w.text = text;
-  w.ensemble = ensemble::parse_ensemble_toml(ensemble_part(text, tbl), source, base_dir);
+  w.ensemble = ensemble::parse_ensemble_toml(ensemble_part(text, tbl), source, base_dir, adjust_flight);
   w.ensemble.text = text;
   w.candidates = read_candidates(*ct);
   w.mission = read_mission(*mt, base_dir);

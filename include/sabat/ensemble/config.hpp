@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -107,8 +108,14 @@ struct EnsembleConfig {
 
 //! Reads an ensemble file; relative paths are relative to its folder.
 EnsembleConfig load_ensemble_file(const std::filesystem::path& path);
+//! Called on the flight once it is read (by reference or inline) and
+//! before anything that depends on it is read: a caller's changes to it
+//! (`sabat forecast` sets the fetched weather and the campaign's site).
+using FlightAdjust = std::function<void(flight::FlightConfig&)>;
+
 //! Same from text (source names the origin in messages).
 EnsembleConfig parse_ensemble_toml(const std::string& text, const std::string& source,
-                                   const std::filesystem::path& base_dir);
+                                   const std::filesystem::path& base_dir,
+                                   const FlightAdjust& adjust_flight = {});
 
 }  // namespace sabat::ensemble

@@ -74,7 +74,9 @@ struct WindowConfig {
 //! Reads a window file; relative paths are relative to its folder.
 WindowConfig load_window_file(const std::filesystem::path& path);
 //! Same from text (source names the origin in messages).
+//! adjust_flight: as parse_ensemble_toml's.
 WindowConfig parse_window_toml(const std::string& text, const std::string& source,
-                               const std::filesystem::path& base_dir);
+                               const std::filesystem::path& base_dir,
+                               const ensemble::FlightAdjust& adjust_flight = {});
 
 }  // namespace sabat::window
