@@ -290,16 +290,24 @@ class ForecastTest(unittest.TestCase):
             self.assertEqual(old, f.read())
         self.no_partial(d)
 
-    def test_without_python_the_folder_says_so(self):
+    def test_latest_cycle_and_without_python(self):
+        """cycle = "latest" (the mirror's 18 UTC cycle has f000 only): the briefing says
+        which cycle was taken and why; without Python the folder is complete and says so."""
         d = os.path.join(self.tmp, "nopython")
         os.makedirs(d)
         out = os.path.join(d, "out")
+        latest = self.campaign_copy(d, lambda t: t.replace(
+            'cycle = "2011-01-10T12Z"', 'cycle = "latest"\nnow = "2011-01-11T01:00Z"'))
         with mirror.Mirror(self.root, d) as m:
-            r = self.forecast(m.url, out, os.path.join(d, "cache"),
+            r = self.forecast(m.url, out, os.path.join(d, "cache"), campaign=latest,
                               env=dict(os.environ, SABAT_PYTHON="/nonexistent/python3"))
         self.ok(r)
         with open(os.path.join(out, "briefing.txt")) as f:
             b = f.read()
+        self.assertIn("cycle             2011-01-10T12Z: the newest with all 1 requested step(s); "
+                      "skipped 2011-01-11T00Z (", b)
+        self.assertIn("; skipped 2011-01-10T18Z (", b)
+        self.assertIn("not published, HTTP 404)", b)
         self.assertIn("not drawn: no Python at /nonexistent/python3", b)
         for p in PLOTS:
             self.assertFalse(os.path.exists(os.path.join(out, p)))
