@@ -75,10 +75,11 @@ std::vector<std::string> draw_plots(const std::filesystem::path& folder, bool qu
   const char* script_env = std::getenv("SABAT_PLOT");
   const std::string script = script_env && *script_env ? script_env : SABAT_PLOT_SCRIPT;
   if (::access(python.c_str(), X_OK) != 0)
-    return {fmt::format("not drawn: no Python at {} (scripts/sabat-plot needs python3 with "
-                        "h5py, NumPy and Matplotlib); draw them later with scripts/sabat-plot "
-                        "window window.h5 and landing ensemble.h5",
-                        python)};
+    return {
+        fmt::format("not drawn: no Python at {} (scripts/sabat-plot needs python3 with "
+                    "h5py, NumPy and Matplotlib); draw them later with scripts/sabat-plot "
+                    "window window.h5 and landing ensemble.h5",
+                    python)};
   if (::access(script.c_str(), X_OK) != 0)
     return {fmt::format("not drawn: {} is not there", script)};
   const std::filesystem::path log = folder / ".plots.log";
@@ -88,13 +89,12 @@ std::vector<std::string> draw_plots(const std::filesystem::path& folder, bool qu
     const char* input;
     const char* png;
   };
-  for (const Plot& p : {Plot{"window", "window.h5", "window.png"},
-                        Plot{"landing", "ensemble.h5", "landing.png"}}) {
+  for (const Plot& p :
+       {Plot{"window", "window.h5", "window.png"}, Plot{"landing", "ensemble.h5", "landing.png"}}) {
     std::error_code ec;
     std::filesystem::remove(log, ec);
-    const int rc = run_program(script, {p.kind, (folder / p.input).string(), "-o",
-                                        (folder / p.png).string()},
-                               log);
+    const int rc = run_program(
+        script, {p.kind, (folder / p.input).string(), "-o", (folder / p.png).string()}, log);
     if (rc == 0 && std::filesystem::exists(folder / p.png)) {
       out.push_back(fmt::format("{}: sabat-plot {} {}", p.png, p.kind, p.input));
     } else {

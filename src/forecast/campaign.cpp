@@ -9,8 +9,8 @@
 
 #include "sabat/core/error.hpp"
 #include "sabat/core/keys.hpp"
-#include "sabat/flight/keys.hpp"
 #include "sabat/core/time.hpp"
+#include "sabat/flight/keys.hpp"
 #include "sabat/io/toml_reader.hpp"
 
 namespace sabat::forecast {
@@ -174,10 +174,12 @@ Campaign load_campaign_file(const std::filesystem::path& path) {
   c.text = io::read_input_text(path, "a campaign file (TOML)");
   const std::string src = path.string();
   const toml::table tbl = io::parse_toml(c.text, src);
+  io::check_input_kind(tbl, src, io::InputKind::Campaign);
   io::TableReader root(tbl, src);
   c.name = root.get_string("name", "");
   auto site = root.table("site");
-  if (!site) root.fail("site", "is required: a [site] table (latitude_deg, longitude_deg, elevation_m)");
+  if (!site)
+    root.fail("site", "is required: a [site] table (latitude_deg, longitude_deg, elevation_m)");
   c.site = read_site(*site);
   if (c.site.name.empty()) c.site.name = c.name;
   auto data = root.table("data");
@@ -204,9 +206,8 @@ Campaign load_campaign_file(const std::filesystem::path& path) {
 
 window::WindowConfig campaign_window(const Campaign& c,
                                      const std::vector<std::filesystem::path>& grid_files) {
-  window::WindowConfig w = window::parse_window_toml(c.window_text, c.source.string(),
-                                                     c.source.parent_path(),
-                                                     adjust(c.site, grid_files));
+  window::WindowConfig w = window::parse_window_toml(
+      c.window_text, c.source.string(), c.source.parent_path(), adjust(c.site, grid_files));
   w.text = c.text;
   w.ensemble.text = c.text;
   w.ensemble.source = c.source;

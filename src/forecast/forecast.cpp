@@ -96,11 +96,11 @@ class PartialFolder {
       return;
     }
     // A file system without the exchange: the old folder aside, the new in place.
-    const fs::path old = target_.parent_path() /
-                         fmt::format(".{}.old-{}", target_.filename().string(), ::getpid());
+    const fs::path old =
+        target_.parent_path() / fmt::format(".{}.old-{}", target_.filename().string(), ::getpid());
     if (::rename(target_.c_str(), old.c_str()) != 0)
-      throw RunError(fmt::format("cannot move the previous forecast {} aside: {}",
-                                 target_.string(), std::generic_category().message(errno)));
+      throw RunError(fmt::format("cannot move the previous forecast {} aside: {}", target_.string(),
+                                 std::generic_category().message(errno)));
     if (::rename(temp_.c_str(), target_.c_str()) != 0) {
       const int err = errno;
       ::rename(old.c_str(), target_.c_str());
@@ -164,12 +164,13 @@ std::string briefing_text(const Run& r) {
   // The candidates, best first.
   std::size_t n_go = 0;
   for (const window::CandidateResult& k : wr.candidates) n_go += k.risks.go ? 1 : 0;
-  line(fmt::format("Candidates ({} flown, {} go; {} members each; go rule \"{}\"; window.h5 "
-                   "/risks), best first:",
-                   wr.candidates.size(), n_go, w.config.ensemble.members,
-                   m.go_rule == window::GoRule::Upper ? "upper" : "estimate"));
-  line(fmt::format("  {:>4}  {:<20}  {:<5}  {:>16}  {:>15}  {}", "rank", "launch time (UTC)",
-                   "go", "float altitude m", "float duration s", "deciding risk p (threshold)"));
+  line(
+      fmt::format("Candidates ({} flown, {} go; {} members each; go rule \"{}\"; window.h5 "
+                  "/risks), best first:",
+                  wr.candidates.size(), n_go, w.config.ensemble.members,
+                  m.go_rule == window::GoRule::Upper ? "upper" : "estimate"));
+  line(fmt::format("  {:>4}  {:<20}  {:<5}  {:>16}  {:>15}  {}", "rank", "launch time (UTC)", "go",
+                   "float altitude m", "float duration s", "deciding risk p (threshold)"));
   for (std::size_t q = 0; q < wr.ranking.size(); ++q) {
     const window::CandidateResult& k = wr.candidates[wr.ranking[q]];
     std::string deciding = "none";
@@ -187,41 +188,47 @@ std::string briefing_text(const Run& r) {
     line(fmt::format("  {} candidate time(s) outside the data were not flown (first {})",
                      w.skipped_time_unix.size(), iso8601(w.skipped_time_unix.front())));
   const window::CandidateResult& best = wr.candidates[r.best];
-  line(fmt::format("best candidate: {} ({}): rank 1 of the window's ranking (go first, then the "
-                   "smallest largest p/threshold, then the smallest sum of p, then the earliest)",
-                   iso8601(best.launch_time_unix), best.risks.go ? "GO" : "no-go"));
+  line(
+      fmt::format("best candidate: {} ({}): rank 1 of the window's ranking (go first, then the "
+                  "smallest largest p/threshold, then the smallest sum of p, then the earliest)",
+                  iso8601(best.launch_time_unix), best.risks.go ? "GO" : "no-go"));
   if (n_go == 0)
-    line("NO CANDIDATE IS GO: the ensemble below is for the least risky one; do not launch on "
-         "these numbers without another reason.");
+    line(
+        "NO CANDIDATE IS GO: the ensemble below is for the least risky one; do not launch on "
+        "these numbers without another reason.");
   line("");
 
   // The ensemble of the best candidate.
-  line(fmt::format("Ensemble for {} (ensemble.h5): {} members, {} kept, {} failed", 
+  line(fmt::format("Ensemble for {} (ensemble.h5): {} members, {} kept, {} failed",
                    iso8601(best.launch_time_unix), s.n_members, s.n_kept, s.n_failed));
   if (const ensemble::ScalarStats* fa = scalar(s, "float_altitude_m"))
-    line(fmt::format("  float altitude    mean {:.1f} m, std {:.1f} m, min {:.1f} m, max {:.1f} m "
-                     "(n {})",
-                     fa->mean, fa->std, fa->min, fa->max, fa->n));
+    line(
+        fmt::format("  float altitude    mean {:.1f} m, std {:.1f} m, min {:.1f} m, max {:.1f} m "
+                    "(n {})",
+                    fa->mean, fa->std, fa->min, fa->max, fa->n));
   else
     line("  float altitude    - (no member floated)");
   if (const ensemble::ScalarStats* fd = scalar(s, "float_duration_s"))
-    line(fmt::format("  float duration    mean {:.0f} s ({:.2f} h), std {:.0f} s, min {:.0f} s, "
-                     "max {:.0f} s (n {})",
-                     fd->mean, fd->mean / 3600.0, fd->std, fd->min, fd->max, fd->n));
+    line(
+        fmt::format("  float duration    mean {:.0f} s ({:.2f} h), std {:.0f} s, min {:.0f} s, "
+                    "max {:.0f} s (n {})",
+                    fd->mean, fd->mean / 3600.0, fd->std, fd->min, fd->max, fd->n));
   else
     line("  float duration    - (no member floated)");
   const ensemble::LandingZone& z = s.landing;
   if (z.n > 0) {
     line(fmt::format("  landing zone      {} landings, mean point {}", z.n,
                      lat_lon(z.mean_lat_deg, z.mean_lon_deg)));
-    line(fmt::format("  CEP50 / CEP90     {:.2f} km / {:.2f} km (half / nine in ten of the "
-                     "landings within this distance of the mean point)",
-                     z.cep50_km, z.cep90_km));
+    line(
+        fmt::format("  CEP50 / CEP90     {:.2f} km / {:.2f} km (half / nine in ten of the "
+                    "landings within this distance of the mean point)",
+                    z.cep50_km, z.cep90_km));
     for (const ensemble::Ellipse& e : z.ellipses)
       if (e.sigma == 2.0 && z.n >= 2)
-        line(fmt::format("  2-sigma ellipse   {:.2f} km x {:.2f} km (semi-axes), major axis {:.1f} "
-                         "deg from north",
-                         e.semi_major_km, e.semi_minor_km, e.azimuth_deg));
+        line(
+            fmt::format("  2-sigma ellipse   {:.2f} km x {:.2f} km (semi-axes), major axis {:.1f} "
+                        "deg from north",
+                        e.semi_major_km, e.semi_minor_km, e.azimuth_deg));
     if (s.n_landings_judged > 0)
       line(fmt::format("  on land           {} of {}, at sea {} (GSHHG shorelines)",
                        s.n_landed_on_land, s.n_landings_judged, s.n_landed_at_sea));
@@ -236,26 +243,28 @@ std::string briefing_text(const Run& r) {
   std::size_t from_cache = 0;
   for (const fetch::FetchedFile& x : f.files) from_cache += x.from_cache ? 1 : 0;
   line("What this rests on:");
-  line(fmt::format("  data              {} cycle {}, steps {} h, {} file(s) ({} from the cache, "
-                   "{} bytes downloaded in {} request(s)); fetch.json lists URLs and SHA-256",
-                   f.source, f.cycle, r.fetch_options.steps, f.files.size(), from_cache,
-                   f.bytes_downloaded, f.requests));
+  line(
+      fmt::format("  data              {} cycle {}, steps {} h, {} file(s) ({} from the cache, "
+                  "{} bytes downloaded in {} request(s)); fetch.json lists URLs and SHA-256",
+                  f.source, f.cycle, r.fetch_options.steps, f.files.size(), from_cache,
+                  f.bytes_downloaded, f.requests));
   line(fmt::format("  cycle             {}", r.cycle_reason));
-  line(fmt::format("  server            {}{}",
-                   r.fetch_options.base_url.empty() ? "the provider's default"
-                                                    : r.fetch_options.base_url,
-                   r.fetch_options.offline ? " (offline: the cache only)" : ""));
+  line(fmt::format(
+      "  server            {}{}",
+      r.fetch_options.base_url.empty() ? "the provider's default" : r.fetch_options.base_url,
+      r.fetch_options.offline ? " (offline: the cache only)" : ""));
   const std::vector<double> valid = ensemble::grid_valid_times(w.base);
   if (!valid.empty())
-    line(fmt::format("  valid times       {} .. {} ({} time(s)); a launch up to {} h from them "
-                     "holds the nearest one",
-                     iso8601(valid.front()), iso8601(valid.back()), valid.size(),
-                     format_number(w.config.ensemble.flight.atmosphere.grid_max_time_offset_s /
-                                   3600.0)));
+    line(fmt::format(
+        "  valid times       {} .. {} ({} time(s)); a launch up to {} h from them "
+        "holds the nearest one",
+        iso8601(valid.front()), iso8601(valid.back()), valid.size(),
+        format_number(w.config.ensemble.flight.atmosphere.grid_max_time_offset_s / 3600.0)));
   line(fmt::format("  weather files     {}", weather_folder(r.fetch_options).string()));
-  line(fmt::format("  members           {} per candidate, {} in the ensemble; seed {} (the same "
-                   "in every run: member k draws the same parameters)",
-                   w.config.ensemble.members, p.config.members, p.config.seed));
+  line(
+      fmt::format("  members           {} per candidate, {} in the ensemble; seed {} (the same "
+                  "in every run: member k draws the same parameters)",
+                  w.config.ensemble.members, p.config.members, p.config.seed));
   line(fmt::format("  mission           cut-down at {} s, float at least {} m for {} s",
                    format_number(m.flight_time_s), format_number(m.min_float_altitude_m),
                    format_number(m.min_float_duration_s)));

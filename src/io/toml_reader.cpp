@@ -259,9 +259,12 @@ void check_input_kind(const toml::table& t, const std::string& source, InputKind
       t.contains("flight") ? std::string()
                            : first_of({"launch", "balloon", "gas", "payload", "ballast", "valve",
                                        "termination", "thermal", "drag", "integrator"});
+  const std::string campaign = first_of({"data", "site", "forecast"});
   InputKind kind = expected;
   std::string key;
-  if (!window.empty())
+  if (!campaign.empty())
+    kind = InputKind::Campaign, key = campaign;
+  else if (!window.empty())
     kind = InputKind::Window, key = window;
   else if (!ensemble.empty())
     kind = InputKind::Ensemble, key = ensemble;
@@ -269,22 +272,28 @@ void check_input_kind(const toml::table& t, const std::string& source, InputKind
     kind = InputKind::Flight, key = flight;
   if (kind == expected) return;
   auto name = [](InputKind k) {
-    return k == InputKind::Flight ? "a flight file" : k == InputKind::Ensemble ? "an ensemble file"
-                                                                               : "a window file";
+    return k == InputKind::Flight     ? "a flight file"
+           : k == InputKind::Ensemble ? "an ensemble file"
+           : k == InputKind::Window   ? "a window file"
+                                      : "a campaign file";
   };
   const char* command = kind == InputKind::Flight     ? "fly"
                         : kind == InputKind::Ensemble ? "ensemble"
-                                                      : "window";
+                        : kind == InputKind::Window   ? "window"
+                                                      : "forecast";
   const bool is_table = t.get(key) && t.get(key)->is_table();
   std::string hint;
   if (kind == InputKind::Flight && expected != InputKind::Flight)
     hint = fmt::format(", or name it in {}'s `flight = \"...\"`", name(expected));
   throw InputError(fmt::format(
       "{}: this is {} (it has {}{}{}), not {}: run it with `sabat {} {}`{} "
-      "(docs/{}-file.md)",
+      "(docs/{}.md)",
       source, name(kind), is_table ? "[" : "`", key, is_table ? "]" : "`", name(expected), command,
       source, hint,
-      kind == InputKind::Flight ? "flight" : kind == InputKind::Ensemble ? "ensemble" : "window"));
+      kind == InputKind::Flight     ? "flight-file"
+      : kind == InputKind::Ensemble ? "ensemble-file"
+      : kind == InputKind::Window   ? "window-file"
+                                    : "forecast"));
 }
 
 toml::table parse_toml(const std::string& text, const std::string& source) {

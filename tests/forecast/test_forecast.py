@@ -236,6 +236,18 @@ class ForecastTest(unittest.TestCase):
                 self.assertIn(expected, r.stderr)
                 self.assertIn(path + ":", r.stderr)  # file and line
                 self.assertFalse(os.path.exists(out))
+            # A campaign given to `sabat window`, a window file to `sabat forecast`.
+            r = subprocess.run([SABAT, "window", CAMPAIGN, "-o", os.path.join(d, "w.h5")],
+                               capture_output=True, text=True, timeout=60)
+            self.assertEqual(r.returncode, 2, r.stderr)
+            self.assertIn("this is a campaign file (it has [data]), not a window file: run it "
+                          "with `sabat forecast", r.stderr)
+            window = os.path.join(SOURCE, "ensembles", "ny-alesund-2019-window.toml")
+            r = self.forecast(m.url, os.path.join(d, "out"), os.path.join(d, "cache"),
+                              campaign=window)
+            self.assertEqual(r.returncode, 2, r.stderr)
+            self.assertIn("this is a window file (it has [candidates]), not a campaign file: run "
+                          "it with `sabat window", r.stderr)
             self.assertEqual(m.requests(), [])
         self.no_partial(d)
 

@@ -24,14 +24,13 @@
 namespace sabat::forecast {
 
 //! The sources `sabat forecast` takes: gridded forecasts.
-inline constexpr const char* kForecastSources[] = {"gfs", "gfs-0p50", "gefs", "ecmwf",
-                                                   "ecmwf-ens"};
+inline constexpr const char* kForecastSources[] = {"gfs", "gfs-0p50", "gefs", "ecmwf", "ecmwf-ens"};
 
 struct Site {
-  std::string name;               //!< for the briefing ("" : the campaign's name)
-  double latitude_deg = 0.0;      //!< [deg] WGS84
-  double longitude_deg = 0.0;     //!< [deg] WGS84, east positive
-  double elevation_m = 0.0;       //!< [m] above mean sea level
+  std::string name;            //!< for the briefing ("" : the campaign's name)
+  double latitude_deg = 0.0;   //!< [deg] WGS84
+  double longitude_deg = 0.0;  //!< [deg] WGS84, east positive
+  double elevation_m = 0.0;    //!< [m] above mean sea level
 };
 
 struct Campaign {
@@ -41,7 +40,7 @@ struct Campaign {
   Site site;
   //! What to download (out_dir is chosen by the forecast: a folder of the cache).
   fetch::FetchOptions data;
-  std::filesystem::path output;  //!< [forecast] output (relative: to the working folder)
+  std::filesystem::path output;         //!< [forecast] output (relative: to the working folder)
   std::int64_t ensemble_members = 200;  //!< the final ensemble for the best candidate
   //! The window file part: the text with [site], [data] and [forecast]
   //! blanked line by line (line numbers are the campaign's).

@@ -24,11 +24,11 @@
 namespace sabat::forecast {
 
 struct ForecastSettings {
-  std::filesystem::path output;  //!< replaces [forecast] output when not empty
-  std::string base_url;          //!< replaces [data] base_url when not empty
-  std::filesystem::path cache;   //!< replaces [data] cache when not empty
-  bool offline = false;          //!< the cache only, no request
-  int threads = 0;               //!< OpenMP threads; 0: all cores
+  std::filesystem::path output;       //!< replaces [forecast] output when not empty
+  std::string base_url;               //!< replaces [data] base_url when not empty
+  std::filesystem::path cache;        //!< replaces [data] cache when not empty
+  bool offline = false;               //!< the cache only, no request
+  int threads = 0;                    //!< OpenMP threads; 0: all cores
   std::int64_t members = 0;           //!< > 0: replaces the members per candidate
   std::int64_t ensemble_members = 0;  //!< > 0: replaces [forecast] ensemble_members
   //! Lines of the fetch ("cycle ...: the newest ..."), warnings and notes.

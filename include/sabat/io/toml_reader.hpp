@@ -75,8 +75,9 @@ class TableReader {
   std::set<std::string> used_;
 };
 
-//! The three kinds of input file, each for its own command.
-enum class InputKind { Flight, Ensemble, Window };
+//! The kinds of input file, each for its own command (a campaign file,
+//! docs/forecast.md, has [site], [data] or [forecast]).
+enum class InputKind { Flight, Ensemble, Window, Campaign };
 //! InputError "SOURCE: this is an ensemble file (it has `members`), not a
 //! flight file: run it with `sabat ensemble SOURCE`" when the top-level keys
 //! show that the file is of another kind than `expected` (a window file has
