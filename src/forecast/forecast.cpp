@@ -283,6 +283,11 @@ fs::path forecast_folder(const Campaign& campaign, const ForecastSettings& setti
 }
 
 ForecastOutcome run_forecast(const Campaign& campaign, const ForecastSettings& settings) {
+  // One process downloads and writes the folder: under mpirun every rank would.
+  if (ensemble::mpi::launched_by_mpi_launcher())
+    throw InputError(
+        "sabat forecast runs in one process (it downloads and writes one folder): run it "
+        "without mpirun; its window and ensemble use every core through OpenMP (--threads)");
   // The folder: checked before anything runs.
   const std::string option = !settings.output.empty()   ? "-o"
                              : !campaign.output.empty() ? "forecast.output"
