@@ -31,6 +31,7 @@ struct ForecastArgs {
   int threads = 0;
   long long members = 0, ensemble_members = 0;
   bool test_fail_before_commit = false;
+  int test_signal_before_commit = 0;
 };
 
 //! The last non-empty line of a file ("" when none).
@@ -135,6 +136,7 @@ int run(const ForecastArgs& a) {
       return std::vector<std::string>{"not drawn (--no-plots)"};
     };
   s.test_fail_before_commit = a.test_fail_before_commit;
+  s.test_signal_before_commit = a.test_signal_before_commit;
   const forecast::ForecastOutcome o = forecast::run_forecast(c, s);
   if (!a.quiet) {
     std::fputs(o.briefing.c_str(), stdout);
@@ -170,6 +172,7 @@ void register_forecast(CLI::App& app, Action& action) {
   cmd->add_flag("--quiet", a->quiet, "no progress, no briefing on stdout");
   // Test hook (not shown in --help): fail just before the folder is moved into place.
   cmd->add_flag("--test-fail-before-commit", a->test_fail_before_commit)->group("");
+  cmd->add_option("--test-signal-before-commit", a->test_signal_before_commit)->group("");
   cmd->callback([a, &action]() { action = [a]() { return run(*a); }; });
 }
 

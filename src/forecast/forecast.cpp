@@ -1,6 +1,7 @@
 #include "sabat/forecast/forecast.hpp"
 
 #include <fcntl.h>
+#include <signal.h>
 #include <fmt/format.h>
 #include <stdio.h>
 #include <unistd.h>
@@ -20,6 +21,7 @@
 #include "sabat/fetch/cache.hpp"
 #include "sabat/io/export.hpp"
 #include "sabat/io/output_file.hpp"
+#include "sabat/io/pending_files.hpp"
 #include "sabat/window/output.hpp"
 
 namespace sabat::forecast {
@@ -34,6 +36,11 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 // existing folder is replaced only when it has them).
 constexpr const char* kBriefing = "briefing.txt";
 constexpr const char* kCampaignCopy = "campaign.toml";
+//! Every file the folder being built may hold (the plots' log included):
+//! registered for removal, with the folder, on SIGINT, SIGTERM, SIGHUP.
+constexpr const char* kFolderFiles[] = {
+    "window.h5",   "window.csv", "ensemble.h5", "landing.kml", "landing.geojson", "fetch.json",
+    kCampaignCopy, "window.png", "landing.png", ".plots.log",  kBriefing};
 
 const ensemble::ScalarStats* scalar(const ensemble::EnsembleStatistics& s, const char* name) {
   for (std::size_t k = 0; k < s.scalar_names.size(); ++k)
@@ -67,12 +74,17 @@ class PartialFolder {
     if (!fs::create_directory(temp_, ec))
       throw RunError(fmt::format("cannot create the folder {}: {}", temp_.string(),
                                  ec ? ec.message() : "it exists"));
+    // A signal removes the files (their temporary names are the writers')
+    // and then the folder.
+    for (const char* f : kFolderFiles) slots_.push_back(io::register_pending_file(temp_ / f));
+    slots_.push_back(io::register_pending_folder(temp_));
   }
   ~PartialFolder() {
     if (!committed_) {
       std::error_code ec;
       fs::remove_all(temp_, ec);
     }
+    for (int s : slots_) io::release_pending_file(s);
   }
   PartialFolder(const PartialFolder&) = delete;
   PartialFolder& operator=(const PartialFolder&) = delete;
@@ -114,6 +126,7 @@ class PartialFolder {
  private:
   fs::path target_, temp_;
   bool committed_ = false;
+  std::vector<int> slots_;
 };
 
 std::string read_text(const fs::path& p) {
@@ -397,6 +410,7 @@ ForecastOutcome run_forecast(const Campaign& campaign, const ForecastSettings& s
   ForecastOutcome result;
   result.briefing = briefing_text(r);
   io::write_output_text(d / kBriefing, result.briefing);
+  if (settings.test_signal_before_commit > 0) ::raise(settings.test_signal_before_commit);
   if (settings.test_fail_before_commit)
     throw RunError("test hook: failing before the forecast folder is moved into place");
   out.commit();

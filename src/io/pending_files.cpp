@@ -19,6 +19,7 @@ constexpr std::array<int, 3> kSignals = {SIGINT, SIGTERM, SIGHUP};
 
 struct Slot {
   std::atomic<bool> active{false};
+  bool folder = false;  //!< rmdir() after the files, not unlink()
   char path[kPathMax] = {};
 };
 
@@ -28,7 +29,9 @@ bool g_installed = false;
 
 extern "C" void remove_pending_and_reraise(int sig) {
   for (Slot& s : g_slots)
-    if (s.active.load(std::memory_order_acquire)) ::unlink(s.path);
+    if (s.active.load(std::memory_order_acquire) && !s.folder) ::unlink(s.path);
+  for (Slot& s : g_slots)
+    if (s.active.load(std::memory_order_acquire) && s.folder) ::rmdir(s.path);
   // SA_RESETHAND restored the default action; SA_NODEFER lets it act now.
   ::raise(sig);
 }
@@ -47,7 +50,9 @@ void install_handlers() {
 
 }  // namespace
 
-int register_pending_file(const std::filesystem::path& path) {
+namespace {
+
+int register_pending(const std::filesystem::path& path, bool folder) {
   const std::string p = std::filesystem::absolute(path).string();
   if (p.size() + 1 > kPathMax) return -1;
   const std::lock_guard<std::mutex> lock(g_mutex);
@@ -59,10 +64,21 @@ int register_pending_file(const std::filesystem::path& path) {
     Slot& s = g_slots[i];
     if (s.active.load(std::memory_order_relaxed)) continue;
     std::memcpy(s.path, p.c_str(), p.size() + 1);
+    s.folder = folder;
     s.active.store(true, std::memory_order_release);
     return static_cast<int>(i);
   }
   return -1;
+}
+
+}  // namespace
+
+int register_pending_file(const std::filesystem::path& path) {
+  return register_pending(path, /*folder=*/false);
+}
+
+int register_pending_folder(const std::filesystem::path& path) {
+  return register_pending(path, /*folder=*/true);
 }
 
 void release_pending_file(int slot) {

@@ -291,6 +291,13 @@ class ForecastTest(unittest.TestCase):
         self.assertEqual(r.returncode, 1, r.stderr)
         self.assertFalse(os.path.exists(out))
         self.no_partial(d)
+        # SIGTERM with every file in the folder being built, just before the
+        # rename (a test hook): the signal handler removes the files and the folder.
+        r = self.forecast(url, out, os.path.join(d, "cache3"), "--offline",
+                          "--test-signal-before-commit", "15")
+        self.assertEqual(r.returncode, -15, r.stderr)
+        self.assertFalse(os.path.exists(out))
+        self.no_partial(d)
         # A previous forecast stays as it was when the next one fails.
         r = self.forecast(url, out, os.path.join(d, "cache3"), "--offline", "--no-plots")
         self.ok(r)

@@ -8,7 +8,8 @@
 //
 // The folder is built in a temporary sibling (".NAME.partial-PID") and
 // renamed into place when complete; a failure removes it, so that nothing
-// half-written is ever under the folder's name. An existing folder is
+// half-written is ever under the folder's name (SIGINT, SIGTERM and SIGHUP
+// remove it through io/pending_files.hpp). An existing folder is
 // replaced only when it is a forecast folder (it holds briefing.txt and
 // campaign.toml), atomically (renameat2 RENAME_EXCHANGE).
 
@@ -40,6 +41,8 @@ struct ForecastSettings {
   std::function<std::vector<std::string>(const std::filesystem::path& folder)> plots;
   //! Test hook: fail (RunError) just before the folder is moved into place.
   bool test_fail_before_commit = false;
+  //! Test hook: raise this signal just before the folder is moved into place.
+  int test_signal_before_commit = 0;
 };
 
 struct ForecastOutcome {

@@ -25,6 +25,12 @@ namespace sabat::io {
 //! (64 files) is full; the file is then still removed by the normal paths.
 int register_pending_file(const std::filesystem::path& path);
 
+//! Registers a folder to be removed (rmdir) on those signals, after every
+//! registered file is unlinked: a folder built aside (`sabat forecast`)
+//! whose files are all registered disappears with them. Released by
+//! release_pending_file. -1 as register_pending_file.
+int register_pending_folder(const std::filesystem::path& path);
+
 //! Releases a slot of register_pending_file (no-op for -1).
 void release_pending_file(int slot);
 
