@@ -208,6 +208,28 @@ class ForecastTest(unittest.TestCase):
             self.assertIn("cycle             2011-01-10T12Z: as given (data.cycle)", b)
             self.assertIn(f"{MEMBERS} per candidate, {ENSEMBLE_MEMBERS} in the ensemble", b)
 
+    def test_gefs_members_are_the_weather_draws(self):
+        """source = "gefs", members 1-2: both forecast members are fetched and the
+        ensemble's members draw among them."""
+        d = os.path.join(self.tmp, "gefs")
+        os.makedirs(d)
+        out = os.path.join(d, "out")
+        gefs = self.campaign_copy(d, lambda t: t.replace(
+            'source = "gfs"', 'source = "gefs"\nmembers = "1-2"'))
+        with mirror.Mirror(self.root, d) as m:
+            r = self.forecast(None, out, os.path.join(d, "cache"), "--no-plots",
+                              "--base-url", m.url + "/gefs", campaign=gefs)
+        self.ok(r)
+        with open(os.path.join(out, "briefing.txt")) as f:
+            b = f.read()
+        self.assertIn("gefs cycle 2011-01-10T12Z, steps 120 h, 2 file(s)", b)
+        with h5py.File(os.path.join(out, "ensemble.h5"), "r") as e:
+            self.assertEqual(sorted(set(e["members/sounding_index"][()].tolist())), [0, 1])
+            desc = [x.decode() if isinstance(x, bytes) else x
+                    for x in e["soundings/description"][()]]
+            self.assertEqual(len(desc), 2)
+            self.assertNotEqual(desc[0], desc[1])  # one per forecast member
+
     # ------------------------------------------------------------ bad input
 
     def test_bad_keys_exit_2_before_any_request(self):
