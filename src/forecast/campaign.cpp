@@ -169,9 +169,13 @@ ensemble::FlightAdjust adjust(const Site& site, const std::vector<std::filesyste
 }  // namespace
 
 Campaign load_campaign_file(const std::filesystem::path& path) {
+  return parse_campaign(io::read_input_text(path, "a campaign file (TOML)"), path);
+}
+
+Campaign parse_campaign(const std::string& text, const std::filesystem::path& path) {
   Campaign c;
   c.source = path;
-  c.text = io::read_input_text(path, "a campaign file (TOML)");
+  c.text = text;
   const std::string src = path.string();
   const toml::table tbl = io::parse_toml(c.text, src);
   io::check_input_kind(tbl, src, io::InputKind::Campaign);

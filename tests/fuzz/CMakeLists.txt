@@ -8,7 +8,7 @@ target_compile_options(sabat_fuzz_harness PRIVATE ${SABAT_WARNINGS})
 
 if(SABAT_FUZZ)
   set(SABAT_FUZZ_TARGETS wyoming_list wyoming_csv wyoming_derived_csv igra2 sounding_any gzip
-                         toml_flight toml_ensemble toml_window geojson gshhg grib netcdf
+                         toml_flight toml_ensemble toml_window toml_campaign geojson gshhg grib netcdf
                          checkpoint telemetry fetch_index)
   foreach(t IN LISTS SABAT_FUZZ_TARGETS)
     add_executable(fuzz_${t} fuzz_target.cpp)

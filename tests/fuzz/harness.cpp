@@ -21,6 +21,7 @@
 #include "sabat/ensemble/run_buffer.hpp"
 #include "sabat/fetch/index.hpp"
 #include "sabat/flight/config.hpp"
+#include "sabat/forecast/campaign.hpp"
 #include "sabat/geo/gshhg.hpp"
 #include "sabat/geo/polygon.hpp"
 #include "sabat/track/telemetry.hpp"
@@ -140,6 +141,14 @@ void toml_ensemble(const std::uint8_t* d, std::size_t n) {
 void toml_window(const std::uint8_t* d, std::size_t n) {
   try {
     (void)window::parse_window_toml(as_string(d, n), "fuzz.toml", "/nonexistent");
+  } catch (const InputError&) {
+  }
+}
+
+//! A campaign file (sabat forecast): its own tables, then the window part.
+void toml_campaign(const std::uint8_t* d, std::size_t n) {
+  try {
+    (void)forecast::parse_campaign(as_string(d, n), "/nonexistent/fuzz.toml");
   } catch (const InputError&) {
   }
 }
@@ -423,6 +432,7 @@ const std::vector<Target>& targets() {
                                         {"toml_flight", toml_flight},
                                         {"toml_ensemble", toml_ensemble},
                                         {"toml_window", toml_window},
+                                        {"toml_campaign", toml_campaign},
                                         {"geojson", geojson},
                                         {"gshhg", gshhg},
                                         {"grib", grib},

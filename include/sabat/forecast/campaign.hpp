@@ -52,6 +52,9 @@ struct Campaign {
 //! Reads and checks a campaign file. InputError naming file, line, key,
 //! value and what was expected.
 Campaign load_campaign_file(const std::filesystem::path& path);
+//! The same from the file's text (`path` names it in messages; relative
+//! paths in it, such as `flight`, are taken from its folder).
+Campaign parse_campaign(const std::string& text, const std::filesystem::path& path);
 
 //! The window of the campaign through the fetched files: the flight's
 //! [atmosphere] replaced by model = "grid" on `grid_files` (its grid keys
