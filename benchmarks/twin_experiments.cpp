@@ -28,10 +28,13 @@ int main(int argc, char** argv) try {
   if (argc < 2) {
     std::fprintf(stderr,
                  "usage: twin_experiments ENSEMBLE.toml [--twins N] [--members M] "
-                 "[--hours 1,2,4] [--threads T]\n");
+                 "[--hours 1,2,4] [--threads T] [--moves-per-particle X] "
+                 "[--covariance-proposal 0|1]\n");
     return 2;
   }
   int twins = 50, threads = 0, telemetry = -1;
+  double moves_per_particle = track::TrackOptions{}.moves_per_particle;
+  bool covariance_proposal = track::TrackOptions{}.covariance_proposal;
   long long members = 0;
   std::vector<double> hours = {1, 2, 4};
   for (int i = 2; i + 1 < argc; i += 2) {
@@ -44,6 +47,10 @@ int main(int argc, char** argv) try {
       telemetry = std::atoi(v.c_str());
     } else if (k == "--threads") {
       threads = std::atoi(v.c_str());
+    } else if (k == "--moves-per-particle") {
+      moves_per_particle = std::atof(v.c_str());
+    } else if (k == "--covariance-proposal") {
+      covariance_proposal = std::atoi(v.c_str()) != 0;
     } else if (k == "--hours") {
       hours.clear();
       std::size_t a = 0;
@@ -103,6 +110,8 @@ int main(int argc, char** argv) try {
       const track::Telemetry tel = track::parse_telemetry(csv, fmt::format("twin{}.csv", tw));
       track::TrackOptions o;
       o.threads = threads;
+      o.moves_per_particle = moves_per_particle;
+      o.covariance_proposal = covariance_proposal;
       const track::TrackResult r = track::run_track(p, tel, o);
       const track::PositionForecast& f = r.final_position;
       const double e1 =

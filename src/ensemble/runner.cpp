@@ -26,6 +26,15 @@
 
 namespace sabat::ensemble {
 
+double interp_linear(const std::vector<double>& t, const std::vector<double>& y, double tq) {
+  if (t.empty() || tq < t.front() || tq > t.back()) return std::numeric_limits<double>::quiet_NaN();
+  auto it = std::lower_bound(t.begin(), t.end(), tq);
+  const auto i = static_cast<std::size_t>(it - t.begin());
+  if (t[i] == tq) return y[i];
+  const double w = (tq - t[i - 1]) / (t[i] - t[i - 1]);
+  return y[i - 1] + w * (y[i] - y[i - 1]);
+}
+
 namespace {
 constexpr float kNaNf = std::numeric_limits<float>::quiet_NaN();
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
@@ -38,14 +47,8 @@ std::vector<double> make_grid(double duration, double step) {
   return t;
 }
 
-// Linear interpolation of y(t) (t ascending) at tq; NaN outside [t0, t_end].
 double interp(const std::vector<double>& t, const std::vector<double>& y, double tq) {
-  if (t.empty() || tq < t.front() || tq > t.back()) return kNaN;
-  auto it = std::lower_bound(t.begin(), t.end(), tq);
-  const auto i = static_cast<std::size_t>(it - t.begin());
-  if (t[i] == tq) return y[i];
-  const double w = (tq - t[i - 1]) / (t[i] - t[i - 1]);
-  return y[i - 1] + w * (y[i] - y[i - 1]);
+  return interp_linear(t, y, tq);
 }
 
 // The one-member run of a member's record and series (what on_member gets).
@@ -595,8 +598,12 @@ EnsembleRun run_ensemble(const PreparedEnsemble& p, const RunOptions& options) {
       rec.launch_time_unix = fc.launch.time_unix;
       for (std::int64_t f : options.inject_failure)
         if (f == rec.id) throw std::runtime_error("injected failure (test hook)");
-      flight::FlightResult fr =
-          flight::simulate_flight(fc, *p.atmospheres[di], {true, true, r.n_track > 0});
+      flight::SimulationOptions so{true, true, r.n_track > 0, {}};
+      if (options.abandon)
+        so.abandon = [&options, id = rec.id](const flight::Trajectory& tr) {
+          return options.abandon(id, tr);
+        };
+      flight::FlightResult fr = flight::simulate_flight(fc, *p.atmospheres[di], so);
       rec.summary = std::move(fr.summary);
       const flight::Trajectory& tr = fr.trajectory;
       for (std::size_t g = 0; g < r.n_grid; ++g) {

@@ -221,6 +221,11 @@ FlightResult FlightRunner::run() {
       note_markers(s, step);         // ceiling, float end: reported, the state does not change
       commit(s, step);               // the flight moves to the end of the step
       apply_actions(s, step);        // the action event, the schedule, cut-down, time limit
+      if (opt_.abandon && opt_.record_trajectory && !s.ended &&
+          s.result.trajectory.size() != s.abandon_checked) {
+        s.abandon_checked = s.result.trajectory.size();
+        if (opt_.abandon(s.result.trajectory)) s.ended = true;  // the caller needs no more
+      }
     } catch (const NumericalError& e) {
       // A non-finite trial state met the atmosphere (a NaN position or
       // time): the flight ends here as a numerical failure, as a non-finite

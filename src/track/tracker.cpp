@@ -1,5 +1,7 @@
 #include "sabat/track/tracker.hpp"
 
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -111,11 +113,176 @@ std::vector<double> values_of(const ensemble::EnsembleConfig& c, const Groups& g
   return xs;
 }
 
+//! One fix's weighted chi^2 term, w_i [ ... ] (docs/tracking.md, "The
+//! likelihood"), from the particle's altitude z_at(t), vertical speed
+//! v_at(t) and position pos_at(t, &lat, &lon) at the fix. The full
+//! likelihood and the early rejection both use it, so that their partial
+//! and final sums are the same numbers.
+template <class ZAt, class VAt, class PosAt>
+double obs_chi2(const Obs& o, const NoiseModel& n, ZAt&& z_at, VAt&& v_at, PosAt&& pos_at) {
+  const double zm = z_at(o.t_s);
+  double s = (zm - o.alt) * (zm - o.alt) / (n.sigma_altitude_m * n.sigma_altitude_m);
+  if (std::isfinite(o.vz)) {
+    const double vm = (zm - z_at(o.vz_t0)) / (o.t_s - o.vz_t0);
+    s += (vm - o.vz) * (vm - o.vz) / (n.sigma_vertical_speed_mps * n.sigma_vertical_speed_mps);
+  }
+  if (std::isfinite(o.ascent_rate)) {
+    const double vm = v_at(o.t_s);
+    s += (vm - o.ascent_rate) * (vm - o.ascent_rate) /
+         (n.sigma_vertical_speed_mps * n.sigma_vertical_speed_mps);
+  }
+  double la = kNoValue, lo = kNoValue;
+  pos_at(o.t_s, &la, &lo);
+  // Longitudes interpolated across the antimeridian are not positions.
+  const double d = local_distance_m(la, lo, o.lat, o.lon);
+  s += d * d / (n.sigma_horizontal_m * n.sigma_horizontal_m);
+  return o.weight * s;
+}
+
+//! -2 log L (the chi^2) of each particle of a run against the observations
+//! (infinite for a failed flight and the slots listed in skip).
+std::vector<double> chi2_of(const EnsembleRun& r, const PreparedEnsemble& p,
+                            const std::vector<Obs>& obs, const NoiseModel& n,
+                            const std::vector<char>* skip = nullptr) {
+  const double gstep = p.grid_t_s.size() > 1 ? p.grid_t_s[1] : 60.0;
+  const double tstep = p.track_t_s.size() > 1 ? p.track_t_s[1] : 60.0;
+  std::vector<double> out(r.members.size(), std::numeric_limits<double>::infinity());
+  std::vector<float> alt(r.n_grid), vup(r.n_grid), lat(r.n_track), lon(r.n_track);
+  for (std::size_t j = 0; j < r.members.size(); ++j) {
+    const ensemble::MemberRecord& m = r.members[j];
+    if (m.failed || (skip && (*skip)[j])) continue;
+    read_series(r, j, Series::Altitude, 0, r.n_grid, alt.data());
+    read_series(r, j, Series::VUp, 0, r.n_grid, vup.data());
+    read_series(r, j, Series::TrackLat, 0, r.n_track, lat.data());
+    read_series(r, j, Series::TrackLon, 0, r.n_track, lon.data());
+    const double end_alt =
+        std::isfinite(m.summary.final_altitude_m) ? m.summary.final_altitude_m : 0.0;
+    auto z_at = [&](double t) {
+      const double z = grid_interp(alt, gstep, t);
+      return std::isfinite(z) ? z : end_alt;
+    };
+    auto v_at = [&](double t) {
+      const double v = grid_interp(vup, gstep, t);
+      return std::isfinite(v) ? v : 0.0;
+    };
+    auto pos_at = [&](double t, double* la, double* lo) {
+      *la = grid_interp(lat, tstep, t);
+      *lo = grid_interp(lon, tstep, t);
+      if (!std::isfinite(*la) || !std::isfinite(*lo)) {
+        *la = m.summary.final_lat_deg;
+        *lo = m.summary.final_lon_deg;
+      }
+    };
+    double chi2 = 0.0;
+    for (const Obs& o : obs) chi2 += obs_chi2(o, n, z_at, v_at, pos_at);
+    out[j] = std::isfinite(chi2) ? chi2 : std::numeric_limits<double>::infinity();
+  }
+  return out;
+}
+
+//! Early rejection of a Metropolis-Hastings proposal (Solonen et al. 2012,
+//! "Efficient MCMC for climate model parameter estimation: parallel adaptive
+//! chains and early rejection", Bayesian Analysis 7(3)): the acceptance test
+//! log u < log a(chi^2') is decided before the flight, u being drawn first;
+//! log a falls as chi^2' grows, and chi^2' is a sum of non-negative terms
+//! in fix order, so once the partial sum over the fixes flown so far makes
+//! the test fail, the whole flight would too, and the rest is not flown.
+//! The partial sum is computed from the same grid values (the runner's
+//! interpolation of the trajectory, as floats) and the same obs_chi2 as
+//! chi2_of, and floating-point addition of a non-negative term and the
+//! rounding of log a are monotone: the decisions, and so the results, are
+//! bitwise those of flying every proposal to the end.
+class EarlyRejection {
+ public:
+  EarlyRejection(const PreparedEnsemble& p, const std::vector<Obs>& obs, const NoiseModel& n,
+                 std::size_t particles)
+      : grid_(p.grid_t_s), obs_(obs), n_(n), state_(particles) {
+    gstep_ = grid_.size() > 1 ? grid_[1] : 60.0;
+    // The series are those of chi2_of only if the track grid is the grid.
+    usable_ = p.track_t_s == p.grid_t_s && !grid_.empty();
+  }
+  //! Before a move: the threshold of particle j, a function giving log a.
+  template <class LogA>
+  void arm(std::size_t j, double log_u, LogA&& log_a) {
+    State& s = state_[j];
+    s.alt.assign(grid_.size(), std::numeric_limits<float>::quiet_NaN());
+    s.vup = s.lat = s.lon = s.alt;
+    s.ready = s.next_obs = 0;
+    s.chi2 = 0.0;
+    s.blocked = !usable_;
+    s.rejected = false;
+    s.log_u = log_u;
+    s.log_a = std::forward<LogA>(log_a);
+  }
+  //! The flight's callback: true when the proposal is certainly rejected.
+  bool operator()(std::int64_t id, const flight::Trajectory& tr) {
+    State& s = state_[static_cast<std::size_t>(id)];
+    if (s.blocked || s.rejected || tr.t_s.empty()) return s.rejected;
+    const double t_last = tr.t_s.back();
+    while (s.ready < grid_.size() && grid_[s.ready] <= t_last) {
+      const double tq = grid_[s.ready];
+      s.alt[s.ready] = static_cast<float>(ensemble::interp_linear(tr.t_s, tr.altitude_m, tq));
+      s.vup[s.ready] = static_cast<float>(ensemble::interp_linear(tr.t_s, tr.v_up_mps, tq));
+      s.lat[s.ready] = static_cast<float>(ensemble::interp_linear(tr.t_s, tr.lat_deg, tq));
+      s.lon[s.ready] = static_cast<float>(ensemble::interp_linear(tr.t_s, tr.lon_deg, tq));
+      ++s.ready;
+    }
+    bool finite = true;
+    auto check = [&](double v) {
+      finite = finite && std::isfinite(v);
+      return v;
+    };
+    auto z_at = [&](double t) { return check(grid_interp(s.alt, gstep_, t)); };
+    auto v_at = [&](double t) { return check(grid_interp(s.vup, gstep_, t)); };
+    auto pos_at = [&](double t, double* la, double* lo) {
+      *la = check(grid_interp(s.lat, gstep_, t));
+      *lo = check(grid_interp(s.lon, gstep_, t));
+    };
+    while (s.next_obs < obs_.size()) {
+      const Obs& o = obs_[s.next_obs];
+      // The fix needs the grid points around it (and the previous fix's).
+      const auto last = std::min(static_cast<std::size_t>(o.t_s / gstep_) + 1, grid_.size() - 1);
+      if (last >= s.ready) break;
+      const double term = obs_chi2(o, n_, z_at, v_at, pos_at);
+      if (!finite) {  // chi2_of would fall back on the summary there: no decision
+        s.blocked = true;
+        return false;
+      }
+      s.chi2 += term;
+      ++s.next_obs;
+      if (!(s.log_u < s.log_a(s.chi2))) {
+        s.rejected = true;
+        return true;
+      }
+    }
+    return false;
+  }
+  bool rejected(std::size_t j) const { return state_[j].rejected; }
+
+ private:
+  struct State {
+    std::vector<float> alt, vup, lat, lon;
+    std::size_t ready = 0, next_obs = 0;
+    double chi2 = 0.0, log_u = 0.0;
+    bool blocked = true, rejected = false;
+    std::function<double(double)> log_a;
+  };
+  const std::vector<double>& grid_;
+  const std::vector<Obs>& obs_;
+  const NoiseModel& n_;
+  double gstep_ = 60.0;
+  bool usable_ = false;
+  std::vector<State> state_;
+};
+
 //! Flies every particle through the member machinery.
 EnsembleRun fly(const PreparedEnsemble& p, const std::vector<Particle>& ps, const Groups& g,
-                double max_time_s, int threads, double cutdown_s = kNoValue) {
+                double max_time_s, int threads, double cutdown_s = kNoValue,
+                EarlyRejection* early = nullptr) {
   ensemble::RunOptions o;
   o.threads = threads;
+  if (early)
+    o.abandon = [early](std::int64_t id, const flight::Trajectory& tr) { return (*early)(id, tr); };
   o.member_config = [&](std::int64_t id, std::int64_t* date_index, std::vector<double>* sampled) {
     const Particle& q = ps[static_cast<std::size_t>(id)];
     *date_index = static_cast<std::int64_t>(q.date_index);
@@ -128,55 +295,6 @@ EnsembleRun fly(const PreparedEnsemble& p, const std::vector<Particle>& ps, cons
     return fc;
   };
   return ensemble::run_ensemble(p, o);
-}
-
-//! -2 log L (the chi^2) of each particle of a run against the observations.
-std::vector<double> chi2_of(const EnsembleRun& r, const PreparedEnsemble& p,
-                            const std::vector<Obs>& obs, const NoiseModel& n) {
-  const double gstep = p.grid_t_s.size() > 1 ? p.grid_t_s[1] : 60.0;
-  const double tstep = p.track_t_s.size() > 1 ? p.track_t_s[1] : 60.0;
-  std::vector<double> out(r.members.size(), std::numeric_limits<double>::infinity());
-  std::vector<float> alt(r.n_grid), vup(r.n_grid), lat(r.n_track), lon(r.n_track);
-  for (std::size_t j = 0; j < r.members.size(); ++j) {
-    const ensemble::MemberRecord& m = r.members[j];
-    if (m.failed) continue;
-    read_series(r, j, Series::Altitude, 0, r.n_grid, alt.data());
-    read_series(r, j, Series::VUp, 0, r.n_grid, vup.data());
-    read_series(r, j, Series::TrackLat, 0, r.n_track, lat.data());
-    read_series(r, j, Series::TrackLon, 0, r.n_track, lon.data());
-    const double end_alt =
-        std::isfinite(m.summary.final_altitude_m) ? m.summary.final_altitude_m : 0.0;
-    auto z_at = [&](double t) {
-      const double z = grid_interp(alt, gstep, t);
-      return std::isfinite(z) ? z : end_alt;
-    };
-    double chi2 = 0.0;
-    for (const Obs& o : obs) {
-      const double zm = z_at(o.t_s);
-      double s = (zm - o.alt) * (zm - o.alt) / (n.sigma_altitude_m * n.sigma_altitude_m);
-      if (std::isfinite(o.vz)) {
-        const double vm = (zm - z_at(o.vz_t0)) / (o.t_s - o.vz_t0);
-        s += (vm - o.vz) * (vm - o.vz) / (n.sigma_vertical_speed_mps * n.sigma_vertical_speed_mps);
-      }
-      if (std::isfinite(o.ascent_rate)) {
-        double vm = grid_interp(vup, gstep, o.t_s);
-        if (!std::isfinite(vm)) vm = 0.0;
-        s += (vm - o.ascent_rate) * (vm - o.ascent_rate) /
-             (n.sigma_vertical_speed_mps * n.sigma_vertical_speed_mps);
-      }
-      double la = grid_interp(lat, tstep, o.t_s), lo = grid_interp(lon, tstep, o.t_s);
-      if (!std::isfinite(la) || !std::isfinite(lo)) {
-        la = m.summary.final_lat_deg;
-        lo = m.summary.final_lon_deg;
-      }
-      // Longitudes interpolated across the antimeridian are not positions.
-      const double d = local_distance_m(la, lo, o.lat, o.lon);
-      s += d * d / (n.sigma_horizontal_m * n.sigma_horizontal_m);
-      chi2 += o.weight * s;
-    }
-    out[j] = std::isfinite(chi2) ? chi2 : std::numeric_limits<double>::infinity();
-  }
-  return out;
 }
 
 double ess_of(const std::vector<double>& logw) {
@@ -365,6 +483,7 @@ TrackResult run_track(const PreparedEnsemble& prepared, const Telemetry& tel,
 
   const Groups g = make_groups(c);
   res.groups = g.members;
+  EarlyRejection early(ps, obs, opt.noise, n);
   const std::size_t ng = g.members.size();
   // Stage 0: the ensemble's own members (their dates and uniforms).
   std::vector<Particle> parts(n);
@@ -474,6 +593,42 @@ TrackResult run_track(const PreparedEnsemble& prepared, const Telemetry& tel,
       }
       const double scale =
           step_factor * 2.38 / std::sqrt(static_cast<double>(std::max<std::size_t>(n_free, 1)));
+      // The particles' covariance of the free scores (Cholesky factor L):
+      // the random walk z' = z + scale L e follows the posterior's
+      // correlations (free lift against drag, mass against volume), which a
+      // step per score does not (Chopin 2002; South, Pettitt & Drovandi
+      // 2019). The variances are floored at 0.02^2 as the steps per score.
+      std::vector<std::size_t> fidx;
+      for (std::size_t k = 0; k < ng; ++k)
+        if (g.free[k]) fidx.push_back(k);
+      Eigen::MatrixXd chol;
+      if (opt.covariance_proposal && !fidx.empty()) {
+        const auto nf = static_cast<Eigen::Index>(fidx.size());
+        Eigen::VectorXd mean = Eigen::VectorXd::Zero(nf);
+        for (const Particle& p : parts)
+          for (Eigen::Index a = 0; a < nf; ++a) mean[a] += p.z[fidx[static_cast<std::size_t>(a)]];
+        mean /= static_cast<double>(n);
+        Eigen::MatrixXd cov = Eigen::MatrixXd::Zero(nf, nf);
+        for (const Particle& p : parts)
+          for (Eigen::Index a = 0; a < nf; ++a)
+            for (Eigen::Index b = 0; b < nf; ++b)
+              cov(a, b) += (p.z[fidx[static_cast<std::size_t>(a)]] - mean[a]) *
+                           (p.z[fidx[static_cast<std::size_t>(b)]] - mean[b]);
+        cov /= static_cast<double>(n);
+        for (Eigen::Index a = 0; a < nf; ++a) cov(a, a) = std::clamp(cov(a, a), 0.0004, 1.0);
+        for (Eigen::Index a = 0; a < nf; ++a)
+          for (Eigen::Index b = 0; b < nf; ++b)
+            if (a != b)
+              cov(a, b) = std::clamp(cov(a, b), -0.999 * std::sqrt(cov(a, a) * cov(b, b)),
+                                     0.999 * std::sqrt(cov(a, a) * cov(b, b)));
+        Eigen::LLT<Eigen::MatrixXd> llt(cov);
+        if (llt.info() != Eigen::Success) {  // not positive definite: the diagonal
+          chol = Eigen::MatrixXd::Zero(nf, nf);
+          for (Eigen::Index a = 0; a < nf; ++a) chol(a, a) = std::sqrt(cov(a, a));
+        } else {
+          chol = llt.matrixL();
+        }
+      }
       std::vector<Particle> prop = parts;
       for (std::size_t j = 0; j < n; ++j) {
         const MemberRng rng(c.seed, j);
@@ -482,6 +637,17 @@ TrackResult run_track(const PreparedEnsemble& prepared, const Telemetry& tel,
         if (weather) {
           prop[j].date_index =
               static_cast<std::size_t>(rng.index(stage_stream(stage, mv, 1), nd, ng));
+        } else if (chol.size() > 0) {
+          const auto nf = static_cast<Eigen::Index>(fidx.size());
+          Eigen::VectorXd eps(nf);
+          for (Eigen::Index a = 0; a < nf; ++a)
+            eps[a] = rng.normal(stage_stream(stage, mv, 1), fidx[static_cast<std::size_t>(a)]);
+          for (Eigen::Index a = 0; a < nf; ++a) {
+            double dz = 0.0;
+            for (Eigen::Index b = 0; b <= a; ++b) dz += chol(a, b) * eps[b];
+            const std::size_t k = fidx[static_cast<std::size_t>(a)];
+            prop[j].z[k] = std::clamp(parts[j].z[k] + scale * dz, -kZMax, kZMax);
+          }
         } else {
           for (std::size_t k = 0; k < ng; ++k)
             if (g.free[k])
@@ -490,18 +656,33 @@ TrackResult run_track(const PreparedEnsemble& prepared, const Telemetry& tel,
                   kZMax);
         }
       }
-      const std::vector<double> pchi2 =
-          chi2_of(fly(ps, prop, g, stage_end, opt.threads), ps, obs, opt.noise);
-      res.flights += static_cast<int>(n);
-      std::size_t acc_move = 0;
-      for (std::size_t j = 0; j < n; ++j) {
-        double log_a = -0.5 * phi * (pchi2[j] - chi2[j]);
+      // log a(chi^2') of the proposal of particle j: min(1, (L'/L)^phi N(z')/N(z)).
+      auto log_accept = [&](std::size_t j, double pc) {
+        double log_a = -0.5 * phi * (pc - chi2[j]);
         for (std::size_t k = 0; k < ng; ++k)
           log_a -= 0.5 * (prop[j].z[k] * prop[j].z[k] - parts[j].z[k] * parts[j].z[k]);
+        return log_a;
+      };
+      std::vector<double> log_u(n);
+      for (std::size_t j = 0; j < n; ++j) {
+        log_u[j] = std::log(MemberRng(c.seed, j).uniform(stage_stream(stage, mv, 2)));
+        if (opt.early_rejection)
+          early.arm(j, log_u[j], [&log_accept, j](double pc) { return log_accept(j, pc); });
+      }
+      const EnsembleRun prun = fly(ps, prop, g, stage_end, opt.threads, kNoValue,
+                                   opt.early_rejection ? &early : nullptr);
+      std::vector<char> abandoned(n, 0);
+      for (std::size_t j = 0; j < n; ++j)
+        abandoned[j] = opt.early_rejection && early.rejected(j) ? 1 : 0;
+      const std::vector<double> pchi2 = chi2_of(prun, ps, obs, opt.noise, &abandoned);
+      res.flights += static_cast<int>(n);
+      for (std::size_t j = 0; j < n; ++j) res.flights_rejected_early += abandoned[j];
+      std::size_t acc_move = 0;
+      for (std::size_t j = 0; j < n; ++j) {
+        double log_a = log_accept(j, pchi2[j]);
         if (!std::isfinite(pchi2[j])) log_a = -std::numeric_limits<double>::infinity();
         ++proposed;
-        const double u = MemberRng(c.seed, j).uniform(stage_stream(stage, mv, 2));
-        if (std::log(u) < log_a) {
+        if (log_u[j] < log_a) {
           parts[j] = prop[j];
           chi2[j] = pchi2[j];
           ++accepted;
@@ -747,9 +928,10 @@ void write_track_hdf5(const std::filesystem::path& path, const TrackResult& r, c
 
 std::string track_report(const TrackResult& r) {
   std::string s = fmt::format(
-      "{} fixes from {} to {}; {} particles, {} stages, {} flights, ESS {:.0f}, {:.2f} s\n",
+      "{} fixes from {} to {}; {} particles, {} stages, {} flights ({} proposals stopped at "
+      "their rejection), ESS {:.0f}, {:.2f} s\n",
       r.fixes_used, iso8601(r.launch_time_unix), iso8601(r.now_unix), r.weight.size(),
-      r.stages.size(), r.flights, r.ess, r.wall_s);
+      r.stages.size(), r.flights, r.flights_rejected_early, r.ess, r.wall_s);
   s += r.consistency + "\n";
   s += "stages (phi, ESS, MH acceptance):";
   for (const StageInfo& si : r.stages)

@@ -134,6 +134,10 @@ struct RunOptions {
   std::function<flight::FlightConfig(std::int64_t id, std::int64_t* date_index,
                                      std::vector<double>* sampled)>
       member_config;
+  //! When set, each member's flight is abandoned as soon as this returns
+  //! true for its trajectory so far (flight::SimulationOptions::abandon;
+  //! the tracker's early rejection). Called from the member's thread only.
+  std::function<bool(std::int64_t id, const flight::Trajectory&)> abandon;
   //! Test hook: members whose id is listed throw inside their slot.
   std::vector<std::int64_t> inject_failure;
   //! Members finished by an earlier, interrupted run (checkpoint.hpp):
@@ -193,6 +197,10 @@ void write_member_series(EnsembleRun& r, std::size_t slot, const float* record);
 //! exceeded (RunOptions).
 void allocate_series(EnsembleRun& r, std::size_t members, std::size_t n_grid, std::size_t n_track,
                      std::size_t spill_above_bytes, const std::filesystem::path& scratch_dir);
+
+//! Linear interpolation of y(t) (t ascending) at tq; NaN outside [t.front(),
+//! t.back()]: how a member's trajectory becomes its grid series.
+double interp_linear(const std::vector<double>& t, const std::vector<double>& y, double tq);
 
 EnsembleRun run_ensemble(const PreparedEnsemble& p, const RunOptions& options = {});
 

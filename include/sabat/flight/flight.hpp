@@ -13,6 +13,7 @@
 // across the antimeridian and over the poles. Earth rotation (Coriolis,
 // centrifugal) is neglected, as in SABAT.
 
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -106,6 +107,13 @@ struct SimulationOptions {
   //! ensemble that keeps no tracks), which saves two atan2 per sample. The
   //! flight, its summary and the other columns are the same.
   bool trajectory_position = true;
+  //! When set (and record_trajectory), called with the trajectory after each
+  //! step that added samples; true ends the flight there, as a time limit at
+  //! that step's end would (status TimeLimit). For a caller that can decide
+  //! from the samples so far that it does not need the rest (the tracker's
+  //! early rejection of a Metropolis-Hastings proposal); the samples up to
+  //! that point are those of the whole flight.
+  std::function<bool(const Trajectory&)> abandon;
 };
 
 //! Flies one flight in the given atmosphere. Never throws for a physical or

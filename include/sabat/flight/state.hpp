@@ -48,6 +48,7 @@ struct FlightState {
   // --- Output.
   double next_output = 0.0;  //!< [s] next trajectory sample, output_index * output_interval_s
   long output_index = 0;
+  std::size_t abandon_checked = 0;  //!< trajectory samples seen by SimulationOptions::abandon
   bool ended = false;   //!< landing, time limit or failure: the loop stops
   FlightResult result;  //!< summary, trajectory and events being built
 };

@@ -70,6 +70,14 @@ struct TrackOptions {
   //! (the sum of the moves' acceptance rates), at most max_moves_per_stage.
   int moves_per_stage = 2;
   double moves_per_particle = 1.0;
+  //! Stop flying a Metropolis-Hastings proposal once its partial chi^2
+  //! already fails the acceptance test (drawn before the flight): the same
+  //! decisions, bitwise, as flying it to the end (docs/tracking.md,
+  //! "Performance"). false: every proposal flies to now (for comparison).
+  bool early_rejection = true;
+  //! The random walk of the parameters' normal scores follows the particles'
+  //! covariance (true) or steps each score by its own spread (false).
+  bool covariance_proposal = true;
   int max_moves_per_stage = 8;
   double weather_move_probability = 0.2;  //!< of a move proposing another weather draw
   //! A track is inconsistent with every particle when the best particle's
@@ -136,6 +144,7 @@ struct TrackResult {
   std::vector<std::string> warnings;
   double wall_s = 0.0;
   int flights = 0;  //!< particle flights in all
+  int flights_rejected_early = 0;  //!< proposals whose flight stopped at their rejection
 };
 
 //! The ensemble (its config.members particles, its seed) conditioned on
