@@ -111,6 +111,42 @@ TEST(Tracker, BitwiseTheSameForAnyThreadCount) {
   EXPECT_EQ(a.stages.size(), b.stages.size());
 }
 
+// Early rejection stops a proposal's flight once its partial chi^2 fails
+// the acceptance test: the decisions, and so every number of the result,
+// are those of flying every proposal to now (bitwise), and some flights
+// are stopped (with 1 h of telemetry most proposals are rejected, most of
+// them well before now).
+TEST(Tracker, EarlyRejectionChangesNothing) {
+  const ensemble::PreparedEnsemble p = december(24);
+  const track::TwinTruth truth = track::fly_truth(p, 5, 2);
+  const track::Telemetry tel =
+      track::parse_telemetry(track::twin_telemetry_csv(truth, 3600.0, {}, 3), "twin.csv");
+  track::TrackOptions o;
+  o.threads = 2;
+  o.early_rejection = false;
+  const track::TrackResult a = track::run_track(p, tel, o);
+  o.early_rejection = true;
+  const track::TrackResult b = track::run_track(p, tel, o);
+  EXPECT_EQ(a.flights_rejected_early, 0);
+  EXPECT_GT(b.flights_rejected_early, a.flights / 10);
+  EXPECT_EQ(a.flights, b.flights);
+  ASSERT_EQ(a.weight.size(), b.weight.size());
+  ASSERT_EQ(a.stages.size(), b.stages.size());
+  for (std::size_t s = 0; s < a.stages.size(); ++s) {
+    EXPECT_EQ(a.stages[s].phi, b.stages[s].phi);
+    if (std::isfinite(a.stages[s].acceptance)) {
+      EXPECT_EQ(a.stages[s].acceptance, b.stages[s].acceptance);
+    }
+  }
+  for (std::size_t j = 0; j < a.weight.size(); ++j) {
+    EXPECT_EQ(a.weight[j], b.weight[j]);
+    EXPECT_EQ(a.log_likelihood[j], b.log_likelihood[j]);
+    EXPECT_EQ(a.particles[j].z, b.particles[j].z);
+    EXPECT_EQ(a.run.members[j].summary.final_lon_deg, b.run.members[j].summary.final_lon_deg);
+  }
+  EXPECT_EQ(a.final_position.r90_km, b.final_position.r90_km);
+}
+
 // A track 3 km higher than any balloon of the ensemble can fly: the
 // tracker says so instead of returning a confident forecast.
 TEST(Tracker, InconsistentTrackIsReported) {
