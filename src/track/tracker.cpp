@@ -1,8 +1,8 @@
 #include "sabat/track/tracker.hpp"
 
+#include <fmt/format.h>
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
-#include <fmt/format.h>
 
 #include <algorithm>
 #include <chrono>

@@ -49,8 +49,8 @@ struct FlightState {
   double next_output = 0.0;  //!< [s] next trajectory sample, output_index * output_interval_s
   long output_index = 0;
   std::size_t abandon_checked = 0;  //!< trajectory samples seen by SimulationOptions::abandon
-  bool ended = false;   //!< landing, time limit or failure: the loop stops
-  FlightResult result;  //!< summary, trajectory and events being built
+  bool ended = false;               //!< landing, time limit or failure: the loop stops
+  FlightResult result;              //!< summary, trajectory and events being built
 };
 
 }  // namespace sabat::flight

@@ -143,7 +143,7 @@ struct TrackResult {
   std::string consistency;  //!< the verdict in words
   std::vector<std::string> warnings;
   double wall_s = 0.0;
-  int flights = 0;  //!< particle flights in all
+  int flights = 0;                 //!< particle flights in all
   int flights_rejected_early = 0;  //!< proposals whose flight stopped at their rejection
 };
 
