@@ -1013,6 +1013,7 @@ AirState GridAtmosphere::air(const Stencil& s, double h_m, int* hint,
   r.wind_e = u;
   r.wind_n = v;
   r.extrapolated = ex || h_m > h_eval;
+  r.outside_grid = s.outside;
   return r;
 }
 

@@ -64,6 +64,17 @@ void print_summary(const flight::FlightConfig& cfg, const flight::FlightResult& 
         "  below data bottom   %.0f m (atmosphere extended below the sounding, see docs/physics.md "
         "§7)\n",
         s.max_below_data_bottom_m);
+  if (s.launch_below_terrain_m > 0.0)
+    std::printf(
+        "  below model terrain %.0f m at launch (the model's smoothed terrain: the flight starts "
+        "at "
+        "launch.elevation_m and lands on the model terrain once above it)\n",
+        s.launch_below_terrain_m);
+  if (s.outside_grid_s > 0.0)
+    std::printf(
+        "  outside the grid    %.2f h from t = %.2f h: the weather grid's edge values were held "
+        "(widen the region or the files)\n",
+        s.outside_grid_s / 3600.0, s.left_grid_s / 3600.0);
   if (s.drag_floor_time_s > 0.0)
     std::printf(
         "  drag floor          %.2f h with the relative speed below drag.u_floor_mps (the uncapped "
@@ -119,6 +130,17 @@ void register_fly(CLI::App& app, Action& action) {
       const FlightOutcome o = run_flight(cfg);
       for (const std::string& w : o.warnings) print_warning(w);
       const flight::FlightResult& r = o.result;
+      if (r.summary.launch_below_terrain_m > 0.0)
+        print_warning(fmt::format(
+            "{}: the launch site is {:.0f} m below the weather model's terrain (within "
+            "atmosphere.max_below_terrain_m = {:g}): the flight starts at launch.elevation_m and "
+            "lands on the model terrain once it has risen above it",
+            *file, r.summary.launch_below_terrain_m, cfg.atmosphere.max_below_terrain_m));
+      if (r.summary.outside_grid_s > 0.0)
+        print_warning(fmt::format(
+            "{}: the flight left the weather grid at t = {:.2f} h and spent {:.2f} h outside it, "
+            "where the grid's edge values were held (summary outside_grid_s, left_grid_s)",
+            *file, r.summary.left_grid_s / 3600.0, r.summary.outside_grid_s / 3600.0));
       if (!*quiet) print_summary(o.config, r, o.atmosphere);
       io::write_flight_h5(h5, o.config, r, o.atmosphere, "sabat fly " + *file, o.soundings);
       if (!csv->empty()) io::write_flight_csv(*csv, r);

@@ -60,6 +60,11 @@ void write_ensemble_hdf5(const std::filesystem::path& path, const PreparedEnsemb
   f.attribute("n_at_drag_floor", static_cast<std::int64_t>(s.n_at_drag_floor));
   f.attribute("drag_floor_max_s", s.drag_floor_max_s);
   f.attribute("drag_floor_mean_s", s.drag_floor_mean_s);
+  f.attribute("n_left_grid", static_cast<std::int64_t>(s.n_left_grid));
+  f.attribute("outside_grid_max_s", s.outside_grid_max_s);
+  f.attribute("outside_grid_mean_s", s.outside_grid_mean_s);
+  f.attribute("n_below_terrain", static_cast<std::int64_t>(s.n_below_terrain));
+  f.attribute("below_terrain_max_m", s.below_terrain_max_m);
   {
     io::H5Group g = f.group("launch_site");
     io::write_launch_site(g, c.flight);
@@ -192,6 +197,10 @@ nlohmann::json summary_json(const PreparedEnsemble& p, const EnsembleRun& r,
       {"n", s.n_above_top}, {"max_m", s.above_top_max_m}, {"mean_m", s.above_top_mean_m}};
   j["drag_floor"] = {
       {"n", s.n_at_drag_floor}, {"max_s", s.drag_floor_max_s}, {"mean_s", s.drag_floor_mean_s}};
+  j["left_grid"] = {{"n", s.n_left_grid},
+                    {"outside_max_s", s.outside_grid_max_s},
+                    {"outside_mean_s", s.outside_grid_mean_s}};
+  j["below_terrain"] = {{"n", s.n_below_terrain}, {"max_m", s.below_terrain_max_m}};
   if (s.landing.n > 0) {
     nlohmann::json lz = {{"n", s.landing.n},
                          {"mean_lat_deg", s.landing.mean_lat_deg},
@@ -283,6 +292,17 @@ std::string text_report(const PreparedEnsemble& p, const EnsembleRun& r,
         "drag floor: {} of {} flying members spent time with the relative speed below "
         "drag.u_floor_mps ({:.2f} h on average, {:.2f} h at most; docs/physics.md §4)\n",
         s.n_at_drag_floor, flew, s.drag_floor_mean_s / 3600.0, s.drag_floor_max_s / 3600.0);
+  if (s.n_left_grid > 0)
+    out += fmt::format(
+        "left the grid: {} of {} flying members left the weather grid or its region, where its "
+        "edge values were held ({:.2f} h outside on average, {:.2f} h at most; members/"
+        "outside_grid_s, left_grid_s)\n",
+        s.n_left_grid, flew, s.outside_grid_mean_s / 3600.0, s.outside_grid_max_s / 3600.0);
+  if (s.n_below_terrain > 0)
+    out += fmt::format(
+        "below the model terrain: {} of {} flying members launched below the weather model's "
+        "terrain (by {:.0f} m at most; they land on it once above it)\n",
+        s.n_below_terrain, flew, s.below_terrain_max_m);
   auto pick = [&](const char* key) -> const ScalarStats& {
     for (std::size_t k = 0; k < s.scalar_names.size(); ++k)
       if (s.scalar_names[k] == key) return s.scalars[k];

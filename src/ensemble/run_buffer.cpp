@@ -17,7 +17,8 @@ namespace {
 
 constexpr std::uint64_t kMagic = 0x6e75722d74616273ULL;  // "sbat-run", little-endian
 constexpr std::uint32_t kLayout =
-    4;  // 2: doubles in member field table order; 3: weather member and cycle; 4: rejected flag
+    5;  // 2: doubles in member field table order; 3: weather member and cycle; 4: rejected flag;
+        // 5: launch below terrain, time outside the grid
 
 using flight::FlightSummary;
 

@@ -732,12 +732,22 @@ EnsembleStatistics compute_statistics(const PreparedEnsemble& p, const EnsembleR
         s.drag_floor_max_s = std::max(s.drag_floor_max_s, m.summary.drag_floor_time_s);
         s.drag_floor_mean_s += m.summary.drag_floor_time_s;
       }
+      if (m.summary.outside_grid_s > 0.0) {
+        ++s.n_left_grid;
+        s.outside_grid_max_s = std::max(s.outside_grid_max_s, m.summary.outside_grid_s);
+        s.outside_grid_mean_s += m.summary.outside_grid_s;
+      }
+      if (m.summary.launch_below_terrain_m > 0.0) {
+        ++s.n_below_terrain;
+        s.below_terrain_max_m = std::max(s.below_terrain_max_m, m.summary.launch_below_terrain_m);
+      }
     }
     if (m.kept) kept.push_back(i);
   }
   s.n_kept = kept.size();
   if (s.n_above_top) s.above_top_mean_m /= static_cast<double>(s.n_above_top);
   if (s.n_at_drag_floor) s.drag_floor_mean_s /= static_cast<double>(s.n_at_drag_floor);
+  if (s.n_left_grid) s.outside_grid_mean_s /= static_cast<double>(s.n_left_grid);
   // Grid statistics over the kept members, in member order, a block of
   // grid times at a time (each grid time's statistics depend on its values
   // only, so the blocks do not change them).

@@ -45,8 +45,11 @@ double event_value(const EventFn& e, const FlightConfig& cfg, const FlightState&
     case EventKind::CutdownDistance:
       return cfg.termination.cutdown_distance_km - distance_km(s, d);
     case EventKind::Landing:
-      // The terrain under the balloon when the atmosphere has it (gridded weather).
-      return d.h - ((std::isfinite(d.ground_m) ? d.ground_m : s.ground_m) - kGroundContact_m);
+      // The terrain under the balloon when the atmosphere has it (gridded
+      // weather), once the flight has been above it (a launch site below the
+      // model's smoothed terrain lands on its own ground until then).
+      return d.h - ((s.above_terrain && std::isfinite(d.ground_m) ? d.ground_m : s.ground_m) -
+                    kGroundContact_m);
   }
   return 1.0;
 }

@@ -256,6 +256,27 @@ FlightState FlightRunner::launch() {
         "unset for the launch elevation)",
         src, h0, s.ground_m));
   }
+  // The weather model's terrain at the launch site (gridded weather with an
+  // orography). A launch site far below it is a wrong file, region or site;
+  // a little below it is the model's smoothed terrain (a cell's mean over a
+  // valley and its ridges): the flight starts where the balloon really is
+  // and lands on the model terrain once it has risen above it.
+  if (atm_.has_surface_fields()) {
+    const double terrain =
+        atm_.surface_at(s.lat0_deg * c::kDegToRad, s.lon0_deg * c::kDegToRad, t_launch).ground_m;
+    if (std::isfinite(terrain) && h0 < terrain) {
+      const double below = terrain - h0;
+      if (below > cfg_.atmosphere.max_below_terrain_m)
+        throw InputError(fmt::format(
+            "{}: launch.elevation_m = {:g} is {:.0f} m below the weather model's terrain at the "
+            "launch site ({:.0f} m, from {}): beyond atmosphere.max_below_terrain_m = {:g} "
+            "(expected a launch site near the model terrain: is it the right weather file, "
+            "region and launch site?)",
+            src, h0, below, terrain, atm_.describe(), cfg_.atmosphere.max_below_terrain_m));
+      sum.launch_below_terrain_m = below;
+      s.above_terrain = false;
+    }
+  }
   const atmosphere::AirState air0 =
       atm_.at(h0, s.lat0_deg * c::kDegToRad, s.lon0_deg * c::kDegToRad, t_launch);
   const double m_gas0 = cfg_.launch_gas_mass_kg(air0.T, air0.p);
@@ -452,6 +473,11 @@ void FlightRunner::record(FlightState& s, const Step& step) {
     sum.max_above_data_top_m = std::max(sum.max_above_data_top_m, dd->h - atm_.top_m());
     sum.max_below_data_bottom_m = std::max(sum.max_below_data_bottom_m, atm_.bottom_m() - dd->h);
   }
+  // Time outside the grid (edge values held; the step's end stands for it).
+  if (step.d1.air.outside_grid && hs > 0) {
+    if (std::isnan(sum.left_grid_s)) sum.left_grid_s = step.t1;
+    sum.outside_grid_s += hs;
+  }
   // Time at the drag floor (the end state of the step stands for the step).
   if (cfg_.drag.model == physics::DragModel::Variable && !s.modes.parachute && hs > 0) {
     const Diagnostics& d1 = step.d1;
@@ -494,6 +520,8 @@ void FlightRunner::commit(FlightState& s, const Step& step) {
   s.y = step.y1;
   s.f = step.f1;
   s.d = step.d1;
+  // Risen above the model terrain (a launch below it): from now on it lands there.
+  if (!s.above_terrain && !(s.d.h < s.d.ground_m)) s.above_terrain = true;
   if (!adaptive()) {
     const double t_grid_next = s.grid_t0 + static_cast<double>(s.grid_n + 1) * ic_.fixed_step_s;
     if (std::fabs(s.t - t_grid_next) < 1e-9) ++s.grid_n;

@@ -77,6 +77,16 @@ const FlightKey kFlightKeys[] = {
      "the largest upper-air station spacing WMO accepts (sparse and ocean areas, WMO-No. 488), "
      "about the size of a synoptic weather system",
      "half the Earth's circumference"},
+    {"atmosphere.max_below_terrain_m", "m", B::closed(0.0, 9000.0),
+     SABAT_REF(atmosphere.max_below_terrain_m),
+     "`\"grid\"` with an orography (`orog` or surface geopotential): refuse a launch site more "
+     "than this below the model terrain there (a wrong file, region or site); within it the "
+     "flight starts at `launch.elevation_m` and lands on the model terrain once it has risen "
+     "above it (summary `launch_below_terrain_m`). Default 2 km: a 0.25 deg model cell (28 km) "
+     "averages a mountain valley with its ridges, so over a deep valley the model terrain lies "
+     "about half the ridges' height above the floor (1-1.5 km in the Alps: an estimate from "
+     "the relief, not a measurement); several km below is no smoothing",
+     "above the highest terrain on Earth (8 849 m)"},
     {"balloon.volume_m3", "m^3", B::positive(3e6), SABAT_REF(balloon.volume_m3),
      "design (full) volume", "the largest balloons flown hold 1.7e6 m^3 (60 million cubic feet)",
      12},

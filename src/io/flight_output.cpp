@@ -40,6 +40,9 @@ nlohmann::json summary_json(const flight::FlightSummary& s) {
   j["ballast_dropped_kg"] = num(s.ballast_dropped_kg);
   j["max_above_data_top_m"] = num(s.max_above_data_top_m);
   j["max_below_data_bottom_m"] = num(s.max_below_data_bottom_m);
+  j["launch_below_terrain_m"] = num(s.launch_below_terrain_m);
+  j["outside_grid_s"] = num(s.outside_grid_s);
+  j["left_grid_s"] = num(s.left_grid_s);
   return j;
 }
 
@@ -208,6 +211,12 @@ void write_flight_h5(const std::filesystem::path& path, const flight::FlightConf
        "how far above the atmosphere data's top the flight went");
     sc("max_below_data_bottom", s.max_below_data_bottom_m, "m",
        "how far below the atmosphere data's bottom the flight went");
+    sc("launch_below_terrain", s.launch_below_terrain_m, "m",
+       "how far the launch site lies below the weather model's terrain (0: on or above it)");
+    sc("outside_grid", s.outside_grid_s, "s",
+       "time outside the gridded weather's grid or region, edge values held");
+    sc("left_grid", s.left_grid_s, "s",
+       "first time outside the gridded weather's grid or region (NaN: never)");
   }
   f.commit();
 }

@@ -828,6 +828,130 @@ TEST(GridFlight, LandsOnTheTerrain) {
   EXPECT_NEAR(r0.summary.final_altitude_m, 0.0, 1.0);
 }
 
+// The launch against the model terrain (docs/gridded-weather.md, "The
+// ground"). Far below it (a wrong file or site: here 3800 m, beyond
+// atmosphere.max_below_terrain_m = 2000) the flight is refused naming the
+// key and the depth; before, it started underground and a cut-down never
+// landed (status time_limit deep under the ground).
+TEST(GridFlight, LaunchFarBelowTheModelTerrainIsRefused) {
+  std::vector<double> lats = {90, 80, 70}, lons;
+  for (int i = 0; i < 72; ++i) lons.push_back(5.0 * i);
+  const std::vector<double> levels = {1000, 850, 700, 500, 300, 200, 100, 50, 30, 20, 10};
+  const double t0 = unix_time(2019, 12, 15, 12);
+  const std::string air = make_netcdf(
+      "terrain-far-air.nc", lats, lons, levels,
+      [](char v, double p, double la, double) { return uniform_value(v, p, la); }, t0);
+  const std::string orog = make_orog_netcdf("terrain-orog-5km.nc", lats, lons, 5000.0, t0);
+  sabat::flight::FlightConfig cfg = sabat::flight::load_flight_file(std::string(SABAT_SOURCE_DIR) +
+                                                                    "/ensembles/isa-per-axis.toml");
+  cfg.launch.time_unix = t0;
+  cfg.launch.elevation_m = 1200.0;
+  cfg.launch.ground_elevation_m = 0.0;
+  cfg.gas.free_lift = 0.22;
+  cfg.termination.cutdown_time_s = 1800.0;
+  cfg.termination.max_flight_time_s = 4 * 3600.0;
+  const sa::GridAtmosphere a(load({air, orog}), 0, 78.925, 11.922, t0, 0.0);
+  const std::string e = error_of([&] { sabat::flight::simulate_flight(cfg, a); });
+  EXPECT_NE(e.find("launch.elevation_m = 1200 is 3800 m below the weather model's terrain at "
+                   "the launch site (5000 m"),
+            std::string::npos)
+      << e;
+  EXPECT_NE(e.find("beyond atmosphere.max_below_terrain_m = 2000"), std::string::npos) << e;
+  // The key moves the limit: at 4000 m the same launch flies and lands on
+  // the model terrain after the cut-down (1 m: event location).
+  cfg.atmosphere.max_below_terrain_m = 4000.0;
+  const auto r = sabat::flight::simulate_flight(cfg, a);
+  EXPECT_EQ(r.summary.status, sabat::flight::FlightStatus::CutDown) << r.summary.message;
+  EXPECT_NEAR(r.summary.final_altitude_m, 5000.0, 1.0);
+  EXPECT_NEAR(r.summary.launch_below_terrain_m, 3800.0, 1e-3);
+}
+
+// A launch site a few hundred metres under the model's smoothed terrain
+// starts where the balloon is (launch.elevation_m, the air there from the
+// extension below the data) and lands on the model terrain once it has been
+// above it; a cut-down before it rose above the model terrain lands on the
+// configured ground instead (it never was over the model's surface). Both
+// are landings (status cut_down), never a flight that sinks through the
+// ground until the time limit.
+TEST(GridFlight, LaunchALittleBelowTheModelTerrainLandsOnIt) {
+  std::vector<double> lats = {90, 80, 70}, lons;
+  for (int i = 0; i < 72; ++i) lons.push_back(5.0 * i);
+  const std::vector<double> levels = {1000, 850, 700, 500, 300, 200, 100, 50, 30, 20, 10};
+  const double t0 = unix_time(2019, 12, 15, 12);
+  const std::string air = make_netcdf(
+      "terrain-near-air.nc", lats, lons, levels,
+      [](char v, double p, double la, double) { return uniform_value(v, p, la); }, t0);
+  const std::string orog = make_orog_netcdf("terrain-orog-1500.nc", lats, lons, 1500.0, t0);
+  sabat::flight::FlightConfig cfg = sabat::flight::load_flight_file(std::string(SABAT_SOURCE_DIR) +
+                                                                    "/ensembles/isa-per-axis.toml");
+  cfg.launch.time_unix = t0;
+  cfg.launch.elevation_m = 1200.0;
+  cfg.launch.ground_elevation_m = 0.0;
+  cfg.gas.free_lift = 0.22;
+  cfg.termination.cutdown_time_s = 1800.0;
+  cfg.termination.max_flight_time_s = 4 * 3600.0;
+  const sa::GridAtmosphere a(load({air, orog}), 0, 78.925, 11.922, t0, 0.0);
+  const auto r = sabat::flight::simulate_flight(cfg, a);
+  EXPECT_EQ(r.summary.status, sabat::flight::FlightStatus::CutDown) << r.summary.message;
+  EXPECT_NEAR(r.summary.launch_below_terrain_m, 300.0, 1e-3);
+  EXPECT_NEAR(r.summary.final_altitude_m, 1500.0, 1.0);
+  EXPECT_GT(r.summary.ceiling_m, 5000.0);  // well above the model terrain before the cut-down
+  // Cut down 20 s after launch (some 100 m up, still under the model terrain).
+  cfg.termination.cutdown_time_s = 20.0;
+  const auto early = sabat::flight::simulate_flight(cfg, a);
+  EXPECT_EQ(early.summary.status, sabat::flight::FlightStatus::CutDown) << early.summary.message;
+  EXPECT_LT(early.summary.ceiling_m, 1500.0);
+  EXPECT_NEAR(early.summary.final_altitude_m, 0.0, 1.0);
+  // On the terrain exactly: nothing below it.
+  cfg.termination.cutdown_time_s = 1800.0;
+  cfg.launch.elevation_m = 1500.0;
+  EXPECT_EQ(sabat::flight::simulate_flight(cfg, a).summary.launch_below_terrain_m, 0.0);
+}
+
+// A flight that leaves a regional grid holds the edge's values: its summary
+// says when it left and how long it was outside. Region 0..15 E (non-periodic)
+// with a uniform 30 m/s east wind: from 11.922 E at 78.925 N the edge is
+// 3.078 deg of longitude = 65.4 km away, reached after about 2180 s (the
+// balloon starts with the wind's speed). Tolerances: left_grid_s is the end
+// of the first step outside (steps of a few tens of seconds here: 120 s),
+// and every later step counts. The same flight over the global grid never
+// leaves it.
+TEST(GridFlight, LeavingTheGridIsReported) {
+  std::vector<double> lats = {90, 80, 70}, lons, lons_all;
+  for (int i = 0; i <= 3; ++i) lons.push_back(5.0 * i);
+  for (int i = 0; i < 72; ++i) lons_all.push_back(5.0 * i);
+  const std::vector<double> levels = {1000, 850, 700, 500, 300, 200, 100, 50, 30, 20, 10};
+  const double t0 = unix_time(2019, 12, 15, 12);
+  auto f = [](char v, double p, double la, double) {
+    return v == 'u' ? 30.0 : v == 'v' ? 0.0 : uniform_value(v, p, la);
+  };
+  const std::string regional = make_netcdf("edge-regional.nc", lats, lons, levels, f, t0);
+  const std::string global = make_netcdf("edge-global.nc", lats, lons_all, levels, f, t0);
+  sabat::flight::FlightConfig cfg = sabat::flight::load_flight_file(std::string(SABAT_SOURCE_DIR) +
+                                                                    "/ensembles/isa-per-axis.toml");
+  cfg.launch.time_unix = t0;
+  cfg.gas.free_lift = 0.22;
+  cfg.termination.max_flight_time_s = 2 * 3600.0;
+  const sa::GridAtmosphere a(load({regional}), 0, 78.925, 11.922, t0, 0.0);
+  const auto r = sabat::flight::simulate_flight(cfg, a);
+  const double phi = 78.925 * kD2R;
+  const double edge_km = 3.078 * kD2R * 6378.137 * std::cos(phi) /
+                         std::sqrt(1.0 - 0.00669438 * std::sin(phi) * std::sin(phi));
+  const double t_edge = edge_km * 1000.0 / 30.0;
+  ASSERT_TRUE(std::isfinite(r.summary.left_grid_s)) << r.summary.message;
+  EXPECT_GE(r.summary.left_grid_s, t_edge - 20.0);
+  EXPECT_LE(r.summary.left_grid_s, t_edge + 120.0);
+  EXPECT_GE(r.summary.outside_grid_s, r.summary.flight_time_s - r.summary.left_grid_s);
+  EXPECT_LE(r.summary.outside_grid_s, r.summary.flight_time_s - r.summary.left_grid_s + 120.0);
+  // The edge's values held: the drift goes on with the edge wind.
+  EXPECT_GT(r.summary.final_lon_deg, 15.0);
+  const sa::GridAtmosphere b(load({global}), 0, 78.925, 11.922, t0, 0.0);
+  const auto rg = sabat::flight::simulate_flight(cfg, b);
+  EXPECT_EQ(rg.summary.outside_grid_s, 0.0);
+  EXPECT_TRUE(std::isnan(rg.summary.left_grid_s));
+  EXPECT_NEAR(rg.summary.final_lon_deg, r.summary.final_lon_deg, 1e-6);
+}
+
 // ---------------------------------------------------------------------------
 // Gridded data checked like soundings (docs/gridded-weather.md, "Checks").
 

@@ -21,7 +21,9 @@
 #include "sabat/core/error.hpp"
 #include "sabat/core/time.hpp"
 #include "sabat/ensemble/config.hpp"
+#include "sabat/ensemble/output.hpp"
 #include "sabat/ensemble/runner.hpp"
+#include "sabat/ensemble/schema.hpp"
 #include "test_util.hpp"
 
 using namespace sabat;
@@ -163,6 +165,58 @@ TEST(GridWeather, MemberDrawsAreReproducibleAndRecorded) {
   EXPECT_EQ(s.final_split.east.groups, drawn.size());
   EXPECT_GT(s.final_split.weather_fraction, 0.999);
   EXPECT_GT(s.final_split.total_km2, 1.0);
+}
+
+// Members that leave the grid's region are counted: region [75, 81, 9, 12]
+// keeps the 3-degree columns 9 and 12 E, whose east edge lies 0.078 deg =
+// 1.66 km east of the launch; member n drifts n m/s east (u = n), so every
+// member but 0 crosses it within the 1800 s (member 1 at 1660 s) and holds
+// the edge's wind from then on. Its summary says when (t_edge = 1660 / n s,
+// to within one step: the first step end outside) and how long; the
+// statistics, the summary JSON, the text report and the member table count
+// the members that left.
+TEST(GridWeather, MembersThatLeaveTheGridAreCounted) {
+  std::string text = grid_ensemble(10, "draw = \"each\"", wind_files());
+  const std::string bal = "[flight.balloon]";
+  text.replace(text.find(bal), bal.size(), "region = [75.0, 81.0, 9.0, 12.0]\n" + bal);
+  const PreparedEnsemble p = prepare(text);
+  RunOptions o;
+  o.threads = 2;
+  const EnsembleRun r = run_ensemble(p, o);
+  ASSERT_EQ(r.members.size(), 10u);
+  const double phi = 78.925 * kPi / 180.0;
+  const double edge_m = 0.078 * kPi / 180.0 * 6378137.0 * std::cos(phi) /
+                        std::sqrt(1.0 - 0.00669438 * std::sin(phi) * std::sin(phi));
+  std::size_t left = 0;
+  for (const MemberRecord& m : r.members) {
+    ASSERT_FALSE(m.failed) << m.summary.message;
+    const double n = m.weather_member;
+    if (n == 0.0) {
+      EXPECT_EQ(m.summary.outside_grid_s, 0.0);
+      EXPECT_TRUE(std::isnan(m.summary.left_grid_s));
+      continue;
+    }
+    ++left;
+    const double t_edge = edge_m / n;
+    EXPECT_GE(m.summary.left_grid_s, t_edge - 5.0) << "member " << n;
+    EXPECT_LE(m.summary.left_grid_s, t_edge + 120.0) << "member " << n;
+    EXPECT_GE(m.summary.outside_grid_s, m.summary.flight_time_s - m.summary.left_grid_s);
+    EXPECT_LE(m.summary.outside_grid_s, m.summary.flight_time_s - m.summary.left_grid_s + 120.0);
+  }
+  EXPECT_EQ(left, 9u);
+  const EnsembleStatistics s = compute_statistics(p, r);
+  EXPECT_EQ(s.n_left_grid, 9u);
+  EXPECT_GT(s.outside_grid_max_s, 1800.0 - edge_m / 9.0 - 120.0);
+  const nlohmann::json j = summary_json(p, r, s);
+  EXPECT_EQ(j["left_grid"]["n"], 9);
+  EXPECT_EQ(j["left_grid"]["outside_max_s"], s.outside_grid_max_s);
+  const std::string rep = text_report(p, r, s);
+  EXPECT_NE(rep.find("left the grid: 9 of 10 flying members"), std::string::npos) << rep;
+  ASSERT_NE(find_member_field("outside_grid_s"), nullptr);
+  ASSERT_NE(find_member_field("left_grid_s"), nullptr);
+  // The member table's values are the summaries' (the HDF5 writer takes them from the table).
+  EXPECT_EQ(field_value(*find_member_field("outside_grid_s"), r.members[3]),
+            r.members[3].summary.outside_grid_s);
 }
 
 // draw = "each" flies every forecast member equally often; members = [...]

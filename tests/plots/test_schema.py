@@ -47,6 +47,10 @@ ADDED_IN_FORMAT_2 = (
     "landing_gshhg_level",
     "rejected",
     "rhs_evaluations",
+    # within format 3: the launch against the model terrain, leaving the grid
+    "launch_below_terrain_m",
+    "outside_grid_s",
+    "left_grid_s",
 )
 
 

@@ -31,6 +31,9 @@ struct AirState {
   //! true when the point lies outside the measured profile (above its top
   //! or below its bottom) and the values come from the extension rule.
   bool extrapolated = false;
+  //! true when the point lies outside a gridded atmosphere's grid (or its
+  //! region): the values are the edge's, held (extrapolated is set too).
+  bool outside_grid = false;
 };
 
 //! The ground under a point, for models that know it (gridded weather with

@@ -220,6 +220,13 @@ struct EnsembleStatistics {
   //! Members that flew with time at the drag floor (drag_floor_time_s > 0), and how long [s].
   std::size_t n_at_drag_floor = 0;
   double drag_floor_max_s = 0.0, drag_floor_mean_s = 0.0;
+  //! Members that flew and left the gridded weather's grid or region
+  //! (outside_grid_s > 0: edge values held), and how long they were outside [s].
+  std::size_t n_left_grid = 0;
+  double outside_grid_max_s = 0.0, outside_grid_mean_s = 0.0;
+  //! Members that flew launched below the weather model's terrain, and the largest depth [m].
+  std::size_t n_below_terrain = 0;
+  double below_terrain_max_m = 0.0;
   GridStats altitude, v_up;  //!< over kept members; altitude.n = members aloft
   //! Over every kept member at every grid time: a member that ended on the
   //! ground (landed, cut down) is held there after its flight time, at its

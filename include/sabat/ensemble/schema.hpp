@@ -93,6 +93,14 @@ inline constexpr MemberField kTable[] = {
     {"drag_floor_time_s", "s",
      "time with the relative speed below drag.u_floor_mps (uncapped variable model only)",
      &FS::drag_floor_time_s},
+    {"launch_below_terrain_m", "m",
+     "how far the launch site lies below the weather model's terrain (0: on or above it)",
+     &FS::launch_below_terrain_m},
+    {"outside_grid_s", "s",
+     "time outside the gridded weather's grid or region, edge values held (0: never)",
+     &FS::outside_grid_s},
+    {"left_grid_s", "s", "first time outside the gridded weather's grid or region (NaN: never)",
+     &FS::left_grid_s},
 };
 }  // namespace member_fields_detail
 inline constexpr const auto& kMemberFields = member_fields_detail::kTable;

@@ -79,6 +79,13 @@ struct AtmosphereConfig {
   //! system, beyond which the sounding describes other weather.
   double station_warn_distance_km = 300.0;
   double station_max_distance_km = 1000.0;  //!< [km]
+  //! [m] for Grid with an orography: the launch site may lie at most this
+  //! far below the model terrain (refused beyond: a wrong file, region or
+  //! site). Within it the flight starts at the launch elevation and lands on
+  //! the model terrain once it has risen above it. 2 km: a 0.25 deg cell
+  //! averages a mountain valley with its ridges (over deep Alpine valleys
+  //! about half the ridges' height, 1-1.5 km: an estimate from the relief).
+  double max_below_terrain_m = 2000.0;
   //! for Sounding: the air above the sounding's top ("extend": hydrostatic
   //! continuation; "none": no air, the SABAT paper's apparent treatment).
   atmosphere::AboveTop above_top = atmosphere::AboveTop::Extend;

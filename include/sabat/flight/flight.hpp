@@ -75,6 +75,16 @@ struct FlightSummary {
   //! floor sets C_d (the uncapped "variable" model only: in the capped models
   //! C_d saturates far above the floor; physics.md §4)
   double drag_floor_time_s = 0.0;
+  //! [m] how far the launch site lies below the weather model's terrain
+  //! (gridded weather with an orography; 0 when on or above it or unknown):
+  //! the flight starts at launch.elevation_m and lands on the model terrain
+  //! once it has risen above it (docs/gridded-weather.md, "The ground")
+  double launch_below_terrain_m = 0.0;
+  //! [s] time spent outside the gridded weather's grid (or its region),
+  //! where the edge values are held (0 if never; step ends stand for steps)
+  double outside_grid_s = 0.0;
+  //! [s] first step end outside the grid since launch (NaN: never left)
+  double left_grid_s = kUnset;
   long steps = 0;  //!< accepted integrator steps
   long rhs_evaluations = 0;
 };

@@ -23,6 +23,10 @@ struct FlightState {
   // --- The launch site and the ground (constant during the flight).
   double lat0_deg = 0.0, lon0_deg = 0.0;  //!< [deg] launch site
   double ground_m = 0.0;                  //!< [m] ground elevation for landing detection
+  //! false while a flight launched below the atmosphere's terrain (gridded
+  //! weather) has not yet risen above it: until then it lands on ground_m,
+  //! afterwards on the terrain under it (set between steps, never inside one).
+  bool above_terrain = true;
 
   // --- Step control.
   double h = 0.0;          //!< [s] next trial step (DP5)
