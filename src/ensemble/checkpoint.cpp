@@ -7,10 +7,12 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <cstring>
 #include <fstream>
+#include <map>
 #include <set>
 #include <system_error>
 
@@ -89,6 +91,24 @@ std::vector<std::byte> header_bytes(const RunFingerprint& fp) {
   return h;
 }
 
+// The member images of records (run_buffer.cpp): magic (u64), layout
+// (u32), member count (u64), grid and track sizes (u64 each), then the
+// first member's id (i64).
+constexpr std::uint64_t kImageMagic = 0x6e75722d74616273ULL;  // "sbat-run"
+constexpr std::size_t kImageIdOffset = 8 + 4 + 8 + 8 + 8;
+
+//! The member id of a record's payload that holds one member (as the
+//! checkpoint writes them); false for anything else.
+bool one_member_id(const std::vector<std::byte>& image, std::int64_t& id) {
+  std::uint64_t magic = 0, n = 0;
+  if (image.size() < kImageIdOffset + 8) return false;
+  std::memcpy(&magic, image.data(), 8);
+  std::memcpy(&n, image.data() + 12, 8);
+  if (magic != kImageMagic || n != 1) return false;
+  std::memcpy(&id, image.data() + kImageIdOffset, 8);
+  return true;
+}
+
 }  // namespace
 
 std::uint64_t fnv1a(const void* data, std::size_t n, std::uint64_t h) {
@@ -156,33 +176,81 @@ CheckpointScan scan_checkpoint(const std::vector<std::byte>& have) {
   r.header = true;
   r.description = std::move(desc);
   r.good = pos;
-  for (;;) {
-    std::size_t q = pos;
+  // The record at `at`: its end when it is intact (both lengths hold and
+  // its checksum matches), else 0 with what is wrong in *why.
+  auto intact = [&have](std::size_t at, std::string* why, bool* torn) -> std::size_t {
+    std::size_t q = at;
     std::uint64_t key = 0, len = 0, check = 0;
     if (!get(have, q, key) || !get(have, q, len)) {
-      r.torn_tail = true;  // not even a record's head: a torn write
-      break;
+      if (torn) *torn = true;  // not even a record's head: a torn write
+      if (why) *why = fmt::format("only {} bytes of a record's head", have.size() - at);
+      return 0;
     }
-    if (len > kMaxPayload) break;  // a length no record has: corrupt
+    if (len > kMaxPayload) {  // a length no record has: corrupt
+      if (why) *why = fmt::format("it declares {} payload bytes, more than any record holds", len);
+      return 0;
+    }
     if (len > have.size() - q || have.size() - q - len < sizeof check) {
-      r.torn_tail = true;  // the file ends inside the record
-      break;
+      if (torn) *torn = true;  // the file ends inside the record
+      if (why)
+        *why = fmt::format("it declares {} payload bytes, more than the {} after its head", len,
+                           have.size() - q);
+      return 0;
     }
     const std::size_t payload = q;
     q += static_cast<std::size_t>(len);
     get(have, q, check);
-    if (check != fnv1a(have.data() + pos, payload + static_cast<std::size_t>(len) - pos)) {
+    if (check != fnv1a(have.data() + at, payload + static_cast<std::size_t>(len) - at)) {
       // A complete record that fails its checksum: a torn write only when
       // it is the last thing in the file.
-      r.torn_tail = q == have.size();
+      if (torn) *torn = q == have.size();
+      if (why) *why = "its checksum does not hold";
+      return 0;
+    }
+    return q;
+  };
+  for (;;) {
+    bool torn = false;
+    std::string why;
+    const std::size_t q = intact(pos, &why, &torn);
+    if (q == 0) {
+      r.torn_tail = torn;
+      r.damage = std::move(why);
       break;
     }
-    r.records[key].emplace_back(have.begin() + static_cast<std::ptrdiff_t>(payload),
-                                have.begin() + static_cast<std::ptrdiff_t>(payload + len));
+    std::uint64_t key = 0, len = 0;
+    std::memcpy(&key, have.data() + pos, 8);
+    std::memcpy(&len, have.data() + pos + 8, 8);
+    r.records[key].emplace_back(have.begin() + static_cast<std::ptrdiff_t>(pos + 16),
+                                have.begin() + static_cast<std::ptrdiff_t>(pos + 16 + len));
     ++r.count;
     pos = r.good = q;
   }
-  if (r.good == have.size()) r.torn_tail = false;
+  if (r.good < have.size()) {
+    // Intact records after the bad one, found by their payload's image
+    // magic: a corrupt length or byte inside the file, not a torn last
+    // write (which leaves nothing intact behind it).
+    std::byte magic[8];
+    std::memcpy(magic, &kImageMagic, 8);
+    std::size_t from = r.good + 1;
+    while (have.size() >= from + 16 + 8) {
+      const auto it = std::search(have.begin() + static_cast<std::ptrdiff_t>(from + 16), have.end(),
+                                  magic, magic + 8);
+      if (it == have.end()) break;
+      const auto at = static_cast<std::size_t>(it - have.begin()) - 16;
+      if (const std::size_t end = intact(at, nullptr, nullptr); end != 0) {
+        ++r.intact_after;
+        from = end;
+      } else {
+        from = at + 1;
+      }
+    }
+    if (r.intact_after > 0) r.torn_tail = false;
+  }
+  if (r.good == have.size()) {
+    r.torn_tail = false;
+    r.damage.clear();
+  }
   r.dropped_bytes = have.size() - r.good;
   return r;
 }
@@ -218,16 +286,50 @@ Checkpoint::Checkpoint(std::filesystem::path path, const RunFingerprint& fp, boo
             path_.string(), scan.description, fp.description));
       good = scan.good;
       restored_ = scan.records;
-      restored_count_ = scan.count;
-      repaired_ = scan.dropped_bytes > 0;
-      if (repaired_)
-        repair_note_ =
-            scan.torn_tail
-                ? std::string("a torn last record was dropped")
-                : fmt::format("the record at byte {} is corrupt (its checksum or length does not "
-                              "hold): it and the {} bytes after it were dropped, their members "
-                              "are flown again",
-                              scan.good, scan.dropped_bytes);
+      // A member recorded twice (a duplicated record: the file copied
+      // onto itself, a record appended again by hand) is one member: the
+      // first record is used, the others are counted and named.
+      std::size_t duplicates = 0, differing = 0;
+      for (auto& [key, images] : restored_) {
+        std::map<std::int64_t, std::size_t> first;
+        std::vector<std::vector<std::byte>> kept;
+        for (std::vector<std::byte>& image : images) {
+          std::int64_t id = 0;
+          if (one_member_id(image, id)) {
+            const auto [it, fresh] = first.emplace(id, kept.size());
+            if (!fresh) {
+              ++duplicates;
+              if (kept[it->second] != image) ++differing;
+              continue;
+            }
+          }
+          kept.push_back(std::move(image));
+        }
+        images = std::move(kept);
+      }
+      restored_count_ = scan.count - duplicates;
+      std::vector<std::string> notes;
+      if (scan.dropped_bytes > 0) {
+        if (scan.torn_tail)
+          notes.emplace_back("a torn last record was dropped");
+        else
+          notes.push_back(fmt::format(
+              "the record at byte {} is corrupt ({}): it and everything after it ({} bytes) "
+              "were dropped{}; their members are flown again",
+              scan.good, scan.damage, scan.dropped_bytes,
+              scan.intact_after > 0
+                  ? fmt::format(", among them {} intact record(s) behind the damage",
+                                scan.intact_after)
+                  : std::string()));
+      }
+      if (duplicates > 0)
+        notes.push_back(fmt::format(
+            "{} duplicated record(s) of members already read were ignored (the first record of "
+            "each member is used{})",
+            duplicates,
+            differing > 0 ? fmt::format("; {} of them differ from it", differing) : std::string()));
+      repaired_ = !notes.empty();
+      for (const std::string& n : notes) repair_note_ += (repair_note_.empty() ? "" : "; ") + n;
     }
   }
   if (good > 0) {

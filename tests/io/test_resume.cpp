@@ -23,6 +23,7 @@
 
 #include "sabat/core/error.hpp"
 #include "sabat/ensemble/checkpoint.hpp"
+#include "sabat/ensemble/run_buffer.hpp"
 #include "sabat/io/hdf5.hpp"
 
 namespace fs = std::filesystem;
@@ -430,19 +431,62 @@ TEST(Resume, RepairNotesTellTornTailFromCorruptionInside) {
     EXPECT_EQ(c.restored_count(), 2u);
     EXPECT_EQ(c.repair_note(), "a torn last record was dropped");
   }
-  // Corrupt inside: a byte of the second record's payload flipped.
+  // Corrupt inside: a byte of the second record's payload flipped. The
+  // note names the record, what is wrong, the bytes dropped from it to the
+  // end and the intact record behind it.
   {
     std::string bad = bytes;
     bad[header + rec + 20] = static_cast<char>(bad[header + rec + 20] ^ 0x5a);
     std::ofstream(ck, std::ios::binary) << bad;
     const se::Checkpoint c(ck, fp, true);
     EXPECT_EQ(c.restored_count(), 1u);
-    EXPECT_NE(c.repair_note().find(fmt::format("the record at byte {} is corrupt", header + rec)),
-              std::string::npos)
-        << c.repair_note();
-    EXPECT_NE(c.repair_note().find(fmt::format("the {} bytes after it were dropped", 2 * rec)),
-              std::string::npos)
-        << c.repair_note();
+    EXPECT_EQ(c.repair_note(),
+              fmt::format("the record at byte {} is corrupt (its checksum does not hold): it and "
+                          "everything after it ({} bytes) were dropped, among them 1 intact "
+                          "record(s) behind the damage; their members are flown again",
+                          header + rec, 2 * rec));
+  }
+  // Corrupt inside, in the second record's length: it then claims more
+  // bytes than the file holds, as a torn last write would, but an intact
+  // record lies behind it: corruption, not a torn write.
+  {
+    std::string bad = bytes;
+    const std::uint64_t len = 1000000;
+    std::memcpy(bad.data() + header + rec + 8, &len, 8);
+    std::ofstream(ck, std::ios::binary) << bad;
+    const se::Checkpoint c(ck, fp, true);
+    EXPECT_EQ(c.restored_count(), 1u);
+    EXPECT_EQ(c.repair_note(),
+              fmt::format("the record at byte {} is corrupt (it declares 1000000 payload bytes, "
+                          "more than the {} after its head): it and everything after it ({} "
+                          "bytes) were dropped, among them 1 intact record(s) behind the damage; "
+                          "their members are flown again",
+                          header + rec, 2 * rec - 16, 2 * rec));
+  }
+  // Duplicated records: the last record appended once more (bytes for
+  // bytes) and member 1 recorded again with another content. Each member
+  // counts once and its first record is used; the note says how many were
+  // ignored and how many differ.
+  {
+    std::string dup = bytes + bytes.substr(header + 2 * rec, rec);
+    sabat::ensemble::EnsembleRun other = one_member(1);
+    other.members[0].summary.message = "member 1 again";
+    const std::vector<std::byte> r1 = se::checkpoint_record(0, se::pack_members(other));
+    dup.append(reinterpret_cast<const char*>(r1.data()), r1.size());
+    std::ofstream(ck, std::ios::binary) << dup;
+    const se::Checkpoint c(ck, fp, true);
+    EXPECT_EQ(c.restored_count(), 3u);
+    EXPECT_TRUE(c.repaired());
+    EXPECT_EQ(c.repair_note(),
+              "2 duplicated record(s) of members already read were ignored (the first record of "
+              "each member is used; 1 of them differ from it)");
+    const se::EnsembleRun back = c.restored(0, 0, 0);
+    ASSERT_EQ(back.members.size(), 3u);
+    for (std::int64_t k = 0; k < 3; ++k) {
+      EXPECT_EQ(back.members[static_cast<std::size_t>(k)].id, k);
+      EXPECT_EQ(back.members[static_cast<std::size_t>(k)].summary.message,
+                "member " + std::to_string(k));
+    }
   }
   // The scan itself: the whole file, every record.
   const se::CheckpointScan s =

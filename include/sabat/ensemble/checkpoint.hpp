@@ -82,6 +82,14 @@ struct CheckpointScan {
   //! declares an impossible length (corruption inside the file).
   bool torn_tail = false;
   std::size_t dropped_bytes = 0;  //!< size - good, once a header was read
+  //! When good < size and not torn: what is wrong with the record at `good`
+  //! ("its checksum does not hold", "it declares N payload bytes, ...").
+  std::string damage;
+  //! Intact records (checksums holding) found after the bad one, resyncing
+  //! on the member images' magic: dropped with it (their members are flown
+  //! again). Any of them makes the damage corruption inside the file, never
+  //! a torn last write.
+  std::size_t intact_after = 0;
 };
 CheckpointScan scan_checkpoint(const std::vector<std::byte>& bytes);
 //! The header of a checkpoint of the run `fp`, and one record (layout above).
@@ -101,9 +109,12 @@ class Checkpoint {
   Checkpoint& operator=(const Checkpoint&) = delete;
 
   const std::filesystem::path& path() const { return path_; }
-  //! How many members were read back from an earlier run.
+  //! How many members were read back from an earlier run (each once: a
+  //! member recorded twice, as a copied or duplicated record, counts once
+  //! and only its first record is used).
   std::size_t restored_count() const { return restored_count_; }
-  //! Whether a torn or corrupt tail was cut off when resuming.
+  //! Whether a torn or corrupt tail was cut off, or duplicated records were
+  //! ignored, when resuming.
   bool repaired() const { return repaired_; }
   //! What was cut off, for the resume note ("" when nothing was).
   const std::string& repair_note() const { return repair_note_; }
