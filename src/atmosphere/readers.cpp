@@ -935,6 +935,19 @@ std::string decode_sounding_bytes(std::string bytes, const std::string& source) 
   if (is_gzip(bytes)) bytes = gunzip(bytes, source);
   // A UTF-8 byte order mark (editors on Windows write one) is not content.
   if (bytes.size() >= 3 && bytes.compare(0, 3, "\xEF\xBB\xBF") == 0) bytes.erase(0, 3);
+  // No text sounding holds a NUL byte; kept, it would cut a station name or
+  // a field short wherever a C string is made of it (HDF5 attributes).
+  if (const std::size_t z = bytes.find('\0'); z != std::string::npos) {
+    const auto line = static_cast<int>(std::count(
+                          bytes.begin(), bytes.begin() + static_cast<std::ptrdiff_t>(z), '\n')) +
+                      1;
+    const std::size_t bol = bytes.rfind('\n', z);
+    const std::size_t col = z - (bol == std::string::npos ? 0 : bol + 1) + 1;
+    fail(source, line,
+         fmt::format("a NUL byte at column {}: a text sounding holds none (expected plain text; "
+                     "UTF-16 text, a binary file or a damaged download?)",
+                     col));
+  }
   return bytes;
 }
 

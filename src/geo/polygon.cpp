@@ -111,7 +111,13 @@ class Reader {
       const auto props = f.find("properties");
       if (props != f.end() && props->is_object()) {
         const auto n = props->find("name");
-        if (n != props->end() && n->is_string()) out.name = n->get<std::string>();
+        if (n != props->end() && n->is_string()) {
+          // A NUL (\u0000) would cut the name short in the outputs (C strings).
+          if (n->get_ref<const std::string&>().find('\0') != std::string::npos)
+            fail(where.empty() ? std::string("properties.name") : where + ".properties.name", *n,
+                 "a NUL character (\\u0000) in the name: names cannot hold one");
+          out.name = n->get<std::string>();
+        }
       }
     }
     geometry(*g, where + ".geometry", out);

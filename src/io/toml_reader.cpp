@@ -3,6 +3,7 @@
 #include <cmath>
 #include <fstream>
 #include <sstream>
+#include <string_view>
 
 #include <fmt/format.h>
 
@@ -127,10 +128,37 @@ std::optional<bool> TableReader::get_bool(const std::string& key) {
 bool TableReader::get_bool(const std::string& key, bool fallback) {
   return get_bool(key).value_or(fallback);
 }
+namespace {
+//! The text with NUL bytes shown as \0 (messages about them).
+std::string visible_nul(std::string_view s) {
+  std::string out;
+  for (char ch : s) {
+    if (ch == '\0')
+      out += "\\0";
+    else
+      out += ch;
+  }
+  return out;
+}
+}  // namespace
+
+// A NUL (\u0000 in TOML) inside a string would cut a file name, a station
+// or a name short wherever a C string is made of it (open(2), HDF5): refused.
+void TableReader::check_no_nul(const std::string& key, const std::string& s) const {
+  if (const std::size_t z = s.find('\0'); z != std::string::npos)
+    throw InputError(fmt::format(
+        "{}: {} = \"{}\": a NUL character (\\u0000) at character {}: names and file names "
+        "cannot hold one",
+        where(file_, line_of(key)), full_key(key), visible_nul(s), z + 1));
+}
+
 std::optional<std::string> TableReader::get_string(const std::string& key) {
   const toml::node* n = node(key);
   if (!n) return std::nullopt;
-  if (auto s = n->as_string()) return s->get();
+  if (auto s = n->as_string()) {
+    check_no_nul(key, s->get());
+    return s->get();
+  }
   fail(key, fmt::format("expected a string, got {}", type_name(*n)));
 }
 std::string TableReader::get_string(const std::string& key, const std::string& fallback) {
@@ -177,14 +205,18 @@ std::optional<std::vector<std::string>> TableReader::get_string_array(const std:
   if (!n) return std::nullopt;
   const toml::array* a = n->as_array();
   if (!a) {
-    if (auto s = n->as_string()) return std::vector<std::string>{s->get()};
+    if (auto s = n->as_string()) {
+      check_no_nul(key, s->get());
+      return std::vector<std::string>{s->get()};
+    }
     fail(key, fmt::format("expected an array of strings, got {}", type_name(*n)));
   }
   std::vector<std::string> out;
   for (const toml::node& e : *a) {
-    if (auto s = e.as_string())
+    if (auto s = e.as_string()) {
+      check_no_nul(key, s->get());
       out.push_back(s->get());
-    else
+    } else
       fail(key, fmt::format("expected an array of strings, found {}", type_name(e)));
   }
   return out;
@@ -218,6 +250,10 @@ std::vector<TableReader> TableReader::table_array(const std::string& key) {
 void TableReader::finish() const {
   for (const auto& [k, v] : *table_) {
     const std::string key(k.str());
+    if (key.find('\0') != std::string::npos)
+      throw InputError(fmt::format(
+          "{}: the key '{}' holds a NUL character (\\u0000): keys cannot hold one",
+          where(file_, static_cast<int>(v.source().begin.line)), visible_nul(full_key(key))));
     if (!used_.count(key)) {
       std::string known;
       for (const auto& u : used_) known += (known.empty() ? "" : ", ") + u;

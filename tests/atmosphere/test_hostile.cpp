@@ -95,6 +95,20 @@ TEST(Gzip, IntactStreamReadsAsThePlainFile) {
   EXPECT_EQ(sa::gunzip(gzip("abc") + gzip("def"), "two.gz"), "abcdef");
 }
 
+// A NUL byte in a sounding (UTF-16 text, a binary file) is refused with
+// its line and column, plain or gzipped, never read as a station name or
+// a field cut short.
+TEST(Gzip, NulByteInASoundingIsRefusedWithItsLine) {
+  std::string plain = slurp(kNy1201);
+  const std::size_t line3 = plain.find('\n', plain.find('\n') + 1) + 1;
+  plain.insert(line3 + 4, 1, '\0');
+  for (const auto& [bytes, name] : {std::pair{plain, std::string("nul.txt")},
+                                    std::pair{gzip(plain), std::string("nul.txt.gz")}}) {
+    const std::string e = error_of_bytes(bytes, name);
+    EXPECT_NE(e.find(name + ":3: a NUL byte at column 5"), std::string::npos) << e;
+  }
+}
+
 TEST(Gzip, TruncatedStreamIsAnErrorNotAShorterSounding) {
   // The case: the first 1 800 bytes of the gzip of a 111-level
   // sounding used to read as 75 levels to 18 km.

@@ -73,6 +73,28 @@ TEST(FlightInput, UnknownKeyNamesFileLineAndKey) {
   EXPECT_NE(e.find("unknown key"), std::string::npos) << e;
 }
 
+// A NUL (\u0000) inside a string would cut a file name short where it
+// becomes a C string (open(2) would read "sound" instead of
+// "sound\0ing.txt"): refused, naming the file, line and key; also in an
+// array of file names and in a key.
+TEST(FlightInput, NulInANameIsRefusedNotTruncated) {
+  const std::string a = error_of(std::string(kGood) +
+                                 "[atmosphere]\nmodel = \"sounding\"\nfile = "
+                                 "\"sound\\u0000ing.txt\"\n");
+  EXPECT_NE(a.find("case.toml:10: atmosphere.file = \"sound\\0ing.txt\": a NUL "
+                   "character (\\u0000) at character 6"),
+            std::string::npos)
+      << a;
+  const std::string b = error_of(std::string(kGood) +
+                                 "[atmosphere]\nmodel = \"grid\"\nfiles = [\"a.grib\", "
+                                 "\"b\\u0000.grib\"]\n");
+  EXPECT_NE(b.find("atmosphere.files = \"b\\0.grib\": a NUL character"), std::string::npos) << b;
+  const std::string c = error_of(std::string(kGood) + "[balloon]\n\"volume\\u0000_m3\" = 3.0\n");
+  EXPECT_NE(c.find("case.toml:9: the key 'balloon.volume\\0_m3' holds a NUL character"),
+            std::string::npos)
+      << c;
+}
+
 TEST(FlightInput, NegativeVolume) {
   const std::string e = error_of(std::string(kGood) + "[balloon]\nvolume_m3 = -3\n");
   EXPECT_NE(e.find("case.toml:9: balloon.volume_m3 = -3: must be in (0, 3000000]"),

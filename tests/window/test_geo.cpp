@@ -21,6 +21,15 @@ std::string message_of(const std::string& text, const std::string& source = "zon
 }
 }  // namespace
 
+// A NUL (\u0000) in a zone's name would cut it short in the outputs: refused, naming it.
+TEST(Polygon, NulInTheNameIsRefused) {
+  const std::string e =
+      message_of(R"({"type": "Feature", "properties": {"name": "Sval\u0000bard"}, "geometry": )"
+                 R"({"type": "Polygon", "coordinates": [[[0, 0], [1, 0], [1, 1], [0, 0]]]}})");
+  EXPECT_NE(e.find("zone.geojson: properties.name = "), std::string::npos) << e;
+  EXPECT_NE(e.find("a NUL character (\\u0000) in the name"), std::string::npos) << e;
+}
+
 TEST(Polygon, WithHole) {
   const geo::Area a = geo::parse_geojson(R"({"type": "Polygon", "coordinates": [
       [[0, 0], [10, 0], [10, 10], [0, 10], [0, 0]],

@@ -69,6 +69,8 @@ class TableReader {
 
  private:
   const toml::node* node(const std::string& key);
+  //! InputError naming the key when s holds a NUL character.
+  void check_no_nul(const std::string& key, const std::string& s) const;
   const toml::table* table_;
   std::string file_;
   std::string prefix_;
