@@ -167,8 +167,10 @@ namespace {
 //! makes a handle of a message without it and then frees its buffer twice
 //! (found by the grib fuzz target): such a file is refused here. GRIB1
 //! messages over 8 MB (ECMWF's large-message length encoding) are left to
-//! ecCodes.
-void check_framing(const std::string& file, std::FILE* f) {
+//! ecCodes. Returns whether a message may hold several fields (a GRIB2
+//! message whose sections repeat: more than one data section 7; true too
+//! when the walk stopped before the end of the file).
+bool check_framing(const std::string& file, std::FILE* f) {
   std::vector<unsigned char> d;
   {
     unsigned char buf[1 << 16];
@@ -177,10 +179,11 @@ void check_framing(const std::string& file, std::FILE* f) {
   }
   std::size_t pos = 0;
   int n = 0;
+  bool multi = false;
   for (;;) {
     std::size_t at = pos;
     while (at + 4 <= d.size() && std::memcmp(d.data() + at, "GRIB", 4) != 0) ++at;
-    if (at + 4 > d.size()) return;
+    if (at + 4 > d.size()) return multi;
     ++n;
     if (at + 16 > d.size())
       throw InputError(fmt::format("{}: message {} (byte {}): truncated within its first 16 bytes",
@@ -189,7 +192,7 @@ void check_framing(const std::string& file, std::FILE* f) {
     std::uint64_t len = 0;
     if (edition == 1) {
       len = (std::uint64_t{d[at + 4]} << 16) | (std::uint64_t{d[at + 5]} << 8) | d[at + 6];
-      if (len & 0x800000) return;  // a large GRIB1 message: ecCodes' own rules
+      if (len & 0x800000) return true;  // a large GRIB1 message: ecCodes' own rules
     } else if (edition == 2) {
       for (int k = 8; k < 16; ++k) len = (len << 8) | d[at + static_cast<std::size_t>(k)];
     } else {
@@ -204,6 +207,28 @@ void check_framing(const std::string& file, std::FILE* f) {
       throw InputError(fmt::format("{}: message {} (byte {}): no end marker '7777' at its declared "
                                    "length of {} bytes (corrupt)",
                                    file, n, at, len));
+    if (edition == 2) {
+      // Sections: 4-byte length, 1-byte number; a second section 7 (data)
+      // is a multi-field message (GFS packs u and v so). A section that
+      // does not fit is ecCodes' to refuse: counted as multi-field.
+      int data_sections = 0;
+      const std::size_t end = at + static_cast<std::size_t>(len) - 4;
+      for (std::size_t q = at + 16; q < end;) {
+        if (end - q < 5) {
+          data_sections = 2;
+          break;
+        }
+        const std::size_t slen = (std::size_t{d[q]} << 24) | (std::size_t{d[q + 1]} << 16) |
+                                 (std::size_t{d[q + 2]} << 8) | d[q + 3];
+        if (slen < 5 || slen > end - q) {
+          data_sections = 2;
+          break;
+        }
+        if (d[q + 4] == 7) ++data_sections;
+        q += slen;
+      }
+      multi = multi || data_sections > 1;
+    }
     pos = at + static_cast<std::size_t>(len);
   }
 }
@@ -213,10 +238,28 @@ void check_framing(const std::string& file, std::FILE* f) {
 void read_grib_file(const std::string& file, GridDataset::Builder& b) {
   std::unique_ptr<std::FILE, FileCloser> f(std::fopen(file.c_str(), "rb"));
   if (!f) throw InputError(fmt::format("{}: cannot open the GRIB file", file));
-  check_framing(file, f.get());
+  // ecCodes' multi-field switch is process-wide state: one GRIB file at a time.
+  static std::mutex multi_mutex;
+  const std::lock_guard<std::mutex> lock(multi_mutex);
+  const bool multi = check_framing(file, f.get());
   install_assertion_handler();
-  // GFS packs u and v into one multi-field message: read every field of it.
-  codes_grib_multi_support_on(nullptr);
+  // GFS packs u and v into one multi-field message: every field of it is
+  // read with ecCodes' multi-field support, which keeps a record per FILE*
+  // (its address) for the context's lifetime. Files without such messages
+  // are read without it (no record), and after a file with them its record
+  // is let go (reset), so that a later FILE* at the same address does not
+  // continue this file's state.
+  if (multi)
+    codes_grib_multi_support_on(nullptr);
+  else
+    codes_grib_multi_support_off(nullptr);
+  struct MultiReset {
+    std::FILE* f;
+    bool on;
+    ~MultiReset() {
+      if (on) codes_grib_multi_support_reset_file(nullptr, f);
+    }
+  } const reset{f.get(), multi};
   int n = 0, current = 0;
   try {
     read_grib_messages(file, f.get(), b, n, current);
