@@ -380,8 +380,11 @@ class SchemaTest(unittest.TestCase):
             with open(out) as f:
                 headers.append(f.readline().strip().split(","))
         # The member table has the same columns in formats 2 and 3, but for
-        # the land/sea judgement of each landing that format 3 added.
-        self.assertEqual(headers[0], [c for c in headers[1] if c != "landing_gshhg_level"])
+        # the land/sea judgement of each landing, the launch against the
+        # model terrain and the time outside the grid that format 3 added.
+        added_in_3 = ("landing_gshhg_level", "launch_below_terrain_m", "outside_grid_s",
+                      "left_grid_s")
+        self.assertEqual(headers[0], [c for c in headers[1] if c not in added_in_3])
         for name in ("flight.h5", "ensemble.h5"):
             out = os.path.join(self.dir, f"v2-{name}.geojson")
             r = run([common.sabat_binary(), "export", os.path.join(old2, name), "--geojson", out])
