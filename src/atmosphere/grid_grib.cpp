@@ -312,6 +312,17 @@ void read_grib_messages(const std::string& file, std::FILE* fp, GridDataset::Bui
     g.lon_last = get_double(h.get(), "longitudeOfLastGridPointInDegrees").value_or(0.0);
     g.i_negative = get_long(h.get(), "iScansNegatively").value_or(0) != 0;
     g.j_consecutive = get_long(h.get(), "jPointsAreConsecutive").value_or(0) != 0;
+    // ecCodes 2.28 never returns from validityTime when a GRIB2 message's
+    // time unit is outside code table 4.4 (found by the grib fuzz target:
+    // unit 71, 191, 200, 254 hang, grib_get too): refused before it is asked.
+    if (get_long(h.get(), "edition").value_or(0) == 2) {
+      const long unit = get_long(h.get(), "indicatorOfUnitOfTimeRange").value_or(1);
+      if (!((unit >= 0 && unit <= 7) || (unit >= 10 && unit <= 13) || unit == 255))
+        throw InputError(fmt::format(
+            "{}: {}: time unit code {} (indicatorOfUnitOfTimeRange) is not in GRIB2 code table "
+            "4.4 (expected 0-7, 10-13 or 255: a corrupt message)",
+            where, name, unit));
+    }
     const long vdate = get_long(h.get(), "validityDate").value_or(0);
     const long vtime = get_long(h.get(), "validityTime").value_or(0);
     double t_unix = 0.0;

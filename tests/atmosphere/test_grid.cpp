@@ -828,6 +828,20 @@ TEST(GridFlight, LandsOnTheTerrain) {
   EXPECT_NEAR(r0.summary.final_altitude_m, 0.0, 1.0);
 }
 
+// A GRIB2 message whose time unit is outside code table 4.4 (here 71, from
+// the grib fuzz target) made ecCodes 2.28 loop for ever computing its
+// validity time (grib_get -p validityTime hangs on it too): refused at once,
+// naming the message and the code.
+TEST(GridGrib, TimeUnitOutsideCodeTable44IsRefusedNotAHang) {
+  const std::string f = std::string(SABAT_SOURCE_DIR) +
+                        "/tests/fuzz/regressions/grib/eccodes-hang-validity-time-unit-71.grib2";
+  const std::string e = error_of([&] { load({f}); });
+  EXPECT_NE(e.find("message 1: t: time unit code 71 (indicatorOfUnitOfTimeRange) is not in "
+                   "GRIB2 code table 4.4"),
+            std::string::npos)
+      << e;
+}
+
 // The launch against the model terrain (docs/gridded-weather.md, "The
 // ground"). Far below it (a wrong file or site: here 3800 m, beyond
 // atmosphere.max_below_terrain_m = 2000) the flight is refused naming the
