@@ -12,9 +12,10 @@
 #                          SABAT_FUZZ_RUNS (50 000) executions from seed
 #                          SABAT_FUZZ_SEED (1), repeatable (docs/fuzzing.md),
 #                          2-30 s each; a crash or a broken property fails
-#   SABAT_TEST_SANITIZE=0  skips the whole suite under AddressSanitizer +
-#                          UndefinedBehaviorSanitizer (docs/fuzzing.md; any
-#                          report fails); with both skipped, no build-asan
+#   SABAT_TEST_SANITIZE=0  skips the suite under AddressSanitizer +
+#                          UndefinedBehaviorSanitizer (all but the tests
+#                          labelled `script`; docs/fuzzing.md; any report
+#                          fails); with both skipped, no build-asan
 set -euo pipefail
 cd "$(dirname "$0")/.."
 start_all=$(date +%s)
@@ -55,7 +56,11 @@ if [ "$SANITIZE" != 0 ] || [ "$FUZZ" != 0 ]; then
   stage_done "sanitizer build"
 fi
 
-# The whole suite under ASan + UBSan. ecCodes' own allocations, which it
+# The suite under ASan + UBSan, but for the tests labelled `script` (the
+# plots, the download and forecast mirrors, the browser page: Python or
+# Chromium drive them, and their sabat runs are those the C++ tests of the
+# commands make too), which the main suite runs: about 130 s of the stage's
+# 360 s, most of it Python's. ecCodes' own allocations, which it
 # leaves behind when a corrupt message ends in its assertion handler, are
 # suppressed as leaks on purpose (src/atmosphere/grid_grib.cpp); LeakSanitizer
 # would still write the count of what it suppressed into the report folder,
@@ -73,7 +78,7 @@ if [ "$SANITIZE" != 0 ]; then
     ASAN_OPTIONS="halt_on_error=1:exitcode=86:detect_leaks=1:log_path=$reports/asan" \
     UBSAN_OPTIONS="halt_on_error=1:exitcode=86:print_stacktrace=1:log_path=$reports/ubsan" \
     LSAN_OPTIONS="print_suppressions=0" \
-    ctest --output-on-failure -j"$(nproc)" --timeout 1800) || status=$?
+    ctest --output-on-failure -j"$(nproc)" --timeout 1800 -LE script) || status=$?
   if [ -n "$(ls -A "$reports")" ]; then
     for f in "$reports"/*; do echo "== $f"; head -40 "$f"; done
     echo "sabat test: sanitizer reports in $reports"

@@ -3,4 +3,5 @@ sabat_add_test(test_fetch test_fetch.cpp)
 add_test(NAME fetch_mirror COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_fetch.py)
 set_tests_properties(fetch_mirror PROPERTIES
   ENVIRONMENT "SABAT_BINARY=$<TARGET_FILE:sabat_cli>"
+  LABELS script
   TIMEOUT 600)

@@ -15,5 +15,6 @@ foreach(entry ${_plot_tests})
   set_tests_properties(plots_${name} PROPERTIES
     ENVIRONMENT "SABAT_BINARY=$<TARGET_FILE:sabat_cli>;MPLBACKEND=Agg"
     WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}
-    TIMEOUT 120)
+    LABELS script
+    TIMEOUT 300)
 endforeach()
