@@ -38,6 +38,11 @@ def _cmd_window(args):
     return plot_window(args.file)
 
 
+def _cmd_terminate(args):
+    from .terminate import plot_terminate
+    return plot_terminate(args.file)
+
+
 def build_parser(window_available):
     """The argument parser (``window`` only when its reader is available)."""
     p = argparse.ArgumentParser(
@@ -76,6 +81,9 @@ def build_parser(window_available):
     if window_available:
         s = add("window", "launch-window risk per date and hour, go/no-go marked", _cmd_window, "window.png")
         s.add_argument("file", metavar="WINDOW.h5")
+    s = add("terminate", "cut-down plan of 'sabat track --terminate': risks against cut-down time",
+            _cmd_terminate, "terminate.png")
+    s.add_argument("file", metavar="TRACK.h5")
     return p
 
 

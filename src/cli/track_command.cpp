@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdio>
 #include <memory>
+#include <optional>
 #include <thread>
 
 #include "commands.hpp"
@@ -119,7 +120,9 @@ int run(const TrackArgs& a) {
         print_warning(fmt::format("{}:{}: row left out: {}", t.source, t.rejected[k].line,
                                   t.rejected[k].reason));
       const track::TrackResult r = track::run_track(p, t, o);
-      track::write_track_hdf5(out, r, t, o);
+      std::optional<track::TerminatePlan> plan;
+      if (a.terminate) plan = track::plan_termination(r, topt);
+      track::write_track_hdf5(out, r, t, o, plan ? &*plan : nullptr);
       ++updates;
       last_fixes = t.fixes.size();
       last_new = std::chrono::steady_clock::now();
@@ -133,11 +136,10 @@ int run(const TrackArgs& a) {
       }
       if (!r.consistent) print_warning(r.consistency);
       for (const std::string& w : r.warnings) print_warning(w);
-      if (a.terminate) {
-        const track::TerminatePlan plan = track::plan_termination(r, topt);
-        if (!a.quiet) std::fputs(track::terminate_table(plan).c_str(), stdout);
+      if (plan) {
+        if (!a.quiet) std::fputs(track::terminate_table(*plan).c_str(), stdout);
         if (!a.terminate_geojson.empty())
-          io::write_output_text(a.terminate_geojson, track::terminate_geojson(plan));
+          io::write_output_text(a.terminate_geojson, track::terminate_geojson(*plan));
       }
     }
     if (!a.follow) break;

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <memory>
 #include <numeric>
+#include <tuple>
 
 #include "sabat/core/error.hpp"
 #include "sabat/core/time.hpp"
@@ -21,6 +22,20 @@ constexpr double kDeg = kPi / 180.0;
 constexpr double kEarthRadiusKm = 6371.0088;
 // sqrt of the chi^2 quantile of 2 degrees of freedom at 0.9: -2 ln(0.1).
 const double kEllipse90 = std::sqrt(-2.0 * std::log(0.1));
+// 97.5 % quantile of the standard normal (the 95 % interval).
+constexpr double kZ95 = 1.959963984540054;
+
+// Wilson score interval (Wilson 1927, JASA 22:209) of a weighted proportion
+// p with the effective sample size n (Kish 1965) in place of the count.
+std::pair<double, double> wilson(double p, double n) {
+  if (!(n > 0.0) || !std::isfinite(p)) return {kNoValue, kNoValue};
+  p = std::clamp(p, 0.0, 1.0);  // a sum of weights may exceed 1 by rounding
+  const double z2 = kZ95 * kZ95, d = 1.0 + z2 / n;
+  const double c = (p + z2 / (2.0 * n)) / d;
+  const double h = kZ95 * std::sqrt(std::max(0.0, p * (1.0 - p) / n + z2 / (4.0 * n * n))) / d;
+  // (the interval holds p: at p = 0 or 1 c - h or c + h is p up to rounding)
+  return {std::clamp(c - h, 0.0, p), std::clamp(c + h, p, 1.0)};
+}
 }  // namespace
 
 void TerminateOptions::validate() const {
@@ -47,6 +62,9 @@ TerminatePlan plan_termination(const TrackResult& tr, const TerminateOptions& o)
   const double duration = tr.prepared.config.duration_s;
   const double t_now = tr.now_unix - tr.launch_time_unix;
   const std::size_t n = tr.particles.size();
+  double sw2 = 0.0;
+  for (const double w : tr.weight) sw2 += w * w;
+  plan.ess = sw2 > 0.0 ? 1.0 / sw2 : kNoValue;
   for (double tc = t_now; tc <= std::min(duration, t_now + o.horizon_s) + 1e-9; tc += o.every_s) {
     // Time to land after the cut: a parachute from 40 km takes well under 2 h.
     const ensemble::EnsembleRun run = fly_particles(tr, tc + 7200.0, tc, o.threads);
@@ -86,6 +104,7 @@ TerminatePlan plan_termination(const TrackResult& tr, const TerminateOptions& o)
     c.p_outside_recovery = recovery.empty() ? kNoValue : po;
     c.p_forbidden = forbidden.empty() ? kNoValue : pf;
     c.risk = risk;
+    std::tie(c.risk_lo, c.risk_hi) = wilson(risk, plan.ess);
     position_summary(lat, lon, tr.weight, c.landing);
     if (!o.recovery_points.empty()) c.distance_km = weighted_summary(dist, tr.weight).mean;
     // The weighted covariance of the landing points on the local plane.
@@ -152,6 +171,68 @@ std::string terminate_table(const TerminatePlan& p) {
   else
     s += fmt::format("no candidate keeps the risk at or below {:.0f} %\n", 100.0 * p.max_risk);
   return s;
+}
+
+void write_terminate_group(const io::H5Location& parent, const TerminatePlan& p) {
+  io::H5Group g = parent.group("terminate");
+  g.attribute("max_risk", p.max_risk);
+  g.attribute("last_safe_index", static_cast<std::int64_t>(p.last_safe));
+  g.attribute("last_safe_time",
+              p.last_safe >= 0 ? iso8601(p.candidates[static_cast<std::size_t>(p.last_safe)].t_unix)
+                               : std::string());
+  g.attribute("interval", std::string("95 % Wilson score interval with n = effective sample size"));
+  g.write_scalar("max_risk", p.max_risk, "1", "risk threshold of the last safe cut-down");
+  g.write_scalar("effective_sample_size", p.ess, "1", "1 / sum w^2 of the particle weights");
+  std::vector<double> tu, ts, risk, lo, hi, pl, psea, pout, pforb, lat, lon, r50, r90, dist, maj,
+      mnr, az;
+  std::vector<std::string> iso;
+  for (const CutCandidate& c : p.candidates) {
+    tu.push_back(c.t_unix);
+    ts.push_back(c.t_s);
+    iso.push_back(iso8601(c.t_unix));
+    risk.push_back(c.risk);
+    lo.push_back(c.risk_lo);
+    hi.push_back(c.risk_hi);
+    pl.push_back(c.p_landed);
+    psea.push_back(c.p_sea);
+    pout.push_back(c.p_outside_recovery);
+    pforb.push_back(c.p_forbidden);
+    lat.push_back(c.landing.lat_deg);
+    lon.push_back(c.landing.lon_deg);
+    r50.push_back(c.landing.r50_km);
+    r90.push_back(c.landing.r90_km);
+    dist.push_back(c.distance_km);
+    maj.push_back(c.major_km);
+    mnr.push_back(c.minor_km);
+    az.push_back(c.azimuth_deg);
+  }
+  std::vector<std::int64_t> rank(p.candidates.size()), ranked;
+  for (std::size_t r = 0; r < p.ranked.size(); ++r) {
+    rank[p.ranked[r]] = static_cast<std::int64_t>(r + 1);
+    ranked.push_back(static_cast<std::int64_t>(p.ranked[r]));
+  }
+  const io::Dims d{"candidate"};
+  g.write("cutdown_time_unix", tu, "s", "candidate cut-down time (time order)", d);
+  g.write("cutdown_time_s", ts, "s", "candidate cut-down time since launch", d);
+  g.write("cutdown_time", iso, "candidate cut-down time, ISO 8601 UTC", d);
+  g.write("risk", risk, "1", "weight failing any check (at sea, outside, forbidden, not landed)",
+          d);
+  g.write("risk_lo", lo, "1", "lower end of the 95 % interval of the risk", d);
+  g.write("risk_hi", hi, "1", "upper end of the 95 % interval of the risk", d);
+  g.write("p_landed", pl, "1", "weight on the ground at the end", d);
+  g.write("p_sea", psea, "1", "weight landing at sea (NaN: not judged)", d);
+  g.write("p_outside_recovery", pout, "1", "weight outside every recovery zone (NaN: none)", d);
+  g.write("p_forbidden", pforb, "1", "weight inside a forbidden zone (NaN: none)", d);
+  g.write("landing_lat_deg", lat, "degrees_north", "weighted mean landing latitude", d);
+  g.write("landing_lon_deg", lon, "degrees_east", "weighted mean landing longitude", d);
+  g.write("landing_r50_km", r50, "km", "50 % radius of the landing points", d);
+  g.write("landing_r90_km", r90, "km", "90 % radius of the landing points", d);
+  g.write("distance_km", dist, "km", "weighted mean distance to the nearest recovery point", d);
+  g.write("ellipse90_major_km", maj, "km", "90 % landing ellipse, semi-major axis", d);
+  g.write("ellipse90_minor_km", mnr, "km", "90 % landing ellipse, semi-minor axis", d);
+  g.write("ellipse90_azimuth_deg", az, "degree", "major axis, clockwise from north", d);
+  g.write("rank", rank, "1", "rank of each candidate (1: lowest risk, then distance)", d);
+  g.write("ranked", ranked, "1", "candidate indices in rank order", d);
 }
 
 std::string terminate_geojson(const TerminatePlan& p) {

@@ -15,6 +15,7 @@
 #include "sabat/ensemble/parameters.hpp"
 #include "sabat/ensemble/rng.hpp"
 #include "sabat/io/hdf5.hpp"
+#include "sabat/track/terminate.hpp"
 
 namespace sabat::track {
 
@@ -841,7 +842,7 @@ void write_position(const io::H5Location& g, const std::string& name, const Posi
 }  // namespace
 
 void write_track_hdf5(const std::filesystem::path& path, const TrackResult& r, const Telemetry& tel,
-                      const TrackOptions& o) {
+                      const TrackOptions& o, const TerminatePlan* plan) {
   ensemble::EnsembleOutputExtras x;
   x.members = [&](const io::H5Location& m) {
     m.write("weight", r.weight, "1", "normalised importance weight of each particle (sum 1)",
@@ -922,6 +923,7 @@ void write_track_hdf5(const std::filesystem::path& path, const TrackResult& r, c
       write_position(s, "landing", r.landing);
       write_summary(s, "float_duration_s", r.float_duration_s, "s");
     }
+    if (plan) write_terminate_group(t, *plan);
   };
   ensemble::write_ensemble_hdf5(path, r.prepared, r.run, r.statistics, x);
 }

@@ -4,6 +4,7 @@ set(_plot_tests
   flight_plots:test_flight_plots.py
   ensemble_plots:test_ensemble_plots.py
   window_plots:test_window_plots.py
+  terminate_plots:test_terminate_plots.py
   export:test_export.py
   schema:test_schema.py
   december_script:test_december_script.py)

@@ -12,6 +12,7 @@
 #include <utility>
 #include <vector>
 
+#include "sabat/io/hdf5.hpp"
 #include "sabat/track/tracker.hpp"
 
 namespace sabat::track {
@@ -32,6 +33,9 @@ struct CutCandidate {
   double p_landed = kNoValue;                //!< weight on the ground at the end
   double p_sea = kNoValue, p_outside_recovery = kNoValue, p_forbidden = kNoValue;
   double risk = kNoValue;  //!< weight of the particles failing any of them (or not landed)
+  //! 95 % Wilson interval of the risk with the effective sample size
+  //! n_eff = 1 / sum w^2 of the weights (Kish 1965) in place of n
+  double risk_lo = kNoValue, risk_hi = kNoValue;
   PositionForecast landing;
   double distance_km = kNoValue;  //!< weighted mean distance to the nearest recovery point
   //! 90 % ellipse of the landing points (weighted covariance, Gaussian
@@ -44,12 +48,15 @@ struct TerminatePlan {
   std::vector<std::size_t> ranked;       //!< by risk, then distance, then time
   std::ptrdiff_t last_safe = -1;         //!< last candidate with risk <= max_risk (-1: none)
   double max_risk = 0.1;
+  double ess = kNoValue;  //!< n_eff of the weights the risks are taken over
   int flights = 0;
 };
 
 TerminatePlan plan_termination(const TrackResult& track, const TerminateOptions& options);
 //! The ranked table (text).
 std::string terminate_table(const TerminatePlan& plan);
+//! The plan as the group `terminate` under `parent` (docs/tracking.md).
+void write_terminate_group(const io::H5Location& parent, const TerminatePlan& plan);
 //! GeoJSON FeatureCollection: one 90 % landing ellipse (Polygon) per candidate.
 std::string terminate_geojson(const TerminatePlan& plan);
 

@@ -152,10 +152,14 @@ struct TrackResult {
 TrackResult run_track(const ensemble::PreparedEnsemble& prepared, const Telemetry& telemetry,
                       const TrackOptions& options = {});
 
+struct TerminatePlan;
+
 //! The ensemble file of the particles with /members/weight, and /track:
-//! stages, posterior, forecasts, consistency (docs/tracking.md). Atomic.
+//! stages, posterior, forecasts, consistency (docs/tracking.md), and with a
+//! plan /track/terminate (the cut-down candidates). Atomic.
 void write_track_hdf5(const std::filesystem::path& path, const TrackResult& r,
-                      const Telemetry& telemetry, const TrackOptions& options);
+                      const Telemetry& telemetry, const TrackOptions& options,
+                      const TerminatePlan* plan = nullptr);
 
 //! The particles of a track run flown again from launch to max_time_s after
 //! it, cut down at cutdown_s after launch (NaN: no cut-down), coarse series
