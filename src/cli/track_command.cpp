@@ -179,6 +179,12 @@ void register_track(CLI::App& app, Action& action) {
       ->check(number_above(0.0));
   cmd->add_option("--sigma-horizontal-m", n.sigma_horizontal_m, "position error, 1 sigma [m]")
       ->check(number_above(0.0));
+  cmd->add_option("--sigma-gas-temperature-K", n.sigma_gas_temperature_K,
+                  "gas temperature error (gas_temperature_K column), 1 sigma [K]")
+      ->check(number_above(0.0));
+  cmd->add_option("--sigma-film-temperature-K", n.sigma_film_temperature_K,
+                  "film temperature error (film_temperature_K column), 1 sigma [K]")
+      ->check(number_above(0.0));
   cmd->add_option("--decorrelation-s", n.decorrelation_s, "model-error correlation time [s]")
       ->check(number_above(0.0));
   cmd->add_option("--ess-fraction", a->options.ess_fraction,

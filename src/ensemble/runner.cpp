@@ -598,7 +598,7 @@ EnsembleRun run_ensemble(const PreparedEnsemble& p, const RunOptions& options) {
       rec.launch_time_unix = fc.launch.time_unix;
       for (std::int64_t f : options.inject_failure)
         if (f == rec.id) throw std::runtime_error("injected failure (test hook)");
-      flight::SimulationOptions so{true, true, r.n_track > 0, {}};
+      flight::SimulationOptions so{true, !options.full_trajectory, r.n_track > 0, {}};
       if (options.abandon)
         so.abandon = [&options, id = rec.id](const flight::Trajectory& tr) {
           return options.abandon(id, tr);

@@ -69,6 +69,7 @@ struct Obs {
   double vz = kNoValue;           // mean vertical speed since the previous fix
   double vz_t0 = kNoValue;        // the previous fix's time
   double ascent_rate = kNoValue;  // the column, when given
+  double gas_T = kNoValue, film_T = kNoValue;  // [K] the columns, when given
 };
 
 struct Groups {
@@ -140,11 +141,79 @@ double obs_chi2(const Obs& o, const NoiseModel& n, ZAt&& z_at, VAt&& v_at, PosAt
   return o.weight * s;
 }
 
+//! The temperature terms of the likelihood (docs/tracking.md, "The
+//! likelihood"): for each particle slot, the sum over the fixes with a gas
+//! or film temperature of w_i (T_model(t_i) - T_i)^2 / sigma^2, the model's
+//! temperature interpolated linearly in the flight's trajectory (the run's
+//! series hold no temperatures), seen through the flight's callback as the
+//! trajectory grows; a fix after the last record seen takes its last value.
+//! Per slot, from that slot's thread only: the same for any thread count.
+class ThermalTerms {
+ public:
+  ThermalTerms(const std::vector<Obs>& obs, const NoiseModel& n, std::size_t particles)
+      : n_(n), state_(particles) {
+    for (const Obs& o : obs)
+      if (std::isfinite(o.gas_T) || std::isfinite(o.film_T)) obs_.push_back(o);
+  }
+  bool active() const { return !obs_.empty(); }
+  void reset() {
+    for (State& s : state_) s = State{};
+  }
+  void operator()(std::int64_t id, const flight::Trajectory& tr) {
+    State& s = state_[static_cast<std::size_t>(id)];
+    // (a kinematic trajectory has no temperatures: fly() asks for them)
+    if (tr.t_s.empty() || tr.gas_temperature_K.size() != tr.t_s.size() ||
+        tr.film_temperature_K.size() != tr.t_s.size())
+      return;
+    s.seen = true;
+    s.gas_last = tr.gas_temperature_K.back();
+    s.film_last = tr.film_temperature_K.back();
+    while (s.next < obs_.size() && obs_[s.next].t_s <= tr.t_s.back()) {
+      const double t = obs_[s.next].t_s;
+      s.chi2 += term(obs_[s.next], ensemble::interp_linear(tr.t_s, tr.gas_temperature_K, t),
+                     ensemble::interp_linear(tr.t_s, tr.film_temperature_K, t));
+      ++s.next;
+    }
+  }
+  //! The sum of slot j (infinite when its flight never reported a record).
+  double chi2(std::size_t j) const {
+    const State& s = state_[j];
+    if (!active()) return 0.0;
+    if (!s.seen) return std::numeric_limits<double>::infinity();
+    double c = s.chi2;
+    for (std::size_t i = s.next; i < obs_.size(); ++i) c += term(obs_[i], s.gas_last, s.film_last);
+    return c;
+  }
+
+ private:
+  double term(const Obs& o, double gas, double film) const {
+    double c = 0.0;
+    if (std::isfinite(o.gas_T))
+      c += (gas - o.gas_T) * (gas - o.gas_T) /
+           (n_.sigma_gas_temperature_K * n_.sigma_gas_temperature_K);
+    if (std::isfinite(o.film_T))
+      c += (film - o.film_T) * (film - o.film_T) /
+           (n_.sigma_film_temperature_K * n_.sigma_film_temperature_K);
+    return o.weight * c;
+  }
+  struct State {
+    std::size_t next = 0;
+    double chi2 = 0.0, gas_last = kNoValue, film_last = kNoValue;
+    bool seen = false;
+  };
+  std::vector<Obs> obs_;
+  const NoiseModel& n_;
+  std::vector<State> state_;
+};
+
 //! -2 log L (the chi^2) of each particle of a run against the observations
-//! (infinite for a failed flight and the slots listed in skip).
+//! (infinite for a failed flight and the slots listed in skip); the
+//! temperature terms, when given, are added after the position terms (so
+//! that the early rejection's partial sums stay lower bounds).
 std::vector<double> chi2_of(const EnsembleRun& r, const PreparedEnsemble& p,
                             const std::vector<Obs>& obs, const NoiseModel& n,
-                            const std::vector<char>* skip = nullptr) {
+                            const std::vector<char>* skip = nullptr,
+                            const ThermalTerms* thermal = nullptr) {
   const double gstep = p.grid_t_s.size() > 1 ? p.grid_t_s[1] : 60.0;
   const double tstep = p.track_t_s.size() > 1 ? p.track_t_s[1] : 60.0;
   std::vector<double> out(r.members.size(), std::numeric_limits<double>::infinity());
@@ -176,6 +245,7 @@ std::vector<double> chi2_of(const EnsembleRun& r, const PreparedEnsemble& p,
     };
     double chi2 = 0.0;
     for (const Obs& o : obs) chi2 += obs_chi2(o, n, z_at, v_at, pos_at);
+    if (thermal) chi2 += thermal->chi2(j);
     out[j] = std::isfinite(chi2) ? chi2 : std::numeric_limits<double>::infinity();
   }
   return out;
@@ -279,11 +349,17 @@ class EarlyRejection {
 //! Flies every particle through the member machinery.
 EnsembleRun fly(const PreparedEnsemble& p, const std::vector<Particle>& ps, const Groups& g,
                 double max_time_s, int threads, double cutdown_s = kNoValue,
-                EarlyRejection* early = nullptr) {
+                EarlyRejection* early = nullptr, ThermalTerms* thermal = nullptr) {
   ensemble::RunOptions o;
   o.threads = threads;
-  if (early)
-    o.abandon = [early](std::int64_t id, const flight::Trajectory& tr) { return (*early)(id, tr); };
+  if (thermal && !thermal->active()) thermal = nullptr;
+  if (thermal) thermal->reset();
+  o.full_trajectory = thermal != nullptr;
+  if (early || thermal)
+    o.abandon = [early, thermal](std::int64_t id, const flight::Trajectory& tr) {
+      if (thermal) (*thermal)(id, tr);
+      return early ? (*early)(id, tr) : false;
+    };
   o.member_config = [&](std::int64_t id, std::int64_t* date_index, std::vector<double>* sampled) {
     const Particle& q = ps[static_cast<std::size_t>(id)];
     *date_index = static_cast<std::int64_t>(q.date_index);
@@ -398,6 +474,8 @@ void NoiseModel::validate() const {
   positive("sigma_altitude_m", sigma_altitude_m);
   positive("sigma_vertical_speed_mps", sigma_vertical_speed_mps);
   positive("sigma_horizontal_m", sigma_horizontal_m);
+  positive("sigma_gas_temperature_K", sigma_gas_temperature_K);
+  positive("sigma_film_temperature_K", sigma_film_temperature_K);
   positive("decorrelation_s", decorrelation_s);
   positive("max_speed_interval_s", max_speed_interval_s);
 }
@@ -443,6 +521,8 @@ TrackResult run_track(const PreparedEnsemble& prepared, const Telemetry& tel,
     if (t < 0.0 || f.time_unix > res.now_unix) continue;
     Obs o{t, f.lat_deg, f.lon_deg, f.altitude_m, 1.0};
     o.ascent_rate = f.ascent_rate_mps;
+    o.gas_T = f.gas_temperature_K;
+    o.film_T = f.film_temperature_K;
     if (!obs.empty()) {
       const Obs& p = obs.back();
       const double dt = t - p.t_s;
@@ -468,7 +548,8 @@ TrackResult run_track(const PreparedEnsemble& prepared, const Telemetry& tel,
   double e = 0.0, v = 0.0;
   for (const Obs& o : obs) {
     const double k = 2.0 /*horizontal*/ + 1.0 + (std::isfinite(o.vz) ? 1.0 : 0.0) +
-                     (std::isfinite(o.ascent_rate) ? 1.0 : 0.0);
+                     (std::isfinite(o.ascent_rate) ? 1.0 : 0.0) +
+                     (std::isfinite(o.gas_T) ? 1.0 : 0.0) + (std::isfinite(o.film_T) ? 1.0 : 0.0);
     e += o.weight * k;
     v += 2.0 * o.weight * o.weight * k;
   }
@@ -485,6 +566,7 @@ TrackResult run_track(const PreparedEnsemble& prepared, const Telemetry& tel,
   const Groups g = make_groups(c);
   res.groups = g.members;
   EarlyRejection early(ps, obs, opt.noise, n);
+  ThermalTerms thermal(obs, opt.noise, n);
   const std::size_t ng = g.members.size();
   // Stage 0: the ensemble's own members (their dates and uniforms).
   std::vector<Particle> parts(n);
@@ -512,7 +594,9 @@ TrackResult run_track(const PreparedEnsemble& prepared, const Telemetry& tel,
     const auto xs = values_of(c, g, p);
     prior_values.insert(prior_values.end(), xs.begin(), xs.end());
   }
-  std::vector<double> chi2 = chi2_of(fly(ps, parts, g, stage_end, opt.threads), ps, obs, opt.noise);
+  std::vector<double> chi2 =
+      chi2_of(fly(ps, parts, g, stage_end, opt.threads, kNoValue, nullptr, &thermal), ps, obs,
+              opt.noise, nullptr, &thermal);
   res.flights += static_cast<int>(n);
   std::vector<double> logw(n, 0.0);
   for (std::size_t j = 0; j < n; ++j)
@@ -671,11 +755,11 @@ TrackResult run_track(const PreparedEnsemble& prepared, const Telemetry& tel,
           early.arm(j, log_u[j], [&log_accept, j](double pc) { return log_accept(j, pc); });
       }
       const EnsembleRun prun = fly(ps, prop, g, stage_end, opt.threads, kNoValue,
-                                   opt.early_rejection ? &early : nullptr);
+                                   opt.early_rejection ? &early : nullptr, &thermal);
       std::vector<char> abandoned(n, 0);
       for (std::size_t j = 0; j < n; ++j)
         abandoned[j] = opt.early_rejection && early.rejected(j) ? 1 : 0;
-      const std::vector<double> pchi2 = chi2_of(prun, ps, obs, opt.noise, &abandoned);
+      const std::vector<double> pchi2 = chi2_of(prun, ps, obs, opt.noise, &abandoned, &thermal);
       res.flights += static_cast<int>(n);
       for (std::size_t j = 0; j < n; ++j) res.flights_rejected_early += abandoned[j];
       std::size_t acc_move = 0;
@@ -875,6 +959,10 @@ void write_track_hdf5(const std::filesystem::path& path, const TrackResult& r, c
     t.write_scalar("sigma_vertical_speed_mps", o.noise.sigma_vertical_speed_mps, "m/s",
                    "noise model");
     t.write_scalar("sigma_horizontal_m", o.noise.sigma_horizontal_m, "m", "noise model");
+    t.write_scalar("sigma_gas_temperature_K", o.noise.sigma_gas_temperature_K, "K",
+                   "noise model");
+    t.write_scalar("sigma_film_temperature_K", o.noise.sigma_film_temperature_K, "K",
+                   "noise model");
     t.write_scalar("decorrelation_s", o.noise.decorrelation_s, "s", "noise model");
     {
       io::H5Group s = t.group("stages");

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -13,6 +14,7 @@
 #include <thread>
 
 #include "sabat/core/error.hpp"
+#include "sabat/ensemble/runner.hpp"
 #include "sabat/ensemble/statistics.hpp"
 #include "sabat/geo/gshhg.hpp"
 #include "sabat/geo/polygon.hpp"
@@ -275,4 +277,70 @@ TEST(Tracker, TerminationPlanner) {
   ASSERT_EQ(a.polygons.size(), 2u);
   EXPECT_TRUE(a.polygons[1].contains(later.landing.lat_deg, later.landing.lon_deg));
   EXPECT_FALSE(a.polygons[1].contains(now.landing.lat_deg, now.landing.lon_deg));
+}
+
+// The gas temperature in the likelihood: a twin's telemetry with and without
+// the truth's gas temperature (gas_temperature_K, the model's own value at
+// each fix, as a thermistor would read it up to its error). The film's
+// infrared emissivity thermal.eps and the outgoing long-wave radiation
+// thermal.olr_Wm2 set the gas temperature in the polar night (the balloon's
+// heating is the ground's infrared alone) but hardly the first hour's
+// altitude and position, so the column must pull their posterior toward the
+// truth's values: the weighted squared error about the truth of each
+// (posterior variance + bias^2), in prior standard deviations, must fall.
+TEST(Tracker, GasTemperatureConditionsTheOptics) {
+  const ensemble::PreparedEnsemble p = december(24);
+  const track::TwinTruth truth = track::fly_truth(p, 4242, 2);
+  const std::string csv = track::twin_telemetry_csv(truth, 3 * 3600.0, {}, 99);
+  // The same fixes with a gas_temperature_K column from the truth's trajectory.
+  std::string with_t;
+  {
+    const flight::Trajectory& tr = truth.result.trajectory;
+    std::size_t a = 0;
+    bool header = true;
+    while (a < csv.size()) {
+      const auto b = csv.find('\n', a);
+      const std::string line = csv.substr(a, b - a);
+      a = b + 1;
+      if (line.empty() || line[0] == '#') {
+        with_t += line + "\n";
+        continue;
+      }
+      if (header) {
+        with_t += line + ",gas_temperature_K\n";
+        header = false;
+        continue;
+      }
+      // (the CSV's whole seconds may put the launch fix a fraction before t = 0)
+      const double t = std::clamp(
+          std::stod(line.substr(0, line.find(','))) - truth.launch_time_unix, 0.0, tr.t_s.back());
+      with_t += fmt::format("{},{:.2f}\n", line,
+                            ensemble::interp_linear(tr.t_s, tr.gas_temperature_K, t));
+    }
+  }
+  const track::Telemetry tel0 = track::parse_telemetry(csv, "twin.csv");
+  const track::Telemetry tel1 = track::parse_telemetry(with_t, "twin-T.csv");
+  ASSERT_TRUE(tel1.rejected.empty()) << tel1.rejection_messages()[0];
+  ASSERT_EQ(tel0.fixes.size(), tel1.fixes.size());
+  ASSERT_TRUE(std::isfinite(tel1.fixes.back().gas_temperature_K));
+  const track::TrackResult r0 = track::run_track(p, tel0, {});
+  const track::TrackResult r1 = track::run_track(p, tel1, {});
+  EXPECT_TRUE(r1.consistent) << r1.consistency;
+  EXPECT_GT(r1.chi2_expected, r0.chi2_expected);  // the temperature terms are counted
+  for (const std::string name : {"thermal.eps", "thermal.olr_Wm2"}) {
+    std::size_t i = 0;
+    while (i < p.config.uncertain.size() && p.config.uncertain[i].name != name) ++i;
+    ASSERT_LT(i, p.config.uncertain.size()) << name;
+    const double x = truth.values[i];
+    auto err2 = [&](const track::ParameterPosterior& pp) {
+      const double b = (pp.posterior.mean - x) / pp.prior.std, s = pp.posterior.std / pp.prior.std;
+      return b * b + s * s;
+    };
+    const double e0 = err2(r0.parameters[i]), e1 = err2(r1.parameters[i]);
+    std::printf("%s: truth %.4g; without T: %.4g +- %.3g; with T: %.4g +- %.3g (prior sd %.3g)\n",
+                name.c_str(), x, r0.parameters[i].posterior.mean, r0.parameters[i].posterior.std,
+                r1.parameters[i].posterior.mean, r1.parameters[i].posterior.std,
+                r0.parameters[i].prior.std);
+    EXPECT_LT(e1, e0) << name;
+  }
 }

@@ -138,6 +138,9 @@ struct RunOptions {
   //! true for its trajectory so far (flight::SimulationOptions::abandon;
   //! the tracker's early rejection). Called from the member's thread only.
   std::function<bool(std::int64_t id, const flight::Trajectory&)> abandon;
+  //! The trajectory given to abandon holds every column (temperatures, gas,
+  //! ...; the tracker's temperature terms), not only the kinematic ones.
+  bool full_trajectory = false;
   //! Test hook: members whose id is listed throw inside their slot.
   std::vector<std::int64_t> inject_failure;
   //! Members finished by an earlier, interrupted run (checkpoint.hpp):

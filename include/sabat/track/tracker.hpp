@@ -50,6 +50,16 @@ struct NoiseModel {
   double sigma_vertical_speed_mps = 1.0;
   //! [m] horizontal position: sounding winds vs the winds met.
   double sigma_horizontal_m = 2000.0;
+  //! [K] lifting-gas temperature (the gas_temperature_K column) against the
+  //! model's gas temperature at the fix: a gas thermistor's +-1-2 K plus the
+  //! thermal model's own error, a few kelvin (its inputs, the sky and
+  //! ground infrared and the optics, are sampled or climatological, not
+  //! measured): 3 K. A judgment, not a calibration: no real record is shipped.
+  double sigma_gas_temperature_K = 3.0;
+  //! [K] film temperature (film_temperature_K): a film thermistor reads the
+  //! film plus its own radiative heating (+-2 K and more in sunlight), and
+  //! the film's balance is the most radiation-driven part of the model: 5 K.
+  double sigma_film_temperature_K = 5.0;
   //! [s] correlation time of the model error: a fix following the previous
   //! one by dt counts with weight min(1, dt / decorrelation_s), so that
   //! dense telemetry does not claim more independent information than it has.
