@@ -279,6 +279,67 @@ TEST(Tracker, TerminationPlanner) {
   EXPECT_FALSE(a.polygons[1].contains(now.landing.lat_deg, now.landing.lon_deg));
 }
 
+// Weather from a gridded forecast (the shipped GFS 2011-01-15 12 UTC grid,
+// one forecast, physics sampled): a twin's first hour conditions the
+// particles, and the spread of the position at the end of the 4 h flights
+// shrinks against the unconditioned ensemble's. With one weather draw the
+// prior spread is the physics' alone (free lift, drag, masses, optics give
+// different float altitudes and so different winds); an hour of ascent fixes
+// the climb rate and the float altitude the particles head for.
+TEST(Tracker, GriddedWeatherTrack) {
+  ensemble::EnsembleConfig c = ensemble::load_ensemble_file(
+      std::string(SABAT_SOURCE_DIR) + "/ensembles/gfs-2011-01-15-ensemble.toml");
+  c.members = 24;
+  c.duration_s = 4 * 3600.0;
+  c.flight.termination.max_flight_time_s = c.duration_s;
+  const ensemble::PreparedEnsemble p = ensemble::prepare_ensemble(c);
+  const ensemble::EnsembleRun prior_run = ensemble::run_ensemble(p, {});
+  std::vector<double> la, lo, w(prior_run.members.size(), 1.0);
+  for (const auto& m : prior_run.members) {
+    la.push_back(m.summary.final_lat_deg);
+    lo.push_back(m.summary.final_lon_deg);
+  }
+  track::PositionForecast prior;
+  track::position_summary(la, lo, w, prior);
+  const track::TwinTruth truth = track::fly_truth(p, 4242, 1);
+  const track::Telemetry tel =
+      track::parse_telemetry(track::twin_telemetry_csv(truth, 3600.0, {}, 99), "twin.csv");
+  ASSERT_TRUE(tel.rejected.empty()) << tel.rejection_messages()[0];
+  const track::TrackResult r = track::run_track(p, tel, {});
+  EXPECT_TRUE(r.consistent) << r.consistency;
+  const auto& ts = truth.result.summary;
+  const double e0 = ensemble::geodesic_distance_km(prior.lat_deg, prior.lon_deg, ts.final_lat_deg,
+                                                   ts.final_lon_deg);
+  const double e1 = ensemble::geodesic_distance_km(
+      r.final_position.lat_deg, r.final_position.lon_deg, ts.final_lat_deg, ts.final_lon_deg);
+  std::printf("GFS twin: prior r90 %.1f km, error %.1f km; posterior r90 %.1f km, error %.1f km\n",
+              prior.r90_km, e0, r.final_position.r90_km, e1);
+  // Measured: prior r90 25.9 km, posterior 2.8 km; the bound (half) fails
+  // for an unconditioned ensemble, whose ratio is 1.
+  EXPECT_LT(r.final_position.r90_km, prior.r90_km / 2.0);
+  EXPECT_LE(e1, r.final_position.r90_km + 1.0);
+  // The command on the same telemetry and the shipped file (its 10 h
+  // flights, 16 particles): it succeeds and writes the weighted particles.
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("sabat-track-gfs-" + std::to_string(getpid()));
+  std::filesystem::create_directories(dir);
+  {
+    std::ofstream f(dir / "twin.csv");
+    f << track::twin_telemetry_csv(truth, 3600.0, {}, 99);
+  }
+  const std::string out = run_cli(
+      "track " + std::string(SABAT_SOURCE_DIR) + "/ensembles/gfs-2011-01-15-ensemble.toml " +
+      (dir / "twin.csv").string() + " -o " + (dir / "t.h5").string() +
+      " --members 16 --threads 2 --quiet");
+  EXPECT_NE(out.find("[exit 0]"), std::string::npos) << out;
+  const std::vector<double> wt = io::read_double_dataset(dir / "t.h5", "members/weight");
+  ASSERT_EQ(wt.size(), 16u);
+  double sw = 0.0;
+  for (double x : wt) sw += x;
+  EXPECT_NEAR(sw, 1.0, 1e-12);
+  std::filesystem::remove_all(dir);
+}
+
 // The gas temperature in the likelihood: a twin's telemetry with and without
 // the truth's gas temperature (gas_temperature_K, the model's own value at
 // each fix, as a thermistor would read it up to its error). The film's
