@@ -69,7 +69,8 @@ struct Obs {
   double vz = kNoValue;           // mean vertical speed since the previous fix
   double vz_t0 = kNoValue;        // the previous fix's time
   double ascent_rate = kNoValue;  // the column, when given
-  double gas_T = kNoValue, film_T = kNoValue;  // [K] the columns, when given
+  // [K] the gas and film temperature columns, when given
+  double gas_T = kNoValue, film_T = kNoValue;
 };
 
 struct Groups {
@@ -959,8 +960,7 @@ void write_track_hdf5(const std::filesystem::path& path, const TrackResult& r, c
     t.write_scalar("sigma_vertical_speed_mps", o.noise.sigma_vertical_speed_mps, "m/s",
                    "noise model");
     t.write_scalar("sigma_horizontal_m", o.noise.sigma_horizontal_m, "m", "noise model");
-    t.write_scalar("sigma_gas_temperature_K", o.noise.sigma_gas_temperature_K, "K",
-                   "noise model");
+    t.write_scalar("sigma_gas_temperature_K", o.noise.sigma_gas_temperature_K, "K", "noise model");
     t.write_scalar("sigma_film_temperature_K", o.noise.sigma_film_temperature_K, "K",
                    "noise model");
     t.write_scalar("decorrelation_s", o.noise.decorrelation_s, "s", "noise model");

@@ -327,10 +327,10 @@ TEST(Tracker, GriddedWeatherTrack) {
     std::ofstream f(dir / "twin.csv");
     f << track::twin_telemetry_csv(truth, 3600.0, {}, 99);
   }
-  const std::string out = run_cli(
-      "track " + std::string(SABAT_SOURCE_DIR) + "/ensembles/gfs-2011-01-15-ensemble.toml " +
-      (dir / "twin.csv").string() + " -o " + (dir / "t.h5").string() +
-      " --members 16 --threads 2 --quiet");
+  const std::string out =
+      run_cli("track " + std::string(SABAT_SOURCE_DIR) +
+              "/ensembles/gfs-2011-01-15-ensemble.toml " + (dir / "twin.csv").string() + " -o " +
+              (dir / "t.h5").string() + " --members 16 --threads 2 --quiet");
   EXPECT_NE(out.find("[exit 0]"), std::string::npos) << out;
   const std::vector<double> wt = io::read_double_dataset(dir / "t.h5", "members/weight");
   ASSERT_EQ(wt.size(), 16u);
