@@ -384,9 +384,14 @@ TEST(Tracker, GasTemperatureConditionsTheOptics) {
   ASSERT_TRUE(tel1.rejected.empty()) << tel1.rejection_messages()[0];
   ASSERT_EQ(tel0.fixes.size(), tel1.fixes.size());
   ASSERT_TRUE(std::isfinite(tel1.fixes.back().gas_temperature_K));
-  const track::TrackResult r0 = track::run_track(p, tel0, {});
-  const track::TrackResult r1 = track::run_track(p, tel1, {});
+  track::TrackOptions one, two;
+  one.threads = 1;
+  two.threads = 2;
+  const track::TrackResult r0 = track::run_track(p, tel0, two);
+  const track::TrackResult r1 = track::run_track(p, tel1, two);
   EXPECT_TRUE(r1.consistent) << r1.consistency;
+  // The temperature terms are per particle: bitwise the same on one thread.
+  EXPECT_EQ(track::run_track(p, tel1, one).weight, r1.weight);
   EXPECT_GT(r1.chi2_expected, r0.chi2_expected);  // the temperature terms are counted
   for (const std::string name : {"thermal.eps", "thermal.olr_Wm2"}) {
     std::size_t i = 0;
