@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -13,6 +14,7 @@
 #include <thread>
 
 #include "sabat/core/error.hpp"
+#include "sabat/ensemble/runner.hpp"
 #include "sabat/ensemble/statistics.hpp"
 #include "sabat/geo/gshhg.hpp"
 #include "sabat/geo/polygon.hpp"
@@ -275,4 +277,136 @@ TEST(Tracker, TerminationPlanner) {
   ASSERT_EQ(a.polygons.size(), 2u);
   EXPECT_TRUE(a.polygons[1].contains(later.landing.lat_deg, later.landing.lon_deg));
   EXPECT_FALSE(a.polygons[1].contains(now.landing.lat_deg, now.landing.lon_deg));
+}
+
+// Weather from a gridded forecast (the shipped GFS 2011-01-15 12 UTC grid,
+// one forecast, physics sampled): a twin's first hour conditions the
+// particles, and the spread of the position at the end of the 4 h flights
+// shrinks against the unconditioned ensemble's. With one weather draw the
+// prior spread is the physics' alone (free lift, drag, masses, optics give
+// different float altitudes and so different winds); an hour of ascent fixes
+// the climb rate and the float altitude the particles head for.
+TEST(Tracker, GriddedWeatherTrack) {
+  ensemble::EnsembleConfig c = ensemble::load_ensemble_file(
+      std::string(SABAT_SOURCE_DIR) + "/ensembles/gfs-2011-01-15-ensemble.toml");
+  c.members = 24;
+  c.duration_s = 4 * 3600.0;
+  c.flight.termination.max_flight_time_s = c.duration_s;
+  const ensemble::PreparedEnsemble p = ensemble::prepare_ensemble(c);
+  const ensemble::EnsembleRun prior_run = ensemble::run_ensemble(p, {});
+  std::vector<double> la, lo, w(prior_run.members.size(), 1.0);
+  for (const auto& m : prior_run.members) {
+    la.push_back(m.summary.final_lat_deg);
+    lo.push_back(m.summary.final_lon_deg);
+  }
+  track::PositionForecast prior;
+  track::position_summary(la, lo, w, prior);
+  const track::TwinTruth truth = track::fly_truth(p, 4242, 1);
+  const track::Telemetry tel =
+      track::parse_telemetry(track::twin_telemetry_csv(truth, 3600.0, {}, 99), "twin.csv");
+  ASSERT_TRUE(tel.rejected.empty()) << tel.rejection_messages()[0];
+  const track::TrackResult r = track::run_track(p, tel, {});
+  EXPECT_TRUE(r.consistent) << r.consistency;
+  const auto& ts = truth.result.summary;
+  const double e0 = ensemble::geodesic_distance_km(prior.lat_deg, prior.lon_deg, ts.final_lat_deg,
+                                                   ts.final_lon_deg);
+  const double e1 = ensemble::geodesic_distance_km(
+      r.final_position.lat_deg, r.final_position.lon_deg, ts.final_lat_deg, ts.final_lon_deg);
+  std::printf("GFS twin: prior r90 %.1f km, error %.1f km; posterior r90 %.1f km, error %.1f km\n",
+              prior.r90_km, e0, r.final_position.r90_km, e1);
+  // Measured: prior r90 25.9 km, posterior 2.8 km; the bound (half) fails
+  // for an unconditioned ensemble, whose ratio is 1.
+  EXPECT_LT(r.final_position.r90_km, prior.r90_km / 2.0);
+  EXPECT_LE(e1, r.final_position.r90_km + 1.0);
+  // The command on the same telemetry and the shipped file (its 10 h
+  // flights, 16 particles): it succeeds and writes the weighted particles.
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("sabat-track-gfs-" + std::to_string(getpid()));
+  std::filesystem::create_directories(dir);
+  {
+    std::ofstream f(dir / "twin.csv");
+    f << track::twin_telemetry_csv(truth, 3600.0, {}, 99);
+  }
+  const std::string out =
+      run_cli("track " + std::string(SABAT_SOURCE_DIR) +
+              "/ensembles/gfs-2011-01-15-ensemble.toml " + (dir / "twin.csv").string() + " -o " +
+              (dir / "t.h5").string() + " --members 16 --threads 2 --quiet");
+  EXPECT_NE(out.find("[exit 0]"), std::string::npos) << out;
+  const std::vector<double> wt = io::read_double_dataset(dir / "t.h5", "members/weight");
+  ASSERT_EQ(wt.size(), 16u);
+  double sw = 0.0;
+  for (double x : wt) sw += x;
+  EXPECT_NEAR(sw, 1.0, 1e-12);
+  std::filesystem::remove_all(dir);
+}
+
+// The gas temperature in the likelihood: a twin's telemetry with and without
+// the truth's gas temperature (gas_temperature_K, the model's own value at
+// each fix, as a thermistor would read it up to its error). The film's
+// infrared emissivity thermal.eps and the outgoing long-wave radiation
+// thermal.olr_Wm2 set the gas temperature in the polar night (the balloon's
+// heating is the ground's infrared alone) but hardly the first hour's
+// altitude and position, so the column must pull their posterior toward the
+// truth's values: the weighted squared error about the truth of each
+// (posterior variance + bias^2), in prior standard deviations, must fall.
+TEST(Tracker, GasTemperatureConditionsTheOptics) {
+  const ensemble::PreparedEnsemble p = december(24);
+  const track::TwinTruth truth = track::fly_truth(p, 4242, 2);
+  const std::string csv = track::twin_telemetry_csv(truth, 3 * 3600.0, {}, 99);
+  // The same fixes with a gas_temperature_K column from the truth's trajectory.
+  std::string with_t;
+  {
+    const flight::Trajectory& tr = truth.result.trajectory;
+    std::size_t a = 0;
+    bool header = true;
+    while (a < csv.size()) {
+      const auto b = csv.find('\n', a);
+      const std::string line = csv.substr(a, b - a);
+      a = b + 1;
+      if (line.empty() || line[0] == '#') {
+        with_t += line + "\n";
+        continue;
+      }
+      if (header) {
+        with_t += line + ",gas_temperature_K\n";
+        header = false;
+        continue;
+      }
+      // (the CSV's whole seconds may put the launch fix a fraction before t = 0)
+      const double t = std::clamp(
+          std::stod(line.substr(0, line.find(','))) - truth.launch_time_unix, 0.0, tr.t_s.back());
+      with_t += fmt::format("{},{:.2f}\n", line,
+                            ensemble::interp_linear(tr.t_s, tr.gas_temperature_K, t));
+    }
+  }
+  const track::Telemetry tel0 = track::parse_telemetry(csv, "twin.csv");
+  const track::Telemetry tel1 = track::parse_telemetry(with_t, "twin-T.csv");
+  ASSERT_TRUE(tel1.rejected.empty()) << tel1.rejection_messages()[0];
+  ASSERT_EQ(tel0.fixes.size(), tel1.fixes.size());
+  ASSERT_TRUE(std::isfinite(tel1.fixes.back().gas_temperature_K));
+  track::TrackOptions one, two;
+  one.threads = 1;
+  two.threads = 2;
+  const track::TrackResult r0 = track::run_track(p, tel0, two);
+  const track::TrackResult r1 = track::run_track(p, tel1, two);
+  EXPECT_TRUE(r1.consistent) << r1.consistency;
+  // The temperature terms are per particle: bitwise the same on one thread.
+  EXPECT_EQ(track::run_track(p, tel1, one).weight, r1.weight);
+  EXPECT_GT(r1.chi2_expected, r0.chi2_expected);  // the temperature terms are counted
+  for (const std::string name : {"thermal.eps", "thermal.olr_Wm2"}) {
+    std::size_t i = 0;
+    while (i < p.config.uncertain.size() && p.config.uncertain[i].name != name) ++i;
+    ASSERT_LT(i, p.config.uncertain.size()) << name;
+    const double x = truth.values[i];
+    auto err2 = [&](const track::ParameterPosterior& pp) {
+      const double b = (pp.posterior.mean - x) / pp.prior.std, s = pp.posterior.std / pp.prior.std;
+      return b * b + s * s;
+    };
+    const double e0 = err2(r0.parameters[i]), e1 = err2(r1.parameters[i]);
+    std::printf("%s: truth %.4g; without T: %.4g +- %.3g; with T: %.4g +- %.3g (prior sd %.3g)\n",
+                name.c_str(), x, r0.parameters[i].posterior.mean, r0.parameters[i].posterior.std,
+                r1.parameters[i].posterior.mean, r1.parameters[i].posterior.std,
+                r0.parameters[i].prior.std);
+    EXPECT_LT(e1, e0) << name;
+  }
 }
