@@ -185,17 +185,17 @@ TEST(DragFloor, VariableModelCreepIsVisibleAndItsCostBounded) {
   const flight::FlightConfig fc =
       flight::load_flight_file(std::string(SABAT_SOURCE_DIR) + "/ensembles/isa-variable.toml");
   const auto atm = flight::make_atmosphere(fc);
-  const flight::FlightResult r = flight::simulate_flight(fc, *atm, {false, false});
+  const flight::FlightResult r = flight::simulate_flight(fc, *atm, {false, false, true, nullptr});
   EXPECT_GT(r.summary.drag_floor_time_s, 1.0 * 3600.0);
   EXPECT_LT(r.summary.rhs_evaluations, 1200000);
   flight::FlightConfig f4 = fc;
   f4.drag.u_floor *= 4.0;
-  const flight::FlightResult r4 = flight::simulate_flight(f4, *atm, {false, false});
+  const flight::FlightResult r4 = flight::simulate_flight(f4, *atm, {false, false, true, nullptr});
   EXPECT_LT(2 * r4.summary.rhs_evaluations, r.summary.rhs_evaluations);
   // The capped models never sit at the floor (C_d saturates first).
   flight::FlightConfig pa = fc;
   pa.drag.model = physics::DragModel::PerAxis;
-  EXPECT_EQ(flight::simulate_flight(pa, *atm, {false, false}).summary.drag_floor_time_s, 0.0);
+  EXPECT_EQ(flight::simulate_flight(pa, *atm, {false, false, true, nullptr}).summary.drag_floor_time_s, 0.0);
 }
 
 // [atmosphere] above_top = "none" (docs/physics.md §7): no air above each
