@@ -1,5 +1,7 @@
 #include "sabat/track/terminate.hpp"
 
+#include "sabat/io/hdf5.hpp"
+
 #include <fmt/format.h>
 
 #include <algorithm>

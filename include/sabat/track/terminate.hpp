@@ -12,8 +12,11 @@
 #include <utility>
 #include <vector>
 
-#include "sabat/io/hdf5.hpp"
 #include "sabat/track/tracker.hpp"
+
+namespace sabat::io {
+class H5Location;  // sabat/io/hdf5.hpp (HDF5 stays out of the public headers)
+}
 
 namespace sabat::track {
 
