@@ -12,13 +12,11 @@
 #include "sabat/core/time.hpp"
 #include "sabat/flight/keys.hpp"
 #include "sabat/io/toml_reader.hpp"
+#include "../io/toml_tables.hpp"
 
 namespace sabat::forecast {
 
 namespace {
-
-// The tables only a campaign has; the rest is a window file.
-constexpr const char* kCampaignTables[] = {"site", "data", "forecast"};
 
 // Bounds of the [data] numbers: those of `sabat fetch` (fetch.cpp, http.cpp).
 constexpr Bounds kCacheGbBounds = Bounds::nonnegative(1e6);
@@ -29,38 +27,6 @@ constexpr Bounds kBackoffBounds = Bounds::positive(120.0);  // the backoff's cei
 //! A final ensemble of 10^7 members is far beyond a launch day's budget
 //! (docs/performance.md: ~100 flights/s per core).
 constexpr long long kMaxEnsembleMembers = 10'000'000;
-
-void mark_lines(const toml::node& n, std::set<int>& lines) {
-  const toml::source_region& r = n.source();
-  if (r.begin.line > 0)
-    for (auto l = r.begin.line; l <= std::max(r.begin.line, r.end.line); ++l)
-      lines.insert(static_cast<int>(l));
-  if (const toml::table* t = n.as_table()) {
-    for (const auto& [k, v] : *t) {
-      if (k.source().begin.line > 0) lines.insert(static_cast<int>(k.source().begin.line));
-      mark_lines(v, lines);
-    }
-  } else if (const toml::array* a = n.as_array()) {
-    for (const toml::node& e : *a) mark_lines(e, lines);
-  }
-}
-
-// The text with the campaign's own tables blanked line by line: the window
-// reader sees a window file whose line numbers are those of the campaign.
-std::string window_part(const std::string& text, const toml::table& tbl) {
-  std::set<int> lines;
-  for (const char* name : kCampaignTables)
-    if (const toml::node* n = tbl.get(name)) mark_lines(*n, lines);
-  std::istringstream in(text);
-  std::ostringstream out;
-  std::string line;
-  int no = 0;
-  while (std::getline(in, line)) {
-    ++no;
-    out << (lines.count(no) ? std::string() : line) << '\n';
-  }
-  return out.str();
-}
 
 Site read_site(io::TableReader& t) {
   Site s;
@@ -203,7 +169,8 @@ Campaign parse_campaign(const std::string& text, const std::filesystem::path& pa
   }
   // The rest is a window file, read by the window reader itself: checked
   // here with no weather files (nothing is loaded before the download).
-  c.window_text = window_part(c.text, tbl);
+  // The campaign's own tables blanked: the window reader sees the campaign's line numbers.
+  c.window_text = io::without_tables(c.text, tbl, {"site", "data", "forecast"});
   c.checked = campaign_window(c, {});
   return c;
 }

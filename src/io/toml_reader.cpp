@@ -1,5 +1,8 @@
 #include "sabat/io/toml_reader.hpp"
 
+#include "toml_tables.hpp"
+
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <sstream>
@@ -330,6 +333,39 @@ void check_input_kind(const toml::table& t, const std::string& source, InputKind
       : kind == InputKind::Ensemble ? "ensemble-file"
       : kind == InputKind::Window   ? "window-file"
                                     : "forecast"));
+}
+
+namespace {
+void mark_lines(const toml::node& n, std::set<int>& lines) {
+  const toml::source_region& r = n.source();
+  if (r.begin.line > 0)
+    for (auto l = r.begin.line; l <= std::max(r.begin.line, r.end.line); ++l)
+      lines.insert(static_cast<int>(l));
+  if (const toml::table* t = n.as_table()) {
+    for (const auto& [k, v] : *t) {
+      if (k.source().begin.line > 0) lines.insert(static_cast<int>(k.source().begin.line));
+      mark_lines(v, lines);
+    }
+  } else if (const toml::array* a = n.as_array()) {
+    for (const toml::node& e : *a) mark_lines(e, lines);
+  }
+}
+}  // namespace
+
+std::string without_tables(const std::string& text, const toml::table& tbl,
+                           std::initializer_list<const char*> names) {
+  std::set<int> lines;
+  for (const char* name : names)
+    if (const toml::node* n = tbl.get(name)) mark_lines(*n, lines);
+  std::istringstream in(text);
+  std::ostringstream out;
+  std::string line;
+  int no = 0;
+  while (std::getline(in, line)) {
+    ++no;
+    out << (lines.count(no) ? std::string() : line) << '\n';
+  }
+  return out.str();
 }
 
 toml::table parse_toml(const std::string& text, const std::string& source) {

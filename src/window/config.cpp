@@ -14,6 +14,7 @@
 #include "sabat/flight/keys.hpp"
 #include "sabat/core/time.hpp"
 #include "sabat/io/toml_reader.hpp"
+#include "../io/toml_tables.hpp"
 
 namespace sabat::window {
 
@@ -30,40 +31,6 @@ constexpr Bounds kDurationBounds = Bounds::nonnegative(60.0 * kDay);
 constexpr Bounds kDescentBounds = Bounds::positive(kDay);
 constexpr Bounds kDistanceBounds = Bounds::positive(20040.0);  // half the circumference
 
-// The tables only a window file has; everything else is an ensemble file.
-constexpr const char* kWindowTables[] = {"candidates", "mission"};
-
-void mark_lines(const toml::node& n, std::set<int>& lines) {
-  const toml::source_region& r = n.source();
-  if (r.begin.line > 0)
-    for (auto l = r.begin.line; l <= std::max(r.begin.line, r.end.line); ++l)
-      lines.insert(static_cast<int>(l));
-  if (const toml::table* t = n.as_table()) {
-    for (const auto& [k, v] : *t) {
-      if (k.source().begin.line > 0) lines.insert(static_cast<int>(k.source().begin.line));
-      mark_lines(v, lines);
-    }
-  } else if (const toml::array* a = n.as_array()) {
-    for (const toml::node& e : *a) mark_lines(e, lines);
-  }
-}
-
-// The text with the window tables blanked line by line: the ensemble reader
-// sees an ensemble file whose line numbers are those of the window file.
-std::string ensemble_part(const std::string& text, const toml::table& tbl) {
-  std::set<int> lines;
-  for (const char* name : kWindowTables)
-    if (const toml::node* n = tbl.get(name)) mark_lines(*n, lines);
-  std::istringstream in(text);
-  std::ostringstream out;
-  std::string line;
-  int no = 0;
-  while (std::getline(in, line)) {
-    ++no;
-    out << (lines.count(no) ? std::string() : line) << '\n';
-  }
-  return out.str();
-}
 
 std::filesystem::path resolve(const std::filesystem::path& base_dir, const std::string& p) {
   std::filesystem::path path(p);
@@ -230,7 +197,9 @@ WindowConfig parse_window_toml(const std::string& text, const std::string& sourc
   WindowConfig w;
   w.source = source;
   w.text = text;
-  w.ensemble = ensemble::parse_ensemble_toml(ensemble_part(text, tbl), source, base_dir, adjust_flight);
+  // The tables only a window file has; everything else is an ensemble file.
+  w.ensemble = ensemble::parse_ensemble_toml(
+      io::without_tables(text, tbl, {"candidates", "mission"}), source, base_dir, adjust_flight);
   w.ensemble.text = text;
   w.candidates = read_candidates(*ct);
   w.mission = read_mission(*mt, base_dir);
