@@ -102,6 +102,8 @@ struct RunSettings {
   //! (ensemble/targets.hpp).
   std::vector<ensemble::Target> targets;
   std::int64_t target_batch = 100;
+  //! Windows: window::WindowOptions::batch (adaptive allocation; 0: off).
+  std::int64_t window_batch = 0;
 };
 
 //! What a run leaves to its caller besides its results.

@@ -251,6 +251,7 @@ WindowOutcome window_impl(const std::function<window::WindowConfig()>& read,
   opt.scratch_dir = ensemble::scratch_dir_for(s.checkpoint_output);
   opt.spill_above_bytes = s.spill_above_bytes;
   opt.cancel = s.cancel;
+  opt.batch = s.window_batch;
   if (o.rank() == 0 && s.progress)
     opt.progress = [f = s.progress](std::size_t done, std::size_t total) {
       f(static_cast<std::int64_t>(done), static_cast<std::int64_t>(total));

@@ -22,6 +22,7 @@ struct WindowArgs {
   std::string output;
   std::string csv;
   long long members = 0;
+  long long batch = 0;
   int threads = 0;
   bool quiet = false;
   double max_memory_gb = 0.0;
@@ -40,6 +41,7 @@ RunSettings settings(const WindowArgs& a) {
   RunSettings s;
   s.members = a.members;
   s.threads = a.threads;
+  s.window_batch = a.batch;
   s.resume = a.resume;
   s.test_kill_after = a.test_kill_after;
   s.spill_above_bytes = a.test_spill_above;
@@ -87,6 +89,10 @@ void register_window(CLI::App& app, Action& action) {
   cmd->add_option("--csv", args->csv, "CSV table of the candidates");
   cmd->add_option("--members", args->members, "members per candidate (overrides the file)")
       ->check(integer_at_least(1));
+  cmd->add_option("--batch", args->batch,
+                  "adaptive allocation: fly each candidate's members in batches of N and stop "
+                  "once its go/no-go is settled (docs/window-file.md)")
+      ->check(CLI::Range(1LL, 1000000000LL));
   cmd->add_option("--threads", args->threads, "OpenMP threads (default: all cores)")
       ->check(integer_at_least(1));
   cmd->add_flag("--quiet", args->quiet, "no progress line and no table");

@@ -54,6 +54,16 @@ double olr_from(const ThermalParams& p, double T_ground) {
   return std::isnan(p.olr) ? p.olr_a + p.olr_b * (T_ground - constants::kCelsiusToKelvin) : p.olr;
 }
 
+double albedo_from(const ThermalParams& p, double T_ground) {
+  if (!std::isnan(p.albedo)) return p.albedo;
+  const double w = p.albedo_ramp_K > 0.0
+                       ? std::clamp((p.albedo_ice_T + p.albedo_ramp_K - T_ground) /
+                                        (2.0 * p.albedo_ramp_K),
+                                    0.0, 1.0)
+                       : (T_ground <= p.albedo_ice_T ? 1.0 : 0.0);
+  return p.albedo_ice_free + (p.albedo_ice - p.albedo_ice_free) * w;
+}
+
 double sky_ir(const ThermalParams& p, double h_m, double p_air) {
   const double floor = p.sky_ir_min * std::min(p_air / p.sky_ir_p_min, 1.0);
   return std::max(p.sky_ir_q0 - p.sky_ir_slope * std::max(h_m, 0.0), floor);
@@ -141,7 +151,7 @@ ThermalFluxes thermal_fluxes(const ThermalParams& p, const ThermalInputs& in) {
     const double tau = 0.5 * (std::exp(-0.65 * am) + std::exp(-0.095 * am));
     const double beam = tau * i_sun0;
     const double s_pos = std::max(in.sin_el, 0.0);
-    const double albedo = std::isnan(in.albedo) ? p.albedo : in.albedo;
+    const double albedo = std::isnan(in.albedo) ? albedo_from(p, in.T_ground) : in.albedo;
     const double q_alb = albedo * beam * s_pos;
     const double q_diff = p.diffuse_fraction * i_sun0 * s_pos * (1.0 - tau);
     // The spheroid seen from the Sun (geometry.hpp): one square root.

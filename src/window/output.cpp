@@ -59,8 +59,10 @@ std::string text_table(const PreparedWindow& w, const WindowResult& r) {
   const Mission& m = w.config.mission;
   std::string out;
   out += fmt::format(
-      "Launch window: {} candidates x {} members, seed {}, go rule: {}\n", r.candidates.size(),
-      w.config.ensemble.members, w.config.ensemble.seed,
+      "Launch window: {} candidates x {} members{}, seed {}, go rule: {}\n", r.candidates.size(),
+      w.config.ensemble.members,
+      r.batch > 0 ? fmt::format(" at most (adaptive, batches of {})", r.batch) : std::string(),
+      w.config.ensemble.seed,
       m.go_rule == GoRule::Upper ? "upper 95 % bound < threshold" : "estimate < threshold");
   out += "Risks [%] (threshold):";
   for (std::size_t k = 0; k < kNumRisks; ++k)
@@ -505,6 +507,9 @@ void write_window_hdf5(const std::filesystem::path& path, const PreparedWindow& 
   f.attribute("flight_config_toml", flight::to_toml(e.flight));
   f.attribute("name", e.name);
   f.attribute("members_per_candidate", static_cast<std::int64_t>(e.members));
+  // Adaptive allocation (sabat window --batch): 0 when every candidate flew
+  // members_per_candidate; the members each flew are candidates/members.
+  f.attribute("batch", r.batch);
   f.attribute("n_candidates", static_cast<std::int64_t>(r.candidates.size()));
   f.attribute("duration_s", e.duration_s);
   {

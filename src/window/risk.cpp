@@ -109,6 +109,21 @@ CandidateRisks assess(const std::vector<MemberOutcome>& outcomes, const Mission&
   return c;
 }
 
+bool verdict_settled(const CandidateRisks& c, const Mission& mission) {
+  bool all_below = true;
+  bool any = false;
+  for (std::size_t r = 0; r < kNumRisks; ++r) {
+    const RiskEstimate& e = c.risk[r];
+    if (!e.applicable) continue;
+    if (e.n == 0) return false;  // nothing evaluated yet
+    any = true;
+    const double th = mission.threshold[r];
+    if (e.ci.lo > th) return true;
+    if (!(e.ci.hi < th)) all_below = false;
+  }
+  return any && all_below;
+}
+
 std::vector<std::size_t> rank(const std::vector<CandidateRisks>& c,
                               const std::vector<double>& launch_time_unix) {
   std::vector<std::size_t> idx(c.size());

@@ -188,21 +188,35 @@ WindowResult run_window(const PreparedWindow& w, const WindowOptions& options) {
     CandidateResult& r = out.candidates[c];
     r.launch_time_unix = w.launch_time_unix[c];
     r.sounding = p.dates.front();
-    r.run = options.run_members ? options.run_members(p, ro) : ensemble::run_ensemble(p, ro);
-    r.statistics = ensemble::compute_statistics(p, r.run);
+    const std::int64_t cap = p.config.members;
+    std::int64_t flown = options.batch > 0 ? std::min(options.batch, cap) : cap;
+    ensemble::PreparedEnsemble batch = p;
+    for (;;) {
+      batch.config.members = flown;
+      r.run = options.run_members ? options.run_members(batch, ro) : ensemble::run_ensemble(batch, ro);
+      r.outcomes.clear();
+      r.outcomes.reserve(r.run.members.size());
+      for (const ensemble::MemberRecord& m : r.run.members)
+        r.outcomes.push_back(judge_member(m, w.config.mission));
+      r.risks = assess(r.outcomes, w.config.mission);
+      if (flown >= cap || verdict_settled(r.risks, w.config.mission)) break;
+      // The next batch: the members flown so far are kept (by id), the
+      // next ones flown.
+      restored = std::move(r.run);
+      ro.done = &restored;
+      flown = std::min(flown + options.batch, cap);
+    }
+    r.statistics = ensemble::compute_statistics(batch, r.run);
     out.threads = r.run.threads;
     out.flights += static_cast<std::int64_t>(r.run.members.size());
     // The per-member time series are summarised by the statistics: drop them.
     r.run.altitude_m = {};
     r.run.v_up_mps = {};
-    r.outcomes.reserve(r.run.members.size());
-    for (const ensemble::MemberRecord& m : r.run.members)
-      r.outcomes.push_back(judge_member(m, w.config.mission));
-    r.risks = assess(r.outcomes, w.config.mission);
     risks.push_back(r.risks);
     if (options.progress) options.progress(c + 1, n);
   }
   out.ranking = rank(risks, w.launch_time_unix);
+  out.batch = options.batch;
   out.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return out;
 }

@@ -839,7 +839,7 @@ TEST(GridRadiation, OlrAndAlbedoInTheThermalModel) {
                 1e-6 * q_base) << pr;
   }
   sp::ThermalInputs a = in;
-  a.albedo = 2.0 * prm.albedo;
+  a.albedo = 2.0 * sp::albedo_from(prm, in.T_ground);
   EXPECT_NEAR(sp::thermal_fluxes(prm, a).q_albedo, 2.0 * base.q_albedo, 1e-9 * base.q_albedo);
 }
 

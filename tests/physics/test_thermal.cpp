@@ -251,6 +251,40 @@ TEST(Thermal, OlrFromTheSurfaceTemperature) {
   EXPECT_NEAR(sp::thermal_fluxes(q, in).q_ir_earth, given, 1e-9 * given);
 }
 
+// Albedo by place and season (physics.md §5): without a configured or
+// gridded albedo, Budyko's (1969) planetary albedos, 0.62 over snow and ice
+// and 0.32 over ice-free surfaces, switched at a -10 C surface (his ice
+// edge), with a linear ramp of +-2 K: 0.62 over a 250 K Arctic-winter ground,
+// 0.32 over a 288 K one, 0.47 at the edge itself and 0.545 one kelvin colder
+// (0.32 + 0.30 * 3/4). A configured albedo wins, and the weather's wins over
+// both; the albedo flux is proportional to it.
+TEST(Thermal, AlbedoFromTheSurfaceTemperature) {
+  sp::ThermalParams p;
+  ASSERT_TRUE(std::isnan(p.albedo));
+  EXPECT_DOUBLE_EQ(sp::albedo_from(p, 250.0), 0.62);
+  EXPECT_DOUBLE_EQ(sp::albedo_from(p, 288.15), 0.32);
+  EXPECT_NEAR(sp::albedo_from(p, 263.15), 0.47, 1e-12);
+  EXPECT_NEAR(sp::albedo_from(p, 262.15), 0.545, 1e-12);
+  EXPECT_DOUBLE_EQ(sp::albedo_from(p, 261.15), 0.62);
+  EXPECT_DOUBLE_EQ(sp::albedo_from(p, 265.15), 0.32);
+  sp::ThermalParams step = p;
+  step.albedo_ramp_K = 0.0;  // Budyko's step
+  EXPECT_DOUBLE_EQ(sp::albedo_from(step, 263.15), 0.62);
+  EXPECT_DOUBLE_EQ(sp::albedo_from(step, 263.16), 0.32);
+  p.albedo = 0.8;
+  EXPECT_EQ(sp::albedo_from(p, 250.0), 0.8);
+  sp::ThermalInputs in = float_inputs();
+  ASSERT_GT(in.sin_el, 0.0);
+  const sp::ThermalParams q;
+  in.T_ground = 250.0;
+  const double snow = sp::thermal_fluxes(q, in).q_albedo;
+  in.T_ground = 288.15;
+  const double free = sp::thermal_fluxes(q, in).q_albedo;
+  EXPECT_NEAR(snow / free, 0.62 / 0.32, 1e-12);
+  in.albedo = 0.62;  // the weather's albedo over the warm ground
+  EXPECT_NEAR(sp::thermal_fluxes(q, in).q_albedo, snow, 1e-12 * snow);
+}
+
 // Sky IR with altitude (physics.md §5): the tropospheric fit down to the
 // floor, the floor down to sky_ir_p_min (1197 Pa, 30 km), then the floor
 // times p / p_min: 20 W/m^2 at 20 and 30 km, 20 * 287.14 / 1197 = 4.798

@@ -155,3 +155,32 @@ TEST(Risk, AssessAndRank) {
   EXPECT_EQ(order[1], 2u);  // equal risks: the earlier launch first
   EXPECT_EQ(order[2], 0u);
 }
+
+// The adaptive allocation's stopping rule: a verdict is settled when some
+// applicable risk's 95 % Wilson interval is wholly above its threshold
+// (no-go), or every applicable one is wholly below (go). Hand-computed
+// intervals: 3 of 19 failing gives [0.055, 0.376], straddling 0.1 (not
+// settled); 19 of 19 gives [0.832, 1] > 0.1 (settled no-go); 0 of 20 gives
+// [0, 0.161], not below 0.1 (not settled), 0 of 40 [0, 0.0876] < 0.1
+// (settled go); nothing evaluated is never settled.
+TEST(Risk, VerdictSettled) {
+  sw::Mission m = square_mission();
+  auto judged = [&](int n, int k_low) {
+    std::vector<sw::MemberOutcome> v;
+    for (int i = 0; i < n; ++i)
+      v.push_back(sw::judge_member(member(i < k_low ? 25000 : 31000, 25000, 5, 5, 50), m));
+    return sw::assess(v, m);
+  };
+  EXPECT_NEAR(sw::wilson_interval(3, 19).lo, 0.0552, 5e-4);
+  EXPECT_FALSE(sw::verdict_settled(judged(19, 3), m));
+  EXPECT_TRUE(sw::verdict_settled(judged(19, 19), m));
+  EXPECT_FALSE(sw::verdict_settled(judged(20, 0), m));
+  EXPECT_NEAR(sw::wilson_interval(0, 40).hi, 0.0876, 5e-4);
+  EXPECT_TRUE(sw::verdict_settled(judged(40, 0), m));
+  EXPECT_TRUE(judged(40, 0).go);
+  EXPECT_FALSE(sw::verdict_settled(sw::assess({}, m), m));
+  // A settled no-go stays a no-go under either go rule.
+  m.go_rule = sw::GoRule::Upper;
+  EXPECT_TRUE(sw::verdict_settled(judged(19, 19), m));
+  EXPECT_FALSE(judged(19, 19).go);
+}

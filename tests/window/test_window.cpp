@@ -331,3 +331,56 @@ TEST(Window, CommandLine) {
   fs::remove(toml);
   fs::remove(csv);
 }
+
+// Adaptive allocation (--batch): each candidate flies members 0, 1, ... in
+// batches of 8 and stops once its verdict is settled (Risk.VerdictSettled),
+// at most the file's 24. The verdicts are those of flying all 24 wherever
+// the allocation went to 24, and for a candidate settled early they are the
+// verdict of its members, which are bitwise the first members of the full
+// run (member ids key the random numbers); the run is the same for 1 and 2
+// threads; fewer flights in total.
+TEST(Window, AdaptiveAllocationKeepsTheVerdicts) {
+  sw::PreparedWindow w = sw::prepare_window(parse(subst(
+      small_window("times = [\"2019-01-01T12:00:00Z\", \"2019-01-02T12:00:00Z\","
+                   " \"2019-06-20T12:00:00Z\", \"2019-06-21T12:00:00Z\"]\n"
+                   "sounding_tolerance_h = 3\n"),
+      "members = 8", "members = 24")));
+  sw::WindowOptions full, a1, a2;
+  full.threads = 2;
+  a1.threads = 1;
+  a2.threads = 2;
+  a1.batch = a2.batch = 8;
+  const sw::WindowResult rf = sw::run_window(w, full);
+  const sw::WindowResult r1 = sw::run_window(w, a1);
+  const sw::WindowResult r2 = sw::run_window(w, a2);
+  EXPECT_EQ(sw::csv_table(w, r1), sw::csv_table(w, r2));
+  EXPECT_EQ(rf.flights, 4 * 24);
+  EXPECT_LT(r1.flights, rf.flights);
+  EXPECT_EQ(r1.batch, 8);
+  int early = 0;
+  for (std::size_t c = 0; c < 4; ++c) {
+    const sw::CandidateResult& a = r1.candidates[c];
+    const sw::CandidateResult& f = rf.candidates[c];
+    const std::size_t n = a.run.members.size();
+    EXPECT_TRUE(n == 8 || n == 16 || n == 24) << n;
+    EXPECT_EQ(a.risks.go, f.risks.go) << c;
+    if (n < 24) {
+      ++early;
+      EXPECT_TRUE(sw::verdict_settled(a.risks, w.config.mission)) << c;
+    }
+    for (std::size_t m = 0; m < n; ++m) {
+      EXPECT_EQ(a.run.members[m].id, f.run.members[m].id);
+      const auto& x = a.run.members[m].summary;
+      const auto& y = f.run.members[m].summary;
+      EXPECT_EQ(std::memcmp(&x.landing_lat_deg, &y.landing_lat_deg, sizeof(double)), 0);
+      EXPECT_EQ(std::memcmp(&x.float_altitude_m, &y.float_altitude_m, sizeof(double)), 0);
+    }
+  }
+  EXPECT_GE(early, 1);
+  const fs::path h5 = temp("sabat-test-window-adaptive.h5");
+  sw::write_window_hdf5(h5, w, r1);
+  sabat::io::H5InputFile file(h5);
+  EXPECT_EQ(file.numeric_attribute("/", "batch"), 8.0);
+  EXPECT_EQ(file.numeric_attribute("/", "members_per_candidate"), 24.0);
+  fs::remove(h5);
+}

@@ -89,7 +89,14 @@ inline constexpr double kDerived = std::numeric_limits<double>::quiet_NaN();
 struct ThermalParams {
   double I0 = 1358.0;              //!< [W/m^2] solar constant (Farley 2005)
   double eccentricity = 0.016708;  //!< [-] Earth's orbital eccentricity
-  double albedo = 0.3;             //!< [-] ground albedo a (0.6-0.8 over snow and ice)
+  //! [-] albedo a of the ground and clouds under the balloon; NaN: by place
+  //! and season from the surface temperature, albedo_from() (Budyko 1969,
+  //! physics.md §5)
+  double albedo = kDerived;
+  double albedo_ice = 0.62;       //!< [-] over snow and ice (Budyko 1969)
+  double albedo_ice_free = 0.32;  //!< [-] over ice-free ground and sea (Budyko 1969)
+  double albedo_ice_T = 263.15;   //!< [K] surface temperature of the ice edge (Budyko 1969: -10 C)
+  double albedo_ramp_K = 2.0;     //!< [K] half-width of the linear ramp between the two
   double alpha = 0.012;            //!< [-] film absorptivity, visible (thin LDPE, physics.md §5)
   double tau_vis = 0.90;           //!< [-] film transmissivity, visible (thin LDPE, physics.md §5)
   double refl_vis = kDerived;      //!< [-] film reflectivity, visible; NaN: 1 - alpha - tau_vis
@@ -187,6 +194,10 @@ double transmittance(double p_ratio, double sin_el);
 //! [W/m^2] the OLR in use without weather: p.olr, or when it is NaN
 //! p.olr_a + p.olr_b (T_ground - 273.15).
 double olr_from(const ThermalParams& p, double T_ground);
+//! [-] the albedo in use without weather: p.albedo, or when it is NaN
+//! Budyko's ice-albedo rule, albedo_ice below albedo_ice_T - albedo_ramp_K,
+//! albedo_ice_free above albedo_ice_T + albedo_ramp_K, linear between.
+double albedo_from(const ThermalParams& p, double T_ground);
 //! [W/m^2] sky IR at altitude h [m] and pressure ratio p/p0:
 //! max(q0 - slope h, q_min min(p / p_min, 1)).
 double sky_ir(const ThermalParams& p, double h_m, double p_air);

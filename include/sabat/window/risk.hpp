@@ -75,6 +75,13 @@ inline const char* deciding_risk_name(const CandidateRisks& c) {
 //! Risks of a candidate from its member outcomes (member order).
 CandidateRisks assess(const std::vector<MemberOutcome>& outcomes, const Mission& mission);
 
+//! Whether more members could still change the candidate's verdict: false
+//! (settled) when some applicable risk's 95 % Wilson interval lies wholly
+//! above its threshold (a no-go whatever the rest of the members do, under
+//! either go rule), or every applicable risk's interval lies wholly below
+//! its threshold (a go). Used by the adaptive allocation of run_window.
+bool verdict_settled(const CandidateRisks& c, const Mission& mission);
+
 //! The ranking: go first, then by margin, then by the sum of the
 //! probabilities, then by launch time. Returns candidate indices, best first.
 std::vector<std::size_t> rank(const std::vector<CandidateRisks>& c,

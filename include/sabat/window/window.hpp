@@ -83,6 +83,12 @@ struct WindowOptions {
   std::filesystem::path scratch_dir;
   std::size_t spill_above_bytes = ensemble::kSpillAboveBytes;  //!< as RunOptions
   const std::atomic<bool>* cancel = nullptr;                   //!< as RunOptions
+  //! Adaptive allocation (docs/window-file.md): > 0 flies each candidate's
+  //! members in batches of this many (member ids 0, 1, ... as always) and
+  //! stops the candidate once its verdict is settled (verdict_settled) or
+  //! the file's member count is reached; 0: every member of every candidate.
+  //! The members flown depend only on the batch size, never on timing.
+  std::int64_t batch = 0;
 };
 
 struct WindowResult {
@@ -91,6 +97,7 @@ struct WindowResult {
   int threads = 1;
   double wall_s = 0.0;  //!< [s]
   std::int64_t flights = 0;
+  std::int64_t batch = 0;  //!< WindowOptions::batch of the run
 };
 
 WindowResult run_window(const PreparedWindow& w, const WindowOptions& options = {});
