@@ -32,6 +32,7 @@
 #include "sabat/ensemble/config.hpp"
 #include "sabat/ensemble/mpi_runner.hpp"
 #include "sabat/ensemble/runner.hpp"
+#include "sabat/ensemble/sensitivity.hpp"
 #include "sabat/ensemble/targets.hpp"
 #include "sabat/flight/config.hpp"
 #include "sabat/flight/flight.hpp"
@@ -102,6 +103,10 @@ struct RunSettings {
   //! (ensemble/targets.hpp).
   std::vector<ensemble::Target> targets;
   std::int64_t target_batch = 100;
+  //! > 0 (ensembles, one process): fly the Saltelli design of this many base
+  //! points instead of the members and compute the Sobol' indices
+  //! (ensemble/sensitivity.hpp); not with targets, only_member or resume.
+  std::int64_t sensitivity_base_points = 0;
 };
 
 //! What a run leaves to its caller besides its results.
@@ -127,6 +132,8 @@ struct EnsembleOutcome {
   RunExtras extras;
   //! With RunSettings::targets: how the batches ended (which target decided).
   std::optional<ensemble::TargetOutcome> targets;
+  //! With RunSettings::sensitivity_base_points: the Sobol' indices.
+  std::optional<ensemble::SensitivityResult> sensitivity;
 };
 
 //! Reads an ensemble file (docs/ensemble-file.md), prepares it and flies it.

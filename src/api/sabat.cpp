@@ -154,6 +154,15 @@ void check_resume(const Orchestrator& o, const RunSettings& s) {
         "process (without mpirun)");
   if (!s.targets.empty() && s.only_member)
     throw InputError("--target with --member: a replay of one member has no targets");
+  if (s.sensitivity_base_points > 0) {
+    if (o.distributed())
+      throw InputError("--sensitivity: run the sensitivity design in one process (without mpirun)");
+    if (!s.targets.empty())
+      throw InputError("--sensitivity with --target: the design's size is fixed by its base points");
+    if (s.only_member)
+      throw InputError("--sensitivity with --member: a replay of one member has no indices");
+    if (s.resume) throw InputError("--sensitivity with --resume: a design run keeps no checkpoint");
+  }
 }
 
 EnsembleOutcome ensemble_impl(const std::function<ensemble::EnsembleConfig()>& read,
@@ -162,6 +171,8 @@ EnsembleOutcome ensemble_impl(const std::function<ensemble::EnsembleConfig()>& r
   EnsembleOutcome out;
   out.extras.ranks = o.size();
   out.extras.distributed = o.distributed();
+  // The sensitivity design replaces the members (ensemble/sensitivity.hpp).
+  std::optional<ensemble::SensitivityDesign> design;
   out.prepared = o.agreed([&] {
     check_resume(o, s);
     ensemble::EnsembleConfig cfg = read();
@@ -172,13 +183,22 @@ EnsembleOutcome ensemble_impl(const std::function<ensemble::EnsembleConfig()>& r
     ensemble::check_targets(s.targets, cfg.statistics.percentiles);
     if (!s.targets.empty() && s.target_batch <= 0)
       throw InputError(fmt::format("--target-batch {}: must be > 0", s.target_batch));
-    return ensemble::prepare_ensemble(std::move(cfg));
+    ensemble::PreparedEnsemble prepared = ensemble::prepare_ensemble(std::move(cfg));
+    if (s.sensitivity_base_points > 0) {
+      design = ensemble::make_sensitivity_design(prepared, s.sensitivity_base_points);
+      prepared.config.members = design->flights();
+    }
+    return prepared;
   });
   const ensemble::PreparedEnsemble& p = out.prepared;
   if (o.rank() == 0 && s.warn)
     print_warnings(p.warnings, s.warn);
 
   ensemble::RunOptions opt;
+  if (design)
+    opt.member_config = [&p, &design](std::int64_t id, std::int64_t* di, std::vector<double>* x) {
+      return ensemble::design_member_config(p, *design, id, di, x);
+    };
   opt.threads = s.threads;
   opt.only_member = s.only_member;
   opt.scratch_dir = ensemble::scratch_dir_for(s.checkpoint_output);
@@ -196,7 +216,7 @@ EnsembleOutcome ensemble_impl(const std::function<ensemble::EnsembleConfig()>& r
     out.extras.rank_reports = std::move(d.ranks);
   } else {
     ensemble::EnsembleRun restored;
-    if (!s.only_member && !s.checkpoint_output.empty()) {
+    if (!s.only_member && !design && !s.checkpoint_output.empty()) {
       std::string note;
       out.extras.checkpoint = ensemble::open_checkpoint(
           s.checkpoint_output, ensemble::fingerprint(p), s.resume, s.test_kill_after, &note);
@@ -217,6 +237,7 @@ EnsembleOutcome ensemble_impl(const std::function<ensemble::EnsembleConfig()>& r
           ensemble::run_to_targets(p, opt, s.targets, s.target_batch, out.run, out.statistics);
   }
   if (!out.targets) out.statistics = ensemble::compute_statistics(p, out.run);
+  if (design) out.sensitivity = ensemble::compute_sensitivity(p, *design, out.run);
   bool none_kept = false;
   if (const std::string m = kept_message(p.config, out.statistics, &none_kept); !m.empty()) {
     if (none_kept && s.warn)

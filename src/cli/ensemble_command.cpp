@@ -1,5 +1,5 @@
 // `sabat ensemble ENSEMBLE.toml [-o OUT.h5] [--members N] [--seed S] [--threads N]
-//  [--member K] [--summary-json OUT.json] [--quiet] [--reference]`, also as
+//  [--member K] [--summary-json OUT.json] [--quiet] [--reference] [--sensitivity N]`, also as
 //  `mpirun -np R sabat ensemble ...` in the MPI build (docs/mpi.md): the
 //  arguments, the printing and the outputs; the run is sabat::run_ensemble.
 #include <fmt/format.h>
@@ -41,6 +41,7 @@ struct EnsembleArgs {
   std::size_t test_spill_above = ensemble::kSpillAboveBytes;  // test hook: series to the scratch
   std::vector<std::string> targets;  // --target QUANTITY:STATISTIC:CRITERION<LIMIT
   long long target_batch = 100;
+  long long sensitivity = 0;  // --sensitivity N: Sobol' indices from N base points
 };
 
 // The HDF5 output: -o, or <ensemble file stem>[-memberK].h5 in the working folder.
@@ -82,6 +83,7 @@ RunSettings settings(const EnsembleArgs& a) {
   s.progress = progress_for("members", /*rate=*/true, a.quiet);
   for (const std::string& t : a.targets) s.targets.push_back(ensemble::parse_target(t));
   s.target_batch = a.target_batch;
+  s.sensitivity_base_points = a.sensitivity;
   return s;
 }
 
@@ -160,17 +162,23 @@ int run(const EnsembleArgs& a) {
   const std::string out = output_path(a);
   ensemble::EnsembleOutputExtras extras;
   if (o.targets) extras.root = [&o](const io::H5Location& root) { write_targets(root, *o.targets); };
+  if (o.sensitivity)
+    extras.root = [&o](const io::H5Location& root) {
+      ensemble::write_sensitivity(root, *o.sensitivity);
+    };
   ensemble::write_ensemble_hdf5(out, p, o.run, o.statistics, extras);
   if (!a.summary_json.empty()) {
     nlohmann::json j = ensemble::summary_json(p, o.run, o.statistics);
     if (extra_json.is_object()) j.update(extra_json);
     if (o.targets) j["targets"] = targets_json(*o.targets);
+    if (o.sensitivity) j["sensitivity"] = ensemble::sensitivity_json(*o.sensitivity);
     io::write_output_text(a.summary_json, j.dump(2) + "\n");
   }
   o.extras.outputs_written();
   if (!a.quiet) {
     std::fputs(ensemble::text_report(p, o.run, o.statistics).c_str(), stdout);
     std::fputs(extra_report.c_str(), stdout);
+    if (o.sensitivity) std::fputs(ensemble::sensitivity_report(*o.sensitivity).c_str(), stdout);
     if (o.targets) {
       std::printf("targets: %s\n", ensemble::target_summary(*o.targets).c_str());
       for (std::size_t i = 0; i < o.targets->targets.size(); ++i) {
@@ -220,6 +228,10 @@ void register_ensemble(CLI::App& app, Action& action) {
                   "flown in batches up to --members)");
   cmd->add_option("--target-batch", args->target_batch,
                   "members per batch with --target (default 100)");
+  cmd->add_option("--sensitivity", args->sensitivity,
+                  "Sobol' first-order and total indices from N base points: flies the Saltelli "
+                  "design, N (k + 2) flights for k factors, instead of the members")
+      ->check(integer_at_least(2));
   cmd->add_flag("--resume", args->resume,
                 "continue an interrupted run from OUT.checkpoint (the same file, options and "
                 "soundings); the result is the uninterrupted run's");

@@ -2,7 +2,7 @@
 target_sources(sabat PRIVATE rng.cpp distribution.cpp parameters.cpp statistics.cpp config.cpp
                              catalog.cpp runner.cpp output.cpp run_buffer.cpp accuracy.cpp
                              checkpoint.cpp schema.cpp scratch.cpp spread_split.cpp spread_output.cpp
-                             statistics_mcse.cpp targets.cpp sobol.cpp
+                             statistics_mcse.cpp targets.cpp sobol.cpp sensitivity.cpp
                              mpi_none.cpp)
 # mpi_runner.cpp, the MPI backend, is compiled only for sabat-mpi (the root
 # CMakeLists.txt, SABAT_MPI).
