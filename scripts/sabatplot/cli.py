@@ -29,7 +29,9 @@ def _cmd_landing(args):
 
 
 def _cmd_sensitivity(args):
-    from .ensemble import plot_sensitivity
+    from .ensemble import has_sobol, plot_sensitivity, plot_sobol
+    if not args.spearman and has_sobol(args.file):
+        return plot_sobol(args.file)
     return plot_sensitivity(args.file)
 
 
@@ -75,9 +77,12 @@ def build_parser(window_available):
     s.add_argument("--no-coastlines", action="store_true", help="do not draw GSHHG coastlines")
     s.add_argument("--tracks", type=int, default=20,
                    help="draw up to this many stored member tracks (0: none; default 20)")
-    s = add("sensitivity", "rank correlation of sampled parameters with float altitude, duration, landing",
+    s = add("sensitivity", "Sobol' indices S1 and ST per output with their errors (a file of "
+            "'sabat ensemble --sensitivity N'), else the rank correlations of the sampled parameters",
             _cmd_sensitivity, "sensitivity.png")
     s.add_argument("file", metavar="ENSEMBLE.h5")
+    s.add_argument("--spearman", action="store_true",
+                   help="the Spearman rank-correlation heat map even when Sobol' indices are present")
     if window_available:
         s = add("window", "launch-window risk per date and hour, go/no-go marked", _cmd_window, "window.png")
         s.add_argument("file", metavar="WINDOW.h5")

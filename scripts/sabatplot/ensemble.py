@@ -537,3 +537,79 @@ def plot_sensitivity(path):
     if npairs is not None:
         data["n"] = np.asarray(npairs).reshape(rho.shape)
     return Plot(fig, data)
+
+
+SOBOL_OUTPUTS = {
+    "float_altitude_m": "float altitude",
+    "float_reached_s": "time to float",
+    "float_duration_s": "float duration",
+    "max_ascent_speed_mps": "max ascent speed",
+    "final_altitude_m": "final altitude",
+    "final_distance_km": "final distance from launch",
+    "landing_distance_km": "landing distance",
+}
+
+
+def has_sobol(path):
+    """Whether the ensemble file holds Sobol' indices (/sensitivity/sobol)."""
+    with open_ensemble(path, "sensitivity") as f:
+        return f.has("sensitivity/sobol")
+
+
+def plot_sobol(path):
+    """First-order (S1) and total (ST) Sobol' indices of each factor, one
+    panel per output, as bars with their one-sigma bootstrap errors
+    (/sensitivity/sobol, written by ``sabat ensemble --sensitivity N``).
+    Returns a Plot."""
+    with open_ensemble(path, "sensitivity") as f:
+        if not f.has("sensitivity/sobol"):
+            raise SabatFileError(
+                f"{path}: no Sobol' indices (/sensitivity/sobol): run 'sabat ensemble FILE "
+                "--sensitivity N' for them, or plot the rank correlations with --spearman")
+        g = "sensitivity/sobol/"
+        factors = list(f.dataset(g + "factors"))
+        outputs = list(f.dataset(g + "outputs"))
+        k, no = len(factors), len(outputs)
+        s1 = np.asarray(f.dataset(g + "S1")).reshape(k, no)
+        s1e = np.asarray(f.dataset(g + "S1_mcse")).reshape(k, no)
+        st = np.asarray(f.dataset(g + "ST")).reshape(k, no)
+        ste = np.asarray(f.dataset(g + "ST_mcse")).reshape(k, no)
+        n = np.asarray(f.dataset(g + "n"))
+        s1sum = np.asarray(f.dataset(g + "S1_sum"))
+        base = f.attr("base_points", g.rstrip("/"))
+        flights = f.attr("flights", g.rstrip("/"))
+        method = f.attr("sampling_method", g.rstrip("/"))
+        title = _title(f)
+    if no == 0:
+        raise SabatFileError(f"{path}: /sensitivity/sobol has no output with at least 2 usable rows")
+    ncols = 2 if no > 1 else 1
+    nrows = (no + ncols - 1) // ncols
+    fig, axes = new_figure(5.2 * ncols + 1.2, 0.75 + (0.32 * k + 0.9) * nrows, nrows, ncols,
+                           sharex=True, squeeze=False)
+    y = np.arange(k)
+    h = 0.38
+    c1, ct = OKABE_ITO["blue"], OKABE_ITO["vermillion"]
+    for o in range(nrows * ncols):
+        ax = axes[o // ncols][o % ncols]
+        if o >= no:
+            ax.set_visible(False)
+            continue
+        ax.barh(y - h / 2, s1[:, o], height=h, xerr=s1e[:, o], color=c1, ecolor="#333333",
+                capsize=2, label="first order S1")
+        ax.barh(y + h / 2, st[:, o], height=h, xerr=ste[:, o], color=ct, ecolor="#333333",
+                capsize=2, label="total ST")
+        ax.axvline(0.0, color="black", linewidth=0.8)
+        ax.set_yticks(y, factors if o % ncols == 0 else [""] * k)
+        ax.invert_yaxis()
+        ax.set_xlim(-0.1, 1.15)
+        ax.grid(axis="y", visible=False)
+        ax.set_title(f"{SOBOL_OUTPUTS.get(outputs[o], outputs[o])}  (ΣS1 = {s1sum[o]:.2f}, "
+                     f"{int(n[o])} rows)", fontsize=11)
+        if o // ncols == nrows - 1 or o + ncols >= no:
+            ax.set_xlabel("share of the output's variance [1]")
+    axes[0][0].legend(loc="lower right")
+    fig.suptitle(f"{title}\nSobol' indices: {base} base points, {flights} flights ({method} base "
+                 "points), ±1σ bootstrap")
+    data = {"factors": factors, "outputs": outputs, "S1": s1, "S1_mcse": s1e, "ST": st,
+            "ST_mcse": ste, "n": n}
+    return Plot(fig, data)

@@ -1,5 +1,6 @@
 """sabat-plot bands / landing / sensitivity on a small real ensemble."""
 
+import json
 import os
 import shutil
 import unittest
@@ -12,6 +13,7 @@ from common import SABAT_PLOT, run
 
 from sabatplot import ensemble as eplot  # noqa: E402
 from sabatplot import geo  # noqa: E402
+from sabatplot.reader import SabatFileError  # noqa: E402
 
 ENSEMBLE_TOML = """\
 name = "test ensemble"
@@ -222,6 +224,49 @@ class EnsemblePlotTest(unittest.TestCase):
         r = run([SABAT_PLOT, "sensitivity", self.h5, "-o", pdf])
         self.assertEqual(r.returncode, 0, r.stderr)
         self.assertGreater(os.path.getsize(pdf), 1000)
+
+    def test_sobol_sensitivity(self):
+        """`sabat ensemble --sensitivity 8`: /sensitivity/sobol, the JSON and the bar plot."""
+        toml = os.path.join(self.dir, "ens.toml")
+        h5 = os.path.join(self.dir, "sobol.h5")
+        js = os.path.join(self.dir, "sobol.json")
+        r = run([common.sabat_binary(), "ensemble", toml, "--sensitivity", "8", "-o", h5,
+                 "--summary-json", js, "--threads", "2"])
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertIn("Sobol' sensitivity: 8 base points x (k = 3 factors + 2) = 40 flights", r.stdout)
+        with open(js) as f:
+            sj = json.load(f)["sensitivity"]
+        self.assertEqual(sj["factors"], ["weather", "gas.free_lift", "payload.mass_kg"])
+        with h5py.File(h5, "r") as f:
+            g = f["sensitivity/sobol"]
+            self.assertEqual(int(g.attrs["base_points"]), 8)
+            self.assertEqual(int(g.attrs["flights"]), 40)
+            self.assertEqual(f["members/id"].shape[0], 40)
+            self.assertIn("Jansen", g.attrs["estimator_total"].decode()
+                          if isinstance(g.attrs["estimator_total"], bytes) else g.attrs["estimator_total"])
+            outputs = [o.decode() if isinstance(o, bytes) else o for o in g["outputs"][:]]
+            s1, st = g["S1"][:], g["ST"][:]
+            self.assertEqual(s1.shape, (3, len(outputs)))
+            o = outputs.index("landing_distance_km")
+            self.assertAlmostEqual(sj["outputs"]["landing_distance_km"]["factors"]["weather"]["ST"],
+                                   st[0, o])
+        plot = eplot.plot_sobol(h5)
+        np.testing.assert_array_equal(plot.data["S1"], s1)
+        np.testing.assert_array_equal(plot.data["ST"], st)
+        # One panel per output, two bar groups (S1, ST) of 3 factors each.
+        panels = [ax for ax in plot.figure.axes if ax.get_visible()]
+        self.assertEqual(len(panels), len(outputs))
+        widths = [p.get_width() for p in panels[o].patches]
+        np.testing.assert_allclose(widths, np.concatenate([s1[:, o], st[:, o]]))
+        png = os.path.join(self.dir, "sobol.png")
+        r = run([SABAT_PLOT, "sensitivity", h5, "-o", png])
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertGreater(os.path.getsize(png), 10000)
+        # --spearman: the rank-correlation heat map of the same file.
+        r = run([SABAT_PLOT, "sensitivity", h5, "--spearman", "-o", os.path.join(self.dir, "sp.png")])
+        self.assertEqual(r.returncode, 0, r.stderr)
+        with self.assertRaises(SabatFileError):
+            eplot.plot_sobol(self.h5)
 
     def test_flight_file_given_to_landing(self):
         fl = common.make_flight(self.dir)
