@@ -32,7 +32,8 @@ Raw estimate(std::span<const double> fA, std::span<const double> fB, std::span<c
   for (std::size_t j : rows) mean += fA[j] + fB[j];
   mean /= 2.0 * m;
   double ss = 0.0;
-  for (std::size_t j : rows) ss += (fA[j] - mean) * (fA[j] - mean) + (fB[j] - mean) * (fB[j] - mean);
+  for (std::size_t j : rows)
+    ss += (fA[j] - mean) * (fA[j] - mean) + (fB[j] - mean) * (fB[j] - mean);
   r.variance = ss / (2.0 * m - 1.0);
   if (!(r.variance > 0.0)) return r;
   for (std::size_t i = 0; i < k; ++i) {
@@ -79,9 +80,9 @@ SobolIndices sobol_indices(std::span<const double> fA, std::span<const double> f
                            std::size_t resamples) {
   const std::size_t n = fA.size();
   if (fB.size() != n || fAB.size() != k * n)
-    throw std::invalid_argument(fmt::format(
-        "sobol_indices: f(A) has {} rows, f(B) {}, f(A_B) {} values (expected {} x {})", n,
-        fB.size(), fAB.size(), k, n));
+    throw std::invalid_argument(
+        fmt::format("sobol_indices: f(A) has {} rows, f(B) {}, f(A_B) {} values (expected {} x {})",
+                    n, fB.size(), fAB.size(), k, n));
   std::vector<std::size_t> all(n);
   for (std::size_t j = 0; j < n; ++j) all[j] = j;
   const Raw point = estimate(fA, fB, fAB, k, n, all);

@@ -85,8 +85,8 @@ TEST(SobolIndices, IshigamiIndicesWithinTheirErrors) {
     const SobolIndices s = run_design(ishigami, 3, 8192, m, 20191215);
     ASSERT_EQ(s.s1.size(), 3u);
     for (std::size_t i = 0; i < 3; ++i) {
-      SCOPED_TRACE(::testing::Message() << (m == SamplingMethod::Sobol ? "sobol" : "random")
-                                        << " factor " << i);
+      SCOPED_TRACE(::testing::Message()
+                   << (m == SamplingMethod::Sobol ? "sobol" : "random") << " factor " << i);
       EXPECT_LT(s.s1_se[i], 0.03);
       EXPECT_LT(s.st_se[i], 0.03);
       EXPECT_GT(s.s1_se[i], 0.0);

@@ -68,8 +68,8 @@ inline constexpr const char* kSensitivityErrorMethod =
 
 //! The first-order and total indices of one output, with their errors.
 struct SobolIndices {
-  std::size_t n = 0;        //!< rows used
-  double variance = 0.0;    //!< V, sample variance of f(A) and f(B) (divisor 2n - 1)
+  std::size_t n = 0;      //!< rows used
+  double variance = 0.0;  //!< V, sample variance of f(A) and f(B) (divisor 2n - 1)
   std::vector<double> s1, s1_se, st, st_se;  //!< per factor
   double sum_s1 = 0.0, sum_s1_se = 0.0;      //!< sum of the first-order indices
 };
@@ -89,11 +89,11 @@ std::vector<double> base_point(SamplingMethod method, std::uint64_t seed,
 
 //! The design of an ensemble.
 struct SensitivityDesign {
-  std::int64_t base_points = 0;       //!< N
-  bool weather_factor = false;        //!< factor 0 is the weather draw
-  std::vector<std::string> factors;   //!< k names: "weather", a parameter, or a deviate group
+  std::int64_t base_points = 0;      //!< N
+  bool weather_factor = false;       //!< factor 0 is the weather draw
+  std::vector<std::string> factors;  //!< k names: "weather", a parameter, or a deviate group
   std::vector<std::string> factor_parameters;  //!< the parameters of each factor ("" weather)
-  std::vector<std::uint64_t> streams;  //!< per factor, its RNG stream (rng.hpp)
+  std::vector<std::uint64_t> streams;          //!< per factor, its RNG stream (rng.hpp)
   //! per uncertain parameter (file order), its factor
   std::vector<std::size_t> factor_of_parameter;
   std::size_t k() const { return factors.size(); }
@@ -118,8 +118,8 @@ struct SensitivityResult {
   SensitivityDesign design;
   SamplingMethod method = SamplingMethod::Random;
   std::uint64_t seed = 0;
-  std::size_t rows_with_unkept = 0;  //!< rows with a flight failed, rejected or discarded
-  std::vector<std::string> outputs;  //!< those with at least 2 usable rows
+  std::size_t rows_with_unkept = 0;   //!< rows with a flight failed, rejected or discarded
+  std::vector<std::string> outputs;   //!< those with at least 2 usable rows
   std::vector<SobolIndices> indices;  //!< per output
 };
 
