@@ -31,7 +31,8 @@
 //                  ST_i = (1/2N) sum_j (f(A)_j - f(A_B^i)_j)^2 / V.
 //   errors       bootstrap over the N rows: kBootstrapResamples resamples,
 //                row indices from Philox4x64-10 with key (seed, 0), counter
-//                (stream 3, resample, draw, 0); the error is the standard
+//                (stream 3, resample, q div 4, 0), word q mod 4 for the q-th
+//                row drawn (index = floor(u N)); the error is the standard
 //                deviation of the resampled indices (one sigma).
 //   failures     a row enters an output's indices only when all its k + 2
 //                flights are kept and have a finite value of that output;
