@@ -162,6 +162,9 @@ void check_resume(const Orchestrator& o, const RunSettings& s) {
     if (s.only_member)
       throw InputError("--sensitivity with --member: a replay of one member has no indices");
     if (s.resume) throw InputError("--sensitivity with --resume: a design run keeps no checkpoint");
+    if (s.members > 0)
+      throw InputError(
+          "--sensitivity with --members: the design flies N (k + 2) flights, N the base points");
   }
 }
 
@@ -179,6 +182,9 @@ EnsembleOutcome ensemble_impl(const std::function<ensemble::EnsembleConfig()>& r
     if (s.members > 0) cfg.members = s.members;
     if (s.seed) cfg.seed = *s.seed;
     if (s.reference) flight::use_reference_integrator(cfg.flight.integrator);
+    // A design's flights, at most N (parameters + 3), for the caller's memory check.
+    if (s.sensitivity_base_points > 0)
+      cfg.members = s.sensitivity_base_points * static_cast<std::int64_t>(cfg.uncertain.size() + 3);
     if (s.check_ensemble) s.check_ensemble(cfg);
     ensemble::check_targets(s.targets, cfg.statistics.percentiles);
     if (!s.targets.empty() && s.target_batch <= 0)

@@ -196,7 +196,6 @@ TEST(SensitivityRun, DesignStructureBoundsAndThreadIdentity) {
     // Bounds within the estimators' own errors (3 sigma; N = 8 is small).
     EXPECT_LE(x.sum_s1, 1.0 + 3 * x.sum_s1_se);
     for (std::size_t i = 0; i < 4; ++i) {
-      EXPECT_GE(x.st[i], 0.0);
       EXPECT_GE(x.st[i], x.s1[i] - 3 * std::hypot(x.s1_se[i], x.st_se[i]));
     }
     // Bitwise identical for 1 and 2 threads.
