@@ -213,6 +213,14 @@ TEST(SensitivityRun, DesignStructureBoundsAndThreadIdentity) {
   while (fr < r.outputs.size() && r.outputs[fr] != "float_reached_s") ++fr;
   ASSERT_LT(fr, r.outputs.size());
   EXPECT_GT(r.indices[fr].st[1], 0.5);
+  // A row with a flight not kept is dropped whole from every output, and counted.
+  sabat::ensemble::EnsembleRun broken = o1.run;
+  broken.members[3 * 6 + 4].failed = true;
+  broken.members[3 * 6 + 4].kept = false;
+  const SensitivityResult rb = compute_sensitivity(o1.prepared, r.design, broken);
+  EXPECT_EQ(rb.rows_with_unkept, 1u);
+  ASSERT_EQ(rb.outputs.size(), r.outputs.size());
+  for (const SobolIndices& x : rb.indices) EXPECT_EQ(x.n, 7u);
   // Refused combinations name the option.
   sabat::RunSettings bad = s1;
   bad.only_member = 3;
