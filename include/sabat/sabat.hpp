@@ -105,7 +105,7 @@ struct RunSettings {
   std::int64_t target_batch = 100;
   //! > 0 (ensembles, one process): fly the Saltelli design of this many base
   //! points instead of the members and compute the Sobol' indices
-  //! (ensemble/sensitivity.hpp); not with targets, only_member or resume.
+  //! (ensemble/sensitivity.hpp); not with targets, members, only_member or resume.
   std::int64_t sensitivity_base_points = 0;
 };
 
