@@ -1,8 +1,27 @@
-// Regression against stored outputs of the shipped cases: any change of the
-// numbers beyond the tolerances below must be deliberate. After a deliberate
-// physics change, regenerate with
+// Regression against stored outputs of the shipped cases, flown at the
+// reference integration (flight/reference.hpp: DP5(4) at rtol 1e-10, 5 s
+// maximum step). Any change of the numbers beyond the tolerances below is a
+// change of the physics (or of the reference integration) and must be
+// deliberate; after one, regenerate with
 //   SABAT_UPDATE_REGRESSION=1 build-ci/tests/flight/test_flight --gtest_filter='Regression.*'
 // and commit tests/data/regression/*.json with the reason.
+//
+// The rule behind the tolerances: each is at least 3x the largest change
+// between the reference integration and the same flight at 10x its
+// tolerances (rtol 1e-9) over the three cases, which bounds the reference's
+// own integration error from above (the DP5(4) error falls with the
+// tolerance: the difference is dominated by the looser run's error, ~10x
+// the reference's). Rounding-level changes of the code (an operation
+// reordered, a faster routine of the same accuracy) move a flight by about
+// its integration error, so at the reference they stay below the
+// tolerances; at the default rtol 3e-4 the same changes moved the float's
+// oscillation phase by up to 17 m, which is why the files are not compared
+// at the default. Measured (build-ci, 2026-12): |ref - ref(1e-9)| <= 1.2 ms
+// in event times, 0.022 m in altitudes, 1.5e-4 m/s, 1.5e-4 kg; in the 600 s
+// samples 0.32 m of altitude, 0.005 K of gas temperature, 2e-6 deg of
+// longitude. Each test re-checks the rule (the 1e-9 flight within the
+// tolerances) and that the tolerances see physics: a payload 0.01 % heavier
+// (0.2 kg of 2 000) must move the flight beyond them.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -14,23 +33,23 @@
 
 #include "sabat/flight/config.hpp"
 #include "sabat/flight/flight.hpp"
+#include "sabat/flight/reference.hpp"
 
 using namespace sabat::flight;
 
 namespace {
 
-// Tolerances: the adaptive integrator's step sequence may differ in the last
-// bits between compilers; with rtol 1e-6 that moves altitudes by centimetres
-// and event times by milliseconds. 1 m, 1 s, 0.01 m/s, 0.01 K, 0.01 kg are
-// far above that and far below any physical change worth noticing.
 struct Tolerance {
   const char* key;
   double tol;
 };
-constexpr Tolerance kScalars[] = {{"float_reached_s", 1.0},       {"float_altitude_m", 1.0},
-                                  {"float_duration_s", 1.0},      {"ceiling_m", 1.0},
-                                  {"max_ascent_speed_mps", 0.01}, {"final_altitude_m", 1.0},
-                                  {"vented_gas_kg", 0.01},        {"launch_gas_mass_kg", 0.01}};
+constexpr Tolerance kScalars[] = {{"float_reached_s", 0.01},       {"float_altitude_m", 0.1},
+                                  {"float_duration_s", 0.01},      {"ceiling_m", 0.1},
+                                  {"max_ascent_speed_mps", 1e-3}, {"final_altitude_m", 0.1},
+                                  {"vented_gas_kg", 1e-3},        {"launch_gas_mass_kg", 1e-6}};
+constexpr Tolerance kSeries[] = {{"altitude_m_every_600s", 1.0},
+                                 {"gas_temperature_K_every_600s", 0.02},
+                                 {"longitude_deg_every_600s", 1e-5}};
 
 nlohmann::json snapshot(const FlightResult& r) {
   nlohmann::json j;
@@ -63,8 +82,38 @@ nlohmann::json snapshot(const FlightResult& r) {
   return j;
 }
 
+// The quantities of `now` that differ from `ref` beyond their tolerances
+// ("" when none), "key: now vs ref" each.
+std::string beyond_tolerance(const nlohmann::json& now, const nlohmann::json& ref) {
+  std::string out;
+  if (now["status"] != ref["status"]) out += "status; ";
+  for (const auto& [key, tol] : kScalars) {
+    if (ref[key].is_null() || now[key].is_null()) {
+      if (ref[key].is_null() != now[key].is_null()) out += std::string(key) + ": null; ";
+      continue;
+    }
+    const double a = now[key].get<double>(), b = ref[key].get<double>();
+    if (!(std::fabs(a - b) <= tol))
+      out += std::string(key) + ": " + std::to_string(a) + " vs " + std::to_string(b) + "; ";
+  }
+  for (const auto& [key, tol] : kSeries) {
+    if (now[key].size() != ref[key].size()) {
+      out += std::string(key) + ": length; ";
+      continue;
+    }
+    for (std::size_t i = 0; i < ref[key].size(); ++i) {
+      const double a = now[key][i].get<double>(), b = ref[key][i].get<double>();
+      if (!(std::fabs(a - b) <= tol))
+        out += std::string(key) + "[" + std::to_string(i) + "] (t = " + std::to_string(600 * i) +
+               " s): " + std::to_string(a) + " vs " + std::to_string(b) + "; ";
+    }
+  }
+  return out;
+}
+
 void check_case(const std::string& flight_file, const std::string& name) {
-  const FlightConfig cfg = load_flight_file(std::string(SABAT_SOURCE_DIR) + "/" + flight_file);
+  FlightConfig cfg = load_flight_file(std::string(SABAT_SOURCE_DIR) + "/" + flight_file);
+  use_reference_integrator(cfg.integrator);
   const auto atm = make_atmosphere(cfg);
   const nlohmann::json now = snapshot(simulate_flight(cfg, *atm));
   const std::string path = std::string(SABAT_TEST_DATA) + "/regression/" + name + ".json";
@@ -76,24 +125,19 @@ void check_case(const std::string& flight_file, const std::string& name) {
   std::ifstream in(path);
   ASSERT_TRUE(in) << "missing " << path << " (run with SABAT_UPDATE_REGRESSION=1 to create it)";
   const nlohmann::json ref = nlohmann::json::parse(in);
-  EXPECT_EQ(now["status"], ref["status"]);
-  for (const auto& [key, tol] : kScalars) {
-    if (ref[key].is_null()) {
-      EXPECT_TRUE(now[key].is_null()) << key;
-      continue;
-    }
-    ASSERT_FALSE(now[key].is_null()) << key;
-    EXPECT_NEAR(now[key].get<double>(), ref[key].get<double>(), tol) << name << ": " << key;
-  }
-  const std::pair<const char*, double> series[] = {{"altitude_m_every_600s", 1.0},
-                                                   {"gas_temperature_K_every_600s", 0.01},
-                                                   {"longitude_deg_every_600s", 1e-4}};
-  for (const auto& [key, tol] : series) {
-    ASSERT_EQ(now[key].size(), ref[key].size()) << key;
-    for (std::size_t i = 0; i < ref[key].size(); ++i)
-      EXPECT_NEAR(now[key][i].get<double>(), ref[key][i].get<double>(), tol)
-          << name << ": " << key << "[" << i << "] (t = " << 600 * i << " s)";
-  }
+  EXPECT_EQ(beyond_tolerance(now, ref), "") << name;
+
+  // The rule: the flight at 10x the reference tolerances stays within them.
+  FlightConfig looser = cfg;
+  looser.integrator.rtol *= 10.0;
+  looser.integrator.atol_scale *= 10.0;
+  EXPECT_EQ(beyond_tolerance(snapshot(simulate_flight(looser, *atm)), now), "")
+      << name << ": the reference's integration error approaches the tolerances";
+  // And they see physics: 0.01 % more payload moves the flight beyond them.
+  FlightConfig heavier = cfg;
+  heavier.payload_mass_kg *= 1.0001;
+  EXPECT_NE(beyond_tolerance(snapshot(simulate_flight(heavier, *atm)), now), "")
+      << name << ": a 0.01 % heavier payload is within the tolerances";
 }
 
 }  // namespace
