@@ -530,30 +530,151 @@ void allocate_series(EnsembleRun& r, std::size_t members, std::size_t n_grid, st
   }
 }
 
-EnsembleRun run_ensemble(const PreparedEnsemble& p, const RunOptions& options) {
+namespace {
+
+// A flown member's distances, landing surface and whether it enters the
+// statistics (failed, discarded as landed early, or rejected for an
+// unphysical drag curve).
+void classify_member(const PreparedEnsemble& p, const flight::FlightConfig& fc,
+                     MemberRecord& rec) {
   const EnsembleConfig& c = p.config;
-  EnsembleRun r;
+  const double discard = c.discard_before_s();
+  const flight::FlightStatus st = rec.summary.status;
+  rec.failed =
+      st == flight::FlightStatus::NumericalFailure || st == flight::FlightStatus::InputFailure;
+  if (std::isfinite(rec.summary.final_lat_deg))
+    rec.final_distance_km =
+        geodesic_distance_km(fc.launch.latitude_deg, fc.launch.longitude_deg,
+                             rec.summary.final_lat_deg, rec.summary.final_lon_deg);
+  if (on_ground(st) && std::isfinite(rec.summary.landing_lat_deg))
+    rec.landing_distance_km =
+        geodesic_distance_km(fc.launch.latitude_deg, fc.launch.longitude_deg,
+                             rec.summary.landing_lat_deg, rec.summary.landing_lon_deg);
+  if (p.shoreline && on_ground(st) && std::isfinite(rec.summary.landing_lat_deg))
+    rec.landing_gshhg_level =
+        p.shoreline->level(rec.summary.landing_lat_deg, rec.summary.landing_lon_deg);
+  // Only a balloon that came down on its own is discarded early: a member
+  // ended by its own cut-down did what its flight file asked.
+  rec.kept = !rec.failed &&
+             !(st == flight::FlightStatus::Landed && rec.summary.flight_time_s < discard);
+  // An unphysical drag curve: the member flew, but its numbers are not
+  // those of a balloon (statistics.launch_cd_min/max).
+  if (!rec.failed && !(rec.summary.launch_cd >= c.statistics.launch_cd_min &&
+                       rec.summary.launch_cd <= c.statistics.launch_cd_max)) {
+    rec.rejected = true;
+    rec.kept = false;
+    rec.summary.message = fmt::format(
+        "rejected: launch C_d = {:.3f} (terminal ascent {:.1f} m/s) is outside the physical "
+        "range [{}, {}] (statistics.launch_cd_min/max)",
+        rec.summary.launch_cd, rec.summary.launch_ascent_speed_mps,
+        format_number(c.statistics.launch_cd_min), format_number(c.statistics.launch_cd_max));
+  }
+}
+
+// Flies member rec.id into its record and its series (`series`: the
+// member's record in the layout of EnsembleRun::scratch, NaN-filled by the
+// caller). A failing flight is recorded in rec (status, message, failed),
+// never thrown.
+void fly_member(const PreparedEnsemble& p, const RunOptions& options, std::size_t n_grid,
+                std::size_t n_track, MemberRecord& rec, float* series) {
+  float* alt = series;
+  float* vz = alt + n_grid;
+  float* lat = vz + n_grid;
+  float* lon = lat + n_track;
+  float* talt = lon + n_track;
+  try {
+    flight::FlightConfig fc =
+        options.member_config ? options.member_config(rec.id, &rec.date_index, &rec.sampled)
+                              : member_config(p, rec.id, &rec.date_index, &rec.sampled);
+    const auto di = static_cast<std::size_t>(rec.date_index);
+    rec.sounding_time_unix = p.dates[di].time_unix;
+    if (p.dates[di].grid_member >= 0) {
+      rec.weather_member = p.dates[di].grid_member;
+      rec.weather_cycle_unix = p.dates[di].cycle_unix;
+    }
+    rec.launch_time_unix = fc.launch.time_unix;
+    for (std::int64_t f : options.inject_failure)
+      if (f == rec.id) throw std::runtime_error("injected failure (test hook)");
+    flight::SimulationOptions so{true, !options.full_trajectory, n_track > 0, {}};
+    if (options.abandon)
+      so.abandon = [&options, id = rec.id](const flight::Trajectory& tr) {
+        return options.abandon(id, tr);
+      };
+    flight::FlightResult fr = flight::simulate_flight(fc, *p.atmospheres[di], so);
+    rec.summary = std::move(fr.summary);
+    const flight::Trajectory& tr = fr.trajectory;
+    for (std::size_t g = 0; g < n_grid; ++g) {
+      alt[g] = static_cast<float>(interp(tr.t_s, tr.altitude_m, p.grid_t_s[g]));
+      vz[g] = static_cast<float>(interp(tr.t_s, tr.v_up_mps, p.grid_t_s[g]));
+    }
+    if (n_track) {
+      for (std::size_t g = 0; g < n_track; ++g) {
+        const double tq = p.track_t_s[g];
+        lat[g] = static_cast<float>(interp(tr.t_s, tr.lat_deg, tq));
+        lon[g] = static_cast<float>(interp(tr.t_s, tr.lon_deg, tq));
+        talt[g] = static_cast<float>(interp(tr.t_s, tr.altitude_m, tq));
+      }
+    }
+    classify_member(p, fc, rec);
+  } catch (const InputError& e) {
+    rec.summary.status = flight::FlightStatus::InputFailure;
+    rec.summary.message = e.what();
+    rec.failed = true;
+    rec.kept = false;
+  } catch (const std::exception& e) {
+    rec.summary.status = flight::FlightStatus::NumericalFailure;
+    rec.summary.message = e.what();
+    rec.failed = true;
+    rec.kept = false;
+  } catch (...) {
+    rec.summary.status = flight::FlightStatus::NumericalFailure;
+    rec.summary.message = "unknown exception";
+    rec.failed = true;
+    rec.kept = false;
+  }
+}
+
+// The ids of the members a run flies: --member, or [first_member,
+// first_member + member_count).
+std::vector<std::int64_t> member_ids(const EnsembleConfig& c, const RunOptions& options) {
   std::vector<std::int64_t> ids;
   if (options.only_member) {
     if (*options.only_member < 0 || *options.only_member >= c.members)
       throw InputError(
           fmt::format("--member {}: must be in [0, {})", *options.only_member, c.members));
     ids.push_back(*options.only_member);
-  } else {
-    const std::int64_t first = options.first_member;
-    const std::int64_t count = options.member_count < 0 ? c.members - first : options.member_count;
-    if (first < 0 || first > c.members || count > c.members - first)
-      throw InputError(
-          fmt::format("members [{}, {}): must be within [0, {})", first, first + count, c.members));
-    for (std::int64_t m = first; m < first + count; ++m) ids.push_back(m);
+    return ids;
   }
+  const std::int64_t first = options.first_member;
+  const std::int64_t count = options.member_count < 0 ? c.members - first : options.member_count;
+  if (first < 0 || first > c.members || count > c.members - first)
+    throw InputError(
+        fmt::format("members [{}, {}): must be within [0, {})", first, first + count, c.members));
+  for (std::int64_t m = first; m < first + count; ++m) ids.push_back(m);
+  return ids;
+}
+
+// A member finished by an earlier run (RunOptions::done, index `index`)
+// into rec and its series.
+void restore_member(const EnsembleRun& d, std::size_t index, MemberRecord& rec, float* series) {
+  rec = d.members[index];
+  for (const Series q :
+       {Series::Altitude, Series::VUp, Series::TrackLat, Series::TrackLon, Series::TrackAlt})
+    read_series(d, index, q, 0, series_length(d, q), series + series_offset(d, q));
+}
+
+}  // namespace
+
+EnsembleRun run_ensemble(const PreparedEnsemble& p, const RunOptions& options) {
+  const EnsembleConfig& c = p.config;
+  EnsembleRun r;
+  const std::vector<std::int64_t> ids = member_ids(c, options);
   const auto n = static_cast<std::int64_t>(ids.size());
   allocate_series(r, ids.size(), p.grid_t_s.size(), p.track_t_s.size(), options.spill_above_bytes,
                   options.scratch_dir);
   const std::size_t n_rec = r.record_floats();
   const int threads = options.threads > 0 ? options.threads : omp_get_max_threads();
   r.threads = threads;
-  const double discard = c.discard_before_s();
   std::atomic<std::int64_t> done{0};
   const auto t0 = std::chrono::steady_clock::now();
   auto last = t0;
@@ -588,117 +709,26 @@ EnsembleRun run_ensemble(const PreparedEnsemble& p, const RunOptions& options) {
     }
     std::vector<float>& series = buffers[static_cast<std::size_t>(omp_get_thread_num())];
     std::fill(series.begin(), series.end(), kNaNf);
-    float* alt = series.data();
-    float* vz = alt + r.n_grid;
-    float* lat = vz + r.n_grid;
-    float* lon = lat + r.n_track;
-    float* talt = lon + r.n_track;
-    if (const auto it = restored.find(rec.id); it != restored.end()) {
-      try {
-        const EnsembleRun& d = *options.done;
-        rec = d.members[it->second];
-        for (const Series q :
-             {Series::Altitude, Series::VUp, Series::TrackLat, Series::TrackLon, Series::TrackAlt})
-          read_series(d, it->second, q, 0, series_length(d, q),
-                      series.data() + series_offset(d, q));
-        write_member_series(r, slot, series.data());
-      } catch (...) {
-#pragma omp critical(sabat_run_stop)
-        if (!stop_error) stop_error = std::current_exception();
-        stop.store(true);
-      }
-      ++done;
-      continue;
-    }
+    const auto from = restored.find(rec.id);
+    const bool was_restored = from != restored.end();
+    if (!was_restored) fly_member(p, options, r.n_grid, r.n_track, rec, series.data());
+    // Store. A full scratch disk or a failing on_member (the checkpoint)
+    // stops the run.
     try {
-      flight::FlightConfig fc =
-          options.member_config ? options.member_config(rec.id, &rec.date_index, &rec.sampled)
-                                : member_config(p, rec.id, &rec.date_index, &rec.sampled);
-      const auto di = static_cast<std::size_t>(rec.date_index);
-      rec.sounding_time_unix = p.dates[di].time_unix;
-      if (p.dates[di].grid_member >= 0) {
-        rec.weather_member = p.dates[di].grid_member;
-        rec.weather_cycle_unix = p.dates[di].cycle_unix;
-      }
-      rec.launch_time_unix = fc.launch.time_unix;
-      for (std::int64_t f : options.inject_failure)
-        if (f == rec.id) throw std::runtime_error("injected failure (test hook)");
-      flight::SimulationOptions so{true, !options.full_trajectory, r.n_track > 0, {}};
-      if (options.abandon)
-        so.abandon = [&options, id = rec.id](const flight::Trajectory& tr) {
-          return options.abandon(id, tr);
-        };
-      flight::FlightResult fr = flight::simulate_flight(fc, *p.atmospheres[di], so);
-      rec.summary = std::move(fr.summary);
-      const flight::Trajectory& tr = fr.trajectory;
-      for (std::size_t g = 0; g < r.n_grid; ++g) {
-        alt[g] = static_cast<float>(interp(tr.t_s, tr.altitude_m, p.grid_t_s[g]));
-        vz[g] = static_cast<float>(interp(tr.t_s, tr.v_up_mps, p.grid_t_s[g]));
-      }
-      if (r.n_track) {
-        for (std::size_t g = 0; g < r.n_track; ++g) {
-          const double tq = p.track_t_s[g];
-          lat[g] = static_cast<float>(interp(tr.t_s, tr.lat_deg, tq));
-          lon[g] = static_cast<float>(interp(tr.t_s, tr.lon_deg, tq));
-          talt[g] = static_cast<float>(interp(tr.t_s, tr.altitude_m, tq));
-        }
-      }
-      const flight::FlightStatus st = rec.summary.status;
-      rec.failed =
-          st == flight::FlightStatus::NumericalFailure || st == flight::FlightStatus::InputFailure;
-      if (std::isfinite(rec.summary.final_lat_deg))
-        rec.final_distance_km =
-            geodesic_distance_km(fc.launch.latitude_deg, fc.launch.longitude_deg,
-                                 rec.summary.final_lat_deg, rec.summary.final_lon_deg);
-      if (on_ground(st) && std::isfinite(rec.summary.landing_lat_deg))
-        rec.landing_distance_km =
-            geodesic_distance_km(fc.launch.latitude_deg, fc.launch.longitude_deg,
-                                 rec.summary.landing_lat_deg, rec.summary.landing_lon_deg);
-      if (p.shoreline && on_ground(st) && std::isfinite(rec.summary.landing_lat_deg))
-        rec.landing_gshhg_level =
-            p.shoreline->level(rec.summary.landing_lat_deg, rec.summary.landing_lon_deg);
-      // Only a balloon that came down on its own is discarded early: a member
-      // ended by its own cut-down did what its flight file asked.
-      rec.kept = !rec.failed &&
-                 !(st == flight::FlightStatus::Landed && rec.summary.flight_time_s < discard);
-      // An unphysical drag curve: the member flew, but its numbers are not
-      // those of a balloon (statistics.launch_cd_min/max).
-      if (!rec.failed && !(rec.summary.launch_cd >= c.statistics.launch_cd_min &&
-                           rec.summary.launch_cd <= c.statistics.launch_cd_max)) {
-        rec.rejected = true;
-        rec.kept = false;
-        rec.summary.message = fmt::format(
-            "rejected: launch C_d = {:.3f} (terminal ascent {:.1f} m/s) is outside the physical "
-            "range [{}, {}] (statistics.launch_cd_min/max)",
-            rec.summary.launch_cd, rec.summary.launch_ascent_speed_mps,
-            format_number(c.statistics.launch_cd_min), format_number(c.statistics.launch_cd_max));
-      }
-    } catch (const InputError& e) {
-      rec.summary.status = flight::FlightStatus::InputFailure;
-      rec.summary.message = e.what();
-      rec.failed = true;
-      rec.kept = false;
-    } catch (const std::exception& e) {
-      rec.summary.status = flight::FlightStatus::NumericalFailure;
-      rec.summary.message = e.what();
-      rec.failed = true;
-      rec.kept = false;
-    } catch (...) {
-      rec.summary.status = flight::FlightStatus::NumericalFailure;
-      rec.summary.message = "unknown exception";
-      rec.failed = true;
-      rec.kept = false;
-    }
-    // A full scratch disk or a failing on_member (the checkpoint) stops the run.
-    try {
+      if (was_restored) restore_member(*options.done, from->second, rec, series.data());
       write_member_series(r, slot, series.data());
-      if (options.on_member)
+      if (!was_restored && options.on_member)
         options.on_member(one_member_run(rec, series.data(), r.n_grid, r.n_track));
     } catch (...) {
 #pragma omp critical(sabat_run_stop)
       if (!stop_error) stop_error = std::current_exception();
       stop.store(true);
     }
+    if (was_restored) {
+      ++done;
+      continue;
+    }
+    // Report.
     const std::int64_t d = ++done;
     if (options.progress && omp_get_thread_num() == 0) {
       const auto now = std::chrono::steady_clock::now();
