@@ -32,6 +32,7 @@
 #include "sabat/flight/events.hpp"
 #include "sabat/flight/integrator.hpp"
 #include "sabat/flight/sounding_checks.hpp"
+#include "sabat/flight/stepper.hpp"
 #include "sabat/flight/state.hpp"
 #include "sabat/physics/drag.hpp"
 #include "sabat/physics/geometry.hpp"
@@ -145,6 +146,7 @@ class FlightRunner {
         atm_(atm),
         opt_(opt),
         ic_(cfg.integrator),
+        stepper_(cfg.integrator),
         step_angles_(std::isfinite(cfg.termination.cutdown_distance_km)) {}
 
   FlightResult run();
@@ -172,12 +174,13 @@ class FlightRunner {
     (void)(*rhs_)(t, y, s.modes, &d);
     return d;
   }
-  bool adaptive() const { return ic_.method == IntegratorMethod::DormandPrince54; }
+  bool adaptive() const { return stepper_.adaptive(); }
 
   const FlightConfig& cfg_;
   const atmosphere::Atmosphere& atm_;
   const SimulationOptions& opt_;
   const IntegratorConfig& ic_;
+  Stepper stepper_;  //!< the step control (stepper.hpp)
   // The step-end diagnostics (s.d, Step::d1) carry latitude and longitude
   // only for the event that reads them (the cut-down distance); their two
   // atan2 calls on every step are saved otherwise. Samples, events and the
@@ -186,7 +189,6 @@ class FlightRunner {
   std::unique_ptr<BalloonRhs> rhs_;
   std::vector<ScheduledAction> schedule_;
   ErrorNorm<State> norm_;
-  StepSizeController control_;
   double t_end_ = 0.0;
 };
 
@@ -323,7 +325,6 @@ FlightState FlightRunner::launch() {
   add_event(s, FlightEventKind::Launch, 0.0, s.y);
   s.t = 0.0;
   s.f = (*rhs_)(s.t, s.y, s.modes);
-  s.h = adaptive() ? ic_.initial_step_s : ic_.fixed_step_s;
   s.ceiling_state = s.y;
   s.d = diagnose(s, s.t, s.y);
   return s;
@@ -349,16 +350,7 @@ bool FlightRunner::advance(FlightState& s, Step& step) {
     t_stop = std::min(t_stop, schedule_[s.next_scheduled].t_s);
   for (const double u : s.ballast_unlock_s)  // a stopped sink-rate rule is free again
     if (u > s.t) t_stop = std::min(t_stop, u);
-  double h_try;
-  if (adaptive()) {
-    h_try = std::min({s.h, ic_.max_step_s, t_stop - s.t});
-  } else {
-    const double t_grid_next = s.grid_t0 + static_cast<double>(s.grid_n + 1) * ic_.fixed_step_s;
-    h_try = std::min(t_grid_next, t_stop) - s.t;
-  }
-  // Within 1 ns of the stop: land on it (a zero-length step when already there).
-  // Only the stop's nearness snaps; a small step size or max_step_s is kept.
-  if (t_stop - s.t <= 1e-9) h_try = std::max(t_stop - s.t, 0.0);
+  double h_try = stepper_.trial_step(s.t, t_stop);
 
   const Modes& modes = s.modes;
   auto stage = [&](double t, const State& y) { return (*rhs_)(t, y, modes); };
@@ -368,7 +360,7 @@ bool FlightRunner::advance(FlightState& s, Step& step) {
   if (h_try > 0.0) {
     if (adaptive()) {
       const AdaptiveStep<State> a =
-          dp5_adaptive_step(stage, last, s.t, s.y, s.f, h_try, norm_, control_);
+          dp5_adaptive_step(stage, last, s.t, s.y, s.f, h_try, norm_, stepper_.control());
       if (!a.accepted) {
         fail(s, "step size underflow");
         return false;
@@ -520,10 +512,7 @@ void FlightRunner::commit(FlightState& s, const Step& step) {
   s.d = step.d1;
   // Risen above the model terrain (a launch below it): from now on it lands there.
   if (!s.above_terrain && !(s.d.h < s.d.ground_m)) s.above_terrain = true;
-  if (!adaptive()) {
-    const double t_grid_next = s.grid_t0 + static_cast<double>(s.grid_n + 1) * ic_.fixed_step_s;
-    if (std::fabs(s.t - t_grid_next) < 1e-9) ++s.grid_n;
-  }
+  stepper_.committed(s.t);
 }
 
 // The action event at the end of the step, the scheduled actions due now,
@@ -545,20 +534,9 @@ void FlightRunner::apply_actions(FlightState& s, const Step& step) {
   }
   if (restart && !s.ended) {
     s.f = (*rhs_)(s.t, s.y, s.modes, &s.d, step_angles_);
-    s.grid_t0 = s.t;
-    s.grid_n = 0;
-    s.h = adaptive() ? std::max(s.h, ic_.initial_step_s) : ic_.fixed_step_s;
-  }
-  if (adaptive() && step.sr.err >= 0.0 && step.h_try > 0.0 && !restart) {
-    // PI control with Hairer's DOPRI5 beta = 0.04, and no growth right after
-    // a rejected attempt (as in DOPRI5): the ascent's step is limited by
-    // stability (the drag relaxes the velocity in seconds), where the
-    // elementary controller alternates growth and rejection.
-    constexpr double kBeta = 0.04;
-    double fac = control_.grow(step.sr.err, s.err_prev, kBeta);
-    if (step.rejected > 0) fac = std::min(fac, 1.0);
-    s.h = step.h_try * fac;
-    s.err_prev = std::max(step.sr.err, 1e-4);
+    stepper_.restarted(s.t);
+  } else if (!restart) {
+    stepper_.accepted(step.sr.err, step.h_try, step.rejected);
   }
 }
 

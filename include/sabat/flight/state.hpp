@@ -1,6 +1,6 @@
 #pragma once
 // The state of one flight while it is flown: the continuous state vector at
-// the current time, the discrete modes, the step control and the run's
+// the current time, the discrete modes and the run's
 // bookkeeping (phases, running statistics, output and schedule cursors, the
 // result being built). One plain struct, owned by the flight's loop
 // (src/flight/flight.cpp); the pieces of the loop read and update it.
@@ -28,12 +28,6 @@ struct FlightState {
   //! weather) has not yet risen above it: until then it lands on ground_m,
   //! afterwards on the terrain under it (set between steps, never inside one).
   bool above_terrain = true;
-
-  // --- Step control.
-  double h = 0.0;          //!< [s] next trial step (DP5)
-  double err_prev = 1e-4;  //!< error norm of the last accepted DP5 step (PI step control)
-  double grid_t0 = 0.0;    //!< [s] RK4 grid origin: steps end at grid_t0 + n fixed_step_s
-  long grid_n = 0;         //!< RK4 steps since grid_t0
 
   // --- Phases.
   bool full_reached = false;       //!< full inflation happened (float phase began)
