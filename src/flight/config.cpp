@@ -15,6 +15,7 @@
 #include "sabat/core/time.hpp"
 #include "sabat/flight/config_toml.hpp"
 #include "sabat/flight/keys.hpp"
+#include "sabat/io/key_table.hpp"
 #include "sabat/io/toml_reader.hpp"
 
 namespace sabat::flight {
@@ -247,18 +248,8 @@ FlightConfig parse_flight_table(io::TableReader& root, const std::filesystem::pa
   }
   if (auto t = root.table("atmosphere")) {
     AtmosphereConfig& atm = cfg.atmosphere;
-    if (auto m = t->get_string("model")) {
-      if (const auto model = parse_enum(kAtmosphereModels, *m))
-        atm.model = *model;
-      else
-        t->fail("model", enum_expected(kAtmosphereModels));
-    }
-    if (auto m = t->get_string("above_top")) {
-      if (const auto mode = parse_enum(kAboveTopModes, *m))
-        atm.above_top = *mode;
-      else
-        t->fail("above_top", enum_expected(kAboveTopModes));
-    }
+    io::read_enum(*t, "model", kAtmosphereModels, atm.model);
+    io::read_enum(*t, "above_top", kAboveTopModes, atm.above_top);
     if (auto f = t->get_string("file")) atm.sounding_file = resolve(*f);
     if (t->has("sounding_time")) atm.sounding_time_unix = parse_time(*t, "sounding_time");
     atm.blend_in_time = t->get_bool("blend_in_time", atm.blend_in_time);
@@ -336,12 +327,7 @@ FlightConfig parse_flight_table(io::TableReader& root, const std::filesystem::pa
     t->finish();
   }
   if (auto t = root.table("thermal")) {
-    if (auto m = t->get_string("model")) {
-      if (const auto mode = parse_enum(kThermalModes, *m))
-        cfg.thermal_mode = *mode;
-      else
-        t->fail("model", enum_expected(kThermalModes));
-    }
+    io::read_enum(*t, "model", kThermalModes, cfg.thermal_mode);
     cfg.thermal.enabled = cfg.thermal_mode == ThermalMode::Farley;
     read_numbers(*t, "thermal", cfg);
     t->finish();
@@ -352,11 +338,7 @@ FlightConfig parse_flight_table(io::TableReader& root, const std::filesystem::pa
     if (!rules.empty()) cfg.ballast.rules.clear();
     for (auto& r : rules) {
       BallastRule rule;
-      const std::string type = r.require_string("type");
-      if (const auto kind = parse_enum(kBallastRuleKinds, type))
-        rule.kind = *kind;
-      else
-        r.fail("type", enum_expected(kBallastRuleKinds));
+      rule.kind = io::require_enum(r, "type", kBallastRuleKinds);
       if (rule.kind == BallastRuleKind::SinkRate) {
         rule.sink_mps = r.get_double("sink_mps", rule.sink_mps);
         rule.stop_sink_mps = r.get_double("stop_sink_mps", rule.stop_sink_mps);
@@ -402,12 +384,7 @@ FlightConfig parse_flight_table(io::TableReader& root, const std::filesystem::pa
   }
   if (auto t = root.table("integrator")) {
     auto& in = cfg.integrator;
-    if (auto m = t->get_string("method")) {
-      if (const auto method = parse_enum(kIntegratorMethods, *m))
-        in.method = *method;
-      else
-        t->fail("method", enum_expected(kIntegratorMethods));
-    }
+    io::read_enum(*t, "method", kIntegratorMethods, in.method);
     read_numbers(*t, "integrator", cfg);
     if (const auto n = t->get_int("max_steps")) {
       const std::string why = kMaxStepsBounds.violation(static_cast<double>(*n));

@@ -9,28 +9,17 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "../io/toml_tables.hpp"
 #include "sabat/core/error.hpp"
 #include "sabat/core/keys.hpp"
-#include "sabat/flight/keys.hpp"
 #include "sabat/core/time.hpp"
+#include "sabat/io/key_table.hpp"
 #include "sabat/io/toml_reader.hpp"
-#include "../io/toml_tables.hpp"
+#include "sabat/window/keys.hpp"
 
 namespace sabat::window {
 
 namespace {
-
-// The bounds of the window file's numbers (docs/window-file.md).
-constexpr double kDay = 86400.0;
-//! a sounding describes the air for hours; the sampled launch.time_offset_s
-//! that carries the difference is bounded to 2 days (flight/keys.cpp)
-constexpr Bounds kToleranceBounds = Bounds::closed(0.0, 24.0);
-constexpr Bounds kAltitudeBounds = Bounds::closed(0.0, 6e4);  // highest balloon flight 53.7 km
-constexpr Bounds kDurationBounds = Bounds::nonnegative(60.0 * kDay);
-//! from 60 km under a parachute at ~5 m/s is ~3.5 h; a day is plenty
-constexpr Bounds kDescentBounds = Bounds::positive(kDay);
-constexpr Bounds kDistanceBounds = Bounds::positive(20040.0);  // half the circumference
-
 
 std::filesystem::path resolve(const std::filesystem::path& base_dir, const std::string& p) {
   std::filesystem::path path(p);
@@ -84,15 +73,17 @@ Candidates read_candidates(io::TableReader& t) {
     const std::string a = t.require_string("from"), b = t.require_string("to");
     const double t0 = parse_time(t, "from", a), t1 = parse_time(t, "to", b);
     if (t1 < t0) t.fail("to", fmt::format("\"{}\" is before from = \"{}\"", b, a));
-    const double step_h = t.get_double("step_h", 24.0);
-    t.check("step_h", step_h, Bounds::positive(8784.0));  // a leap year
+    const double step_h = io::read_number(t, window_key("candidates", "step_h"), 24.0);
     const double n = std::floor((t1 - t0) / (step_h * 3600.0) + 1e-9);
     if (n > 1e5) t.fail("step_h", "more than 100 000 candidates");
     for (double k = 0; k <= n; k += 1.0) c.times_unix.push_back(t0 + k * step_h * 3600.0);
     c.description = fmt::format("candidates.from = \"{}\", to = \"{}\", step_h = {}", a, b, step_h);
   } else {
     const long long hour = t.get_int("hour_utc", 12);
-    if (hour < 0 || hour > 23) t.fail("hour_utc", "must be in [0, 23]");
+    if (const std::string why =
+            window_key("candidates", "hour_utc").violation(static_cast<double>(hour));
+        !why.empty())
+      t.fail("hour_utc", why);
     for (const std::string& m : string_or_list(t, "month")) {
       int y = 0, mo = 0;
       char tail = 0;
@@ -108,9 +99,9 @@ Candidates read_candidates(io::TableReader& t) {
     t.fail(list ? "times" : "month", "a launch time is given twice");
   if (valid && t.has("sounding_tolerance_h"))
     t.fail("sounding_tolerance_h", "applies to soundings: candidates.valid_times are the data's");
-  const double tol_h = t.get_double("sounding_tolerance_h", c.sounding_tolerance_s / 3600.0);
-  t.check("sounding_tolerance_h", tol_h, kToleranceBounds);
-  c.sounding_tolerance_s = tol_h * 3600.0;
+  c.sounding_tolerance_s =
+      3600.0 * io::read_number(t, window_key("candidates", "sounding_tolerance_h"),
+                               c.sounding_tolerance_s / 3600.0);
   t.finish();
   return c;
 }
@@ -131,27 +122,10 @@ std::vector<geo::Area> read_areas(io::TableReader& t, const std::string& key,
   return out;
 }
 
-Mission read_mission(io::TableReader& t, const std::filesystem::path& base_dir) {
-  Mission m;
-  m.min_float_altitude_m = t.get_double("min_float_altitude_m", m.min_float_altitude_m);
-  t.check("min_float_altitude_m", m.min_float_altitude_m, kAltitudeBounds);
-  m.min_float_duration_s = t.get_double("min_float_duration_s", m.min_float_duration_s);
-  t.check("min_float_duration_s", m.min_float_duration_s, kDurationBounds);
-  m.flight_time_s = t.get_double("flight_time_s", m.flight_time_s);
-  t.check("flight_time_s", m.flight_time_s, Bounds::positive(60.0 * kDay));
-  m.descent_allowance_s = t.get_double("descent_allowance_s", m.descent_allowance_s);
-  t.check("descent_allowance_s", m.descent_allowance_s, kDescentBounds);
-  if (auto v = t.get_double("parachute_cd_area_m2")) {
-    t.check("parachute_cd_area_m2", *v,
-            flight::find_flight_key("termination.parachute_cd_area_m2")->bounds);
-    m.parachute_cd_area_m2 = *v;
-  }
-  if (auto v = t.get_double("max_landing_distance_km")) {
-    t.check("max_landing_distance_km", *v, kDistanceBounds);
-    m.max_landing_distance_km = *v;
-  }
+void read_mission(io::TableReader& t, WindowConfig& w, const std::filesystem::path& base_dir) {
+  Mission& m = w.mission;
+  io::read_keys(t, window_keys(), "mission", w);
   m.recovery = read_areas(t, "recovery_area", base_dir, m.recovery_files);
-  m.recovery_on_land = t.get_bool("recovery_on_land", m.recovery_on_land);
   m.forbidden = read_areas(t, "forbidden_zones", base_dir, m.forbidden_files);
   if (auto g = t.get_string("gshhg")) m.gshhg_file = resolve(base_dir, *g);
   try {
@@ -159,20 +133,11 @@ Mission read_mission(io::TableReader& t, const std::filesystem::path& base_dir) 
   } catch (const InputError& e) {
     t.fail("gshhg", e.what());
   }
-  const std::string rule = t.get_string("go_rule", "estimate");
-  if (const auto r = parse_enum(kGoRules, rule))
-    m.go_rule = *r;
-  else
-    t.fail("go_rule", enum_expected(kGoRules));
   if (auto th = t.table("thresholds")) {
-    for (std::size_t r = 0; r < kNumRisks; ++r) {
-      m.threshold[r] = th->get_double(kRiskNames[r], m.threshold[r]);
-      th->check_range(kRiskNames[r], m.threshold[r], 0.0, 1.0);
-    }
+    io::read_keys(*th, window_keys(), "mission.thresholds", w);
     th->finish();
   }
   t.finish();
-  return m;
 }
 
 }  // namespace
@@ -200,7 +165,7 @@ WindowConfig parse_window_toml(const std::string& text, const std::string& sourc
       io::without_tables(text, tbl, {"candidates", "mission"}), source, base_dir, adjust_flight);
   w.ensemble.text = text;
   w.candidates = read_candidates(*ct);
-  w.mission = read_mission(*mt, base_dir);
+  read_mission(*mt, w, base_dir);
 
   // The flight: cut down at flight_time_s, then descend; the simulation ends
   // descent_allowance_s later.

@@ -2,14 +2,18 @@
 // is an InputError naming file, key and value, raised before any flight.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <string>
 
+#include "../key_tables.hpp"
 #include "sabat/core/error.hpp"
 #include "sabat/core/time.hpp"
 #include "sabat/ensemble/catalog.hpp"
 #include "sabat/ensemble/config.hpp"
+#include "sabat/ensemble/keys.hpp"
 #include "sabat/ensemble/runner.hpp"
 #include "test_util.hpp"
 
@@ -265,4 +269,50 @@ TEST(EnsembleConfig, MinTopExcludesLowSoundingsWithAWarning) {
   }
   EXPECT_EQ(named, 3u);
   for (const auto& a : p.atmospheres) EXPECT_GE(a->top_m(), 29500.0);
+}
+
+// The key table of ensemble files (ensemble/keys.hpp): the docs carry the
+// tables it generates; SABAT_UPDATE_DOCS=1 rewrites them.
+TEST(EnsembleKeys, DocsTablesAreTheGeneratedOnes) {
+  sabat::test::expect_generated_tables(fs::path(SABAT_SOURCE_DIR) / "docs/ensemble-file.md", "keys",
+                                       ensemble_key_tables(), ensemble_keys_markdown,
+                                       "EnsembleKeys.DocsTables");
+}
+
+// Every row names a distinct key with a description; every default a number
+// holds lies within its bounds (or is unset).
+TEST(EnsembleKeys, EveryKeyOnceWithItsDefaultInBounds) {
+  std::set<std::string> names;
+  EnsembleConfig d;
+  for (const EnsembleKey& k : ensemble_keys()) {
+    EXPECT_TRUE(names.insert(k.name()).second) << k.name() << " twice";
+    EXPECT_FALSE(k.description.empty()) << k.name();
+    if (const auto* ref = std::get_if<double& (*)(EnsembleConfig&)>(&k.slot)) {
+      const double v = (*ref)(d);
+      EXPECT_TRUE(std::isnan(v) || k.bounds.contains(v)) << k.name() << " default " << v;
+    }
+  }
+  // The keys that are the flight's take the flight key's bounds (written once).
+  EXPECT_EQ(ensemble_key("soundings", "blend_max_gap_h").bounds.text(), "in [1, 240]");
+  EXPECT_EQ(ensemble_key("run", "max_memory_gb").bounds.text(), "in (0, 100000]");
+}
+
+// Every bounded number of an ensemble file is refused just outside its
+// bounds, naming file, line, key, value and the bound.
+TEST(EnsembleKeys, ReaderRefusesNumbersOutsideTheirBounds) {
+  const std::string src = SABAT_SOURCE_DIR;
+  const auto parse = [&](const EnsembleKey& k, const std::string& v) {
+    const std::string line = fmt::format("{} = {}\n", k.key, v);
+    std::string text = k.table.empty() ? line : "";
+    text +=
+        "[flight.launch]\ntime = \"2019-12-15T12:00:00Z\"\n[flight.gas]\nfree_lift = 0.1\n"
+        "[soundings]\nfolder = \"" +
+        src + "/soundings/ny-alesund\"\n";
+    if (k.table == "soundings") text += line;
+    if (!k.table.empty() && k.table != "soundings") text += fmt::format("[{}]\n{}", k.table, line);
+    (void)parse_ensemble_toml(text, "keys.toml", ".");
+  };
+  const int checked =
+      sabat::test::expect_bounds_refused<EnsembleConfig>(ensemble_keys(), parse, "keys.toml");
+  EXPECT_GE(checked, 12);
 }

@@ -8,12 +8,15 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <sstream>
 #include <string>
 
+#include "../key_tables.hpp"
 #include "sabat/core/error.hpp"
 #include "sabat/io/hdf5.hpp"
 #include "sabat/window/config.hpp"
+#include "sabat/window/keys.hpp"
 #include "sabat/window/output.hpp"
 #include "sabat/window/window.hpp"
 
@@ -330,4 +333,53 @@ TEST(Window, CommandLine) {
   EXPECT_FALSE(fs::exists(h5));
   fs::remove(toml);
   fs::remove(csv);
+}
+
+// The key table of the window file's own tables (window/keys.hpp): the docs
+// carry the tables it generates; SABAT_UPDATE_DOCS=1 rewrites them.
+TEST(WindowKeys, DocsTablesAreTheGeneratedOnes) {
+  sabat::test::expect_generated_tables(kSource / "docs/window-file.md", "keys",
+                                       sw::window_key_tables(), sw::window_keys_markdown,
+                                       "WindowKeys.DocsTables");
+}
+
+// One row per risk threshold, in the order of kRiskNames; defaults in bounds.
+TEST(WindowKeys, EveryKeyOnceWithItsDefaultInBounds) {
+  std::set<std::string> names;
+  sw::WindowConfig d;
+  std::size_t thresholds = 0;
+  for (const sw::WindowKey& k : sw::window_keys()) {
+    EXPECT_TRUE(names.insert(k.name()).second) << k.name() << " twice";
+    EXPECT_FALSE(k.description.empty()) << k.name();
+    if (k.table == "mission.thresholds") {
+      EXPECT_EQ(k.key, sw::kRiskNames[thresholds++]);
+    }
+    if (const auto* ref = std::get_if<double& (*)(sw::WindowConfig&)>(&k.slot)) {
+      const double v = (*ref)(d);
+      EXPECT_TRUE(std::isnan(v) || k.bounds.contains(v)) << k.name() << " default " << v;
+    }
+  }
+  EXPECT_EQ(thresholds, sw::kNumRisks);
+}
+
+// Every bounded number of [candidates] and [mission] is refused just outside
+// its bounds, naming file, line, key, value and the bound.
+TEST(WindowKeys, ReaderRefusesNumbersOutsideTheirBounds) {
+  const auto read = [](const sw::WindowKey& k, const std::string& v) {
+    const std::string line = fmt::format("{} = {}\n", k.key, v);
+    const bool month = k.key == "hour_utc";
+    std::string text =
+        "flight = \"isa-per-axis.toml\"\n[soundings]\nfolder = \"../soundings/ny-alesund\"\n";
+    text += month
+                ? "[candidates]\nmonth = \"2019-12\"\n"
+                : "[candidates]\nfrom = \"2019-12-15T12:00:00Z\"\nto = \"2019-12-16T12:00:00Z\"\n";
+    if (k.table == "candidates") text += line;
+    text += "[mission]\n";
+    if (k.table == "mission") text += line;
+    if (k.table == "mission.thresholds") text += "[mission.thresholds]\n" + line;
+    (void)parse(text);
+  };
+  const int checked = sabat::test::expect_bounds_refused<sw::WindowConfig>(sw::window_keys(), read,
+                                                                           "test-window.toml");
+  EXPECT_GE(checked, 14);
 }

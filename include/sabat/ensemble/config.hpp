@@ -63,6 +63,10 @@ struct WeatherSelection {
 
 //! How a member's uniforms are made ([sampling], docs/ensemble-file.md).
 enum class SamplingMethod { Random, Sobol };
+inline constexpr std::array<EnumName<SamplingMethod>, 2> kSamplingMethods = {{
+    {SamplingMethod::Random, "random", ""},
+    {SamplingMethod::Sobol, "sobol", ""},
+}};
 struct SamplingConfig {
   //! random: each uniform from its own Philox stream (rng.hpp); sobol: the
   //! weather draw and the parameters' uniforms are one scrambled Sobol'
