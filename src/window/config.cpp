@@ -46,8 +46,8 @@ double parse_time(io::TableReader& t, const std::string& key, const std::string&
   }
 }
 
-Candidates read_candidates(io::TableReader& t) {
-  Candidates c;
+void read_candidates(io::TableReader& t, WindowConfig& w) {
+  Candidates& c = w.candidates;
   c.line = t.line_of("from")          ? t.line_of("from")
            : t.line_of("times")       ? t.line_of("times")
            : t.line_of("valid_times") ? t.line_of("valid_times")
@@ -73,17 +73,15 @@ Candidates read_candidates(io::TableReader& t) {
     const std::string a = t.require_string("from"), b = t.require_string("to");
     const double t0 = parse_time(t, "from", a), t1 = parse_time(t, "to", b);
     if (t1 < t0) t.fail("to", fmt::format("\"{}\" is before from = \"{}\"", b, a));
-    const double step_h = io::read_number(t, window_key("candidates", "step_h"), 24.0);
+    io::read_key(t, window_key("candidates", "step_h"), w);
+    const double step_h = c.step_h;
     const double n = std::floor((t1 - t0) / (step_h * 3600.0) + 1e-9);
     if (n > 1e5) t.fail("step_h", "more than 100 000 candidates");
     for (double k = 0; k <= n; k += 1.0) c.times_unix.push_back(t0 + k * step_h * 3600.0);
     c.description = fmt::format("candidates.from = \"{}\", to = \"{}\", step_h = {}", a, b, step_h);
   } else {
-    const long long hour = t.get_int("hour_utc", 12);
-    if (const std::string why =
-            window_key("candidates", "hour_utc").violation(static_cast<double>(hour));
-        !why.empty())
-      t.fail("hour_utc", why);
+    io::read_key(t, window_key("candidates", "hour_utc"), w);
+    const std::int64_t hour = c.hour_utc;
     for (const std::string& m : string_or_list(t, "month")) {
       int y = 0, mo = 0;
       char tail = 0;
@@ -99,11 +97,8 @@ Candidates read_candidates(io::TableReader& t) {
     t.fail(list ? "times" : "month", "a launch time is given twice");
   if (valid && t.has("sounding_tolerance_h"))
     t.fail("sounding_tolerance_h", "applies to soundings: candidates.valid_times are the data's");
-  c.sounding_tolerance_s =
-      3600.0 * io::read_number(t, window_key("candidates", "sounding_tolerance_h"),
-                               c.sounding_tolerance_s / 3600.0);
+  io::read_key(t, window_key("candidates", "sounding_tolerance_h"), w);
   t.finish();
-  return c;
 }
 
 std::vector<geo::Area> read_areas(io::TableReader& t, const std::string& key,
@@ -164,7 +159,7 @@ WindowConfig parse_window_toml(const std::string& text, const std::string& sourc
   w.ensemble = ensemble::parse_ensemble_toml(
       io::without_tables(text, tbl, {"candidates", "mission"}), source, base_dir, adjust_flight);
   w.ensemble.text = text;
-  w.candidates = read_candidates(*ct);
+  read_candidates(*ct, w);
   read_mission(*mt, w, base_dir);
 
   // The flight: cut down at flight_time_s, then descend; the simulation ends

@@ -288,7 +288,7 @@ TEST(EnsembleKeys, EveryKeyOnceWithItsDefaultInBounds) {
     EXPECT_TRUE(names.insert(k.name()).second) << k.name() << " twice";
     EXPECT_FALSE(k.description.empty()) << k.name();
     if (const auto* ref = std::get_if<double& (*)(EnsembleConfig&)>(&k.slot)) {
-      const double v = (*ref)(d);
+      const double v = (*ref)(d) / k.scale;
       EXPECT_TRUE(std::isnan(v) || k.bounds.contains(v)) << k.name() << " default " << v;
     }
   }

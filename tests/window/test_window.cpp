@@ -355,7 +355,7 @@ TEST(WindowKeys, EveryKeyOnceWithItsDefaultInBounds) {
       EXPECT_EQ(k.key, sw::kRiskNames[thresholds++]);
     }
     if (const auto* ref = std::get_if<double& (*)(sw::WindowConfig&)>(&k.slot)) {
-      const double v = (*ref)(d);
+      const double v = (*ref)(d) / k.scale;
       EXPECT_TRUE(std::isnan(v) || k.bounds.contains(v)) << k.name() << " default " << v;
     }
   }

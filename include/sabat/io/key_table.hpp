@@ -107,6 +107,9 @@ struct Key {
   std::string_view bound_reason = {};  //!< why the bound is what it is (messages, docs)
   std::string_view default_text = {};  //!< the default as the docs say it; "" from C{}
   std::string_view type_text = {};     //!< the type as the docs say it; "" from the slot
+  //! Numbers: the member holds the file's value times this (a key in hours
+  //! into a member in seconds: 3600); bounds and docs are in the file's unit.
+  double scale = 1.0;
 
   std::string name() const {
     return table.empty() ? std::string(key) : fmt::format("{}.{}", table, key);
@@ -132,17 +135,6 @@ std::string markdown_head();
 std::string number_text(double v);
 }  // namespace detail
 
-//! The value at key.key in t, checked against its bounds (fail otherwise);
-//! fallback when absent. For numbers read by the file's own code.
-template <class C>
-double read_number(TableReader& t, const Key<C>& k, double fallback) {
-  const std::string key(k.key);
-  const auto v = t.get_double(key);
-  if (!v) return fallback;
-  if (const std::string why = k.violation(*v); !why.empty()) t.fail(key, why);
-  return *v;
-}
-
 //! Reads one row's key from t (the reader of its table) into c, if present.
 template <class C>
 void read_key(TableReader& t, const Key<C>& k, C& c) {
@@ -159,7 +151,7 @@ void read_key(TableReader& t, const Key<C>& k, C& c) {
         } else if constexpr (std::is_same_v<S, double& (*)(C&)>) {
           if (const auto v = t.get_double(key)) {
             if (const std::string why = k.violation(*v); !why.empty()) t.fail(key, why);
-            slot(c) = *v;
+            slot(c) = *v * k.scale;
           }
         } else if constexpr (std::is_same_v<S, std::int64_t& (*)(C&)>) {
           if (const auto v = t.get_int(key)) check_int(*v), slot(c) = *v;
@@ -217,7 +209,7 @@ std::string keys_markdown(std::span<const Key<C>> keys, std::string_view table) 
             set("string", fmt::format("`\"{}\"`", slot.name(d)), false);
             bounds = slot.choices();
           } else if constexpr (std::is_same_v<S, double& (*)(C&)>) {
-            set("number", detail::number_text(slot(d)), true);
+            set("number", detail::number_text(slot(d) / k.scale), true);
           } else if constexpr (std::is_same_v<S, std::int64_t& (*)(C&)> ||
                                std::is_same_v<S, std::uint64_t& (*)(C&)>) {
             set("integer", fmt::format("{}", slot(d)), true);

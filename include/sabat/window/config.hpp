@@ -12,6 +12,7 @@
 // any flight runs.
 
 #include <array>
+#include <cstdint>
 #include <filesystem>
 #include <memory>
 #include <string>
@@ -60,6 +61,8 @@ struct Mission {
 struct Candidates {
   std::vector<double> times_unix;              //!< [s] requested launch times, ascending, distinct
   double sounding_tolerance_s = 3.0 * 3600.0;  //!< [s] nearest sounding within this
+  double step_h = 24.0;                        //!< [h] from/to: the step between candidates
+  std::int64_t hour_utc = 12;                  //!< month: the hour (UTC) of each day
   //! the valid times of the ensemble's gridded dataset (those [weather]
   //! selects, else all); times_unix is filled by prepare_window
   bool valid_times = false;
