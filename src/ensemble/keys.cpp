@@ -164,7 +164,7 @@ std::vector<EnsembleKey> weather_keys() {
   return k;
 }
 
-//! [statistics] and [sampling].
+//! [statistics].
 std::vector<EnsembleKey> statistics_keys() {
   return {
       like_flight("statistics", "grid_step_s", "integrator.output_interval_s",
@@ -233,6 +233,12 @@ std::vector<EnsembleKey> statistics_keys() {
        SABAT_SLOT(C, statistics.launch_cd_max),
        "above `launch_cd_min`: likewise above; 1.6 is the saturation of the Fitz 1974 data "
        "(`drag.cd_max`)"},
+  };
+}
+
+//! [sampling].
+std::vector<EnsembleKey> sampling_keys() {
+  return {
       {"sampling",
        "method",
        "",
@@ -252,7 +258,7 @@ std::vector<EnsembleKey> statistics_keys() {
 
 std::vector<EnsembleKey> make_keys() {
   std::vector<EnsembleKey> k;
-  for (auto part : {top_keys, sounding_keys, weather_keys, statistics_keys}) {
+  for (auto part : {top_keys, sounding_keys, weather_keys, statistics_keys, sampling_keys}) {
     const std::vector<EnsembleKey> rows = part();
     k.insert(k.end(), rows.begin(), rows.end());
   }

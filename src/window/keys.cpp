@@ -21,10 +21,9 @@ WindowKey threshold_key(std::string_view description) {
           description};
 }
 
-std::vector<WindowKey> make_keys() {
-  const flight::FlightKey& parachute = *flight::find_flight_key("termination.parachute_cd_area_m2");
+//! [candidates]: exactly one of the four forms (read by hand), then the tolerance.
+std::vector<WindowKey> candidate_keys() {
   return {
-      // [candidates]: exactly one of the four forms (read by hand), then the tolerance.
       {"candidates",
        "times",
        "",
@@ -83,7 +82,13 @@ std::vector<WindowKey> make_keys() {
        "a sounding describes the air for hours; the sampled launch.time_offset_s that carries the "
        "difference is bounded to 2 days",
        "", "", 3600.0},
-      // [mission]
+  };
+}
+
+//! [mission] and [mission.thresholds].
+std::vector<WindowKey> mission_keys() {
+  const flight::FlightKey& parachute = *flight::find_flight_key("termination.parachute_cd_area_m2");
+  return {
       {"mission", "min_float_altitude_m", "m", B::closed(0.0, 6e4),
        SABAT_SLOT(C, mission.min_float_altitude_m),
        "the float (time-mean altitude over the float phase) must reach this; no float counts as "
@@ -157,6 +162,13 @@ std::vector<WindowKey> make_keys() {
       threshold_key<4>("landing inside a forbidden zone"),
       threshold_key<5>("landing distance > `max_landing_distance_km`"),
   };
+}
+
+std::vector<WindowKey> make_keys() {
+  std::vector<WindowKey> k = candidate_keys();
+  const std::vector<WindowKey> m = mission_keys();
+  k.insert(k.end(), m.begin(), m.end());
+  return k;
 }
 
 }  // namespace
