@@ -29,13 +29,18 @@ int main(int argc, char** argv) try {
     std::fprintf(stderr,
                  "usage: twin_experiments ENSEMBLE.toml [--twins N] [--members M] "
                  "[--hours 1,2,4] [--threads T] [--moves-per-particle X] "
-                 "[--ess-fraction F] [--covariance-proposal 0|1]\n");
+                 "[--ess-fraction F] [--covariance-proposal 0|1] "
+                 "[--weather-move-probability P] [--independent-move-probability P] "
+                 "[--data-phases M]\n");
     return 2;
   }
   int twins = 50, threads = 0, telemetry = -1;
   double moves_per_particle = track::TrackOptions{}.moves_per_particle;
   bool covariance_proposal = track::TrackOptions{}.covariance_proposal;
   double ess_fraction = track::TrackOptions{}.ess_fraction;
+  double independent = track::TrackOptions{}.independent_move_probability;
+  double weather = track::TrackOptions{}.weather_move_probability;
+  int data_phases = track::TrackOptions{}.data_phases;
   long long members = 0;
   std::vector<double> hours = {1, 2, 4};
   for (int i = 2; i + 1 < argc; i += 2) {
@@ -52,6 +57,12 @@ int main(int argc, char** argv) try {
       moves_per_particle = std::atof(v.c_str());
     } else if (k == "--ess-fraction") {
       ess_fraction = std::atof(v.c_str());
+    } else if (k == "--data-phases") {
+      data_phases = std::atoi(v.c_str());
+    } else if (k == "--weather-move-probability") {
+      weather = std::atof(v.c_str());
+    } else if (k == "--independent-move-probability") {
+      independent = std::atof(v.c_str());
     } else if (k == "--covariance-proposal") {
       covariance_proposal = std::atoi(v.c_str()) != 0;
     } else if (k == "--hours") {
@@ -116,6 +127,9 @@ int main(int argc, char** argv) try {
       o.moves_per_particle = moves_per_particle;
       o.covariance_proposal = covariance_proposal;
       o.ess_fraction = ess_fraction;
+      o.independent_move_probability = independent;
+      o.weather_move_probability = weather;
+      o.data_phases = data_phases;
       const track::TrackResult r = track::run_track(p, tel, o);
       const track::PositionForecast& f = r.final_position;
       const double e1 =

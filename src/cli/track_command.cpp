@@ -191,6 +191,13 @@ void register_track(CLI::App& app, Action& action) {
                   "target effective sample size / particles of each tempering step");
   cmd->add_option("--moves-per-particle", a->options.moves_per_particle,
                   "MH moves per stage continue until the particles moved this often on average");
+  cmd->add_option("--weather-move-probability", a->options.weather_move_probability,
+                  "of a move proposing another weather draw (uniform over the draws)");
+  cmd->add_option("--independent-move-probability", a->options.independent_move_probability,
+                  "of a move proposing the parameters from a Gaussian fitted to the particles");
+  cmd->add_option("--data-phases", a->options.data_phases,
+                  "data tempering: condition first on the fixes up to now/2^(M-1), ..., then all")
+      ->check(CLI::Range(1, 10));
   cmd->add_option("--forecast-hours", a->options.forecast_hours, "lead times after now [h]");
   cmd->add_flag("--quiet", a->quiet, "no report");
   cmd->add_flag("--follow", a->follow, "re-read the growing file and update at each new fix");

@@ -7,7 +7,9 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <map>
 #include <numeric>
+#include <utility>
 
 #include "sabat/core/error.hpp"
 #include "sabat/core/time.hpp"
@@ -29,6 +31,13 @@ using ensemble::Series;
 constexpr double kEarthRadiusM = 6371008.8;  // IUGG mean radius (local distances only)
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
 constexpr double kZMax = 8.0;  // normal scores kept in [-8, 8] (u within 1e-15 of 0 and 1)
+// The independent proposal's Gaussian: the particles' covariance inflated
+// by this factor squared (heavier than the posterior it fits, as an
+// independence sampler needs), fitted per weather draw held by at least
+// kIndependentMin particles.
+constexpr double kIndependentInflation = 1.2;
+constexpr std::size_t kIndependentMin = 40;
+constexpr double kIndependentUniform = 0.1;
 
 std::uint64_t stage_stream(int stage, int move, int purpose) {
   return 2000000u + 1000u * static_cast<std::uint64_t>(stage) +
@@ -211,13 +220,24 @@ class ThermalTerms {
 //! (infinite for a failed flight and the slots listed in skip); the
 //! temperature terms, when given, are added after the position terms (so
 //! that the early rejection's partial sums stay lower bounds).
+//! The data window of a tempering phase (docs/tracking.md, "The sampler"):
+//! the fixes at t <= before count in full (their sum `done`), those in
+//! (before, until] with the tempering exponent (their sum, the chi^2 the
+//! stages temper), later ones not at all. The default: every fix tempered.
+struct Window {
+  double before = -std::numeric_limits<double>::infinity();
+  double until = std::numeric_limits<double>::infinity();
+};
+
 std::vector<double> chi2_of(const EnsembleRun& r, const PreparedEnsemble& p,
                             const std::vector<Obs>& obs, const NoiseModel& n,
                             const std::vector<char>* skip = nullptr,
-                            const ThermalTerms* thermal = nullptr) {
+                            const ThermalTerms* thermal = nullptr, const Window& win = {},
+                            std::vector<double>* done = nullptr) {
   const double gstep = p.grid_t_s.size() > 1 ? p.grid_t_s[1] : 60.0;
   const double tstep = p.track_t_s.size() > 1 ? p.track_t_s[1] : 60.0;
   std::vector<double> out(r.members.size(), std::numeric_limits<double>::infinity());
+  if (done) done->assign(r.members.size(), std::numeric_limits<double>::infinity());
   std::vector<float> alt(r.n_grid), vup(r.n_grid), lat(r.n_track), lon(r.n_track);
   for (std::size_t j = 0; j < r.members.size(); ++j) {
     const ensemble::MemberRecord& m = r.members[j];
@@ -244,10 +264,14 @@ std::vector<double> chi2_of(const EnsembleRun& r, const PreparedEnsemble& p,
         *lo = m.summary.final_lon_deg;
       }
     };
-    double chi2 = 0.0;
-    for (const Obs& o : obs) chi2 += obs_chi2(o, n, z_at, v_at, pos_at);
+    double chi2 = 0.0, before = 0.0;
+    for (const Obs& o : obs) {
+      if (o.t_s > win.until) break;
+      (o.t_s <= win.before ? before : chi2) += obs_chi2(o, n, z_at, v_at, pos_at);
+    }
     if (thermal) chi2 += thermal->chi2(j);
     out[j] = std::isfinite(chi2) ? chi2 : std::numeric_limits<double>::infinity();
+    if (done) (*done)[j] = std::isfinite(before) ? before : std::numeric_limits<double>::infinity();
   }
   return out;
 }
@@ -274,13 +298,17 @@ class EarlyRejection {
     usable_ = p.track_t_s == p.grid_t_s && !grid_.empty();
   }
   //! Before a move: the threshold of particle j, a function giving log a.
+  //! The data window of the phase (chi2_of's).
+  void set_window(const Window& w) { win_ = w; }
+  //! Before a move: the threshold of particle j, a function giving log a
+  //! from the two partial sums (the window's done and tempered ones).
   template <class LogA>
   void arm(std::size_t j, double log_u, LogA&& log_a) {
     State& s = state_[j];
     s.alt.assign(grid_.size(), std::numeric_limits<float>::quiet_NaN());
     s.vup = s.lat = s.lon = s.alt;
     s.ready = s.next_obs = 0;
-    s.chi2 = 0.0;
+    s.chi2 = s.done = 0.0;
     s.blocked = !usable_;
     s.rejected = false;
     s.log_u = log_u;
@@ -310,7 +338,7 @@ class EarlyRejection {
       *la = check(grid_interp(s.lat, gstep_, t));
       *lo = check(grid_interp(s.lon, gstep_, t));
     };
-    while (s.next_obs < obs_.size()) {
+    while (s.next_obs < obs_.size() && obs_[s.next_obs].t_s <= win_.until) {
       const Obs& o = obs_[s.next_obs];
       // The fix needs the grid points around it (and the previous fix's).
       const auto last = std::min(static_cast<std::size_t>(o.t_s / gstep_) + 1, grid_.size() - 1);
@@ -320,9 +348,9 @@ class EarlyRejection {
         s.blocked = true;
         return false;
       }
-      s.chi2 += term;
+      (o.t_s <= win_.before ? s.done : s.chi2) += term;
       ++s.next_obs;
-      if (!(s.log_u < s.log_a(s.chi2))) {
+      if (!(s.log_u < s.log_a(s.done, s.chi2))) {
         s.rejected = true;
         return true;
       }
@@ -335,15 +363,16 @@ class EarlyRejection {
   struct State {
     std::vector<float> alt, vup, lat, lon;
     std::size_t ready = 0, next_obs = 0;
-    double chi2 = 0.0, log_u = 0.0;
+    double chi2 = 0.0, done = 0.0, log_u = 0.0;
     bool blocked = true, rejected = false;
-    std::function<double(double)> log_a;
+    std::function<double(double, double)> log_a;
   };
   const std::vector<double>& grid_;
   const std::vector<Obs>& obs_;
   const NoiseModel& n_;
   double gstep_ = 60.0;
   bool usable_ = false;
+  Window win_;
   std::vector<State> state_;
 };
 
@@ -486,6 +515,8 @@ void TrackOptions::validate() const {
   if (!(ess_fraction > 0.0 && ess_fraction <= 1.0))
     throw InputError(fmt::format("ess_fraction = {}: must be in (0, 1]", ess_fraction));
   if (max_stages < 1) throw InputError(fmt::format("max_stages = {}: must be >= 1", max_stages));
+  if (data_phases < 1 || data_phases > 10)
+    throw InputError(fmt::format("data_phases = {}: must be in [1, 10]", data_phases));
   if (moves_per_stage < 1)
     throw InputError(fmt::format("moves_per_stage = {}: must be >= 1", moves_per_stage));
   if (max_moves_per_stage < moves_per_stage)
@@ -496,6 +527,12 @@ void TrackOptions::validate() const {
   if (!(weather_move_probability >= 0.0 && weather_move_probability <= 1.0))
     throw InputError(
         fmt::format("weather_move_probability = {}: must be in [0, 1]", weather_move_probability));
+  if (!(independent_move_probability >= 0.0 &&
+        weather_move_probability + independent_move_probability <= 1.0))
+    throw InputError(fmt::format(
+        "independent_move_probability = {}: must be >= 0 and at most 1 - "
+        "weather_move_probability = {}",
+        independent_move_probability, 1.0 - weather_move_probability));
   if (!(consistency_sigmas > 0.0))
     throw InputError(fmt::format("consistency_sigmas = {}: must be > 0", consistency_sigmas));
   for (double h : forecast_hours)
@@ -562,12 +599,39 @@ TrackResult run_track(const PreparedEnsemble& prepared, const Telemetry& tel,
   const double gstep = c.statistics.grid_step_s;
   ps.grid_t_s = uniform_grid(t_now + gstep, gstep);
   ps.track_t_s = ps.grid_t_s;
-  const double stage_end = t_now + gstep;
 
   const Groups g = make_groups(c);
   res.groups = g.members;
   EarlyRejection early(ps, obs, opt.noise, n);
   ThermalTerms thermal(obs, opt.noise, n);
+  // The data-tempering phases (docs/tracking.md, "The sampler"): horizons
+  // t_now 2^(m - M), m = 1 .. M - 1, each with fixes after the one before,
+  // then all the fixes; a single phase when temperatures are in the
+  // likelihood (their terms are of the whole flight).
+  std::vector<double> horizons;
+  {
+    const int phases = thermal.active() ? 1 : opt.data_phases;
+    for (int m = 1; m < phases; ++m) {
+      const double h = t_now * std::ldexp(1.0, m - phases);
+      const double prev = horizons.empty() ? -std::numeric_limits<double>::infinity()
+                                           : horizons.back();
+      if (std::any_of(obs.begin(), obs.end(),
+                      [&](const Obs& o) { return o.t_s > prev && o.t_s <= h; }))
+        horizons.push_back(h);
+    }
+    horizons.push_back(std::numeric_limits<double>::infinity());
+  }
+  std::size_t phase = 0;
+  auto window_of = [&](std::size_t ph) {
+    Window w;
+    if (ph > 0) w.before = horizons[ph - 1];
+    w.until = horizons[ph];
+    return w;
+  };
+  auto end_of = [&](std::size_t ph) { return std::min(horizons[ph], t_now) + gstep; };
+  Window win = window_of(0);
+  double stage_end = end_of(0);
+  early.set_window(win);
   const std::size_t ng = g.members.size();
   // Stage 0: the ensemble's own members (their dates and uniforms).
   std::vector<Particle> parts(n);
@@ -595,18 +659,69 @@ TrackResult run_track(const PreparedEnsemble& prepared, const Telemetry& tel,
     const auto xs = values_of(c, g, p);
     prior_values.insert(prior_values.end(), xs.begin(), xs.end());
   }
-  std::vector<double> chi2 =
-      chi2_of(fly(ps, parts, g, stage_end, opt.threads, kNoValue, nullptr, &thermal), ps, obs,
-              opt.noise, nullptr, &thermal);
-  res.flights += static_cast<int>(n);
+  auto count_work = [&res](const EnsembleRun& r) {
+    res.flights += static_cast<int>(r.members.size());
+    long long w = 0;
+    for (const ensemble::MemberRecord& m : r.members) w += m.summary.rhs_evaluations;
+    res.rhs_evaluations += w;
+  };
+  // chi2: the tempered sum of each particle (the window's), done: the sum
+  // of the fixes before the window (counted in full).
+  std::vector<double> chi2, done;
   std::vector<double> logw(n, 0.0);
-  for (std::size_t j = 0; j < n; ++j)
-    if (!std::isfinite(chi2[j])) logw[j] = -std::numeric_limits<double>::infinity();
+  // Flies the particles to stage_end: each distinct particle once (the
+  // copies of a resampling fly the same flight; the slot does not enter it).
+  auto fly_all = [&]() {
+    std::vector<std::size_t> of(n);
+    std::vector<Particle> uniq;
+    {
+      std::map<std::pair<std::size_t, std::vector<double>>, std::size_t> seen;
+      for (std::size_t j = 0; j < n; ++j) {
+        const auto [it, fresh] =
+            seen.emplace(std::make_pair(parts[j].date_index, parts[j].z), uniq.size());
+        if (fresh) uniq.push_back(parts[j]);
+        of[j] = it->second;
+      }
+    }
+    if (thermal.active() || uniq.size() == n) {
+      const EnsembleRun r0 =
+          fly(ps, parts, g, stage_end, opt.threads, kNoValue, nullptr, &thermal);
+      count_work(r0);
+      chi2 = chi2_of(r0, ps, obs, opt.noise, nullptr, &thermal, win, &done);
+    } else {
+      PreparedEnsemble pu = ps;
+      pu.config.members = static_cast<std::int64_t>(uniq.size());
+      const EnsembleRun r0 = fly(pu, uniq, g, stage_end, opt.threads);
+      count_work(r0);
+      std::vector<double> ud;
+      const std::vector<double> uc = chi2_of(r0, pu, obs, opt.noise, nullptr, nullptr, win, &ud);
+      chi2.resize(n);
+      done.resize(n);
+      for (std::size_t j = 0; j < n; ++j) {
+        chi2[j] = uc[of[j]];
+        done[j] = ud[of[j]];
+      }
+    }
+    for (std::size_t j = 0; j < n; ++j)
+      if (!std::isfinite(chi2[j]) || !std::isfinite(done[j]))
+        logw[j] = -std::numeric_limits<double>::infinity();
+  };
+  fly_all();
   double phi = 0.0;
   const double target = opt.ess_fraction * static_cast<double>(n);
   int stage = 0;
   double step_factor = 1.0;
-  while (phi < 1.0) {
+  // The next phase: its window, every particle flown to its horizon (the
+  // weights carry over: the target is the same, phi = 0 on the new fixes).
+  auto next_phase = [&]() {
+    ++phase;
+    win = window_of(phase);
+    stage_end = end_of(phase);
+    early.set_window(win);
+    fly_all();
+    phi = 0.0;
+  };
+  for (;;) {
     auto ess_at = [&](double ph) {
       std::vector<double> lw(n);
       for (std::size_t j = 0; j < n; ++j) lw[j] = logw[j] - 0.5 * (ph - phi) * chi2[j];
@@ -627,17 +742,23 @@ TrackResult run_track(const PreparedEnsemble& prepared, const Telemetry& tel,
     si.phi = phi;
     si.ess = ess_of(logw);
     si.acceptance = kNoValue;
+    si.horizon_s = std::min(horizons[phase], t_now);
     ++stage;
     if (phi >= 1.0 && si.ess >= target) {
       res.stages.push_back(si);
-      break;
+      if (phase + 1 == horizons.size()) break;
+      next_phase();
+      continue;
     }
     if (stage > opt.max_stages) {
       res.stages.push_back(si);
       res.warnings.push_back(fmt::format(
           "the tempering stopped at phi = {:.3g} after {} stages (max_stages): the weights "
-          "are those of the tempered likelihood L^phi, wider than the posterior",
-          phi, opt.max_stages));
+          "are those of the tempered likelihood L^phi, wider than the posterior{}",
+          phi, opt.max_stages,
+          phase + 1 == horizons.size()
+              ? std::string()
+              : fmt::format(", and of the fixes up to {:.0f} s after launch only", horizons[phase])));
       break;
     }
     // Systematic resampling.
@@ -646,7 +767,7 @@ TrackResult run_track(const PreparedEnsemble& prepared, const Telemetry& tel,
       throw RunError("every particle failed or has zero likelihood: nothing to resample");
     const double u0 = MemberRng(c.seed, 0).uniform(3000000u + static_cast<std::uint64_t>(stage));
     std::vector<Particle> np(n);
-    std::vector<double> nchi2(n);
+    std::vector<double> nchi2(n), ndone(n);
     {
       double cum = w[0];
       std::size_t i = 0;
@@ -655,10 +776,12 @@ TrackResult run_track(const PreparedEnsemble& prepared, const Telemetry& tel,
         while (u > cum && i + 1 < n) cum += w[++i];
         np[j] = parts[i];
         nchi2[j] = chi2[i];
+        ndone[j] = done[i];
       }
     }
     parts = std::move(np);
     chi2 = std::move(nchi2);
+    done = std::move(ndone);
     std::fill(logw.begin(), logw.end(), 0.0);
     // Metropolis-Hastings moves at phi.
     std::size_t accepted = 0, proposed = 0;
@@ -715,15 +838,124 @@ TrackResult run_track(const PreparedEnsemble& prepared, const Telemetry& tel,
           chol = llt.matrixL();
         }
       }
+      // The independent proposal (South, Pettitt & Drovandi 2019): z' drawn
+      // from a Gaussian fitted to the particles of the same weather draw
+      // (mean m_d, covariance C_d inflated by kIndependentInflation^2; all
+      // particles' when fewer than kIndependentMin share it), whatever z is;
+      // its density q enters the acceptance, q(z) / q(z'). The fit depends
+      // on the population only, fixed during the move, and the weather draw
+      // is unchanged: the kernel leaves the tempered posterior invariant.
+      struct Fit {
+        Eigen::VectorXd mean;
+        Eigen::MatrixXd chol;  // lower, of the inflated covariance
+      };
+      std::vector<Fit> fits;      // per weather draw, then one of all particles
+      std::vector<int> fit_of(nd, -1);
+      // (fewer particles than kIndependentMin, or 4 per free score, fit no
+      // proposal worth the name: the random walk alone)
+      const std::size_t fit_min = std::max<std::size_t>(kIndependentMin, 4 * fidx.size());
+      const bool independent =
+          opt.independent_move_probability > 0.0 && !fidx.empty() && n >= fit_min;
+      if (independent) {
+        const auto nf = static_cast<Eigen::Index>(fidx.size());
+        auto fit = [&](auto&& use) {
+          Fit f;
+          f.mean = Eigen::VectorXd::Zero(nf);
+          double cnt = 0.0;
+          for (const Particle& p : parts)
+            if (use(p)) {
+              cnt += 1.0;
+              for (Eigen::Index a = 0; a < nf; ++a)
+                f.mean[a] += p.z[fidx[static_cast<std::size_t>(a)]];
+            }
+          f.mean /= cnt;
+          Eigen::MatrixXd cov = Eigen::MatrixXd::Zero(nf, nf);
+          for (const Particle& p : parts)
+            if (use(p))
+              for (Eigen::Index a = 0; a < nf; ++a)
+                for (Eigen::Index b = 0; b < nf; ++b)
+                  cov(a, b) += (p.z[fidx[static_cast<std::size_t>(a)]] - f.mean[a]) *
+                               (p.z[fidx[static_cast<std::size_t>(b)]] - f.mean[b]);
+          cov /= cnt;
+          for (Eigen::Index a = 0; a < nf; ++a) cov(a, a) = std::clamp(cov(a, a), 0.0004, 1.0);
+          for (Eigen::Index a = 0; a < nf; ++a)
+            for (Eigen::Index b = 0; b < nf; ++b)
+              if (a != b)
+                cov(a, b) = std::clamp(cov(a, b), -0.99 * std::sqrt(cov(a, a) * cov(b, b)),
+                                       0.99 * std::sqrt(cov(a, a) * cov(b, b)));
+          cov *= kIndependentInflation * kIndependentInflation;
+          Eigen::LLT<Eigen::MatrixXd> llt(cov);
+          if (llt.info() != Eigen::Success) {
+            f.chol = Eigen::MatrixXd::Zero(nf, nf);
+            for (Eigen::Index a = 0; a < nf; ++a) f.chol(a, a) = std::sqrt(cov(a, a));
+          } else {
+            f.chol = llt.matrixL();
+          }
+          return f;
+        };
+        std::vector<std::size_t> count(nd, 0);
+        for (const Particle& p : parts) ++count[p.date_index];
+        for (std::size_t d = 0; d < nd; ++d)
+          if (count[d] >= fit_min) {
+            fit_of[d] = static_cast<int>(fits.size());
+            fits.push_back(fit([d](const Particle& p) { return p.date_index == d; }));
+          }
+        const int all = static_cast<int>(fits.size());
+        fits.push_back(fit([](const Particle&) { return true; }));
+        for (int& f : fit_of)
+          if (f < 0) f = all;
+      }
+      // The weather draw of an independent proposal: from the particles'
+      // frequencies of the draws, mixed with kIndependentUniform of uniform
+      // (so that every draw can come back).
+      std::vector<double> q_date(nd, 1.0 / static_cast<double>(nd));
+      if (independent) {
+        for (double& q : q_date) q *= kIndependentUniform;
+        for (const Particle& p : parts)
+          q_date[p.date_index] += (1.0 - kIndependentUniform) / static_cast<double>(n);
+      }
+      // log q(z) of fit f (its normal density, up to (2 pi)^(-d/2)).
+      auto log_q = [&](const Fit& f, const std::vector<double>& z) {
+        const auto nf = static_cast<Eigen::Index>(fidx.size());
+        Eigen::VectorXd r(nf);
+        for (Eigen::Index a = 0; a < nf; ++a)
+          r[a] = z[fidx[static_cast<std::size_t>(a)]] - f.mean[a];
+        const Eigen::VectorXd y = f.chol.triangularView<Eigen::Lower>().solve(r);
+        double log_det = 0.0;
+        for (Eigen::Index a = 0; a < nf; ++a) log_det += std::log(f.chol(a, a));
+        return -0.5 * y.squaredNorm() - log_det;
+      };
       std::vector<Particle> prop = parts;
+      std::vector<double> log_q_ratio(n, 0.0);  // log q(x) - log q(x') of independent moves
+      std::vector<char> random_walk(n, 0);      // the proposals that are random-walk steps
       for (std::size_t j = 0; j < n; ++j) {
         const MemberRng rng(c.seed, j);
-        const bool weather =
-            nd > 1 && rng.uniform(stage_stream(stage, mv, 0)) < opt.weather_move_probability;
+        const double kind = rng.uniform(stage_stream(stage, mv, 0));
+        const bool weather = nd > 1 && kind < opt.weather_move_probability;
         if (weather) {
           prop[j].date_index =
               static_cast<std::size_t>(rng.index(stage_stream(stage, mv, 1), nd, ng));
+        } else if (independent &&
+                   kind < opt.weather_move_probability + opt.independent_move_probability) {
+          const double ud = rng.uniform(stage_stream(stage, mv, 3));
+          std::size_t d = 0;
+          for (double cum = q_date[0]; d + 1 < nd && ud >= cum; cum += q_date[++d]) {
+          }
+          prop[j].date_index = d;
+          const std::size_t d0 = parts[j].date_index;
+          const Fit& f0 = fits[static_cast<std::size_t>(fit_of[d0])];
+          const Fit& f = fits[static_cast<std::size_t>(fit_of[d])];
+          const auto nf = static_cast<Eigen::Index>(fidx.size());
+          Eigen::VectorXd eps(nf);
+          for (Eigen::Index a = 0; a < nf; ++a)
+            eps[a] = rng.normal(stage_stream(stage, mv, 1), fidx[static_cast<std::size_t>(a)]);
+          const Eigen::VectorXd zn = f.mean + f.chol * eps;
+          for (Eigen::Index a = 0; a < nf; ++a)
+            prop[j].z[fidx[static_cast<std::size_t>(a)]] = std::clamp(zn[a], -kZMax, kZMax);
+          log_q_ratio[j] = std::log(q_date[d0]) + log_q(f0, parts[j].z) - std::log(q_date[d]) -
+                           log_q(f, prop[j].z);
         } else if (chol.size() > 0) {
+          random_walk[j] = 1;
           const auto nf = static_cast<Eigen::Index>(fidx.size());
           Eigen::VectorXd eps(nf);
           for (Eigen::Index a = 0; a < nf; ++a)
@@ -735,6 +967,7 @@ TrackResult run_track(const PreparedEnsemble& prepared, const Telemetry& tel,
             prop[j].z[k] = std::clamp(parts[j].z[k] + scale * dz, -kZMax, kZMax);
           }
         } else {
+          random_walk[j] = 1;
           for (std::size_t k = 0; k < ng; ++k)
             if (g.free[k])
               prop[j].z[k] = std::clamp(
@@ -743,8 +976,8 @@ TrackResult run_track(const PreparedEnsemble& prepared, const Telemetry& tel,
         }
       }
       // log a(chi^2') of the proposal of particle j: min(1, (L'/L)^phi N(z')/N(z)).
-      auto log_accept = [&](std::size_t j, double pc) {
-        double log_a = -0.5 * phi * (pc - chi2[j]);
+      auto log_accept = [&](std::size_t j, double pd, double pc) {
+        double log_a = -0.5 * phi * (pc - chi2[j]) - 0.5 * (pd - done[j]) + log_q_ratio[j];
         for (std::size_t k = 0; k < ng; ++k)
           log_a -= 0.5 * (prop[j].z[k] * prop[j].z[k] - parts[j].z[k] * parts[j].z[k]);
         return log_a;
@@ -753,38 +986,56 @@ TrackResult run_track(const PreparedEnsemble& prepared, const Telemetry& tel,
       for (std::size_t j = 0; j < n; ++j) {
         log_u[j] = std::log(MemberRng(c.seed, j).uniform(stage_stream(stage, mv, 2)));
         if (opt.early_rejection)
-          early.arm(j, log_u[j], [&log_accept, j](double pc) { return log_accept(j, pc); });
+          early.arm(j, log_u[j],
+                    [&log_accept, j](double pd, double pc) { return log_accept(j, pd, pc); });
       }
       const EnsembleRun prun = fly(ps, prop, g, stage_end, opt.threads, kNoValue,
                                    opt.early_rejection ? &early : nullptr, &thermal);
       std::vector<char> abandoned(n, 0);
       for (std::size_t j = 0; j < n; ++j)
         abandoned[j] = opt.early_rejection && early.rejected(j) ? 1 : 0;
-      const std::vector<double> pchi2 = chi2_of(prun, ps, obs, opt.noise, &abandoned, &thermal);
-      res.flights += static_cast<int>(n);
+      std::vector<double> pdone;
+      const std::vector<double> pchi2 =
+          chi2_of(prun, ps, obs, opt.noise, &abandoned, &thermal, win, &pdone);
+      count_work(prun);
       for (std::size_t j = 0; j < n; ++j) res.flights_rejected_early += abandoned[j];
-      std::size_t acc_move = 0;
+      std::size_t acc_move = 0, rw_proposed = 0, rw_accepted = 0;
       for (std::size_t j = 0; j < n; ++j) {
-        double log_a = log_accept(j, pchi2[j]);
-        if (!std::isfinite(pchi2[j])) log_a = -std::numeric_limits<double>::infinity();
+        double log_a = log_accept(j, pdone[j], pchi2[j]);
+        if (!std::isfinite(pchi2[j]) || !std::isfinite(pdone[j]))
+          log_a = -std::numeric_limits<double>::infinity();
         ++proposed;
+        rw_proposed += random_walk[j] ? 1u : 0u;
         if (log_u[j] < log_a) {
           parts[j] = prop[j];
           chi2[j] = pchi2[j];
+          done[j] = pdone[j];
           ++accepted;
           ++acc_move;
+          rw_accepted += random_walk[j] ? 1u : 0u;
         }
       }
       // The step follows the acceptance (Roberts & Rosenthal 2001: ~0.23 is
-      // efficient for a random walk in several dimensions).
+      // efficient for a random walk in several dimensions): with independent
+      // moves, the random walk's own.
       const double a = static_cast<double>(acc_move) / static_cast<double>(n);
       moved += a;
-      if (a < 0.15) step_factor = std::max(0.05, step_factor * 0.6);
-      if (a > 0.4) step_factor = std::min(2.0, step_factor * 1.5);
+      const double a_rw =
+          !independent ? a
+          : rw_proposed > 0
+              ? static_cast<double>(rw_accepted) / static_cast<double>(rw_proposed)
+              : 0.25;
+      if (a_rw < 0.15) step_factor = std::max(0.05, step_factor * 0.6);
+      if (a_rw > 0.4) step_factor = std::min(2.0, step_factor * 1.5);
     }
     si.acceptance = static_cast<double>(accepted) / static_cast<double>(proposed);
     res.stages.push_back(si);
+    if (phi >= 1.0) {  // moved at phi = 1 (its ESS was below the target)
+      if (phase + 1 == horizons.size()) break;
+      next_phase();
+    }
   }
+  for (std::size_t j = 0; j < n; ++j) chi2[j] += done[j];  // the whole likelihood
   res.weight = normalise(logw);
   res.ess = ess_of(logw);
   res.particles = parts;
@@ -813,7 +1064,7 @@ TrackResult run_track(const PreparedEnsemble& prepared, const Telemetry& tel,
   res.prepared.config.statistics.track_step_s = tstep;
   res.prepared.track_t_s = uniform_grid(c.duration_s, tstep);
   res.run = fly(res.prepared, parts, g, c.duration_s, opt.threads);
-  res.flights += static_cast<int>(n);
+  count_work(res.run);
   res.statistics = ensemble::compute_statistics(res.prepared, res.run);
 
   // Posterior of the parameters (the prior: the stage-0 members, equal weights).
@@ -966,15 +1217,18 @@ void write_track_hdf5(const std::filesystem::path& path, const TrackResult& r, c
     t.write_scalar("decorrelation_s", o.noise.decorrelation_s, "s", "noise model");
     {
       io::H5Group s = t.group("stages");
-      std::vector<double> phi, ess, acc;
+      std::vector<double> phi, ess, acc, hor;
       for (const StageInfo& si : r.stages) {
         phi.push_back(si.phi);
         ess.push_back(si.ess);
         acc.push_back(si.acceptance);
+        hor.push_back(si.horizon_s);
       }
       s.write("phi", phi, "1", "tempering exponent reached by each stage", {"stage"});
       s.write("ess", ess, "1", "effective sample size at phi, before resampling", {"stage"});
       s.write("acceptance", acc, "1", "Metropolis-Hastings acceptance of the moves", {"stage"});
+      s.write("horizon_s", hor, "s",
+              "time since launch up to which the fixes are in the stage's target", {"stage"});
     }
     {
       io::H5Group s = t.group("posterior");
@@ -1019,13 +1273,17 @@ void write_track_hdf5(const std::filesystem::path& path, const TrackResult& r, c
 std::string track_report(const TrackResult& r) {
   std::string s = fmt::format(
       "{} fixes from {} to {}; {} particles, {} stages, {} flights ({} proposals stopped at "
-      "their rejection), ESS {:.0f}, {:.2f} s\n",
+      "their rejection; {:.3g} right-hand-side evaluations), ESS {:.0f}, {:.2f} s\n",
       r.fixes_used, iso8601(r.launch_time_unix), iso8601(r.now_unix), r.weight.size(),
-      r.stages.size(), r.flights, r.flights_rejected_early, r.ess, r.wall_s);
+      r.stages.size(), r.flights, r.flights_rejected_early,
+      static_cast<double>(r.rhs_evaluations), r.ess, r.wall_s);
   s += r.consistency + "\n";
-  s += "stages (phi, ESS, MH acceptance):";
+  s += "stages (phi, ESS, MH acceptance[, fixes up to h after launch]):";
   for (const StageInfo& si : r.stages)
-    s += fmt::format(" ({:.3g}, {:.0f}, {:.2f})", si.phi, si.ess, si.acceptance);
+    s += !r.stages.empty() && si.horizon_s < r.stages.back().horizon_s
+             ? fmt::format(" ({:.3g}, {:.0f}, {:.2f}, {:.2f} h)", si.phi, si.ess, si.acceptance,
+                           si.horizon_s / 3600.0)
+             : fmt::format(" ({:.3g}, {:.0f}, {:.2f})", si.phi, si.ess, si.acceptance);
   s += "\n";
   s += fmt::format("{:<28} {:>12} {:>12} {:>12} {:>12}\n", "parameter", "prior mean", "prior sd",
                    "post. mean", "post. sd");

@@ -92,8 +92,10 @@ TEST(Tracker, TwinsShrinkTheErrorAndTheRegion) {
 
 // Same inputs and seed: bitwise the same weights, posterior and forecast on
 // 1 and 2 threads.
+// 48 particles: enough for the independent proposal's fit (at least 40),
+// and 30 min of telemetry in three data phases (fixes to 7.5, 15, 30 min).
 TEST(Tracker, BitwiseTheSameForAnyThreadCount) {
-  const ensemble::PreparedEnsemble p = december(24);
+  const ensemble::PreparedEnsemble p = december(48);
   const track::TwinTruth truth = track::fly_truth(p, 5, 1);
   const track::Telemetry tel =
       track::parse_telemetry(track::twin_telemetry_csv(truth, 1800.0, {}, 3), "twin.csv");
@@ -111,6 +113,8 @@ TEST(Tracker, BitwiseTheSameForAnyThreadCount) {
   EXPECT_EQ(a.final_position.lat_deg, b.final_position.lat_deg);
   EXPECT_EQ(a.parameters[0].posterior.mean, b.parameters[0].posterior.mean);
   EXPECT_EQ(a.stages.size(), b.stages.size());
+  EXPECT_EQ(a.rhs_evaluations, b.rhs_evaluations);
+  EXPECT_LT(a.stages.front().horizon_s, a.stages.back().horizon_s);  // the phases ran
 }
 
 // Early rejection stops a proposal's flight once its partial chi^2 fails
@@ -119,7 +123,7 @@ TEST(Tracker, BitwiseTheSameForAnyThreadCount) {
 // are stopped (with 1 h of telemetry most proposals are rejected, most of
 // them well before now).
 TEST(Tracker, EarlyRejectionChangesNothing) {
-  const ensemble::PreparedEnsemble p = december(24);
+  const ensemble::PreparedEnsemble p = december(48);  // the independent proposal too
   const track::TwinTruth truth = track::fly_truth(p, 5, 2);
   const track::Telemetry tel =
       track::parse_telemetry(track::twin_telemetry_csv(truth, 3600.0, {}, 3), "twin.csv");
@@ -147,6 +151,49 @@ TEST(Tracker, EarlyRejectionChangesNothing) {
     EXPECT_EQ(a.run.members[j].summary.final_lon_deg, b.run.members[j].summary.final_lon_deg);
   }
   EXPECT_EQ(a.final_position.r90_km, b.final_position.r90_km);
+}
+
+// Data tempering (docs/tracking.md, "The sampler"): three phases (the
+// fixes to 15 min, to 30 min, then all of the first hour) end at the same
+// target as one phase on every fix, so the two runs are two samples of one
+// posterior. Both must be consistent, the phases must end on the whole
+// track (the last stage's horizon is now, its ESS at the target), and the
+// posterior means of the free lift (the parameter the ascent pins, to ~1 %)
+// must agree within one posterior standard deviation: with ESS >= 24 the
+// difference of two independent estimates of a mean is ~0.3 sd, while a
+// sampler that left out the later fixes would keep the 15 min posterior,
+// several times wider. The phases' early stages fly to 15 and 30 min only:
+// the run does less work.
+TEST(Tracker, DataPhasesReachTheSamePosterior) {
+  const ensemble::PreparedEnsemble p = december(48);
+  const track::TwinTruth truth = track::fly_truth(p, 20191215 + 7777, 1);
+  const track::Telemetry tel = track::parse_telemetry(
+      track::twin_telemetry_csv(truth, 3600.0, {}, 20191215 + 999), "twin.csv");
+  track::TrackOptions o;
+  o.threads = 2;
+  o.data_phases = 1;
+  const track::TrackResult one = track::run_track(p, tel, o);
+  o.data_phases = 3;
+  const track::TrackResult three = track::run_track(p, tel, o);
+  EXPECT_TRUE(one.consistent) << one.consistency;
+  EXPECT_TRUE(three.consistent) << three.consistency;
+  const double t_now = three.now_unix - three.launch_time_unix;
+  ASSERT_GE(three.stages.size(), 3u);
+  EXPECT_NEAR(three.stages.front().horizon_s, t_now / 4.0, 1.0);
+  EXPECT_NEAR(three.stages.back().horizon_s, t_now, 1.0);
+  EXPECT_EQ(three.stages.back().phi, 1.0);
+  EXPECT_GE(three.stages.back().ess, o.ess_fraction * 48.0);
+  std::size_t i = 0;
+  while (p.config.uncertain[i].name != "gas.free_lift") ++i;
+  const track::Summary &a = one.parameters[i].posterior, &b = three.parameters[i].posterior;
+  std::printf("free lift: truth %.4f; one phase %.4f +- %.4f, three %.4f +- %.4f (prior sd %.4f); "
+              "work %.3g and %.3g evaluations\n",
+              truth.values[i], a.mean, a.std, b.mean, b.std, one.parameters[i].prior.std,
+              static_cast<double>(one.rhs_evaluations), static_cast<double>(three.rhs_evaluations));
+  EXPECT_LT(std::abs(a.mean - b.mean), std::max(a.std, b.std));
+  EXPECT_LT(b.std, 2.0 * a.std);
+  EXPECT_LT(b.std, one.parameters[i].prior.std / 3.0);
+  EXPECT_LT(three.rhs_evaluations, one.rhs_evaluations);
 }
 
 // A track 3 km higher than any balloon of the ensemble can fly: the
@@ -387,6 +434,10 @@ TEST(Tracker, GasTemperatureConditionsTheOptics) {
   track::TrackOptions one, two;
   one.threads = 1;
   two.threads = 2;
+  // With temperatures the tracker tempers every fix at once (one phase):
+  // the run without them the same way, so that the two differ by the
+  // temperature column alone and not by the sampler's path.
+  one.data_phases = two.data_phases = 1;
   const track::TrackResult r0 = track::run_track(p, tel0, two);
   const track::TrackResult r1 = track::run_track(p, tel1, two);
   EXPECT_TRUE(r1.consistent) << r1.consistency;

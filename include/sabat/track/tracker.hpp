@@ -89,7 +89,22 @@ struct TrackOptions {
   //! covariance (true) or steps each score by its own spread (false).
   bool covariance_proposal = true;
   int max_moves_per_stage = 8;
-  double weather_move_probability = 0.2;  //!< of a move proposing another weather draw
+  //! Of a move proposing another weather draw (uniform over the draws),
+  //! the parameters unchanged.
+  double weather_move_probability = 0.2;
+  //! Of a move proposing the weather draw from the particles' frequencies
+  //! (mixed with 10 % uniform) and the normal scores from a Gaussian fitted
+  //! to the particles of that draw, whatever the particle's (an independent
+  //! proposal, South, Pettitt & Drovandi 2019); the rest of the moves are
+  //! the random walk. 0 (and data_phases 1): the sampler before
+  //! (docs/tracking.md, "Performance").
+  double independent_move_probability = 0.6;
+  //! Data-tempering phases M (Chopin 2002): the targets condition first on
+  //! the fixes up to t_now / 2^(M-1), then up to t_now / 2^(M-2), ..., then
+  //! on all, each phase tempered from phi = 0 to 1 on its new fixes, so that
+  //! the early stages' flights stop at the earlier horizons. 1: every stage
+  //! on all the fixes. A single phase when temperatures are in the likelihood.
+  int data_phases = 3;
   //! A track is inconsistent with every particle when the best particle's
   //! chi^2 exceeds its expectation under the noise model by this many
   //! standard deviations.
@@ -109,6 +124,7 @@ struct StageInfo {
   double phi = 0.0;         //!< tempering exponent reached
   double ess = 0.0;         //!< effective sample size at phi, before resampling
   double acceptance = 0.0;  //!< of the MH moves after it (NaN: no move)
+  double horizon_s = 0.0;   //!< [s] since launch: the fixes up to it are in its target
 };
 
 struct Summary {
@@ -155,6 +171,7 @@ struct TrackResult {
   double wall_s = 0.0;
   int flights = 0;                 //!< particle flights in all
   int flights_rejected_early = 0;  //!< proposals whose flight stopped at their rejection
+  long long rhs_evaluations = 0;   //!< of the flights' right-hand side, all flights (the work)
 };
 
 //! The ensemble (its config.members particles, its seed) conditioned on
