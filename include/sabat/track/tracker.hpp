@@ -35,7 +35,8 @@ namespace sabat::track {
 
 inline constexpr const char* kTrackRngScheme =
     "Philox4x64-10 as the ensemble; key = (seed, particle); counter stream = 2000000 + 1000 "
-    "stage + 10 move + purpose (0 kind, 1 proposal, 2 acceptance), draw = parameter group; "
+    "stage + 10 move + purpose (0 kind, 1 proposal, 2 acceptance, 3 independent proposal's "
+    "weather draw), draw = parameter group; "
     "systematic resampling: key (seed, 0), stream 3000000 + stage";
 
 //! The measurement (and model) errors of the likelihood, 1 sigma.
