@@ -529,10 +529,10 @@ void TrackOptions::validate() const {
         fmt::format("weather_move_probability = {}: must be in [0, 1]", weather_move_probability));
   if (!(independent_move_probability >= 0.0 &&
         weather_move_probability + independent_move_probability <= 1.0))
-    throw InputError(fmt::format(
-        "independent_move_probability = {}: must be >= 0 and at most 1 - "
-        "weather_move_probability = {}",
-        independent_move_probability, 1.0 - weather_move_probability));
+    throw InputError(
+        fmt::format("independent_move_probability = {}: must be >= 0 and at most 1 - "
+                    "weather_move_probability = {}",
+                    independent_move_probability, 1.0 - weather_move_probability));
   if (!(consistency_sigmas > 0.0))
     throw InputError(fmt::format("consistency_sigmas = {}: must be > 0", consistency_sigmas));
   for (double h : forecast_hours)
@@ -613,8 +613,8 @@ TrackResult run_track(const PreparedEnsemble& prepared, const Telemetry& tel,
     const int phases = thermal.active() ? 1 : opt.data_phases;
     for (int m = 1; m < phases; ++m) {
       const double h = t_now * std::ldexp(1.0, m - phases);
-      const double prev = horizons.empty() ? -std::numeric_limits<double>::infinity()
-                                           : horizons.back();
+      const double prev =
+          horizons.empty() ? -std::numeric_limits<double>::infinity() : horizons.back();
       if (std::any_of(obs.begin(), obs.end(),
                       [&](const Obs& o) { return o.t_s > prev && o.t_s <= h; }))
         horizons.push_back(h);
@@ -684,8 +684,7 @@ TrackResult run_track(const PreparedEnsemble& prepared, const Telemetry& tel,
       }
     }
     if (thermal.active() || uniq.size() == n) {
-      const EnsembleRun r0 =
-          fly(ps, parts, g, stage_end, opt.threads, kNoValue, nullptr, &thermal);
+      const EnsembleRun r0 = fly(ps, parts, g, stage_end, opt.threads, kNoValue, nullptr, &thermal);
       count_work(r0);
       chi2 = chi2_of(r0, ps, obs, opt.noise, nullptr, &thermal, win, &done);
     } else {
@@ -758,7 +757,8 @@ TrackResult run_track(const PreparedEnsemble& prepared, const Telemetry& tel,
           phi, opt.max_stages,
           phase + 1 == horizons.size()
               ? std::string()
-              : fmt::format(", and of the fixes up to {:.0f} s after launch only", horizons[phase])));
+              : fmt::format(", and of the fixes up to {:.0f} s after launch only",
+                            horizons[phase])));
       break;
     }
     // Systematic resampling.
@@ -849,7 +849,7 @@ TrackResult run_track(const PreparedEnsemble& prepared, const Telemetry& tel,
         Eigen::VectorXd mean;
         Eigen::MatrixXd chol;  // lower, of the inflated covariance
       };
-      std::vector<Fit> fits;      // per weather draw, then one of all particles
+      std::vector<Fit> fits;  // per weather draw, then one of all particles
       std::vector<int> fit_of(nd, -1);
       // (fewer particles than kIndependentMin, or 4 per free score, fit no
       // proposal worth the name: the random walk alone)
@@ -1020,11 +1020,10 @@ TrackResult run_track(const PreparedEnsemble& prepared, const Telemetry& tel,
       // moves, the random walk's own.
       const double a = static_cast<double>(acc_move) / static_cast<double>(n);
       moved += a;
-      const double a_rw =
-          !independent ? a
-          : rw_proposed > 0
-              ? static_cast<double>(rw_accepted) / static_cast<double>(rw_proposed)
-              : 0.25;
+      const double a_rw = !independent ? a
+                          : rw_proposed > 0
+                              ? static_cast<double>(rw_accepted) / static_cast<double>(rw_proposed)
+                              : 0.25;
       if (a_rw < 0.15) step_factor = std::max(0.05, step_factor * 0.6);
       if (a_rw > 0.4) step_factor = std::min(2.0, step_factor * 1.5);
     }
@@ -1275,8 +1274,8 @@ std::string track_report(const TrackResult& r) {
       "{} fixes from {} to {}; {} particles, {} stages, {} flights ({} proposals stopped at "
       "their rejection; {:.3g} right-hand-side evaluations), ESS {:.0f}, {:.2f} s\n",
       r.fixes_used, iso8601(r.launch_time_unix), iso8601(r.now_unix), r.weight.size(),
-      r.stages.size(), r.flights, r.flights_rejected_early,
-      static_cast<double>(r.rhs_evaluations), r.ess, r.wall_s);
+      r.stages.size(), r.flights, r.flights_rejected_early, static_cast<double>(r.rhs_evaluations),
+      r.ess, r.wall_s);
   s += r.consistency + "\n";
   s += "stages (phi, ESS, MH acceptance[, fixes up to h after launch]):";
   for (const StageInfo& si : r.stages)

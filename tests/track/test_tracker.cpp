@@ -186,10 +186,11 @@ TEST(Tracker, DataPhasesReachTheSamePosterior) {
   std::size_t i = 0;
   while (p.config.uncertain[i].name != "gas.free_lift") ++i;
   const track::Summary &a = one.parameters[i].posterior, &b = three.parameters[i].posterior;
-  std::printf("free lift: truth %.4f; one phase %.4f +- %.4f, three %.4f +- %.4f (prior sd %.4f); "
-              "work %.3g and %.3g evaluations\n",
-              truth.values[i], a.mean, a.std, b.mean, b.std, one.parameters[i].prior.std,
-              static_cast<double>(one.rhs_evaluations), static_cast<double>(three.rhs_evaluations));
+  std::printf(
+      "free lift: truth %.4f; one phase %.4f +- %.4f, three %.4f +- %.4f (prior sd %.4f); "
+      "work %.3g and %.3g evaluations\n",
+      truth.values[i], a.mean, a.std, b.mean, b.std, one.parameters[i].prior.std,
+      static_cast<double>(one.rhs_evaluations), static_cast<double>(three.rhs_evaluations));
   EXPECT_LT(std::abs(a.mean - b.mean), std::max(a.std, b.std));
   EXPECT_LT(b.std, 2.0 * a.std);
   EXPECT_LT(b.std, one.parameters[i].prior.std / 3.0);
