@@ -20,6 +20,14 @@ option(SABAT_PYTHON "Build the Python module sabat when pybind11 is found (src/p
 # optimisation of the library and the executable; see "Link-time and
 # profile-guided optimisation" below.
 option(SABAT_LTO "Link-time optimisation (-flto) of the library and the sabat executable" OFF)
+# The hand-written routines of include/sabat/numerics/ (cube root, atan2,
+# exp near 0, Bowring's ECEF -> geodetic); OFF swaps in std::cbrt,
+# std::atan2, std::exp and GeographicLib everywhere (docs/performance.md,
+# "Numerics").
+option(SABAT_FAST_NUMERICS "The fast numerics of include/sabat/numerics/ (OFF: libm and GeographicLib)" ON)
+if(NOT SABAT_FAST_NUMERICS)  # ON is the headers' default (the same command lines as before)
+  add_compile_definitions(SABAT_FAST_NUMERICS=0)
+endif()
 set(SABAT_PGO "" CACHE STRING
     "Profile-guided optimisation (GCC): \"\" (none), generate (instrumented build) or use (optimised with the profile)")
 set_property(CACHE SABAT_PGO PROPERTY STRINGS "" generate use)

@@ -14,7 +14,7 @@ function(sabat_add_test name)
 endfunction()
 
 include(GoogleTest)
-foreach(area core atmosphere physics flight ensemble io cli plots window python fetch track forecast)
+foreach(area core atmosphere numerics physics flight ensemble io cli plots window python fetch track forecast)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt)
     add_subdirectory(${area})
   endif()

@@ -9,7 +9,7 @@
 #include "sabat/core/constants.hpp"
 #include "sabat/core/error.hpp"
 #include "sabat/core/time.hpp"
-#include "sabat/physics/exp_small.hpp"
+#include "sabat/numerics/exp_small.hpp"
 
 namespace sabat::atmosphere {
 
@@ -51,7 +51,7 @@ AirState BlendedAtmosphere::blend(double t_unix, AtK&& at_k) const {
   // ln p linear in time, written as p_a (p_b / p_a)^w: one logarithm, and
   // the same soundings give p_a exactly (the ratio 1, its logarithm 0).
   const double ln_ratio = std::log(b.p / a.p);
-  r.p = a.p * physics::exp_near_zero(w * ln_ratio);
+  r.p = a.p * numerics::exp_near_zero(w * ln_ratio);
   r.rho = r.p / (constants::kRAir * r.T);
   r.g = a.g;
   r.wind_e = a.wind_e + w * (b.wind_e - a.wind_e);

@@ -9,7 +9,7 @@
 #include "sabat/core/constants.hpp"
 #include "sabat/core/error.hpp"
 #include "sabat/core/time.hpp"
-#include "sabat/physics/exp_small.hpp"
+#include "sabat/numerics/exp_small.hpp"
 
 namespace sabat::atmosphere {
 namespace {
@@ -472,7 +472,7 @@ AirState SoundingProfile::air(double h_m, int& thermo_hint, int& wind_hint) cons
     // p_i)| <= 0.2 for layers up to ~1.3 km), where the series replaces the
     // library's exp, and the rounding of ln p_i + dlnp dh (~8 ulp of p at
     // ln p ~ 11) is gone.
-    p = p_[i] * physics::exp_near_zero(dlnp_[i] * dh);
+    p = p_[i] * numerics::exp_near_zero(dlnp_[i] * dh);
   }
   if (h_m >= hw_.back()) {
     a.wind_e = u_.back();

@@ -8,8 +8,9 @@
 #include <limits>
 
 #include "sabat/core/constants.hpp"
-#include "sabat/physics/atan2.hpp"
-#include "sabat/physics/cbrt.hpp"
+#include "sabat/numerics/atan2.hpp"
+#include "sabat/numerics/bowring.hpp"
+#include "sabat/numerics/cbrt.hpp"
 #include "sabat/physics/drag.hpp"
 #include "sabat/physics/geometry.hpp"
 #include "sabat/physics/properties.hpp"
@@ -39,33 +40,18 @@ GeoConverter::GeoConverter()
       m_(9) {}
 
 Geo GeoConverter::operator()(const Vec3& r, bool angles) const {
-  Geo g;
   const double x = r.x(), y = r.y(), z = r.z();
   const double p2 = x * x + y * y;  // squared distance from the axis
-  // Bowring: the parametric latitude beta of tan(beta) = a z / (b p), then
-  // tan(phi) = (z + e'^2 b sin^3 beta) / (p - e^2 a cos^3 beta), here with
-  // both terms times w^3 (w = |(a z, b p)|, sin beta = a z / w) and the
-  // second divided by p: sn = z w^3 + e'^2 b (a z)^3, cs = p c with
-  // c = w^3 - e^2 a b^3 p^2. Neither needs p itself, only p^2.
-  const double u = a_ * z, q = u * u + b_ * b_ * p2, w3 = q * std::sqrt(q);
-  const double sn = z * w3 + ep2_ * b_ * (u * u * u);
-  const double cc = w3 - e2_ * a_ * (b_ * b_ * b_) * p2;
-  // With R = |(sn, p c)|: sin phi = sn / R, cos phi = p c / R, and the
-  // height p cos + z sin - a W, W = sqrt(1 - e^2 sin^2), is
-  // (p^2 c + z sn - a sqrt(R^2 - e^2 sn^2)) / R: the two square roots and
-  // the division run side by side instead of one after the other, on the
-  // path every evaluation waits on (the height feeds the atmosphere).
-  const double R2 = sn * sn + p2 * (cc * cc);
-  const double in = 1.0 / std::sqrt(R2);
-  const double aW = a_ * std::sqrt(R2 - e2_ * (sn * sn));
-  // Bowring's latitude is the result: its error is below 5e-12 rad (3e-10
-  // deg, 0.03 mm on the ground) up to 60 km, 2e-12 rad at 40 km. The height
-  // is stationary in the latitude at the foot point (its derivative,
-  // -(p sin - z cos - e^2 N sin cos), vanishes there), so it moves by the
-  // square of that error: below rounding.
-  g.h = (p2 * cc + z * sn - aW) * in;
-  g.aW = aW * in;
-  const double s = sn * in;  // sin of the geodetic latitude
+  if constexpr (!numerics::kFastNumerics) return exact(r, angles);
+  // Bowring's one pass (numerics/bowring.hpp); outside its domain
+  // GeographicLib's conversion.
+  const numerics::Bowring bw = numerics::bowring_geodetic(p2, z, a_, b_, e2_, ep2_);
+  if (!bw.in_domain()) [[unlikely]]
+    return exact(r, angles);
+  Geo g;
+  g.h = bw.h;
+  g.aW = bw.aW;
+  const double s = bw.sin_lat;  // sin of the geodetic latitude
   double cl = 1.0, sl = 0.0, cp = 0.0;  // cos, sin of the longitude; cos of the latitude
   g.lon_deg = angles ? 0.0 : std::numeric_limits<double>::quiet_NaN();
   g.lat_deg = g.lon_deg;
@@ -74,17 +60,31 @@ Geo GeoConverter::operator()(const Vec3& r, bool angles) const {
     const double ip = 1.0 / p;
     cl = x * ip;
     sl = y * ip;
-    cp = p * cc * in;
+    cp = p * bw.c * bw.inv_R;
     if (angles) {
-      g.lon_deg = physics::atan2_fast(y, x) * c::kRadToDeg;
+      g.lon_deg = numerics::atan2(y, x) * c::kRadToDeg;
       if (g.lon_deg <= -180.0) g.lon_deg += 360.0;  // longitudes in (-180, 180]
     }
   }
-  if (angles) g.lat_deg = physics::atan2_fast(s, cp) * c::kRadToDeg;
+  if (angles) g.lat_deg = numerics::atan2(s, cp) * c::kRadToDeg;
   // ENU -> ECEF: columns east, north, up.
   g.M << -sl, -s * cl, cp * cl,  //
       cl, -s * sl, cp * sl,      //
       0.0, cp, s;
+  return g;
+}
+
+Geo GeoConverter::exact(const Vec3& r, bool angles) const {
+  Geo g;
+  double lat = 0, lon = 0;
+  earth_.Reverse(r.x(), r.y(), r.z(), lat, lon, g.h, m_);
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) g.M(i, j) = m_[static_cast<std::size_t>(3 * i + j)];
+  const double s = g.M(2, 2);  // the up column's z: sin of the latitude
+  g.aW = a_ * std::sqrt(1.0 - e2_ * (s * s));
+  if (lon <= -180.0) lon += 360.0;  // longitudes in (-180, 180]
+  g.lat_deg = angles ? lat : std::numeric_limits<double>::quiet_NaN();
+  g.lon_deg = angles ? lon : std::numeric_limits<double>::quiet_NaN();
   return g;
 }
 
@@ -108,7 +108,7 @@ BalloonRhs::BalloonRhs(const FlightConfig& cfg, const atmosphere::Atmosphere& at
       sun_(t_launch - 3600.0, t_launch + cfg.termination.max_flight_time_s + 3600.0,
            cfg.thermal.eccentricity),
       S_design_(cfg.balloon.geometry.c_surface * std::pow(cfg.balloon.volume_m3, 2.0 / 3.0)),
-      cbrt_V_design_(physics::cube_root(cfg.balloon.volume_m3)),
+      cbrt_V_design_(numerics::cbrt(cfg.balloon.volume_m3)),
       d_per_cbrtV_(std::sqrt(4.0 * cfg.balloon.geometry.c_top / c::kPi)),
       horizontal_(atm.varies_horizontally()),
       surface_fields_(atm.has_surface_fields()),
@@ -169,17 +169,15 @@ FlightVector BalloonRhs::operator()(double t, const FlightVector& y, const Modes
     V_free = m_gas * c::kRHelium * T_gas / air.p;
     const bool full = V_free >= V_d;
     V = full ? V_d : V_free;
-    // min: V^(1/3) monotonic across the switch to full (cube_root is not
-    // correctly rounded, so V < V_d could give one ulp above V_d^(1/3)).
-    const double cbrtV = full ? cbrt_V_design_ : std::min(physics::cube_root(V), cbrt_V_design_);
+    // min: V^(1/3) monotonic across the switch to full (numerics::cbrt is
+    // not correctly rounded, so V < V_d could give one ulp above V_d^(1/3)).
+    const double cbrtV = full ? cbrt_V_design_ : std::min(numerics::cbrt(V), cbrt_V_design_);
     const double V23 = cbrtV * cbrtV;
     const double A_top = cfg_.balloon.geometry.c_top * V23;
     const double d = d_per_cbrtV_ * cbrtV;  // sqrt(4 A_top / pi), without the square root
     const double S = cfg_.balloon.geometry.c_surface * V23;
     const double m_gross = cfg_.balloon.film_mass_kg + cfg_.payload_mass_kg + m_ballast;
     const double m_eff = m_gross + m_gas + cfg_.balloon.c_add * air.rho * V;
-    // Its inverse while the drag is computed: the acceleration then waits on
-    // a product instead of a division.
     const double inv_m_eff = 1.0 / m_eff;
 
     // Drag (physics.md §4), buoyancy and added mass (physics.md §2, SABAT Eq. 1).
@@ -218,8 +216,6 @@ FlightVector BalloonRhs::operator()(double t, const FlightVector& y, const Modes
     const double dpdt = air.dp_dt + v_enu.x() * air.dp_dlon * inv_rx +
                         v_enu.y() * air.dp_dlat * inv_rn - air.rho * air.g * v_enu.z();
     double q_int = 0.0;
-    // Known before the heat fluxes: the products below them need not wait
-    // on a division.
     const double inv_gas_heat_capacity = 1.0 / (m_gas * c::kCpHelium);
     if (cfg_.thermal_mode == ThermalMode::Farley) {
       // The Sun's direction and distance only where it can be above the
@@ -258,8 +254,6 @@ FlightVector BalloonRhs::operator()(double t, const FlightVector& y, const Modes
       }
       const double film_fraction = std::clamp(S / S_design_, 0.02, 1.0);
       const double m_film = cfg_.balloon.film_mass_kg * film_fraction;
-      // The inverse heat capacity while the fluxes are computed (a product
-      // after them instead of a division).
       const double inv_heat_capacity = 1.0 / (m_film * cfg_.thermal.c_film);
       const physics::ThermalFluxes q = physics::thermal_fluxes(cfg_.thermal, in);
       dy[kTfilm] = q.net_film() * inv_heat_capacity;
@@ -283,7 +277,7 @@ FlightVector BalloonRhs::operator()(double t, const FlightVector& y, const Modes
 
     // Venting through the ducts (physics.md §3): constraint m_gas <= p V_d / (R T_gas).
     if (full) {
-      const double inv_T_gas = 1.0 / T_gas;  // ready before dT_gas/dt, which waits on the fluxes
+      const double inv_T_gas = 1.0 / T_gas;
       const double rate = m_gas * (dpdt / air.p - dTgas_dt * inv_T_gas);
       const double m_full = air.p * V_d / (c::kRHelium * T_gas);
       const double vent =

@@ -27,8 +27,6 @@ struct Eq3 {
   double P, Q, u_floor;
   double operator()(double u) const {
     const double ue = std::max(u, u_floor);
-    // 1/u^2 does not wait on P (the balloon's size and the air): a product
-    // on the path to the force instead of a division.
     return P * (1.0 / (ue * ue)) + Q;
   }
 };

@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-#include "sabat/physics/exp_small.hpp"
+#include "sabat/numerics/exp_small.hpp"
 
 namespace sabat::physics {
 
@@ -11,7 +11,7 @@ constexpr double kLn10 = 2.302585092994045684;
 
 // 10^(-12/T) = exp(-12 ln 10 / T): the series for T >= 138.2 K (|x| <= 0.2).
 double air_k_term(double T) {
-  return exp_near_zero(-12.0 * kLn10 / T);
+  return numerics::exp_near_zero(-12.0 * kLn10 / T);
 }
 }  // namespace
 
@@ -41,7 +41,7 @@ TransportProperties helium_properties(double T) {
   const double t07 = std::exp(0.7 * lnT);
   // T^0.71 = T^0.7 T^0.01, T^0.01 = exp(0.01 ln T) by the series for
   // 2e-9 K < T < 4.8e8 K (|0.01 ln T| <= 0.2).
-  const double t001 = exp_near_zero(0.01 * lnT);
+  const double t001 = numerics::exp_near_zero(0.01 * lnT);
   return {3.674e-7 * t07, 2.682e-3 * (t07 * t001)};
 }
 

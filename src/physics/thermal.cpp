@@ -4,7 +4,7 @@
 #include <cmath>
 
 #include "sabat/core/constants.hpp"
-#include "sabat/physics/cbrt.hpp"
+#include "sabat/numerics/cbrt.hpp"
 #include "sabat/physics/properties.hpp"
 
 namespace sabat::physics {
@@ -105,7 +105,7 @@ double nusselt_external_forced(double Re, double Pr) {
   double nu = 2.0 + 0.47 * std::sqrt(std::max(Re, 0.0));
   // 0.0262 Re^0.8 - 615 < 0 for Re < 2.94e5: skip the pow there.
   if (Re > 2.5e5) nu = std::max(nu, 0.0262 * std::exp(0.8 * std::log(Re)) - 615.0);
-  return cube_root(Pr) * nu;
+  return numerics::cbrt(Pr) * nu;
 }
 
 double nusselt_internal(double Ra) {
@@ -114,7 +114,7 @@ double nusselt_internal(double Ra) {
   // against 271.7 at 1e9, and Ra^(1/3) grows faster than Ra^(1/4)), so the
   // first, two square roots on the float's every evaluation, is not
   // computed there (the same result).
-  const double turbulent = kNusseltInternalTurbulent * cube_root(Ra);
+  const double turbulent = kNusseltInternalTurbulent * numerics::cbrt(Ra);
   if (Ra > kNusseltInternalTurbulentOnly) return turbulent;
   return std::max(2.5 * (2.0 + 0.6 * std::sqrt(std::sqrt(Ra))), turbulent);
 }
@@ -172,9 +172,8 @@ ThermalFluxes thermal_fluxes(const ThermalParams& p, const ThermalInputs& in) {
   f.q_ir_sky = e_eff * in.S * (1.0 - vf) * q_irs;
   f.q_emit = e_eff * in.S * kStefanBoltzmann * t4(in.T_film);
 
-  // The Rayleigh numbers are written as (g |dT| Pr / (T nu^2)) d^3: the
-  // bracket does not wait on the balloon's size (the volume's cube root),
-  // d^3 joins with one product. 1/d once for both coefficients.
+  // The Rayleigh numbers are written as (g |dT| Pr / (T nu^2)) d^3 (why:
+  // docs/performance.md, "Numerics"). 1/d once for both coefficients.
   const double d3 = in.d * in.d * in.d;
   const double inv_d = 1.0 / in.d;
 
@@ -201,9 +200,9 @@ ThermalFluxes thermal_fluxes(const ThermalParams& p, const ThermalInputs& in) {
     const double ra = ra_per_d3 * d3;
     // Where the turbulent term alone holds (nusselt_internal), Nu k / d =
     // 0.325 (ra_per_d3 d^3)^(1/3) k / d = 0.325 ra_per_d3^(1/3) k: the size
-    // cancels, and the cube root need not wait for it.
+    // cancels.
     f.h_int = ra > kNusseltInternalTurbulentOnly
-                  ? kNusseltInternalTurbulent * cube_root(ra_per_d3) * he.k
+                  ? kNusseltInternalTurbulent * numerics::cbrt(ra_per_d3) * he.k
                                                  : nusselt_internal(ra) * he.k * inv_d;
     f.q_int_conv = f.h_int * in.S * dT;
   }

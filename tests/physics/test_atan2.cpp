@@ -1,4 +1,4 @@
-// atan2_fast (physics/atan2.hpp) against the C library's atan2: every octant,
+// atan2_fast (numerics/atan2.hpp) against the C library's atan2: every octant,
 // the reflections' edges, the table's nodes, tiny and huge ratios, signed
 // zeros and the special values it hands on.
 #include <gtest/gtest.h>
@@ -7,9 +7,9 @@
 #include <limits>
 #include <random>
 
-#include "sabat/physics/atan2.hpp"
+#include "sabat/numerics/atan2.hpp"
 
-using sabat::physics::atan2_fast;
+using sabat::numerics::atan2_fast;
 
 namespace {
 

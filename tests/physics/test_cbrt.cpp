@@ -9,9 +9,9 @@
 #include <limits>
 #include <random>
 
-#include "sabat/physics/cbrt.hpp"
+#include "sabat/numerics/cbrt.hpp"
 
-namespace sp = sabat::physics;
+namespace sn = sabat::numerics;
 
 namespace {
 
@@ -48,11 +48,11 @@ TEST(CubeRoot, FaithfulOverTheWholeRange) {
     const std::uint64_t bits = gen() & 0x7fffffffffffffffull;
     const double x = std::bit_cast<double>(bits);
     if (!std::isfinite(x)) continue;
-    const double y = sp::cube_root(x);
+    const double y = sn::cube_root(x);
     const double e = ulp_error(y, x);
     if (e > worst) worst = e, worst_x = x;
     worst_std = std::max(worst_std, ulp_distance(y, std::cbrt(x)));
-    ASSERT_EQ(sp::cube_root(-x), -y) << x;  // odd
+    ASSERT_EQ(sn::cube_root(-x), -y) << x;  // odd
   }
   EXPECT_LT(worst, 1.0) << "at x = " << worst_x;
   EXPECT_LE(worst_std, 5.0);
@@ -67,7 +67,7 @@ TEST(CubeRoot, FaithfulWhereTheRightHandSideUsesIt) {
     // 2^-7 .. 2^67 from the top 53 bits of a draw.
     const double u = static_cast<double>(gen() >> 11) * 0x1p-53;
     const double x = std::exp2(-7.0 + 74.0 * u);
-    worst = std::max(worst, ulp_error(sp::cube_root(x), x));
+    worst = std::max(worst, ulp_error(sn::cube_root(x), x));
   }
   EXPECT_LT(worst, 1.0);
 }
@@ -77,23 +77,23 @@ TEST(CubeRoot, FaithfulWhereTheRightHandSideUsesIt) {
 TEST(CubeRoot, ExactCubesGiveExactRoots) {
   for (std::int64_t k = 1; k < (1 << 17); k += 7) {
     const double x = static_cast<double>(k * k * k);
-    ASSERT_EQ(sp::cube_root(x), static_cast<double>(k)) << k;
+    ASSERT_EQ(sn::cube_root(x), static_cast<double>(k)) << k;
     // Scaled by powers of 8: the root scales by powers of 2 exactly.
-    ASSERT_EQ(sp::cube_root(x * 0x1p-600), static_cast<double>(k) * 0x1p-200) << k;
-    ASSERT_EQ(sp::cube_root(x * 0x1p600), static_cast<double>(k) * 0x1p200) << k;
+    ASSERT_EQ(sn::cube_root(x * 0x1p-600), static_cast<double>(k) * 0x1p-200) << k;
+    ASSERT_EQ(sn::cube_root(x * 0x1p600), static_cast<double>(k) * 0x1p200) << k;
   }
-  EXPECT_EQ(sp::cube_root(0.125), 0.5);
-  EXPECT_EQ(sp::cube_root(-27.0), -3.0);
+  EXPECT_EQ(sn::cube_root(0.125), 0.5);
+  EXPECT_EQ(sn::cube_root(-27.0), -3.0);
 }
 
 TEST(CubeRoot, SpecialValues) {
   constexpr double kInf = std::numeric_limits<double>::infinity();
-  EXPECT_EQ(sp::cube_root(0.0), 0.0);
-  EXPECT_FALSE(std::signbit(sp::cube_root(0.0)));
-  EXPECT_TRUE(std::signbit(sp::cube_root(-0.0)));
-  EXPECT_EQ(sp::cube_root(kInf), kInf);
-  EXPECT_EQ(sp::cube_root(-kInf), -kInf);
-  EXPECT_TRUE(std::isnan(sp::cube_root(std::numeric_limits<double>::quiet_NaN())));
+  EXPECT_EQ(sn::cube_root(0.0), 0.0);
+  EXPECT_FALSE(std::signbit(sn::cube_root(0.0)));
+  EXPECT_TRUE(std::signbit(sn::cube_root(-0.0)));
+  EXPECT_EQ(sn::cube_root(kInf), kInf);
+  EXPECT_EQ(sn::cube_root(-kInf), -kInf);
+  EXPECT_TRUE(std::isnan(sn::cube_root(std::numeric_limits<double>::quiet_NaN())));
   // Smallest subnormal 2^-1074 (cube root ~1.7e-108), largest subnormal,
   // smallest normal, largest finite.
   const double edge[] = {std::numeric_limits<double>::denorm_min(),
@@ -104,7 +104,7 @@ TEST(CubeRoot, SpecialValues) {
                          2.0,
                          4.0};
   for (double x : edge) {
-    EXPECT_LE(ulp_error(sp::cube_root(x), x), 0.8) << x;
-    EXPECT_LE(ulp_error(-sp::cube_root(-x), x), 0.8) << x;
+    EXPECT_LE(ulp_error(sn::cube_root(x), x), 0.8) << x;
+    EXPECT_LE(ulp_error(-sn::cube_root(-x), x), 0.8) << x;
   }
 }

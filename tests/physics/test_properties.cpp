@@ -4,10 +4,11 @@
 #include <algorithm>
 #include <cmath>
 
-#include "sabat/physics/exp_small.hpp"
+#include "sabat/numerics/exp_small.hpp"
 #include "sabat/physics/properties.hpp"
 
 namespace sp = sabat::physics;
+namespace sn = sabat::numerics;
 
 // USSA-1976 Table: sea level (288.15 K) mu = 1.7894e-5 Pa s, k = 2.5326e-2
 // W/(m K); the table is printed to 5 digits -> relative tolerance 5e-5.
@@ -61,13 +62,13 @@ TEST(ExpSmall, WithinTwoAndAHalfUlp) {
   for (int i = -200000; i <= 200000; ++i) {
     const double x = 0.2 * i / 200000.0;
     const long double ref = expl(static_cast<long double>(x));
-    const double y = sp::exp_small(x);
+    const double y = sn::exp_small(x);
     const double ulp = std::nextafter(static_cast<double>(ref), 1e300) - static_cast<double>(ref);
     worst = std::max(worst, static_cast<double>(fabsl(y - ref)) / ulp);
   }
   EXPECT_LE(worst, 2.5);
   for (const double x : {-0.2, -0.2000001, 0.2, 0.2000001, -3.0, 0.7}) {
     const double ref = std::exp(x);
-    EXPECT_NEAR(sp::exp_near_zero(x), ref, 3e-16 * ref) << x;
+    EXPECT_NEAR(sn::exp_near_zero(x), ref, 3e-16 * ref) << x;
   }
 }

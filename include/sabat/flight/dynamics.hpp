@@ -129,19 +129,17 @@ struct Geo {
 //! WGS84 ECEF <-> geodetic, with the local ENU frame.
 //!
 //! ECEF -> geodetic (every right-hand-side evaluation) is Bowring's
-//! closed-form latitude (Bowring 1976, "Transformation from spatial to
-//! geographical coordinates", Survey Review 23), one pass: its latitude
-//! error is below 5e-12 rad (3e-10 deg, 0.03 mm) from the ground to 60 km,
-//! and the height, stationary in the latitude at the foot point, is exact to
-//! rounding (tested against GeographicLib::Geocentric: 1e-8 m, 5e-10 deg,
-//! 1e-11 in the frame). A Newton step on the foot-point condition would
-//! square the latitude error at the cost of a square root and a division on
-//! every evaluation, for nothing a balloon could show. It works on sin(phi)
-//! and cos(phi) without trigonometric functions (the ENU frame is built from
-//! them and from x/p, y/p); only the two output angles cost an atan2 each.
-//! Pole-safe (on the axis the longitude is 0 and the frame that of longitude
-//! 0) and antimeridian-safe (longitudes in (-180, 180]). geodetic -> ECEF
-//! (the launch point) is GeographicLib's.
+//! closed-form latitude in one pass (numerics/bowring.hpp: its contract,
+//! 5e-12 rad and 1e-8 m from -11 km to 60 km, and its method), and
+//! GeographicLib::Geocentric::Reverse outside that height range or with
+//! SABAT_FAST_NUMERICS=OFF. A Newton step on the foot-point condition would
+//! square Bowring's latitude error at the cost of a square root and a
+//! division on every evaluation, for nothing a balloon could show. It works
+//! on sin(phi) and cos(phi) without trigonometric functions (the ENU frame
+//! is built from them and from x/p, y/p); only the two output angles cost an
+//! atan2 each (numerics/atan2.hpp). Pole-safe (on the axis the longitude is
+//! 0 and the frame that of longitude 0) and antimeridian-safe (longitudes in
+//! (-180, 180]). geodetic -> ECEF (the launch point) is GeographicLib's.
 class GeoConverter {
  public:
   GeoConverter();
@@ -154,6 +152,10 @@ class GeoConverter {
   double a4_1me2() const { return a_ * a_ * a_ * a_ * (1.0 - e2_); }  //!< [m^4] a^4 (1 - e^2)
 
  private:
+  //! GeographicLib's conversion (outside Bowring's domain, or all of it
+  //! with SABAT_FAST_NUMERICS=OFF).
+  Geo exact(const Eigen::Vector3d& r, bool angles) const;
+
   const GeographicLib::Geocentric& earth_;
   double a_, b_, e2_, ep2_;        // semi-axes [m], first and second eccentricity squared
   mutable std::vector<double> m_;  // pre-sized work array (no allocation per call)

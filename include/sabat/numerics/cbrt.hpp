@@ -1,7 +1,6 @@
 #pragma once
 // Cube root for the right-hand side (balloon geometry, convection
-// correlations), without a division: the divisions of an iteration for
-// m^(1/3) wait ~13 cycles each on the path every evaluation waits on.
+// correlations), without a division (why: docs/performance.md, "Numerics").
 //
 // Method: x = m 2^(3q) with m in [1, 8), taken apart with bit operations
 // (no frexp/ldexp, and no overflow or underflow below):
@@ -17,19 +16,24 @@
 //     t^3 (about 1 ulp of m) moves the result by ~1/3 ulp, the final sum by
 //     0.5 ulp;
 //  4. the result scaled by 2^q, exactly, and given x's sign.
-// Accuracy: below 1 ulp for every finite double; the largest error found
-// against the 64-bit-significand long double cbrtl over 2e7 random doubles
-// is 0.96 ulp. tests/physics/test_cbrt.cpp checks 1 ulp over the whole
-// exponent range and where the right-hand side uses it, exact cubes, and
-// the special values.
-// Exact: cube_root(+-0) = +-0, cube_root(+-inf) = +-inf, NaN -> NaN.
-// Latency (a dependent chain of calls on this machine): 29.5 ns, against
-// 36 ns for the previous three-division iteration.
+// Contract: below 1 ulp (kCubeRootMaxUlp) for every double, measured
+// against the 64-bit-significand long double cbrtl: 0.96 ulp the largest
+// over 2e7 random doubles of every exponent (scripts/bench-accuracy.sh
+// --numerics), 1 ulp asserted over 2e5 of them in the test
+// (tests/numerics/test_numerics.cpp, tests/physics/test_cbrt.cpp: exact
+// cubes, special values). Domain: every double, so no guard; exact
+// cube_root(+-0) = +-0, cube_root(+-inf) = +-inf, NaN -> NaN.
 #include <array>
 #include <bit>
+#include <cmath>
 #include <cstdint>
 
-namespace sabat::physics {
+#include "sabat/numerics/switch.hpp"
+
+namespace sabat::numerics {
+
+//! [ulp] the largest error of cube_root against the exact cube root.
+inline constexpr double kCubeRootMaxUlp = 1.0;
 
 namespace detail {
 inline constexpr int kCbrtTableBits = 6;  // 64 intervals per octave of m
@@ -89,4 +93,12 @@ inline double cube_root(double x) {
   return std::bit_cast<double>(std::bit_cast<std::uint64_t>(t * scale) | sign);
 }
 
-}  // namespace sabat::physics
+//! The physics' cube root: cube_root, or std::cbrt with SABAT_FAST_NUMERICS=OFF.
+inline double cbrt(double x) {
+  if constexpr (kFastNumerics)
+    return cube_root(x);
+  else
+    return std::cbrt(x);
+}
+
+}  // namespace sabat::numerics

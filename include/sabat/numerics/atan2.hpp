@@ -1,7 +1,7 @@
 #pragma once
 // atan2 for the geodetic angles a gridded-weather flight needs on every
 // right-hand-side evaluation (flight/dynamics.hpp, GeoConverter), at a
-// third of the C library's instructions, within a few ulp of it.
+// half the C library's instructions (docs/performance.md, "Numerics").
 //
 // Derivation: with n = min(|y|, |x|), d = max(|y|, |x|) and t = n / d in
 // [0, 1], atan(t) = atan(c) + atan(v), c = k/8 the nearest eighth (k = 0..8)
@@ -11,11 +11,21 @@
 // (correctly rounded, computed to 40 digits). Then the octant: pi/2 - r when
 // |y| > |x|, pi - r for x < 0 (or x = -0), the sign of y. Error: the
 // table's half ulp, ~2 ulp of v in the small term, one rounding per
-// reflection: below 4 ulp of the result (tests/physics/test_atan2.cpp
-// checks it against std::atan2). Zeros, infinities and NaN go to std::atan2.
+// reflection.
+// Contract: below kAtan2FastMaxUlp = 4 ulp of the result against the long
+// double atan2l, for every finite (y, x) not both 0; measured on (y, x)
+// uniform on the circle (every octant) and over 1e-300..1e300 in each
+// coordinate (tests/numerics/test_numerics.cpp; tests/physics/test_atan2.cpp
+// against std::atan2). Domain guard: zeros, infinities and NaN go to
+// std::atan2 (one compare on the path, already there).
 #include <cmath>
 
-namespace sabat::physics {
+#include "sabat/numerics/switch.hpp"
+
+namespace sabat::numerics {
+
+//! [ulp] the largest error of atan2_fast against the exact atan2.
+inline constexpr double kAtan2FastMaxUlp = 4.0;
 
 inline double atan2_fast(double y, double x) {
   constexpr double kPi = 3.141592653589793;
@@ -46,4 +56,12 @@ inline double atan2_fast(double y, double x) {
   return std::signbit(y) ? -r : r;
 }
 
-}  // namespace sabat::physics
+//! The physics' atan2: atan2_fast, or std::atan2 with SABAT_FAST_NUMERICS=OFF.
+inline double atan2(double y, double x) {
+  if constexpr (kFastNumerics)
+    return atan2_fast(y, x);
+  else
+    return std::atan2(y, x);
+}
+
+}  // namespace sabat::numerics
