@@ -121,7 +121,7 @@ BowringError bowring_error(double h0, double h1) {
   for (double h = h0; h <= h1; h += 250.0)
     for (int i = -360; i <= 360; ++i) {
       const double lat = 0.25 * i, lon = 0.7 * i;
-      double x, y, z;
+      double x = 0, y = 0, z = 0;
       e.Forward(lat, lon, h, x, y, z);
       const double p2 = x * x + y * y;
       const sn::Bowring bw = sn::bowring_geodetic(p2, z, a, b, e2, ep2);
@@ -152,7 +152,7 @@ TEST(NumericsGuard, GeoConverterFallsBackOutsideBowringsDomain) {
   const sabat::flight::GeoConverter geo;
   for (double h : {-20000.0, 61000.0, 100000.0, 400000.0, 30000.0})
     for (double lat : {-89.9, -45.0, 0.0, 33.3, 78.9}) {
-      double x, y, z, lat_r, lon_r, h_r;
+      double x = 0, y = 0, z = 0, lat_r = 0, lon_r = 0, h_r = 0;
       e.Forward(lat, 15.0, h, x, y, z);
       e.Reverse(x, y, z, lat_r, lon_r, h_r);
       const sabat::flight::Geo g = geo(Eigen::Vector3d(x, y, z));
