@@ -6,8 +6,8 @@
 // the library calls). The measured errors are printed; SABAT_NUMERICS_SAMPLES
 // sets the number of random samples (default 200000, a second;
 // scripts/bench-accuracy.sh --numerics runs 2e7).
-#include <GeographicLib/Geocentric.hpp>
 #include <gtest/gtest.h>
+#include <GeographicLib/Geocentric.hpp>
 
 #include <bit>
 #include <cfloat>
@@ -36,8 +36,8 @@ long samples() {
 // [ulp] |y - exact| in units of the last place of the exact value rounded to double.
 double ulps(double y, long double exact) {
   const double r = std::fabs(static_cast<double>(exact));
-  const double ulp = r < DBL_MIN ? std::numeric_limits<double>::denorm_min()
-                                 : std::ldexp(1.0, std::ilogb(r) - 52);
+  const double ulp =
+      r < DBL_MIN ? std::numeric_limits<double>::denorm_min() : std::ldexp(1.0, std::ilogb(r) - 52);
   return static_cast<double>(std::fabs(static_cast<long double>(y) - exact) / ulp);
 }
 
@@ -81,8 +81,8 @@ TEST(NumericsContract, Atan2FastWithinFourUlp) {
       y = std::copysign(std::pow(10.0, mag(gen)), sign(gen));
       x = std::copysign(std::pow(10.0, mag(gen)), sign(gen));
     }
-    const double e = ulps(sn::atan2_fast(y, x), atan2l(static_cast<long double>(y),
-                                                       static_cast<long double>(x)));
+    const double e = ulps(sn::atan2_fast(y, x),
+                          atan2l(static_cast<long double>(y), static_cast<long double>(x)));
     if (e > worst) worst = e, wy = y, wx = x;
   }
   std::printf("atan2_fast: %.3f ulp the largest against atan2l over %ld points (at %.17g, %.17g)\n",
@@ -101,8 +101,9 @@ TEST(NumericsContract, ExpSmallWithinItsUlpBound) {
     const double e = ulps(sn::exp_small(x), expl(static_cast<long double>(x)));
     if (e > worst) worst = e, at = x;
   }
-  std::printf("exp_small: %.3f ulp the largest against expl over %ld points of [-0.2, 0.2] (at %.17g)\n",
-              worst, n, at);
+  std::printf(
+      "exp_small: %.3f ulp the largest against expl over %ld points of [-0.2, 0.2] (at %.17g)\n",
+      worst, n, at);
   EXPECT_LT(worst, sn::kExpSmallMaxUlp) << at;
 }
 
@@ -136,8 +137,9 @@ BowringError bowring_error(double h0, double h1) {
 TEST(NumericsContract, BowringWithinContractOnItsDomain) {
   const BowringError in = bowring_error(sn::kBowringMinHeight, sn::kBowringMaxHeight);
   const BowringError above = bowring_error(100000.0, 100000.0);
-  std::printf("bowring_geodetic: %.3g rad, %.3g m the largest from %.0f to %.0f m; %.3g rad at 100 km\n",
-              in.lat_rad, in.h_m, sn::kBowringMinHeight, sn::kBowringMaxHeight, above.lat_rad);
+  std::printf(
+      "bowring_geodetic: %.3g rad, %.3g m the largest from %.0f to %.0f m; %.3g rad at 100 km\n",
+      in.lat_rad, in.h_m, sn::kBowringMinHeight, sn::kBowringMaxHeight, above.lat_rad);
   EXPECT_LT(in.lat_rad, sn::kBowringMaxLatErrorRad);
   EXPECT_LT(in.h_m, 1e-8);
   // The domain's edge is where the contract ends: above it the error grows
@@ -156,7 +158,8 @@ TEST(NumericsGuard, GeoConverterFallsBackOutsideBowringsDomain) {
       e.Forward(lat, 15.0, h, x, y, z);
       e.Reverse(x, y, z, lat_r, lon_r, h_r);
       const sabat::flight::Geo g = geo(Eigen::Vector3d(x, y, z));
-      const bool exact = !sn::kFastNumerics || h < sn::kBowringMinHeight || h > sn::kBowringMaxHeight;
+      const bool exact =
+          !sn::kFastNumerics || h < sn::kBowringMinHeight || h > sn::kBowringMaxHeight;
       if (exact) {
         EXPECT_EQ(g.lat_deg, lat_r) << lat << " " << h;
         EXPECT_EQ(g.lon_deg, lon_r) << lat << " " << h;
@@ -166,9 +169,9 @@ TEST(NumericsGuard, GeoConverterFallsBackOutsideBowringsDomain) {
         EXPECT_NEAR(g.h, h_r, 1e-8) << lat << " " << h;
       }
       EXPECT_NEAR(g.M(2, 2), std::sin(lat * kDeg), 1e-12);  // the up column's z
-      EXPECT_NEAR(g.aW, e.EquatorialRadius() *
-                            std::sqrt(1.0 - e.Flattening() * (2.0 - e.Flattening()) *
-                                                std::pow(std::sin(lat * kDeg), 2)),
+      EXPECT_NEAR(g.aW,
+                  e.EquatorialRadius() * std::sqrt(1.0 - e.Flattening() * (2.0 - e.Flattening()) *
+                                                             std::pow(std::sin(lat * kDeg), 2)),
                   1e-6);
     }
 }

@@ -31,8 +31,8 @@
 
 namespace sabat::numerics {
 
-inline constexpr double kBowringMinHeight = -11000.0;  //!< [m] the domain's lowest height
-inline constexpr double kBowringMaxHeight = 60000.0;   //!< [m] the domain's highest height
+inline constexpr double kBowringMinHeight = -11000.0;    //!< [m] the domain's lowest height
+inline constexpr double kBowringMaxHeight = 60000.0;     //!< [m] the domain's highest height
 inline constexpr double kBowringMaxLatErrorRad = 5e-12;  //!< [rad] on the domain
 
 //! Bowring's latitude and height of an ECEF point (x, y, z) [m] off the
