@@ -98,40 +98,84 @@ if(SABAT_FUZZ)
   add_link_options(-fsanitize=fuzzer-no-link)
 endif()
 
-# The library: all physics, I/O and the ensemble driver. Each area adds its
-# sources in src/<area>/CMakeLists.txt.
-add_library(sabat STATIC)
-add_library(sabat::sabat ALIAS sabat)
-target_include_directories(sabat PUBLIC
-  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
-  $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/generated>)
-target_include_directories(sabat SYSTEM PUBLIC ${RANDOM123_INCLUDE_DIR} ${GeographicLib_INCLUDE_DIRS})
-target_compile_options(sabat PRIVATE ${SABAT_WARNINGS} ${SABAT_MATH_FLAGS})
-# Position-independent, so that the Python module (a shared object, src/python)
-# links this same library: one compilation of it per build. -fPIC changes no
-# arithmetic; -fno-semantic-interposition (GCC) lets the compiler inline and
-# call the library's own functions directly as in -fPIE code (no call through
-# the PLT: the speed of the executable is unchanged, docs/performance.md).
-set_target_properties(sabat PROPERTIES POSITION_INDEPENDENT_CODE ON)
-if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
-  target_compile_options(sabat PRIVATE -fno-semantic-interposition)
-endif()
-target_link_libraries(sabat PUBLIC
+# The library: one static library per area, sabat_<area> (alias
+# sabat::<area>), linked in the layer order of docs/architecture.md
+# ("Layers"); each area adds its sources in src/<area>/CMakeLists.txt.
+# The layers are enforced by the include path: the headers of an area
+# (include/sabat/<area>/) are reached only through the folder
+# <build>/layers/<area>, which holds one link, sabat/<area> ->
+# include/sabat/<area>, and which only that area's library and, PUBLIC, the
+# libraries linking it get. include/ itself is on no include path, so a
+# header of a higher layer (or of a sibling not linked) is "not found": an
+# upward include fails to compile. The generated core/version.hpp is core's.
+set(SABAT_LAYERS "")  # the area libraries of sabat::sabat, lowest first
+# What every area library gets (the external libraries its headers use).
+add_library(sabat_external INTERFACE)
+target_include_directories(sabat_external SYSTEM INTERFACE ${RANDOM123_INCLUDE_DIR}
+                                                           ${GeographicLib_INCLUDE_DIRS})
+target_link_libraries(sabat_external INTERFACE
   Eigen3::Eigen OpenMP::OpenMP_CXX hdf5::hdf5 hdf5::hdf5_hl tomlplusplus::tomlplusplus fmt::fmt
   nlohmann_json::nlohmann_json ZLIB::ZLIB ${GeographicLib_LIBRARIES})
-target_include_directories(sabat SYSTEM PRIVATE ${ECCODES_INCLUDE_DIR} ${NETCDF_INCLUDE_DIR})
-target_link_libraries(sabat PRIVATE ${ECCODES_LIBRARY} ${NETCDF_LIBRARY})
-add_subdirectory(src/core)
-add_subdirectory(src/atmosphere)
-add_subdirectory(src/physics)
-add_subdirectory(src/flight)
-add_subdirectory(src/ensemble)
-add_subdirectory(src/io)
-add_subdirectory(src/geo)
-add_subdirectory(src/window)
-add_subdirectory(src/track)
-add_subdirectory(src/api)
-add_subdirectory(src/fetch)
+# sabat_layer(AREA [OUTSIDE] [LINKS area...]): the library sabat_AREA, which
+# sees the headers of AREA and of the areas it links (and of what they
+# link); OUTSIDE: not part of sabat::sabat (serve).
+function(sabat_layer area)
+  cmake_parse_arguments(PARSE_ARGV 1 arg "OUTSIDE" "" "LINKS")
+  set(root ${PROJECT_BINARY_DIR}/layers/${area})
+  file(MAKE_DIRECTORY ${root}/sabat)
+  if(area STREQUAL "api")
+    # the library API, include/sabat/sabat.hpp
+    file(CREATE_LINK ${PROJECT_SOURCE_DIR}/include/sabat/sabat.hpp ${root}/sabat/sabat.hpp SYMBOLIC)
+  elseif(IS_DIRECTORY ${PROJECT_SOURCE_DIR}/include/sabat/${area})
+    file(CREATE_LINK ${PROJECT_SOURCE_DIR}/include/sabat/${area} ${root}/sabat/${area} SYMBOLIC)
+  endif()
+  add_library(sabat_${area} STATIC)
+  add_library(sabat::${area} ALIAS sabat_${area})
+  target_include_directories(sabat_${area} PUBLIC $<BUILD_INTERFACE:${root}>)
+  list(TRANSFORM arg_LINKS PREPEND sabat_)
+  target_link_libraries(sabat_${area} PUBLIC ${arg_LINKS} sabat_external)
+  target_compile_options(sabat_${area} PRIVATE ${SABAT_WARNINGS} ${SABAT_MATH_FLAGS})
+  # Position-independent, so that the Python module (a shared object,
+  # src/python) links these same libraries: one compilation of them per
+  # build. -fPIC changes no arithmetic; -fno-semantic-interposition (GCC)
+  # lets the compiler inline and call the library's own functions directly
+  # as in -fPIE code (no call through the PLT: the speed of the executable
+  # is unchanged, docs/performance.md).
+  set_target_properties(sabat_${area} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    target_compile_options(sabat_${area} PRIVATE -fno-semantic-interposition)
+  endif()
+  if(NOT arg_OUTSIDE)
+    set(SABAT_LAYERS ${SABAT_LAYERS} sabat_${area} PARENT_SCOPE)
+  endif()
+endfunction()
+# The layers, lowest first (docs/architecture.md): each links the layers it
+# includes from; what they link comes with them.
+sabat_layer(core)
+target_include_directories(sabat_core PUBLIC $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/generated>)
+sabat_layer(io LINKS core)
+sabat_layer(physics LINKS core)
+sabat_layer(atmosphere LINKS physics)
+sabat_layer(geo LINKS io)
+sabat_layer(flight LINKS atmosphere io)
+sabat_layer(ensemble LINKS flight geo)
+sabat_layer(window LINKS ensemble)
+sabat_layer(outputs LINKS window)
+sabat_layer(api LINKS window)
+sabat_layer(fetch LINKS atmosphere io)
+sabat_layer(track LINKS ensemble)
+sabat_layer(forecast LINKS api fetch outputs)
+# Gridded weather: ecCodes and netcdf-c are the atmosphere's own.
+target_include_directories(sabat_atmosphere SYSTEM PRIVATE ${ECCODES_INCLUDE_DIR} ${NETCDF_INCLUDE_DIR})
+target_link_libraries(sabat_atmosphere PRIVATE ${ECCODES_LIBRARY} ${NETCDF_LIBRARY})
+foreach(area core io physics atmosphere geo flight ensemble window outputs api fetch track)
+  add_subdirectory(src/${area})
+endforeach()
+# The whole library, for the executable, the tests, the benchmarks and the
+# Python module: sabat::sabat links every layer (serve is sabat::serve).
+add_library(sabat INTERFACE)
+add_library(sabat::sabat ALIAS sabat)
+target_link_libraries(sabat INTERFACE ${SABAT_LAYERS})
 
 # The commands (src/cli), compiled once for the thin executable sabat and,
 # in an MPI build, for sabat-mpi.
@@ -174,7 +218,7 @@ if(SABAT_LTO)
   if(NOT sabat_ipo_ok)
     message(FATAL_ERROR "SABAT_LTO=ON: link-time optimisation is not supported here: ${sabat_ipo_why}")
   endif()
-  set_target_properties(sabat sabat_commands sabat_cli PROPERTIES INTERPROCEDURAL_OPTIMIZATION ON)
+  set_target_properties(${SABAT_LAYERS} sabat_commands sabat_cli PROPERTIES INTERPROCEDURAL_OPTIMIZATION ON)
   if(SABAT_MPI)
     set_target_properties(sabat_mpi PROPERTIES INTERPROCEDURAL_OPTIMIZATION ON)
   endif()
@@ -221,7 +265,7 @@ if(NOT SABAT_PGO STREQUAL "")
       -Wno-coverage-mismatch)
     # A new training (scripts/setup.sh touches the stamp) recompiles every
     # source with the new profile.
-    foreach(sabat_pgo_target sabat sabat_commands)
+    foreach(sabat_pgo_target ${SABAT_LAYERS} sabat_commands)
       get_target_property(sabat_pgo_sources ${sabat_pgo_target} SOURCES)
       set_property(SOURCE ${sabat_pgo_sources} TARGET_DIRECTORY ${sabat_pgo_target}
                    APPEND PROPERTY OBJECT_DEPENDS "${sabat_pgo_dir}/trained.stamp")
@@ -229,8 +273,9 @@ if(NOT SABAT_PGO STREQUAL "")
   else()
     message(FATAL_ERROR "SABAT_PGO=${SABAT_PGO}: expected \"\", generate or use")
   endif()
-  target_compile_options(sabat PRIVATE ${SABAT_PGO_FLAGS})
-  target_compile_options(sabat_commands PRIVATE ${SABAT_PGO_FLAGS})
+  foreach(sabat_pgo_target ${SABAT_LAYERS} sabat_commands)
+    target_compile_options(${sabat_pgo_target} PRIVATE ${SABAT_PGO_FLAGS})
+  endforeach()
   # At the link too: the instrumented build links GCC's profiling runtime,
   # and with LTO the optimisation with the profile happens at the link.
   # INTERFACE: whatever links the library (the executable, tests) gets them.

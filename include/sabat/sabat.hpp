@@ -2,7 +2,7 @@
 // The sabat library API: run a flight, an ensemble or a launch window from a
 // file or a configuration and get its results and status. No command-line
 // dependency: the executable (src/cli/) parses arguments, calls these, prints
-// and writes the outputs (io/flight_output.hpp, ensemble/output.hpp,
+// and writes the outputs (outputs/flight_output.hpp, ensemble/output.hpp,
 // window/output.hpp).
 //
 // Errors are exceptions (core/error.hpp): InputError for bad input (nothing

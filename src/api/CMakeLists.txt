@@ -1,2 +1,2 @@
 # The library API (include/sabat/sabat.hpp): runs from a file or a configuration.
-target_sources(sabat PRIVATE sabat.cpp)
+target_sources(sabat_api PRIVATE sabat.cpp)

@@ -15,9 +15,9 @@
 #include "sabat/core/error.hpp"
 #include "sabat/ensemble/config.hpp"
 #include "sabat/ensemble/output.hpp"
-#include "sabat/io/flight_output.hpp"
 #include "sabat/io/hdf5.hpp"
-#include "sabat/io/run_checks.hpp"
+#include "sabat/outputs/flight_output.hpp"
+#include "sabat/outputs/run_checks.hpp"
 #include "sabat/sabat.hpp"
 
 namespace sabat::cli {

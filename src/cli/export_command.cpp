@@ -9,9 +9,9 @@
 
 #include "commands.hpp"
 #include "sabat/core/error.hpp"
-#include "sabat/io/export.hpp"
-#include "sabat/io/flight_output.hpp"
 #include "sabat/io/output_file.hpp"
+#include "sabat/outputs/export.hpp"
+#include "sabat/outputs/flight_output.hpp"
 
 namespace sabat::cli {
 

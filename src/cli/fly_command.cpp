@@ -12,8 +12,8 @@
 #include "sabat/core/error.hpp"
 #include "sabat/core/time.hpp"
 #include "sabat/flight/flight.hpp"
-#include "sabat/io/flight_output.hpp"
-#include "sabat/io/run_checks.hpp"
+#include "sabat/outputs/flight_output.hpp"
+#include "sabat/outputs/run_checks.hpp"
 
 namespace sabat::cli {
 

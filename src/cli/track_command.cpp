@@ -17,7 +17,7 @@
 #include "sabat/ensemble/config.hpp"
 #include "sabat/geo/gshhg.hpp"
 #include "sabat/io/output_file.hpp"
-#include "sabat/io/run_checks.hpp"
+#include "sabat/outputs/run_checks.hpp"
 #include "sabat/track/terminate.hpp"
 #include "sabat/track/tracker.hpp"
 

@@ -9,7 +9,7 @@
 
 #include "commands.hpp"
 #include "sabat/core/error.hpp"
-#include "sabat/io/run_checks.hpp"
+#include "sabat/outputs/run_checks.hpp"
 #include "sabat/sabat.hpp"
 #include "sabat/window/config.hpp"
 #include "sabat/window/output.hpp"

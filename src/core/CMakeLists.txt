@@ -1,1 +1,1 @@
-target_sources(sabat PRIVATE error.cpp keys.cpp time.cpp)
+target_sources(sabat_core PRIVATE error.cpp keys.cpp time.cpp)

@@ -14,7 +14,6 @@
 #include "sabat/ensemble/rng.hpp"
 #include "sabat/ensemble/schema.hpp"
 #include "sabat/ensemble/sobol.hpp"
-#include "sabat/io/flight_output.hpp"
 #include "sabat/io/hdf5.hpp"
 #include "spread_output.hpp"
 

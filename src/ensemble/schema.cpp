@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "sabat/core/time.hpp"
 #include "sabat/io/hdf5.hpp"
 
 namespace sabat::ensemble {
@@ -237,3 +238,19 @@ void write_landing(const io::H5Location& g, const LandingZone& z) {
 }
 
 }  // namespace sabat::ensemble
+
+namespace sabat::io {
+
+void write_launch_site(const H5Location& g, const flight::FlightConfig& cfg) {
+  g.write_scalar("latitude_deg", cfg.launch.latitude_deg, "degrees_north",
+                 "launch-site latitude (WGS84)");
+  g.write_scalar("longitude_deg", cfg.launch.longitude_deg, "degrees_east",
+                 "launch-site longitude (WGS84)");
+  g.write_scalar("elevation_m", cfg.launch.elevation_m, "m",
+                 "launch-site altitude above mean sea level");
+  g.write_scalar("time_unix", cfg.launch.time_unix, "seconds since 1970-01-01T00:00:00Z",
+                 "launch time (UTC) of the flight configuration");
+  g.attribute("time", iso8601(cfg.launch.time_unix));
+}
+
+}  // namespace sabat::io

@@ -19,9 +19,9 @@
 #include "sabat/core/version.hpp"
 #include "sabat/ensemble/output.hpp"
 #include "sabat/fetch/cache.hpp"
-#include "sabat/io/export.hpp"
 #include "sabat/io/output_file.hpp"
 #include "sabat/io/pending_files.hpp"
+#include "sabat/outputs/export.hpp"
 #include "sabat/window/output.hpp"
 
 namespace sabat::forecast {

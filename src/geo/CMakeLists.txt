@@ -1,1 +1,1 @@
-target_sources(sabat PRIVATE geodesy.cpp gshhg.cpp polygon.cpp)
+target_sources(sabat_geo PRIVATE geodesy.cpp gshhg.cpp polygon.cpp)

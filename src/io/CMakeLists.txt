@@ -1,2 +1,2 @@
-target_sources(sabat PRIVATE hdf5.cpp toml_reader.cpp flight_output.cpp export.cpp output_file.cpp
-                             pending_files.cpp run_checks.cpp)
+target_sources(sabat_io PRIVATE hdf5.cpp toml_reader.cpp output_file.cpp
+                             pending_files.cpp)

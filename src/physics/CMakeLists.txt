@@ -1,2 +1,2 @@
 # Physics area: pure, stateless physics functions.
-target_sources(sabat PRIVATE properties.cpp geometry.cpp drag.cpp solar.cpp thermal.cpp)
+target_sources(sabat_physics PRIVATE properties.cpp geometry.cpp drag.cpp solar.cpp thermal.cpp)

@@ -24,8 +24,8 @@
 #include "sabat/core/version.hpp"
 #include "sabat/ensemble/output.hpp"
 #include "sabat/flight/config.hpp"
-#include "sabat/io/flight_output.hpp"
-#include "sabat/io/run_checks.hpp"
+#include "sabat/outputs/flight_output.hpp"
+#include "sabat/outputs/run_checks.hpp"
 #include "sabat/sabat.hpp"
 #include "sabat/window/output.hpp"
 

@@ -4,10 +4,10 @@
 # (Debian libcpp-httplib-dev, found through its pkg-config file).
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(CPPHTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
-add_library(sabat_serve STATIC server.cpp tawhiri.cpp results.cpp)
-add_library(sabat::serve ALIAS sabat_serve)
-target_link_libraries(sabat_serve PUBLIC sabat::sabat PRIVATE PkgConfig::CPPHTTPLIB)
-target_compile_options(sabat_serve PRIVATE ${SABAT_WARNINGS} ${SABAT_MATH_FLAGS})
+# The top layer of the library (docs/architecture.md), outside sabat::sabat.
+sabat_layer(serve OUTSIDE LINKS api outputs)
+target_sources(sabat_serve PRIVATE server.cpp tawhiri.cpp)
+target_link_libraries(sabat_serve PRIVATE PkgConfig::CPPHTTPLIB)
 # The command (src/cli/serve_command.cpp) and the library in the executable.
 target_sources(sabat_commands PRIVATE ${PROJECT_SOURCE_DIR}/src/cli/serve_command.cpp)
 target_link_libraries(sabat_commands PUBLIC sabat_serve)

@@ -24,10 +24,10 @@
 #include "sabat/core/version.hpp"
 #include "sabat/ensemble/output.hpp"
 #include "sabat/geo/gshhg.hpp"
-#include "sabat/io/run_checks.hpp"
 #include "sabat/io/toml_reader.hpp"
+#include "sabat/outputs/results.hpp"
+#include "sabat/outputs/run_checks.hpp"
 #include "sabat/sabat.hpp"
-#include "sabat/serve/results.hpp"
 #include "sabat/serve/tawhiri.hpp"
 #include "sabat/window/output.hpp"
 

@@ -1,1 +1,1 @@
-target_sources(sabat PRIVATE telemetry.cpp tracker.cpp twin.cpp terminate.cpp)
+target_sources(sabat_track PRIVATE telemetry.cpp tracker.cpp twin.cpp terminate.cpp)

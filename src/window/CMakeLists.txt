@@ -1,1 +1,1 @@
-target_sources(sabat PRIVATE config.cpp risk.cpp window.cpp output.cpp)
+target_sources(sabat_window PRIVATE config.cpp risk.cpp window.cpp output.cpp)

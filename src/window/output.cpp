@@ -12,7 +12,6 @@
 #include "sabat/ensemble/rng.hpp"
 #include "sabat/ensemble/schema.hpp"
 #include "sabat/flight/config.hpp"
-#include "sabat/io/flight_output.hpp"
 #include "sabat/io/hdf5.hpp"
 #include "sabat/io/output_file.hpp"
 

@@ -18,8 +18,8 @@
 #include "sabat/core/time.hpp"
 #include "sabat/flight/config.hpp"
 #include "sabat/flight/flight.hpp"
-#include "sabat/io/flight_output.hpp"
 #include "sabat/io/hdf5.hpp"
+#include "sabat/outputs/flight_output.hpp"
 
 namespace sa = sabat::atmosphere;
 namespace sf = sabat::flight;

@@ -97,14 +97,14 @@ TEST(FuzzCorpus, EveryReaderOfUserInputHasATarget) {
       {"src/serve/server.cpp", {},
        "serves the page's files byte for byte and parses none; request bodies are JSON read by "
        "nlohmann-json into the TOML key tables (toml_ensemble, toml_window)"},
-      {"src/serve/results.cpp", {},
+      {"src/outputs/results.cpp", {},
        "reads the recovery and forbidden zones a result file names (inside --data only) with "
        "nlohmann-json, without exceptions, skipping anything that is not a GeoJSON object"},
       {"src/io/hdf5.cpp", {},
        "reads sabat's own output files (sabat compare, plots) through libhdf5, and the shoreline "
        "file's container (gshhg fuzzes what is read from it)"},
       {"src/io/output_file.cpp", {}, "copies its own finished temporary file; parses nothing"},
-      {"src/io/run_checks.cpp", {}, "reads the cgroup memory limit of the machine, not user input"},
+      {"src/outputs/run_checks.cpp", {}, "reads the cgroup memory limit of the machine, not user input"},
   };
   const fs::path root(SABAT_SOURCE_DIR);
   std::ifstream cm(root / "tests/fuzz/CMakeLists.txt");

@@ -1,11 +1,11 @@
-// Unit tests of the export geometry and text helpers (sabat/io/export.hpp).
+// Unit tests of the export geometry and text helpers (sabat/outputs/export.hpp).
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
 #include <numbers>
 
-#include "sabat/io/export.hpp"
+#include "sabat/outputs/export.hpp"
 
 namespace {
 

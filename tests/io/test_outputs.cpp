@@ -30,7 +30,7 @@
 #include "sabat/flight/config.hpp"
 #include "sabat/io/output_file.hpp"
 #include "sabat/io/pending_files.hpp"
-#include "sabat/io/run_checks.hpp"
+#include "sabat/outputs/run_checks.hpp"
 #include "sabat/window/config.hpp"
 
 namespace fs = std::filesystem;

@@ -7,7 +7,7 @@
 
 #include "sabat/atmosphere/grid.hpp"
 #include "sabat/core/time.hpp"
-#include "sabat/serve/results.hpp"
+#include "sabat/outputs/results.hpp"
 #include "sabat/serve/tawhiri.hpp"
 
 namespace {

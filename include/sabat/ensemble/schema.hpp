@@ -20,7 +20,11 @@
 
 namespace sabat::io {
 class H5Location;
-}
+//! The launch site of a flight configuration as scalar datasets of `g`
+//! (latitude_deg, longitude_deg, elevation_m, time_unix; attribute time): the
+//! "launch_site" group of every output file kind (flight, ensemble, window).
+void write_launch_site(const H5Location& g, const flight::FlightConfig& cfg);
+}  // namespace sabat::io
 
 namespace sabat::ensemble {
 

@@ -211,7 +211,7 @@ struct IntegratorConfig {
 //! How a run may use the machine (not physics): `[run]`.
 struct RunConfig {
   //! [GB] refuse a run estimated to need more memory than this; NaN: 3/4 of
-  //! the machine's memory (io/run_checks.hpp). `--max-memory` overrides it.
+  //! the machine's memory (outputs/run_checks.hpp). `--max-memory` overrides it.
   double max_memory_gb = kUnset;
 };
 

@@ -1,7 +1,7 @@
 #pragma once
 // The datasets of one flight, each described once: the trajectory's columns
 // and the summary's fields. These tables drive the trajectory buffers, the
-// HDF5 and CSV writers (io/flight_output.cpp), the generated tables of
+// HDF5 and CSV writers (outputs/flight_output.cpp), the generated tables of
 // docs/output-flight.md (test FlightDatasets.DocsTablesAreTheGeneratedOnes)
 // and, through the units and long_name attributes they write, the Python
 // reader. A new column is a member of Trajectory (flight.hpp), its value in

@@ -2,7 +2,7 @@
 // Geodesy on the WGS84 ellipsoid for maps and exports: longitudes wrapped
 // into (-180, 180], tracks and rings cut at the antimeridian, and landing
 // ellipses as rings (azimuthal equidistant projection about the centre,
-// exact geodesic inverse, GeographicLib). Used by io/export.hpp (KML,
+// exact geodesic inverse, GeographicLib). Used by outputs/export.hpp (KML,
 // GeoJSON); no file format here.
 //
 // Limitations: an ellipse that contains a pole is not cut correctly.

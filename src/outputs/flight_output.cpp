@@ -1,4 +1,4 @@
-#include "sabat/io/flight_output.hpp"
+#include "sabat/outputs/flight_output.hpp"
 
 #include <unistd.h>
 
@@ -11,6 +11,7 @@
 #include "sabat/core/error.hpp"
 #include "sabat/core/time.hpp"
 #include "sabat/core/version.hpp"
+#include "sabat/ensemble/schema.hpp"
 #include "sabat/flight/datasets.hpp"
 #include "sabat/io/hdf5.hpp"
 #include "sabat/io/output_file.hpp"
@@ -30,18 +31,6 @@ nlohmann::json summary_json(const flight::FlightSummary& s) {
   for (const flight::SummaryField& f : flight::summary_fields())
     j[std::string(f.json_key)] = num(s.*f.member);
   return j;
-}
-
-void write_launch_site(const H5Location& g, const flight::FlightConfig& cfg) {
-  g.write_scalar("latitude_deg", cfg.launch.latitude_deg, "degrees_north",
-                 "launch-site latitude (WGS84)");
-  g.write_scalar("longitude_deg", cfg.launch.longitude_deg, "degrees_east",
-                 "launch-site longitude (WGS84)");
-  g.write_scalar("elevation_m", cfg.launch.elevation_m, "m",
-                 "launch-site altitude above mean sea level");
-  g.write_scalar("time_unix", cfg.launch.time_unix, "seconds since 1970-01-01T00:00:00Z",
-                 "launch time (UTC) of the flight configuration");
-  g.attribute("time", iso8601(cfg.launch.time_unix));
 }
 
 void write_flight_h5(const std::filesystem::path& path, const flight::FlightConfig& cfg,

@@ -1,5 +1,5 @@
-// Result files as JSON for `sabat serve` (include/sabat/serve/results.hpp).
-#include "sabat/serve/results.hpp"
+// Result files as JSON for `sabat serve` (include/sabat/outputs/results.hpp).
+#include "sabat/outputs/results.hpp"
 
 #include <fmt/format.h>
 #include <GeographicLib/AzimuthalEquidistant.hpp>
@@ -14,8 +14,8 @@
 #include "sabat/core/error.hpp"
 #include "sabat/core/time.hpp"
 #include "sabat/geo/geodesy.hpp"
-#include "sabat/io/export.hpp"
 #include "sabat/io/hdf5.hpp"
+#include "sabat/outputs/export.hpp"
 
 namespace sabat::serve {
 

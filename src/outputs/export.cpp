@@ -1,4 +1,4 @@
-#include "sabat/io/export.hpp"
+#include "sabat/outputs/export.hpp"
 
 #include <algorithm>
 #include <cmath>

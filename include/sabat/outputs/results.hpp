@@ -3,7 +3,7 @@
 // file, docs/output-ensemble.md, docs/output-window.md) as JSON: a summary,
 // the altitude and vertical-speed bands, the member table and a GeoJSON
 // map (the exporter's tracks, landing points and sigma ellipses
-// (io/export.hpp), plus the 50 % and 90 % landing ellipses, the landing
+// (outputs/export.hpp), plus the 50 % and 90 % landing ellipses, the landing
 // probability grid and, for a window, the recovery area and forbidden
 // zones). Every function throws InputError naming the file and the object
 // when the file is not a sabat ensemble or window file.

@@ -29,12 +29,6 @@ void write_flight_h5(const std::filesystem::path& path, const flight::FlightConf
                      const std::string& command_line,
                      const std::vector<atmosphere::SoundingUse>& soundings = {});
 
-class H5Location;
-//! The launch site of a flight configuration as scalar datasets of `g`
-//! (latitude_deg, longitude_deg, elevation_m, time_unix; attribute time): the
-//! "launch_site" group of every output file kind.
-void write_launch_site(const H5Location& g, const flight::FlightConfig& cfg);
-
 void write_flight_csv(const std::filesystem::path& path, const flight::FlightResult& result);
 
 }  // namespace sabat::io

@@ -1,4 +1,4 @@
-#include "sabat/io/run_checks.hpp"
+#include "sabat/outputs/run_checks.hpp"
 
 #include <fmt/format.h>
 #include <omp.h>
