@@ -4,6 +4,7 @@
 // grid, normalises the grid (south to north, west to east), cuts the
 // regional subset and builds the column slots (grid.hpp).
 
+#include <cmath>
 #include <map>
 #include <memory>
 #include <set>
@@ -20,6 +21,17 @@ namespace sabat::atmosphere {
 enum class GridVar { Gh, T, U, V, Orog, Sp, Tskin, T2, U10, V10, Olr, SwUp, SwDn, Count };
 
 const char* grid_var_name(GridVar v);
+
+//! [deg] x wrapped into [0, 360) (the builder's grid origin, the
+//! atmosphere's longitudes).
+inline double wrap360(double x) {
+  // fmod(x, 360) is x itself for |x| < 360 (fmod is exact): only larger
+  // arguments pay for the call. Bitwise the plain fmod version.
+  double r = x;
+  if (!(r > -360.0 && r < 360.0)) r = std::fmod(r, 360.0);
+  if (r < 0.0) r += 360.0;
+  return r;
+}
 
 //! A field's grid as the file states it (before normalisation).
 struct RawGrid {

@@ -28,6 +28,7 @@
 
 #include "grib_child.hpp"
 #include "grid_builder.hpp"
+#include "grid_readers.hpp"
 #include "sabat/core/constants.hpp"
 #include "sabat/core/error.hpp"
 #include "sabat/core/time.hpp"

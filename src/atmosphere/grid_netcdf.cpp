@@ -22,6 +22,7 @@
 #include <fmt/format.h>
 
 #include "grid_builder.hpp"
+#include "grid_readers.hpp"
 #include "sabat/core/constants.hpp"
 #include "sabat/core/error.hpp"
 #include "sabat/core/time.hpp"

@@ -73,7 +73,7 @@ TEST(FuzzCorpus, EveryReaderOfUserInputHasATarget) {
       {"src/io/toml_reader.cpp", {"toml_flight", "toml_ensemble", "toml_window"}, ""},
       {"src/geo/polygon.cpp", {"geojson"}, ""},
       {"src/geo/gshhg.cpp", {"gshhg"}, ""},
-      {"src/atmosphere/grid.cpp", {"grib", "netcdf"}, ""},
+      {"src/atmosphere/grid_load.cpp", {"grib", "netcdf"}, ""},
       {"src/atmosphere/grid_grib.cpp", {"grib"}, ""},
       {"src/atmosphere/grid_netcdf.cpp", {"netcdf"}, ""},
       {"src/ensemble/checkpoint.cpp", {"checkpoint"}, ""},
