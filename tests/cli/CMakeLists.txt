@@ -10,3 +10,11 @@ add_test(NAME PythonPackage.BuildsInstallsAndRuns
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_python_package.py
                  ${PROJECT_SOURCE_DIR})
 set_tests_properties(PythonPackage.BuildsInstallsAndRuns PROPERTIES TIMEOUT 120)
+
+# The layers of docs/architecture.md are the build's: each area library's
+# include path finds the headers of the areas it links and no others
+# (check_layers.py, over compile_commands.json).
+add_test(NAME Layers.TheBuildEnforcesTheTable
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_layers.py
+                 ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
+set_tests_properties(Layers.TheBuildEnforcesTheTable PROPERTIES TIMEOUT 300)
