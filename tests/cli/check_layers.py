@@ -2,15 +2,17 @@
 """The build enforces the layers of docs/architecture.md.
 
 The table "Layers" of docs/architecture.md names each area's library and the
-libraries it links ("all": every layer above it in the table). For the compile command of each area's sources (the
-build's compile_commands.json: the include path CMake gives that library),
-one header of every area is included alone and preprocessed: a header of the
-area itself and of every area it links, directly or through what they link,
-must be found; a header of any other area (a higher layer, or a sibling it
-does not link) must be "not found". Every header of an area is also
-preprocessed with its area's own include path, so that a header including
-upward fails even when no source of its area includes it. So an upward include fails to build, and
-the table, the CMake libraries and the include paths agree.
+libraries it links ("all": every layer above it in the table). With the
+compile command of one source of each area (the build's
+compile_commands.json: the include path CMake gives that library):
+  - one header of every area the library does not see (not linked, directly
+    or through what it links: a higher layer or a sibling) is included alone
+    and must be "No such file";
+  - every area it does see has its folder <build>/layers/<area> on the path;
+  - every header of the area itself is preprocessed, so that a header that
+    includes upward fails even when no source of its area includes it.
+So an upward include fails to build, and the table, the CMake libraries and
+the include paths agree.
 
 usage: check_layers.py SOURCE_DIR BUILD_DIR
 """
@@ -124,8 +126,19 @@ def main():
                 probe.write_text(f'#include "{header}"\n')
                 jobs.append((area, area, header, True,
                              flags + ["-E", "-o", "/dev/null", str(probe)], entry["directory"]))
+            roots = {pathlib.Path(f[2:]).resolve() for f in flags if f.startswith("-I")}
+            roots |= {pathlib.Path(flags[i + 1]).resolve() for i, f in enumerate(flags[:-1])
+                      if f == "-isystem"}
             for other, header in sorted(probes.items()):
                 if header is None:
+                    continue
+                if other in visible:
+                    # allowed: its folder of the build is on the include path (its
+                    # headers preprocess there: the own-header probes of `other`,
+                    # and of `area`, which include them)
+                    if (build / "layers" / other) not in roots:
+                        problems.append(f"{area} links {other}, but {build}/layers/{other} is "
+                                        "not on its include path")
                     continue
                 probe = pathlib.Path(tmp) / f"{area}-{other}.cpp"
                 probe.write_text(f'#include "{header}"\n')
