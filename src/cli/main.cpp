@@ -11,11 +11,13 @@
 #include "commands.hpp"
 #include "sabat/core/error.hpp"
 #include "sabat/core/version.hpp"
+#include "sabat/numerics/switch.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"sabat: Monte Carlo ensemble forecaster for zero-pressure stratospheric balloons"};
   app.set_version_flag("--version",
-                       fmt::format("sabat {} ({})", sabat::kVersion, sabat::kGitDescribe));
+                       fmt::format("sabat {} ({}), numerics: {}", sabat::kVersion,
+                                   sabat::kGitDescribe, sabat::numerics::build_mode()));
   app.require_subcommand(1);
   // A word that is no command ("sabat flyy") is an error naming it and the
   // commands, not "A subcommand is required".

@@ -8,6 +8,8 @@
 // exp_near_zero, GeoConverter in flight/dynamics.hpp), which is the kernel
 // with its domain guard when kFastNumerics and the library call otherwise.
 // The contracts and what each routine buys: docs/performance.md, "Numerics".
+#include <string_view>
+
 #ifndef SABAT_FAST_NUMERICS
 #define SABAT_FAST_NUMERICS 1
 #endif
@@ -16,5 +18,11 @@ namespace sabat::numerics {
 
 //! True in the default build: the physics uses this folder's routines.
 inline constexpr bool kFastNumerics = SABAT_FAST_NUMERICS != 0;
+
+//! What the library was built with, for `sabat --version` and the outputs'
+//! provenance: "fast" (this folder's routines) or "library" (libm and
+//! GeographicLib). Compiled into the library (src/numerics/), so it tells the
+//! library's choice even to a caller compiled with another setting.
+std::string_view build_mode();
 
 }  // namespace sabat::numerics
