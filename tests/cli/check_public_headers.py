@@ -18,6 +18,9 @@ INTERNAL = {
     "sabat/io/toml_reader.hpp",   # the strict TOML reader (toml++)
     "sabat/io/hdf5.hpp",          # the HDF5 layer (hdf5.h)
     "sabat/flight/config_toml.hpp",  # flight keys from a parsed TOML table
+    "sabat/io/key_table.hpp",     # key-table rows read from a parsed TOML table
+    "sabat/ensemble/keys.hpp",    # the ensemble file's key table (its reader)
+    "sabat/window/keys.hpp",      # the window file's key table (its reader)
 }
 FORBIDDEN = ("toml++", "hdf5.h", "H5public.h")
 
