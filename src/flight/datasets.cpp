@@ -99,6 +99,23 @@ void Trajectory::reserve(std::size_t n) {
   for (const TrajectoryColumn& c : kTrajectoryColumns) (this->*c.member).reserve(n);
 }
 
+namespace {
+using E = FlightEvent;
+const EventField kEventFields[] = {
+    {&E::t_s, "time", "s", "time since launch"},
+    {&E::lat_deg, "latitude", "degrees_north", "WGS84 latitude"},
+    {&E::lon_deg, "longitude", "degrees_east", "WGS84 longitude"},
+    {&E::altitude_m, "altitude", "m", "geometric altitude"},
+    {&E::value, "value", "1",
+     "kind-dependent: ballast mass dropped (kg) for ballast_drop, rule index for "
+     "ballast_start/stop"},
+};
+}  // namespace
+
+std::span<const EventField> event_fields() {
+  return kEventFields;
+}
+
 std::string datasets_markdown(std::string_view table) {
   std::string out;
   if (table == "trajectory") {
@@ -112,8 +129,18 @@ std::string datasets_markdown(std::string_view table) {
     out = "| dataset | `--summary-json` key | units | meaning |\n|---|---|---|---|\n";
     for (const SummaryField& f : kSummaryFields)
       out += fmt::format("| `{}` | `{}` | {} | {} |\n", f.name, f.json_key, f.units, f.long_name);
+  } else if (table == "events") {
+    std::string kinds;
+    for (const auto& k : kFlightEventKinds)
+      kinds += fmt::format("{}`{}`", kinds.empty() ? "" : ", ", k.name);
+    out = "| dataset | units | meaning |\n|---|---|---|\n";
+    out += fmt::format("| `kind` | 1 | event kind: {} |\n", kinds);
+    for (const EventField& f : kEventFields) {
+      const std::string_view units = f.member == &E::t_s ? "seconds since <launch time>" : f.units;
+      out += fmt::format("| `{}` | {} | {} |\n", f.name, units, f.long_name);
+    }
   } else {
-    throw InputError(fmt::format("no dataset table '{}' (trajectory, summary)", table));
+    throw InputError(fmt::format("no dataset table '{}' (trajectory, summary, events)", table));
   }
   return out;
 }

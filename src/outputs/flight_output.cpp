@@ -114,27 +114,19 @@ void write_flight_h5(const std::filesystem::path& path, const flight::FlightConf
   {
     H5Group g = f.group("events");
     std::vector<std::string> kind;
-    std::vector<double> te, la, lo, al, va;
-    for (const auto& e : r.events) {
-      kind.push_back(std::string(flight::to_string(e.kind)));
-      te.push_back(e.t_s);
-      la.push_back(e.lat_deg);
-      lo.push_back(e.lon_deg);
-      al.push_back(e.altitude_m);
-      va.push_back(e.value);
-    }
+    for (const auto& e : r.events) kind.push_back(std::string(flight::to_string(e.kind)));
     const Dims event{"event"};
     std::string kinds;
     for (const auto& k : flight::kFlightEventKinds) kinds += (kinds.empty() ? "" : ", ") + std::string(k.name);
     g.write("kind", kind, "event kind (" + kinds + ")", event);
-    g.write("time", te, time_units, "time since launch", event);
-    g.write("latitude", la, "degrees_north", "WGS84 latitude", event);
-    g.write("longitude", lo, "degrees_east", "WGS84 longitude", event);
-    g.write("altitude", al, "m", "geometric altitude", event);
-    g.write("value", va, "1",
-            "kind-dependent: ballast mass dropped (kg) for ballast_drop, rule index for "
-            "ballast_start/stop",
-            event);
+    for (const flight::EventField& ef : flight::event_fields()) {
+      std::vector<double> v;
+      v.reserve(r.events.size());
+      for (const auto& e : r.events) v.push_back(e.*ef.member);
+      const bool time = ef.member == &flight::FlightEvent::t_s;
+      g.write(std::string(ef.name), v, time ? time_units : std::string(ef.units),
+              std::string(ef.long_name), event);
+    }
   }
   {
     H5Group g = f.group("summary");

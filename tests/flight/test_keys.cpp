@@ -256,7 +256,7 @@ TEST(FlightDatasets, DocsTablesAreTheGeneratedOnes) {
   ss << in.rdbuf();
   std::string text = ss.str();
   const bool update = std::getenv("SABAT_UPDATE_DOCS") != nullptr;
-  for (std::string_view t : {"trajectory", "summary"}) {
+  for (std::string_view t : {"trajectory", "summary", "events"}) {
     const std::string begin = fmt::format("<!-- datasets:{} begin (generated) -->\n", t);
     const std::string end = fmt::format("<!-- datasets:{} end -->", t);
     const auto a = text.find(begin), b = text.find(end);

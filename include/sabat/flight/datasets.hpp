@@ -40,8 +40,20 @@ struct SummaryField {
 //! The summary's numeric fields (status and message aside), in output order.
 std::span<const SummaryField> summary_fields();
 
-//! The markdown tables of docs/output-flight.md: "trajectory", "summary" or
-//! "summary_json" (between <!-- datasets:NAME begin (generated) --> and
+//! One numeric dataset of /events (dimension `event`; the event kind,
+//! a string, comes first and is FlightEvent::kind through kFlightEventKinds).
+struct EventField {
+  double FlightEvent::*member;
+  std::string_view name;       //!< dataset in /events
+  std::string_view units;      //!< UDUNITS (time: CF "seconds since <launch>" in HDF5)
+  std::string_view long_name;  //!< the dataset's long_name attribute and the docs' meaning
+};
+
+//! The events' numeric datasets, in output order (time first).
+std::span<const EventField> event_fields();
+
+//! The markdown tables of docs/output-flight.md: "trajectory", "summary",
+//! "events" or "summary_json" (between <!-- datasets:NAME begin (generated) --> and
 //! <!-- datasets:NAME end -->).
 std::string datasets_markdown(std::string_view table);
 
