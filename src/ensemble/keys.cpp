@@ -277,10 +277,7 @@ const EnsembleKey& ensemble_key(std::string_view table, std::string_view key) {
 }
 
 std::vector<std::string_view> ensemble_key_tables() {
-  std::vector<std::string_view> t;
-  for (const EnsembleKey& k : ensemble_keys())
-    if (t.empty() || t.back() != k.table) t.push_back(k.table);
-  return t;
+  return io::key_tables(ensemble_keys());
 }
 
 std::string ensemble_keys_markdown(std::string_view table) {

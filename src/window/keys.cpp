@@ -183,10 +183,7 @@ const WindowKey& window_key(std::string_view table, std::string_view key) {
 }
 
 std::vector<std::string_view> window_key_tables() {
-  std::vector<std::string_view> t;
-  for (const WindowKey& k : window_keys())
-    if (t.empty() || t.back() != k.table) t.push_back(k.table);
-  return t;
+  return io::key_tables(window_keys());
 }
 
 std::string window_keys_markdown(std::string_view table) {

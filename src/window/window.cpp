@@ -171,7 +171,7 @@ WindowResult run_window(const PreparedWindow& w, const WindowOptions& options) {
   out.candidates.resize(n);
   std::vector<CandidateRisks> risks;
   for (std::size_t c = 0; c < n; ++c) {
-    const ensemble::PreparedEnsemble p = candidate_ensemble(w, c);
+    ensemble::PreparedEnsemble p = candidate_ensemble(w, c);
     ensemble::RunOptions ro;
     ro.threads = options.threads;
     ro.scratch_dir = options.scratch_dir;
@@ -190,10 +190,9 @@ WindowResult run_window(const PreparedWindow& w, const WindowOptions& options) {
     r.sounding = p.dates.front();
     const std::int64_t cap = p.config.members;
     std::int64_t flown = options.batch > 0 ? std::min(options.batch, cap) : cap;
-    ensemble::PreparedEnsemble batch = p;
     for (;;) {
-      batch.config.members = flown;
-      r.run = options.run_members ? options.run_members(batch, ro) : ensemble::run_ensemble(batch, ro);
+      p.config.members = flown;
+      r.run = options.run_members ? options.run_members(p, ro) : ensemble::run_ensemble(p, ro);
       r.outcomes.clear();
       r.outcomes.reserve(r.run.members.size());
       for (const ensemble::MemberRecord& m : r.run.members)
@@ -206,7 +205,7 @@ WindowResult run_window(const PreparedWindow& w, const WindowOptions& options) {
       ro.done = &restored;
       flown = std::min(flown + options.batch, cap);
     }
-    r.statistics = ensemble::compute_statistics(batch, r.run);
+    r.statistics = ensemble::compute_statistics(p, r.run);
     out.threads = r.run.threads;
     out.flights += static_cast<std::int64_t>(r.run.members.size());
     // The per-member time series are summarised by the statistics: drop them.

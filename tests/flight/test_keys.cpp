@@ -20,6 +20,7 @@
 #include "sabat/flight/config.hpp"
 #include "sabat/flight/datasets.hpp"
 #include "sabat/flight/keys.hpp"
+#include "../key_tables.hpp"
 
 using namespace sabat;
 using namespace sabat::flight;
@@ -222,55 +223,21 @@ TEST(Keys, SamplableNamesAreTheFileKeys) {
 // docs/flight-file.md carries the generated key tables; SABAT_UPDATE_DOCS=1
 // rewrites them from the table.
 TEST(Keys, DocsTablesAreTheGeneratedOnes) {
-  const fs::path doc = fs::path(SABAT_SOURCE_DIR) / "docs/flight-file.md";
-  std::ifstream in(doc);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  std::string text = ss.str();
-  const bool update = std::getenv("SABAT_UPDATE_DOCS") != nullptr;
   std::set<std::string_view> tables;
   for (const FlightKey& k : flight_keys()) tables.insert(k.table());
-  for (std::string_view t : tables) {
-    const std::string begin = fmt::format("<!-- keys:{} begin (generated) -->\n", t);
-    const std::string end = fmt::format("<!-- keys:{} end -->", t);
-    const auto a = text.find(begin), b = text.find(end);
-    ASSERT_NE(a, std::string::npos) << doc << " lacks " << begin;
-    ASSERT_NE(b, std::string::npos) << doc << " lacks " << end;
-    const std::string want = keys_markdown(t);
-    const std::string have = text.substr(a + begin.size(), b - a - begin.size());
-    if (update)
-      text.replace(a + begin.size(), b - a - begin.size(), want);
-    else
-      EXPECT_EQ(have, want) << "docs/flight-file.md is out of step with src/flight/keys.cpp: run "
-                               "SABAT_UPDATE_DOCS=1 ctest -R Keys.DocsTables";
-  }
-  if (update) std::ofstream(doc) << text;
+  sabat::test::expect_generated_tables(fs::path(SABAT_SOURCE_DIR) / "docs/flight-file.md", "keys",
+                                       {tables.begin(), tables.end()},
+                                       [](std::string_view t) { return keys_markdown(t); },
+                                       "Keys.DocsTables");
 }
 
-// docs/output-flight.md carries the trajectory and summary tables generated
+// docs/output-flight.md carries the trajectory, summary and events tables generated
 // from flight/datasets.cpp; SABAT_UPDATE_DOCS=1 rewrites them.
 TEST(FlightDatasets, DocsTablesAreTheGeneratedOnes) {
-  const fs::path doc = fs::path(SABAT_SOURCE_DIR) / "docs/output-flight.md";
-  std::ifstream in(doc);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  std::string text = ss.str();
-  const bool update = std::getenv("SABAT_UPDATE_DOCS") != nullptr;
-  for (std::string_view t : {"trajectory", "summary", "events"}) {
-    const std::string begin = fmt::format("<!-- datasets:{} begin (generated) -->\n", t);
-    const std::string end = fmt::format("<!-- datasets:{} end -->", t);
-    const auto a = text.find(begin), b = text.find(end);
-    ASSERT_NE(a, std::string::npos) << doc << " lacks " << begin;
-    ASSERT_NE(b, std::string::npos) << doc << " lacks " << end;
-    const std::string want = datasets_markdown(t);
-    const std::string have = text.substr(a + begin.size(), b - a - begin.size());
-    if (update)
-      text.replace(a + begin.size(), b - a - begin.size(), want);
-    else
-      EXPECT_EQ(have, want) << "docs/output-flight.md is out of step with src/flight/datasets.cpp: "
-                               "run SABAT_UPDATE_DOCS=1 ctest -R FlightDatasets.DocsTables";
-  }
-  if (update) std::ofstream(doc) << text;
+  sabat::test::expect_generated_tables(
+      fs::path(SABAT_SOURCE_DIR) / "docs/output-flight.md", "datasets",
+      {"trajectory", "summary", "events"},
+      [](std::string_view t) { return datasets_markdown(t); }, "FlightDatasets.DocsTables");
 }
 
 // Every trajectory column is a distinct member and name, time first; every

@@ -186,6 +186,16 @@ const Key<C>& find_key(std::span<const Key<C>> keys, std::string_view table, std
   throw std::logic_error(fmt::format("no key {}.{} in the key table", table, key));
 }
 
+//! The tables of the rows, in row order (each once: the rows of a table are
+//! consecutive).
+template <class C>
+std::vector<std::string_view> key_tables(std::span<const Key<C>> keys) {
+  std::vector<std::string_view> t;
+  for (const Key<C>& k : keys)
+    if (t.empty() || t.back() != k.table) t.push_back(k.table);
+  return t;
+}
+
 //! The markdown table of the rows of `table`: key, type, unit, default,
 //! bounds, meaning (defaults from C{}).
 template <class C>
