@@ -9,6 +9,10 @@ if(benchmark_FOUND)
   add_executable(bench_ensemble bench_ensemble.cpp)
   target_link_libraries(bench_ensemble PRIVATE sabat::sabat benchmark::benchmark)
   target_compile_options(bench_ensemble PRIVATE ${SABAT_WARNINGS})
+  # The numerics' kernels against the library calls (scripts/test.sh prints it).
+  add_executable(bench_numerics bench_numerics.cpp)
+  target_link_libraries(bench_numerics PRIVATE sabat::sabat benchmark::benchmark)
+  target_compile_options(bench_numerics PRIVATE ${SABAT_WARNINGS})
 endif()
 # Twin experiments of the tracker (docs/tracking.md; scripts/twin-experiments.sh).
 add_executable(twin_experiments twin_experiments.cpp)

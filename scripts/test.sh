@@ -39,7 +39,12 @@ stage_done() { echo "sabat test: $1 took $(( $(date +%s) - stage_start )) s"; }
 # libFuzzer's coverage instrumentation (-DSABAT_SANITIZE=ON -DSABAT_FUZZ=ON),
 # so that the library is compiled once for the whole suite under the
 # sanitizers and for the fuzz targets. Debug information: line tables only
-# (what a report's stack trace needs).
+# (what a report's stack trace needs). It is also the build with
+# -DSABAT_FAST_NUMERICS=OFF: its physics calls libm and GeographicLib where
+# build-ci calls the hand-written routines of include/sabat/numerics/, so
+# the suite (the routines' accuracy contracts, the integration's accuracy
+# against the reference, the regression cases) runs both ways
+# (docs/performance.md, "Numerics").
 SANITIZE="${SABAT_TEST_SANITIZE:-1}"
 FUZZ="${SABAT_TEST_FUZZ:-1}"
 if [ "$SANITIZE" != 0 ] || [ "$FUZZ" != 0 ]; then
@@ -49,7 +54,8 @@ if [ "$SANITIZE" != 0 ] || [ "$FUZZ" != 0 ]; then
   CC=clang-14 CXX=clang++-14 cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo \
     -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O2 -gline-tables-only -DNDEBUG" \
     -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -gline-tables-only -DNDEBUG" \
-    -DSABAT_SANITIZE=ON -DSABAT_FUZZ=ON -DSABAT_BUILD_TESTS="$TESTS" -DSABAT_BUILD_BENCHMARKS=OFF \
+    -DSABAT_SANITIZE=ON -DSABAT_FUZZ=ON -DSABAT_FAST_NUMERICS=OFF \
+    -DSABAT_BUILD_TESTS="$TESTS" -DSABAT_BUILD_BENCHMARKS=OFF \
     "${LAUNCHER[@]}" > build-asan.log 2>&1 || { tail -40 build-asan.log; exit 1; }
   cmake --build build-asan -j"$(nproc)" >> build-asan.log 2>&1 ||
     { tail -60 build-asan.log; echo "sabat test: sanitizer build failed (full log: build-asan.log)"; exit 1; }
@@ -101,5 +107,20 @@ stage "main suite (build-ci)"
 status=0
 (cd build-ci && ctest --output-on-failure -j"$(nproc)" --timeout 900) || status=$?
 stage_done "main suite"
+
+# What the hand-written numerics buy: each routine against the library call
+# it stands in for, one call in a dependent chain (benchmarks/
+# bench_numerics.cpp, the median of 3 runs; a benchmark, it fails nothing).
+if [ -x build-ci/benchmarks/bench_numerics ]; then
+  stage "numerics speed (build-ci: kernel against library, CPU ns per call)"
+  build-ci/benchmarks/bench_numerics --benchmark_min_time=0.1 --benchmark_repetitions=3 \
+    --benchmark_report_aggregates_only=true 2> /dev/null |
+    awk '/_median/ { n = $1; sub(/^BM_/, "", n); sub(/_median$/, "", n); split(n, p, "_");
+                     per = (p[1] ~ /Throughput$/) ? 256 : 1; t[p[1], p[2]] = $4 / per; names[p[1]] = 1 }
+         END { for (n in names) printf "sabat test: %-18s kernel %6.2f ns, library %6.2f ns: %.2fx\n",
+                                       n, t[n, "Kernel"], t[n, "Library"], t[n, "Library"] / t[n, "Kernel"] }' |
+    sort || true
+  stage_done "numerics speed"
+fi
 echo "sabat test: all stages took $(( $(date +%s) - start_all )) s"
 exit $status

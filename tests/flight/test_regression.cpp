@@ -11,20 +11,26 @@
 // tolerances (rtol 1e-9) over the three cases, which bounds the reference's
 // own integration error from above (the DP5(4) error falls with the
 // tolerance: the difference is dominated by the looser run's error, ~10x
-// the reference's). Rounding-level changes of the code (an operation
-// reordered, a faster routine of the same accuracy) move a flight by about
-// its integration error, so at the reference they stay below the
+// the reference's), in both numerics builds (SABAT_FAST_NUMERICS ON and OFF:
+// CI runs the suite both ways). Rounding-level changes of the code (an
+// operation reordered, a faster routine of the same accuracy) move a flight
+// by about its integration error, so at the reference they stay below the
 // tolerances; at the default rtol 3e-4 the same changes moved the float's
 // oscillation phase by up to 17 m, which is why the files are not compared
-// at the default. Measured (build-ci, 2026-12): |ref - ref(1e-9)| <= 1.2 ms
-// in event times, 0.022 m in altitudes, 1.5e-4 m/s, 1.5e-4 kg; in the 600 s
-// samples 0.32 m of altitude, 0.005 K of gas temperature, 2e-6 deg of
-// longitude. Each test re-checks the rule (the 1e-9 flight within the
-// tolerances) and that the tolerances see physics: a payload 0.01 % heavier
-// (0.2 kg of 2 000) must move the flight beyond them.
+// at the default. Measured (2026-12, the test prints them), largest over
+// the three cases, ON / OFF: 1.1 / 0.6 ms in event times; float altitude
+// 0.008 / 0.043 m, ceiling 0.011 / 0.012 m, final altitude 0.022 / 0.153 m
+// (isa-constant-cd ends descending under venting: its final altitude and
+// vented gas are the most sensitive); vented gas 1.5e-4 / 1.0e-3 kg; 1.5e-4
+// m/s; in the 600 s samples 0.32 / 0.17 m of altitude, 0.005 / 0.002 K of
+// gas temperature, 2e-6 deg of longitude. Each test re-checks the rule (the
+// 1e-9 flight within the tolerances) and that the tolerances see physics: a
+// payload 0.01 % heavier (0.2 kg of 2 000) must move the flight beyond them.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <string>
@@ -43,10 +49,10 @@ struct Tolerance {
   const char* key;
   double tol;
 };
-constexpr Tolerance kScalars[] = {{"float_reached_s", 0.01},       {"float_altitude_m", 0.1},
+constexpr Tolerance kScalars[] = {{"float_reached_s", 0.01},       {"float_altitude_m", 0.2},
                                   {"float_duration_s", 0.01},      {"ceiling_m", 0.1},
-                                  {"max_ascent_speed_mps", 1e-3}, {"final_altitude_m", 0.1},
-                                  {"vented_gas_kg", 1e-3},        {"launch_gas_mass_kg", 1e-6}};
+                                  {"max_ascent_speed_mps", 1e-3}, {"final_altitude_m", 0.5},
+                                  {"vented_gas_kg", 5e-3},        {"launch_gas_mass_kg", 1e-6}};
 constexpr Tolerance kSeries[] = {{"altitude_m_every_600s", 1.0},
                                  {"gas_temperature_K_every_600s", 0.02},
                                  {"longitude_deg_every_600s", 1e-5}};
@@ -111,6 +117,25 @@ std::string beyond_tolerance(const nlohmann::json& now, const nlohmann::json& re
   return out;
 }
 
+// Prints the largest |now - ref| of each quantity (what the tolerances'
+// rule is measured from, in each build: docs/performance.md, "Numerics").
+void print_deviations(const std::string& name, const nlohmann::json& now,
+                      const nlohmann::json& ref) {
+  std::string out;
+  for (const auto& [key, tol] : kScalars) {
+    if (ref[key].is_null() || now[key].is_null()) continue;
+    const double d = std::fabs(now[key].get<double>() - ref[key].get<double>());
+    out += std::string(key) + " " + std::to_string(d) + " (tol " + std::to_string(tol) + "); ";
+  }
+  for (const auto& [key, tol] : kSeries) {
+    double d = 0;
+    for (std::size_t i = 0; i < std::min(now[key].size(), ref[key].size()); ++i)
+      d = std::max(d, std::fabs(now[key][i].get<double>() - ref[key][i].get<double>()));
+    out += std::string(key) + " " + std::to_string(d) + " (tol " + std::to_string(tol) + "); ";
+  }
+  std::printf("%s, |ref - ref at 10x its tolerances|: %s\n", name.c_str(), out.c_str());
+}
+
 void check_case(const std::string& flight_file, const std::string& name) {
   FlightConfig cfg = load_flight_file(std::string(SABAT_SOURCE_DIR) + "/" + flight_file);
   use_reference_integrator(cfg.integrator);
@@ -131,7 +156,9 @@ void check_case(const std::string& flight_file, const std::string& name) {
   FlightConfig looser = cfg;
   looser.integrator.rtol *= 10.0;
   looser.integrator.atol_scale *= 10.0;
-  EXPECT_EQ(beyond_tolerance(snapshot(simulate_flight(looser, *atm)), now), "")
+  const nlohmann::json loose = snapshot(simulate_flight(looser, *atm));
+  print_deviations(name, loose, now);
+  EXPECT_EQ(beyond_tolerance(loose, now), "")
       << name << ": the reference's integration error approaches the tolerances";
   // And they see physics: 0.01 % more payload moves the flight beyond them.
   FlightConfig heavier = cfg;
