@@ -170,6 +170,222 @@ std::vector<int> drop_hydrostatic_outliers(std::vector<const Work*>& levels) {
   return dropped;
 }
 
+//! Drops the lowest levels whose temperature contradicts the air above
+//! them (while the two above agree), with a warning for each.
+void drop_inconsistent_lowest(std::vector<const Work*>& thermo, const std::string& file,
+                              std::vector<std::string>& warnings) {
+  while (thermo.size() > static_cast<std::size_t>(kMinThermoLevels) &&
+         !temperatures_agree(*thermo[0], *thermo[1]) &&
+         temperatures_agree(*thermo[1], *thermo[2])) {
+    const Work& a = *thermo[0];
+    const Work& b = *thermo[1];
+    warnings.push_back(fmt::format(
+        "{}: dropped the lowest level (line {}: {:.1f} C at {:.0f} m): inconsistent with the "
+        "level above it ({:.1f} C at {:.0f} m, a jump of {:.1f} K in {:.0f} m, more than max({:g} "
+        "K, {:g} K/m dz)); the surface temperature is {:.1f} C from line {}",
+        file, a.line, a.T - 273.15, a.z, b.T - 273.15, b.z, std::abs(a.T - b.T), b.z - a.z,
+        kSurfaceJumpK, kSurfaceLapseKpm, b.T - 273.15, b.line));
+    thermo.erase(thermo.begin());
+  }
+}
+
+//! The levels as the constructor's steps work on them.
+std::vector<Work> work_levels(const Sounding& s) {
+  std::vector<Work> w;
+  w.reserve(s.levels.size());
+  for (const SoundingLevel& l : s.levels) {
+    w.push_back({l.p_Pa, l.z_gpm, l.T_K, l.wind_dir_deg, l.wind_speed_mps, l.line, false});
+  }
+  return w;
+}
+
+//! The constructor's step 1: a height from the pressure for each level
+//! with a pressure and no height (log-pressure interpolation between the
+//! reported heights, the hypsometric equation beyond them). Returns the
+//! number of levels filled.
+int fill_heights(std::vector<Work>& w) {
+  std::vector<const Work*> known;  // p and z, p strictly decreasing, z strictly increasing
+  for (const Work& l : w) {
+    if (std::isnan(l.p) || std::isnan(l.z)) continue;
+    if (!known.empty() && !(l.p < known.back()->p && l.z > known.back()->z)) continue;
+    known.push_back(&l);
+  }
+  if (known.empty()) return 0;
+  std::vector<double> filled_z(w.size(), kMissing);
+  int filled = 0;
+  for (std::size_t k = 0; k < w.size(); ++k) {
+    const Work& l = w[k];
+    if (!std::isnan(l.z) || std::isnan(l.p)) continue;
+    const double lnp = std::log(l.p);
+    // known is ordered by decreasing p: find the first with p <= l.p.
+    const auto it = std::lower_bound(known.begin(), known.end(), l.p,
+                                     [](const Work* a, double p) { return a->p > p; });
+    double z;
+    if (it != known.end() && it != known.begin() && (*it)->p != l.p) {
+      const Work* a = *(it - 1);
+      const Work* b = *it;
+      const double la = std::log(a->p), lb = std::log(b->p);
+      z = a->z + (b->z - a->z) * (lnp - la) / (lb - la);
+    } else if (it != known.end() && (*it)->p == l.p) {
+      z = (*it)->z;
+    } else {
+      const Work* ref = it == known.end() ? known.back() : known.front();
+      double Tm = std::isnan(l.T) ? ref->T : l.T;
+      if (!std::isnan(l.T) && !std::isnan(ref->T)) Tm = 0.5 * (l.T + ref->T);
+      if (std::isnan(Tm)) Tm = 250.0;
+      z = ref->z + kRAir * Tm / kG0 * std::log(ref->p / l.p);
+    }
+    filled_z[k] = z;
+    ++filled;
+  }
+  for (std::size_t k = 0; k < w.size(); ++k) {
+    if (!std::isnan(filled_z[k])) {
+      w[k].z = filled_z[k];
+      w[k].z_filled = true;
+    }
+  }
+  return filled;
+}
+
+//! Step 2: removes the levels more than kBelowGroundTolerance below the
+//! station; returns their lines.
+std::vector<int> drop_below_ground(std::vector<Work>& w, double elevation_m) {
+  std::vector<int> dropped;
+  std::vector<Work> kept;
+  for (const Work& l : w) {
+    if (!std::isnan(l.z) && l.z < elevation_m - kBelowGroundTolerance) {
+      dropped.push_back(l.line);
+    } else {
+      kept.push_back(l);
+    }
+  }
+  w.swap(kept);
+  return dropped;
+}
+
+//! Step 3: the levels of the thermodynamic grid (pressure, height and
+//! temperature; height increasing and pressure decreasing; hydrostatically
+//! consistent; the lowest levels' temperature agreeing with the air above).
+//! Throws when too few are left or too many are out of order; warns for
+//! the ones dropped, and adds the lines of those out of order or
+//! inconsistent to left_out (the wind grid leaves them out too).
+std::vector<const Work*> usable_thermo_levels(const std::vector<Work>& w, const std::string& file,
+                                              int first_line, std::vector<int>& left_out,
+                                              std::vector<std::string>& warnings) {
+  std::vector<const Work*> thermo;
+  std::vector<int>& out_of_order = left_out;
+  int candidates = 0;
+  for (const Work& l : w) {
+    if (std::isnan(l.p) || std::isnan(l.z) || std::isnan(l.T)) continue;
+    ++candidates;
+    if (!thermo.empty() && !(l.z > thermo.back()->z && l.p < thermo.back()->p)) {
+      out_of_order.push_back(l.line);
+      continue;
+    }
+    thermo.push_back(&l);
+  }
+  if (candidates == 0) {
+    throw InputError(where(file, first_line) +
+                     ": no usable level (expected levels with pressure, height and temperature)");
+  }
+  const int max_out_of_order = std::max(3, candidates / 10);
+  if (static_cast<int>(out_of_order.size()) > max_out_of_order) {
+    throw InputError(fmt::format(
+        "{}: heights/pressures are not monotonic: {} of {} levels out of order (lines {}; "
+        "expected height increasing and pressure decreasing)",
+        where(file, out_of_order.front()), out_of_order.size(), candidates,
+        lines_list(out_of_order)));
+  }
+  if (!out_of_order.empty()) {
+    warnings.push_back(fmt::format(
+        "{}: dropped {} level(s) whose height does not increase or pressure does not decrease "
+        "(repeated pressure; lines {})",
+        file, out_of_order.size(), lines_list(out_of_order)));
+  }
+  // Hydrostatic consistency: a level whose height contradicts the
+  // hypsometric equation with both neighbours while the neighbours agree
+  // with each other is a bad level (a typo, a shifted column), dropped.
+  const std::vector<int> inconsistent = drop_hydrostatic_outliers(thermo);
+  if (!inconsistent.empty()) {
+    if (static_cast<int>(inconsistent.size()) > max_out_of_order) {
+      throw InputError(fmt::format(
+          "{}: {} of {} levels contradict the hydrostatic equation with their neighbours "
+          "(lines {}; expected heights consistent with pressure and temperature)",
+          where(file, inconsistent.front()), inconsistent.size(), candidates,
+          lines_list(inconsistent)));
+    }
+    warnings.push_back(fmt::format(
+        "{}: dropped {} level(s) whose height contradicts the hydrostatic equation with both "
+        "neighbours by more than the rounding and humidity tolerance (lines {})",
+        file, inconsistent.size(), lines_list(inconsistent)));
+    out_of_order.insert(out_of_order.end(), inconsistent.begin(), inconsistent.end());
+  }
+  drop_inconsistent_lowest(thermo, file, warnings);
+  if (static_cast<int>(thermo.size()) < kMinThermoLevels) {
+    throw InputError(fmt::format(
+        "{}: only {} usable level(s) with pressure, height and temperature (expected at least {})",
+        where(file, first_line), thermo.size(), kMinThermoLevels));
+  }
+  return thermo;
+}
+
+//! The per-layer slopes (y[i+1] - y[i]) / (x[i+1] - x[i]).
+std::vector<double> slopes(const std::vector<double>& x, const std::vector<double>& y) {
+  std::vector<double> s;
+  for (std::size_t i = 0; i + 1 < x.size(); ++i) {
+    const double dh = x[i + 1] - x[i];
+    s.push_back((y[i + 1] - y[i]) / dh);
+  }
+  return s;
+}
+
+struct WindLevel {
+  double h, u, v;
+  int line;
+};
+
+//! Step 4: the wind levels (height, direction and speed), but those of
+//! left_out, at their geometric height h_of(z) and sorted by it (IGRA2
+//! lists height-only wind levels after the pressure levels; the sort is
+//! stable).
+template <class HeightOf>
+std::vector<WindLevel> sorted_wind_levels(const std::vector<Work>& w,
+                                          const std::vector<int>& left_out, const HeightOf& h_of) {
+  std::vector<WindLevel> wl;
+  for (const Work& l : w) {
+    if (std::isnan(l.z) || std::isnan(l.dir) || std::isnan(l.spd)) continue;
+    if (std::find(left_out.begin(), left_out.end(), l.line) != left_out.end()) continue;
+    const double d = l.dir * kDegToRad;
+    wl.push_back({h_of(l.z), -l.spd * std::sin(d), -l.spd * std::cos(d), l.line});
+  }
+  std::stable_sort(wl.begin(), wl.end(),
+                   [](const WindLevel& a, const WindLevel& b) { return a.h < b.h; });
+  return wl;
+}
+
+//! The wind grid's columns from the sorted levels: of equal heights the
+//! first in the file is kept; one level is doubled 1 m above it (a layer of
+//! constant wind). Returns the lines of the levels left out.
+std::vector<int> wind_columns(const std::vector<WindLevel>& wl, std::vector<double>& hw,
+                              std::vector<double>& u, std::vector<double>& v) {
+  std::vector<int> dropped;
+  for (const WindLevel& l : wl) {
+    if (!hw.empty() && !(l.h > hw.back())) {
+      dropped.push_back(l.line);
+      continue;
+    }
+    hw.push_back(l.h);
+    u.push_back(l.u);
+    v.push_back(l.v);
+  }
+  if (hw.size() == 1) {
+    hw.push_back(hw.front() + 1.0);
+    u.push_back(u.front());
+    v.push_back(v.front());
+  }
+  return dropped;
+}
+
 }  // namespace
 
 // Geopotential <-> geometric at the station latitude: atmosphere/geopotential.hpp.
@@ -205,149 +421,28 @@ SoundingProfile::SoundingProfile(const Sounding& s, AboveTop above_top)
                     file));
   }
   const int first_line = s.levels.empty() ? s.first_line : s.levels.front().line;
-  std::vector<Work> w;
-  w.reserve(s.levels.size());
-  for (const SoundingLevel& l : s.levels) {
-    w.push_back({l.p_Pa, l.z_gpm, l.T_K, l.wind_dir_deg, l.wind_speed_mps, l.line, false});
-  }
+  std::vector<Work> w = work_levels(s);
 
   // 1. Heights from pressure where the height is missing.
-  std::vector<const Work*> known;  // p and z, p strictly decreasing, z strictly increasing
-  for (const Work& l : w) {
-    if (std::isnan(l.p) || std::isnan(l.z)) continue;
-    if (!known.empty() && !(l.p < known.back()->p && l.z > known.back()->z)) continue;
-    known.push_back(&l);
+  if (const int filled = fill_heights(w); filled > 0) {
+    warnings_.push_back(
+        fmt::format("{}: {} level(s) without a reported height got one from their pressure "
+                    "(log-pressure interpolation between reported heights)",
+                    file, filled));
   }
-  if (!known.empty()) {
-    std::vector<double> filled_z(w.size(), kMissing);
-    int filled = 0;
-    for (std::size_t k = 0; k < w.size(); ++k) {
-      const Work& l = w[k];
-      if (!std::isnan(l.z) || std::isnan(l.p)) continue;
-      const double lnp = std::log(l.p);
-      // known is ordered by decreasing p: find the first with p <= l.p.
-      const auto it = std::lower_bound(known.begin(), known.end(), l.p,
-                                       [](const Work* a, double p) { return a->p > p; });
-      double z;
-      if (it != known.end() && it != known.begin() && (*it)->p != l.p) {
-        const Work* a = *(it - 1);
-        const Work* b = *it;
-        const double la = std::log(a->p), lb = std::log(b->p);
-        z = a->z + (b->z - a->z) * (lnp - la) / (lb - la);
-      } else if (it != known.end() && (*it)->p == l.p) {
-        z = (*it)->z;
-      } else {
-        const Work* ref = it == known.end() ? known.back() : known.front();
-        double Tm = std::isnan(l.T) ? ref->T : l.T;
-        if (!std::isnan(l.T) && !std::isnan(ref->T)) Tm = 0.5 * (l.T + ref->T);
-        if (std::isnan(Tm)) Tm = 250.0;
-        z = ref->z + kRAir * Tm / kG0 * std::log(ref->p / l.p);
-      }
-      filled_z[k] = z;
-      ++filled;
-    }
-    for (std::size_t k = 0; k < w.size(); ++k) {
-      if (!std::isnan(filled_z[k])) {
-        w[k].z = filled_z[k];
-        w[k].z_filled = true;
-      }
-    }
-    if (filled > 0) {
-      warnings_.push_back(
-          fmt::format("{}: {} level(s) without a reported height got one from their pressure "
-                      "(log-pressure interpolation between reported heights)",
-                      file, filled));
-    }
-  }
-
   // 2. Below ground.
   if (!std::isnan(elevation_m_)) {
-    std::vector<int> dropped;
-    std::vector<Work> kept;
-    for (const Work& l : w) {
-      if (!std::isnan(l.z) && l.z < elevation_m_ - kBelowGroundTolerance) {
-        dropped.push_back(l.line);
-      } else {
-        kept.push_back(l);
-      }
-    }
+    const std::vector<int> dropped = drop_below_ground(w, elevation_m_);
     if (!dropped.empty()) {
       warnings_.push_back(
-          fmt::format("{}: dropped {} level(s) below the station elevation {:g} m "
-                      "(lines {})",
-                      file, dropped.size(), elevation_m_, lines_list(dropped)));
+          fmt::format("{}: dropped {} level(s) below the station elevation {:g} m (lines {})", file,
+                      dropped.size(), elevation_m_, lines_list(dropped)));
     }
-    w.swap(kept);
   }
-
   // 3. Thermodynamic grid.
-  std::vector<const Work*> thermo;
-  std::vector<int> out_of_order;
-  int candidates = 0;
-  for (const Work& l : w) {
-    if (std::isnan(l.p) || std::isnan(l.z) || std::isnan(l.T)) continue;
-    ++candidates;
-    if (!thermo.empty() && !(l.z > thermo.back()->z && l.p < thermo.back()->p)) {
-      out_of_order.push_back(l.line);
-      continue;
-    }
-    thermo.push_back(&l);
-  }
-  if (candidates == 0) {
-    throw InputError(where(file, first_line) +
-                     ": no usable level (expected levels with pressure, height and temperature)");
-  }
-  const int max_out_of_order = std::max(3, candidates / 10);
-  if (static_cast<int>(out_of_order.size()) > max_out_of_order) {
-    throw InputError(fmt::format(
-        "{}: heights/pressures are not monotonic: {} of {} levels out of order (lines {}; "
-        "expected height increasing and pressure decreasing)",
-        where(file, out_of_order.front()), out_of_order.size(), candidates,
-        lines_list(out_of_order)));
-  }
-  if (!out_of_order.empty()) {
-    warnings_.push_back(fmt::format(
-        "{}: dropped {} level(s) whose height does not increase or pressure does not decrease "
-        "(repeated pressure; lines {})",
-        file, out_of_order.size(), lines_list(out_of_order)));
-  }
-  // Hydrostatic consistency: a level whose height contradicts the
-  // hypsometric equation with both neighbours while the neighbours agree
-  // with each other is a bad level (a typo, a shifted column), dropped.
-  const std::vector<int> inconsistent = drop_hydrostatic_outliers(thermo);
-  if (!inconsistent.empty()) {
-    if (static_cast<int>(inconsistent.size()) > max_out_of_order) {
-      throw InputError(fmt::format(
-          "{}: {} of {} levels contradict the hydrostatic equation with their neighbours "
-          "(lines {}; expected heights consistent with pressure and temperature)",
-          where(file, inconsistent.front()), inconsistent.size(), candidates,
-          lines_list(inconsistent)));
-    }
-    warnings_.push_back(fmt::format(
-        "{}: dropped {} level(s) whose height contradicts the hydrostatic equation with both "
-        "neighbours by more than the rounding and humidity tolerance (lines {})",
-        file, inconsistent.size(), lines_list(inconsistent)));
-    out_of_order.insert(out_of_order.end(), inconsistent.begin(), inconsistent.end());
-  }
-  // Lowest levels whose temperature contradicts the air above them.
-  while (thermo.size() > static_cast<std::size_t>(kMinThermoLevels) &&
-         !temperatures_agree(*thermo[0], *thermo[1]) &&
-         temperatures_agree(*thermo[1], *thermo[2])) {
-    const Work& a = *thermo[0];
-    const Work& b = *thermo[1];
-    warnings_.push_back(fmt::format(
-        "{}: dropped the lowest level (line {}: {:.1f} C at {:.0f} m): inconsistent with the "
-        "level above it ({:.1f} C at {:.0f} m, a jump of {:.1f} K in {:.0f} m, more than max({:g} "
-        "K, {:g} K/m dz)); the surface temperature is {:.1f} C from line {}",
-        file, a.line, a.T - 273.15, a.z, b.T - 273.15, b.z, std::abs(a.T - b.T), b.z - a.z,
-        kSurfaceJumpK, kSurfaceLapseKpm, b.T - 273.15, b.line));
-    thermo.erase(thermo.begin());
-  }
-  if (static_cast<int>(thermo.size()) < kMinThermoLevels) {
-    throw InputError(fmt::format(
-        "{}: only {} usable level(s) with pressure, height and temperature (expected at least {})",
-        where(file, first_line), thermo.size(), kMinThermoLevels));
-  }
+  std::vector<int> left_out;  // lines of the levels out of order or inconsistent
+  const std::vector<const Work*> thermo =
+      usable_thermo_levels(w, file, first_line, left_out, warnings_);
   for (const Work* l : thermo) {
     h_.push_back(h_of(l->z));
     T_.push_back(l->T);
@@ -359,39 +454,13 @@ SoundingProfile::SoundingProfile(const Sounding& s, AboveTop above_top)
         "data to the stratosphere)",
         where(file, thermo.back()->line), h_.back(), thermo.back()->p / 100.0, kMinTopGeometric));
   }
-  for (std::size_t i = 0; i + 1 < h_.size(); ++i) {
-    const double dh = h_[i + 1] - h_[i];
-    dT_.push_back((T_[i + 1] - T_[i]) / dh);
-    dlnp_.push_back((lnp_[i + 1] - lnp_[i]) / dh);
-  }
+  dT_ = slopes(h_, T_);
+  dlnp_ = slopes(h_, lnp_);
   for (double l : lnp_) p_.push_back(std::exp(l));
 
-  // 4. Wind grid: sorted by height (IGRA2 lists height-only wind levels
-  // after the pressure levels); repeated-pressure levels dropped above are
-  // left out here too; of equal heights the first in the file is kept.
-  struct WindLevel {
-    double h, u, v;
-    int line;
-  };
-  std::vector<WindLevel> wl;
-  for (const Work& l : w) {
-    if (std::isnan(l.z) || std::isnan(l.dir) || std::isnan(l.spd)) continue;
-    if (std::find(out_of_order.begin(), out_of_order.end(), l.line) != out_of_order.end()) continue;
-    const double d = l.dir * kDegToRad;
-    wl.push_back({h_of(l.z), -l.spd * std::sin(d), -l.spd * std::cos(d), l.line});
-  }
-  std::stable_sort(wl.begin(), wl.end(),
-                   [](const WindLevel& a, const WindLevel& b) { return a.h < b.h; });
-  std::vector<int> wind_dropped;
-  for (const WindLevel& l : wl) {
-    if (!hw_.empty() && !(l.h > hw_.back())) {
-      wind_dropped.push_back(l.line);
-      continue;
-    }
-    hw_.push_back(l.h);
-    u_.push_back(l.u);
-    v_.push_back(l.v);
-  }
+  // 4. Wind grid.
+  const std::vector<int> wind_dropped = wind_columns(
+      sorted_wind_levels(w, left_out, [this](double z) { return h_of(z); }), hw_, u_, v_);
   if (!wind_dropped.empty()) {
     warnings_.push_back(
         fmt::format("{}: dropped {} wind level(s) at a height already given (lines {})", file,
@@ -406,16 +475,8 @@ SoundingProfile::SoundingProfile(const Sounding& s, AboveTop above_top)
         where(file, first_line),
         std::isnan(time_unix_) ? std::string("(time unknown)") : iso8601(time_unix_)));
   }
-  if (hw_.size() == 1) {
-    hw_.push_back(hw_.front() + 1.0);
-    u_.push_back(u_.front());
-    v_.push_back(v_.front());
-  }
-  for (std::size_t i = 0; i + 1 < hw_.size(); ++i) {
-    const double dh = hw_[i + 1] - hw_[i];
-    du_.push_back((u_[i + 1] - u_[i]) / dh);
-    dv_.push_back((v_[i + 1] - v_[i]) / dh);
-  }
+  du_ = slopes(hw_, u_);
+  dv_ = slopes(hw_, v_);
 
   // 5. Extensions.
   above_ = make_extension(H_of(h_.back()), T_.back(), p_.back(), true);

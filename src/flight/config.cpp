@@ -228,6 +228,127 @@ void read_grid_keys(io::TableReader& t, AtmosphereConfig& a, const Resolve& reso
     t.fail_table("model = \"grid\" needs files = [\"...\"] or glob = \"...\"");
 }
 
+//! The [atmosphere] keys that contradict its model: said so rather than a
+//! key ignored.
+void check_model_keys(io::TableReader& t, const AtmosphereConfig& atm) {
+  if (atm.model == AtmosphereModel::Sounding) {
+    if (atm.sounding_file.empty())
+      t.fail_table("model = \"sounding\" needs file = \"path/to/sounding\"");
+    if (!std::filesystem::exists(atm.sounding_file))
+      t.fail("file", fmt::format("no such file ({})", atm.sounding_file.string()));
+    if (std::filesystem::is_directory(atm.sounding_file))
+      t.fail("file", fmt::format("is a directory ({}); expected a sounding file",
+                                 atm.sounding_file.string()));
+    for (const char* w : {"wind_east_mps", "wind_north_mps"})
+      if (t.has(w))
+        t.fail(w,
+               "applies to model = \"us76\" only: a sounding brings its own winds (remove "
+               "the key)");
+  } else if (atm.model == AtmosphereModel::Grid) {
+    if (t.has("file"))
+      t.fail("file",
+             "applies to model = \"sounding\" only: a gridded atmosphere reads files = "
+             "[...] or glob = \"...\"");
+    if (t.has("sounding_time")) t.fail("sounding_time", "applies to model = \"sounding\" only");
+    for (const char* w : {"wind_east_mps", "wind_north_mps"})
+      if (t.has(w)) t.fail(w, "applies to model = \"us76\" only: the grid brings its own winds");
+  } else {
+    if (t.has("file"))
+      t.fail("file",
+             "is given but model is \"us76\": set model = \"sounding\" to fly through the "
+             "sounding, or remove file");
+    if (t.has("sounding_time")) t.fail("sounding_time", "applies to model = \"sounding\" only");
+    for (const char* b : {"blend_in_time", "blend_files"})
+      if (t.has(b)) t.fail(b, "applies to model = \"sounding\" only");
+  }
+}
+
+//! [atmosphere]: the model, its files and keys, and the keys that contradict
+//! the model.
+template <class Resolve>
+void read_atmosphere_table(io::TableReader& t, FlightConfig& cfg, const Resolve& resolve) {
+  AtmosphereConfig& atm = cfg.atmosphere;
+  io::read_enum(t, "model", kAtmosphereModels, atm.model);
+  io::read_enum(t, "above_top", kAboveTopModes, atm.above_top);
+  if (auto f = t.get_string("file")) atm.sounding_file = resolve(*f);
+  if (t.has("sounding_time")) atm.sounding_time_unix = parse_time(t, "sounding_time");
+  atm.blend_in_time = t.get_bool("blend_in_time", atm.blend_in_time);
+  if (auto files = t.get_string_array("blend_files")) {
+    atm.blend_files.clear();
+    for (const std::string& f : *files) {
+      const std::vector<std::filesystem::path> found = expand_file_glob(resolve(f));
+      if (found.empty())
+        t.fail("blend_files", fmt::format("\"{}\" ({}): no such file", f, resolve(f).string()));
+      atm.blend_files.insert(atm.blend_files.end(), found.begin(), found.end());
+    }
+  }
+  read_grid_keys(t, atm, resolve);
+  read_numbers(t, "atmosphere", cfg);
+  if (!atm.blend_files.empty() && !atm.blend_in_time)
+    t.fail("blend_files", "given without blend_in_time = true");
+  check_model_keys(t, atm);
+}
+
+//! [ballast]: its numbers, the [[ballast.rule]] and [[ballast.drop]] arrays.
+void read_ballast_table(io::TableReader& t, FlightConfig& cfg) {
+  read_numbers(t, "ballast", cfg);
+  auto rules = t.table_array("rule");
+  if (!rules.empty()) cfg.ballast.rules.clear();
+  for (auto& r : rules) {
+    BallastRule rule;
+    rule.kind = io::require_enum(r, "type", kBallastRuleKinds);
+    if (rule.kind == BallastRuleKind::SinkRate) {
+      rule.sink_mps = r.get_double("sink_mps", rule.sink_mps);
+      rule.stop_sink_mps = r.get_double("stop_sink_mps", rule.stop_sink_mps);
+    } else {
+      rule.altitude_m = r.require_double("altitude_m");
+      rule.hysteresis_m = r.get_double("hysteresis_m", rule.hysteresis_m);
+    }
+    rule.rate_kgps = r.get_double("rate_kgps", rule.rate_kgps);
+    rule.after_float_only = r.get_bool("after_float_only", rule.after_float_only);
+    check_rule(rule, "", reader_report(r));
+    r.finish();
+    cfg.ballast.rules.push_back(rule);
+  }
+  auto drops = t.table_array("drop");
+  if (!drops.empty()) cfg.ballast.drops.clear();
+  for (auto& d : drops) {
+    BallastDrop drop;
+    drop.time_s = d.require_double("time_s");
+    drop.mass_kg = d.require_double("mass_kg");
+    check_drop(drop, "", reader_report(d));
+    d.finish();
+    cfg.ballast.drops.push_back(drop);
+  }
+}
+
+//! [valve]: its numbers and the [[valve.open]] array.
+void read_valve_table(io::TableReader& t, FlightConfig& cfg) {
+  read_numbers(t, "valve", cfg);
+  auto opens = t.table_array("open");
+  if (!opens.empty()) cfg.valve.openings.clear();
+  for (auto& o : opens) {
+    ValveOpening op;
+    op.time_s = o.require_double("time_s");
+    op.duration_s = o.require_double("duration_s");
+    check_opening(op, "", reader_report(o));
+    o.finish();
+    cfg.valve.openings.push_back(op);
+  }
+}
+
+//! [integrator]: the method, the numbers and max_steps.
+void read_integrator_table(io::TableReader& t, FlightConfig& cfg) {
+  auto& in = cfg.integrator;
+  io::read_enum(t, "method", kIntegratorMethods, in.method);
+  read_numbers(t, "integrator", cfg);
+  if (const auto n = t.get_int("max_steps")) {
+    const std::string why = kMaxStepsBounds.violation(static_cast<double>(*n));
+    if (!why.empty()) t.fail("max_steps", why);
+    in.max_steps = static_cast<long>(*n);
+  }
+}
+
 }  // namespace
 
 FlightConfig parse_flight_table(io::TableReader& root, const std::filesystem::path& base_dir,
@@ -247,57 +368,7 @@ FlightConfig parse_flight_table(io::TableReader& root, const std::filesystem::pa
     t->finish();
   }
   if (auto t = root.table("atmosphere")) {
-    AtmosphereConfig& atm = cfg.atmosphere;
-    io::read_enum(*t, "model", kAtmosphereModels, atm.model);
-    io::read_enum(*t, "above_top", kAboveTopModes, atm.above_top);
-    if (auto f = t->get_string("file")) atm.sounding_file = resolve(*f);
-    if (t->has("sounding_time")) atm.sounding_time_unix = parse_time(*t, "sounding_time");
-    atm.blend_in_time = t->get_bool("blend_in_time", atm.blend_in_time);
-    if (auto files = t->get_string_array("blend_files")) {
-      atm.blend_files.clear();
-      for (const std::string& f : *files) {
-        const std::vector<std::filesystem::path> found = expand_file_glob(resolve(f));
-        if (found.empty())
-          t->fail("blend_files", fmt::format("\"{}\" ({}): no such file", f, resolve(f).string()));
-        atm.blend_files.insert(atm.blend_files.end(), found.begin(), found.end());
-      }
-    }
-    read_grid_keys(*t, atm, resolve);
-    read_numbers(*t, "atmosphere", cfg);
-    if (!atm.blend_files.empty() && !atm.blend_in_time)
-      t->fail("blend_files", "given without blend_in_time = true");
-    // Combinations that contradict each other: say so rather than ignore a key.
-    if (atm.model == AtmosphereModel::Sounding) {
-      if (atm.sounding_file.empty())
-        t->fail_table("model = \"sounding\" needs file = \"path/to/sounding\"");
-      if (!std::filesystem::exists(atm.sounding_file))
-        t->fail("file", fmt::format("no such file ({})", atm.sounding_file.string()));
-      if (std::filesystem::is_directory(atm.sounding_file))
-        t->fail("file", fmt::format("is a directory ({}); expected a sounding file",
-                                    atm.sounding_file.string()));
-      for (const char* w : {"wind_east_mps", "wind_north_mps"})
-        if (t->has(w))
-          t->fail(w,
-                  "applies to model = \"us76\" only: a sounding brings its own winds (remove "
-                  "the key)");
-    } else if (atm.model == AtmosphereModel::Grid) {
-      if (t->has("file"))
-        t->fail("file",
-                "applies to model = \"sounding\" only: a gridded atmosphere reads files = "
-                "[...] or glob = \"...\"");
-      if (t->has("sounding_time")) t->fail("sounding_time", "applies to model = \"sounding\" only");
-      for (const char* w : {"wind_east_mps", "wind_north_mps"})
-        if (t->has(w))
-          t->fail(w, "applies to model = \"us76\" only: the grid brings its own winds");
-    } else {
-      if (t->has("file"))
-        t->fail("file",
-                "is given but model is \"us76\": set model = \"sounding\" to fly through the "
-                "sounding, or remove file");
-      if (t->has("sounding_time")) t->fail("sounding_time", "applies to model = \"sounding\" only");
-      for (const char* b : {"blend_in_time", "blend_files"})
-        if (t->has(b)) t->fail(b, "applies to model = \"sounding\" only");
-    }
+    read_atmosphere_table(*t, cfg, resolve);
     t->finish();
   }
   for (const char* table : {"balloon", "payload"}) {
@@ -333,49 +404,11 @@ FlightConfig parse_flight_table(io::TableReader& root, const std::filesystem::pa
     t->finish();
   }
   if (auto t = root.table("ballast")) {
-    read_numbers(*t, "ballast", cfg);
-    auto rules = t->table_array("rule");
-    if (!rules.empty()) cfg.ballast.rules.clear();
-    for (auto& r : rules) {
-      BallastRule rule;
-      rule.kind = io::require_enum(r, "type", kBallastRuleKinds);
-      if (rule.kind == BallastRuleKind::SinkRate) {
-        rule.sink_mps = r.get_double("sink_mps", rule.sink_mps);
-        rule.stop_sink_mps = r.get_double("stop_sink_mps", rule.stop_sink_mps);
-      } else {
-        rule.altitude_m = r.require_double("altitude_m");
-        rule.hysteresis_m = r.get_double("hysteresis_m", rule.hysteresis_m);
-      }
-      rule.rate_kgps = r.get_double("rate_kgps", rule.rate_kgps);
-      rule.after_float_only = r.get_bool("after_float_only", rule.after_float_only);
-      check_rule(rule, "", reader_report(r));
-      r.finish();
-      cfg.ballast.rules.push_back(rule);
-    }
-    auto drops = t->table_array("drop");
-    if (!drops.empty()) cfg.ballast.drops.clear();
-    for (auto& d : drops) {
-      BallastDrop drop;
-      drop.time_s = d.require_double("time_s");
-      drop.mass_kg = d.require_double("mass_kg");
-      check_drop(drop, "", reader_report(d));
-      d.finish();
-      cfg.ballast.drops.push_back(drop);
-    }
+    read_ballast_table(*t, cfg);
     t->finish();
   }
   if (auto t = root.table("valve")) {
-    read_numbers(*t, "valve", cfg);
-    auto opens = t->table_array("open");
-    if (!opens.empty()) cfg.valve.openings.clear();
-    for (auto& o : opens) {
-      ValveOpening op;
-      op.time_s = o.require_double("time_s");
-      op.duration_s = o.require_double("duration_s");
-      check_opening(op, "", reader_report(o));
-      o.finish();
-      cfg.valve.openings.push_back(op);
-    }
+    read_valve_table(*t, cfg);
     t->finish();
   }
   if (auto t = root.table("termination")) {
@@ -383,14 +416,7 @@ FlightConfig parse_flight_table(io::TableReader& root, const std::filesystem::pa
     t->finish();
   }
   if (auto t = root.table("integrator")) {
-    auto& in = cfg.integrator;
-    io::read_enum(*t, "method", kIntegratorMethods, in.method);
-    read_numbers(*t, "integrator", cfg);
-    if (const auto n = t->get_int("max_steps")) {
-      const std::string why = kMaxStepsBounds.violation(static_cast<double>(*n));
-      if (!why.empty()) t->fail("max_steps", why);
-      in.max_steps = static_cast<long>(*n);
-    }
+    read_integrator_table(*t, cfg);
     t->finish();
   }
   if (auto t = root.table("run")) {

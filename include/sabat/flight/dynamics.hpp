@@ -69,6 +69,11 @@ namespace GeographicLib {
 class Geocentric;
 }
 
+namespace sabat::physics {
+struct TransportProperties;
+struct ThermalFluxes;
+}  // namespace sabat::physics
+
 namespace sabat::flight {
 
 // ---------------------------------------------------------------------------
@@ -196,6 +201,42 @@ class BalloonRhs {
   long evaluations() const { return evaluations_; }
 
  private:
+  // The named parts of operator() (dynamics.cpp, forced inline there: one
+  // body, the arithmetic and its order those of the unsplit function).
+  struct Envelope;      // the gas and the balloon's size at its fill (physics.md §3)
+  struct ThermalRates;  // dT_film/dt, dT_gas/dt (physics.md §5)
+  inline Envelope envelope(const FlightVector& y, const atmosphere::AirState& air) const;
+  //! Gravity and the parachute's drag (physics.md §6); cd: its C_d A [m^2].
+  inline Eigen::Vector3d parachute_acceleration(const FlightVector& y,
+                                                const atmosphere::AirState& air,
+                                                const Eigen::Vector3d& v_rel, double& cd) const;
+  //! Buoyancy, drag and the fluid force f_fluid [N] over the effective mass
+  //! (physics.md §2, §4); cd: the drag coefficient.
+  inline Eigen::Vector3d balloon_acceleration(const Envelope& e, const atmosphere::AirState& air,
+                                              const Eigen::Vector3d& v_rel, double mu_air,
+                                              const Eigen::Vector3d& f_fluid, double& cd) const;
+  //! The film's and the gas's rates; sin_el set where the Sun is needed
+  //! (want_sun: always).
+  inline ThermalRates thermal_rates(double t_unix, const Geo& geo, const atmosphere::AirState& air,
+                                    const atmosphere::SurfaceState& ground,
+                                    const physics::TransportProperties& air_tp,
+                                    const Eigen::Vector3d& v_rel, const Eigen::Vector3d& v_enu,
+                                    const Envelope& e, double dpdt, bool want_sun,
+                                    double& sin_el) const;
+  //! The film's heat fluxes (the Farley model's inputs gathered).
+  inline physics::ThermalFluxes film_fluxes(double t_unix, const Geo& geo,
+                                            const atmosphere::AirState& air,
+                                            const atmosphere::SurfaceState& ground,
+                                            const physics::TransportProperties& air_tp,
+                                            const Eigen::Vector3d& v_rel, const Envelope& e,
+                                            bool want_sun, double& sin_el) const;
+  //! Venting through the ducts and the apex valve, into dy (physics.md §3, §6).
+  inline void gas_flows(const Modes& modes, const Envelope& e, const atmosphere::AirState& air,
+                        double dpdt, double dT_gas, FlightVector& dy) const;
+  //! The sink-rate filter and the active ballast rules, into dy (physics.md §6).
+  inline void ballast_rates(const FlightVector& y, const Modes& modes, const Eigen::Vector3d& v_enu,
+                            FlightVector& dy) const;
+
   const FlightConfig& cfg_;
   const atmosphere::Atmosphere& atm_;
   double t_launch_;
