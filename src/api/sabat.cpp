@@ -169,6 +169,8 @@ void check_resume(const Orchestrator& o, const RunSettings& s) {
   }
 }
 
+// Long function: a linear sequence agreed on every rank (read, design, prepare, run, write) in one
+// order.
 EnsembleOutcome ensemble_impl(const std::function<ensemble::EnsembleConfig()>& read,
                               const RunSettings& s) {
   Orchestrator o;

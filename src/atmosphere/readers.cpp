@@ -354,6 +354,7 @@ bool is_wyoming_data_line(std::string_view l) {
   return t.find("Station information") == std::string_view::npos;
 }
 
+// Long function: one pass over the text list's lines, a state machine of its sections.
 std::vector<Sounding> read_wyoming_list(const std::vector<std::string_view>& lines,
                                         const std::string& file) {
   std::vector<Sounding> out;

@@ -24,6 +24,7 @@ struct FetchArgs {
 
 }  // namespace
 
+// Long function: a table: the command's options, one call each.
 void register_fetch(CLI::App& app, Action& action) {
   auto* cmd = app.add_subcommand(
       "fetch",

@@ -161,6 +161,7 @@ std::vector<std::byte> checkpoint_record(std::uint64_t key, const std::vector<st
   return rec;
 }
 
+// Long function: one pass over the records, the integrity checks of each in order.
 CheckpointScan scan_checkpoint(const std::vector<std::byte>& have) {
   CheckpointScan r;
   if (have.size() < sizeof kMagic || std::memcmp(have.data(), kMagic, sizeof kMagic) != 0)
@@ -261,6 +262,8 @@ std::filesystem::path checkpoint_path(const std::filesystem::path& output) {
   return p;
 }
 
+// Long function: a linear sequence of file-safety steps (type, lock, scan, truncate) that must run
+// in this order.
 Checkpoint::Checkpoint(std::filesystem::path path, const RunFingerprint& fp, bool resume)
     : path_(std::move(path)) {
   // Written only as a regular file of its own: never through a symlink

@@ -84,6 +84,8 @@ void Session::abort(int code) const {
   std::_Exit(code);  // not reached
 }
 
+// Long function: a linear sequence every rank runs in step (block, reduction, reports, gather):
+// collective calls in one order.
 DistributedRun run_distributed(const Session& session, const PreparedEnsemble& p,
                                const RunOptions& options, const DistributedOptions& dist) {
   const int rank = session.rank(), size = session.size();

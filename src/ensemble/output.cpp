@@ -88,6 +88,8 @@ std::string mean_mcse_method(const ScalarErrors& e) {
 
 }  // namespace
 
+// Long function: a table: the ensemble file's groups and datasets in the order of
+// docs/output-ensemble.md.
 void write_ensemble_hdf5(const std::filesystem::path& path, const PreparedEnsemble& p,
                          const EnsembleRun& r, const EnsembleStatistics& s,
                          const EnsembleOutputExtras& extras) {
@@ -276,6 +278,7 @@ void write_ensemble_hdf5(const std::filesystem::path& path, const PreparedEnsemb
   f.commit();
 }
 
+// Long function: a table: the JSON summary's keys in the order of docs/output-ensemble.md.
 nlohmann::json summary_json(const PreparedEnsemble& p, const EnsembleRun& r,
                             const EnsembleStatistics& s) {
   nlohmann::json j;
@@ -387,6 +390,7 @@ nlohmann::json summary_json(const PreparedEnsemble& p, const EnsembleRun& r,
   return j;
 }
 
+// Long function: a table: the report's lines in their printed order.
 std::string text_report(const PreparedEnsemble& p, const EnsembleRun& r,
                         const EnsembleStatistics& s) {
   const EnsembleConfig& c = p.config;

@@ -186,6 +186,8 @@ std::string list_text(const std::vector<int>& v) {
 
 // The draws of a flight through a gridded dataset (runner.hpp); at_time:
 // launch every draw at that time instead of the selected ones.
+// Long function: a linear sequence: the dataset, its draws and each launch time matched, each with
+// its error.
 void prepare_grid_weather(PreparedEnsemble& p, const double* at_time = nullptr) {
   const EnsembleConfig& c = p.config;
   const WeatherSelection& w = c.weather;
@@ -296,6 +298,7 @@ PreparedEnsemble grid_ensemble_at(const PreparedEnsemble& base, double launch_ti
   return p;
 }
 
+// Long function: a linear sequence of preparation steps, each with its own input errors.
 PreparedEnsemble prepare_ensemble(EnsembleConfig config) {
   PreparedEnsemble p;
   p.config = std::move(config);
@@ -767,6 +770,8 @@ double scalar_value(const MemberRecord& m, std::string_view key) {
   return kNaN;
 }
 
+// Long function: a linear sequence of the statistics of docs/output-ensemble.md over one set of
+// kept members.
 EnsembleStatistics compute_statistics(const PreparedEnsemble& p, const EnsembleRun& r,
                                       std::size_t block_bytes) {
   const EnsembleConfig& c = p.config;

@@ -235,6 +235,8 @@ double geodesic_distance_km(double lat1_deg, double lon1_deg, double lat2_deg, d
   return s12 / 1000.0;
 }
 
+// Long function: one computation in its mathematical steps (mean point, covariance, axes,
+// probability grid).
 LandingZone landing_zone(const std::vector<double>& lat_deg, const std::vector<double>& lon_deg,
                          double cell_km) {
   LandingZone z;

@@ -157,6 +157,8 @@ ProportionError proportion_error(std::int64_t k, std::int64_t n, double z) {
   return e;
 }
 
+// Long function: one computation in its mathematical steps (centring, Gram-Schmidt, back
+// substitution, error).
 ControlVariateMean control_variate_mean(const std::vector<double>& y, const std::vector<double>& x,
                                         const std::vector<double>& mu,
                                         const std::vector<std::int64_t>& strata) {

@@ -110,6 +110,7 @@ std::size_t check_grib(const std::string& bytes, const std::string& url) {
 
 }  // namespace
 
+// Long function: a linear sequence: the CDS API's submit, poll, locate and download.
 FetchResult fetch_era5(const FetchOptions& o, HttpClient& http, Cache& cache, const Log& log) {
   auto say = [&](const std::string& s) {
     if (log) log(s);

@@ -117,6 +117,8 @@ long HttpClient::probe(const std::string& url) {
   return request("HEAD", url, Body::Text, std::nullopt, nullptr, {}).status;
 }
 
+// Long function: one retry loop whose state (the bytes so far, the resume offset, the attempt)
+// every branch updates.
 HttpClient::Reply HttpClient::request(const std::string& method, const std::string& url, Body body,
                                       std::optional<ByteRange> range, const std::string* post_data,
                                       const std::vector<std::string>& headers) {

@@ -403,6 +403,8 @@ double wrap360(double x) {
 
 }  // namespace
 
+// Long function: one pass over the messages, each field cropped and repacked with ecCodes keys in
+// order.
 std::string crop_grib(const std::string& grib, double north, double west, double south, double east,
                       const std::string& what) {
   std::FILE* f = fmemopen(const_cast<char*>(grib.data()), grib.size(), "rb");

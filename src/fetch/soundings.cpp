@@ -66,6 +66,7 @@ bool digits(const std::string& s, std::size_t n) {
 
 }  // namespace
 
+// Long function: a linear sequence per archive (request, parse check, atomic write).
 FetchResult fetch_sounding(const FetchOptions& o, HttpClient& http, Cache& cache, const Log& log) {
   auto say = [&](const std::string& s) {
     if (log) log(s);

@@ -442,6 +442,8 @@ FlightConfig load_flight_file(const std::filesystem::path& path) {
                            path.parent_path());
 }
 
+// Long function: a table: the keys that are not one value of kFlightKeys, written in the file's
+// order.
 std::string to_toml(const FlightConfig& cfg) {
   toml::table t;
   auto section = [&t](std::string_view name) -> toml::table& {

@@ -222,6 +222,8 @@ FlightResult FlightRunner::run() {
 
 // Validates the configuration, builds the right-hand side, the initial state
 // at the launch site and the schedule.
+// Long function: a linear sequence of launch checks, each with its own error, then the initial
+// state.
 FlightState FlightRunner::launch() {
   cfg_.validate();
   FlightState s;

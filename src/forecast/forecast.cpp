@@ -158,6 +158,7 @@ struct Run {
   std::vector<std::string> plot_lines;
 };
 
+// Long function: a table: the briefing's sections in their printed order.
 std::string briefing_text(const Run& r) {
   const Campaign& c = *r.campaign;
   const window::PreparedWindow& w = r.window.prepared;
@@ -295,6 +296,7 @@ fs::path forecast_folder(const Campaign& campaign, const ForecastSettings& setti
   return campaign.source.stem().string() + "-forecast";
 }
 
+// Long function: a linear sequence: forecast, window, ensemble of the best, folder.
 ForecastOutcome run_forecast(const Campaign& campaign, const ForecastSettings& settings) {
   // One process downloads and writes the folder: under mpirun every rank would.
   if (ensemble::mpi::launched_by_mpi_launcher())

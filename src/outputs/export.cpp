@@ -163,6 +163,7 @@ GeoExport read_flight(const H5InputFile& f, const ExportOptions& opt) {
   return e;
 }
 
+// Long function: a linear sequence of the ensemble file's datasets read and checked for the export.
 GeoExport read_ensemble(const H5InputFile& f, const ExportOptions& opt) {
   for (const char* g : {"members", "landing"}) require_group(f, "sabat-ensemble", g);
   GeoExport e;
@@ -331,6 +332,7 @@ std::string kml_coords(const GeoLine& line) {
 // A launch-window file: per candidate the mean landing point and 2-sigma
 // ellipse (from /risks, every format version) and each member's landing point
 // (format 3: /members [candidate][member]; formats 1-2: /candidates/NNNN/members).
+// Long function: a linear sequence of the window file's datasets read for every format version.
 GeoExport read_window(const H5InputFile& f, const ExportOptions& opt) {
   for (const char* g : {"risks", "mission"}) require_group(f, "sabat-window", g);
   GeoExport e;
@@ -506,6 +508,7 @@ std::string csv_field(std::string_view text) {
   return out + "\"";
 }
 
+// Long function: a table: the KML document's elements in their output order.
 std::string to_kml(const GeoExport& e) {
   std::string s;
   s += "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n";
@@ -642,6 +645,7 @@ std::string to_geojson(const GeoExport& e) {
   return doc.dump() + "\n";
 }
 
+// Long function: one pass choosing and ordering the columns of every format version's groups.
 std::string table_csv(const std::filesystem::path& file) {
   const H5InputFile f(file);
   const std::string type = check_export_input(f);

@@ -33,6 +33,8 @@ nlohmann::json summary_json(const flight::FlightSummary& s) {
   return j;
 }
 
+// Long function: a table: the flight file's attributes and groups in the order of
+// docs/output-flight.md.
 void write_flight_h5(const std::filesystem::path& path, const flight::FlightConfig& cfg,
                      const flight::FlightResult& r, const std::string& atmosphere_description,
                      const std::string& command_line,

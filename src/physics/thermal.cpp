@@ -119,6 +119,7 @@ double nusselt_internal(double Ra) {
   return std::max(2.5 * (2.0 + 0.6 * std::sqrt(std::sqrt(Ra))), turbulent);
 }
 
+// Long function: the heat balance's terms (physics.md §5) in one body on the hot path.
 ThermalFluxes thermal_fluxes(const ThermalParams& p, const ThermalInputs& in) {
   ThermalFluxes f;
   if (!p.enabled) return f;

@@ -370,6 +370,7 @@ struct Server::Impl {
   }
 
   // POST /api/runs
+  // Long function: a linear sequence of validated request keys, then the run started.
   void submit(const httplib::Request& req, httplib::Response& res) {
     json body = json::parse(req.body, nullptr, /*allow_exceptions=*/false);
     if (body.is_discarded())
@@ -740,6 +741,8 @@ struct Server::Impl {
 
   // The extension: an ensemble of zero-pressure flights from the launch of
   // the request; the mean track and the landing spread.
+  // Long function: a linear sequence of validated request fields, then the ensemble, the mean track
+  // and its stages.
   json zero_pressure(const TawhiriRequest& r) {
     const std::string ex =
         r.ensemble.empty() ? "ensembles/gfs-2011-01-15-ensemble.toml" : r.ensemble;
@@ -889,6 +892,7 @@ struct Server::Impl {
 
   // ---------------------------------------------------------------- routes
 
+  // Long function: a table: one handler per HTTP route of docs/serve.md.
   void routes() {
     http.new_task_queue = [n = o.http_threads] {
       return new httplib::ThreadPool(static_cast<std::size_t>(n));

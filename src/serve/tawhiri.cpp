@@ -175,6 +175,7 @@ TawhiriRequest parse_tawhiri_request(const std::map<std::string, std::string>& p
   return r;
 }
 
+// Long function: the stage integrator and its stop conditions, local lambdas over one request.
 std::vector<TawhiriStage> predict_kinematic(const TawhiriRequest& r,
                                             std::shared_ptr<const atmosphere::GridDataset> grid,
                                             double max_time_offset_s, int member_number) {

@@ -180,6 +180,7 @@ double csv_time(const std::string& s) {
   }
 }
 
+// Long function: one pass over the lines: the header's columns, then each row's validated fields.
 void read_csv(const std::vector<std::string>& lines, Telemetry& t, Collector& c) {
   std::vector<std::optional<Col>> cols;
   std::size_t header_line = 0;
@@ -349,6 +350,7 @@ void read_nmea(const std::vector<std::string>& lines, Collector& c, const Teleme
 // APRS (TNC2 monitor format)
 
 //! "CALL-SSID>DEST,PATH:INFO" -> INFO position; optional log prefix time.
+// Long function: one pass over the packets, the TNC2 format's fields parsed in order.
 void read_aprs(const std::vector<std::string>& lines, Collector& c, const TelemetryOptions& o) {
   for (std::size_t i = 0; i < lines.size(); ++i) {
     std::string row = trim(lines[i]);

@@ -52,6 +52,7 @@ void TerminateOptions::validate() const {
           fmt::format("recovery point {}, {}: latitude must be in [-90, 90]", lat, lon));
 }
 
+// Long function: a linear sequence: areas read, each cut-down time's landing cloud and its risks.
 TerminatePlan plan_termination(const TrackResult& tr, const TerminateOptions& o) {
   o.validate();
   TerminatePlan plan;

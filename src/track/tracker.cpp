@@ -539,6 +539,8 @@ void TrackOptions::validate() const {
     if (!(h > 0.0)) throw InputError(fmt::format("forecast hour {}: must be > 0", h));
 }
 
+// Long function: the particle filter's stages (observations, prior, assimilation rounds,
+// re-forecast, summaries) share the particle arrays; to be split into named stages.
 TrackResult run_track(const PreparedEnsemble& prepared, const Telemetry& tel,
                       const TrackOptions& opt) {
   opt.validate();
@@ -1176,6 +1178,7 @@ void write_position(const io::H5Location& g, const std::string& name, const Posi
 }
 }  // namespace
 
+// Long function: a table: the track file's datasets in the order of docs/tracking.md.
 void write_track_hdf5(const std::filesystem::path& path, const TrackResult& r, const Telemetry& tel,
                       const TrackOptions& o, const TerminatePlan* plan) {
   ensemble::EnsembleOutputExtras x;

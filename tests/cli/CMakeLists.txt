@@ -18,3 +18,16 @@ add_test(NAME Layers.TheBuildEnforcesTheTable
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_layers.py
                  ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
 set_tests_properties(Layers.TheBuildEnforcesTheTable PROPERTIES TIMEOUT 300)
+
+# No function over 80 lines without a reason beside it (docs/architecture.md,
+# "Function length"): scripts/long-functions.py --check over src/ and include/,
+# and the scanner itself on cases with known answers.
+add_test(NAME LongFunctions.EachHasItsReason
+         COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/long-functions.py --check
+                 --pending ${CMAKE_CURRENT_SOURCE_DIR}/long_functions_pending.txt
+                 ${PROJECT_SOURCE_DIR})
+add_test(NAME LongFunctions.ScannerFindsTheFunctions
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_long_functions.py
+                 ${PROJECT_SOURCE_DIR})
+set_tests_properties(LongFunctions.EachHasItsReason LongFunctions.ScannerFindsTheFunctions
+                     PROPERTIES LABELS script TIMEOUT 60)
