@@ -156,15 +156,17 @@ struct BalloonRhs::ThermalRates {
   double dT_gas;   //!< [K/s]
 };
 
-namespace {
-
-//! The local frame's inverse radii and 1 / cos(phi) for the gradients and
-//! the curvature terms.
-struct FrameRadii {
+//! The local frame's inverse radii for the gradients and the curvature
+//! terms.
+struct detail::FrameRadii {
   double inv_rx;  //!< 1 / ((N + h) cos(phi)): d/dx = inv_rx d/dlambda
   double inv_re;  //!< 1 / (N + h)
   double inv_rn;  //!< 1 / (M + h)
 };
+
+namespace {
+
+using detail::FrameRadii;
 
 //! cos(phi) floored at 89.5 deg: on the axis the east and north components
 //! of the wind have no limit. With P = a^2 + h aW and Q = a^4 (1 - e^2) +
@@ -257,8 +259,9 @@ SABAT_RHS_PART Vec3 BalloonRhs::parachute_acceleration(const FlightVector& y,
 
 SABAT_RHS_PART Vec3 BalloonRhs::balloon_acceleration(const Envelope& e,
                                                      const atmosphere::AirState& air,
-                                                     const Vec3& v_rel, double mu_air,
-                                                     const Vec3& f_fluid, double& cd) const {
+                                                     const Geo& geo, const Vec3& v_rel,
+                                                     double mu_air, FrameRadii& fr,
+                                                     double& cd) const {
   const Vec3 up(0.0, 0.0, 1.0);
   const double m_gross = cfg_.balloon.film_mass_kg + cfg_.payload_mass_kg + e.m_ballast;
   const double m_eff = m_gross + e.m_gas + cfg_.balloon.c_add * air.rho * e.V;
@@ -266,6 +269,10 @@ SABAT_RHS_PART Vec3 BalloonRhs::balloon_acceleration(const Envelope& e,
   const physics::DragResult drag =
       physics::drag_force(cfg_.drag, v_rel, air.rho, mu_air, air.g, e.A_top, A_top0_, e.d);
   cd = drag.cd;
+  fr = frame_radii(geo, a2_, a4_1me2_);
+  Vec3 f_fluid = Vec3::Zero();
+  if (fluid_acceleration_)
+    f_fluid = (fluid_factor_ * air.rho * e.V) * air_acceleration(air, geo, fr);
   return (air.g * (air.rho * e.V - (m_gross + e.m_gas)) * up + drag.force_enu + f_fluid) *
          inv_m_eff;
 }
@@ -279,11 +286,12 @@ SABAT_RHS_PART BalloonRhs::ThermalRates BalloonRhs::thermal_rates(
   double q_int = 0.0;
   const double inv_gas_heat_capacity = 1.0 / (e.m_gas * c::kCpHelium);
   if (cfg_.thermal_mode == ThermalMode::Farley) {
-    const physics::ThermalFluxes q =
-        film_fluxes(t_unix, geo, air, ground, air_tp, v_rel, e, want_sun, sin_el);
+    const physics::ThermalInputs in =
+        film_inputs(t_unix, geo, air, ground, air_tp, v_rel, e, want_sun, sin_el);
     const double film_fraction = std::clamp(e.S / S_design_, 0.02, 1.0);
     const double m_film = cfg_.balloon.film_mass_kg * film_fraction;
     const double inv_heat_capacity = 1.0 / (m_film * cfg_.thermal.c_film);
+    const physics::ThermalFluxes q = physics::thermal_fluxes(cfg_.thermal, in);
     rates.dT_film = q.net_film() * inv_heat_capacity;
     q_int = q.q_int_conv;
   } else if (want_sun) {
@@ -303,7 +311,7 @@ SABAT_RHS_PART BalloonRhs::ThermalRates BalloonRhs::thermal_rates(
   return rates;
 }
 
-SABAT_RHS_PART physics::ThermalFluxes BalloonRhs::film_fluxes(
+SABAT_RHS_PART physics::ThermalInputs BalloonRhs::film_inputs(
     double t_unix, const Geo& geo, const atmosphere::AirState& air,
     const atmosphere::SurfaceState& ground, const physics::TransportProperties& air_tp,
     const Vec3& v_rel, const Envelope& e, bool want_sun, double& sin_el) const {
@@ -341,7 +349,7 @@ SABAT_RHS_PART physics::ThermalFluxes BalloonRhs::film_fluxes(
     in.olr = ground.olr;
     in.albedo = ground.albedo;
   }
-  return physics::thermal_fluxes(cfg_.thermal, in);
+  return in;
 }
 
 SABAT_RHS_PART void BalloonRhs::gas_flows(const Modes& modes, const Envelope& e,
@@ -415,11 +423,8 @@ FlightVector BalloonRhs::operator()(double t, const FlightVector& y, const Modes
     const Envelope e = envelope(y, air);
     V = e.V;
     V_free = e.V_free;
-    const FrameRadii fr = frame_radii(geo, a2_, a4_1me2_);
-    Vec3 f_fluid = Vec3::Zero();
-    if (fluid_acceleration_)
-      f_fluid = (fluid_factor_ * air.rho * e.V) * air_acceleration(air, geo, fr);
-    a_enu = balloon_acceleration(e, air, v_rel, air_tp.mu, f_fluid, cd);
+    FrameRadii fr;
+    a_enu = balloon_acceleration(e, air, geo, v_rel, air_tp.mu, fr, cd);
     const double dpdt = pressure_rate(air, v_enu, fr);
     const ThermalRates th = thermal_rates(t_unix, geo, air, ground, air_tp, v_rel, v_enu, e, dpdt,
                                           diag != nullptr, sin_el);

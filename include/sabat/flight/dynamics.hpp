@@ -71,7 +71,7 @@ class Geocentric;
 
 namespace sabat::physics {
 struct TransportProperties;
-struct ThermalFluxes;
+struct ThermalInputs;
 }  // namespace sabat::physics
 
 namespace sabat::flight {
@@ -166,6 +166,10 @@ class GeoConverter {
   mutable std::vector<double> m_;  // pre-sized work array (no allocation per call)
 };
 
+namespace detail {
+struct FrameRadii;  // the local frame's inverse radii (dynamics.cpp)
+}
+
 //! The right-hand side of one flight (see the header comment).
 class BalloonRhs {
  public:
@@ -210,11 +214,12 @@ class BalloonRhs {
   inline Eigen::Vector3d parachute_acceleration(const FlightVector& y,
                                                 const atmosphere::AirState& air,
                                                 const Eigen::Vector3d& v_rel, double& cd) const;
-  //! Buoyancy, drag and the fluid force f_fluid [N] over the effective mass
-  //! (physics.md §2, §4); cd: the drag coefficient.
+  //! Buoyancy, drag and the fluid force over the effective mass (physics.md
+  //! §2, §4); fr: the frame's radii (for Dp/Dt too); cd: the drag coefficient.
   inline Eigen::Vector3d balloon_acceleration(const Envelope& e, const atmosphere::AirState& air,
-                                              const Eigen::Vector3d& v_rel, double mu_air,
-                                              const Eigen::Vector3d& f_fluid, double& cd) const;
+                                              const Geo& geo, const Eigen::Vector3d& v_rel,
+                                              double mu_air, detail::FrameRadii& fr,
+                                              double& cd) const;
   //! The film's and the gas's rates; sin_el set where the Sun is needed
   //! (want_sun: always).
   inline ThermalRates thermal_rates(double t_unix, const Geo& geo, const atmosphere::AirState& air,
@@ -223,8 +228,8 @@ class BalloonRhs {
                                     const Eigen::Vector3d& v_rel, const Eigen::Vector3d& v_enu,
                                     const Envelope& e, double dpdt, bool want_sun,
                                     double& sin_el) const;
-  //! The film's heat fluxes (the Farley model's inputs gathered).
-  inline physics::ThermalFluxes film_fluxes(double t_unix, const Geo& geo,
+  //! The film's heat-balance inputs (the Farley model), the Sun's elevation.
+  inline physics::ThermalInputs film_inputs(double t_unix, const Geo& geo,
                                             const atmosphere::AirState& air,
                                             const atmosphere::SurfaceState& ground,
                                             const physics::TransportProperties& air_tp,
