@@ -152,7 +152,17 @@ class FlightRunner {
   FlightResult run();
 
  private:
+  //! The gas at launch and the balloon's geometry it fills.
+  struct LaunchGas {
+    double m_gas = 0.0;  //!< [kg]
+    double T_gas = 0.0;  //!< [K]
+    physics::Geometry geometry;
+  };
   FlightState launch();
+  void check_launch_site(FlightState& s, double h0, double t_launch, const std::string& src) const;
+  LaunchGas launch_gas(FlightState& s, const atmosphere::AirState& air0,
+                       const std::string& src) const;
+  void set_error_norm();
   bool advance(FlightState& s, Step& step);
   void locate_events(FlightState& s, Step& step);
   void record(FlightState& s, const Step& step);
@@ -222,12 +232,9 @@ FlightResult FlightRunner::run() {
 
 // Validates the configuration, builds the right-hand side, the initial state
 // at the launch site and the schedule.
-// Long function: a linear sequence of launch checks, each with its own error, then the initial
-// state.
 FlightState FlightRunner::launch() {
   cfg_.validate();
   FlightState s;
-  FlightSummary& sum = s.result.summary;
   const double t_launch = cfg_.launch.time_unix;
   s.lat0_deg = cfg_.launch.latitude_deg;
   s.lon0_deg = cfg_.launch.longitude_deg;
@@ -235,6 +242,46 @@ FlightState FlightRunner::launch() {
                                                              : cfg_.launch.elevation_m;
   const double h0 = cfg_.launch.elevation_m;
   const std::string src = cfg_.source.empty() ? std::string("flight") : cfg_.source.string();
+  check_launch_site(s, h0, t_launch, src);
+  const atmosphere::AirState air0 =
+      atm_.at(h0, s.lat0_deg * c::kDegToRad, s.lon0_deg * c::kDegToRad, t_launch);
+  const LaunchGas gas = launch_gas(s, air0, src);
+  const double T_ground = std::isfinite(cfg_.thermal.ground_temperature)
+                              ? cfg_.thermal.ground_temperature
+                              : atm_.surface_temperature();
+  rhs_ = std::make_unique<BalloonRhs>(cfg_, atm_, t_launch, gas.geometry.A_top, T_ground,
+                                      cfg_.termination.descent_mass_kg);
+
+  // Initial state: at the launch site, moving with the surface wind.
+  Eigen::Matrix3d M0;
+  s.y = State::Zero();
+  s.y.segment<3>(kRx) = rhs_->geo().forward(s.lat0_deg, s.lon0_deg, h0, &M0);
+  s.y.segment<3>(kVx) = M0 * Eigen::Vector3d(air0.wind_e, air0.wind_n, 0.0);
+  s.y[kGas] = gas.m_gas;
+  s.y[kTgas] = gas.T_gas;
+  s.y[kTfilm] = air0.T + cfg_.gas.film_temperature_offset_K;
+  s.y[kBallast] = cfg_.ballast.mass_kg;
+  if (cfg_.ballast.rules.size() > s.modes.ballast_active.size())
+    throw InputError(
+        fmt::format("{}: at most {} ballast rules", src, s.modes.ballast_active.size()));
+
+  schedule_ = make_schedule(cfg_);
+  t_end_ = cfg_.termination.max_flight_time_s;
+  set_error_norm();
+  if (opt_.record_trajectory)
+    s.result.trajectory.reserve(static_cast<std::size_t>(t_end_ / ic_.output_interval_s) + 8);
+
+  add_event(s, FlightEventKind::Launch, 0.0, s.y);
+  s.t = 0.0;
+  s.f = (*rhs_)(s.t, s.y, s.modes);
+  s.ceiling_state = s.y;
+  s.d = diagnose(s, s.t, s.y);
+  return s;
+}
+
+// The launch site against the ground and the weather model's terrain.
+void FlightRunner::check_launch_site(FlightState& s, double h0, double t_launch,
+                                     const std::string& src) const {
   // The ground is one flat level for the whole flight, the launch site's
   // included: a launch site below it would start the flight underground, so
   // that the balloon would never cross the ground from above before it rose
@@ -263,73 +310,51 @@ FlightState FlightRunner::launch() {
             "(expected a launch site near the model terrain: is it the right weather file, "
             "region and launch site?)",
             src, h0, below, terrain, atm_.describe(), cfg_.atmosphere.max_below_terrain_m));
-      sum.launch_below_terrain_m = below;
+      s.result.summary.launch_below_terrain_m = below;
       s.above_terrain = false;
     }
   }
-  const atmosphere::AirState air0 =
-      atm_.at(h0, s.lat0_deg * c::kDegToRad, s.lon0_deg * c::kDegToRad, t_launch);
-  const double m_gas0 = cfg_.launch_gas_mass_kg(air0.T, air0.p);
-  const double T_gas0 = air0.T + cfg_.gas.temperature_offset_K;
-  const double V0 = m_gas0 * c::kRHelium * T_gas0 / air0.p;
+}
+
+// The gas at launch (it must not overfill the balloon and must lift it) and
+// the launch drag, into the summary.
+FlightRunner::LaunchGas FlightRunner::launch_gas(FlightState& s, const atmosphere::AirState& air0,
+                                                 const std::string& src) const {
+  FlightSummary& sum = s.result.summary;
+  LaunchGas gas;
+  gas.m_gas = cfg_.launch_gas_mass_kg(air0.T, air0.p);
+  gas.T_gas = air0.T + cfg_.gas.temperature_offset_K;
+  const double V0 = gas.m_gas * c::kRHelium * gas.T_gas / air0.p;
   if (V0 >= cfg_.balloon.volume_m3) {
     throw InputError(fmt::format(
         "{}: the launch gas ({:.1f} kg, {:.0f} m^3 at the ground) overfills balloon.volume_m3 = {}",
-        src, m_gas0, V0, cfg_.balloon.volume_m3));
+        src, gas.m_gas, V0, cfg_.balloon.volume_m3));
   }
   const double m_gross0 = cfg_.gross_mass_kg();
-  const double free_lift_kg = air0.rho * V0 - m_gas0 - m_gross0;
+  const double free_lift_kg = air0.rho * V0 - gas.m_gas - m_gross0;
   if (!(free_lift_kg > 0.0)) {
     throw InputError(fmt::format(
         "{}: free lift at launch is {:.1f} kg (gas {:.1f} kg, gross {:.1f} kg): must be > 0", src,
-        free_lift_kg, m_gas0, m_gross0));
+        free_lift_kg, gas.m_gas, m_gross0));
   }
-  sum.launch_gas_mass_kg = m_gas0;
+  sum.launch_gas_mass_kg = gas.m_gas;
   sum.free_lift = free_lift_kg / m_gross0;
-  const physics::Geometry geo0 = physics::balloon_geometry(V0, cfg_.balloon.geometry);
-  {
-    const physics::LaunchDrag ld =
-        physics::launch_drag(cfg_.drag, free_lift_kg * air0.g, air0.rho,
-                             physics::air_properties(air0.T).mu, air0.g, geo0.A_top, geo0.d);
-    sum.launch_cd = ld.cd;
-    sum.launch_ascent_speed_mps = ld.u_mps;
-  }
-  const double T_ground = std::isfinite(cfg_.thermal.ground_temperature)
-                              ? cfg_.thermal.ground_temperature
-                              : atm_.surface_temperature();
-  rhs_ = std::make_unique<BalloonRhs>(cfg_, atm_, t_launch, geo0.A_top, T_ground,
-                                      cfg_.termination.descent_mass_kg);
+  gas.geometry = physics::balloon_geometry(V0, cfg_.balloon.geometry);
+  const physics::LaunchDrag ld = physics::launch_drag(cfg_.drag, free_lift_kg * air0.g, air0.rho,
+                                                      physics::air_properties(air0.T).mu, air0.g,
+                                                      gas.geometry.A_top, gas.geometry.d);
+  sum.launch_cd = ld.cd;
+  sum.launch_ascent_speed_mps = ld.u_mps;
+  return gas;
+}
 
-  // Initial state: at the launch site, moving with the surface wind.
-  Eigen::Matrix3d M0;
-  s.y = State::Zero();
-  s.y.segment<3>(kRx) = rhs_->geo().forward(s.lat0_deg, s.lon0_deg, h0, &M0);
-  s.y.segment<3>(kVx) = M0 * Eigen::Vector3d(air0.wind_e, air0.wind_n, 0.0);
-  s.y[kGas] = m_gas0;
-  s.y[kTgas] = T_gas0;
-  s.y[kTfilm] = air0.T + cfg_.gas.film_temperature_offset_K;
-  s.y[kBallast] = cfg_.ballast.mass_kg;
-  if (cfg_.ballast.rules.size() > s.modes.ballast_active.size())
-    throw InputError(
-        fmt::format("{}: at most {} ballast rules", src, s.modes.ballast_active.size()));
-
-  schedule_ = make_schedule(cfg_);
-  t_end_ = cfg_.termination.max_flight_time_s;
-  // Absolute tolerance per component (see docs/flight-file.md); the ECEF
-  // position has an absolute error only (|r| ~ 6.4e6 m).
+// Absolute tolerance per component (see docs/flight-file.md); the ECEF
+// position has an absolute error only (|r| ~ 6.4e6 m).
+void FlightRunner::set_error_norm() {
   norm_.atol = state_scale() * ic_.atol_scale;
   norm_.components = kStateSize - 1;  // the sink filter's atol is infinite: left out
   norm_.rtol.setConstant(ic_.rtol);
   norm_.rtol.segment<3>(kRx).setZero();
-  if (opt_.record_trajectory)
-    s.result.trajectory.reserve(static_cast<std::size_t>(t_end_ / ic_.output_interval_s) + 8);
-
-  add_event(s, FlightEventKind::Launch, 0.0, s.y);
-  s.t = 0.0;
-  s.f = (*rhs_)(s.t, s.y, s.modes);
-  s.ceiling_state = s.y;
-  s.d = diagnose(s, s.t, s.y);
-  return s;
 }
 
 void FlightRunner::fail(FlightState& s, const std::string& why) const {
