@@ -30,7 +30,8 @@ the braces. At namespace or class scope a brace group is a function body
 when the text before it (since the last ';', '{' or '}' at that scope) has a
 parameter list and ends with ')', a trailing return type or a qualifier
 (const, noexcept, override, final, mutable); braces of a constructor's
-initialiser list are part of that text. Namespace, class, struct and union
+initialiser list and braces inside the parameter list (a default argument
+"= {}") are part of that text. Namespace, class, struct and union
 bodies are entered; other brace groups at that scope (initialisers, enums)
 are skipped. Lambdas and local classes belong to the function that holds
 them.
@@ -164,15 +165,25 @@ def is_function(header):
 def scan(code, start, end, functions, base):
     """Record the functions whose bodies lie in code[start:end] at scope level."""
     header_start = start
+    paren = 0  # depth of () in the current header
     i = start
     while i < end:
         ch = code[i]
-        if ch in ";}":
+        if ch in ";}" and paren == 0:
             header_start = i + 1
+            i += 1
+            continue
+        if ch in "()":
+            paren += 1 if ch == "(" else -1
             i += 1
             continue
         if ch != "{":
             i += 1
+            continue
+        if paren > 0:
+            # A braced default argument or initialiser inside the parameter
+            # list (f(Window w = {})): part of the header.
+            i = matching(code, i) + 1
             continue
         header = code[header_start:i]
         close = matching(code, i)

@@ -128,9 +128,11 @@ BalloonRhs::BalloonRhs(const FlightConfig& cfg, const atmosphere::Atmosphere& at
 
 // The named parts of BalloonRhs::operator(): the balloon's geometry, the
 // forces, the thermal rates and the gas flows. Each is forced inline, so
-// that the right-hand side compiles to one body as before the split (its
-// arithmetic and its order unchanged, bitwise; why it is written as it is:
-// docs/performance.md, "Numerics").
+// that the right-hand side compiles to one body as before the split: the
+// same arithmetic (bitwise the same results) around the out-of-line calls
+// (drag_force, thermal_fluxes) in the same order, so that no value is held
+// across a call that was not before (why it is written as it is, and what
+// the order costs: docs/performance.md, "Numerics").
 #define SABAT_RHS_PART [[gnu::always_inline]] inline
 
 //! The gas and the balloon's size at its fill (zero-pressure: p_gas =

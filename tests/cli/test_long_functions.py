@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
 """scripts/long-functions.py: its brace scanner on cases with known answers,
-and its --check on a tree with one unmarked long function, one marked one
+(initialiser-list braces, lambdas, braces in comments and literals, raw
+strings, extern "C", a braced default argument), and its --check on a tree with one unmarked long function, one marked one
 and one stale mark (so the rule's test can fail).
 
 usage: test_long_functions.py SOURCE_DIR
@@ -65,6 +66,10 @@ bool C::operator==(const C& o) const {  // line 35
 extern "C" {
 void cfun(void) {}                // line 39
 }
+std::vector<double> chi2_of(const W& w = {},
+                            int* done = nullptr) {  // line 42
+  return {};
+}                                 // line 44
 }  // namespace a::b
 '''
 with tempfile.TemporaryDirectory() as d:
@@ -73,7 +78,8 @@ with tempfile.TemporaryDirectory() as d:
     _, found = lf.functions_of(p)
     expect("functions found", found,
            [("f", 5, 11), ("C", 17, 19), ("get", 20, 20), ("g", 22, 23), ("h", 29, 34),
-            ("C::operator==", 35, 37), ("cfun", 39, 39)])
+            ("C::operator==", 35, 37), ("cfun", 39, 39),
+            ("chi2_of", 41, 44)])
 
 # --check over a tree: src/ with a long function lacking a reason fails, with
 # its reason passes, a stale reason fails.
