@@ -22,9 +22,47 @@ struct FetchArgs {
   int retries = 5;
 };
 
+// The download, and where to point a flight or an ensemble at its files.
+int fetch_action(const FetchArgs& a) {
+  fetch::FetchOptions o = a.o;
+  o.http.max_attempts = a.retries + 1;
+  if (o.http.backoff_max_s < o.http.backoff_initial_s)
+    o.http.backoff_max_s = o.http.backoff_initial_s;
+  if (!a.region.empty()) o.region = fetch::parse_region(a.region);
+  if (!a.now.empty()) {
+    try {
+      o.now_unix = parse_iso8601(a.now);
+    } catch (const std::exception&) {
+      throw InputError(fmt::format("--now {}: expected YYYY-MM-DDTHH:MMZ", quote_input(a.now)));
+    }
+  }
+  const fetch::FetchResult r =
+      fetch::run_fetch(o, [](const std::string& line) { print_note("fetch: " + line); });
+  std::size_t cached = 0;
+  for (const auto& f : r.files) cached += f.from_cache ? 1 : 0;
+  std::printf(
+      "sabat fetch: %s cycle %s: %zu file(s) in %s (%zu from the cache), %llu bytes "
+      "downloaded in %llu request(s)\n",
+      r.source.c_str(), r.cycle.c_str(), r.files.size(), o.out_dir.c_str(), cached,
+      static_cast<unsigned long long>(r.bytes_downloaded),
+      static_cast<unsigned long long>(r.requests));
+  if (o.source == "era5")
+    std::printf(
+        "sabat fetch: for a flight or ensemble: [atmosphere] model = \"grid\", "
+        "glob = \"%s/*.grib\"\n",
+        o.out_dir.c_str());
+  else if (o.source == "wyoming" || o.source == "igra2")
+    std::printf("sabat fetch: for an ensemble: [soundings] folder = \"%s\"\n", o.out_dir.c_str());
+  else
+    std::printf(
+        "sabat fetch: for a flight or ensemble: [atmosphere] model = \"grid\", "
+        "glob = \"%s/*.grib2\"\n",
+        o.out_dir.c_str());
+  return 0;
+}
+
 }  // namespace
 
-// Long function: a table: the command's options, one call each.
 void register_fetch(CLI::App& app, Action& action) {
   auto* cmd = app.add_subcommand(
       "fetch",
@@ -81,47 +119,7 @@ void register_fetch(CLI::App& app, Action& action) {
   cmd->add_option("--backoff-s", a->o.http.backoff_initial_s,
                   "wait before the first retry, doubled for each next")
       ->capture_default_str();
-  cmd->callback([a, &action]() {
-    action = [a]() {
-      fetch::FetchOptions o = a->o;
-      o.http.max_attempts = a->retries + 1;
-      if (o.http.backoff_max_s < o.http.backoff_initial_s)
-        o.http.backoff_max_s = o.http.backoff_initial_s;
-      if (!a->region.empty()) o.region = fetch::parse_region(a->region);
-      if (!a->now.empty()) {
-        try {
-          o.now_unix = parse_iso8601(a->now);
-        } catch (const std::exception&) {
-          throw InputError(
-              fmt::format("--now {}: expected YYYY-MM-DDTHH:MMZ", quote_input(a->now)));
-        }
-      }
-      const fetch::FetchResult r =
-          fetch::run_fetch(o, [](const std::string& line) { print_note("fetch: " + line); });
-      std::size_t cached = 0;
-      for (const auto& f : r.files) cached += f.from_cache ? 1 : 0;
-      std::printf(
-          "sabat fetch: %s cycle %s: %zu file(s) in %s (%zu from the cache), %llu bytes "
-          "downloaded in %llu request(s)\n",
-          r.source.c_str(), r.cycle.c_str(), r.files.size(), o.out_dir.c_str(), cached,
-          static_cast<unsigned long long>(r.bytes_downloaded),
-          static_cast<unsigned long long>(r.requests));
-      if (o.source == "era5")
-        std::printf(
-            "sabat fetch: for a flight or ensemble: [atmosphere] model = \"grid\", "
-            "glob = \"%s/*.grib\"\n",
-            o.out_dir.c_str());
-      else if (o.source == "wyoming" || o.source == "igra2")
-        std::printf("sabat fetch: for an ensemble: [soundings] folder = \"%s\"\n",
-                    o.out_dir.c_str());
-      else
-        std::printf(
-            "sabat fetch: for a flight or ensemble: [atmosphere] model = \"grid\", "
-            "glob = \"%s/*.grib2\"\n",
-            o.out_dir.c_str());
-      return 0;
-    };
-  });
+  cmd->callback([a, &action]() { action = [a]() { return fetch_action(*a); }; });
 }
 
 }  // namespace sabat::cli
