@@ -539,22 +539,13 @@ void TrackOptions::validate() const {
     if (!(h > 0.0)) throw InputError(fmt::format("forecast hour {}: must be > 0", h));
 }
 
-// Long function: the particle filter's stages (observations, prior, assimilation rounds,
-// re-forecast, summaries) share the particle arrays; to be split into named stages.
-TrackResult run_track(const PreparedEnsemble& prepared, const Telemetry& tel,
-                      const TrackOptions& opt) {
-  opt.validate();
-  const auto t0 = std::chrono::steady_clock::now();
-  TrackResult res;
-  const ensemble::EnsembleConfig& c = prepared.config;
-  const auto n = static_cast<std::size_t>(c.members);
-  if (tel.fixes.empty())
-    throw InputError(
-        fmt::format("{}: no usable fix ({} rows rejected)", tel.source, tel.rejected.size()));
-  res.launch_time_unix =
-      std::isfinite(opt.launch_time_unix) ? opt.launch_time_unix : tel.fixes.front().time_unix;
-  res.now_unix = std::isfinite(opt.now_unix) ? opt.now_unix : tel.fixes.back().time_unix;
-  // The observations: fixes from launch to now.
+namespace {
+
+// The observations: fixes from launch to now (res.launch_time_unix to
+// res.now_unix), each weighted by its decorrelation from the one before and
+// with the vertical speed between them; sets res.fixes_used.
+std::vector<Obs> observations(const Telemetry& tel, const TrackOptions& opt,
+                              const ensemble::EnsembleConfig& c, TrackResult& res) {
   std::vector<Obs> obs;
   for (const Fix& f : tel.fixes) {
     const double t = f.time_unix - res.launch_time_unix;
@@ -584,7 +575,12 @@ TrackResult run_track(const PreparedEnsemble& prepared, const Telemetry& tel,
         fmt::format("{}: the telemetry reaches {:.0f} s after launch, beyond the "
                     "ensemble's duration_s = {}",
                     tel.source, t_now, c.duration_s));
-  // Expected chi^2 under the noise model: sum of weight x components.
+  return obs;
+}
+
+// Expected chi^2 under the noise model: sum of weight x components, and its
+// standard deviation.
+void expected_chi2(const std::vector<Obs>& obs, TrackResult& res) {
   double e = 0.0, v = 0.0;
   for (const Obs& o : obs) {
     const double k = 2.0 /*horizontal*/ + 1.0 + (std::isfinite(o.vz) ? 1.0 : 0.0) +
@@ -595,6 +591,138 @@ TrackResult run_track(const PreparedEnsemble& prepared, const Telemetry& tel,
   }
   res.chi2_expected = e;
   res.chi2_sd = std::sqrt(v);
+}
+
+// Consistency: the best particle against the noise model's chi^2.
+void check_consistency(const std::vector<double>& chi2, const TrackOptions& opt, TrackResult& res) {
+  res.chi2_best = *std::min_element(chi2.begin(), chi2.end());
+  const double limit = res.chi2_expected + opt.consistency_sigmas * res.chi2_sd;
+  res.consistent = res.chi2_best <= limit;
+  res.consistency = fmt::format(
+      "best particle chi^2 = {:.1f}, expected {:.1f} +- {:.1f} under the noise model (sigma "
+      "altitude {} m, vertical speed {} m/s, horizontal {} m): {}",
+      res.chi2_best, res.chi2_expected, res.chi2_sd, opt.noise.sigma_altitude_m,
+      opt.noise.sigma_vertical_speed_mps, opt.noise.sigma_horizontal_m,
+      res.consistent ? "consistent"
+                     : fmt::format("INCONSISTENT: the track is more than {} sigma from every "
+                                   "particle; the forecast below is not to be trusted",
+                                   opt.consistency_sigmas));
+}
+
+// Posterior of the parameters (the prior: the stage-0 members, equal
+// weights) and of the weather draws.
+void parameter_posteriors(const ensemble::EnsembleConfig& c,
+                          const std::vector<double>& prior_values,
+                          const std::vector<Particle>& parts, std::size_t n_dates,
+                          TrackResult& res) {
+  const std::size_t n = parts.size();
+  const std::vector<double> flat(n, 1.0);
+  for (std::size_t i = 0; i < c.uncertain.size(); ++i) {
+    ParameterPosterior pp;
+    pp.name = c.uncertain[i].name;
+    pp.unit = c.uncertain[i].unit;
+    std::vector<double> pr(n), po(n);
+    for (std::size_t j = 0; j < n; ++j) {
+      pr[j] = prior_values[j * c.uncertain.size() + i];
+      po[j] = res.run.members[j].sampled.size() > i ? res.run.members[j].sampled[i] : kNoValue;
+    }
+    pp.prior = weighted_summary(pr, flat);
+    pp.posterior = weighted_summary(po, res.weight);
+    res.parameters.push_back(pp);
+  }
+  res.weather_probability.assign(n_dates, 0.0);
+  for (std::size_t j = 0; j < n; ++j) res.weather_probability[parts[j].date_index] += res.weight[j];
+}
+
+// Forecasts from now: the weighted position at each of opt.forecast_hours
+// (a member that ended before it where it ended).
+void forecasts(const TrackOptions& opt, const ensemble::EnsembleConfig& c, double t_now,
+               double tstep, TrackResult& res) {
+  const std::size_t n = res.weight.size();
+  std::vector<float> la(res.run.n_track), lo(res.run.n_track), al(res.run.n_track);
+  std::vector<std::vector<float>> tla(n), tlo(n), tal(n);
+  for (std::size_t j = 0; j < n; ++j) {
+    read_series(res.run, j, Series::TrackLat, 0, res.run.n_track, la.data());
+    read_series(res.run, j, Series::TrackLon, 0, res.run.n_track, lo.data());
+    read_series(res.run, j, Series::TrackAlt, 0, res.run.n_track, al.data());
+    tla[j] = la;
+    tlo[j] = lo;
+    tal[j] = al;
+  }
+  for (double h : opt.forecast_hours) {
+    PositionForecast f;
+    f.t_since_launch_s = t_now + 3600.0 * h;
+    f.t_unix = res.launch_time_unix + f.t_since_launch_s;
+    if (f.t_since_launch_s > c.duration_s) continue;
+    std::vector<double> lat(n), lon(n), alt(n), aloft(n);
+    for (std::size_t j = 0; j < n; ++j) {
+      const ensemble::MemberRecord& m = res.run.members[j];
+      lat[j] = grid_interp(tla[j], tstep, f.t_since_launch_s);
+      lon[j] = grid_interp(tlo[j], tstep, f.t_since_launch_s);
+      alt[j] = grid_interp(tal[j], tstep, f.t_since_launch_s);
+      aloft[j] = std::isfinite(alt[j]) ? 1.0 : 0.0;
+      if (!std::isfinite(lat[j]) && !m.failed) {  // ended before: where it ended
+        lat[j] = m.summary.final_lat_deg;
+        lon[j] = m.summary.final_lon_deg;
+        alt[j] = m.summary.final_altitude_m;
+      }
+    }
+    position_summary(lat, lon, res.weight, f);
+    f.altitude_m = weighted_summary(alt, res.weight);
+    double pa = 0.0;
+    for (std::size_t j = 0; j < n; ++j) pa += res.weight[j] * aloft[j];
+    f.p_aloft = pa;
+    res.forecast.push_back(f);
+  }
+}
+
+// The weighted final position (at duration_s), landing point and float
+// duration.
+void final_position(const ensemble::EnsembleConfig& c, TrackResult& res) {
+  const std::size_t n = res.weight.size();
+  std::vector<double> lat(n), lon(n), llat(n), llon(n), fd(n), fa(n);
+  double pl = 0.0;
+  for (std::size_t j = 0; j < n; ++j) {
+    const flight::FlightSummary& s = res.run.members[j].summary;
+    lat[j] = s.final_lat_deg;
+    lon[j] = s.final_lon_deg;
+    fa[j] = s.final_altitude_m;
+    llat[j] = s.landing_lat_deg;
+    llon[j] = s.landing_lon_deg;
+    fd[j] = s.float_duration_s;
+    if (std::isfinite(llat[j])) pl += res.weight[j];
+  }
+  res.final_position.t_since_launch_s = c.duration_s;
+  res.final_position.t_unix = res.launch_time_unix + c.duration_s;
+  position_summary(lat, lon, res.weight, res.final_position);
+  res.final_position.altitude_m = weighted_summary(fa, res.weight);
+  res.final_position.p_aloft = 1.0 - pl;
+  position_summary(llat, llon, res.weight, res.landing);
+  res.landing.p_aloft = 1.0 - pl;
+  res.float_duration_s = weighted_summary(fd, res.weight);
+}
+
+}  // namespace
+
+// Long function: the tempered sampler's loop (stage 0, the phases, each stage's reweighting,
+// resampling and moves) runs in lambdas over one set of particle arrays; to be split into a
+// sampler object whose members they are.
+TrackResult run_track(const PreparedEnsemble& prepared, const Telemetry& tel,
+                      const TrackOptions& opt) {
+  opt.validate();
+  const auto t0 = std::chrono::steady_clock::now();
+  TrackResult res;
+  const ensemble::EnsembleConfig& c = prepared.config;
+  const auto n = static_cast<std::size_t>(c.members);
+  if (tel.fixes.empty())
+    throw InputError(
+        fmt::format("{}: no usable fix ({} rows rejected)", tel.source, tel.rejected.size()));
+  res.launch_time_unix =
+      std::isfinite(opt.launch_time_unix) ? opt.launch_time_unix : tel.fixes.front().time_unix;
+  res.now_unix = std::isfinite(opt.now_unix) ? opt.now_unix : tel.fixes.back().time_unix;
+  const std::vector<Obs> obs = observations(tel, opt, c, res);
+  const double t_now = obs.back().t_s;
+  expected_chi2(obs, res);
 
   // The stage flights: to now (and a grid step), positions every grid step.
   PreparedEnsemble ps = prepared;
@@ -1043,19 +1171,7 @@ TrackResult run_track(const PreparedEnsemble& prepared, const Telemetry& tel,
   res.log_likelihood.resize(n);
   for (std::size_t j = 0; j < n; ++j) res.log_likelihood[j] = -0.5 * chi2[j];
 
-  // Consistency: the best particle against the noise model's chi^2.
-  res.chi2_best = *std::min_element(chi2.begin(), chi2.end());
-  const double limit = res.chi2_expected + opt.consistency_sigmas * res.chi2_sd;
-  res.consistent = res.chi2_best <= limit;
-  res.consistency = fmt::format(
-      "best particle chi^2 = {:.1f}, expected {:.1f} +- {:.1f} under the noise model (sigma "
-      "altitude {} m, vertical speed {} m/s, horizontal {} m): {}",
-      res.chi2_best, res.chi2_expected, res.chi2_sd, opt.noise.sigma_altitude_m,
-      opt.noise.sigma_vertical_speed_mps, opt.noise.sigma_horizontal_m,
-      res.consistent ? "consistent"
-                     : fmt::format("INCONSISTENT: the track is more than {} sigma from every "
-                                   "particle; the forecast below is not to be trusted",
-                                   opt.consistency_sigmas));
+  check_consistency(chi2, opt, res);
 
   // The final flights: to the end, tracks every track step (at most 300 s).
   res.prepared = prepared;
@@ -1068,82 +1184,10 @@ TrackResult run_track(const PreparedEnsemble& prepared, const Telemetry& tel,
   count_work(res.run);
   res.statistics = ensemble::compute_statistics(res.prepared, res.run);
 
-  // Posterior of the parameters (the prior: the stage-0 members, equal weights).
-  const std::vector<double> flat(n, 1.0);
-  for (std::size_t i = 0; i < c.uncertain.size(); ++i) {
-    ParameterPosterior pp;
-    pp.name = c.uncertain[i].name;
-    pp.unit = c.uncertain[i].unit;
-    std::vector<double> pr(n), po(n);
-    for (std::size_t j = 0; j < n; ++j) {
-      pr[j] = prior_values[j * c.uncertain.size() + i];
-      po[j] = res.run.members[j].sampled.size() > i ? res.run.members[j].sampled[i] : kNoValue;
-    }
-    pp.prior = weighted_summary(pr, flat);
-    pp.posterior = weighted_summary(po, res.weight);
-    res.parameters.push_back(pp);
-  }
-  res.weather_probability.assign(prepared.dates.size(), 0.0);
-  for (std::size_t j = 0; j < n; ++j) res.weather_probability[parts[j].date_index] += res.weight[j];
+  parameter_posteriors(c, prior_values, parts, prepared.dates.size(), res);
 
-  // Forecasts from now.
-  std::vector<float> la(res.run.n_track), lo(res.run.n_track), al(res.run.n_track);
-  std::vector<std::vector<float>> tla(n), tlo(n), tal(n);
-  for (std::size_t j = 0; j < n; ++j) {
-    read_series(res.run, j, Series::TrackLat, 0, res.run.n_track, la.data());
-    read_series(res.run, j, Series::TrackLon, 0, res.run.n_track, lo.data());
-    read_series(res.run, j, Series::TrackAlt, 0, res.run.n_track, al.data());
-    tla[j] = la;
-    tlo[j] = lo;
-    tal[j] = al;
-  }
-  for (double h : opt.forecast_hours) {
-    PositionForecast f;
-    f.t_since_launch_s = t_now + 3600.0 * h;
-    f.t_unix = res.launch_time_unix + f.t_since_launch_s;
-    if (f.t_since_launch_s > c.duration_s) continue;
-    std::vector<double> lat(n), lon(n), alt(n), aloft(n);
-    for (std::size_t j = 0; j < n; ++j) {
-      const ensemble::MemberRecord& m = res.run.members[j];
-      lat[j] = grid_interp(tla[j], tstep, f.t_since_launch_s);
-      lon[j] = grid_interp(tlo[j], tstep, f.t_since_launch_s);
-      alt[j] = grid_interp(tal[j], tstep, f.t_since_launch_s);
-      aloft[j] = std::isfinite(alt[j]) ? 1.0 : 0.0;
-      if (!std::isfinite(lat[j]) && !m.failed) {  // ended before: where it ended
-        lat[j] = m.summary.final_lat_deg;
-        lon[j] = m.summary.final_lon_deg;
-        alt[j] = m.summary.final_altitude_m;
-      }
-    }
-    position_summary(lat, lon, res.weight, f);
-    f.altitude_m = weighted_summary(alt, res.weight);
-    double pa = 0.0;
-    for (std::size_t j = 0; j < n; ++j) pa += res.weight[j] * aloft[j];
-    f.p_aloft = pa;
-    res.forecast.push_back(f);
-  }
-  {
-    std::vector<double> lat(n), lon(n), llat(n), llon(n), fd(n), fa(n);
-    double pl = 0.0;
-    for (std::size_t j = 0; j < n; ++j) {
-      const flight::FlightSummary& s = res.run.members[j].summary;
-      lat[j] = s.final_lat_deg;
-      lon[j] = s.final_lon_deg;
-      fa[j] = s.final_altitude_m;
-      llat[j] = s.landing_lat_deg;
-      llon[j] = s.landing_lon_deg;
-      fd[j] = s.float_duration_s;
-      if (std::isfinite(llat[j])) pl += res.weight[j];
-    }
-    res.final_position.t_since_launch_s = c.duration_s;
-    res.final_position.t_unix = res.launch_time_unix + c.duration_s;
-    position_summary(lat, lon, res.weight, res.final_position);
-    res.final_position.altitude_m = weighted_summary(fa, res.weight);
-    res.final_position.p_aloft = 1.0 - pl;
-    position_summary(llat, llon, res.weight, res.landing);
-    res.landing.p_aloft = 1.0 - pl;
-    res.float_duration_s = weighted_summary(fd, res.weight);
-  }
+  forecasts(opt, c, t_now, tstep, res);
+  final_position(c, res);
   res.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return res;
 }
