@@ -49,16 +49,25 @@ def read_bands(f, what):
     (what = altitude | v_up), over every kept member where the file has
     them (format 3), else over the members aloft."""
     ts = "timeseries"
+    # The quantities and their statistics as the file lists them (their
+    # long_name and units attributes: SabatFile.grid_series).
+    series = f.grid_series(ts)
     # Format 3 also has the statistics over every kept member, with landed
     # ones held on the ground (<what>_all_*): after a cut-down they never
     # show an altitude or a climb no member had. Older files: members aloft.
-    if f.has(f"{ts}/{what}_all_percentiles"):
+    if "percentiles" in series.get(f"{what}_all", {}).get("statistics", {}):
         what = f"{what}_all"
+    stats = series.get(what, {}).get("statistics", {})
+    missing = [s for s in ("mean", "std", "percentiles") if s not in stats]
+    if missing:
+        raise SabatFileError(
+            f"{f.path}: /timeseries has no {', '.join(what + '_' + s for s in missing)} "
+            f"(its quantities: {', '.join(series) or 'none'})")
     t = f.dataset(f"{ts}/t_s")
-    mean = f.dataset(f"{ts}/{what}_mean")
-    std = f.dataset(f"{ts}/{what}_std")
+    mean = f.dataset(f"{ts}/{stats['mean']}")
+    std = f.dataset(f"{ts}/{stats['std']}")
     pct = f.dataset(f"{ts}/percentiles")
-    pm = f.dataset(f"{ts}/{what}_percentiles")
+    pm = f.dataset(f"{ts}/{stats['percentiles']}")
     if pm.ndim != 2 or pm.shape != (len(t), len(pct)) or len(mean) != len(t) or len(std) != len(t):
         raise SabatFileError(f"{f.path}: /timeseries/{what}_* do not match /timeseries/t_s "
                              f"({len(t)} points) and percentiles ({len(pct)})")

@@ -232,6 +232,55 @@ class SabatFile:
                              "long_name": _text(ds.attrs.get("description", ""))}
         return out
 
+    def datasets(self, group):
+        """Every dataset of a group as the file describes it, in name order:
+        {name: {"units": ..., "long_name": ..., "shape": (...)}}.
+
+        The writer's tables (include/sabat/ensemble/schema.hpp,
+        include/sabat/flight/datasets.hpp) give every dataset its units and
+        long_name attributes, so a column added there appears here without
+        an edit to this package. Format 1 wrote long_name as description.
+        """
+        g = self.group(group)
+        out = {}
+        for name in sorted(g):
+            ds = g[name]
+            if not isinstance(ds, h5py.Dataset):
+                continue
+            long_name = ds.attrs.get("long_name", ds.attrs.get("description", ""))
+            out[name] = {"units": self.units(f"{group}/{name}"), "long_name": _text(long_name),
+                         "shape": tuple(ds.shape)}
+        return out
+
+    def grid_series(self, group="timeseries"):
+        """The time-grid statistics of a /timeseries group, found from its
+        datasets: {quantity: {"units": ..., "long_name": ..., "statistics":
+        {statistic: dataset}}}, one quantity per ``<quantity>_mean`` dataset
+        (``altitude``, ``altitude_all``, ``v_up``, ...; the long_name is the
+        part of the mean's long_name before ": "), its statistics the
+        ``<quantity>_<statistic>`` datasets (``mean``, ``std``, ``min``,
+        ``percentiles``, ``percentiles_mcse``, ...) that belong to no longer
+        quantity. ``group`` is "timeseries" in ensemble and window files.
+        """
+        table = self.datasets(group)
+        quantities = sorted((n[:-len("_mean")] for n in table if n.endswith("_mean")),
+                            key=len, reverse=True)
+        out = {}
+        for q in quantities:
+            stats = {}
+            for name in table:
+                if not name.startswith(q + "_") or name.endswith("_mean") and name != q + "_mean":
+                    continue
+                # A longer quantity (altitude_all of altitude) owns its own datasets.
+                if any(o != q and o.startswith(q + "_") and name.startswith(o + "_")
+                       for o in quantities):
+                    continue
+                stats[name[len(q) + 1:]] = name
+            mean = table[q + "_mean"]
+            out[q] = {"units": mean["units"], "long_name": mean["long_name"].split(": ")[0],
+                      "statistics": dict(sorted(stats.items()))}
+        return dict(sorted(out.items()))
+
 
 def open_flight(path):
     """Opens a flight file and checks its groups."""

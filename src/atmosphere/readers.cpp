@@ -3,6 +3,7 @@
 #include <zlib.h>
 
 #include <algorithm>
+#include <array>
 #include <cctype>
 #include <charconv>
 #include <cmath>
@@ -15,22 +16,25 @@
 
 #include "sabat/core/constants.hpp"
 #include "sabat/core/error.hpp"
+#include "sabat/core/keys.hpp"
 #include "sabat/core/time.hpp"
 
 namespace sabat::atmosphere {
 
+namespace {
+// The formats' names in messages and descriptions.
+constexpr std::array<EnumName<SoundingFormat>, 4> kSoundingFormats = {{
+    {SoundingFormat::WyomingList, "Wyoming TEXT:LIST", "University of Wyoming TEXT:LIST"},
+    {SoundingFormat::WyomingCsv, "Wyoming TEXT:CSV", "University of Wyoming TEXT:CSV service"},
+    {SoundingFormat::WyomingDerivedCsv, "Wyoming table saved as CSV",
+     "a TEXT:LIST table re-saved as CSV"},
+    {SoundingFormat::Igra2, "IGRA2 sounding data", "NOAA IGRA version 2"},
+}};
+}  // namespace
+
 const char* format_name(SoundingFormat f) {
-  switch (f) {
-    case SoundingFormat::WyomingList:
-      return "Wyoming TEXT:LIST";
-    case SoundingFormat::WyomingCsv:
-      return "Wyoming TEXT:CSV";
-    case SoundingFormat::WyomingDerivedCsv:
-      return "Wyoming table saved as CSV";
-    case SoundingFormat::Igra2:
-      return "IGRA2 sounding data";
-  }
-  return "unknown";
+  const std::string_view name = enum_name(kSoundingFormats, f);
+  return name.empty() ? "unknown" : name.data();  // the table's names are literals
 }
 
 namespace {

@@ -9,6 +9,7 @@
 
 #include "sabat/atmosphere/readers.hpp"
 #include "sabat/core/error.hpp"
+#include "sabat/core/keys.hpp"
 #include "sabat/core/time.hpp"
 
 namespace sabat::ensemble {
@@ -18,16 +19,9 @@ bool in_list(const std::vector<int>& list, int v) {
   return list.empty() || std::find(list.begin(), list.end(), v) != list.end();
 }
 
-const char* source_key(SoundingSourceKind k) {
-  switch (k) {
-    case SoundingSourceKind::Folder:
-      return "soundings.folder";
-    case SoundingSourceKind::Glob:
-      return "soundings.glob";
-    case SoundingSourceKind::File:
-      return "soundings.file";
-  }
-  return "soundings";
+// "soundings.folder", "soundings.glob" or "soundings.file": the key of the source.
+std::string source_key(SoundingSourceKind k) {
+  return "soundings." + std::string(enum_name(kSoundingSourceKinds, k));
 }
 
 //! The regular files of a folder (matching the fnmatch pattern when not

@@ -88,12 +88,12 @@ std::string mean_mcse_method(const ScalarErrors& e) {
 
 }  // namespace
 
-void write_ensemble_hdf5(const std::filesystem::path& path, const PreparedEnsemble& p,
-                         const EnsembleRun& r, const EnsembleStatistics& s,
-                         const EnsembleOutputExtras& extras) {
+namespace {
+
+// The root attributes: what the file is, how it was made, the counts.
+void write_root_attributes(const io::H5Location& f, const PreparedEnsemble& p,
+                           const EnsembleStatistics& s) {
   const EnsembleConfig& c = p.config;
-  const std::vector<double>& pct = c.statistics.percentiles;
-  io::H5OutputFile f(path);
   f.attribute("file_type", std::string("sabat-ensemble"));
   f.attribute("format_version", kEnsembleFormatVersion);
   f.attribute("Conventions", std::string(io::kConventions));
@@ -134,144 +134,131 @@ void write_ensemble_hdf5(const std::filesystem::path& path, const PreparedEnsemb
   f.attribute("outside_grid_mean_s", s.outside_grid_mean_s);
   f.attribute("n_below_terrain", static_cast<std::int64_t>(s.n_below_terrain));
   f.attribute("below_terrain_max_m", s.below_terrain_max_m);
-  {
-    io::H5Group g = f.group("launch_site");
-    io::write_launch_site(g, c.flight);
-  }
+}
 
-  {  // Soundings: the usable dates (what members draw from) and the excluded ones.
-    io::H5Group g = f.group("soundings");
-    std::vector<std::string> files, stations;
-    std::vector<double> times;
-    for (const SoundingDate& d : p.dates) {
-      files.push_back(d.file.string());
-      stations.push_back(d.station_id);
-      times.push_back(d.time_unix);
-    }
-    const io::Dims date{"date"};
-    g.write("file", files, "sounding file of each usable date (index = members/sounding_index)",
-            date);
-    g.write("station_id", stations, "station id of each usable date", date);
-    g.write("time_unix", times, kUnixTimeUnits, "nominal time (UTC) of each usable date", date);
-    std::vector<std::string> atm;
-    for (const auto& a : p.atmospheres) atm.push_back(a->describe());
-    g.write("description", atm, "the atmosphere built from each usable sounding", date);
-    std::vector<std::string> xf, xr;
-    std::vector<double> xt;
-    for (const ExcludedSounding& e : p.excluded) {
-      xf.push_back(e.date.file.string());
-      xt.push_back(e.date.time_unix);
-      xr.push_back(e.reason);
-    }
-    const io::Dims excluded{"excluded"};
-    g.write("excluded_file", xf, "selected soundings that were unusable (excluded from the draw)",
-            excluded);
-    g.write("excluded_time_unix", xt, kUnixTimeUnits,
-            "nominal time (UTC) of each excluded sounding", excluded);
-    g.write("excluded_reason", xr, "why each excluded sounding was unusable", excluded);
-    g.write("warnings", p.warnings, "warnings raised while resolving the soundings", {"warning"});
-    write_blend_dates(g, p);
+// Soundings: the usable dates (what members draw from) and the excluded ones.
+void write_soundings(const io::H5Location& g, const PreparedEnsemble& p) {
+  std::vector<std::string> files, stations;
+  std::vector<double> times;
+  for (const SoundingDate& d : p.dates) {
+    files.push_back(d.file.string());
+    stations.push_back(d.station_id);
+    times.push_back(d.time_unix);
   }
+  const io::Dims date{"date"};
+  g.write("file", files, "sounding file of each usable date (index = members/sounding_index)",
+          date);
+  g.write("station_id", stations, "station id of each usable date", date);
+  g.write("time_unix", times, kUnixTimeUnits, "nominal time (UTC) of each usable date", date);
+  std::vector<std::string> atm;
+  for (const auto& a : p.atmospheres) atm.push_back(a->describe());
+  g.write("description", atm, "the atmosphere built from each usable sounding", date);
+  std::vector<std::string> xf, xr;
+  std::vector<double> xt;
+  for (const ExcludedSounding& e : p.excluded) {
+    xf.push_back(e.date.file.string());
+    xt.push_back(e.date.time_unix);
+    xr.push_back(e.reason);
+  }
+  const io::Dims excluded{"excluded"};
+  g.write("excluded_file", xf, "selected soundings that were unusable (excluded from the draw)",
+          excluded);
+  g.write("excluded_time_unix", xt, kUnixTimeUnits, "nominal time (UTC) of each excluded sounding",
+          excluded);
+  g.write("excluded_reason", xr, "why each excluded sounding was unusable", excluded);
+  g.write("warnings", p.warnings, "warnings raised while resolving the soundings", {"warning"});
+  write_blend_dates(g, p);
+}
 
+// One scalar output's distribution over the kept members, with its Monte Carlo errors.
+void write_distribution(const io::H5Location& g, const std::string& key, const ScalarStats& st,
+                        const ScalarErrors& e, const std::vector<double>& pct) {
+  const MemberField* field = find_member_field(key);
+  const std::string units = field != nullptr ? field->units : "1";
+  const std::string what = field != nullptr ? field->long_name : key;
+  io::H5Group h = g.group(key);
+  h.write_coordinate("percentile", pct, "%", "percentile");
+  h.write_scalar("n", static_cast<double>(st.n), "1", "kept members with a value");
+  h.write_scalar("mean", st.mean, units, "mean of " + key);
+  h.write_scalar("std", st.std, units, "sample standard deviation (n - 1) of " + key);
+  h.write_scalar("min", st.min, units, "minimum of " + key);
+  h.write_scalar("max", st.max, units, "maximum of " + key);
+  h.write("percentiles", st.percentiles, units, key + " at /distributions/percentiles",
+          {"percentile"});
+  h.attribute("long_name", what);
+  // Monte Carlo errors (statistics_mcse.hpp, docs/output-ensemble.md).
+  h.write_scalar("mean_mcse", e.mean_mcse, units,
+                 "Monte Carlo standard error of mean (" + mean_mcse_method(e) + ")");
+  h.write_scalar("std_mcse", e.std_mcse, units,
+                 "Monte Carlo standard error of std (delta method, sample fourth moment)");
+  h.write("percentiles_mcse", e.percentiles_mcse, units,
+          "Monte Carlo standard error of each percentile: order-statistic (binomial) 95 % "
+          "interval / (2 x 1.96); NaN: too few members",
+          {"percentile"});
+  h.write("percentiles_ci95_low", e.percentiles_lo, units,
+          "low end of each percentile's order-statistic 95 % interval", {"percentile"});
+  h.write("percentiles_ci95_high", e.percentiles_hi, units,
+          "high end of each percentile's order-statistic 95 % interval", {"percentile"});
+  h.write_scalar("mean_cv", e.cv.mean, units,
+                 "control-variate mean (the sampled parameters as controls); NaN: " +
+                     (e.cv_note.empty() ? std::string("not applicable") : e.cv_note));
+  h.write_scalar("mean_cv_mcse", e.cv.mcse, units,
+                 "Monte Carlo standard error of mean_cv (regression residuals)");
+  h.write_scalar("cv_variance_ratio", e.cv.variance_ratio, "1",
+                 "residual variance of the control-variate fit / the variance behind "
+                 "mean_mcse (< 1: the gain)");
+}
+
+// Scalar distributions over the kept members.
+void write_distributions(const io::H5Location& g, const EnsembleStatistics& s,
+                         const std::vector<double>& pct) {
+  g.write_coordinate("percentile", pct, "%", "percentile");
+  g.write("percentiles", pct, "%", "percentiles of each /distributions/<key>/percentiles",
+          {"percentile"});
+  for (std::size_t k = 0; k < s.scalar_names.size(); ++k)
+    write_distribution(g, s.scalar_names[k], s.scalars[k], s.scalar_errors[k], pct);
+}
+
+// The rank correlations of the sampled parameters with the outputs.
+void write_sensitivity(const io::H5Location& g, const EnsembleConfig& c,
+                       const EnsembleStatistics& s) {
+  std::vector<std::string> names;
+  for (const UncertainParameter& u : c.uncertain) names.push_back(u.name);
+  g.write("parameters", names, "rows: sampled parameters", {"parameter"});
+  g.write("outputs", s.sensitivity_outputs, "columns: outputs", {"output"});
+  g.write_2d("spearman", s.spearman, c.uncertain.size(), s.sensitivity_outputs.size(), "1",
+             "Spearman rank correlation [parameter][output] (kept members; landing distance: "
+             "members on the ground)",
+             {"parameter", "output"});
+  std::vector<double> n(s.spearman_n.begin(), s.spearman_n.end());
+  g.write_2d("n", n, c.uncertain.size(), s.sensitivity_outputs.size(), "1",
+             "pairs used for each correlation", {"parameter", "output"});
+}
+
+}  // namespace
+
+// The file, one group at a time.
+void write_ensemble_hdf5(const std::filesystem::path& path, const PreparedEnsemble& p,
+                         const EnsembleRun& r, const EnsembleStatistics& s,
+                         const EnsembleOutputExtras& extras) {
+  const EnsembleConfig& c = p.config;
+  const std::vector<double>& pct = c.statistics.percentiles;
+  io::H5OutputFile f(path);
+  write_root_attributes(f, p, s);
+  io::write_launch_site(f.group("launch_site"), c.flight);
+  write_soundings(f.group("soundings"), p);
   {
     io::H5Group g = f.group("members");
     write_members(g, r, c.uncertain);
     if (extras.members) extras.members(g);
     write_blend_weights(g, p, r);
   }
-  {
-    io::H5Group g = f.group("timeseries");
-    write_timeseries(g, p.grid_t_s, pct, s);
-  }
-
-  {  // Scalar distributions over the kept members.
-    io::H5Group g = f.group("distributions");
-    g.write_coordinate("percentile", pct, "%", "percentile");
-    g.write("percentiles", pct, "%", "percentiles of each /distributions/<key>/percentiles",
-            {"percentile"});
-    for (std::size_t k = 0; k < s.scalar_names.size(); ++k) {
-      const ScalarStats& st = s.scalars[k];
-      const std::string& key = s.scalar_names[k];
-      const MemberField* field = find_member_field(key);
-      const std::string units = field != nullptr ? field->units : "1";
-      const std::string what = field != nullptr ? field->long_name : key;
-      io::H5Group h = g.group(key);
-      h.write_coordinate("percentile", pct, "%", "percentile");
-      h.write_scalar("n", static_cast<double>(st.n), "1", "kept members with a value");
-      h.write_scalar("mean", st.mean, units, "mean of " + key);
-      h.write_scalar("std", st.std, units, "sample standard deviation (n - 1) of " + key);
-      h.write_scalar("min", st.min, units, "minimum of " + key);
-      h.write_scalar("max", st.max, units, "maximum of " + key);
-      h.write("percentiles", st.percentiles, units, key + " at /distributions/percentiles",
-              {"percentile"});
-      h.attribute("long_name", what);
-      // Monte Carlo errors (statistics_mcse.hpp, docs/output-ensemble.md).
-      const ScalarErrors& e = s.scalar_errors[k];
-      h.write_scalar("mean_mcse", e.mean_mcse, units,
-                     "Monte Carlo standard error of mean (" + mean_mcse_method(e) + ")");
-      h.write_scalar("std_mcse", e.std_mcse, units,
-                     "Monte Carlo standard error of std (delta method, sample fourth moment)");
-      h.write("percentiles_mcse", e.percentiles_mcse, units,
-              "Monte Carlo standard error of each percentile: order-statistic (binomial) 95 % "
-              "interval / (2 x 1.96); NaN: too few members",
-              {"percentile"});
-      h.write("percentiles_ci95_low", e.percentiles_lo, units,
-              "low end of each percentile's order-statistic 95 % interval", {"percentile"});
-      h.write("percentiles_ci95_high", e.percentiles_hi, units,
-              "high end of each percentile's order-statistic 95 % interval", {"percentile"});
-      h.write_scalar("mean_cv", e.cv.mean, units,
-                     "control-variate mean (the sampled parameters as controls); NaN: " +
-                         (e.cv_note.empty() ? std::string("not applicable") : e.cv_note));
-      h.write_scalar("mean_cv_mcse", e.cv.mcse, units,
-                     "Monte Carlo standard error of mean_cv (regression residuals)");
-      h.write_scalar("cv_variance_ratio", e.cv.variance_ratio, "1",
-                     "residual variance of the control-variate fit / the variance behind "
-                     "mean_mcse (< 1: the gain)");
-    }
-  }
-
-  {
-    io::H5Group g = f.group("landing");
-    write_landing(g, s.landing);
-  }
-
+  write_timeseries(f.group("timeseries"), p.grid_t_s, pct, s);
+  write_distributions(f.group("distributions"), s, pct);
+  write_landing(f.group("landing"), s.landing);
   write_spread_split(f, s);
-
-  {  // Sensitivity.
-    io::H5Group g = f.group("sensitivity");
-    std::vector<std::string> names;
-    for (const UncertainParameter& u : c.uncertain) names.push_back(u.name);
-    g.write("parameters", names, "rows: sampled parameters", {"parameter"});
-    g.write("outputs", s.sensitivity_outputs, "columns: outputs", {"output"});
-    g.write_2d("spearman", s.spearman, c.uncertain.size(), s.sensitivity_outputs.size(), "1",
-               "Spearman rank correlation [parameter][output] (kept members; landing distance: "
-               "members on the ground)",
-               {"parameter", "output"});
-    std::vector<double> n(s.spearman_n.begin(), s.spearman_n.end());
-    g.write_2d("n", n, c.uncertain.size(), s.sensitivity_outputs.size(), "1",
-               "pairs used for each correlation", {"parameter", "output"});
-  }
-
-  if (r.n_track > 0) {
-    io::H5Group g = f.group("tracks");
-    std::vector<std::int64_t> ids;
-    for (const MemberRecord& m : r.members) ids.push_back(m.id);
-    g.write_int_coordinate("member", ids, "1", "member id (RNG key)");
-    g.write_coordinate("time", p.track_t_s, "s", "time since launch (each member's own launch)");
-    g.attribute_of("time", "axis", "T");
-    g.write("t_s", p.track_t_s, "s", "time since launch of each track point (= time)", {"time"});
-    const bool z = !r.members.empty();
-    const io::Dims mt{"member", "time"};
-    g.write_2d("lat_deg", series_doubles(r, Series::TrackLat), r.members.size(), r.n_track,
-               "degrees_north", "latitude [member][point], NaN once ended", mt, z);
-    g.write_2d("lon_deg", series_doubles(r, Series::TrackLon), r.members.size(), r.n_track,
-               "degrees_east", "longitude [member][point]", mt, z);
-    g.write_2d("altitude_m", series_doubles(r, Series::TrackAlt), r.members.size(), r.n_track, "m",
-               "altitude [member][point]", mt, z);
-    g.attribute_of("lat_deg", "standard_name", "latitude");
-    g.attribute_of("lon_deg", "standard_name", "longitude");
-    g.attribute_of("altitude_m", "standard_name", "height_above_reference_ellipsoid");
-  }
+  write_sensitivity(f.group("sensitivity"), c, s);
+  if (r.n_track > 0) write_tracks(f.group("tracks"), r, p.track_t_s);
   if (extras.root) extras.root(f);
   f.commit();
 }

@@ -143,12 +143,11 @@ std::vector<std::byte> pack_members(const EnsembleRun& r) {
     w.put(static_cast<std::int64_t>(s.rhs_evaluations));
   }
   std::vector<float> one(std::max(r.n_grid, r.n_track));
-  for (const Series q :
-       {Series::Altitude, Series::VUp, Series::TrackLat, Series::TrackLon, Series::TrackAlt}) {
-    const std::size_t len = q == Series::Altitude || q == Series::VUp ? r.n_grid : r.n_track;
+  for (const SeriesColumn& c : kSeriesColumns) {
+    const std::size_t len = c.on_grid ? r.n_grid : r.n_track;
     if (len == 0) continue;
     for (std::size_t i = 0; i < n; ++i) {
-      read_series(r, i, q, 0, len, one.data());
+      read_series(r, i, c.series, 0, len, one.data());
       w.put_raw(one.data(), len);
     }
   }
@@ -189,22 +188,20 @@ void append_packed_members(std::span<const std::byte> image, EnsembleRun& r) {
     r.members.push_back(std::move(m));
   }
   if (!r.scratch) {
-    in.get_array(r.altitude_m, n * n_grid);
-    in.get_array(r.v_up_mps, n * n_grid);
-    if (n_track) {
-      in.get_array(r.track_lat_deg, n * n_track);
-      in.get_array(r.track_lon_deg, n * n_track);
-      in.get_array(r.track_alt_m, n * n_track);
-    }
+    for (const SeriesColumn& c : kSeriesColumns)
+      in.get_array(r.*c.values, n * (c.on_grid ? n_grid : n_track));
   } else {
     // Into the scratch file, one member record at a time.
-    const std::byte* arrays[5] = {};
-    const std::size_t lens[5] = {n_grid, n_grid, n_track, n_track, n_track};
-    for (int q = 0; q < 5; ++q) arrays[q] = in.get_raw<float>(n * lens[q]);
+    std::vector<const std::byte*> arrays;
+    std::vector<std::size_t> lens;
+    for (const SeriesColumn& c : kSeriesColumns) {
+      lens.push_back(c.on_grid ? n_grid : n_track);
+      arrays.push_back(in.get_raw<float>(n * lens.back()));
+    }
     std::vector<float> rec(r.record_floats());
     for (std::size_t k = 0; k < n; ++k) {
       std::size_t off = 0;
-      for (int q = 0; q < 5; ++q) {
+      for (std::size_t q = 0; q < lens.size(); ++q) {
         if (lens[q])
           std::memcpy(rec.data() + off, arrays[q] + k * lens[q] * sizeof(float),
                       lens[q] * sizeof(float));

@@ -24,6 +24,7 @@
 #include "sabat/core/time.hpp"
 #include "sabat/ensemble/parameters.hpp"
 #include "sabat/ensemble/rng.hpp"
+#include "sabat/ensemble/schema.hpp"
 #include "sabat/flight/sounding_checks.hpp"
 
 namespace sabat::ensemble {
@@ -53,6 +54,22 @@ double interp(const std::vector<double>& t, const std::vector<double>& y, double
   return interp_linear(t, y, tq);
 }
 
+// Offset of series s in a member record, and its length.
+std::size_t series_length(const EnsembleRun& r, Series s) {
+  return series_column(s).on_grid ? r.n_grid : r.n_track;
+}
+std::size_t series_offset(const EnsembleRun& r, Series s) {
+  std::size_t offset = 0;
+  for (const SeriesColumn& c : kSeriesColumns) {
+    if (c.series == s) break;
+    offset += series_length(r, c.series);
+  }
+  return offset;
+}
+const std::vector<float>& series_vector(const EnsembleRun& r, Series s) {
+  return r.*(series_column(s).values);
+}
+
 // The one-member run of a member's record and series (what on_member gets).
 EnsembleRun one_member_run(const MemberRecord& m, const float* rec, std::size_t n_grid,
                            std::size_t n_track) {
@@ -60,47 +77,11 @@ EnsembleRun one_member_run(const MemberRecord& m, const float* rec, std::size_t 
   one.n_grid = n_grid;
   one.n_track = n_track;
   one.members.assign(1, m);
-  one.altitude_m.assign(rec, rec + n_grid);
-  one.v_up_mps.assign(rec + n_grid, rec + 2 * n_grid);
-  one.track_lat_deg.assign(rec + 2 * n_grid, rec + 2 * n_grid + n_track);
-  one.track_lon_deg.assign(rec + 2 * n_grid + n_track, rec + 2 * n_grid + 2 * n_track);
-  one.track_alt_m.assign(rec + 2 * n_grid + 2 * n_track, rec + 2 * n_grid + 3 * n_track);
+  for (const SeriesColumn& c : kSeriesColumns) {
+    const float* first = rec + series_offset(one, c.series);
+    (one.*c.values).assign(first, first + series_length(one, c.series));
+  }
   return one;
-}
-
-// Offset of series s in a member record, and its length.
-std::size_t series_offset(const EnsembleRun& r, Series s) {
-  switch (s) {
-    case Series::Altitude:
-      return 0;
-    case Series::VUp:
-      return r.n_grid;
-    case Series::TrackLat:
-      return 2 * r.n_grid;
-    case Series::TrackLon:
-      return 2 * r.n_grid + r.n_track;
-    case Series::TrackAlt:
-      return 2 * r.n_grid + 2 * r.n_track;
-  }
-  return 0;
-}
-std::size_t series_length(const EnsembleRun& r, Series s) {
-  return s == Series::Altitude || s == Series::VUp ? r.n_grid : r.n_track;
-}
-const std::vector<float>& series_vector(const EnsembleRun& r, Series s) {
-  switch (s) {
-    case Series::Altitude:
-      return r.altitude_m;
-    case Series::VUp:
-      return r.v_up_mps;
-    case Series::TrackLat:
-      return r.track_lat_deg;
-    case Series::TrackLon:
-      return r.track_lon_deg;
-    case Series::TrackAlt:
-      return r.track_alt_m;
-  }
-  return r.altitude_m;
 }
 
 bool on_ground(flight::FlightStatus s) {
@@ -494,14 +475,16 @@ void write_member_series(EnsembleRun& r, std::size_t slot, const float* rec) {
     r.scratch->write(slot, rec);
     return;
   }
-  const std::size_t g = r.n_grid, t = r.n_track;
-  std::copy_n(rec, g, &r.altitude_m[slot * g]);
-  std::copy_n(rec + g, g, &r.v_up_mps[slot * g]);
-  if (t) {
-    std::copy_n(rec + 2 * g, t, &r.track_lat_deg[slot * t]);
-    std::copy_n(rec + 2 * g + t, t, &r.track_lon_deg[slot * t]);
-    std::copy_n(rec + 2 * g + 2 * t, t, &r.track_alt_m[slot * t]);
+  for (const SeriesColumn& c : kSeriesColumns) {
+    const std::size_t len = series_length(r, c.series);
+    if (len) std::copy_n(rec + series_offset(r, c.series), len, &(r.*c.values)[slot * len]);
   }
+}
+
+std::size_t EnsembleRun::record_floats() const {
+  std::size_t n = 0;
+  for (const SeriesColumn& c : kSeriesColumns) n += series_length(*this, c.series);
+  return n;
 }
 
 void allocate_series(EnsembleRun& r, std::size_t members, std::size_t n_grid, std::size_t n_track,
@@ -509,11 +492,7 @@ void allocate_series(EnsembleRun& r, std::size_t members, std::size_t n_grid, st
   r.n_grid = n_grid;
   r.n_track = n_track;
   r.members.resize(members);
-  r.altitude_m.clear();
-  r.v_up_mps.clear();
-  r.track_lat_deg.clear();
-  r.track_lon_deg.clear();
-  r.track_alt_m.clear();
+  for (const SeriesColumn& c : kSeriesColumns) (r.*c.values).clear();
   r.scratch.reset();
   const std::size_t bytes = members * r.record_floats() * sizeof(float);
   if (spill_above_bytes == 0 || bytes > spill_above_bytes) {
@@ -521,12 +500,9 @@ void allocate_series(EnsembleRun& r, std::size_t members, std::size_t n_grid, st
         scratch_dir.empty() ? scratch_dir_for({}) : scratch_dir, r.record_floats());
     return;
   }
-  r.altitude_m.assign(members * n_grid, kNaNf);
-  r.v_up_mps.assign(members * n_grid, kNaNf);
-  if (n_track) {
-    r.track_lat_deg.assign(members * n_track, kNaNf);
-    r.track_lon_deg.assign(members * n_track, kNaNf);
-    r.track_alt_m.assign(members * n_track, kNaNf);
+  for (const SeriesColumn& c : kSeriesColumns) {
+    const std::size_t len = series_length(r, c.series);
+    if (len) (r.*c.values).assign(members * len, kNaNf);
   }
 }
 
@@ -577,11 +553,6 @@ void classify_member(const PreparedEnsemble& p, const flight::FlightConfig& fc,
 // never thrown.
 void fly_member(const PreparedEnsemble& p, const RunOptions& options, std::size_t n_grid,
                 std::size_t n_track, MemberRecord& rec, float* series) {
-  float* alt = series;
-  float* vz = alt + n_grid;
-  float* lat = vz + n_grid;
-  float* lon = lat + n_track;
-  float* talt = lon + n_track;
   try {
     flight::FlightConfig fc =
         options.member_config ? options.member_config(rec.id, &rec.date_index, &rec.sampled)
@@ -603,17 +574,16 @@ void fly_member(const PreparedEnsemble& p, const RunOptions& options, std::size_
     flight::FlightResult fr = flight::simulate_flight(fc, *p.atmospheres[di], so);
     rec.summary = std::move(fr.summary);
     const flight::Trajectory& tr = fr.trajectory;
-    for (std::size_t g = 0; g < n_grid; ++g) {
-      alt[g] = static_cast<float>(interp(tr.t_s, tr.altitude_m, p.grid_t_s[g]));
-      vz[g] = static_cast<float>(interp(tr.t_s, tr.v_up_mps, p.grid_t_s[g]));
-    }
-    if (n_track) {
-      for (std::size_t g = 0; g < n_track; ++g) {
-        const double tq = p.track_t_s[g];
-        lat[g] = static_cast<float>(interp(tr.t_s, tr.lat_deg, tq));
-        lon[g] = static_cast<float>(interp(tr.t_s, tr.lon_deg, tq));
-        talt[g] = static_cast<float>(interp(tr.t_s, tr.altitude_m, tq));
-      }
+    // Each series of the record (kSeriesColumns order): its trajectory
+    // column at the grid's or the track's times.
+    float* out = series;
+    for (const SeriesColumn& c : kSeriesColumns) {
+      const std::size_t n = c.on_grid ? n_grid : n_track;
+      const std::vector<double>& times = c.on_grid ? p.grid_t_s : p.track_t_s;
+      const std::vector<double>& y = tr.*c.source;
+      for (std::size_t g = 0; g < n; ++g)
+        out[g] = static_cast<float>(interp(tr.t_s, y, times[g]));
+      out += n;
     }
     classify_member(p, fc, rec);
   } catch (const InputError& e) {
@@ -658,9 +628,9 @@ std::vector<std::int64_t> member_ids(const EnsembleConfig& c, const RunOptions& 
 // into rec and its series.
 void restore_member(const EnsembleRun& d, std::size_t index, MemberRecord& rec, float* series) {
   rec = d.members[index];
-  for (const Series q :
-       {Series::Altitude, Series::VUp, Series::TrackLat, Series::TrackLon, Series::TrackAlt})
-    read_series(d, index, q, 0, series_length(d, q), series + series_offset(d, q));
+  for (const SeriesColumn& c : kSeriesColumns)
+    read_series(d, index, c.series, 0, series_length(d, c.series),
+                series + series_offset(d, c.series));
 }
 
 }  // namespace
@@ -813,33 +783,32 @@ EnsembleStatistics compute_statistics(const PreparedEnsemble& p, const EnsembleR
   // Grid statistics over the kept members, in member order, a block of
   // grid times at a time (each grid time's statistics depend on its values
   // only, so the blocks do not change them).
-  s.altitude = empty_grid_stats(r.n_grid, pct.size());
-  s.v_up = empty_grid_stats(r.n_grid, pct.size());
-  s.altitude_all = empty_grid_stats(r.n_grid, pct.size());
-  s.v_up_all = empty_grid_stats(r.n_grid, pct.size());
+  for (const GridSeries& gs : kGridSeries)
+    for (GridStats EnsembleStatistics::*m : gs.stats) s.*m = empty_grid_stats(r.n_grid, pct.size());
   const std::size_t width =
       std::clamp<std::size_t>(block_bytes / (sizeof(float) * std::max<std::size_t>(kept.size(), 1)),
                               1, std::max<std::size_t>(r.n_grid, 1));
   std::vector<float> block(kept.size() * width);
   for (std::size_t g0 = 0; g0 < r.n_grid; g0 += width) {
     const std::size_t w = std::min(width, r.n_grid - g0);
-    for (const Series q : {Series::Altitude, Series::VUp}) {
+    for (const GridSeries& gs : kGridSeries) {
+      // kGridMembers: the members aloft, then all with those on the ground held.
+      static_assert(std::size(kGridMembers) == 2 && !kGridMembers[0].held && kGridMembers[1].held);
+      const SeriesColumn& col = series_column(gs.series);
       for (std::size_t j = 0; j < kept.size(); ++j)
-        read_series(r, kept[j], q, g0, w, &block[j * w]);
-      grid_stats_block(block.data(), kept.size(), w, g0,
-                       q == Series::Altitude ? s.altitude : s.v_up, pct, r.threads);
+        read_series(r, kept[j], gs.series, g0, w, &block[j * w]);
+      grid_stats_block(block.data(), kept.size(), w, g0, s.*(gs.stats[0]), pct, r.threads);
       // The same block with each member on the ground held there after its flight time.
       for (std::size_t j = 0; j < kept.size(); ++j) {
         const flight::FlightSummary& fs = r.members[kept[j]].summary;
         if (!on_ground(fs.status)) continue;
-        const auto held = static_cast<float>(q == Series::Altitude ? fs.final_altitude_m : 0.0);
+        const auto held = static_cast<float>(col.held_at != nullptr ? fs.*col.held_at : 0.0);
         for (std::size_t k = 0; k < w; ++k) {
           float& v = block[j * w + k];
           if (std::isnan(v) && p.grid_t_s[g0 + k] >= fs.flight_time_s) v = held;
         }
       }
-      grid_stats_block(block.data(), kept.size(), w, g0,
-                       q == Series::Altitude ? s.altitude_all : s.v_up_all, pct, r.threads);
+      grid_stats_block(block.data(), kept.size(), w, g0, s.*(gs.stats[1]), pct, r.threads);
     }
   }
   // Monte Carlo errors: strata are the weather draws when they were assigned

@@ -1,7 +1,11 @@
 #include "sabat/ensemble/schema.hpp"
 
 #include <cmath>
+#include <string_view>
 
+#include <fmt/format.h>
+
+#include "sabat/core/error.hpp"
 #include "sabat/core/time.hpp"
 #include "sabat/io/hdf5.hpp"
 
@@ -13,54 +17,39 @@ const MemberField* find_member_field(std::string_view name) {
   return nullptr;
 }
 
-void write_members(const io::H5Location& g, const EnsembleRun& r,
-                   const std::vector<UncertainParameter>& uncertain) {
-  const io::Dims member{"member"};
-  std::vector<std::int64_t> id, di, kept, failed, rejected, status_code, steps, rhs;
-  std::vector<std::string> status, message;
-  for (const MemberRecord& m : r.members) {
-    id.push_back(m.id);
-    di.push_back(m.date_index);
-    kept.push_back(m.kept ? 1 : 0);
-    failed.push_back(m.failed ? 1 : 0);
-    rejected.push_back(m.rejected ? 1 : 0);
-    status_code.push_back(static_cast<std::int64_t>(m.summary.status));
-    status.emplace_back(flight::to_string(m.summary.status));
-    message.push_back(m.summary.message);
-    steps.push_back(static_cast<std::int64_t>(m.summary.steps));
-    rhs.push_back(static_cast<std::int64_t>(m.summary.rhs_evaluations));
-  }
-  g.write_int_coordinate("member", id, "1", "member id (RNG key; = id)");
-  g.write("id", id, "1", "member id (RNG key)", member);
-  g.write("sounding_index", di, "1", "index into /soundings of the member's date (-1: none)",
-          member);
-  g.write("kept", kept, "1", "1 when the member enters the statistics", member);
-  g.write("failed", failed, "1", "1 for input or numerical failure", member);
-  g.write("rejected", rejected, "1",
-          "1 when the member flew but its launch C_d left statistics.launch_cd_min/max (the "
-          "message says why); not kept, not failed",
-          member);
-  g.write("status_code", status_code, "1",
-          "0 landed, 1 cut_down, 2 time_limit, 3 numerical_failure, 4 input_failure", member);
-  g.write("status", status, "how the flight ended", member);
-  g.write("message", message, "status message (failure reason)", member);
-  g.write("steps", steps, "1", "accepted integrator steps", member);
-  g.write("rhs_evaluations", rhs, "1", "right-hand-side evaluations of the flight", member);
-  std::vector<std::string> names, units, long_names;
-  for (const MemberField& f : kMemberFields) {
-    std::vector<double> v;
-    v.reserve(r.members.size());
-    for (const MemberRecord& m : r.members) v.push_back(field_value(f, m));
-    g.write(f.name, v, f.units, f.long_name, member);
-    names.emplace_back(f.name);
-    units.emplace_back(f.units);
-    long_names.emplace_back(f.long_name);
-  }
-  g.attribute("fields", names);
-  g.attribute("field_units", units);
-  g.attribute("field_long_names", long_names);
+namespace {
 
-  // Sampled parameters: [member][parameter].
+using MR = MemberRecord;
+std::int64_t flag(bool b) {
+  return b ? 1 : 0;
+}
+const MemberColumn kMemberColumns[] = {
+    {"id", "1", "member id (RNG key)", [](const MR& m) -> std::int64_t { return m.id; }},
+    {"sounding_index", "1", "index into /soundings of the member's date (-1: none)",
+     [](const MR& m) -> std::int64_t { return m.date_index; }},
+    {"kept", "1", "1 when the member enters the statistics",
+     [](const MR& m) { return flag(m.kept); }},
+    {"failed", "1", "1 for input or numerical failure", [](const MR& m) { return flag(m.failed); }},
+    {"rejected", "1",
+     "1 when the member flew but its launch C_d left statistics.launch_cd_min/max (the message "
+     "says why); not kept, not failed",
+     [](const MR& m) { return flag(m.rejected); }},
+    {"status_code", "1", "0 landed, 1 cut_down, 2 time_limit, 3 numerical_failure, 4 input_failure",
+     [](const MR& m) { return static_cast<std::int64_t>(m.summary.status); }},
+    {"status", "1", "how the flight ended", nullptr,
+     [](const MR& m) { return std::string(flight::to_string(m.summary.status)); }},
+    {"message", "1", "status message (failure reason)", nullptr,
+     [](const MR& m) { return m.summary.message; }},
+    {"steps", "1", "accepted integrator steps",
+     [](const MR& m) { return static_cast<std::int64_t>(m.summary.steps); }},
+    {"rhs_evaluations", "1", "right-hand-side evaluations of the flight",
+     [](const MR& m) { return static_cast<std::int64_t>(m.summary.rhs_evaluations); }},
+};
+
+// The sampled parameters: their names, units and distributions along
+// `parameter`, the values [member][parameter].
+void write_sampled(const io::H5Location& g, const EnsembleRun& r,
+                   const std::vector<UncertainParameter>& uncertain) {
   std::vector<std::string> pnames, punits, dists;
   for (const UncertainParameter& u : uncertain) {
     pnames.push_back(u.name);
@@ -82,52 +71,94 @@ void write_members(const io::H5Location& g, const EnsembleRun& r,
              "sampled value of each parameter [member][parameter]", {"member", "parameter"});
 }
 
-namespace {
-
-void write_grid(const io::H5Location& g, const std::string& what, const std::string& long_name,
-                const std::string& over, const GridStats& s, std::size_t n_pct,
-                const std::string& units, bool min_max) {
-  const io::Dims time{"time"};
-  g.write(what + "_mean", s.mean, units, long_name + ": mean " + over, time);
-  g.write(what + "_std", s.std, units, long_name + ": sample standard deviation (n - 1) " + over,
-          time);
-  std::vector<double> se(s.mean.size(), std::nan(""));
-  for (std::size_t k = 0; k < se.size(); ++k)
-    if (k < s.n.size() && s.n[k] >= 2) se[k] = s.std[k] / std::sqrt(static_cast<double>(s.n[k]));
-  g.write(what + "_mean_mcse", se, units,
-          long_name + ": Monte Carlo standard error of the mean, std / sqrt(n) (iid) " + over,
-          time);
-  if (min_max) {
-    g.write(what + "_min", s.min, units, long_name + ": minimum " + over, time);
-    g.write(what + "_max", s.max, units, long_name + ": maximum " + over, time);
-  }
-  std::vector<double> pm;
-  pm.reserve(s.mean.size() * n_pct);
-  for (std::size_t k = 0; k < s.mean.size(); ++k)
-    for (std::size_t q = 0; q < n_pct; ++q) pm.push_back(s.percentiles[q][k]);
-  g.write_2d(what + "_percentiles", pm, s.mean.size(), n_pct, units,
-             long_name + ": percentiles " + over + " [time][percentile]", {"time", "percentile"},
-             true);
-  std::vector<double> pe;
-  pe.reserve(s.mean.size() * n_pct);
-  for (std::size_t k = 0; k < s.mean.size(); ++k)
-    for (std::size_t q = 0; q < n_pct; ++q)
-      pe.push_back(q < s.percentiles_mcse.size() && k < s.percentiles_mcse[q].size()
-                       ? s.percentiles_mcse[q][k]
-                       : std::nan(""));
-  g.write_2d(what + "_percentiles_mcse", pe, s.mean.size(), n_pct, units,
-             long_name + ": Monte Carlo standard error of each percentile (order-statistic 95 % "
-                         "interval / (2 x 1.96); NaN: too few members) " +
-                 over + " [time][percentile]",
-             {"time", "percentile"}, true);
-}
-
 }  // namespace
 
-const char* const kAloft = "over the kept members aloft";
-const char* const kAllHeld =
-    "over all kept members, those on the ground held at their landing altitude with vertical "
-    "speed 0";
+std::span<const MemberColumn> member_columns() {
+  return kMemberColumns;
+}
+
+void write_members(const io::H5Location& g, const EnsembleRun& r,
+                   const std::vector<UncertainParameter>& uncertain) {
+  const io::Dims member{"member"};
+  std::vector<std::int64_t> id;
+  for (const MemberRecord& m : r.members) id.push_back(m.id);
+  g.write_int_coordinate("member", id, "1", "member id (RNG key; = id)");
+  for (const MemberColumn& c : kMemberColumns) {
+    if (c.integer != nullptr) {
+      std::vector<std::int64_t> v;
+      v.reserve(r.members.size());
+      for (const MemberRecord& m : r.members) v.push_back(c.integer(m));
+      g.write(c.name, v, c.units, c.long_name, member);
+    } else {
+      std::vector<std::string> v;
+      v.reserve(r.members.size());
+      for (const MemberRecord& m : r.members) v.push_back(c.text(m));
+      g.write(c.name, v, c.long_name, member);
+    }
+  }
+  std::vector<std::string> names, units, long_names;
+  for (const MemberField& f : kMemberFields) {
+    std::vector<double> v;
+    v.reserve(r.members.size());
+    for (const MemberRecord& m : r.members) v.push_back(field_value(f, m));
+    g.write(f.name, v, f.units, f.long_name, member);
+    names.emplace_back(f.name);
+    units.emplace_back(f.units);
+    long_names.emplace_back(f.long_name);
+  }
+  g.attribute("fields", names);
+  g.attribute("field_units", units);
+  g.attribute("field_long_names", long_names);
+  write_sampled(g, r, uncertain);
+}
+
+std::string grid_dataset_name(const SeriesColumn& c, const GridMembers& m,
+                              const GridStatistic& st) {
+  return std::string(c.name) + m.suffix + "_" + st.name;
+}
+
+std::string grid_long_name(const SeriesColumn& c, const GridMembers& m, const GridStatistic& st) {
+  return std::string(c.long_name) + ": " + st.phrase + " " + m.over;
+}
+
+std::vector<double> grid_values(const GridStats& s, GridStat stat, std::size_t n_pct) {
+  const std::size_t nt = s.mean.size();
+  switch (stat) {
+    case GridStat::Mean:
+      return s.mean;
+    case GridStat::Std:
+      return s.std;
+    case GridStat::MeanMcse: {
+      std::vector<double> se(nt, std::nan(""));
+      for (std::size_t k = 0; k < nt; ++k)
+        if (k < s.n.size() && s.n[k] >= 2)
+          se[k] = s.std[k] / std::sqrt(static_cast<double>(s.n[k]));
+      return se;
+    }
+    case GridStat::Min:
+      return s.min;
+    case GridStat::Max:
+      return s.max;
+    case GridStat::Percentiles: {
+      std::vector<double> pm;
+      pm.reserve(nt * n_pct);
+      for (std::size_t k = 0; k < nt; ++k)
+        for (std::size_t q = 0; q < n_pct; ++q) pm.push_back(s.percentiles[q][k]);
+      return pm;
+    }
+    case GridStat::PercentilesMcse: {
+      std::vector<double> pe;
+      pe.reserve(nt * n_pct);
+      for (std::size_t k = 0; k < nt; ++k)
+        for (std::size_t q = 0; q < n_pct; ++q)
+          pe.push_back(q < s.percentiles_mcse.size() && k < s.percentiles_mcse[q].size()
+                           ? s.percentiles_mcse[q][k]
+                           : std::nan(""));
+      return pe;
+    }
+  }
+  return {};
+}
 
 void write_time_coordinates(const io::H5Location& g, const std::vector<double>& grid_t_s,
                             const std::vector<double>& percentiles) {
@@ -142,19 +173,38 @@ void write_timeseries(const io::H5Location& g, const std::vector<double>& grid_t
   g.write("t_s", grid_t_s, "s", "time since launch of each grid point (= time)", {"time"});
   g.write("percentiles", percentiles, "%",
           "percentiles of the *_percentiles columns (= percentile)", {"percentile"});
-  write_grid(g, "altitude", "altitude", kAloft, s.altitude, percentiles.size(), "m", false);
-  write_grid(g, "v_up", "vertical speed", kAloft, s.v_up, percentiles.size(), "m/s", false);
-  write_grid(g, "altitude_all", "altitude", kAllHeld, s.altitude_all, percentiles.size(), "m",
-             true);
-  write_grid(g, "v_up_all", "vertical speed", kAllHeld, s.v_up_all, percentiles.size(), "m/s",
-             true);
-  for (const char* a : {"altitude_mean", "altitude_all_mean", "altitude_all_min",
-                        "altitude_all_max", "altitude_percentiles", "altitude_all_percentiles"})
-    g.attribute_of(a, "standard_name", "height_above_reference_ellipsoid");
-  g.write("n_aloft", s.altitude.n, "1", "kept members still aloft at each grid point", {"time"});
-  g.write("n_all", s.altitude_all.n, "1",
-          "kept members aloft or on the ground (the *_all statistics) at each grid point",
-          {"time"});
+  const std::size_t n_pct = percentiles.size();
+  for (std::size_t k = 0; k < std::size(kGridMembers); ++k) {
+    const GridMembers& set = kGridMembers[k];
+    for (const GridSeries& gs : kGridSeries) {
+      const SeriesColumn& c = series_column(gs.series);
+      const GridStats& st = s.*(gs.stats[k]);
+      for (const GridStatistic& x : kGridStatistics) {
+        if (x.held_only && !set.held) continue;
+        const std::string name = grid_dataset_name(c, set, x);
+        const std::vector<double> v = grid_values(st, x.stat, n_pct);
+        if (x.percentile)
+          g.write_2d(name, v, st.mean.size(), n_pct, c.units,
+                     grid_long_name(c, set, x) + " [time][percentile]", {"time", "percentile"},
+                     true);
+        else
+          g.write(name, v, c.units, grid_long_name(c, set, x), {"time"});
+      }
+    }
+  }
+  for (std::size_t k = 0; k < std::size(kGridMembers); ++k)
+    for (const GridSeries& gs : kGridSeries) {
+      const SeriesColumn& c = series_column(gs.series);
+      if (*c.standard_name == '\0') continue;
+      for (const GridStatistic& x : kGridStatistics)
+        if (x.value && !(x.held_only && !kGridMembers[k].held))
+          g.attribute_of(grid_dataset_name(c, kGridMembers[k], x), "standard_name",
+                         c.standard_name);
+    }
+  // The counts: members with a value, of the first grid series.
+  for (std::size_t k = 0; k < std::size(kGridMembers); ++k)
+    g.write(kGridMembers[k].count_name, (s.*(kGridSeries[0].stats[k])).n, "1",
+            std::string(kGridMembers[k].count_long_name) + " at each grid point", {"time"});
 }
 
 std::vector<double> cell_centres(const std::vector<double>& edges) {
@@ -163,78 +213,250 @@ std::vector<double> cell_centres(const std::vector<double>& edges) {
   return c;
 }
 
+namespace {
+
+using LV = LandingView;
+template <class T, class F>
+std::vector<double> each(const std::vector<T>& xs, F f) {
+  std::vector<double> v;
+  v.reserve(xs.size());
+  for (const T& x : xs) v.push_back(f(x));
+  return v;
+}
+
+const LandingDataset kLandingDatasets[] = {
+    {"n", "1", "non-failed members that ended on the ground (landed or cut down)", "",
+     [](const LV& l) { return static_cast<double>(l.zone.n); }},
+    {"mean_lat_deg", "degrees_north", "mean landing point, latitude (WGS84)", "",
+     [](const LV& l) { return l.zone.mean_lat_deg; }},
+    {"mean_lon_deg", "degrees_east", "mean landing point, longitude (WGS84)", "",
+     [](const LV& l) { return l.zone.mean_lon_deg; }},
+    {"covariance_km2", "km^2",
+     "covariance of (east, north) in the azimuthal equidistant frame at the mean", "axis, axis2",
+     nullptr,
+     [](const LV& l) {
+       const LandingZone& z = l.zone;
+       return std::vector<double>{z.cov_ee_km2, z.cov_en_km2, z.cov_en_km2, z.cov_nn_km2};
+     }},
+    {"ellipse", "1", "k of the k-sigma ellipse (= ellipse_sigma)", "ellipse", nullptr,
+     [](const LV& l) { return each(l.zone.ellipses, [](const Ellipse& e) { return e.sigma; }); },
+     true},
+    {"ellipse_sigma", "1", "k of the k-sigma ellipses (Mahalanobis distance)", "ellipse", nullptr,
+     [](const LV& l) { return each(l.zone.ellipses, [](const Ellipse& e) { return e.sigma; }); }},
+    {"ellipse_semi_major_km", "km", "semi-major axis of each ellipse", "ellipse", nullptr,
+     [](const LV& l) {
+       return each(l.zone.ellipses, [](const Ellipse& e) { return e.semi_major_km; });
+     }},
+    {"ellipse_semi_minor_km", "km", "semi-minor axis of each ellipse", "ellipse", nullptr,
+     [](const LV& l) {
+       return each(l.zone.ellipses, [](const Ellipse& e) { return e.semi_minor_km; });
+     }},
+    {"ellipse_azimuth_deg", "degree", "major-axis azimuth, clockwise from north, in [0, 180)",
+     "ellipse", nullptr,
+     [](const LV& l) {
+       return each(l.zone.ellipses, [](const Ellipse& e) { return e.azimuth_deg; });
+     }},
+    {"cep50_km", "km", "median geodesic distance from the mean point", "",
+     [](const LV& l) { return l.zone.cep50_km; }},
+    {"cep90_km", "km", "90th percentile distance from the mean point", "",
+     [](const LV& l) { return l.zone.cep90_km; }},
+    // Monte Carlo errors (statistics_mcse.hpp): asymptotic, deterministic.
+    {"mean_east_km_mcse", "km",
+     "Monte Carlo standard error of the mean point, east (s_e / sqrt(n))", "",
+     [](const LV& l) { return l.errors.mean_east_mcse_km; }},
+    {"mean_north_km_mcse", "km",
+     "Monte Carlo standard error of the mean point, north (s_n / sqrt(n))", "",
+     [](const LV& l) { return l.errors.mean_north_mcse_km; }},
+    {"cep50_km_mcse", "km",
+     "Monte Carlo standard error of cep50_km: order-statistic (binomial) 95 % interval of the "
+     "distances from the mean point / (2 x 1.96)",
+     "", [](const LV& l) { return l.errors.cep50.mcse; }},
+    {"cep90_km_mcse", "km",
+     "Monte Carlo standard error of cep90_km: order-statistic (binomial) 95 % interval of the "
+     "distances from the mean point / (2 x 1.96)",
+     "", [](const LV& l) { return l.errors.cep90.mcse; }},
+    {"cep_ci95_km", "km",
+     "cep50 low, high, cep90 low, high: the order-statistic (binomial) 95 % interval of the "
+     "distances from the mean point",
+     "cep_bound", nullptr,
+     [](const LV& l) {
+       const LandingErrors& e = l.errors;
+       return std::vector<double>{e.cep50.lo, e.cep50.hi, e.cep90.lo, e.cep90.hi};
+     }},
+    {"ellipse_semi_major_km_mcse", "km",
+     "Monte Carlo standard error of each semi-major axis (delta method, sample fourth moments)",
+     "ellipse", nullptr,
+     [](const LV& l) {
+       return each(l.errors.ellipses, [](const EllipseError& e) { return e.semi_major_mcse_km; });
+     }},
+    {"ellipse_semi_minor_km_mcse", "km",
+     "Monte Carlo standard error of each semi-minor axis (delta method, sample fourth moments)",
+     "ellipse", nullptr,
+     [](const LV& l) {
+       return each(l.errors.ellipses, [](const EllipseError& e) { return e.semi_minor_mcse_km; });
+     }},
+    {"ellipse_azimuth_deg_mcse", "degree",
+     "Monte Carlo standard error of the major-axis azimuth (delta method)", "ellipse", nullptr,
+     [](const LV& l) {
+       return each(l.errors.ellipses, [](const EllipseError& e) { return e.azimuth_mcse_deg; });
+     }},
+    {"east_km", "km", "each landing, east of the mean point", "landing", nullptr,
+     [](const LV& l) { return l.zone.east_km; }},
+    {"north_km", "km", "each landing, north of the mean point", "landing", nullptr,
+     [](const LV& l) { return l.zone.north_km; }},
+    {"cell_km", "km", "probability grid cell size", "", [](const LV& l) { return l.zone.cell_km; }},
+    {"grid_east_edges_km", "km", "cell edges, east", "grid_east_edge", nullptr,
+     [](const LV& l) { return l.zone.east_edges_km; }},
+    {"grid_north_edges_km", "km", "cell edges, north", "grid_north_edge", nullptr,
+     [](const LV& l) { return l.zone.north_edges_km; }},
+    {"grid_north", "km", "probability cell centre, north of the mean point", "grid_north", nullptr,
+     [](const LV& l) { return cell_centres(l.zone.north_edges_km); }, true},
+    {"grid_east", "km", "probability cell centre, east of the mean point", "grid_east", nullptr,
+     [](const LV& l) { return cell_centres(l.zone.east_edges_km); }, true},
+    {"probability", "1", "fraction of the landings in each cell [north][east]",
+     "grid_north, grid_east", nullptr, [](const LV& l) { return l.zone.probability; }},
+    {"probability_mcse", "1",
+     "Monte Carlo standard error of each cell's fraction, sqrt(p (1 - p) / n)",
+     "grid_north, grid_east", nullptr, [](const LV& l) { return l.errors.probability_mcse; }},
+};
+
+// The dimensions of a comma-separated list.
+io::Dims split_dims(std::string_view dims) {
+  io::Dims out;
+  while (!dims.empty()) {
+    const std::size_t comma = dims.find(',');
+    out.emplace_back(dims.substr(0, comma));
+    dims = comma == std::string_view::npos ? std::string_view() : dims.substr(comma + 2);
+  }
+  return out;
+}
+
+// The length of a /landing dimension.
+std::size_t landing_dim_size(const std::string& dim, const LandingZone& z) {
+  const auto cells = [](const std::vector<double>& edges) {
+    return edges.empty() ? std::size_t{0} : edges.size() - 1;
+  };
+  if (dim == "grid_north") return cells(z.north_edges_km);
+  if (dim == "grid_east") return cells(z.east_edges_km);
+  return 2;  // axis, axis2: east, north
+}
+
+}  // namespace
+
+std::span<const LandingDataset> landing_datasets() {
+  return kLandingDatasets;
+}
+
 void write_landing(const io::H5Location& g, const LandingZone& z) {
-  g.write_scalar("n", static_cast<double>(z.n), "1",
-                 "non-failed members that ended on the ground (landed or cut down)");
-  g.write_scalar("mean_lat_deg", z.mean_lat_deg, "degrees_north",
-                 "mean landing point, latitude (WGS84)");
-  g.write_scalar("mean_lon_deg", z.mean_lon_deg, "degrees_east",
-                 "mean landing point, longitude (WGS84)");
-  g.write_2d("covariance_km2", {z.cov_ee_km2, z.cov_en_km2, z.cov_en_km2, z.cov_nn_km2}, 2, 2,
-             "km^2", "covariance of (east, north) in the azimuthal equidistant frame at the mean",
-             {"axis", "axis2"});
-  std::vector<double> ks, a, b, az;
-  for (const Ellipse& e : z.ellipses) {
-    ks.push_back(e.sigma);
-    a.push_back(e.semi_major_km);
-    b.push_back(e.semi_minor_km);
-    az.push_back(e.azimuth_deg);
-  }
-  g.write_coordinate("ellipse", ks, "1", "k of the k-sigma ellipse (= ellipse_sigma)");
-  const io::Dims ellipse{"ellipse"};
-  g.write("ellipse_sigma", ks, "1", "k of the k-sigma ellipses (Mahalanobis distance)", ellipse);
-  g.write("ellipse_semi_major_km", a, "km", "semi-major axis of each ellipse", ellipse);
-  g.write("ellipse_semi_minor_km", b, "km", "semi-minor axis of each ellipse", ellipse);
-  g.write("ellipse_azimuth_deg", az, "degree",
-          "major-axis azimuth, clockwise from north, in [0, 180)", ellipse);
-  g.write_scalar("cep50_km", z.cep50_km, "km", "median geodesic distance from the mean point");
-  g.write_scalar("cep90_km", z.cep90_km, "km", "90th percentile distance from the mean point");
-  // Monte Carlo errors (statistics_mcse.hpp): asymptotic, deterministic.
   const LandingErrors e = landing_errors(z);
-  g.write_scalar("mean_east_km_mcse", e.mean_east_mcse_km, "km",
-                 "Monte Carlo standard error of the mean point, east (s_e / sqrt(n))");
-  g.write_scalar("mean_north_km_mcse", e.mean_north_mcse_km, "km",
-                 "Monte Carlo standard error of the mean point, north (s_n / sqrt(n))");
-  const char* const order =
-      "order-statistic (binomial) 95 % interval of the distances from the mean point";
-  g.write_scalar("cep50_km_mcse", e.cep50.mcse, "km",
-                 std::string("Monte Carlo standard error of cep50_km: ") + order + " / (2 x 1.96)");
-  g.write_scalar("cep90_km_mcse", e.cep90.mcse, "km",
-                 std::string("Monte Carlo standard error of cep90_km: ") + order + " / (2 x 1.96)");
-  g.write("cep_ci95_km", std::vector<double>{e.cep50.lo, e.cep50.hi, e.cep90.lo, e.cep90.hi},
-          "km", std::string("cep50 low, high, cep90 low, high: the ") + order, {"cep_bound"});
-  std::vector<double> ea, eb, eaz;
-  for (const EllipseError& x : e.ellipses) {
-    ea.push_back(x.semi_major_mcse_km);
-    eb.push_back(x.semi_minor_mcse_km);
-    eaz.push_back(x.azimuth_mcse_deg);
+  const LandingView view{z, e};
+  for (const LandingDataset& d : kLandingDatasets) {
+    if (d.scalar != nullptr) {
+      g.write_scalar(d.name, d.scalar(view), d.units, d.long_name);
+      continue;
+    }
+    const io::Dims dims = split_dims(d.dims);
+    if (d.coordinate)
+      g.write_coordinate(d.name, d.values(view), d.units, d.long_name);
+    else if (dims.size() == 2)
+      g.write_2d(d.name, d.values(view), landing_dim_size(dims[0], z),
+                 landing_dim_size(dims[1], z), d.units, d.long_name, dims);
+    else
+      g.write(d.name, d.values(view), d.units, d.long_name, dims);
   }
-  g.write("ellipse_semi_major_km_mcse", ea, "km",
-          "Monte Carlo standard error of each semi-major axis (delta method, sample fourth "
-          "moments)",
-          ellipse);
-  g.write("ellipse_semi_minor_km_mcse", eb, "km",
-          "Monte Carlo standard error of each semi-minor axis (delta method, sample fourth "
-          "moments)",
-          ellipse);
-  g.write("ellipse_azimuth_deg_mcse", eaz, "degree",
-          "Monte Carlo standard error of the major-axis azimuth (delta method)", ellipse);
-  g.write("east_km", z.east_km, "km", "each landing, east of the mean point", {"landing"});
-  g.write("north_km", z.north_km, "km", "each landing, north of the mean point", {"landing"});
-  g.write_scalar("cell_km", z.cell_km, "km", "probability grid cell size");
-  g.write("grid_east_edges_km", z.east_edges_km, "km", "cell edges, east", {"grid_east_edge"});
-  g.write("grid_north_edges_km", z.north_edges_km, "km", "cell edges, north", {"grid_north_edge"});
-  const std::size_t ne = z.east_edges_km.empty() ? 0 : z.east_edges_km.size() - 1;
-  const std::size_t nn = z.north_edges_km.empty() ? 0 : z.north_edges_km.size() - 1;
-  g.write_coordinate("grid_north", cell_centres(z.north_edges_km), "km",
-                     "probability cell centre, north of the mean point");
-  g.write_coordinate("grid_east", cell_centres(z.east_edges_km), "km",
-                     "probability cell centre, east of the mean point");
-  g.write_2d("probability", z.probability, nn, ne, "1",
-             "fraction of the landings in each cell [north][east]", {"grid_north", "grid_east"});
-  g.write_2d("probability_mcse", e.probability_mcse, nn, ne, "1",
-             "Monte Carlo standard error of each cell's fraction, sqrt(p (1 - p) / n)",
-             {"grid_north", "grid_east"});
+}
+
+void write_tracks(const io::H5Location& g, const EnsembleRun& r,
+                  const std::vector<double>& track_t_s) {
+  std::vector<std::int64_t> ids;
+  for (const MemberRecord& m : r.members) ids.push_back(m.id);
+  g.write_int_coordinate("member", ids, "1", "member id (RNG key)");
+  g.write_coordinate("time", track_t_s, "s", "time since launch (each member's own launch)");
+  g.attribute_of("time", "axis", "T");
+  g.write("t_s", track_t_s, "s", "time since launch of each track point (= time)", {"time"});
+  const bool compress = !r.members.empty();
+  for (const SeriesColumn& c : kSeriesColumns)
+    if (!c.on_grid)
+      g.write_2d(c.name, series_doubles(r, c.series), r.members.size(), r.n_track, c.units,
+                 c.long_name, {"member", "time"}, compress);
+  for (const SeriesColumn& c : kSeriesColumns)
+    if (!c.on_grid && *c.standard_name != '\0')
+      g.attribute_of(c.name, "standard_name", c.standard_name);
+}
+
+namespace {
+
+std::string members_markdown() {
+  std::string out = "| dataset | dims | units | meaning |\n|---|---|---|---|\n";
+  out += "| `member` | member | 1 | coordinate variable: the member ids (= `id`) |\n";
+  for (const MemberColumn& c : kMemberColumns)
+    out += fmt::format("| `{}` | member | {} | {}: {} |\n", c.name, c.units,
+                       c.integer != nullptr ? "int64" : "string", c.long_name);
+  for (const MemberField& f : kMemberFields)
+    out += fmt::format("| `{}` | member | {} | {} |\n", f.name, f.units, f.long_name);
+  return out;
+}
+
+std::string timeseries_markdown() {
+  std::string out = "| dataset | dims | units | meaning |\n|---|---|---|---|\n";
+  out += "| `time` | time | s | coordinate variable: time since each member's launch, 0, step, "
+         "..., duration (`axis = \"T\"`) |\n"
+         "| `percentile` | percentile | % | coordinate variable: the percentiles of the "
+         "`*_percentiles` columns |\n"
+         "| `t_s`, `percentiles` | time, percentile | s, % | the same values under their "
+         "format-2 names |\n";
+  for (std::size_t k = 0; k < std::size(kGridMembers); ++k) {
+    const GridMembers& set = kGridMembers[k];
+    for (const GridSeries& gs : kGridSeries) {
+      const SeriesColumn& c = series_column(gs.series);
+      for (const GridStatistic& x : kGridStatistics) {
+        if (x.held_only && !set.held) continue;
+        const bool standard = x.value && *c.standard_name != '\0';
+        out += fmt::format("| `{}` | {} | {} | {}{}{} |\n", grid_dataset_name(c, set, x),
+                           x.percentile ? "time, percentile" : "time", c.units,
+                           grid_long_name(c, set, x),
+                           x.percentile ? "; chunked, deflate-compressed" : "",
+                           standard ? fmt::format("; `standard_name = \"{}\"`", c.standard_name)
+                                    : std::string());
+      }
+    }
+    out += fmt::format("| `{}` | time | 1 | {} at each grid point |\n", set.count_name,
+                       set.count_long_name);
+  }
+  return out;
+}
+
+std::string landing_markdown() {
+  std::string out = "| dataset | dims | units | meaning |\n|---|---|---|---|\n";
+  for (const LandingDataset& d : kLandingDatasets)
+    out += fmt::format("| `{}` | {} | {} | {}{} |\n", d.name, d.dims, d.units,
+                       d.coordinate ? "coordinate variable: " : "", d.long_name);
+  return out;
+}
+
+std::string tracks_markdown() {
+  std::string out = "| dataset | dims | units | meaning |\n|---|---|---|---|\n";
+  out += "| `member` | member | 1 | coordinate variable: member id (RNG key) |\n"
+         "| `time` | time | s | coordinate variable: time since each member's launch, every "
+         "`track_step_s` (`axis = \"T\"`) |\n"
+         "| `t_s` | time | s | the same values (= `time`) |\n";
+  for (const SeriesColumn& c : kSeriesColumns)
+    if (!c.on_grid)
+      out += fmt::format("| `{}` | member, time | {} | {}; chunked, deflate-compressed; "
+                         "`standard_name = \"{}\"` |\n",
+                         c.name, c.units, c.long_name, c.standard_name);
+  return out;
+}
+
+}  // namespace
+
+std::string datasets_markdown(std::string_view table) {
+  if (table == "members") return members_markdown();
+  if (table == "timeseries") return timeseries_markdown();
+  if (table == "landing") return landing_markdown();
+  if (table == "tracks") return tracks_markdown();
+  throw InputError(
+      fmt::format("no dataset table '{}' (members, timeseries, landing, tracks)", table));
 }
 
 }  // namespace sabat::ensemble

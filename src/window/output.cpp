@@ -208,51 +208,39 @@ void write_window_timeseries(const io::H5Location& g, const PreparedWindow& w,
   candidate_times(g, r);
   const io::Dims ct{"candidate", "time"};
   const io::Dims ctp{"candidate", "time", "percentile"};
-  struct Grid {
-    const char* name;
-    const char* long_name;
-    const char* units;
-    const char* over;
-    ensemble::GridStats ensemble::EnsembleStatistics::*stats;
-    bool min_max;
-  };
-  using ES = ensemble::EnsembleStatistics;
-  const Grid grids[] = {
-      {"altitude", "altitude", "m", ensemble::kAloft, &ES::altitude, false},
-      {"v_up", "vertical speed", "m/s", ensemble::kAloft, &ES::v_up, false},
-      {"altitude_all", "altitude", "m", ensemble::kAllHeld, &ES::altitude_all, true},
-      {"v_up_all", "vertical speed", "m/s", ensemble::kAllHeld, &ES::v_up_all, true},
-  };
-  for (const Grid& gr : grids) {
-    std::vector<double> mean, sd, mn, mx, pm;
+  // The ensemble file's statistics (ensemble/schema.hpp) stacked over the
+  // candidates, those that kGridStatistics marks for the window file.
+  for (std::size_t k = 0; k < std::size(ensemble::kGridMembers); ++k) {
+    const ensemble::GridMembers& set = ensemble::kGridMembers[k];
+    for (const ensemble::GridSeries& gs : ensemble::kGridSeries) {
+      const ensemble::SeriesColumn& col = ensemble::series_column(gs.series);
+      for (const ensemble::GridStatistic& x : ensemble::kGridStatistics) {
+        if (!x.window || (x.held_only && !set.held)) continue;
+        std::vector<double> v;
+        for (const CandidateResult& c : r.candidates) {
+          const std::vector<double> one =
+              ensemble::grid_values(c.statistics.*(gs.stats[k]), x.stat, np);
+          v.insert(v.end(), one.begin(), one.end());
+        }
+        const std::string name = ensemble::grid_dataset_name(col, set, x);
+        const std::string ln = ensemble::grid_long_name(col, set, x);
+        if (x.percentile)
+          g.write_nd(name, v, {nc, nt, np}, col.units, ln + " [candidate][time][percentile]", ctp,
+                     true);
+        else
+          g.write_nd(name, v, {nc, nt}, col.units, ln, ct, true);
+      }
+    }
+  }
+  for (std::size_t k = 0; k < std::size(ensemble::kGridMembers); ++k) {
+    std::vector<std::int64_t> n;
     for (const CandidateResult& c : r.candidates) {
-      const ensemble::GridStats& s = c.statistics.*(gr.stats);
-      mean.insert(mean.end(), s.mean.begin(), s.mean.end());
-      sd.insert(sd.end(), s.std.begin(), s.std.end());
-      mn.insert(mn.end(), s.min.begin(), s.min.end());
-      mx.insert(mx.end(), s.max.begin(), s.max.end());
-      for (std::size_t k = 0; k < nt; ++k)
-        for (std::size_t q = 0; q < np; ++q) pm.push_back(s.percentiles[q][k]);
+      const ensemble::GridStats& st = c.statistics.*(ensemble::kGridSeries[0].stats[k]);
+      n.insert(n.end(), st.n.begin(), st.n.end());
     }
-    const std::string n = gr.name, ln = gr.long_name, over = gr.over;
-    g.write_nd(n + "_mean", mean, {nc, nt}, gr.units, ln + ": mean " + over, ct, true);
-    g.write_nd(n + "_std", sd, {nc, nt}, gr.units,
-               ln + ": sample standard deviation (n - 1) " + over, ct, true);
-    if (gr.min_max) {
-      g.write_nd(n + "_min", mn, {nc, nt}, gr.units, ln + ": minimum " + over, ct, true);
-      g.write_nd(n + "_max", mx, {nc, nt}, gr.units, ln + ": maximum " + over, ct, true);
-    }
-    g.write_nd(n + "_percentiles", pm, {nc, nt, np}, gr.units,
-               ln + ": percentiles " + over + " [candidate][time][percentile]", ctp, true);
+    g.write_nd(ensemble::kGridMembers[k].count_name, n, {nc, nt}, "1",
+               ensemble::kGridMembers[k].count_long_name, ct, true);
   }
-  std::vector<std::int64_t> aloft, all;
-  for (const CandidateResult& c : r.candidates) {
-    aloft.insert(aloft.end(), c.statistics.altitude.n.begin(), c.statistics.altitude.n.end());
-    all.insert(all.end(), c.statistics.altitude_all.n.begin(), c.statistics.altitude_all.n.end());
-  }
-  g.write_nd("n_aloft", aloft, {nc, nt}, "1", "kept members still aloft", ct, true);
-  g.write_nd("n_all", all, {nc, nt}, "1",
-             "kept members aloft or on the ground (the *_all statistics)", ct, true);
 }
 
 void write_window_scalars(const io::H5Location& g, const PreparedWindow& w, const WindowResult& r) {

@@ -407,6 +407,51 @@ class SchemaTest(unittest.TestCase):
             self.assertEqual(r.returncode, 0, f"{cmd}: {r.stderr}")
             self.assertGreater(common.png_size(png)[0], 500)
 
+    def test_reader_finds_the_datasets_from_the_file(self):
+        """sabat-plot takes the time-grid statistics from the file's datasets
+        and their long_name/units (the C++ tables), not from a list of its
+        own: the file's quantities are the table's (altitude, v_up, over the
+        members aloft and over all), and a quantity added to the file (as a
+        new row of kSeriesColumns would add it) is found and read as bands
+        without an edit to the package."""
+        with reader.SabatFile(self.ensemble, "sabat-ensemble") as f:
+            series = f.grid_series()
+            self.assertEqual(list(series), ["altitude", "altitude_all", "v_up", "v_up_all"])
+            self.assertEqual(series["altitude"]["units"], "m")
+            self.assertEqual(series["v_up_all"]["long_name"], "vertical speed")
+            self.assertEqual(list(series["altitude"]["statistics"]),
+                             ["mean", "mean_mcse", "percentiles", "percentiles_mcse", "std"])
+            self.assertEqual(list(series["altitude_all"]["statistics"]),
+                             ["max", "mean", "mean_mcse", "min", "percentiles",
+                              "percentiles_mcse", "std"])
+            table = f.datasets("timeseries")
+            self.assertEqual(table["n_aloft"]["units"], "1")
+            self.assertEqual(table["altitude_percentiles"]["shape"], (181, 5))
+        copy = os.path.join(self.dir, "new-quantity.h5")
+        with h5py.File(self.ensemble, "r") as a, h5py.File(copy, "w") as b:
+            for k, v in a.attrs.items():
+                b.attrs[k] = v
+            a.copy("timeseries", b)
+            ts = b["timeseries"]
+            n_t, n_p = ts["altitude_percentiles"].shape
+            for stat, shape in (("mean", (n_t,)), ("std", (n_t,)), ("percentiles", (n_t, n_p))):
+                ds = ts.create_dataset(f"gas_mass_{stat}", data=np.full(shape, 7.0))
+                ds.attrs["units"] = "kg"
+                ds.attrs["long_name"] = f"gas mass: {stat} over the kept members aloft"
+        with reader.SabatFile(copy, "sabat-ensemble") as f:
+            gas = f.grid_series()["gas_mass"]
+            self.assertEqual(gas["units"], "kg")
+            self.assertEqual(gas["long_name"], "gas mass")
+            bands = eplot.read_bands(f, "gas_mass")
+            np.testing.assert_array_equal(bands["p50"], np.full(n_t, 7.0))
+            with self.assertRaises(reader.SabatFileError) as e:
+                eplot.read_bands(f, "film_temperature")
+            self.assertIn("gas_mass", str(e.exception))
+        # Files of format 1 (no long_name: description) read the same way.
+        with reader.SabatFile(os.path.join(OLD, "ensemble.h5"), "sabat-ensemble") as f:
+            self.assertIn("altitude", f.grid_series())
+            self.assertIn("p95", eplot.read_bands(f, "altitude"))
+
 
 if __name__ == "__main__":
     unittest.main()

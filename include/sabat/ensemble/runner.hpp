@@ -180,12 +180,57 @@ struct EnsembleRun {
   int threads = 1;
   double wall_s = 0.0;  //!< [s] of the parallel loop
 
-  //! Floats of one member's series: 2 n_grid + 3 n_track.
-  std::size_t record_floats() const { return 2 * n_grid + 3 * n_track; }
+  //! Floats of one member's series: n_grid per grid series, n_track per
+  //! track series of kSeriesColumns (2 n_grid + 3 n_track).
+  std::size_t record_floats() const;
 };
 
 //! A member's series, in the order of its record.
 enum class Series { Altitude, VUp, TrackLat, TrackLon, TrackAlt };
+
+//! One series of the members' records, described once: the run's buffer
+//! that holds it for every member, its axis and what it is. The table
+//! drives the record layout (offsets, lengths, the buffers' sizes and
+//! copies, the packed member images of run_buffer.cpp), the /tracks
+//! datasets and the names of the /timeseries statistics (schema.hpp,
+//! kGridSeries). A new series is a Series value, a buffer of EnsembleRun,
+//! and one row here (the runner samples its trajectory column into it).
+struct SeriesColumn {
+  Series series;
+  std::vector<float> EnsembleRun::*values;  //!< [member][point]
+  std::vector<double> flight::Trajectory::*source;  //!< the trajectory column it samples
+  bool on_grid;                //!< on the statistics' time grid (else on the track's)
+  const char* name;            //!< dataset in /tracks; on the grid: the /timeseries prefix
+  const char* units;           //!< UDUNITS
+  const char* long_name;       //!< of the dataset (on the grid: of the quantity)
+  const char* standard_name;   //!< CF standard name ("" when none applies)
+  //! On the grid: the value a member that ended on the ground is held at
+  //! after its flight time (the *_all statistics); nullptr: 0.
+  double flight::FlightSummary::*held_at = nullptr;
+};
+
+inline constexpr SeriesColumn kSeriesColumns[] = {
+    {Series::Altitude, &EnsembleRun::altitude_m, &flight::Trajectory::altitude_m, true, "altitude", "m", "altitude",
+     "height_above_reference_ellipsoid", &flight::FlightSummary::final_altitude_m},
+    {Series::VUp, &EnsembleRun::v_up_mps, &flight::Trajectory::v_up_mps, true, "v_up", "m/s", "vertical speed", ""},
+    {Series::TrackLat, &EnsembleRun::track_lat_deg, &flight::Trajectory::lat_deg, false, "lat_deg", "degrees_north",
+     "latitude [member][point], NaN once ended", "latitude"},
+    {Series::TrackLon, &EnsembleRun::track_lon_deg, &flight::Trajectory::lon_deg, false, "lon_deg", "degrees_east",
+     "longitude [member][point]", "longitude"},
+    {Series::TrackAlt, &EnsembleRun::track_alt_m, &flight::Trajectory::altitude_m, false, "altitude_m", "m",
+     "altitude [member][point]", "height_above_reference_ellipsoid"},
+};
+
+static_assert([] {
+  for (std::size_t i = 0; i < std::size(kSeriesColumns); ++i)
+    if (static_cast<std::size_t>(kSeriesColumns[i].series) != i) return false;
+  return true;
+}(), "kSeriesColumns is in the order of Series");
+
+//! The row of a series (the table is in the order of Series).
+constexpr const SeriesColumn& series_column(Series s) {
+  return kSeriesColumns[static_cast<std::size_t>(s)];
+}
 //! Values [first, first + n) of series `s` of member slot `slot` into `out`
 //! (from memory or the scratch file; RunError on a scratch read failure).
 void read_series(const EnsembleRun& r, std::size_t slot, Series s, std::size_t first, std::size_t n,

@@ -3,14 +3,25 @@
 // ensemble files (docs/output-ensemble.md) and launch-window files
 // (docs/output-window.md) share.
 //
-// kMemberFields is the table of the per-member summary values: every double
-// of a member's result with its dataset name, CF units and long name. It
-// drives the member datasets of both file kinds (write_members), the packed
-// member images of a distributed run (run_buffer.cpp) and, through the
-// attributes the writer stores, the Python reader (scripts/sabatplot). A new
-// summary value is added here, once.
+// Each dataset is described once, in a table:
+//   * kMemberFields: the per-member summary values, every double of a
+//     member's result with its dataset name, CF units and long name. It
+//     drives the member datasets of both file kinds (write_members), the
+//     packed member images of a distributed run (run_buffer.cpp) and,
+//     through the attributes the writer stores, the Python reader
+//     (scripts/sabatplot). A new summary value is added here, once.
+//   * member_columns(): the members' integer and string datasets.
+//   * kGridSeries x kGridMembers x kGridStatistics: the time-grid statistics
+//     of /timeseries (ensemble and window files); the series themselves are
+//     kSeriesColumns (runner.hpp), which also gives /tracks.
+//   * landing_datasets(): the landing zone (/landing).
+// The tables drive the writers, the generated tables of
+// docs/output-ensemble.md (test EnsembleDatasets.DocsTablesAreTheGeneratedOnes)
+// and, through the units and long_name attributes they write, sabat-plot.
 
 #include <cstddef>
+#include <cstdint>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -128,8 +139,20 @@ inline double& field_ref(const MemberField& f, MemberRecord& m) {
 //! The table entry of a name, nullptr when none.
 const MemberField* find_member_field(std::string_view name);
 
-//! The members group: id, sounding_index, kept, failed, rejected, status_code,
-//! status, message, steps, rhs_evaluations, every kMemberFields value, the sampled parameters
+//! One integer or string dataset of /members beside kMemberFields (the
+//! flags, counts and status of each member), in output order.
+struct MemberColumn {
+  const char* name;
+  const char* units;
+  const char* long_name;
+  std::int64_t (*integer)(const MemberRecord&) = nullptr;  //!< an int64 dataset
+  std::string (*text)(const MemberRecord&) = nullptr;      //!< else a string dataset
+};
+//! id, sounding_index, kept, failed, rejected, status_code, status, message, steps, rhs_evaluations.
+std::span<const MemberColumn> member_columns();
+
+//! The members group: the coordinate `member`, every member_columns() and
+//! kMemberFields dataset, the sampled parameters
 //! (parameter_names/units/distributions, sampled [member][parameter]); the
 //! group attributes "fields", "field_units" and "field_long_names" list the
 //! kMemberFields datasets. Dimensions: member, parameter.
@@ -141,22 +164,113 @@ void write_time_coordinates(const io::H5Location& g, const std::vector<double>& 
                             const std::vector<double>& percentiles);
 
 //! The long-name tails of the two kinds of time-grid statistics.
-extern const char* const kAloft;    //!< over the kept members aloft
-extern const char* const kAllHeld;  //!< over all kept members, landed ones held on the ground
+inline constexpr char kAloft[] = "over the kept members aloft";
+inline constexpr char kAllHeld[] =
+    "over all kept members, those on the ground held at their landing altitude with vertical "
+    "speed 0";
 
-//! The time-grid statistics of altitude and vertical speed: the coordinates
-//! time and percentile, t_s, percentiles, <what>_mean, _std, _percentiles
-//! [time][percentile] (compressed) over the members aloft, the same with
-//! _min, _max as <what>_all_* over all kept members (landed ones held on the
-//! ground), n_aloft, n_all. Dimensions: time, percentile.
+//! The two member sets of the time-grid statistics (docs/output-ensemble.md,
+//! "/timeseries"): the members aloft, and all kept members with those on the
+//! ground held there (kSeriesColumns::held_at).
+struct GridMembers {
+  const char* suffix;           //!< after the series name: "" or "_all"
+  const char* over;             //!< long-name tail
+  bool held;                    //!< members on the ground held there; _min and _max written
+  const char* count_name;       //!< the dataset of the members with a value
+  const char* count_long_name;  //!< its long name (ensemble files add " at each grid point")
+};
+inline constexpr GridMembers kGridMembers[] = {
+    {"", kAloft, false, "n_aloft", "kept members still aloft"},
+    {"_all", kAllHeld, true, "n_all", "kept members aloft or on the ground (the *_all statistics)"},
+};
+
+//! A member series on the time grid (kSeriesColumns, on_grid) and where
+//! EnsembleStatistics keeps its statistics over each kGridMembers set.
+struct GridSeries {
+  Series series;
+  GridStats EnsembleStatistics::*stats[std::size(kGridMembers)];
+};
+inline constexpr GridSeries kGridSeries[] = {
+    {Series::Altitude, {&EnsembleStatistics::altitude, &EnsembleStatistics::altitude_all}},
+    {Series::VUp, {&EnsembleStatistics::v_up, &EnsembleStatistics::v_up_all}},
+};
+
+//! One statistic of a grid series over a member set: dataset
+//! <series><suffix>_<name>, long name "<quantity>: <phrase> <over>".
+enum class GridStat { Mean, Std, MeanMcse, Min, Max, Percentiles, PercentilesMcse };
+struct GridStatistic {
+  GridStat stat;
+  const char* name;
+  const char* phrase;
+  bool held_only;      //!< only over the held set (GridMembers::held)
+  bool percentile;     //!< one value per percentile (dimension percentile last)
+  bool value;          //!< a value of the quantity (carries its CF standard_name)
+  bool window;         //!< also in the window file's /timeseries
+};
+inline constexpr GridStatistic kGridStatistics[] = {
+    {GridStat::Mean, "mean", "mean", false, false, true, true},
+    {GridStat::Std, "std", "sample standard deviation (n - 1)", false, false, false, true},
+    {GridStat::MeanMcse, "mean_mcse",
+     "Monte Carlo standard error of the mean, std / sqrt(n) (iid)", false, false, false, false},
+    {GridStat::Min, "min", "minimum", true, false, true, true},
+    {GridStat::Max, "max", "maximum", true, false, true, true},
+    {GridStat::Percentiles, "percentiles", "percentiles", false, true, true, true},
+    {GridStat::PercentilesMcse, "percentiles_mcse",
+     "Monte Carlo standard error of each percentile (order-statistic 95 % interval / (2 x "
+     "1.96); NaN: too few members)",
+     false, true, false, false},
+};
+
+//! The dataset name and long name of a statistic of a grid series over a member set.
+std::string grid_dataset_name(const SeriesColumn& c, const GridMembers& m,
+                              const GridStatistic& st);
+std::string grid_long_name(const SeriesColumn& c, const GridMembers& m, const GridStatistic& st);
+
+//! The values of a statistic at each grid point (a percentile statistic:
+//! [time][percentile] row-major, n_pct per point).
+std::vector<double> grid_values(const GridStats& s, GridStat stat, std::size_t n_pct);
+
+//! The time-grid statistics of every kGridSeries over every kGridMembers
+//! set: the coordinates time and percentile, t_s, percentiles, each
+//! kGridStatistics dataset (percentile ones [time][percentile], compressed),
+//! the counts (n_aloft, n_all). Dimensions: time, percentile.
 void write_timeseries(const io::H5Location& g, const std::vector<double>& grid_t_s,
                       const std::vector<double>& percentiles, const EnsembleStatistics& s);
 
-//! The landing zone: n, mean point, 2x2 covariance, 1/2/3-sigma ellipses,
-//! CEP50/90, each landing in the local frame, the probability grid.
-//! Dimensions: landing, ellipse, axis/axis2 (east, north), grid_north, grid_east,
+//! What a /landing dataset is computed from.
+struct LandingView {
+  const LandingZone& zone;
+  const LandingErrors& errors;
+};
+
+//! One dataset of /landing, in output order: a scalar, a coordinate
+//! variable, or an array along `dims` (comma-separated; 2-D row-major).
+struct LandingDataset {
+  const char* name;
+  const char* units;
+  const char* long_name;
+  const char* dims;                                         //!< "" for a scalar
+  double (*scalar)(const LandingView&) = nullptr;           //!< a scalar dataset
+  std::vector<double> (*values)(const LandingView&) = nullptr;  //!< else an array
+  bool coordinate = false;                                  //!< a coordinate variable (dims = its name)
+};
+//! The datasets of /landing (write_landing; docs/output-ensemble.md).
+std::span<const LandingDataset> landing_datasets();
+
+//! The landing zone: every landing_datasets() row. Dimensions: landing,
+//! ellipse, axis/axis2 (east, north), cep_bound, grid_north, grid_east,
 //! grid_north_edge, grid_east_edge.
 void write_landing(const io::H5Location& g, const LandingZone& z);
+
+//! The /tracks datasets of a run (the track series of kSeriesColumns) with
+//! the coordinates member and time and t_s.
+void write_tracks(const io::H5Location& g, const EnsembleRun& r,
+                  const std::vector<double>& track_t_s);
+
+//! The markdown tables of docs/output-ensemble.md: "members", "timeseries",
+//! "landing" or "tracks" (between <!-- datasets:NAME begin (generated) -->
+//! and <!-- datasets:NAME end -->).
+std::string datasets_markdown(std::string_view table);
 
 //! The centres of the cells between consecutive edges.
 std::vector<double> cell_centres(const std::vector<double>& edges);
