@@ -20,6 +20,14 @@ const MemberField* find_member_field(std::string_view name) {
 namespace {
 
 using MR = MemberRecord;
+
+std::string status_codes() {
+  std::string out;
+  for (const auto& e : flight::kFlightStatuses)
+    out += fmt::format("{}{} {}", out.empty() ? "" : ", ", static_cast<int>(e.value), e.name);
+  return out;
+}
+
 std::int64_t flag(bool b) {
   return b ? 1 : 0;
 }
@@ -34,7 +42,7 @@ const MemberColumn kMemberColumns[] = {
      "1 when the member flew but its launch C_d left statistics.launch_cd_min/max (the message "
      "says why); not kept, not failed",
      [](const MR& m) { return flag(m.rejected); }},
-    {"status_code", "1", "0 landed, 1 cut_down, 2 time_limit, 3 numerical_failure, 4 input_failure",
+    {"status_code", "1", status_code_long_name(),
      [](const MR& m) { return static_cast<std::int64_t>(m.summary.status); }},
     {"status", "1", "how the flight ended", nullptr,
      [](const MR& m) { return std::string(flight::to_string(m.summary.status)); }},
@@ -72,6 +80,11 @@ void write_sampled(const io::H5Location& g, const EnsembleRun& r,
 }
 
 }  // namespace
+
+const char* status_code_long_name() {
+  static const std::string text = status_codes();
+  return text.c_str();
+}
 
 std::span<const MemberColumn> member_columns() {
   return kMemberColumns;

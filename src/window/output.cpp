@@ -404,7 +404,7 @@ void write_window_members(const io::H5Location& g, const PreparedWindow& w, cons
        [&](const CR& c, std::size_t i) -> std::int64_t { return rec(c, i).failed ? 1 : 0; });
   ints("rejected", "1 when the launch C_d left statistics.launch_cd_min/max",
        [&](const CR& c, std::size_t i) -> std::int64_t { return rec(c, i).rejected ? 1 : 0; });
-  ints("status_code", "0 landed, 1 cut_down, 2 time_limit, 3 numerical_failure, 4 input_failure",
+  ints("status_code", ensemble::status_code_long_name(),
        [&](const CR& c, std::size_t i) {
          return static_cast<std::int64_t>(rec(c, i).summary.status);
        });

@@ -148,6 +148,10 @@ struct MemberColumn {
   std::int64_t (*integer)(const MemberRecord&) = nullptr;  //!< an int64 dataset
   std::string (*text)(const MemberRecord&) = nullptr;      //!< else a string dataset
 };
+//! The long name of the status_code datasets: "0 landed, 1 cut_down, ..."
+//! (flight::kFlightStatuses, code = the enum's value).
+const char* status_code_long_name();
+
 //! id, sounding_index, kept, failed, rejected, status_code, status, message, steps, rhs_evaluations.
 std::span<const MemberColumn> member_columns();
 
