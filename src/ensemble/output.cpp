@@ -80,11 +80,6 @@ std::string mcse_report(const EnsembleConfig& c, const EnsembleStatistics& s) {
          out;
 }
 
-std::string mean_mcse_method(const ScalarErrors& e) {
-  return e.mean_replicates   ? "sobol replicates, the spread of the replicate means"
-         : e.mean_stratified ? "stratified by weather draw, sum n_g s_g^2 / n^2"
-                             : "iid, s / sqrt(n)";
-}
 
 }  // namespace
 
@@ -168,55 +163,6 @@ void write_soundings(const io::H5Location& g, const PreparedEnsemble& p) {
   g.write("excluded_reason", xr, "why each excluded sounding was unusable", excluded);
   g.write("warnings", p.warnings, "warnings raised while resolving the soundings", {"warning"});
   write_blend_dates(g, p);
-}
-
-// One scalar output's distribution over the kept members, with its Monte Carlo errors.
-void write_distribution(const io::H5Location& g, const std::string& key, const ScalarStats& st,
-                        const ScalarErrors& e, const std::vector<double>& pct) {
-  const MemberField* field = find_member_field(key);
-  const std::string units = field != nullptr ? field->units : "1";
-  const std::string what = field != nullptr ? field->long_name : key;
-  io::H5Group h = g.group(key);
-  h.write_coordinate("percentile", pct, "%", "percentile");
-  h.write_scalar("n", static_cast<double>(st.n), "1", "kept members with a value");
-  h.write_scalar("mean", st.mean, units, "mean of " + key);
-  h.write_scalar("std", st.std, units, "sample standard deviation (n - 1) of " + key);
-  h.write_scalar("min", st.min, units, "minimum of " + key);
-  h.write_scalar("max", st.max, units, "maximum of " + key);
-  h.write("percentiles", st.percentiles, units, key + " at /distributions/percentiles",
-          {"percentile"});
-  h.attribute("long_name", what);
-  // Monte Carlo errors (statistics_mcse.hpp, docs/output-ensemble.md).
-  h.write_scalar("mean_mcse", e.mean_mcse, units,
-                 "Monte Carlo standard error of mean (" + mean_mcse_method(e) + ")");
-  h.write_scalar("std_mcse", e.std_mcse, units,
-                 "Monte Carlo standard error of std (delta method, sample fourth moment)");
-  h.write("percentiles_mcse", e.percentiles_mcse, units,
-          "Monte Carlo standard error of each percentile: order-statistic (binomial) 95 % "
-          "interval / (2 x 1.96); NaN: too few members",
-          {"percentile"});
-  h.write("percentiles_ci95_low", e.percentiles_lo, units,
-          "low end of each percentile's order-statistic 95 % interval", {"percentile"});
-  h.write("percentiles_ci95_high", e.percentiles_hi, units,
-          "high end of each percentile's order-statistic 95 % interval", {"percentile"});
-  h.write_scalar("mean_cv", e.cv.mean, units,
-                 "control-variate mean (the sampled parameters as controls); NaN: " +
-                     (e.cv_note.empty() ? std::string("not applicable") : e.cv_note));
-  h.write_scalar("mean_cv_mcse", e.cv.mcse, units,
-                 "Monte Carlo standard error of mean_cv (regression residuals)");
-  h.write_scalar("cv_variance_ratio", e.cv.variance_ratio, "1",
-                 "residual variance of the control-variate fit / the variance behind "
-                 "mean_mcse (< 1: the gain)");
-}
-
-// Scalar distributions over the kept members.
-void write_distributions(const io::H5Location& g, const EnsembleStatistics& s,
-                         const std::vector<double>& pct) {
-  g.write_coordinate("percentile", pct, "%", "percentile");
-  g.write("percentiles", pct, "%", "percentiles of each /distributions/<key>/percentiles",
-          {"percentile"});
-  for (std::size_t k = 0; k < s.scalar_names.size(); ++k)
-    write_distribution(g, s.scalar_names[k], s.scalars[k], s.scalar_errors[k], pct);
 }
 
 // The rank correlations of the sampled parameters with the outputs.

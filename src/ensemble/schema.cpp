@@ -228,6 +228,87 @@ std::vector<double> cell_centres(const std::vector<double>& edges) {
 
 namespace {
 
+using SS = ScalarStats;
+using SE = ScalarErrors;
+const DistributionDataset kDistributionDatasets[] = {
+    {"n", true, "kept members with a value",
+     [](const SS& st, const SE&) { return static_cast<double>(st.n); }},
+    {"mean", false, "mean of {key}", [](const SS& st, const SE&) { return st.mean; }},
+    {"std", false, "sample standard deviation (n - 1) of {key}",
+     [](const SS& st, const SE&) { return st.std; }},
+    {"min", false, "minimum of {key}", [](const SS& st, const SE&) { return st.min; }},
+    {"max", false, "maximum of {key}", [](const SS& st, const SE&) { return st.max; }},
+    {"percentiles", false, "{key} at /distributions/percentiles", nullptr,
+     [](const SS& st, const SE&) -> const std::vector<double>& { return st.percentiles; }},
+    // Monte Carlo errors (statistics_mcse.hpp, docs/output-ensemble.md).
+    {"mean_mcse", false, "Monte Carlo standard error of mean ({method})",
+     [](const SS&, const SE& e) { return e.mean_mcse; }},
+    {"std_mcse", false, "Monte Carlo standard error of std (delta method, sample fourth moment)",
+     [](const SS&, const SE& e) { return e.std_mcse; }},
+    {"percentiles_mcse", false,
+     "Monte Carlo standard error of each percentile: order-statistic (binomial) 95 % interval / "
+     "(2 x 1.96); NaN: too few members",
+     nullptr,
+     [](const SS&, const SE& e) -> const std::vector<double>& { return e.percentiles_mcse; }},
+    {"percentiles_ci95_low", false, "low end of each percentile's order-statistic 95 % interval",
+     nullptr, [](const SS&, const SE& e) -> const std::vector<double>& { return e.percentiles_lo; }},
+    {"percentiles_ci95_high", false,
+     "high end of each percentile's order-statistic 95 % interval", nullptr,
+     [](const SS&, const SE& e) -> const std::vector<double>& { return e.percentiles_hi; }},
+    {"mean_cv", false, "control-variate mean (the sampled parameters as controls); NaN: {cv_note}",
+     [](const SS&, const SE& e) { return e.cv.mean; }},
+    {"mean_cv_mcse", false, "Monte Carlo standard error of mean_cv (regression residuals)",
+     [](const SS&, const SE& e) { return e.cv.mcse; }},
+    {"cv_variance_ratio", true,
+     "residual variance of the control-variate fit / the variance behind mean_mcse (< 1: the "
+     "gain)",
+     [](const SS&, const SE& e) { return e.cv.variance_ratio; }},
+};
+
+std::string mean_mcse_method(const ScalarErrors& e) {
+  return e.mean_replicates   ? "sobol replicates, the spread of the replicate means"
+         : e.mean_stratified ? "stratified by weather draw, sum n_g s_g^2 / n^2"
+                             : "iid, s / sqrt(n)";
+}
+
+// One scalar output's distribution over the kept members, with its Monte Carlo errors.
+void write_distribution(const io::H5Location& g, const std::string& key, const ScalarStats& st,
+                        const ScalarErrors& e, const std::vector<double>& pct) {
+  const MemberField* field = find_member_field(key);
+  const std::string units = field != nullptr ? field->units : "1";
+  const std::string method = mean_mcse_method(e);
+  const std::string note = e.cv_note.empty() ? std::string("not applicable") : e.cv_note;
+  io::H5Group h = g.group(key);
+  h.write_coordinate("percentile", pct, "%", "percentile");
+  for (const DistributionDataset& d : kDistributionDatasets) {
+    const std::string u = d.dimensionless ? "1" : units;
+    const std::string ln = fmt::format(fmt::runtime(d.long_name), fmt::arg("key", key),
+                                       fmt::arg("method", method), fmt::arg("cv_note", note));
+    if (d.scalar != nullptr)
+      h.write_scalar(d.name, d.scalar(st, e), u, ln);
+    else
+      h.write(d.name, d.values(st, e), u, ln, {"percentile"});
+  }
+  h.attribute("long_name", field != nullptr ? std::string(field->long_name) : key);
+}
+
+}  // namespace
+
+std::span<const DistributionDataset> distribution_datasets() {
+  return kDistributionDatasets;
+}
+
+void write_distributions(const io::H5Location& g, const EnsembleStatistics& s,
+                         const std::vector<double>& pct) {
+  g.write_coordinate("percentile", pct, "%", "percentile");
+  g.write("percentiles", pct, "%", "percentiles of each /distributions/<key>/percentiles",
+          {"percentile"});
+  for (std::size_t k = 0; k < s.scalar_names.size(); ++k)
+    write_distribution(g, s.scalar_names[k], s.scalars[k], s.scalar_errors[k], pct);
+}
+
+namespace {
+
 using LV = LandingView;
 template <class T, class F>
 std::vector<double> each(const std::vector<T>& xs, F f) {
@@ -439,6 +520,19 @@ std::string timeseries_markdown() {
   return out;
 }
 
+std::string distributions_markdown() {
+  std::string out = "| dataset | dims | units | meaning |\n|---|---|---|---|\n";
+  out += "| `percentile` | percentile | % | coordinate variable: the percentiles |\n";
+  for (const DistributionDataset& d : kDistributionDatasets)
+    out += fmt::format("| `{}` | {} | {} | {} |\n", d.name,
+                       d.scalar != nullptr ? "" : "percentile",
+                       d.dimensionless ? "1" : "the key's",
+                       fmt::format(fmt::runtime(d.long_name), fmt::arg("key", "`<key>`"),
+                                   fmt::arg("method", "iid, stratified or sobol replicates"),
+                                   fmt::arg("cv_note", "why not applicable")));
+  return out;
+}
+
 std::string landing_markdown() {
   std::string out = "| dataset | dims | units | meaning |\n|---|---|---|---|\n";
   for (const LandingDataset& d : kLandingDatasets)
@@ -466,10 +560,11 @@ std::string tracks_markdown() {
 std::string datasets_markdown(std::string_view table) {
   if (table == "members") return members_markdown();
   if (table == "timeseries") return timeseries_markdown();
+  if (table == "distributions") return distributions_markdown();
   if (table == "landing") return landing_markdown();
   if (table == "tracks") return tracks_markdown();
   throw InputError(
-      fmt::format("no dataset table '{}' (members, timeseries, landing, tracks)", table));
+      fmt::format("no dataset table '{}' (members, timeseries, distributions, landing, tracks)", table));
 }
 
 }  // namespace sabat::ensemble

@@ -16,12 +16,12 @@
 using namespace sabat::ensemble;
 namespace fs = std::filesystem;
 
-// docs/output-ensemble.md carries the members, timeseries, landing and
-// tracks tables generated from schema.hpp; SABAT_UPDATE_DOCS=1 rewrites them.
+// docs/output-ensemble.md carries the members, timeseries, distributions,
+// landing and tracks tables generated from schema.hpp; SABAT_UPDATE_DOCS=1 rewrites them.
 TEST(EnsembleDatasets, DocsTablesAreTheGeneratedOnes) {
   sabat::test::expect_generated_tables(
       fs::path(SABAT_SOURCE_DIR) / "docs/output-ensemble.md", "datasets",
-      {"members", "timeseries", "landing", "tracks"},
+      {"members", "timeseries", "distributions", "landing", "tracks"},
       [](std::string_view t) { return datasets_markdown(t); }, "EnsembleDatasets.DocsTables");
 }
 
@@ -53,6 +53,11 @@ TEST(EnsembleDatasets, NamesAreDistinct) {
     EXPECT_TRUE(landing.insert(d.name).second) << d.name;
     EXPECT_NE(d.scalar == nullptr, d.values == nullptr) << d.name;
     EXPECT_EQ(d.scalar != nullptr, std::string_view(d.dims).empty()) << d.name;
+  }
+  std::set<std::string> distribution{"percentile"};
+  for (const DistributionDataset& d : distribution_datasets()) {
+    EXPECT_TRUE(distribution.insert(d.name).second) << d.name;
+    EXPECT_NE(d.scalar == nullptr, d.values == nullptr) << d.name;
   }
   EXPECT_THROW(datasets_markdown("nothing"), sabat::InputError);
 }

@@ -14,6 +14,7 @@
 //   * kGridSeries x kGridMembers x kGridStatistics: the time-grid statistics
 //     of /timeseries (ensemble and window files); the series themselves are
 //     kSeriesColumns (runner.hpp), which also gives /tracks.
+//   * distribution_datasets(): each scalar output's /distributions/<key>.
 //   * landing_datasets(): the landing zone (/landing).
 // The tables drive the writers, the generated tables of
 // docs/output-ensemble.md (test EnsembleDatasets.DocsTablesAreTheGeneratedOnes)
@@ -241,6 +242,26 @@ std::vector<double> grid_values(const GridStats& s, GridStat stat, std::size_t n
 void write_timeseries(const io::H5Location& g, const std::vector<double>& grid_t_s,
                       const std::vector<double>& percentiles, const EnsembleStatistics& s);
 
+//! One dataset of /distributions/<key>, in output order: a scalar or a
+//! vector along `percentile`, in the key's units (or "1"), its long name a
+//! template with {key} (the output), {method} (how mean_mcse was found) and
+//! {cv_note} (why the control-variate mean does not apply).
+struct DistributionDataset {
+  const char* name;
+  bool dimensionless;  //!< units "1" instead of the key's
+  const char* long_name;
+  double (*scalar)(const ScalarStats&, const ScalarErrors&) = nullptr;  //!< a scalar dataset
+  const std::vector<double>& (*values)(const ScalarStats&, const ScalarErrors&) = nullptr;
+};
+std::span<const DistributionDataset> distribution_datasets();
+
+//! /distributions: the coordinate `percentile` and `percentiles`, and one
+//! group per scalar output (EnsembleStatistics::scalar_names) with its
+//! `percentile` coordinate, every distribution_datasets() row and the
+//! attribute long_name (the output's kMemberFields long name).
+void write_distributions(const io::H5Location& g, const EnsembleStatistics& s,
+                         const std::vector<double>& percentiles);
+
 //! What a /landing dataset is computed from.
 struct LandingView {
   const LandingZone& zone;
@@ -272,7 +293,7 @@ void write_tracks(const io::H5Location& g, const EnsembleRun& r,
                   const std::vector<double>& track_t_s);
 
 //! The markdown tables of docs/output-ensemble.md: "members", "timeseries",
-//! "landing" or "tracks" (between <!-- datasets:NAME begin (generated) -->
+//! "distributions", "landing" or "tracks" (between <!-- datasets:NAME begin (generated) -->
 //! and <!-- datasets:NAME end -->).
 std::string datasets_markdown(std::string_view table);
 
