@@ -80,11 +80,6 @@ std::string mcse_report(const EnsembleConfig& c, const EnsembleStatistics& s) {
          out;
 }
 
-
-}  // namespace
-
-namespace {
-
 // The root attributes: what the file is, how it was made, the counts.
 void write_root_attributes(const io::H5Location& f, const PreparedEnsemble& p,
                            const EnsembleStatistics& s) {

@@ -581,8 +581,7 @@ void fly_member(const PreparedEnsemble& p, const RunOptions& options, std::size_
       const std::size_t n = c.on_grid ? n_grid : n_track;
       const std::vector<double>& times = c.on_grid ? p.grid_t_s : p.track_t_s;
       const std::vector<double>& y = tr.*c.source;
-      for (std::size_t g = 0; g < n; ++g)
-        out[g] = static_cast<float>(interp(tr.t_s, y, times[g]));
+      for (std::size_t g = 0; g < n; ++g) out[g] = static_cast<float>(interp(tr.t_s, y, times[g]));
       out += n;
     }
     classify_member(p, fc, rec);

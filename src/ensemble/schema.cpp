@@ -251,9 +251,10 @@ const DistributionDataset kDistributionDatasets[] = {
      nullptr,
      [](const SS&, const SE& e) -> const std::vector<double>& { return e.percentiles_mcse; }},
     {"percentiles_ci95_low", false, "low end of each percentile's order-statistic 95 % interval",
-     nullptr, [](const SS&, const SE& e) -> const std::vector<double>& { return e.percentiles_lo; }},
-    {"percentiles_ci95_high", false,
-     "high end of each percentile's order-statistic 95 % interval", nullptr,
+     nullptr,
+     [](const SS&, const SE& e) -> const std::vector<double>& { return e.percentiles_lo; }},
+    {"percentiles_ci95_high", false, "high end of each percentile's order-statistic 95 % interval",
+     nullptr,
      [](const SS&, const SE& e) -> const std::vector<double>& { return e.percentiles_hi; }},
     {"mean_cv", false, "control-variate mean (the sampled parameters as controls); NaN: {cv_note}",
      [](const SS&, const SE& e) { return e.cv.mean; }},
@@ -453,8 +454,8 @@ void write_landing(const io::H5Location& g, const LandingZone& z) {
     if (d.coordinate)
       g.write_coordinate(d.name, d.values(view), d.units, d.long_name);
     else if (dims.size() == 2)
-      g.write_2d(d.name, d.values(view), landing_dim_size(dims[0], z),
-                 landing_dim_size(dims[1], z), d.units, d.long_name, dims);
+      g.write_2d(d.name, d.values(view), landing_dim_size(dims[0], z), landing_dim_size(dims[1], z),
+                 d.units, d.long_name, dims);
     else
       g.write(d.name, d.values(view), d.units, d.long_name, dims);
   }
@@ -493,12 +494,13 @@ std::string members_markdown() {
 
 std::string timeseries_markdown() {
   std::string out = "| dataset | dims | units | meaning |\n|---|---|---|---|\n";
-  out += "| `time` | time | s | coordinate variable: time since each member's launch, 0, step, "
-         "..., duration (`axis = \"T\"`) |\n"
-         "| `percentile` | percentile | % | coordinate variable: the percentiles of the "
-         "`*_percentiles` columns |\n"
-         "| `t_s`, `percentiles` | time, percentile | s, % | the same values under their "
-         "format-2 names |\n";
+  out +=
+      "| `time` | time | s | coordinate variable: time since each member's launch, 0, step, "
+      "..., duration (`axis = \"T\"`) |\n"
+      "| `percentile` | percentile | % | coordinate variable: the percentiles of the "
+      "`*_percentiles` columns |\n"
+      "| `t_s`, `percentiles` | time, percentile | s, % | the same values under their "
+      "format-2 names |\n";
   for (std::size_t k = 0; k < std::size(kGridMembers); ++k) {
     const GridMembers& set = kGridMembers[k];
     for (const GridSeries& gs : kGridSeries) {
@@ -506,12 +508,11 @@ std::string timeseries_markdown() {
       for (const GridStatistic& x : kGridStatistics) {
         if (x.held_only && !set.held) continue;
         const bool standard = x.value && *c.standard_name != '\0';
-        out += fmt::format("| `{}` | {} | {} | {}{}{} |\n", grid_dataset_name(c, set, x),
-                           x.percentile ? "time, percentile" : "time", c.units,
-                           grid_long_name(c, set, x),
-                           x.percentile ? "; chunked, deflate-compressed" : "",
-                           standard ? fmt::format("; `standard_name = \"{}\"`", c.standard_name)
-                                    : std::string());
+        out += fmt::format(
+            "| `{}` | {} | {} | {}{}{} |\n", grid_dataset_name(c, set, x),
+            x.percentile ? "time, percentile" : "time", c.units, grid_long_name(c, set, x),
+            x.percentile ? "; chunked, deflate-compressed" : "",
+            standard ? fmt::format("; `standard_name = \"{}\"`", c.standard_name) : std::string());
       }
     }
     out += fmt::format("| `{}` | time | 1 | {} at each grid point |\n", set.count_name,
@@ -524,8 +525,7 @@ std::string distributions_markdown() {
   std::string out = "| dataset | dims | units | meaning |\n|---|---|---|---|\n";
   out += "| `percentile` | percentile | % | coordinate variable: the percentiles |\n";
   for (const DistributionDataset& d : kDistributionDatasets)
-    out += fmt::format("| `{}` | {} | {} | {} |\n", d.name,
-                       d.scalar != nullptr ? "" : "percentile",
+    out += fmt::format("| `{}` | {} | {} | {} |\n", d.name, d.scalar != nullptr ? "" : "percentile",
                        d.dimensionless ? "1" : "the key's",
                        fmt::format(fmt::runtime(d.long_name), fmt::arg("key", "`<key>`"),
                                    fmt::arg("method", "iid, stratified or sobol replicates"),
@@ -543,15 +543,17 @@ std::string landing_markdown() {
 
 std::string tracks_markdown() {
   std::string out = "| dataset | dims | units | meaning |\n|---|---|---|---|\n";
-  out += "| `member` | member | 1 | coordinate variable: member id (RNG key) |\n"
-         "| `time` | time | s | coordinate variable: time since each member's launch, every "
-         "`track_step_s` (`axis = \"T\"`) |\n"
-         "| `t_s` | time | s | the same values (= `time`) |\n";
+  out +=
+      "| `member` | member | 1 | coordinate variable: member id (RNG key) |\n"
+      "| `time` | time | s | coordinate variable: time since each member's launch, every "
+      "`track_step_s` (`axis = \"T\"`) |\n"
+      "| `t_s` | time | s | the same values (= `time`) |\n";
   for (const SeriesColumn& c : kSeriesColumns)
     if (!c.on_grid)
-      out += fmt::format("| `{}` | member, time | {} | {}; chunked, deflate-compressed; "
-                         "`standard_name = \"{}\"` |\n",
-                         c.name, c.units, c.long_name, c.standard_name);
+      out += fmt::format(
+          "| `{}` | member, time | {} | {}; chunked, deflate-compressed; "
+          "`standard_name = \"{}\"` |\n",
+          c.name, c.units, c.long_name, c.standard_name);
   return out;
 }
 
@@ -563,8 +565,8 @@ std::string datasets_markdown(std::string_view table) {
   if (table == "distributions") return distributions_markdown();
   if (table == "landing") return landing_markdown();
   if (table == "tracks") return tracks_markdown();
-  throw InputError(
-      fmt::format("no dataset table '{}' (members, timeseries, distributions, landing, tracks)", table));
+  throw InputError(fmt::format(
+      "no dataset table '{}' (members, timeseries, distributions, landing, tracks)", table));
 }
 
 }  // namespace sabat::ensemble

@@ -404,10 +404,9 @@ void write_window_members(const io::H5Location& g, const PreparedWindow& w, cons
        [&](const CR& c, std::size_t i) -> std::int64_t { return rec(c, i).failed ? 1 : 0; });
   ints("rejected", "1 when the launch C_d left statistics.launch_cd_min/max",
        [&](const CR& c, std::size_t i) -> std::int64_t { return rec(c, i).rejected ? 1 : 0; });
-  ints("status_code", ensemble::status_code_long_name(),
-       [&](const CR& c, std::size_t i) {
-         return static_cast<std::int64_t>(rec(c, i).summary.status);
-       });
+  ints("status_code", ensemble::status_code_long_name(), [&](const CR& c, std::size_t i) {
+    return static_cast<std::int64_t>(rec(c, i).summary.status);
+  });
   ints("steps", "accepted integrator steps", [&](const CR& c, std::size_t i) {
     return static_cast<std::int64_t>(rec(c, i).summary.steps);
   });

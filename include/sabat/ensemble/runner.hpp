@@ -197,35 +197,38 @@ enum class Series { Altitude, VUp, TrackLat, TrackLon, TrackAlt };
 //! and one row here (the runner samples its trajectory column into it).
 struct SeriesColumn {
   Series series;
-  std::vector<float> EnsembleRun::*values;  //!< [member][point]
+  std::vector<float> EnsembleRun::*values;          //!< [member][point]
   std::vector<double> flight::Trajectory::*source;  //!< the trajectory column it samples
-  bool on_grid;                //!< on the statistics' time grid (else on the track's)
-  const char* name;            //!< dataset in /tracks; on the grid: the /timeseries prefix
-  const char* units;           //!< UDUNITS
-  const char* long_name;       //!< of the dataset (on the grid: of the quantity)
-  const char* standard_name;   //!< CF standard name ("" when none applies)
+  bool on_grid;               //!< on the statistics' time grid (else on the track's)
+  const char* name;           //!< dataset in /tracks; on the grid: the /timeseries prefix
+  const char* units;          //!< UDUNITS
+  const char* long_name;      //!< of the dataset (on the grid: of the quantity)
+  const char* standard_name;  //!< CF standard name ("" when none applies)
   //! On the grid: the value a member that ended on the ground is held at
   //! after its flight time (the *_all statistics); nullptr: 0.
   double flight::FlightSummary::*held_at = nullptr;
 };
 
 inline constexpr SeriesColumn kSeriesColumns[] = {
-    {Series::Altitude, &EnsembleRun::altitude_m, &flight::Trajectory::altitude_m, true, "altitude", "m", "altitude",
-     "height_above_reference_ellipsoid", &flight::FlightSummary::final_altitude_m},
-    {Series::VUp, &EnsembleRun::v_up_mps, &flight::Trajectory::v_up_mps, true, "v_up", "m/s", "vertical speed", ""},
-    {Series::TrackLat, &EnsembleRun::track_lat_deg, &flight::Trajectory::lat_deg, false, "lat_deg", "degrees_north",
-     "latitude [member][point], NaN once ended", "latitude"},
-    {Series::TrackLon, &EnsembleRun::track_lon_deg, &flight::Trajectory::lon_deg, false, "lon_deg", "degrees_east",
-     "longitude [member][point]", "longitude"},
-    {Series::TrackAlt, &EnsembleRun::track_alt_m, &flight::Trajectory::altitude_m, false, "altitude_m", "m",
-     "altitude [member][point]", "height_above_reference_ellipsoid"},
+    {Series::Altitude, &EnsembleRun::altitude_m, &flight::Trajectory::altitude_m, true, "altitude",
+     "m", "altitude", "height_above_reference_ellipsoid", &flight::FlightSummary::final_altitude_m},
+    {Series::VUp, &EnsembleRun::v_up_mps, &flight::Trajectory::v_up_mps, true, "v_up", "m/s",
+     "vertical speed", ""},
+    {Series::TrackLat, &EnsembleRun::track_lat_deg, &flight::Trajectory::lat_deg, false, "lat_deg",
+     "degrees_north", "latitude [member][point], NaN once ended", "latitude"},
+    {Series::TrackLon, &EnsembleRun::track_lon_deg, &flight::Trajectory::lon_deg, false, "lon_deg",
+     "degrees_east", "longitude [member][point]", "longitude"},
+    {Series::TrackAlt, &EnsembleRun::track_alt_m, &flight::Trajectory::altitude_m, false,
+     "altitude_m", "m", "altitude [member][point]", "height_above_reference_ellipsoid"},
 };
 
-static_assert([] {
-  for (std::size_t i = 0; i < std::size(kSeriesColumns); ++i)
-    if (static_cast<std::size_t>(kSeriesColumns[i].series) != i) return false;
-  return true;
-}(), "kSeriesColumns is in the order of Series");
+static_assert(
+    [] {
+      for (std::size_t i = 0; i < std::size(kSeriesColumns); ++i)
+        if (static_cast<std::size_t>(kSeriesColumns[i].series) != i) return false;
+      return true;
+    }(),
+    "kSeriesColumns is in the order of Series");
 
 //! The row of a series (the table is in the order of Series).
 constexpr const SeriesColumn& series_column(Series s) {

@@ -153,7 +153,8 @@ struct MemberColumn {
 //! (flight::kFlightStatuses, code = the enum's value).
 const char* status_code_long_name();
 
-//! id, sounding_index, kept, failed, rejected, status_code, status, message, steps, rhs_evaluations.
+//! id, sounding_index, kept, failed, rejected, status_code, status, message, steps,
+//! rhs_evaluations.
 std::span<const MemberColumn> member_columns();
 
 //! The members group: the coordinate `member`, every member_columns() and
@@ -207,16 +208,16 @@ struct GridStatistic {
   GridStat stat;
   const char* name;
   const char* phrase;
-  bool held_only;      //!< only over the held set (GridMembers::held)
-  bool percentile;     //!< one value per percentile (dimension percentile last)
-  bool value;          //!< a value of the quantity (carries its CF standard_name)
-  bool window;         //!< also in the window file's /timeseries
+  bool held_only;   //!< only over the held set (GridMembers::held)
+  bool percentile;  //!< one value per percentile (dimension percentile last)
+  bool value;       //!< a value of the quantity (carries its CF standard_name)
+  bool window;      //!< also in the window file's /timeseries
 };
 inline constexpr GridStatistic kGridStatistics[] = {
     {GridStat::Mean, "mean", "mean", false, false, true, true},
     {GridStat::Std, "std", "sample standard deviation (n - 1)", false, false, false, true},
-    {GridStat::MeanMcse, "mean_mcse",
-     "Monte Carlo standard error of the mean, std / sqrt(n) (iid)", false, false, false, false},
+    {GridStat::MeanMcse, "mean_mcse", "Monte Carlo standard error of the mean, std / sqrt(n) (iid)",
+     false, false, false, false},
     {GridStat::Min, "min", "minimum", true, false, true, true},
     {GridStat::Max, "max", "maximum", true, false, true, true},
     {GridStat::Percentiles, "percentiles", "percentiles", false, true, true, true},
@@ -227,8 +228,7 @@ inline constexpr GridStatistic kGridStatistics[] = {
 };
 
 //! The dataset name and long name of a statistic of a grid series over a member set.
-std::string grid_dataset_name(const SeriesColumn& c, const GridMembers& m,
-                              const GridStatistic& st);
+std::string grid_dataset_name(const SeriesColumn& c, const GridMembers& m, const GridStatistic& st);
 std::string grid_long_name(const SeriesColumn& c, const GridMembers& m, const GridStatistic& st);
 
 //! The values of a statistic at each grid point (a percentile statistic:
@@ -274,10 +274,10 @@ struct LandingDataset {
   const char* name;
   const char* units;
   const char* long_name;
-  const char* dims;                                         //!< "" for a scalar
-  double (*scalar)(const LandingView&) = nullptr;           //!< a scalar dataset
+  const char* dims;                                             //!< "" for a scalar
+  double (*scalar)(const LandingView&) = nullptr;               //!< a scalar dataset
   std::vector<double> (*values)(const LandingView&) = nullptr;  //!< else an array
-  bool coordinate = false;                                  //!< a coordinate variable (dims = its name)
+  bool coordinate = false;  //!< a coordinate variable (dims = its name)
 };
 //! The datasets of /landing (write_landing; docs/output-ensemble.md).
 std::span<const LandingDataset> landing_datasets();
