@@ -521,6 +521,30 @@ std::string timeseries_markdown() {
   return out;
 }
 
+// The window file's /timeseries: the kGridStatistics marked for it, stacked over the candidates.
+std::string window_timeseries_markdown() {
+  std::string out = "| dataset | dims | units | meaning |\n|---|---|---|---|\n";
+  out += "| `candidate`, `time`, `percentile` | candidate, time, percentile | 1, s, % | "
+         "coordinate variables |\n"
+         "| `launch_time_unix` | candidate | seconds since 1970-01-01T00:00:00Z | candidate "
+         "launch time (UTC) |\n";
+  for (std::size_t k = 0; k < std::size(kGridMembers); ++k) {
+    const GridMembers& set = kGridMembers[k];
+    for (const GridSeries& gs : kGridSeries) {
+      const SeriesColumn& c = series_column(gs.series);
+      for (const GridStatistic& x : kGridStatistics) {
+        if (!x.window || (x.held_only && !set.held)) continue;
+        out += fmt::format("| `{}` | {} | {} | {} |\n", grid_dataset_name(c, set, x),
+                           x.percentile ? "candidate, time, percentile" : "candidate, time",
+                           c.units, grid_long_name(c, set, x));
+      }
+    }
+    out += fmt::format("| `{}` | candidate, time | 1 | {} |\n", set.count_name,
+                       set.count_long_name);
+  }
+  return out;
+}
+
 std::string distributions_markdown() {
   std::string out = "| dataset | dims | units | meaning |\n|---|---|---|---|\n";
   out += "| `percentile` | percentile | % | coordinate variable: the percentiles |\n";
@@ -563,10 +587,12 @@ std::string datasets_markdown(std::string_view table) {
   if (table == "members") return members_markdown();
   if (table == "timeseries") return timeseries_markdown();
   if (table == "distributions") return distributions_markdown();
+  if (table == "window_timeseries") return window_timeseries_markdown();
   if (table == "landing") return landing_markdown();
   if (table == "tracks") return tracks_markdown();
   throw InputError(fmt::format(
-      "no dataset table '{}' (members, timeseries, distributions, landing, tracks)", table));
+      "no dataset table '{}' (members, timeseries, distributions, landing, tracks, "
+                  "window_timeseries)", table));
 }
 
 }  // namespace sabat::ensemble

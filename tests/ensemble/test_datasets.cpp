@@ -25,6 +25,14 @@ TEST(EnsembleDatasets, DocsTablesAreTheGeneratedOnes) {
       [](std::string_view t) { return datasets_markdown(t); }, "EnsembleDatasets.DocsTables");
 }
 
+// docs/output-window.md carries the window file's /timeseries table, from
+// the same tables (the statistics marked for the window file).
+TEST(EnsembleDatasets, WindowDocsTableIsTheGeneratedOne) {
+  sabat::test::expect_generated_tables(
+      fs::path(SABAT_SOURCE_DIR) / "docs/output-window.md", "datasets", {"window_timeseries"},
+      [](std::string_view t) { return datasets_markdown(t); }, "EnsembleDatasets.WindowDocs");
+}
+
 // Every dataset name of a group occurs once.
 TEST(EnsembleDatasets, NamesAreDistinct) {
   std::set<std::string> members{"member"};

@@ -293,7 +293,8 @@ void write_tracks(const io::H5Location& g, const EnsembleRun& r,
                   const std::vector<double>& track_t_s);
 
 //! The markdown tables of docs/output-ensemble.md: "members", "timeseries",
-//! "distributions", "landing" or "tracks" (between <!-- datasets:NAME begin (generated) -->
+//! "distributions", "landing" or "tracks", and of docs/output-window.md:
+//! "window_timeseries" (between <!-- datasets:NAME begin (generated) -->
 //! and <!-- datasets:NAME end -->).
 std::string datasets_markdown(std::string_view table);
 
