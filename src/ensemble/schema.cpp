@@ -524,10 +524,11 @@ std::string timeseries_markdown() {
 // The window file's /timeseries: the kGridStatistics marked for it, stacked over the candidates.
 std::string window_timeseries_markdown() {
   std::string out = "| dataset | dims | units | meaning |\n|---|---|---|---|\n";
-  out += "| `candidate`, `time`, `percentile` | candidate, time, percentile | 1, s, % | "
-         "coordinate variables |\n"
-         "| `launch_time_unix` | candidate | seconds since 1970-01-01T00:00:00Z | candidate "
-         "launch time (UTC) |\n";
+  out +=
+      "| `candidate`, `time`, `percentile` | candidate, time, percentile | 1, s, % | "
+      "coordinate variables |\n"
+      "| `launch_time_unix` | candidate | seconds since 1970-01-01T00:00:00Z | candidate "
+      "launch time (UTC) |\n";
   for (std::size_t k = 0; k < std::size(kGridMembers); ++k) {
     const GridMembers& set = kGridMembers[k];
     for (const GridSeries& gs : kGridSeries) {
@@ -539,8 +540,8 @@ std::string window_timeseries_markdown() {
                            c.units, grid_long_name(c, set, x));
       }
     }
-    out += fmt::format("| `{}` | candidate, time | 1 | {} |\n", set.count_name,
-                       set.count_long_name);
+    out +=
+        fmt::format("| `{}` | candidate, time | 1 | {} |\n", set.count_name, set.count_long_name);
   }
   return out;
 }
@@ -590,9 +591,10 @@ std::string datasets_markdown(std::string_view table) {
   if (table == "window_timeseries") return window_timeseries_markdown();
   if (table == "landing") return landing_markdown();
   if (table == "tracks") return tracks_markdown();
-  throw InputError(fmt::format(
-      "no dataset table '{}' (members, timeseries, distributions, landing, tracks, "
-                  "window_timeseries)", table));
+  throw InputError(
+      fmt::format("no dataset table '{}' (members, timeseries, distributions, landing, tracks, "
+                  "window_timeseries)",
+                  table));
 }
 
 }  // namespace sabat::ensemble
