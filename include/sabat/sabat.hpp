@@ -105,6 +105,8 @@ struct RunSettings {
   std::int64_t target_batch = 100;
   //! Windows: window::WindowOptions::batch (adaptive allocation; 0: off).
   std::int64_t window_batch = 0;
+  //! Windows: window::WindowOptions::importance (needs window_batch > 0).
+  bool window_importance = false;
   //! > 0 (ensembles, one process): fly the Saltelli design of this many base
   //! points instead of the members and compute the Sobol' indices
   //! (ensemble/sensitivity.hpp); not with targets, members, only_member or resume.

@@ -280,6 +280,7 @@ WindowOutcome window_impl(const std::function<window::WindowConfig()>& read,
   opt.spill_above_bytes = s.spill_above_bytes;
   opt.cancel = s.cancel;
   opt.batch = s.window_batch;
+  opt.importance = s.window_importance;
   if (o.rank() == 0 && s.progress)
     opt.progress = [f = s.progress](std::size_t done, std::size_t total) {
       f(static_cast<std::int64_t>(done), static_cast<std::int64_t>(total));
@@ -298,7 +299,8 @@ WindowOutcome window_impl(const std::function<window::WindowConfig()>& read,
     if (!s.checkpoint_output.empty()) {
       std::string note;
       out.extras.checkpoint = ensemble::open_checkpoint(
-          s.checkpoint_output, window::fingerprint(w), s.resume, s.test_kill_after, &note);
+          s.checkpoint_output, window::fingerprint(w, s.window_importance ? s.window_batch : 0),
+          s.resume, s.test_kill_after, &note);
       if (!note.empty()) {
         out.extras.notes.push_back(note);
         if (s.note) s.note(note);

@@ -1,4 +1,5 @@
-// `sabat window WINDOW.toml [-o OUT.h5] [--csv OUT.csv] [--members N] [--threads N] [--quiet]`,
+// `sabat window WINDOW.toml [-o OUT.h5] [--csv OUT.csv] [--members N] [--batch N [--importance]]
+// [--threads N] [--quiet]`,
 // also as `mpirun -np R sabat window ...` in the MPI build (docs/mpi.md).
 #include <fmt/format.h>
 #include <unistd.h>
@@ -23,6 +24,7 @@ struct WindowArgs {
   std::string csv;
   long long members = 0;
   long long batch = 0;
+  bool importance = false;
   int threads = 0;
   bool quiet = false;
   double max_memory_gb = 0.0;
@@ -42,6 +44,7 @@ RunSettings settings(const WindowArgs& a) {
   s.members = a.members;
   s.threads = a.threads;
   s.window_batch = a.batch;
+  s.window_importance = a.importance;
   s.resume = a.resume;
   s.test_kill_after = a.test_kill_after;
   s.spill_above_bytes = a.test_spill_above;
@@ -61,6 +64,10 @@ RunSettings settings(const WindowArgs& a) {
 }
 
 int run(const WindowArgs& a) {
+  if (a.importance && a.batch <= 0)
+    throw InputError(
+        "--importance needs --batch N: the first batch of each candidate is the pilot that fits "
+        "the proposal");
   WindowOutcome o = run_window(std::filesystem::path(a.file), settings(a));
   if (!o.extras.root) return 0;
   const std::string out = output_path(a);
@@ -93,6 +100,10 @@ void register_window(CLI::App& app, Action& action) {
                   "adaptive allocation: fly each candidate's members in batches of N and stop "
                   "once its go/no-go is settled (docs/window-file.md)")
       ->check(CLI::Range(1LL, 1000000000LL));
+  cmd->add_flag("--importance", args->importance,
+                "importance sampling for risks with a threshold <= 5 %: after the first batch, "
+                "unsettled candidates fly from a proposal fitted to it (needs --batch; "
+                "docs/window-file.md)");
   cmd->add_option("--threads", args->threads, "OpenMP threads (default: all cores)")
       ->check(integer_at_least(1));
   cmd->add_flag("--quiet", args->quiet, "no progress line and no table");

@@ -1,1 +1,1 @@
-target_sources(sabat_window PRIVATE config.cpp keys.cpp risk.cpp window.cpp output.cpp)
+target_sources(sabat_window PRIVATE config.cpp keys.cpp risk.cpp window.cpp output.cpp importance.cpp)

@@ -47,6 +47,12 @@ std::int64_t n_not_landed(const CandidateResult& c) {
   return k;
 }
 
+double shift_norm(const Proposal& q) {
+  double s = 0.0;
+  for (double v : q.shift) s += v * v;
+  return std::sqrt(s);
+}
+
 std::string num(double v, int digits = 6) {
   if (!std::isfinite(v)) return "";
   return fmt::format("{:.{}g}", v, digits);
@@ -100,6 +106,14 @@ std::string text_table(const PreparedWindow& w, const WindowResult& r) {
   }
   std::size_t n_go = 0;
   for (const CandidateResult& c : r.candidates) n_go += c.risks.go ? 1 : 0;
+  if (r.importance) {
+    std::size_t n_is = 0;
+    for (const CandidateResult& c : r.candidates) n_is += c.proposal.active() ? 1 : 0;
+    out += fmt::format(
+        "\nimportance sampling: {} of {} candidates judged on weighted members after their "
+        "pilot of {} (risks estimated with standard errors; docs/window-file.md)\n",
+        n_is, r.candidates.size(), r.batch);
+  }
   out += fmt::format(
       "\n{} of {} candidates are go; {} flights in {:.1f} s ({:.0f} flights/s, {} "
       "threads)\n",
@@ -117,7 +131,13 @@ std::string csv_table(const PreparedWindow& w, const WindowResult& r) {
   out +=
       ",float_altitude_mean_m,float_duration_mean_s,landing_mean_lat_deg,landing_mean_lon_deg,"
       "landing_ellipse2_major_km,landing_ellipse2_minor_km,landing_ellipse2_azimuth_deg,"
-      "landing_cep50_km,sounding_time,sounding_file\n";
+      "landing_cep50_km,sounding_time,sounding_file";
+  // Importance sampling (--importance) only: its columns after the others.
+  if (r.importance) {
+    out += ",importance_risk,importance_pilot,importance_shift_norm,importance_ess";
+    for (const char* k : kRiskNames) out += fmt::format(",p_{}_se", k);
+  }
+  out += "\n";
   std::size_t rank_no = 0;
   for (std::size_t i : r.ranking) {
     const CandidateResult& c = r.candidates[i];
@@ -141,11 +161,21 @@ std::string csv_table(const PreparedWindow& w, const WindowResult& r) {
       file = "\"" + q + "\"";
     }
     line += fmt::format(
-        ",{},{},{},{},{},{},{},{},{},{}\n", num(scalar_mean(c.statistics, "float_altitude_m"), 8),
+        ",{},{},{},{},{},{},{},{},{},{}", num(scalar_mean(c.statistics, "float_altitude_m"), 8),
         num(scalar_mean(c.statistics, "float_duration_s"), 8), num(z.n ? z.mean_lat_deg : kNaN, 8),
         num(z.n ? z.mean_lon_deg : kNaN, 8), num(e.semi_major_km), num(e.semi_minor_km),
         num(e.azimuth_deg), num(z.n ? z.cep50_km : kNaN), iso8601(c.sounding.time_unix), file);
-    out += line;
+    if (r.importance) {
+      const bool on = c.proposal.active();
+      line += fmt::format(",{},{},{},{}", on ? kRiskNames[c.proposal.target] : "none", c.pilot,
+                          on ? num(shift_norm(c.proposal)) : std::string(),
+                          on ? num(c.risks.risk[0].ess) : std::string());
+      for (std::size_t k = 0; k < kNumRisks; ++k) {
+        line.append(1, ',');
+        if (on && risk_applicable(static_cast<Risk>(k), m)) line.append(num(c.risks.risk[k].se));
+      }
+    }
+    out += line + "\n";
   }
   return out;
 }
@@ -509,6 +539,10 @@ void write_window_hdf5(const std::filesystem::path& path, const PreparedWindow& 
   // Adaptive allocation (sabat window --batch): 0 when every candidate flew
   // members_per_candidate; the members each flew are candidates/members.
   f.attribute("batch", r.batch);
+  // Importance sampling (sabat window --importance): 1 when on, with the
+  // mixture's nominal share; the per-candidate proposal is in /risks.
+  f.attribute("importance", static_cast<std::int64_t>(r.importance ? 1 : 0));
+  if (r.importance) f.attribute("importance_defensive_fraction", kDefensiveFraction);
   f.attribute("n_candidates", static_cast<std::int64_t>(r.candidates.size()));
   f.attribute("duration_s", e.duration_s);
   {
@@ -624,6 +658,30 @@ void write_window_hdf5(const std::filesystem::path& path, const PreparedWindow& 
       g.write("p_" + nm, p, "1", nm + ": probability", cand);
       g.write("p_" + nm + "_lo", plo, "1", nm + ": lower end of the 95 % Wilson interval", cand);
       g.write("p_" + nm + "_hi", phi, "1", nm + ": upper end of the 95 % Wilson interval", cand);
+      if (r.importance) {
+        std::vector<double> sev;
+        for (const CandidateResult& c : r.candidates) sev.push_back(c.risks.risk[q].se);
+        g.write("p_" + nm + "_se", sev, "1",
+                nm + ": standard error of the importance-sampling estimate (NaN: plain k/n)", cand);
+      }
+    }
+    if (r.importance) {
+      std::vector<std::string> target;
+      std::vector<std::int64_t> pilot;
+      std::vector<double> norm, ess;
+      for (const CandidateResult& c : r.candidates) {
+        const bool on = c.proposal.active();
+        target.emplace_back(on ? kRiskNames[c.proposal.target] : "none");
+        pilot.push_back(c.pilot);
+        norm.push_back(on ? shift_norm(c.proposal) : kNaN);
+        ess.push_back(on ? c.risks.risk[0].ess : kNaN);
+      }
+      g.write("importance_risk", target, "the risk the proposal was fitted for (none: plain)",
+              cand);
+      g.write("importance_pilot", pilot, "1", "members of the pilot (0: plain throughout)", cand);
+      g.write("importance_shift_norm", norm, "1", "|mu|, the proposal's shift (standard units)",
+              cand);
+      g.write("importance_ess", ess, "1", "effective sample size of the weighted members", cand);
     }
     g.write("float_altitude_mean_m", fa, "m", "mean float altitude", cand);
     g.write("float_duration_mean_s", fd, "s", "mean float duration", cand);

@@ -82,8 +82,6 @@ CandidateRisks assess(const std::vector<MemberOutcome>& outcomes, const Mission&
   CandidateRisks c;
   std::int64_t n = 0;
   for (const MemberOutcome& o : outcomes) n += o.evaluated ? 1 : 0;
-  c.go = n > 0;
-  c.margin = -1.0;
   for (std::size_t r = 0; r < kNumRisks; ++r) {
     RiskEstimate& e = c.risk[r];
     e.applicable = risk_applicable(static_cast<Risk>(r), mission);
@@ -91,6 +89,18 @@ CandidateRisks assess(const std::vector<MemberOutcome>& outcomes, const Mission&
     for (const MemberOutcome& o : outcomes) e.k += (o.evaluated && o.fails[r]) ? 1 : 0;
     e.p = n > 0 ? static_cast<double>(e.k) / static_cast<double>(n) : kNaN;
     e.ci = wilson_interval(e.k, n);
+  }
+  decide(c, mission);
+  return c;
+}
+
+void decide(CandidateRisks& c, const Mission& mission) {
+  const std::int64_t n = c.risk[0].n;
+  c.go = n > 0;
+  c.margin = -1.0;
+  c.deciding = 0;
+  for (std::size_t r = 0; r < kNumRisks; ++r) {
+    const RiskEstimate& e = c.risk[r];
     if (!e.applicable) continue;
     const double judged = mission.go_rule == GoRule::Upper ? e.ci.hi : e.p;
     const double th = mission.threshold[r];
@@ -106,7 +116,6 @@ CandidateRisks assess(const std::vector<MemberOutcome>& outcomes, const Mission&
   // All judged 0 (a go day with no failure seen): no risk decides, rather
   // than the first in the table.
   if (!(c.margin > 0.0)) c.deciding = kNoDecidingRisk;
-  return c;
 }
 
 bool verdict_settled(const CandidateRisks& c, const Mission& mission) {

@@ -164,7 +164,83 @@ ensemble::PreparedEnsemble candidate_ensemble(const PreparedWindow& w, std::size
   return p;
 }
 
+namespace {
+
+// The members of r in these slots, with their series (the nominal draws of
+// an importance-sampled candidate, for its statistics).
+ensemble::EnsembleRun subset_run(const ensemble::EnsembleRun& r,
+                                 const std::vector<std::size_t>& slots,
+                                 const WindowOptions& options) {
+  ensemble::EnsembleRun s;
+  s.threads = r.threads;
+  s.wall_s = r.wall_s;
+  ensemble::allocate_series(s, slots.size(), r.n_grid, r.n_track, options.spill_above_bytes,
+                            options.scratch_dir);
+  std::vector<float> rec(r.record_floats());
+  const ensemble::Series kinds[] = {ensemble::Series::Altitude, ensemble::Series::VUp,
+                                    ensemble::Series::TrackLat, ensemble::Series::TrackLon,
+                                    ensemble::Series::TrackAlt};
+  for (std::size_t i = 0; i < slots.size(); ++i) {
+    s.members.push_back(r.members[slots[i]]);
+    std::size_t at = 0;
+    for (ensemble::Series k : kinds) {
+      const std::size_t len =
+          (k == ensemble::Series::Altitude || k == ensemble::Series::VUp) ? r.n_grid : r.n_track;
+      ensemble::read_series(r, slots[i], k, 0, len, rec.data() + at);
+      at += len;
+    }
+    ensemble::write_member_series(s, i, rec.data());
+  }
+  return s;
+}
+
+// The proposal of an unsettled candidate after its pilot: for its unsettled
+// applicable risks with a threshold <= kRareThreshold, smallest threshold
+// first, the first whose surrogate fit finds a failure region.
+Proposal fit_candidate(const ensemble::PreparedEnsemble& p, const StreamLayout& layout,
+                       const CandidateResult& r, const Mission& mission) {
+  std::vector<std::size_t> order;
+  for (std::size_t k = 0; k < kNumRisks; ++k) {
+    const RiskEstimate& e = r.risks.risk[k];
+    const double th = mission.threshold[k];
+    if (e.applicable && th <= kRareThreshold && !(e.ci.lo > th) && !(e.ci.hi < th))
+      order.push_back(k);
+  }
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return mission.threshold[a] < mission.threshold[b];
+  });
+  Proposal none;
+  if (order.empty()) return none;
+  std::vector<std::vector<double>> z;
+  std::vector<std::array<double, kSurrogateOutputs>> y;
+  for (const ensemble::MemberRecord& m : r.run.members) {
+    z.push_back(proposal_draw(p.config, layout, none, m.id).z);
+    y.push_back(surrogate_outputs(m));
+  }
+  for (std::size_t k : order) {
+    Proposal q = fit_proposal(
+        z, y, layout.random,
+        [&](const std::array<double, kSurrogateOutputs>& yy) {
+          return judge_member(surrogate_member(yy), mission).fails[k];
+        },
+        p.config.seed, k);
+    if (q.active()) return q;
+  }
+  return none;
+}
+
+}  // namespace
+
 WindowResult run_window(const PreparedWindow& w, const WindowOptions& options) {
+  if (options.importance && options.batch <= 0)
+    throw InputError(
+        "importance sampling needs the adaptive allocation (--batch N): its first batch is the "
+        "pilot that fits the proposal");
+  if (options.importance && w.config.ensemble.sampling.method == ensemble::SamplingMethod::Sobol)
+    throw InputError(fmt::format(
+        "{}: importance sampling needs [sampling] method = \"random\" (its proposal shifts the "
+        "members' Philox draws; sobol points are not independent members)",
+        w.config.source));
   WindowResult out;
   const auto t0 = std::chrono::steady_clock::now();
   const std::size_t n = w.launch_time_unix.size();
@@ -190,6 +266,8 @@ WindowResult run_window(const PreparedWindow& w, const WindowOptions& options) {
     r.sounding = p.dates.front();
     const std::int64_t cap = p.config.members;
     std::int64_t flown = options.batch > 0 ? std::min(options.batch, cap) : cap;
+    const StreamLayout layout = stream_layout(p.config);
+    bool fitted = false;
     for (;;) {
       p.config.members = flown;
       r.run = options.run_members ? options.run_members(p, ro) : ensemble::run_ensemble(p, ro);
@@ -197,15 +275,53 @@ WindowResult run_window(const PreparedWindow& w, const WindowOptions& options) {
       r.outcomes.reserve(r.run.members.size());
       for (const ensemble::MemberRecord& m : r.run.members)
         r.outcomes.push_back(judge_member(m, w.config.mission));
-      r.risks = assess(r.outcomes, w.config.mission);
+      if (r.proposal.active()) {
+        r.weight.assign(r.run.members.size(), 1.0);
+        r.shifted.assign(r.run.members.size(), false);
+        std::vector<MemberOutcome> drawn;
+        std::vector<double> wd;
+        for (std::size_t i = 0; i < r.run.members.size(); ++i) {
+          const std::int64_t id = r.run.members[i].id;
+          if (id < r.pilot) continue;
+          const Draw d = proposal_draw(p.config, layout, r.proposal, id);
+          r.weight[i] = d.weight;
+          r.shifted[i] = d.shifted;
+          drawn.push_back(r.outcomes[i]);
+          wd.push_back(d.weight);
+        }
+        r.risks = assess_weighted(drawn, wd, w.config.mission, r.proposal.defensive);
+      } else {
+        r.risks = assess(r.outcomes, w.config.mission);
+      }
       if (flown >= cap || verdict_settled(r.risks, w.config.mission)) break;
+      if (options.importance && !fitted) {
+        fitted = true;
+        r.proposal = fit_candidate(p, layout, r, w.config.mission);
+        if (r.proposal.active()) {
+          r.pilot = flown;
+          ro.member_config = [&p, layout, q = r.proposal, pilot = r.pilot](
+                                 std::int64_t id, std::int64_t* di, std::vector<double>* sampled) {
+            return id < pilot ? ensemble::member_config(p, id, di, sampled)
+                              : proposal_member_config(p, layout, q, id, di, sampled);
+          };
+        }
+      }
       // The next batch: the members flown so far are kept (by id), the
       // next ones flown.
       restored = std::move(r.run);
       ro.done = &restored;
       flown = std::min(flown + options.batch, cap);
     }
-    r.statistics = ensemble::compute_statistics(p, r.run);
+    if (r.proposal.active()) {
+      // The statistics (float, landing zone) over the nominal draws only:
+      // the pilot and the members of the mixture's nominal component.
+      std::vector<std::size_t> slots;
+      for (std::size_t i = 0; i < r.run.members.size(); ++i)
+        if (!r.shifted[i]) slots.push_back(i);
+      r.statistics = ensemble::compute_statistics(p, subset_run(r.run, slots, options));
+    } else {
+      r.statistics = ensemble::compute_statistics(p, r.run);
+    }
     out.threads = r.run.threads;
     out.flights += static_cast<std::int64_t>(r.run.members.size());
     // The per-member time series are summarised by the statistics: drop them.
@@ -216,12 +332,16 @@ WindowResult run_window(const PreparedWindow& w, const WindowOptions& options) {
   }
   out.ranking = rank(risks, w.launch_time_unix);
   out.batch = options.batch;
+  out.importance = options.importance;
   out.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return out;
 }
 
-ensemble::RunFingerprint fingerprint(const PreparedWindow& w) {
+ensemble::RunFingerprint fingerprint(const PreparedWindow& w, std::int64_t importance_batch) {
   std::string t = ensemble::canonical_text(w.base);
+  // Importance sampling draws the members after the pilot from a proposal:
+  // not the members of a plain run, nor of another pilot size.
+  if (importance_batch > 0) t += fmt::format("[importance pilot {}]\n", importance_batch);
   t += fmt::format("[window {}]\n{}\n", w.config.source, w.config.text);
   for (std::size_t c = 0; c < w.launch_time_unix.size(); ++c)
     t += fmt::format("candidate {:a} {}\n", w.launch_time_unix[c], w.date_index[c]);

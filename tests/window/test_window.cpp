@@ -436,3 +436,93 @@ TEST(WindowKeys, ReaderRefusesNumbersOutsideTheirBounds) {
                                                                            "test-window.toml");
   EXPECT_GE(checked, 14);
 }
+
+// Importance sampling (--batch N --importance, window/importance.hpp) in
+// the window driver: opt-in (needs batch; the plain and batch-only runs are
+// untouched), bitwise the same for 1 and 2 threads, the pilot's members
+// bitwise those of the batch-only run, candidates without a proposal
+// judged exactly as with batch alone, and the weighted members of the
+// others judged with their weights (each <= 1 / defensive fraction).
+TEST(Window, ImportanceSamplingIsOptInAndReproducible) {
+  sw::PreparedWindow w = sw::prepare_window(parse(subst(
+      subst(subst(subst(small_window("times = [\"2019-01-31T12:00:00Z\", \"2019-02-03T12:00:00Z\","
+                                     " \"2019-06-20T12:00:00Z\"]\nsounding_tolerance_h = 3\n"),
+                        "max_landing_distance_km = 200.0", "max_landing_distance_km = 60.0"),
+                  "min_float_duration_s = 1800.0", "min_float_duration_s = 300.0"),
+            "at_sea = 0.5\n", "at_sea = 0.5\ntoo_far = 0.05\n"),
+      "members = 8", "members = 24")));
+  sw::WindowOptions plain, i1, i2;
+  plain.batch = i1.batch = i2.batch = 8;
+  i1.importance = i2.importance = true;
+  i1.threads = 1;
+  i2.threads = 2;
+  const sw::WindowResult rp = sw::run_window(w, plain);
+  const sw::WindowResult r1 = sw::run_window(w, i1);
+  const sw::WindowResult r2 = sw::run_window(w, i2);
+  EXPECT_EQ(sw::csv_table(w, r1), sw::csv_table(w, r2));
+  EXPECT_FALSE(rp.importance);
+  EXPECT_TRUE(r1.importance);
+  EXPECT_EQ(sw::csv_table(w, rp).find("p_at_sea_se"), std::string::npos);
+  EXPECT_NE(sw::csv_table(w, r1).find("p_too_far_se"), std::string::npos);
+  int active = 0;
+  for (std::size_t c = 0; c < r1.candidates.size(); ++c) {
+    const sw::CandidateResult& a = r1.candidates[c];
+    const sw::CandidateResult& b = rp.candidates[c];
+    if (!a.proposal.active()) {
+      EXPECT_EQ(a.pilot, 0);
+      EXPECT_EQ(a.run.members.size(), b.run.members.size()) << c;
+      for (std::size_t k = 0; k < sw::kNumRisks; ++k) {
+        EXPECT_EQ(a.risks.risk[k].k, b.risks.risk[k].k);
+        EXPECT_EQ(a.risks.risk[k].p, b.risks.risk[k].p);
+        EXPECT_TRUE(std::isnan(a.risks.risk[k].se));
+      }
+      continue;
+    }
+    ++active;
+    EXPECT_EQ(a.pilot, 8);
+    EXPECT_LT(a.proposal.target, sw::kNumRisks);
+    EXPECT_LE(w.config.mission.threshold[a.proposal.target], sw::kRareThreshold);
+    const std::size_t n = a.run.members.size();
+    ASSERT_EQ(a.weight.size(), n);
+    std::int64_t evaluated_after = 0;
+    for (std::size_t m = 0; m < n; ++m) {
+      const auto& x = a.run.members[m];
+      if (x.id < a.pilot) {
+        // the pilot: the batch-only run's members, weight 1
+        EXPECT_EQ(a.weight[m], 1.0);
+        EXPECT_EQ(x.sampled, b.run.members[m].sampled);
+        EXPECT_EQ(std::memcmp(&x.summary.float_altitude_m,
+                              &b.run.members[m].summary.float_altitude_m, sizeof(double)),
+                  0);
+      } else {
+        EXPECT_LE(a.weight[m], 1.0 / a.proposal.defensive);
+        EXPECT_GT(a.weight[m], 0.0);
+        evaluated_after += a.outcomes[m].evaluated ? 1 : 0;
+        // the mixture's nominal component draws the plain member's values
+        const sabat::ensemble::EnsembleConfig cfg = sw::candidate_ensemble(w, c).config;
+        const sw::Draw plain_draw =
+            sw::proposal_draw(cfg, sw::stream_layout(cfg), sw::Proposal{}, x.id);
+        if (!a.shifted[m]) {
+          EXPECT_EQ(x.sampled, plain_draw.values);
+        } else {
+          EXPECT_NE(x.sampled, plain_draw.values);
+        }
+      }
+    }
+    const sw::RiskEstimate& e = a.risks.risk[a.proposal.target];
+    EXPECT_EQ(e.n, evaluated_after);
+    EXPECT_TRUE(std::isfinite(e.se));
+    EXPECT_LE(e.ci.lo, e.p);
+    EXPECT_GE(e.ci.hi, e.p);
+  }
+  EXPECT_GE(active, 1);
+  const fs::path h5 = temp("sabat-test-window-importance.h5");
+  sw::write_window_hdf5(h5, w, r1);
+  sabat::io::H5InputFile file(h5);
+  EXPECT_EQ(file.numeric_attribute("/", "importance"), 1.0);
+  fs::remove(h5);
+  // Opt-in: importance sampling without the batches is refused.
+  sw::WindowOptions bad;
+  bad.importance = true;
+  EXPECT_THROW(sw::run_window(w, bad), sabat::InputError);
+}

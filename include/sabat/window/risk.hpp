@@ -13,6 +13,7 @@
 
 #include <array>
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -46,9 +47,13 @@ MemberOutcome judge_member(const ensemble::MemberRecord& m, const Mission& missi
 
 struct RiskEstimate {
   std::int64_t k = 0, n = 0;  //!< failures, members evaluated
-  double p = 0.0;             //!< k / n (NaN for n = 0)
-  Interval ci;                //!< 95 % Wilson
+  double p = 0.0;             //!< k / n (NaN for n = 0); importance sampling: the weighted estimate
+  Interval ci;                //!< 95 % Wilson; importance sampling: importance.hpp's interval
   bool applicable = true;     //!< false when the mission sets no such requirement
+  //! Importance sampling (importance.hpp): the estimate's standard error and
+  //! the members' effective sample size; NaN for the plain estimate k / n.
+  double se = std::numeric_limits<double>::quiet_NaN();
+  double ess = std::numeric_limits<double>::quiet_NaN();
 };
 
 //! Whether a risk is judged at all (no recovery area: outside_recovery is
@@ -74,6 +79,9 @@ inline const char* deciding_risk_name(const CandidateRisks& c) {
 
 //! Risks of a candidate from its member outcomes (member order).
 CandidateRisks assess(const std::vector<MemberOutcome>& outcomes, const Mission& mission);
+//! go, deciding and margin from the estimates of c.risk (what assess does
+//! after counting; importance sampling fills the estimates its own way).
+void decide(CandidateRisks& c, const Mission& mission);
 
 //! Whether more members could still change the candidate's verdict: false
 //! (settled) when some applicable risk's 95 % Wilson interval lies wholly

@@ -33,6 +33,7 @@
 #include "sabat/ensemble/checkpoint.hpp"
 #include "sabat/ensemble/runner.hpp"
 #include "sabat/window/config.hpp"
+#include "sabat/window/importance.hpp"
 #include "sabat/window/risk.hpp"
 
 namespace sabat::window {
@@ -64,6 +65,14 @@ struct CandidateResult {
   ensemble::EnsembleStatistics statistics;
   std::vector<MemberOutcome> outcomes;
   CandidateRisks risks;
+  //! Importance sampling (WindowOptions::importance): the proposal fitted
+  //! after the pilot (inactive: plain sampling throughout), the pilot's
+  //! member count, and per member (member order) its weight phi/q (1 for
+  //! the pilot) and whether it drew from the shifted component.
+  Proposal proposal;
+  std::int64_t pilot = 0;
+  std::vector<double> weight;
+  std::vector<bool> shifted;
 };
 
 struct WindowOptions {
@@ -89,6 +98,13 @@ struct WindowOptions {
   //! the file's member count is reached; 0: every member of every candidate.
   //! The members flown depend only on the batch size, never on timing.
   std::int64_t batch = 0;
+  //! Importance sampling for small risks (importance.hpp; needs batch > 0):
+  //! a candidate still unsettled after its first batch (the pilot, nominal
+  //! members) whose unsettled applicable risks include one with a threshold
+  //! <= kRareThreshold flies its further members from a proposal fitted to
+  //! the pilot and is judged on their weighted estimates; the others are
+  //! exactly as with batch alone.
+  bool importance = false;
 };
 
 struct WindowResult {
@@ -97,7 +113,8 @@ struct WindowResult {
   int threads = 1;
   double wall_s = 0.0;  //!< [s]
   std::int64_t flights = 0;
-  std::int64_t batch = 0;  //!< WindowOptions::batch of the run
+  std::int64_t batch = 0;   //!< WindowOptions::batch of the run
+  bool importance = false;  //!< WindowOptions::importance of the run
 };
 
 WindowResult run_window(const PreparedWindow& w, const WindowOptions& options = {});
@@ -105,6 +122,8 @@ WindowResult run_window(const PreparedWindow& w, const WindowOptions& options = 
 //! The fingerprint of a window run for its checkpoint: the base ensemble's
 //! canonical text (checkpoint.hpp), the window file's text and the
 //! candidates with their soundings.
-ensemble::RunFingerprint fingerprint(const PreparedWindow& w);
+//! importance_batch > 0: the batch of an importance-sampled run (its
+//! members after the pilot are not a plain run's).
+ensemble::RunFingerprint fingerprint(const PreparedWindow& w, std::int64_t importance_batch = 0);
 
 }  // namespace sabat::window
