@@ -539,10 +539,13 @@ void write_window_hdf5(const std::filesystem::path& path, const PreparedWindow& 
   // Adaptive allocation (sabat window --batch): 0 when every candidate flew
   // members_per_candidate; the members each flew are candidates/members.
   f.attribute("batch", r.batch);
-  // Importance sampling (sabat window --importance): 1 when on, with the
-  // mixture's nominal share; the per-candidate proposal is in /risks.
-  f.attribute("importance", static_cast<std::int64_t>(r.importance ? 1 : 0));
-  if (r.importance) f.attribute("importance_defensive_fraction", kDefensiveFraction);
+  // Importance sampling (sabat window --importance; absent without it, so a
+  // plain run's file is unchanged): the mixture's nominal share; the
+  // per-candidate proposal is in /risks.
+  if (r.importance) {
+    f.attribute("importance", std::int64_t{1});
+    f.attribute("importance_defensive_fraction", kDefensiveFraction);
+  }
   f.attribute("n_candidates", static_cast<std::int64_t>(r.candidates.size()));
   f.attribute("duration_s", e.duration_s);
   {

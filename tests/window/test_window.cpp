@@ -331,6 +331,14 @@ TEST(Window, CommandLine) {
   const int rc = std::system((cmd + " 2>/dev/null").c_str());
   EXPECT_EQ(WEXITSTATUS(rc), 2);
   EXPECT_FALSE(fs::exists(h5));
+  // --importance without --batch: exit code 2 naming --batch, nothing written.
+  std::ofstream(toml) << text;
+  const fs::path err = temp("sabat-cli-window.err");
+  const int rc2 = std::system((cmd + " --importance 2>" + err.string()).c_str());
+  EXPECT_EQ(WEXITSTATUS(rc2), 2);
+  EXPECT_NE(slurp(err).find("--importance needs --batch N"), std::string::npos) << slurp(err);
+  EXPECT_FALSE(fs::exists(h5));
+  fs::remove(err);
   fs::remove(toml);
   fs::remove(csv);
 }
