@@ -196,12 +196,13 @@ TEST(Importance, WeightedEstimateAndItsInterval) {
 // errors (rms over seeds) match the spread of the estimates over seeds within 15 % (the spread's
 // own sampling error over 400 seeds is ~4-8 % for these weight distributions); the 95 % interval
 // covers p in at least 90 % of the seeds; and the variance is below plain
-// Monte Carlo's p(1 - p)/n by the stated factor (measured 2026-12: see
-// docs/window-file.md; asserted at about half the measured factor).
+// Monte Carlo's p(1 - p)/n by at least 60x, 25x and 50x (measured 128x,
+// 54x and 114x, docs/window-file.md; the factor's own sampling error over
+// 400 seeds is ~15 %, so half the measured factor fails only on a real loss).
 TEST(Importance, UnbiasedWithCalibratedErrorsOnKnownAnswers) {
   const int seeds = 400;
   const std::int64_t n = 2000;
-  const double min_vrf[] = {20.0, 3.0, 10.0};
+  const double min_vrf[] = {60.0, 25.0, 50.0};
   for (std::size_t k = 0; k < 3; ++k) {
     const Event& ev = kEvents[k];
     double s = 0.0, s2 = 0.0, sse2 = 0.0;
