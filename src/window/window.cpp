@@ -181,7 +181,7 @@ ensemble::EnsembleRun subset_run(const ensemble::EnsembleRun& r,
                                     ensemble::Series::TrackLat, ensemble::Series::TrackLon,
                                     ensemble::Series::TrackAlt};
   for (std::size_t i = 0; i < slots.size(); ++i) {
-    s.members.push_back(r.members[slots[i]]);
+    s.members[i] = r.members[slots[i]];  // allocate_series sized the members
     std::size_t at = 0;
     for (ensemble::Series k : kinds) {
       const std::size_t len =
@@ -229,9 +229,9 @@ Proposal fit_candidate(const ensemble::PreparedEnsemble& p, const StreamLayout& 
   return none;
 }
 
-}  // namespace
-
-WindowResult run_window(const PreparedWindow& w, const WindowOptions& options) {
+// The options importance sampling needs (its pilot is the first batch; it
+// shifts the members' Philox draws).
+void check_options(const PreparedWindow& w, const WindowOptions& options) {
   if (options.importance && options.batch <= 0)
     throw InputError(
         "importance sampling needs the adaptive allocation (--batch N): its first batch is the "
@@ -241,92 +241,124 @@ WindowResult run_window(const PreparedWindow& w, const WindowOptions& options) {
         "{}: importance sampling needs [sampling] method = \"random\" (its proposal shifts the "
         "members' Philox draws; sobol points are not independent members)",
         w.config.source));
+}
+
+// The members' outcomes and the candidate's risks: weighted over the members
+// after the pilot under a proposal, plain otherwise.
+void judge_batch(const ensemble::PreparedEnsemble& p, const StreamLayout& layout,
+                 const Mission& mission, CandidateResult& r) {
+  r.outcomes.clear();
+  r.outcomes.reserve(r.run.members.size());
+  for (const ensemble::MemberRecord& m : r.run.members)
+    r.outcomes.push_back(judge_member(m, mission));
+  if (!r.proposal.active()) {
+    r.risks = assess(r.outcomes, mission);
+    return;
+  }
+  r.weight.assign(r.run.members.size(), 1.0);
+  r.shifted.assign(r.run.members.size(), false);
+  std::vector<MemberOutcome> drawn;
+  std::vector<double> wd;
+  for (std::size_t i = 0; i < r.run.members.size(); ++i) {
+    const std::int64_t id = r.run.members[i].id;
+    if (id < r.pilot) continue;
+    const Draw d = proposal_draw(p.config, layout, r.proposal, id);
+    r.weight[i] = d.weight;
+    r.shifted[i] = d.shifted;
+    drawn.push_back(r.outcomes[i]);
+    wd.push_back(d.weight);
+  }
+  r.risks = assess_weighted(drawn, wd, mission, r.proposal.defensive);
+}
+
+// After the pilot (`flown` members): the proposal of the candidate, and when
+// one is found, the draws of the members after the pilot from it.
+void start_importance(const ensemble::PreparedEnsemble& p, const StreamLayout& layout,
+                      const Mission& mission, std::int64_t flown, CandidateResult& r,
+                      ensemble::RunOptions& ro) {
+  r.proposal = fit_candidate(p, layout, r, mission);
+  if (!r.proposal.active()) return;
+  r.pilot = flown;
+  ro.member_config = [&p, layout, q = r.proposal, pilot = r.pilot](
+                         std::int64_t id, std::int64_t* di, std::vector<double>* sampled) {
+    return id < pilot ? ensemble::member_config(p, id, di, sampled)
+                      : proposal_member_config(p, layout, q, id, di, sampled);
+  };
+}
+
+// The candidate's statistics (float, landing zone): under a proposal over
+// the nominal draws only (the pilot and the mixture's nominal component).
+void summarise(const ensemble::PreparedEnsemble& p, const WindowOptions& options,
+               CandidateResult& r) {
+  if (r.proposal.active()) {
+    std::vector<std::size_t> slots;
+    for (std::size_t i = 0; i < r.run.members.size(); ++i)
+      if (!r.shifted[i]) slots.push_back(i);
+    r.statistics = ensemble::compute_statistics(p, subset_run(r.run, slots, options));
+  } else {
+    r.statistics = ensemble::compute_statistics(p, r.run);
+  }
+  // The per-member time series are summarised by the statistics: drop them.
+  r.run.altitude_m = {};
+  r.run.v_up_mps = {};
+}
+
+// One candidate: its members in batches (all at once without --batch) until
+// its verdict is settled or the member cap is reached.
+void fly_candidate(const PreparedWindow& w, std::size_t c, const WindowOptions& options,
+                   CandidateResult& r) {
+  ensemble::PreparedEnsemble p = candidate_ensemble(w, c);
+  ensemble::RunOptions ro;
+  ro.threads = options.threads;
+  ro.scratch_dir = options.scratch_dir;
+  ro.spill_above_bytes = options.spill_above_bytes;
+  ro.cancel = options.cancel;
+  ensemble::EnsembleRun restored;
+  if (options.checkpoint) {
+    restored = options.checkpoint->restored(c, p.grid_t_s.size(), p.track_t_s.size());
+    ro.done = &restored;
+    ro.on_member = [&options, c](const ensemble::EnsembleRun& one) {
+      options.checkpoint->record(c, one);
+    };
+  }
+  r.launch_time_unix = w.launch_time_unix[c];
+  r.sounding = p.dates.front();
+  const std::int64_t cap = p.config.members;
+  std::int64_t flown = options.batch > 0 ? std::min(options.batch, cap) : cap;
+  const StreamLayout layout = stream_layout(p.config);
+  bool fitted = false;
+  for (;;) {
+    p.config.members = flown;
+    r.run = options.run_members ? options.run_members(p, ro) : ensemble::run_ensemble(p, ro);
+    judge_batch(p, layout, w.config.mission, r);
+    if (flown >= cap || verdict_settled(r.risks, w.config.mission)) break;
+    if (options.importance && !fitted) {
+      fitted = true;
+      start_importance(p, layout, w.config.mission, flown, r, ro);
+    }
+    // The next batch: the members flown so far are kept (by id), the
+    // next ones flown.
+    restored = std::move(r.run);
+    ro.done = &restored;
+    flown = std::min(flown + options.batch, cap);
+  }
+  summarise(p, options, r);
+}
+
+}  // namespace
+
+WindowResult run_window(const PreparedWindow& w, const WindowOptions& options) {
+  check_options(w, options);
   WindowResult out;
   const auto t0 = std::chrono::steady_clock::now();
   const std::size_t n = w.launch_time_unix.size();
   out.candidates.resize(n);
   std::vector<CandidateRisks> risks;
   for (std::size_t c = 0; c < n; ++c) {
-    ensemble::PreparedEnsemble p = candidate_ensemble(w, c);
-    ensemble::RunOptions ro;
-    ro.threads = options.threads;
-    ro.scratch_dir = options.scratch_dir;
-    ro.spill_above_bytes = options.spill_above_bytes;
-    ro.cancel = options.cancel;
-    ensemble::EnsembleRun restored;
-    if (options.checkpoint) {
-      restored = options.checkpoint->restored(c, p.grid_t_s.size(), p.track_t_s.size());
-      ro.done = &restored;
-      ro.on_member = [&options, c](const ensemble::EnsembleRun& one) {
-        options.checkpoint->record(c, one);
-      };
-    }
     CandidateResult& r = out.candidates[c];
-    r.launch_time_unix = w.launch_time_unix[c];
-    r.sounding = p.dates.front();
-    const std::int64_t cap = p.config.members;
-    std::int64_t flown = options.batch > 0 ? std::min(options.batch, cap) : cap;
-    const StreamLayout layout = stream_layout(p.config);
-    bool fitted = false;
-    for (;;) {
-      p.config.members = flown;
-      r.run = options.run_members ? options.run_members(p, ro) : ensemble::run_ensemble(p, ro);
-      r.outcomes.clear();
-      r.outcomes.reserve(r.run.members.size());
-      for (const ensemble::MemberRecord& m : r.run.members)
-        r.outcomes.push_back(judge_member(m, w.config.mission));
-      if (r.proposal.active()) {
-        r.weight.assign(r.run.members.size(), 1.0);
-        r.shifted.assign(r.run.members.size(), false);
-        std::vector<MemberOutcome> drawn;
-        std::vector<double> wd;
-        for (std::size_t i = 0; i < r.run.members.size(); ++i) {
-          const std::int64_t id = r.run.members[i].id;
-          if (id < r.pilot) continue;
-          const Draw d = proposal_draw(p.config, layout, r.proposal, id);
-          r.weight[i] = d.weight;
-          r.shifted[i] = d.shifted;
-          drawn.push_back(r.outcomes[i]);
-          wd.push_back(d.weight);
-        }
-        r.risks = assess_weighted(drawn, wd, w.config.mission, r.proposal.defensive);
-      } else {
-        r.risks = assess(r.outcomes, w.config.mission);
-      }
-      if (flown >= cap || verdict_settled(r.risks, w.config.mission)) break;
-      if (options.importance && !fitted) {
-        fitted = true;
-        r.proposal = fit_candidate(p, layout, r, w.config.mission);
-        if (r.proposal.active()) {
-          r.pilot = flown;
-          ro.member_config = [&p, layout, q = r.proposal, pilot = r.pilot](
-                                 std::int64_t id, std::int64_t* di, std::vector<double>* sampled) {
-            return id < pilot ? ensemble::member_config(p, id, di, sampled)
-                              : proposal_member_config(p, layout, q, id, di, sampled);
-          };
-        }
-      }
-      // The next batch: the members flown so far are kept (by id), the
-      // next ones flown.
-      restored = std::move(r.run);
-      ro.done = &restored;
-      flown = std::min(flown + options.batch, cap);
-    }
-    if (r.proposal.active()) {
-      // The statistics (float, landing zone) over the nominal draws only:
-      // the pilot and the members of the mixture's nominal component.
-      std::vector<std::size_t> slots;
-      for (std::size_t i = 0; i < r.run.members.size(); ++i)
-        if (!r.shifted[i]) slots.push_back(i);
-      r.statistics = ensemble::compute_statistics(p, subset_run(r.run, slots, options));
-    } else {
-      r.statistics = ensemble::compute_statistics(p, r.run);
-    }
+    fly_candidate(w, c, options, r);
     out.threads = r.run.threads;
     out.flights += static_cast<std::int64_t>(r.run.members.size());
-    // The per-member time series are summarised by the statistics: drop them.
-    r.run.altitude_m = {};
-    r.run.v_up_mps = {};
     risks.push_back(r.risks);
     if (options.progress) options.progress(c + 1, n);
   }

@@ -517,6 +517,19 @@ TEST(Window, ImportanceSamplingIsOptInAndReproducible) {
         }
       }
     }
+    // The statistics describe the nominal draws: exactly the members not
+    // shifted, every one of them at launch (altitude_all.n at t = 0).
+    std::int64_t nominal = 0, nominal_kept = 0;
+    for (std::size_t m = 0; m < n; ++m) {
+      if (a.shifted[m]) continue;
+      ++nominal;
+      nominal_kept += a.run.members[m].kept ? 1 : 0;
+    }
+    EXPECT_EQ(a.statistics.n_members, static_cast<std::size_t>(nominal));
+    ASSERT_FALSE(a.statistics.altitude_all.n.empty());
+    EXPECT_EQ(a.statistics.altitude_all.n.front(), nominal_kept);
+    EXPECT_GE(a.statistics.altitude_all.min.front(), 0.0);
+    EXPECT_LE(a.statistics.altitude_all.max.front(), 1000.0);
     const sw::RiskEstimate& e = a.risks.risk[a.proposal.target];
     EXPECT_EQ(e.n, evaluated_after);
     EXPECT_TRUE(std::isfinite(e.se));
