@@ -29,6 +29,7 @@ PACKAGES=(
   libgtest-dev libbenchmark-dev libcpp-httplib-dev
   libeccodes-dev libeccodes-tools libnetcdf-dev netcdf-bin
   python3 python3-h5py python3-numpy python3-matplotlib python3-xarray python3-h5netcdf
+  python3-eccodes
   gmt-gshhg-low
   python3-dev pybind11-dev python3-pybind11
   libcurl4-openssl-dev libssl-dev libzip-dev

@@ -199,14 +199,18 @@ GridAtmosphere::GridAtmosphere(std::shared_ptr<const GridDataset> data, int memb
   const SurfaceState s = surface_at(ref_lat_, ref_lon_, ref_t_);
   // Reference values: ground temperature (else the bottom slot's T) and top.
   const Stencil st = stencil(ref_lat_, ref_lon_, ref_t_);
+  LookupHint pins;
+  const Planes f = planes(st, pins);
+  const std::size_t nlon = static_cast<std::size_t>(g.nlon);
   double T_bot = 0.0, h_top = 0.0;
   for (int kt = 0; kt < 2; ++kt)
     for (int a = 0; a < 2; ++a)
       for (int b = 0; b < 2; ++b) {
         const double w = (kt ? st.wt : 1.0 - st.wt) * (a ? st.wy : 1.0 - st.wy) *
                          (b ? st.wx : 1.0 - st.wx);
-        const float* col = d.column(m_, st.k[kt], st.j[a], st.i[b]);
-        const GridSurface& sf = d.surface(m_, st.k[kt], st.j[a], st.i[b]);
+        const std::size_t q = static_cast<std::size_t>(st.j[a]) * nlon + static_cast<std::size_t>(st.i[b]);
+        const float* col = f.cols[kt] + 4 * static_cast<std::size_t>(d.slots()) * q;
+        const GridSurface& sf = f.sfc[kt][q];
         T_bot += w * col[4 * static_cast<int>(sf.start) + 1];
         h_top += w * col[4 * (d.slots() - 1)];
       }
@@ -280,22 +284,76 @@ GridAtmosphere::Stencil GridAtmosphere::stencil(double lat_rad, double lon_rad,
   return s;
 }
 
+GridAtmosphere::Planes GridAtmosphere::planes(const Stencil& s, LookupHint& pins) const {
+  const GridDataset& d = *data_;
+  Planes f{};
+  if (!d.windowed()) {
+    for (int kt = 0; kt < 2; ++kt) {
+      f.cols[kt] = d.columns_of(m_, s.k[kt]);
+      f.sfc[kt] = d.surfaces_of(m_, s.k[kt]);
+    }
+    return f;
+  }
+  // The sliding window: the flight holds the slabs of its two valid times
+  // and acquires (a lock, and a load when not resident) only when it moves
+  // on to another one.
+  if (pins.pin_owner != &d) {
+    pins.pin = {};
+    pins.pin_key = {-1, -1};
+    pins.pin_owner = &d;
+  }
+  const long long nt = static_cast<long long>(d.times_unix().size());
+  const long long want[2] = {m_ * nt + s.k[0], m_ * nt + s.k[1]};
+  const int n = s.k[1] == s.k[0] ? 1 : 2;
+  const GridSlab* slab[2] = {nullptr, nullptr};
+  for (int kt = 0; kt < n; ++kt) {
+    for (int q = 0; q < 2; ++q)
+      if (pins.pin_key[static_cast<std::size_t>(q)] == want[kt])
+        slab[kt] = static_cast<const GridSlab*>(pins.pin[static_cast<std::size_t>(q)].get());
+    if (slab[kt]) continue;
+    // Replace the pin the other valid time does not use.
+    const std::size_t q = pins.pin_key[0] == want[1 - kt] && n == 2 ? 1 : 0;
+    pins.pin[q].reset();  // first let go of it, so that the window may drop it
+    pins.pin_key[q] = -1;
+    auto sp = d.slab(m_, s.k[kt]);
+    slab[kt] = sp.get();
+    pins.pin[q] = std::move(sp);
+    pins.pin_key[q] = want[kt];
+  }
+  if (n == 1) slab[1] = slab[0];
+  for (int kt = 0; kt < 2; ++kt) {
+    f.cols[kt] = slab[kt]->cols.data();
+    f.sfc[kt] = slab[kt]->sfc.data();
+  }
+  return f;
+}
+
 AirState GridAtmosphere::at(double h_m, double lat_rad, double lon_rad, double t_unix) const {
-  return air(stencil(lat_rad, lon_rad, t_unix), h_m, nullptr, nullptr);
+  const Stencil s = stencil(lat_rad, lon_rad, t_unix);
+  LookupHint pins;
+  return air(s, planes(s, pins), h_m, nullptr, nullptr);
 }
 
 SurfaceState GridAtmosphere::surface_at(double lat_rad, double lon_rad, double t_unix) const {
-  return ground(stencil(lat_rad, lon_rad, t_unix));
+  const Stencil s = stencil(lat_rad, lon_rad, t_unix);
+  LookupHint pins;
+  return ground(s, planes(s, pins));
 }
 
 AirState GridAtmosphere::lookup(double h_m, double lat_rad, double lon_rad, double t_unix,
                                 LookupHint& hint, SurfaceState* surface) const {
-  return air(stencil(lat_rad, lon_rad, t_unix), h_m, hint.slot.data(), surface);
+  const Stencil s = stencil(lat_rad, lon_rad, t_unix);
+  return air(s, planes(s, hint), h_m, hint.slot.data(), surface);
 }
 
-AirState GridAtmosphere::air(const Stencil& s, double h_m, int* hint,
+AirState GridAtmosphere::air(const Stencil& s, const Planes& f, double h_m, int* hint,
                              SurfaceState* surface) const {
   const GridDataset& d = *data_;
+  const std::size_t nlon = static_cast<std::size_t>(d.geometry().nlon);
+  const std::size_t slot4 = 4 * static_cast<std::size_t>(d.slots());
+  auto cell = [&](int a, int b) {
+    return static_cast<std::size_t>(s.j[a]) * nlon + static_cast<std::size_t>(s.i[b]);
+  };
   bool ex = s.outside, clamped = false;
   double T = 0.0, lnp = 0.0, u = 0.0, v = 0.0, h_anchor = 0.0;
   const int nt = s.wt > 0.0 ? 2 : 1;
@@ -309,7 +367,7 @@ AirState GridAtmosphere::air(const Stencil& s, double h_m, int* hint,
       for (int a = 0; a < 2; ++a)
         for (int b = 0; b < 2; ++b)
           h_top += wk * (a ? s.wy : 1.0 - s.wy) * (b ? s.wx : 1.0 - s.wx) *
-                   d.column(m_, s.k[kt], s.j[a], s.i[b])[4 * (d.slots() - 1)];
+                   (f.cols[kt] + slot4 * cell(a, b))[4 * (d.slots() - 1)];
     }
     if (h_m > h_top) {
       h_eval = h_top;
@@ -344,9 +402,9 @@ AirState GridAtmosphere::air(const Stencil& s, double h_m, int* hint,
         const double wxb = b ? s.wx : 1.0 - s.wx;
         const double w = wa * wxb;
         if (w == 0.0) continue;
-        const GridSurface& sf = d.surface(m_, s.k[kt], s.j[a], s.i[b]);
+        const GridSurface& sf = f.sfc[kt][cell(a, b)];
         double Tc, lc, uc, vc, hc;
-        eval_column(d.column(m_, s.k[kt], s.j[a], s.i[b]), sf, d.level_lnp(), d.slots(), h_eval,
+        eval_column(f.cols[kt] + slot4 * cell(a, b), sf, d.level_lnp(), d.slots(), h_eval,
                     Tc, lc, uc, vc, hc, clamped, ex, hint ? hint + (4 * kt + 2 * a + b) : nullptr);
         T += w * Tc;
         lnp += w * lc;
@@ -403,8 +461,8 @@ AirState GridAtmosphere::air(const Stencil& s, double h_m, int* hint,
   return r;
 }
 
-SurfaceState GridAtmosphere::ground(const Stencil& s) const {
-  const GridDataset& d = *data_;
+SurfaceState GridAtmosphere::ground(const Stencil& s, const Planes& f) const {
+  const std::size_t nlon = static_cast<std::size_t>(data_->geometry().nlon);
   SurfaceSum sum;
   const int nt = s.wt > 0.0 ? 2 : 1;
   for (int kt = 0; kt < nt; ++kt) {
@@ -412,7 +470,8 @@ SurfaceState GridAtmosphere::ground(const Stencil& s) const {
     for (int a = 0; a < 2; ++a)
       for (int b = 0; b < 2; ++b) {
         const double w = wk * (a ? s.wy : 1.0 - s.wy) * (b ? s.wx : 1.0 - s.wx);
-        const GridSurface& sf = d.surface(m_, s.k[kt], s.j[a], s.i[b]);
+        const GridSurface& sf =
+            f.sfc[kt][static_cast<std::size_t>(s.j[a]) * nlon + static_cast<std::size_t>(s.i[b])];
         // 0 * NaN is NaN: a missing corner makes the value unknown (fallback).
         if (w == 0.0) continue;
         sum.add(w, sf);

@@ -178,9 +178,12 @@ void GridDataset::Builder::add(const std::string& where, const RawGrid& grid, in
   if (std::isfinite(cycle_unix)) cycles_seen_.insert(cycle_unix);
   if (std::isfinite(opt_.cycle_unix) && !(cycle_unix == opt_.cycle_unix)) return;
   if (std::isfinite(cycle_unix)) cycles_kept_.insert(cycle_unix);
-  if (!opt_.members.empty() &&
-      std::find(opt_.members.begin(), opt_.members.end(), member) == opt_.members.end())
+  if (slab.active) {
+    if (!wants(member, t_unix, var)) return;
+  } else if (!opt_.members.empty() &&
+             std::find(opt_.members.begin(), opt_.members.end(), member) == opt_.members.end()) {
     return;
+  }
   if (grid.ni < 2 || grid.nj < 2)
     throw InputError(fmt::format("{}: {}: a grid of {} x {} points is too small (at least 2 x 2)",
                                  where, grid_var_name(var), grid.ni, grid.nj));
@@ -291,8 +294,10 @@ void GridDataset::Builder::add(const std::string& where, const RawGrid& grid, in
   };
   Field f;
   f.where = where;
-  f.v.resize(static_cast<std::size_t>(geo_.nlat) * static_cast<std::size_t>(geo_.nlon));
-  for (int j = 0; j < geo_.nlat; ++j) {
+  f.file = current_file;
+  if (values) f.v.resize(static_cast<std::size_t>(geo_.nlat) * static_cast<std::size_t>(geo_.nlon));
+  // Index mode (values == nullptr): the values are checked when the slab loads.
+  for (int j = 0; values && j < geo_.nlat; ++j) {
     const int jf = j0_ + j;                       // normalised full-grid row
     const int rj = lat_up ? jf : grid.nj - 1 - jf;  // row in the file
     for (int i = 0; i < geo_.nlon; ++i) {
@@ -454,6 +459,48 @@ std::shared_ptr<GridDataset> GridDataset::Builder::finish(const std::string& for
       if (std::get<2>(k) == static_cast<int>(v)) return &f.v;
     return nullptr;
   };
+  if (header_only) {
+    // The flags from which fields are given (the same tests as the assembly
+    // below makes per member and time), and the files of each slab.
+    bool surface_all = true, terrain_any = false, radiation_any = false;
+    for (const int m : ds->members_)
+      for (const double t : ds->times_) {
+        const auto* orog = any_time(m, t, GridVar::Orog);
+        const auto* t2 = get(m, t, GridVar::T2, 0);
+        const auto* tsk = get(m, t, GridVar::Tskin, 0);
+        const auto* t_air = t2 ? t2 : tsk;
+        const auto* t_gnd = tsk ? tsk : t2;
+        surface_all = surface_all && orog && get(m, t, GridVar::Sp, 0) && t_air;
+        terrain_any = terrain_any || orog;
+        radiation_any = radiation_any || get(m, t, GridVar::Olr, 0) ||
+                        (get(m, t, GridVar::SwUp, 0) && get(m, t, GridVar::SwDn, 0)) || t_gnd;
+      }
+    ds->has_surface_ = surface_all;
+    ds->has_terrain_ = terrain_any;
+    ds->has_radiation_ = radiation_any;
+    const std::size_t nt = ds->times_.size();
+    index_files.assign(ds->members_.size() * nt, {});
+    bool orog_found = false;
+    for (const auto& [k, f] : fields_) {
+      if (!orog_found && std::get<2>(k) == static_cast<int>(GridVar::Orog)) {
+        orog_found = true;
+        index_orog_member = std::get<0>(k);
+        index_orog_t_unix = std::get<1>(k);
+        index_orog_file = f.file;
+      }
+      const auto mi = std::lower_bound(ds->members_.begin(), ds->members_.end(), std::get<0>(k));
+      const auto ki = std::lower_bound(ds->times_.begin(), ds->times_.end(), std::get<1>(k));
+      if (mi == ds->members_.end() || *mi != std::get<0>(k) || ki == ds->times_.end() ||
+          *ki != std::get<1>(k))
+        continue;
+      auto& in = index_files[static_cast<std::size_t>(mi - ds->members_.begin()) * nt +
+                               static_cast<std::size_t>(ki - ds->times_.begin())];
+      if (std::find(in.begin(), in.end(), f.file) == in.end()) in.push_back(f.file);
+    }
+    for (auto& fl : index_files) std::sort(fl.begin(), fl.end());
+    fields_.clear();
+    return ds;
+  }
   const std::size_t npt = static_cast<std::size_t>(geo_.nlat) * geo_.nlon;
   const std::size_t nmt = ds->members_.size() * ds->times_.size();
   ds->cols_.assign(nmt * npt * static_cast<std::size_t>(ds->slots_) * 4, 0.0f);

@@ -5,6 +5,7 @@
 // regional subset and builds the column slots (grid.hpp).
 
 #include <cmath>
+#include <limits>
 #include <map>
 #include <memory>
 #include <set>
@@ -63,10 +64,43 @@ struct GridDataset::Builder {
   std::shared_ptr<GridDataset> finish(const std::string& format,
                                       const std::vector<std::string>& files);
 
+  // The sliding window over valid times (docs/gridded-weather.md, "Memory").
+  //! Index mode: the readers pass no values (add() with values == nullptr)
+  //! and finish() makes every structural check and records the files of
+  //! each (member, valid time) in index_files, building no fields.
+  bool header_only = false;
+  //! Slab mode: only the fields of one member at one valid time are kept,
+  //! and the orography the whole dataset would use there (the first given,
+  //! when this member and time have none): finish() builds that slab.
+  struct SlabFilter {
+    bool active = false;
+    int member = 0;
+    double t_unix = 0.0;
+    int orog_member = 0;  //!< the dataset's first orography (member, time)
+    double orog_t_unix = std::numeric_limits<double>::quiet_NaN();
+  } slab;
+  //! The index of the file being read (in the files given to load), for index_files.
+  int current_file = -1;
+  //! Whether a field is kept at all: false lets a reader skip decoding it.
+  //! Only slab mode rejects here (the member and cycle filters stay in add()).
+  bool wants(int member, double t_unix, GridVar var) const {
+    if (!slab.active) return true;
+    return (member == slab.member && t_unix == slab.t_unix) ||
+           (var == GridVar::Orog && member == slab.orog_member && t_unix == slab.orog_t_unix);
+  }
+  //! After finish() in index mode: per (member index, time index), m * n_times + k,
+  //! the sorted indices of the files holding its fields; and the (member, time)
+  //! of the first orography (NaN time when the data has none).
+  std::vector<std::vector<int>> index_files;
+  int index_orog_member = 0;
+  double index_orog_t_unix = std::numeric_limits<double>::quiet_NaN();
+  int index_orog_file = -1;
+
  private:
   struct Field {
-    std::vector<float> v;  //!< normalised, subset
+    std::vector<float> v;  //!< normalised, subset (empty in index mode)
     std::string where;
+    int file = -1;  //!< current_file when it was added
   };
   using Key = std::tuple<int, double, int, double>;  // member, time, var, p
 

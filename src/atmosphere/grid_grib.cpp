@@ -181,6 +181,9 @@ class Sink {
                                 const std::string& level_type) = 0;
   //! Message `k` is about to be decoded (for the crash report).
   virtual void decoding(int k) = 0;
+  //! The builder the fields go to (in a decoder process, its copy): which
+  //! fields it wants, and whether it wants their values (index mode).
+  const GridDataset::Builder* filter = nullptr;
 };
 
 void read_grib_messages(const std::string& file, std::FILE* f, Sink& sink, int& n, int& current);
@@ -714,7 +717,7 @@ enum class Record : char { Decoding = 'M', Field = 'F', Other = 'O', Error = 'E'
 
 class PipeSink : public Sink {
  public:
-  explicit PipeSink(detail::ChildWriter& w) : w_(w) {}
+  PipeSink(detail::ChildWriter& w, const GridDataset::Builder& b) : w_(w) { filter = &b; }
   void add(const std::string& where, const RawGrid& g, int member, double t_unix, GridVar var,
            double p_Pa, const std::vector<double>& values, bool bitmap, double missing,
            double cycle_unix) override {
@@ -772,11 +775,12 @@ class PipeSink : public Sink {
 
 class BuilderSink : public Sink {
  public:
-  explicit BuilderSink(GridDataset::Builder& b) : b_(b) {}
+  explicit BuilderSink(GridDataset::Builder& b) : b_(b) { filter = &b; }
   void add(const std::string& where, const RawGrid& g, int member, double t_unix, GridVar var,
            double p_Pa, const std::vector<double>& values, bool bitmap, double missing,
            double cycle_unix) override {
-    b_.add(where, g, member, t_unix, var, p_Pa, values.data(), bitmap, missing, cycle_unix);
+    b_.add(where, g, member, t_unix, var, p_Pa, values.empty() ? nullptr : values.data(), bitmap,
+           missing, cycle_unix);
   }
   void note_other_level(const std::string& where, const std::string& name,
                         const std::string& level_type) override {
@@ -833,7 +837,7 @@ int decode_in_child(const std::string& file, std::vector<unsigned char>& bytes, 
   std::string error;
   const int status = detail::run_in_child(
       [&](detail::ChildWriter& w) {
-        PipeSink sink(w);
+        PipeSink sink(w, b);
         try {
           const int k = decode(file, bytes, multi, sink);
           sink.done(k);
@@ -871,8 +875,8 @@ int decode_in_child(const std::string& file, std::vector<unsigned char>& bytes, 
                   !r.get(&bitmap, sizeof bitmap) || !r.get(&missing, sizeof missing) ||
                   !r.get(&cycle_unix, sizeof cycle_unix))
                 return;
-              b.add(where, g, member, t_unix, var, p_Pa, values.data(), bitmap, missing,
-                    cycle_unix);
+              b.add(where, g, member, t_unix, var, p_Pa, count ? values.data() : nullptr,
+                    bitmap, missing, cycle_unix);
               break;
             }
             case Record::Other:
@@ -1029,6 +1033,14 @@ void read_grib_messages(const std::string& file, std::FILE* fp, Sink& b, int& n,
         size != static_cast<std::size_t>(g.ni) * static_cast<std::size_t>(g.nj))
       throw InputError(fmt::format("{}: {}: {} values for a grid of {} x {} points", where, name,
                                    size, g.ni, g.nj));
+    // The sliding window (docs/gridded-weather.md, "Memory"): a slab decodes
+    // only its own fields; the index records the fields without values.
+    if (b.filter && !b.filter->wants(member, t_unix, *var)) continue;
+    if (b.filter && b.filter->header_only) {
+      values.clear();
+      b.add(where, g, member, t_unix, *var, p_Pa, values, false, 0.0, cycle_unix);
+      continue;
+    }
     values.resize(size);
     if (const int e = codes_get_double_array(h.get(), "values", values.data(), &size);
         e != CODES_SUCCESS)

@@ -633,6 +633,18 @@ void read_netcdf_file(const std::string& file, GridDataset::Builder& b) {
     for (std::size_t it = 0; it < nt; ++it)
       for (std::size_t im = 0; im < nm; ++im)
         for (std::size_t il = 0; il < nl; ++il) {
+          const int member = d_number >= 0 ? static_cast<int>(numbers.at(im))
+                             : numbers.size() == 1 ? static_cast<int>(numbers[0])
+                                                   : 0;
+          const double p = d_level >= 0 ? levels_Pa.at(il) : 0.0;
+          // The sliding window (docs/gridded-weather.md, "Memory"): a slab
+          // reads only its own time slices; the index reads no values.
+          if (!b.wants(member, times.at(it), s.var)) continue;
+          if (b.header_only) {
+            b.add(fmt::format("{} variable {}", file, s.name), g, member, times.at(it), s.var, p,
+                  nullptr, false, 0.0, std::numeric_limits<double>::quiet_NaN());
+            continue;
+          }
           std::vector<std::size_t> start(dims.size(), 0), count(dims.size(), 1);
           if (d_time >= 0) start[static_cast<std::size_t>(d_time)] = it;
           if (d_number >= 0) start[static_cast<std::size_t>(d_number)] = im;
@@ -647,10 +659,6 @@ void read_netcdf_file(const std::string& file, GridDataset::Builder& b) {
             else
               x = (x * sf + ao) * uc.mult + uc.add;
           }
-          const int member = d_number >= 0 ? static_cast<int>(numbers.at(im))
-                             : numbers.size() == 1 ? static_cast<int>(numbers[0])
-                                                   : 0;
-          const double p = d_level >= 0 ? levels_Pa.at(il) : 0.0;
           b.add(fmt::format("{} variable {}", file, s.name), g, member, times.at(it), s.var, p,
                 buf.data(), false, 0.0, std::numeric_limits<double>::quiet_NaN());
         }

@@ -203,6 +203,8 @@ void prepare_grid_weather(PreparedEnsemble& p, const double* at_time = nullptr) 
     o.lon_max = a.grid_region[3];
     o.members = w.members;
     o.cycle_unix = cycle;
+    o.max_bytes = a.grid_max_bytes;
+    o.window_slabs = a.grid_window_slabs;
     std::shared_ptr<const atmosphere::GridDataset> ds;
     try {
       ds = atmosphere::load_grid_cached(o);

@@ -224,6 +224,17 @@ void read_grid_keys(io::TableReader& t, AtmosphereConfig& a, const Resolve& reso
     t.check_range("max_time_offset_h", *h, 0.0, 240.0);
     a.grid_max_time_offset_s = *h * 3600.0;
   }
+  if (auto mb = t.get_double("max_grid_mb")) {
+    if (!(std::isfinite(*mb) && *mb >= 0.0))
+      t.fail("max_grid_mb", "expected a memory budget >= 0 MB (0: always a sliding window)");
+    a.grid_max_bytes = *mb * 1e6;
+  }
+  if (auto k = t.get_int("window_slabs")) {
+    if (*k < 2 || *k > 100000)
+      t.fail("window_slabs",
+             "expected 2 .. 100000 slabs (a flight between two valid times reads two)");
+    a.grid_window_slabs = static_cast<int>(*k);
+  }
   if (grid && a.grid_files.empty())
     t.fail_table("model = \"grid\" needs files = [\"...\"] or glob = \"...\"");
 }
@@ -453,6 +464,11 @@ std::string to_toml(const FlightConfig& cfg) {
     }
     atm.insert_or_assign("max_time_offset_h", cfg.atmosphere.grid_max_time_offset_s / 3600.0);
     atm.insert_or_assign("radiation", cfg.atmosphere.grid_radiation);
+    // The window's keys only when set (they change the memory, never the values).
+    if (cfg.atmosphere.grid_max_bytes != AtmosphereConfig{}.grid_max_bytes)
+      atm.insert_or_assign("max_grid_mb", cfg.atmosphere.grid_max_bytes / 1e6);
+    if (cfg.atmosphere.grid_window_slabs != AtmosphereConfig{}.grid_window_slabs)
+      atm.insert_or_assign("window_slabs", cfg.atmosphere.grid_window_slabs);
   }
   if (!cfg.atmosphere.sounding_file.empty())
     atm.insert_or_assign("file", cfg.atmosphere.sounding_file.string());

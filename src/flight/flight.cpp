@@ -99,6 +99,8 @@ std::unique_ptr<atmosphere::Atmosphere> make_atmosphere(const FlightConfig& conf
     o.lat_max = a.grid_region[1];
     o.lon_min = a.grid_region[2];
     o.lon_max = a.grid_region[3];
+    o.max_bytes = a.grid_max_bytes;
+    o.window_slabs = a.grid_window_slabs;
     return std::make_unique<atmosphere::GridAtmosphere>(
         atmosphere::load_grid_cached(o), a.grid_member, config.launch.latitude_deg,
         config.launch.longitude_deg, config.launch.time_unix, a.grid_max_time_offset_s,

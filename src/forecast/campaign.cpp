@@ -124,6 +124,8 @@ ensemble::FlightAdjust adjust(const Site& site, const std::vector<std::filesyste
       g.grid_region = a.grid_region;
       g.grid_max_time_offset_s = a.grid_max_time_offset_s;
       g.grid_radiation = a.grid_radiation;
+      g.grid_max_bytes = a.grid_max_bytes;
+      g.grid_window_slabs = a.grid_window_slabs;
       g.above_top = a.above_top;
     }
     g.model = flight::AtmosphereModel::Grid;

@@ -15,6 +15,7 @@
 
 #include <array>
 #include <limits>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -71,6 +72,13 @@ struct SurfaceState {
 //! GridAtmosphere: the layer in each of the stencil's columns).
 struct LookupHint {
   std::array<int, 8> slot = {-1, -1, -1, -1, -1, -1, -1, -1};
+  //! A gridded dataset held in a sliding window over valid times (grid.hpp):
+  //! the two slabs (member, valid time) this flight's lookups read, held
+  //! (kept in memory) until the flight moves on to other valid times. The
+  //! values never depend on them. Empty for every other atmosphere.
+  std::array<std::shared_ptr<const void>, 2> pin;
+  std::array<long long, 2> pin_key = {-1, -1};
+  const void* pin_owner = nullptr;
 };
 
 class Atmosphere {

@@ -54,7 +54,8 @@
 // member, a field given twice, a member that is not in the data.
 //
 // Thread safety: GridDataset and GridAtmosphere are immutable after
-// construction; load_grid_cached() is safe to call from many threads.
+// construction (a windowed dataset's slabs are loaded under its lock, and
+// read-only once loaded); load_grid_cached() is safe to call from many threads.
 
 #include <array>
 #include <cstdint>
@@ -92,7 +93,27 @@ struct GridOptions {
   //! false decodes in this process (the grib fuzz target, which must see
   //! ecCodes' crashes to find what the structural check misses).
   bool grib_decoder_process = true;
+  //! [bytes] A dataset whose fields take more than this is held in a sliding
+  //! window over valid times: only the slabs (one member at one valid time)
+  //! the flights need are loaded, at most window_slabs at once
+  //! (docs/gridded-weather.md, "Memory"). 0: always. File key
+  //! atmosphere.max_grid_mb. Files of less than kWindowScanFileBytes in all
+  //! are loaded whole without looking (unless 0).
+  double max_bytes = 4000e6;
+  //! Slabs the window keeps resident (>= 2: a flight between two valid times
+  //! reads two). More are held only while more are in use at once (two per
+  //! flight in progress). File key atmosphere.window_slabs.
+  int window_slabs = 8;
 };
+
+//! [bytes] Weather files smaller than this in all are loaded whole (the fields
+//! of 64 MB of GRIB packed at 8 bits or more take at most 1 GB).
+inline constexpr double kWindowScanFileBytes = 64e6;
+
+//! The one validation of GridOptions' window keys: an InputError naming the
+//! key (atmosphere.max_grid_mb, atmosphere.window_slabs), its value and what
+//! is expected.
+void check_window_options(const GridOptions& o);
 
 //! The grid after normalisation: south to north, west to east.
 struct GridGeometry {
@@ -111,6 +132,23 @@ struct GridSurface {
   float olr;       //!< [W/m^2] outgoing longwave at the top of the atmosphere (NaN)
   float albedo;    //!< [-] uswrf / dswrf at the surface (NaN when none or dark)
 };
+
+//! The fields of one member at one valid time: the unit of the sliding window.
+struct GridSlab {
+  std::vector<float> cols;       //!< nlat * nlon columns of slots (h, T, u, v)
+  std::vector<GridSurface> sfc;  //!< nlat * nlon surface records
+};
+
+//! The sliding window's counters (GridDataset::window_stats).
+struct GridWindowStats {
+  std::size_t resident = 0;       //!< slabs in memory now
+  std::size_t peak_resident = 0;  //!< the most at once
+  std::size_t loads = 0;          //!< slabs read from the files (reloads counted)
+  std::size_t slab_bytes = 0;     //!< memory of one slab
+  int limit = 0;                  //!< window_slabs
+};
+
+class GridWindow;
 
 class GridDataset {
  public:
@@ -133,7 +171,22 @@ class GridDataset {
   //! Index of member number n in members(), -1 when absent.
   int member_index(int n) const;
 
-  //! Column slots (h, T, u, v) of point (j, i) at (member index m, time index k).
+  //! The fields are held in a sliding window over valid times (max_bytes):
+  //! column() and surface() are then not available; slab() gives them.
+  bool windowed() const { return window_ != nullptr; }
+  //! Windowed: the slab of (member index m, time index k), loaded when not
+  //! resident (under a lock; one load at a time); held while the pointer
+  //! lives. An InputError (naming the file) when its fields are bad.
+  std::shared_ptr<const GridSlab> slab(int m, int k) const;
+  GridWindowStats window_stats() const;  //!< zeros when not windowed
+  //! Not windowed: the first column and surface record of (member index m, time index k).
+  const float* columns_of(int m, int k) const {
+    return cols_.data() + 4 * static_cast<std::size_t>(slots_) * point(m, k, 0, 0);
+  }
+  const GridSurface* surfaces_of(int m, int k) const { return sfc_.data() + point(m, k, 0, 0); }
+
+  //! Column slots (h, T, u, v) of point (j, i) at (member index m, time index k)
+  //! (not windowed).
   const float* column(int m, int k, int j, int i) const {
     return cols_.data() + 4 * static_cast<std::size_t>(slots_) * point(m, k, j, i);
   }
@@ -160,6 +213,12 @@ class GridDataset {
   int slots_ = 0;
   std::vector<float> cols_;
   std::vector<GridSurface> sfc_;
+  std::shared_ptr<GridWindow> window_;  //!< the sliding window, or null (all in cols_, sfc_)
+  friend class GridWindow;
+  friend std::shared_ptr<const GridDataset> load_windowed(const GridOptions&,
+                                                         const std::vector<std::string>&,
+                                                         const std::vector<bool>&,
+                                                         const std::string&);
 };
 
 //! GridDataset::load through a process-wide cache: the same options give the
@@ -215,10 +274,19 @@ class GridAtmosphere final : public Atmosphere {
     double wy, wx, wt;
     bool outside;
   };
+  //! The fields of the stencil's two valid times: the first column and surface
+  //! record of each (cols[1] == cols[0] for one time).
+  struct Planes {
+    const float* cols[2];
+    const GridSurface* sfc[2];
+  };
   Stencil stencil(double lat_rad, double lon_rad, double t_unix) const;
+  //! Windowed data: the slabs are held in pins (the flight's, or a call's own).
+  Planes planes(const Stencil& s, LookupHint& pins) const;
   //! hint: 8 slots or null; surface: also the surface fields (as ground()), or null
-  AirState air(const Stencil& s, double h_m, int* hint, SurfaceState* surface) const;
-  SurfaceState ground(const Stencil& s) const;
+  AirState air(const Stencil& s, const Planes& f, double h_m, int* hint,
+               SurfaceState* surface) const;
+  SurfaceState ground(const Stencil& s, const Planes& f) const;
 
   std::shared_ptr<const GridDataset> data_;
   int member_number_ = 0;

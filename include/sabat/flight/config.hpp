@@ -53,6 +53,12 @@ struct AtmosphereConfig {
   //! the balloon from the data when it has them (false: the launch-site
   //! constants of [thermal], as with a sounding).
   bool grid_radiation = true;
+  //! [bytes] for Grid: fields larger than this are held in a sliding window
+  //! over valid times (atmosphere.max_grid_mb; GridOptions::max_bytes).
+  double grid_max_bytes = 4000e6;
+  //! for Grid: slabs (one member at one valid time) the window keeps
+  //! (atmosphere.window_slabs; GridOptions::window_slabs).
+  int grid_window_slabs = 8;
   double wind_e_mps = 0.0;  //!< [m/s] uniform wind for US76 (tests, idealised cases)
   double wind_n_mps = 0.0;  //!< [m/s]
   //! for Sounding: interpolate linearly in time between consecutive soundings
