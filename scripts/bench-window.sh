@@ -91,11 +91,12 @@ run() {
   printf '%-34s peak RSS %6s MB, wall %s, CPU %s s user + %s s system\n' "$1" "$rss" "$wall" "$user" "$sys"
   /usr/bin/python3 - "$out/$1.h5" <<'EOF'
 import sys, h5py
-f = h5py.File(sys.argv[1])
-s = f["summary"].attrs if "summary" in f else f.attrs
-keys = ("status", "flight_time_s", "final_lat_deg", "final_lon_deg", "final_altitude_m",
-        "float_altitude_m", "ballast_dropped_kg")
-print("   ", ", ".join(f"{k} = {s[k]}" for k in keys if k in s))
+s = h5py.File(sys.argv[1])["summary"]
+status = s.attrs["status"]
+status = status.decode() if isinstance(status, bytes) else status
+keys = ("flight_time", "final_altitude", "float_altitude", "ballast_dropped", "landing_latitude",
+        "landing_longitude")
+print("    status", status + ",", ", ".join(f"{k} {float(s[k][()]):.6g}" for k in keys if k in s))
 EOF
 }
 
@@ -103,14 +104,38 @@ echo "sabat: $bin; data: $data"
 flight "glob = \"$data/gep*\"" "" 30
 run "new-30d-120t-3m-window"
 
-list=$(ls "$data"/gep00.t12z.pgrb2.0p50.f* | sort -t f -k 2 | head -n "$old_times" |
-       awk 'BEGIN {printf "files = ["} {printf "%s\"%s\"", NR > 1 ? ", " : "", $0} END {printf "]"}')
+list=$(ls "$data"/gep00.t12z.pgrb2.0p50.f* | sort | head -n "$old_times" |
+       awk 'BEGIN {printf "files = ["} {printf "%s\"%s\"", (NR > 1 ? ", " : ""), $0} END {printf "]"}')
 days=$(( (old_times - 1) / 4 ))
 flight "$list" "max_grid_mb = 1000000.0" "$days"
 run "old-${days}d-${old_times}t-1m-whole"
 flight "$list" "max_grid_mb = 0.0" "$days"
 run "new-${days}d-${old_times}t-1m-window"
-if /usr/bin/python3 "$here/scripts/h5cmp.py" "$out/old-${days}d-${old_times}t-1m-whole.h5" \
-     "$out/new-${days}d-${old_times}t-1m-window.h5"; then
-  echo "old and new outputs: equal (h5cmp)"
-fi
+# Every dataset bit for bit; the attributes but those naming the command, the
+# configuration (max_grid_mb differs) and the data's description ("sliding window").
+/usr/bin/python3 - "$out/old-${days}d-${old_times}t-1m-whole.h5" \
+  "$out/new-${days}d-${old_times}t-1m-window.h5" <<'EOF'
+import sys, h5py, numpy as np
+a, b = h5py.File(sys.argv[1]), h5py.File(sys.argv[2])
+skip = {"atmosphere", "command_line", "config_file", "config_toml", "created", "date_created",
+        "history", "wall_s", "run_wall_s", "sabat_version", "git_describe",
+        "DIMENSION_LIST", "REFERENCE_LIST"}  # the last two: references into each file
+def equal(x, y):
+    x, y = np.asarray(x), np.asarray(y)
+    if x.dtype.kind == "O":  # variable-length strings
+        return x.shape == y.shape and all(p == q for p, q in zip(x.ravel(), y.ravel()))
+    return x.shape == y.shape and x.tobytes() == y.tobytes()
+bad = []
+def visit(name, x):
+    y = b.get(name)
+    if y is None:
+        bad.append(name); return
+    if isinstance(x, h5py.Dataset) and not equal(x[()], y[()]):
+        bad.append(name)
+    for k, v in x.attrs.items():
+        if k not in skip and not equal(v, y.attrs.get(k)):
+            bad.append(name + "@" + k)
+visit("/", a)
+a.visititems(visit)
+print("old and new outputs:", "bitwise equal" if not bad else "differ in " + ", ".join(bad))
+EOF
