@@ -14,3 +14,8 @@ endif()
 add_executable(twin_experiments twin_experiments.cpp)
 target_link_libraries(twin_experiments PRIVATE sabat::sabat)
 target_compile_options(twin_experiments PRIVATE ${SABAT_WARNINGS})
+# The sliding window over valid times through a long forecast (docs/gridded-weather.md,
+# "Memory"; scripts/bench-window.sh).
+add_executable(bench_window_walk bench_window_walk.cpp)
+target_link_libraries(bench_window_walk PRIVATE sabat::sabat)
+target_compile_options(bench_window_walk PRIVATE ${SABAT_WARNINGS})

@@ -7,9 +7,13 @@
 # apart, 3 members, one GRIB2 file per member and time, 7.7 GB); it is made
 # there when missing (about 20 min of CPU). Each run is `sabat fly` under
 # /usr/bin/time -v (peak RSS, wall and CPU time):
-#   new: a 30-day flight from McMurdo (77.85 S, 166.67 E, 2011-01-15 12 UTC)
-#        through all 360 files, member 0 flown: the default keys
-#        (max_grid_mb = 4000, window_slabs = 8), so windowed;
+#   new: a flight from McMurdo (77.85 S, 166.67 E, 2011-01-15 12 UTC) of at
+#        most 30 days through all 360 files, member 0 flown: the default keys
+#        (max_grid_mb = 4000, window_slabs = 8), so windowed (this zero-
+#        pressure balloon spends its ballast on the daily sun cycle and
+#        lands after 11 days);
+#   walk: bench_window_walk, the air along a circumpolar track at 31 km
+#        for the whole 30 days (all 120 valid times) through the same files;
 #   old vs new: the same flight through the first OLD_TIMES (default 20)
 #        valid times of member 0 alone, max_grid_mb = 1000000 (the whole
 #        dataset in memory: the path before the window, bitwise unchanged)
@@ -51,15 +55,15 @@ film_mass_kg = 1400.0
 c_add = 0.5
 
 [payload]
-mass_kg = 2000.0
+mass_kg = 800.0
 
 [ballast]
-mass_kg = 800.0
+mass_kg = 4500.0   # all of it is dropped: the flight lands after 11 days
 reserve_kg = 50.0
 
 [[ballast.rule]]
 type = "floor"
-altitude_m = 30000.0
+altitude_m = 20000.0
 
 [gas]
 free_lift = 0.12
@@ -103,6 +107,11 @@ EOF
 echo "sabat: $bin; data: $data"
 flight "glob = \"$data/gep*\"" "" 30
 run "new-30d-120t-3m-window"
+walk="$(dirname "$bin")/benchmarks/bench_window_walk"
+if [ -x "$walk" ]; then
+  /usr/bin/time -v "$walk" "$data/gep*" 30 2>"$out/walk.time" | tail -1
+  awk -F': ' '/Maximum resident/ {printf "    walk: peak RSS %.0f MB", $2 / 1024} /Elapsed/ {printf ", wall %s\n", $2}' "$out/walk.time"
+fi
 
 list=$(ls "$data"/gep00.t12z.pgrb2.0p50.f* | sort | head -n "$old_times" |
        awk 'BEGIN {printf "files = ["} {printf "%s\"%s\"", (NR > 1 ? ", " : ""), $0} END {printf "]"}')

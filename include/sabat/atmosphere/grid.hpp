@@ -8,7 +8,10 @@
 // the inputs, the scheme and its cost.
 //
 // Loading (GridDataset::load, once; the dataset is then read-only and shared
-// by every flight and thread through std::shared_ptr<const GridDataset>):
+// by every flight and thread through std::shared_ptr<const GridDataset>;
+// data larger than GridOptions::max_bytes are held in a sliding window over
+// valid times instead, slabs of one member at one valid time loaded as the
+// flights reach them, bitwise the same values: docs/gridded-weather.md, "Memory"):
 //   - isobaric fields gh [gpm] (or z [m^2/s^2] / g0), t [K], u, v [m/s];
 //     surface fields when present: orog [m] (or surface z), sp [Pa], skin
 //     t or 2t [K], 10u/10v [m/s], ulwrf at nominalTop [W/m^2] (outgoing
