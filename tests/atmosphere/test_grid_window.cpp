@@ -16,6 +16,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <random>
 #include <string>
 #include <thread>
@@ -352,4 +353,36 @@ TEST(GridWindow, SmallDataIsWholeAndBadKeysAreClearErrors) {
             std::string::npos)
       << e2;
   EXPECT_EQ(file_error("max_grid_mb = 0.0\nwindow_slabs = 2"), "(no InputError)");
+}
+
+// A bad value in a later valid time: the index pass decodes no values, so
+// the windowed dataset opens, and the slab holding it is refused when a
+// flight reaches it, with the whole dataset's error (the same checks, the
+// file named); the whole dataset refuses it at load. The slab is not kept:
+// the next call meets the same error.
+TEST(GridWindow, BadValueInALaterSlabIsTheSameInputErrorWhenReached) {
+  const Files& f = four_times();
+  sh("grib_set -w shortName=t,level=500 -s offsetValuesBy=300 t2.grib2 t2bad.grib2");
+  const std::vector<std::string> files = {f.separate[0], f.separate[1],
+                                          (tmp() / "t2bad.grib2").string(), f.separate[3]};
+  auto error_of = [](const std::function<void()>& fn) {
+    try {
+      fn();
+    } catch (const sabat::InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("(no InputError)");
+  };
+  const std::string whole = error_of([&] { load(files); });
+  EXPECT_NE(whole.find("t2bad.grib2 message"), std::string::npos) << whole;
+  EXPECT_NE(whole.find("t at 500 hPa is"), std::string::npos) << whole;
+  EXPECT_NE(whole.find("outside the physical range 100 .. 400 K"), std::string::npos) << whole;
+  const auto win = load(files, 0.0, 2);
+  const sa::GridAtmosphere B(win, 0, 78.925, 11.922, kT0, 0.0);
+  EXPECT_TRUE(std::isfinite(B.at(5000.0, 78.0 * kD2R, 15.0 * kD2R, kT0 + 3 * 3600.0).T));
+  const double t2 = kT0 + 12 * 3600.0;
+  for (int k = 0; k < 2; ++k)
+    EXPECT_EQ(error_of([&] { B.at(5000.0, 78.0 * kD2R, 15.0 * kD2R, t2); }), whole);
+  // Of the two good slabs one was dropped to make room; the bad one is not kept.
+  EXPECT_EQ(win->window_stats().resident, 1u);
 }
