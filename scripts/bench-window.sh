@@ -31,7 +31,7 @@ fi
 out="$(mktemp -d)"
 trap 'rm -rf "$out"' EXIT
 
-# flight FILE_LIST_TOML EXTRA_KEYS DAYS: writes $out/flight.toml
+# flight FILE_LIST_TOML EXTRA_KEYS SECONDS: writes $out/flight.toml
 flight() {
   cat >"$out/flight.toml" <<EOF
 # The SYNTHETIC GEFS-like data of scripts/make-gefs-like.py: not real weather.
@@ -76,7 +76,7 @@ model = "farley"
 albedo = 0.8    # Antarctic snow and ice
 
 [termination]
-max_flight_time_s = $(( $3 * 86400 ))
+max_flight_time_s = $3
 
 [integrator]
 output_interval_s = 600.0
@@ -105,7 +105,7 @@ EOF
 }
 
 echo "sabat: $bin; data: $data"
-flight "glob = \"$data/gep*\"" "" 30
+flight "glob = \"$data/gep*\"" "" 2592000
 run "new-30d-120t-3m-window"
 walk="$(dirname "$bin")/benchmarks/bench_window_walk"
 if [ -x "$walk" ]; then
@@ -116,9 +116,9 @@ fi
 list=$(ls "$data"/gep00.t12z.pgrb2.0p50.f* | sort | head -n "$old_times" |
        awk 'BEGIN {printf "files = ["} {printf "%s\"%s\"", (NR > 1 ? ", " : ""), $0} END {printf "]"}')
 days=$(( (old_times - 1) / 4 ))
-flight "$list" "max_grid_mb = 1000000.0" "$days"
+flight "$list" "max_grid_mb = 1000000.0" "$(( (old_times - 1) * 21600 ))"
 run "old-${days}d-${old_times}t-1m-whole"
-flight "$list" "max_grid_mb = 0.0" "$days"
+flight "$list" "max_grid_mb = 0.0" "$(( (old_times - 1) * 21600 ))"
 run "new-${days}d-${old_times}t-1m-window"
 # Every dataset bit for bit; the attributes but those naming the command, the
 # configuration (max_grid_mb differs) and the data's description ("sliding window").
