@@ -38,17 +38,33 @@ void chain_1(benchmark::State& state, double x0, double scale, double offset) {
   }
 }
 
-double cube_root_kernel(double x) { return sn::cube_root(x); }
-double cube_root_library(double x) { return std::cbrt(x); }
+double cube_root_kernel(double x) {
+  return sn::cube_root(x);
+}
+double cube_root_library(double x) {
+  return std::cbrt(x);
+}
 // m^3 in the volume's range: x -> cbrt(x) * 40 + 1e5 stays near 1e5..2e5.
-void BM_CubeRoot_Kernel(benchmark::State& s) { chain_1<cube_root_kernel>(s, 1.5e5, 40.0, 1e5); }
-void BM_CubeRoot_Library(benchmark::State& s) { chain_1<cube_root_library>(s, 1.5e5, 40.0, 1e5); }
+void BM_CubeRoot_Kernel(benchmark::State& s) {
+  chain_1<cube_root_kernel>(s, 1.5e5, 40.0, 1e5);
+}
+void BM_CubeRoot_Library(benchmark::State& s) {
+  chain_1<cube_root_library>(s, 1.5e5, 40.0, 1e5);
+}
 
-double exp_kernel(double x) { return sn::exp_small(x); }
-double exp_library(double x) { return std::exp(x); }
+double exp_kernel(double x) {
+  return sn::exp_small(x);
+}
+double exp_library(double x) {
+  return std::exp(x);
+}
 // |x| <= 0.2: x -> exp(x) * 0.1 - 0.2 stays in [-0.12, -0.09].
-void BM_ExpSmall_Kernel(benchmark::State& s) { chain_1<exp_kernel>(s, -0.1, 0.1, -0.2); }
-void BM_ExpSmall_Library(benchmark::State& s) { chain_1<exp_library>(s, -0.1, 0.1, -0.2); }
+void BM_ExpSmall_Kernel(benchmark::State& s) {
+  chain_1<exp_kernel>(s, -0.1, 0.1, -0.2);
+}
+void BM_ExpSmall_Library(benchmark::State& s) {
+  chain_1<exp_library>(s, -0.1, 0.1, -0.2);
+}
 
 template <double (*F)(double, double)>
 void chain_2(benchmark::State& state) {
@@ -60,10 +76,18 @@ void chain_2(benchmark::State& state) {
     benchmark::DoNotOptimize(y);
   }
 }
-double atan2_kernel(double y, double x) { return sn::atan2_fast(y, x); }
-double atan2_library(double y, double x) { return std::atan2(y, x); }
-void BM_Atan2_Kernel(benchmark::State& s) { chain_2<atan2_kernel>(s); }
-void BM_Atan2_Library(benchmark::State& s) { chain_2<atan2_library>(s); }
+double atan2_kernel(double y, double x) {
+  return sn::atan2_fast(y, x);
+}
+double atan2_library(double y, double x) {
+  return std::atan2(y, x);
+}
+void BM_Atan2_Kernel(benchmark::State& s) {
+  chain_2<atan2_kernel>(s);
+}
+void BM_Atan2_Library(benchmark::State& s) {
+  chain_2<atan2_library>(s);
+}
 
 // ECEF -> geodetic latitude, longitude and height at 30 km over 79 N, the
 // point moving with the result (what GeoConverter does each evaluation).
@@ -105,16 +129,24 @@ void independent(benchmark::State& state, double lo, double hi, F f) {
   }
   state.SetItemsProcessed(state.iterations() * 256);
 }
-void BM_CubeRootThroughput_Kernel(benchmark::State& s) { independent(s, 1e5, 2e5, cube_root_kernel); }
-void BM_CubeRootThroughput_Library(benchmark::State& s) { independent(s, 1e5, 2e5, cube_root_library); }
+void BM_CubeRootThroughput_Kernel(benchmark::State& s) {
+  independent(s, 1e5, 2e5, cube_root_kernel);
+}
+void BM_CubeRootThroughput_Library(benchmark::State& s) {
+  independent(s, 1e5, 2e5, cube_root_library);
+}
 void BM_Atan2Throughput_Kernel(benchmark::State& s) {
   independent(s, 0.05, 3.0, [](double y) { return sn::atan2_fast(y, 1.1); });
 }
 void BM_Atan2Throughput_Library(benchmark::State& s) {
   independent(s, 0.05, 3.0, [](double y) { return std::atan2(y, 1.1); });
 }
-void BM_ExpSmallThroughput_Kernel(benchmark::State& s) { independent(s, -0.2, 0.2, exp_kernel); }
-void BM_ExpSmallThroughput_Library(benchmark::State& s) { independent(s, -0.2, 0.2, exp_library); }
+void BM_ExpSmallThroughput_Kernel(benchmark::State& s) {
+  independent(s, -0.2, 0.2, exp_kernel);
+}
+void BM_ExpSmallThroughput_Library(benchmark::State& s) {
+  independent(s, -0.2, 0.2, exp_library);
+}
 void BM_GeodeticThroughput_Kernel(benchmark::State& s) {
   const double a = kA, b = kA * (1 - kF), e2 = kF * (2 - kF), ep2 = e2 / ((1 - kF) * (1 - kF));
   independent(s, 6.0e6, 6.3e6, [&](double z) {

@@ -29,7 +29,8 @@ int main(int argc, char** argv) {
     return 2;
   }
   const double days = argc > 2 ? std::atof(argv[2]) : 30.0;
-  const double lat0 = argc > 4 ? std::atof(argv[3]) : -77.85, lon0 = argc > 4 ? std::atof(argv[4]) : 166.67;
+  const double lat0 = argc > 4 ? std::atof(argv[3]) : -77.85,
+               lon0 = argc > 4 ? std::atof(argv[4]) : 166.67;
   try {
     const auto t_start = std::chrono::steady_clock::now();
     sa::GridOptions o;
@@ -59,7 +60,8 @@ int main(int argc, char** argv) {
         days, n, sum_T / static_cast<double>(n),
         std::chrono::duration<double>(t_open - t_start).count(),
         std::chrono::duration<double>(t_end - t_open).count(), w.loads, w.peak_resident,
-        static_cast<double>(w.slab_bytes) / 1e6, w.limit, static_cast<double>(ru.ru_maxrss) / 1024.0);
+        static_cast<double>(w.slab_bytes) / 1e6, w.limit,
+        static_cast<double>(ru.ru_maxrss) / 1024.0);
   } catch (const sabat::InputError& e) {
     std::fprintf(stderr, "bench_window_walk: %s\n", e.what());
     return 2;

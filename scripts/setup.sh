@@ -51,6 +51,10 @@ fi
 if [ "${1:-}" = "--werror" ] && [ "${SABAT_TEST_FUZZ:-1}" != 0 ]; then
   PACKAGES+=(clang-14 libclang-rt-14-dev libomp-14-dev)
 fi
+# ... and checks that the sources are formatted (tests/cli/check_format.py).
+if [ "${1:-}" = "--werror" ]; then
+  PACKAGES+=(clang-format-14)
+fi
 
 missing=()
 for p in "${PACKAGES[@]}"; do

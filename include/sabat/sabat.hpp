@@ -53,9 +53,10 @@ enum class Status {
 struct FlightOutcome {
   flight::FlightConfig config;
   flight::FlightResult result;
-  std::string atmosphere;  //!< what it flew through (the atmosphere's description)
+  std::string atmosphere;             //!< what it flew through (the atmosphere's description)
   std::vector<std::string> warnings;  //!< the atmosphere's (a gap in the sounding, ...)
-  std::vector<atmosphere::SoundingUse> soundings;  //!< the soundings flown through (blending: several)
+  std::vector<atmosphere::SoundingUse>
+      soundings;               //!< the soundings flown through (blending: several)
   Status status = Status::Ok;  //!< Failed: numerical failure (result.summary.message)
 };
 
@@ -71,12 +72,12 @@ FlightOutcome run_flight(const std::filesystem::path& flight_file);
 using Progress = std::function<void(std::int64_t done, std::int64_t total)>;
 
 struct RunSettings {
-  std::int64_t members = 0;            //!< > 0: replaces the file's member count
-  std::optional<std::uint64_t> seed;   //!< replaces the file's seed (ensembles)
-  bool reference = false;              //!< reference integration (flight/reference.hpp)
-  int threads = 0;                     //!< OpenMP threads per process; 0: all cores
+  std::int64_t members = 0;                 //!< > 0: replaces the file's member count
+  std::optional<std::uint64_t> seed;        //!< replaces the file's seed (ensembles)
+  bool reference = false;                   //!< reference integration (flight/reference.hpp)
+  int threads = 0;                          //!< OpenMP threads per process; 0: all cores
   std::optional<std::int64_t> only_member;  //!< replay this member only (ensembles)
-  Progress progress;                   //!< on rank 0 only
+  Progress progress;                        //!< on rank 0 only
   //! On rank 0, before the first flight: each warning of the prepared run
   //! (an excluded sounding, a deprecated name), and each note ("resuming
   //! from ..."). They are also kept in the outcome.
@@ -89,7 +90,7 @@ struct RunSettings {
   //! Checkpointing (one process only, not with only_member): the output
   //! whose OUT.checkpoint records the finished members; empty: none.
   std::filesystem::path checkpoint_output;
-  bool resume = false;             //!< continue from the checkpoint (checkpoint.hpp)
+  bool resume = false;               //!< continue from the checkpoint (checkpoint.hpp)
   std::int64_t test_kill_after = 0;  //!< test hook: SIGKILL after this many records
   //! Test hook: ensemble::RunOptions::spill_above_bytes (0: every run's
   //! series go to the scratch file next to checkpoint_output).
@@ -115,11 +116,11 @@ struct RunSettings {
 
 //! What a run leaves to its caller besides its results.
 struct RunExtras {
-  bool root = true;  //!< this process has the results and writes the outputs (MPI: rank 0)
+  bool root = true;          //!< this process has the results and writes the outputs (MPI: rank 0)
   bool distributed = false;  //!< run over the ranks of an MPI job (even of one rank)
-  int ranks = 1;     //!< processes of the run
+  int ranks = 1;             //!< processes of the run
   std::vector<ensemble::mpi::RankReport> rank_reports;  //!< MPI, rank 0: per rank
-  std::vector<std::string> notes;  //!< to print ("resuming from ...")
+  std::vector<std::string> notes;                       //!< to print ("resuming from ...")
   //! The run's checkpoint: remove it (outputs_written()) once the outputs are in place.
   std::shared_ptr<ensemble::Checkpoint> checkpoint;
   void outputs_written() {
@@ -128,8 +129,8 @@ struct RunExtras {
 };
 
 struct EnsembleOutcome {
-  ensemble::PreparedEnsemble prepared;  //!< its warnings are for the caller to print
-  ensemble::EnsembleRun run;             //!< root only
+  ensemble::PreparedEnsemble prepared;      //!< its warnings are for the caller to print
+  ensemble::EnsembleRun run;                //!< root only
   ensemble::EnsembleStatistics statistics;  //!< root only
   Status status = Status::Ok;  //!< Failed: more than statistics.max_failed_fraction failed
   std::string message;         //!< why it failed

@@ -36,9 +36,10 @@ void print_warnings(const std::vector<std::string>& warnings,
   }
   for (const std::string& kind : order)
     if (const int n = seen[kind]; n > kShownPerKind)
-      warn(fmt::format("... and {} more files with \"{}\" (every warning is in the output's "
-                       "/warnings)",
-                       n - kShownPerKind, kind));
+      warn(
+          fmt::format("... and {} more files with \"{}\" (every warning is in the output's "
+                      "/warnings)",
+                      n - kShownPerKind, kind));
 }
 
 //! What a run that keeps fewer than all its members says on stderr: how many
@@ -50,14 +51,15 @@ std::string kept_message(const ensemble::EnsembleConfig& c, const ensemble::Ense
   if (st.n_kept >= st.n_members) return "";
   std::vector<std::string> why;
   if (st.n_discarded)
-    why.push_back(fmt::format(
-        "{} landed on their own before {} s (statistics.discard_landed_before_s)", st.n_discarded,
-        format_number(c.discard_before_s())));
+    why.push_back(
+        fmt::format("{} landed on their own before {} s (statistics.discard_landed_before_s)",
+                    st.n_discarded, format_number(c.discard_before_s())));
   if (st.n_rejected)
-    why.push_back(fmt::format("{} rejected: launch C_d outside [{}, {}] "
-                              "(statistics.launch_cd_min/max)",
-                              st.n_rejected, format_number(c.statistics.launch_cd_min),
-                              format_number(c.statistics.launch_cd_max)));
+    why.push_back(
+        fmt::format("{} rejected: launch C_d outside [{}, {}] "
+                    "(statistics.launch_cd_min/max)",
+                    st.n_rejected, format_number(c.statistics.launch_cd_min),
+                    format_number(c.statistics.launch_cd_max)));
   if (st.n_failed)
     why.push_back(fmt::format("{} failed (status and message of each in /members)", st.n_failed));
   std::string reasons;
@@ -67,8 +69,9 @@ std::string kept_message(const ensemble::EnsembleConfig& c, const ensemble::Ense
                        reasons);
   std::string fix;
   if (st.n_discarded)
-    fix = " To keep members that land, set statistics.discard_landed_before_s = 0 (or below "
-          "their flight times) in the ensemble file.";
+    fix =
+        " To keep members that land, set statistics.discard_landed_before_s = 0 (or below "
+        "their flight times) in the ensemble file.";
   else if (st.n_rejected)
     fix = " To keep them, widen statistics.launch_cd_min/max.";
   return fmt::format(
@@ -200,8 +203,7 @@ EnsembleOutcome ensemble_impl(const std::function<ensemble::EnsembleConfig()>& r
     return prepared;
   });
   const ensemble::PreparedEnsemble& p = out.prepared;
-  if (o.rank() == 0 && s.warn)
-    print_warnings(p.warnings, s.warn);
+  if (o.rank() == 0 && s.warn) print_warnings(p.warnings, s.warn);
 
   ensemble::RunOptions opt;
   if (design)
@@ -259,8 +261,7 @@ EnsembleOutcome ensemble_impl(const std::function<ensemble::EnsembleConfig()>& r
   return out;
 }
 
-WindowOutcome window_impl(const std::function<window::WindowConfig()>& read,
-                          const RunSettings& s) {
+WindowOutcome window_impl(const std::function<window::WindowConfig()>& read, const RunSettings& s) {
   Orchestrator o;
   WindowOutcome out;
   out.extras.ranks = o.size();
@@ -273,8 +274,7 @@ WindowOutcome window_impl(const std::function<window::WindowConfig()>& read,
     return window::prepare_window(std::move(cfg));
   });
   const window::PreparedWindow& w = out.prepared;
-  if (o.rank() == 0 && s.warn)
-    print_warnings(w.warnings, s.warn);
+  if (o.rank() == 0 && s.warn) print_warnings(w.warnings, s.warn);
 
   window::WindowOptions opt;
   opt.threads = s.threads;
@@ -356,9 +356,10 @@ std::string failed_fraction_violation(const ensemble::EnsembleStatistics& s,
   const double frac =
       s.n_members ? static_cast<double>(s.n_failed) / static_cast<double>(s.n_members) : 0.0;
   if (!(frac > max_failed_fraction)) return "";
-  return fmt::format("{} of {} members failed ({:.0f} %), more than "
-                     "statistics.max_failed_fraction = {}",
-                     s.n_failed, s.n_members, 100.0 * frac, max_failed_fraction);
+  return fmt::format(
+      "{} of {} members failed ({:.0f} %), more than "
+      "statistics.max_failed_fraction = {}",
+      s.n_failed, s.n_members, 100.0 * frac, max_failed_fraction);
 }
 
 }  // namespace sabat

@@ -181,9 +181,9 @@ GridAtmosphere::GridAtmosphere(std::shared_ptr<const GridDataset> data, int memb
         ts.size() == 1 ? fmt::format("the only valid time {}", iso8601(ts.front()))
                        : fmt::format("{} valid times {} .. {}, the nearest {}", ts.size(),
                                      iso8601(ts.front()), iso8601(ts.back()), iso8601(ts[kn]));
-    throw InputError(fmt::format(
-        "{}: launch time {} is outside the data: {} (max_time_offset_h = {:g})", src,
-        iso8601(t_launch_unix), span, max_time_offset_s / 3600.0));
+    throw InputError(
+        fmt::format("{}: launch time {} is outside the data: {} (max_time_offset_h = {:g})", src,
+                    iso8601(t_launch_unix), span, max_time_offset_s / 3600.0));
   }
   const GridGeometry& g = d.geometry();
   const double lat_deg = ref_lat_deg;
@@ -206,9 +206,10 @@ GridAtmosphere::GridAtmosphere(std::shared_ptr<const GridDataset> data, int memb
   for (int kt = 0; kt < 2; ++kt)
     for (int a = 0; a < 2; ++a)
       for (int b = 0; b < 2; ++b) {
-        const double w = (kt ? st.wt : 1.0 - st.wt) * (a ? st.wy : 1.0 - st.wy) *
-                         (b ? st.wx : 1.0 - st.wx);
-        const std::size_t q = static_cast<std::size_t>(st.j[a]) * nlon + static_cast<std::size_t>(st.i[b]);
+        const double w =
+            (kt ? st.wt : 1.0 - st.wt) * (a ? st.wy : 1.0 - st.wy) * (b ? st.wx : 1.0 - st.wx);
+        const std::size_t q =
+            static_cast<std::size_t>(st.j[a]) * nlon + static_cast<std::size_t>(st.i[b]);
         const float* col = f.cols[kt] + 4 * static_cast<std::size_t>(d.slots()) * q;
         const GridSurface& sf = f.sfc[kt][q];
         T_bot += w * col[4 * static_cast<int>(sf.start) + 1];
@@ -272,10 +273,10 @@ GridAtmosphere::Stencil GridAtmosphere::stencil(double lat_rad, double lon_rad,
     s.k[0] = s.k[1] = k_hi_;
     s.wt = 0.0;
   } else {
-    const int k = static_cast<int>(std::upper_bound(ts.begin() + k_lo_, ts.begin() + k_hi_ + 1,
-                                                    t_unix) -
-                                   ts.begin()) -
-                  1;
+    const int k =
+        static_cast<int>(std::upper_bound(ts.begin() + k_lo_, ts.begin() + k_hi_ + 1, t_unix) -
+                         ts.begin()) -
+        1;
     s.k[0] = k;
     s.k[1] = k + 1;
     s.wt = (t_unix - ts[static_cast<std::size_t>(k)]) /
@@ -346,6 +347,8 @@ AirState GridAtmosphere::lookup(double h_m, double lat_rad, double lon_rad, doub
   return air(s, planes(s, hint), h_m, hint.slot.data(), surface);
 }
 
+// Long function: the interpolation, the surface fields and the gradients over the same corners and
+// weights in one loop (bitwise equal sums to ground())
 AirState GridAtmosphere::air(const Stencil& s, const Planes& f, double h_m, int* hint,
                              SurfaceState* surface) const {
   const GridDataset& d = *data_;
@@ -404,8 +407,8 @@ AirState GridAtmosphere::air(const Stencil& s, const Planes& f, double h_m, int*
         if (w == 0.0) continue;
         const GridSurface& sf = f.sfc[kt][cell(a, b)];
         double Tc, lc, uc, vc, hc;
-        eval_column(f.cols[kt] + slot4 * cell(a, b), sf, d.level_lnp(), d.slots(), h_eval,
-                    Tc, lc, uc, vc, hc, clamped, ex, hint ? hint + (4 * kt + 2 * a + b) : nullptr);
+        eval_column(f.cols[kt] + slot4 * cell(a, b), sf, d.level_lnp(), d.slots(), h_eval, Tc, lc,
+                    uc, vc, hc, clamped, ex, hint ? hint + (4 * kt + 2 * a + b) : nullptr);
         T += w * Tc;
         lnp += w * lc;
         u += w * uc;
@@ -480,9 +483,13 @@ SurfaceState GridAtmosphere::ground(const Stencil& s, const Planes& f) const {
   return sum.state();
 }
 
-double GridAtmosphere::surface_temperature() const { return T_ground_ref_; }
+double GridAtmosphere::surface_temperature() const {
+  return T_ground_ref_;
+}
 
-double GridAtmosphere::top_m() const { return top_ref_; }
+double GridAtmosphere::top_m() const {
+  return top_ref_;
+}
 
 std::string GridAtmosphere::describe() const {
   return fmt::format("member {} of the {}", member_number_, data_->describe());

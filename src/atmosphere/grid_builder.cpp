@@ -36,7 +36,9 @@ std::string level_text(double p_Pa) {
   return p_Pa >= 100.0 ? fmt::format("{:g} hPa", p_Pa / 100.0) : fmt::format("{:g} Pa", p_Pa);
 }
 
-bool isobaric(GridVar v) { return static_cast<int>(v) <= static_cast<int>(GridVar::V); }
+bool isobaric(GridVar v) {
+  return static_cast<int>(v) <= static_cast<int>(GridVar::V);
+}
 
 //! [m'] The US Standard Atmosphere 1976 geopotential height of pressure p.
 double us76_height_of(double p_Pa) {
@@ -89,7 +91,9 @@ Range range_of(GridVar v) {
 //! [gpm] How far a level's geopotential height may be from the standard
 //! atmosphere's at its pressure: 2 km + 15 % (the Earth's range: 1000 hPa
 //! at -700 .. +600 m against 111 m, 10 hPa at 28-33 km against 31 km).
-double gh_tolerance(double H_std) { return 2000.0 + 0.15 * std::fabs(H_std); }
+double gh_tolerance(double H_std) {
+  return 2000.0 + 0.15 * std::fabs(H_std);
+}
 
 //! Normalised geometry of a raw grid (the whole grid).
 GridGeometry normalise(const RawGrid& g) {
@@ -172,6 +176,8 @@ void GridDataset::Builder::note_other_level(const std::string& where, const std:
     other_levels_.push_back(fmt::format("{} on level type '{}' ({})", var, level_type, where));
 }
 
+// Long function: one field's checks (time, level, regional subset, clamped columns) before it is
+// stored; to be split with the builder
 void GridDataset::Builder::add(const std::string& where, const RawGrid& grid, int member,
                                double t_unix, GridVar var, double p_Pa, const double* values,
                                bool has_missing, double missing, double cycle_unix) {
@@ -188,9 +194,10 @@ void GridDataset::Builder::add(const std::string& where, const RawGrid& grid, in
     throw InputError(fmt::format("{}: {}: a grid of {} x {} points is too small (at least 2 x 2)",
                                  where, grid_var_name(var), grid.ni, grid.nj));
   if (grid.ni > 100000 || grid.nj > 100000)
-    throw InputError(fmt::format("{}: {}: a grid of {} x {} points is larger than any model's "
-                                 "(at most 100 000 points a side)",
-                                 where, grid_var_name(var), grid.ni, grid.nj));
+    throw InputError(
+        fmt::format("{}: {}: a grid of {} x {} points is larger than any model's "
+                    "(at most 100 000 points a side)",
+                    where, grid_var_name(var), grid.ni, grid.nj));
   for (const auto& [x, lim, what] : {std::tuple{grid.lat_first, 90.0, "first latitude"},
                                      std::tuple{grid.lat_last, 90.0, "last latitude"},
                                      std::tuple{grid.lon_first, 720.0, "first longitude"},
@@ -199,20 +206,23 @@ void GridDataset::Builder::add(const std::string& where, const RawGrid& grid, in
       throw InputError(fmt::format("{}: {}: {} {:g} deg is not a coordinate (expected |x| <= {:g})",
                                    where, grid_var_name(var), what, x, lim));
   if (grid.lat_first == grid.lat_last)
-    throw InputError(fmt::format("{}: {}: the first and last latitudes are the same ({:g} deg) "
-                                 "for {} rows",
-                                 where, grid_var_name(var), grid.lat_first, grid.nj));
+    throw InputError(
+        fmt::format("{}: {}: the first and last latitudes are the same ({:g} deg) "
+                    "for {} rows",
+                    where, grid_var_name(var), grid.lat_first, grid.nj));
   // Valid times between 1800 and 2200: anything else is a corrupt time
   // coordinate (and a NaN would break the ordering of the fields).
   if (!(t_unix >= -5364662400.0 && t_unix <= 7258118400.0))
-    throw InputError(fmt::format("{}: {}: valid time {:g} s since 1970 is not a date between "
-                                 "1800 and 2200 (a corrupt time coordinate?)",
-                                 where, grid_var_name(var), t_unix));
+    throw InputError(
+        fmt::format("{}: {}: valid time {:g} s since 1970 is not a date between "
+                    "1800 and 2200 (a corrupt time coordinate?)",
+                    where, grid_var_name(var), t_unix));
   if (isobaric(var) && !(p_Pa >= 1.0 && p_Pa <= 110000.0))
-    throw InputError(fmt::format("{}: {}: level {:g} Pa is not a pressure level of the atmosphere "
-                                 "(expected 1 .. 110000 Pa: levels in hPa labelled Pa, or "
-                                 "the reverse?)",
-                                 where, grid_var_name(var), p_Pa));
+    throw InputError(
+        fmt::format("{}: {}: level {:g} Pa is not a pressure level of the atmosphere "
+                    "(expected 1 .. 110000 Pa: levels in hPa labelled Pa, or "
+                    "the reverse?)",
+                    where, grid_var_name(var), p_Pa));
   const GridGeometry g = normalise(grid);
   if (!have_grid_) {
     have_grid_ = true;
@@ -254,18 +264,19 @@ void GridDataset::Builder::add(const std::string& where, const RawGrid& grid, in
         geo_.periodic = false;
       }
       if (n < 2)
-        throw InputError(fmt::format("{}: the region's longitudes {:g} .. {:g} cover fewer than 2 "
-                                     "grid columns",
-                                     where, opt_.lon_min, opt_.lon_max));
+        throw InputError(
+            fmt::format("{}: the region's longitudes {:g} .. {:g} cover fewer than 2 "
+                        "grid columns",
+                        where, opt_.lon_min, opt_.lon_max));
       i0_ = ia;
       geo_.nlon = n;
       geo_.lon0 = wrap_lon(g.lon0 + ia * g.dlon);
     }
   } else if (!same_grid(g, full_)) {
-    throw InputError(fmt::format("{}: {}: mixed grids: this field's grid ({}) differs from the "
-                                 "grid of {} ({})",
-                                 where, grid_var_name(var), describe_grid(grid), first_where_,
-                                 describe_grid(first_)));
+    throw InputError(fmt::format(
+        "{}: {}: mixed grids: this field's grid ({}) differs from the "
+        "grid of {} ({})",
+        where, grid_var_name(var), describe_grid(grid), first_where_, describe_grid(first_)));
   }
   const bool lat_up = grid.lat_last > grid.lat_first;
   const Range rg = range_of(var);
@@ -287,10 +298,11 @@ void GridDataset::Builder::add(const std::string& where, const RawGrid& grid, in
                x + 273.15 >= rg.lo && x + 273.15 <= rg.hi) {
       hint = ": in degrees Celsius, not kelvin?";
     }
-    throw InputError(fmt::format("{}: {}{} is {:g} {} at latitude {:g}, longitude {:g} (member {}, "
-                                 "{}): outside the physical range {:g} .. {:g} {}{}",
-                                 where, grid_var_name(var), at, x, rg.unit, lat, lon, member,
-                                 iso8601(t_unix), rg.lo, rg.hi, rg.unit, hint));
+    throw InputError(
+        fmt::format("{}: {}{} is {:g} {} at latitude {:g}, longitude {:g} (member {}, "
+                    "{}): outside the physical range {:g} .. {:g} {}{}",
+                    where, grid_var_name(var), at, x, rg.unit, lat, lon, member, iso8601(t_unix),
+                    rg.lo, rg.hi, rg.unit, hint));
   };
   Field f;
   f.where = where;
@@ -298,14 +310,13 @@ void GridDataset::Builder::add(const std::string& where, const RawGrid& grid, in
   if (values) f.v.resize(static_cast<std::size_t>(geo_.nlat) * static_cast<std::size_t>(geo_.nlon));
   // Index mode (values == nullptr): the values are checked when the slab loads.
   for (int j = 0; values && j < geo_.nlat; ++j) {
-    const int jf = j0_ + j;                       // normalised full-grid row
+    const int jf = j0_ + j;                         // normalised full-grid row
     const int rj = lat_up ? jf : grid.nj - 1 - jf;  // row in the file
     for (int i = 0; i < geo_.nlon; ++i) {
       const int ifull = (i0_ + i) % full_.nlon;
       const int ri = grid.i_negative ? grid.ni - 1 - ifull : ifull;
-      const std::size_t idx = grid.j_consecutive
-                                  ? static_cast<std::size_t>(ri) * grid.nj + rj
-                                  : static_cast<std::size_t>(rj) * grid.ni + ri;
+      const std::size_t idx = grid.j_consecutive ? static_cast<std::size_t>(ri) * grid.nj + rj
+                                                 : static_cast<std::size_t>(rj) * grid.ni + ri;
       double x = values[idx];
       if ((has_missing && x == missing) || !std::isfinite(x)) {
         if (isobaric(var))
@@ -325,12 +336,14 @@ void GridDataset::Builder::add(const std::string& where, const RawGrid& grid, in
   const Key key{member, t_unix, static_cast<int>(var), isobaric(var) ? p_Pa : 0.0};
   auto [it, fresh] = fields_.emplace(key, std::move(f));
   if (!fresh)
-    throw InputError(fmt::format("{}: {} at {} for {} member {} is given twice (also in {})",
-                                 where, grid_var_name(var),
+    throw InputError(fmt::format("{}: {} at {} for {} member {} is given twice (also in {})", where,
+                                 grid_var_name(var),
                                  isobaric(var) ? level_text(p_Pa) : std::string("the surface"),
                                  iso8601(t_unix), member, it->second.where));
 }
 
+// Long function: the levels, the surface slot and the columns of every member and valid time
+// assembled and checked in one pass over the fields; to be split with the builder
 std::shared_ptr<GridDataset> GridDataset::Builder::finish(const std::string& format,
                                                           const std::vector<std::string>& files) {
   std::string list = files.empty() ? std::string("(no file)") : files.front();
@@ -361,7 +374,8 @@ std::shared_ptr<GridDataset> GridDataset::Builder::finish(const std::string& for
   auto has = [&](GridVar v) { return vars.count(static_cast<int>(v)) > 0; };
   auto found = [&]() {
     std::string s;
-    for (int v : vars) s += fmt::format("{}{}", s.empty() ? "" : ", ", grid_var_name(static_cast<GridVar>(v)));
+    for (int v : vars)
+      s += fmt::format("{}{}", s.empty() ? "" : ", ", grid_var_name(static_cast<GridVar>(v)));
     return s.empty() ? std::string("none") : s;
   };
   if (!has(GridVar::Gh) && !has(GridVar::T) && !has(GridVar::U) && !has(GridVar::V)) {
@@ -370,8 +384,8 @@ std::shared_ptr<GridDataset> GridDataset::Builder::finish(const std::string& for
           "{}: no field on isobaric levels: found {}: only isobaric levels (isobaricInhPa, "
           "isobaricInPa, pressure_level) are supported",
           list, other_levels_.front()));
-    throw InputError(fmt::format(
-        "{}: no gh/z, t, u or v on isobaric levels (fields found: {})", list, found()));
+    throw InputError(
+        fmt::format("{}: no gh/z, t, u or v on isobaric levels (fields found: {})", list, found()));
   }
   if (!opt_.members.empty())
     for (int m : opt_.members)
@@ -382,13 +396,15 @@ std::shared_ptr<GridDataset> GridDataset::Builder::finish(const std::string& for
                                      have.empty() ? "none" : have));
       }
   if (!has(GridVar::U) || !has(GridVar::V))
-    throw InputError(fmt::format("no u/v wind in {} (fields found: {}): a flight needs u and v "
-                                 "on isobaric levels",
-                                 list, found()));
+    throw InputError(
+        fmt::format("no u/v wind in {} (fields found: {}): a flight needs u and v "
+                    "on isobaric levels",
+                    list, found()));
   if (!has(GridVar::Gh))
-    throw InputError(fmt::format("no geopotential height (gh in gpm or z in m^2/s^2) on isobaric "
-                                 "levels in {} (fields found: {})",
-                                 list, found()));
+    throw InputError(
+        fmt::format("no geopotential height (gh in gpm or z in m^2/s^2) on isobaric "
+                    "levels in {} (fields found: {})",
+                    list, found()));
   if (!has(GridVar::T))
     throw InputError(
         fmt::format("no temperature t on isobaric levels in {} (fields found: {})", list, found()));
@@ -426,8 +442,8 @@ std::shared_ptr<GridDataset> GridDataset::Builder::finish(const std::string& for
             std::string where_given;
             for (GridVar w : {GridVar::Gh, GridVar::T, GridVar::U, GridVar::V})
               if (auto it = fields_.find(Key{m, t, static_cast<int>(w), p}); it != fields_.end()) {
-                where_given = fmt::format(" ({} at that level is in {})", grid_var_name(w),
-                                          it->second.where);
+                where_given =
+                    fmt::format(" ({} at that level is in {})", grid_var_name(w), it->second.where);
                 break;
               }
             throw InputError(fmt::format(
@@ -437,8 +453,8 @@ std::shared_ptr<GridDataset> GridDataset::Builder::finish(const std::string& for
           }
     }
   if (common.size() < 2)
-    throw InputError(fmt::format("{}: fewer than 2 isobaric levels carry all of gh/z, t, u and v",
-                                 list));
+    throw InputError(
+        fmt::format("{}: fewer than 2 isobaric levels carry all of gh/z, t, u and v", list));
   ds->geo_ = geo_;
   ds->members_.assign(members.begin(), members.end());
   ds->times_.assign(times.begin(), times.end());
@@ -446,7 +462,8 @@ std::shared_ptr<GridDataset> GridDataset::Builder::finish(const std::string& for
   const int L = static_cast<int>(ds->p_.size());
   ds->slots_ = L + 1;
   ds->lnp_.assign(static_cast<std::size_t>(ds->slots_), kNaN);
-  for (int s = 1; s <= L; ++s) ds->lnp_[static_cast<std::size_t>(s)] = std::log(ds->p_[static_cast<std::size_t>(s - 1)]);
+  for (int s = 1; s <= L; ++s)
+    ds->lnp_[static_cast<std::size_t>(s)] = std::log(ds->p_[static_cast<std::size_t>(s - 1)]);
 
   auto get = [&](int m, double t, GridVar v, double p) -> const std::vector<float>* {
     auto it = fields_.find(Key{m, t, static_cast<int>(v), isobaric(v) ? p : 0.0});
@@ -494,7 +511,7 @@ std::shared_ptr<GridDataset> GridDataset::Builder::finish(const std::string& for
           *ki != std::get<1>(k))
         continue;
       auto& in = index_files[static_cast<std::size_t>(mi - ds->members_.begin()) * nt +
-                               static_cast<std::size_t>(ki - ds->times_.begin())];
+                             static_cast<std::size_t>(ki - ds->times_.begin())];
       if (std::find(in.begin(), in.end(), f.file) == in.end()) in.push_back(f.file);
     }
     for (auto& fl : index_files) std::sort(fl.begin(), fl.end());
@@ -517,10 +534,9 @@ std::shared_ptr<GridDataset> GridDataset::Builder::finish(const std::string& for
         for (GridVar v : {GridVar::Gh, GridVar::T, GridVar::U, GridVar::V}) {
           const auto* f = get(m, t, v, ds->p_[static_cast<std::size_t>(l)]);
           if (!f)  // checked above; kept as a guard
-            throw InputError(fmt::format("{}: {} at {} is missing for {} member {}", list,
-                                         grid_var_name(v),
-                                         level_text(ds->p_[static_cast<std::size_t>(l)]),
-                                         iso8601(t), m));
+            throw InputError(
+                fmt::format("{}: {} at {} is missing for {} member {}", list, grid_var_name(v),
+                            level_text(ds->p_[static_cast<std::size_t>(l)]), iso8601(t), m));
           lev[static_cast<std::size_t>(l)][static_cast<std::size_t>(vi++)] = f;
         }
       }
@@ -544,7 +560,8 @@ std::shared_ptr<GridDataset> GridDataset::Builder::finish(const std::string& for
         const double lat = (geo_.lat0 + j * geo_.dlat) * c::kDegToRad;
         for (int i = 0; i < geo_.nlon; ++i) {
           const std::size_t q = static_cast<std::size_t>(j) * geo_.nlon + i;
-          float* col = ds->cols_.data() + ((mt * npt) + q) * static_cast<std::size_t>(ds->slots_) * 4;
+          float* col =
+              ds->cols_.data() + ((mt * npt) + q) * static_cast<std::size_t>(ds->slots_) * 4;
           GridSurface& sf = ds->sfc_[mt * npt + q];
           double h_prev = -1e30;
           for (int l = 0; l < L; ++l) {
@@ -568,13 +585,15 @@ std::shared_ptr<GridDataset> GridDataset::Builder::finish(const std::string& for
           if (orog) sf.orog = (*orog)[q];
           if (t_gnd) sf.T_ground = (*t_gnd)[q];
           if (olr) sf.olr = (*olr)[q];
-          if (swu && swd && (*swd)[q] > 1.0f) sf.albedo = std::clamp((*swu)[q] / (*swd)[q], 0.0f, 1.0f);
+          if (swu && swd && (*swd)[q] > 1.0f)
+            sf.albedo = std::clamp((*swu)[q] / (*swd)[q], 0.0f, 1.0f);
           if (surface && std::isfinite((*sp)[q]) && std::isfinite((*orog)[q]) &&
               std::isfinite((*t_air)[q])) {
             const double hs = (*orog)[q], ps = (*sp)[q];
             // First level above the ground: the surface goes in the slot below it.
             int s = 1;
-            while (s <= L && (col[4 * s] <= hs + 1.0 || ds->p_[static_cast<std::size_t>(s - 1)] >= ps))
+            while (s <= L &&
+                   (col[4 * s] <= hs + 1.0 || ds->p_[static_cast<std::size_t>(s - 1)] >= ps))
               ++s;
             if (s <= L) {
               float* slot = col + 4 * (s - 1);

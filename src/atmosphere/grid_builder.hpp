@@ -36,11 +36,11 @@ inline double wrap360(double x) {
 
 //! A field's grid as the file states it (before normalisation).
 struct RawGrid {
-  int ni = 0, nj = 0;           //!< points along a row (longitude), rows (latitude)
+  int ni = 0, nj = 0;                      //!< points along a row (longitude), rows (latitude)
   double lat_first = 0.0, lat_last = 0.0;  //!< [deg] first and last row
   double lon_first = 0.0, lon_last = 0.0;  //!< [deg] first and last column
-  bool i_negative = false;      //!< columns run westward
-  bool j_consecutive = false;   //!< values are stored column by column
+  bool i_negative = false;                 //!< columns run westward
+  bool j_consecutive = false;              //!< values are stored column by column
 };
 
 struct GridDataset::Builder {
@@ -52,8 +52,7 @@ struct GridDataset::Builder {
   //! p_Pa: the level of an isobaric field (ignored for surface fields).
   //! cycle_unix: the field's reference time (NaN when the format has none).
   void add(const std::string& where, const RawGrid& grid, int member, double t_unix, GridVar var,
-           double p_Pa, const double* values, bool has_missing, double missing,
-           double cycle_unix);
+           double p_Pa, const double* values, bool has_missing, double missing, double cycle_unix);
 
   //! Records a wanted variable found on a level type that is not isobaric
   //! (for the "level type not isobaric" error when no isobaric field exists).

@@ -363,6 +363,7 @@ class Walk {
   // GRIB edition 2: sections 1 to 7 with a 4-octet length and their number
   // in octet 5, in the order 1, [2], 3, 4, 5, 6, 7, then again from 2, 3
   // or 4 (one more field), or the end section 8 ('7777').
+  // Long function: the sections of GRIB edition 2 walked in the order the format gives them
   bool grib2(std::size_t q) {
     int prev = 0, fields = 0;
     std::uint64_t npoints = 0;  // section 3 in force
@@ -875,8 +876,8 @@ int decode_in_child(const std::string& file, std::vector<unsigned char>& bytes, 
                   !r.get(&bitmap, sizeof bitmap) || !r.get(&missing, sizeof missing) ||
                   !r.get(&cycle_unix, sizeof cycle_unix))
                 return;
-              b.add(where, g, member, t_unix, var, p_Pa, count ? values.data() : nullptr,
-                    bitmap, missing, cycle_unix);
+              b.add(where, g, member, t_unix, var, p_Pa, count ? values.data() : nullptr, bitmap,
+                    missing, cycle_unix);
               break;
             }
             case Record::Other:
@@ -952,6 +953,7 @@ void read_grib_file(const std::string& file, GridDataset::Builder& b, bool decod
 namespace {
 
 // n: messages read so far; current: the one being decoded (for the error).
+// Long function: a linear sequence of ecCodes keys read and validated per message
 void read_grib_messages(const std::string& file, std::FILE* fp, Sink& b, int& n, int& current) {
   std::vector<double> values;
   for (;;) {

@@ -4,8 +4,8 @@
 // include/sabat/atmosphere/grid.hpp and docs/gridded-weather.md.
 #include "sabat/atmosphere/grid.hpp"
 
-#include <algorithm>
 #include <glob.h>
+#include <algorithm>
 
 #include <filesystem>
 #include <fstream>
@@ -121,8 +121,8 @@ std::string GridDataset::describe() const {
 std::shared_ptr<const GridDataset> load_grid_cached(const GridOptions& o) {
   static std::mutex mu;
   static std::map<std::string, std::weak_ptr<const GridDataset>> cache;
-  std::string key = fmt::format("{}|{}|{}|{}|{}|{}|{}|", o.lat_min, o.lat_max, o.lon_min,
-                                o.lon_max, o.cycle_unix, o.max_bytes, o.window_slabs);
+  std::string key = fmt::format("{}|{}|{}|{}|{}|{}|{}|", o.lat_min, o.lat_max, o.lon_min, o.lon_max,
+                                o.cycle_unix, o.max_bytes, o.window_slabs);
   for (int m : o.members) key += fmt::format("{},", m);
   for (const auto& f : o.files) {
     key += '|';

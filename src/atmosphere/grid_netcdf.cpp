@@ -47,6 +47,8 @@ constexpr std::size_t kMaxCoordinateValues = 100000;
 //! (tests/fuzz/regressions/netcdf/); a header that fails here is an input
 //! error naming the byte offset. Other files (HDF5-based NetCDF-4) are left
 //! to netcdf-c.
+// Long function: the classic format's header walked in its specification's order (dimensions,
+// attributes, variables), each field bounded before use
 void check_classic_header(const std::string& file) {
   std::FILE* f = std::fopen(file.c_str(), "rb");
   if (!f) return;  // nc_open says why
@@ -61,7 +63,7 @@ void check_classic_header(const std::string& file) {
   if (std::fread(magic, 1, 4, f) != 4 || std::memcmp(magic, "CDF", 3) != 0) return;
   const int version = magic[3];
   if (version != 1 && version != 2 && version != 5) return;  // nc_open refuses it
-  const unsigned w = version == 5 ? 8 : 4;                    // NON_NEG width
+  const unsigned w = version == 5 ? 8 : 4;                   // NON_NEG width
   std::uint64_t at = 4;
   auto fail = [&](const std::string& what) {
     throw InputError(fmt::format("{}: corrupt NetCDF header at byte {}: {}", file, at, what));
@@ -100,18 +102,31 @@ void check_classic_header(const std::string& file) {
   };
   auto type_size = [&](std::uint64_t t) -> std::uint64_t {
     switch (t) {
-      case NC_BYTE: case NC_CHAR: return 1;
-      case NC_SHORT: return 2;
-      case NC_INT: case NC_FLOAT: return 4;
-      case NC_DOUBLE: return 8;
-      default: break;
+      case NC_BYTE:
+      case NC_CHAR:
+        return 1;
+      case NC_SHORT:
+        return 2;
+      case NC_INT:
+      case NC_FLOAT:
+        return 4;
+      case NC_DOUBLE:
+        return 8;
+      default:
+        break;
     }
     if (version == 5) switch (t) {
-        case NC_UBYTE: return 1;
-        case NC_USHORT: return 2;
-        case NC_UINT: return 4;
-        case NC_INT64: case NC_UINT64: return 8;
-        default: break;
+        case NC_UBYTE:
+          return 1;
+        case NC_USHORT:
+          return 2;
+        case NC_UINT:
+          return 4;
+        case NC_INT64:
+        case NC_UINT64:
+          return 8;
+        default:
+          break;
       }
     fail(fmt::format("type {} is not a type of the CDF-{} format", t, version));
     return 0;
@@ -149,8 +164,8 @@ void check_classic_header(const std::string& file) {
   for (std::uint64_t v = 0; v < nvars; ++v) {
     name("variable name");
     const std::uint64_t nd = count("dimension ids", w);
-    if (nd > NC_MAX_VAR_DIMS) fail(fmt::format("a variable of {} dimensions (at most {})", nd,
-                                               NC_MAX_VAR_DIMS));
+    if (nd > NC_MAX_VAR_DIMS)
+      fail(fmt::format("a variable of {} dimensions (at most {})", nd, NC_MAX_VAR_DIMS));
     for (std::uint64_t k = 0; k < nd; ++k)
       if (const std::uint64_t id = read_uint(w, "dimension id"); id >= ndims)
         fail(fmt::format("dimension id {}, but the file defines {} dimensions", id, ndims));
@@ -220,14 +235,12 @@ class NcFile {
     std::size_t len = 0;
     if (nc_inq_att(id_, var, name, &type, &len) != NC_NOERR) return std::nullopt;
     if (type == NC_CHAR || type == NC_STRING || len != 1)
-      throw InputError(fmt::format("{}: variable {}: attribute {} is {} ('{}'), expected one number",
-                                   file_, var_name(var), name,
-                                   len != 1 && type != NC_CHAR && type != NC_STRING
-                                       ? fmt::format("{} values", len)
-                                       : std::string("text"),
-                                   quote_input(type == NC_CHAR || type == NC_STRING
-                                                   ? att_text(var, name)
-                                                   : std::string())));
+      throw InputError(fmt::format(
+          "{}: variable {}: attribute {} is {} ('{}'), expected one number", file_, var_name(var),
+          name,
+          len != 1 && type != NC_CHAR && type != NC_STRING ? fmt::format("{} values", len)
+                                                           : std::string("text"),
+          quote_input(type == NC_CHAR || type == NC_STRING ? att_text(var, name) : std::string())));
     double x = 0;
     check(nc_get_att_double(id_, var, name, &x), std::string("attribute ") + name);
     if (!std::isfinite(x))
@@ -291,8 +304,8 @@ std::vector<double> unix_times(const NcFile& nc, int var, const std::string& nam
   const std::vector<double> raw = nc.read_all(var, name);
   for (double x : raw)
     if (!std::isfinite(x))
-      throw InputError(fmt::format("{}: variable {} holds {} (expected finite times)", nc.file(),
-                                   name, x));
+      throw InputError(
+          fmt::format("{}: variable {} holds {} (expected finite times)", nc.file(), name, x));
   const std::string units = nc.att_text(var, "units");
   const auto since = units.find(" since ");
   if (since == std::string::npos)
@@ -309,9 +322,10 @@ std::vector<double> unix_times(const NcFile& nc, int var, const std::string& nam
   else if (unit == "days" || unit == "day")
     scale = 86400.0;
   else
-    throw InputError(fmt::format("{}: variable {}: time unit '{}' (expected seconds, minutes, "
-                                 "hours or days)",
-                                 nc.file(), name, unit));
+    throw InputError(
+        fmt::format("{}: variable {}: time unit '{}' (expected seconds, minutes, "
+                    "hours or days)",
+                    nc.file(), name, unit));
   std::string ref = units.substr(since + 7);
   // "1900-01-01 00:00:00.0" -> parse_iso8601 accepts a space; drop fractions and zones.
   if (const auto dot = ref.find('.'); dot != std::string::npos) ref = ref.substr(0, dot);
@@ -345,8 +359,8 @@ bool one_of(const std::string& u, std::initializer_list<const char*> names) {
 UnitConversion conversion(const NcFile& nc, const std::string& var, GridVar v,
                           const std::string& units) {
   static const std::initializer_list<const char*> kGeopotential = {
-      "m**2 s**-2", "m2 s-2", "m^2/s^2", "m2/s2", "m^2 s^-2", "m**2/s**2", "J kg-1", "J/kg",
-      "J kg**-1"};
+      "m**2 s**-2", "m2 s-2", "m^2/s^2", "m2/s2",   "m^2 s^-2",
+      "m**2/s**2",  "J kg-1", "J/kg",    "J kg**-1"};
   static const std::initializer_list<const char*> kHeight = {"gpm", "m", "meters", "metres"};
   auto refuse = [&](const char* expected) -> UnitConversion {
     throw InputError(fmt::format("{}: variable {}: units '{}' are not supported (expected {})",
@@ -389,13 +403,14 @@ UnitConversion conversion(const NcFile& nc, const std::string& var, GridVar v,
 
 //! [Pa] per unit of a pressure-level coordinate.
 double level_factor(const NcFile& nc, const std::string& var, const std::string& units) {
-  if (units.empty() || one_of(units, {"hPa", "millibars", "millibar", "mbar", "mb", "hectopascal",
-                                      "hectopascals"}))
+  if (units.empty() ||
+      one_of(units, {"hPa", "millibars", "millibar", "mbar", "mb", "hectopascal", "hectopascals"}))
     return 100.0;
   if (one_of(units, {"Pa", "pascal", "pascals"})) return 1.0;
-  throw InputError(fmt::format("{}: variable {}: level units '{}' are not supported (expected hPa "
-                               "or Pa)",
-                               nc.file(), var, quote_input(units)));
+  throw InputError(
+      fmt::format("{}: variable {}: level units '{}' are not supported (expected hPa "
+                  "or Pa)",
+                  nc.file(), var, quote_input(units)));
 }
 
 //! A classic-format file (CDF1, CDF2, CDF5) shorter than its header says:
@@ -403,11 +418,12 @@ double level_factor(const NcFile& nc, const std::string& var, const std::string&
 //! the header implies is at least the header's own bytes (the format's
 //! layout, names and attribute values padded to 4 bytes) plus every
 //! variable's data (each padded to 4 bytes; the records numrecs times).
+// Long function: one sum over the header's layout and every variable's padded data, in the
+// specification's order
 void check_classic_size(const NcFile& nc) {
   int fmt_id = 0;
   if (nc_inq_format(nc.id(), &fmt_id) != NC_NOERR) return;
-  if (fmt_id != NC_FORMAT_CLASSIC && fmt_id != NC_FORMAT_64BIT_OFFSET &&
-      fmt_id != NC_FORMAT_CDF5)
+  if (fmt_id != NC_FORMAT_CLASSIC && fmt_id != NC_FORMAT_64BIT_OFFSET && fmt_id != NC_FORMAT_CDF5)
     return;
   const bool cdf5 = fmt_id == NC_FORMAT_CDF5;
   const std::uint64_t w = cdf5 ? 8 : 4;  // NON_NEG width
@@ -467,8 +483,8 @@ void check_classic_size(const NcFile& nc) {
     if (nc_inq_varndims(id, v, &nd) != NC_NOERR || nd < 0 || nd > NC_MAX_VAR_DIMS) return;
     int dimids[NC_MAX_VAR_DIMS] = {};
     if (nc_inq_var(id, v, name.data(), &t, &nd, dimids, &natts) != NC_NOERR) return;
-    header += name_size(name.c_str()) + w + static_cast<std::uint64_t>(nd) * w + att_list(v, natts) + 4 +
-              w + begin_w;
+    header += name_size(name.c_str()) + w + static_cast<std::uint64_t>(nd) * w +
+              att_list(v, natts) + 4 + w + begin_w;
     std::uint64_t n = type_size(t);
     bool record = false;
     for (int k = 0; k < nd; ++k) {
@@ -497,13 +513,16 @@ void check_classic_size(const NcFile& nc) {
   // A single record variable's records are not padded: allow 3 bytes a record.
   const std::uint64_t slack = n_rec_vars == 1 ? 3 * static_cast<std::uint64_t>(numrecs) : 0;
   if (have + slack < want)
-    throw InputError(fmt::format("{}: the file is truncated: its header describes at least {} "
-                                 "bytes, the file has {} (an interrupted download?)",
-                                 nc.file(), want, have));
+    throw InputError(
+        fmt::format("{}: the file is truncated: its header describes at least {} "
+                    "bytes, the file has {} (an interrupted download?)",
+                    nc.file(), want, have));
 }
 
 }  // namespace
 
+// Long function: a linear sequence: grid, units, the roles of the dimensions, each variable's
+// slices into the builder
 void read_netcdf_file(const std::string& file, GridDataset::Builder& b) {
   const NcFile nc(file);
   check_classic_size(nc);
@@ -519,17 +538,18 @@ void read_netcdf_file(const std::string& file, GridDataset::Builder& b) {
         throw InputError(fmt::format("{}: variable {} holds {} (expected degrees)", file,
                                      c == &la ? lat->first : lon->first, x));
   if (la.size() < 2 || lo.size() < 2)
-    throw InputError(fmt::format("{}: a grid of {} x {} points is too small (at least 2 x 2)",
-                                 file, lo.size(), la.size()));
+    throw InputError(fmt::format("{}: a grid of {} x {} points is too small (at least 2 x 2)", file,
+                                 lo.size(), la.size()));
   // A regular grid: constant steps.
   auto regular = [&](const std::vector<double>& x, const std::string& name) {
     const double step = (x.back() - x.front()) / static_cast<double>(x.size() - 1);
     for (std::size_t i = 1; i < x.size(); ++i)
       if (std::fabs((x[i] - x[i - 1]) - step) > 1e-4 * std::max(1.0, std::fabs(step)))
-        throw InputError(fmt::format("{}: variable {}: the grid is not regular (step {:g} deg "
-                                     "between {:g} and {:g}, {:g} elsewhere): only regular "
-                                     "latitude/longitude grids are supported",
-                                     file, name, x[i] - x[i - 1], x[i - 1], x[i], step));
+        throw InputError(
+            fmt::format("{}: variable {}: the grid is not regular (step {:g} deg "
+                        "between {:g} and {:g}, {:g} elsewhere): only regular "
+                        "latitude/longitude grids are supported",
+                        file, name, x[i] - x[i - 1], x[i - 1], x[i], step));
   };
   regular(la, lat->first);
   regular(lo, lon->first);
@@ -556,9 +576,10 @@ void read_netcdf_file(const std::string& file, GridDataset::Builder& b) {
   if (const auto nv = find_var(nc, {"number"})) numbers = nc.read_all(nv->second, "number");
   for (double x : numbers)
     if (!(x >= 0.0 && x <= 100000.0 && x == std::floor(x)))
-      throw InputError(fmt::format("{}: variable number holds {} (expected ensemble member "
-                                   "numbers 0, 1, 2, ...)",
-                                   file, x));
+      throw InputError(
+          fmt::format("{}: variable number holds {} (expected ensemble member "
+                      "numbers 0, 1, 2, ...)",
+                      file, x));
 
   struct Spec {
     const char* name;
@@ -567,16 +588,17 @@ void read_netcdf_file(const std::string& file, GridDataset::Builder& b) {
   };
   // Units: from each variable's `units` (conversion()).
   const Spec specs[] = {
-      {"z", GridVar::Gh, true},      {"gh", GridVar::Gh, true},     {"t", GridVar::T, true},
-      {"u", GridVar::U, true},       {"v", GridVar::V, true},       {"z", GridVar::Orog, false},
-      {"sp", GridVar::Sp, false},    {"t2m", GridVar::T2, false},   {"skt", GridVar::Tskin, false},
-      {"u10", GridVar::U10, false},  {"v10", GridVar::V10, false},
+      {"z", GridVar::Gh, true},     {"gh", GridVar::Gh, true},    {"t", GridVar::T, true},
+      {"u", GridVar::U, true},      {"v", GridVar::V, true},      {"z", GridVar::Orog, false},
+      {"sp", GridVar::Sp, false},   {"t2m", GridVar::T2, false},  {"skt", GridVar::Tskin, false},
+      {"u10", GridVar::U10, false}, {"v10", GridVar::V10, false},
   };
   const std::size_t npt = la.size() * lo.size();
   if (npt > 50000000)
-    throw InputError(fmt::format("{}: a grid of {} x {} points is larger than sabat reads (at most "
-                                 "5e7 points; cut a region)",
-                                 file, lo.size(), la.size()));
+    throw InputError(
+        fmt::format("{}: a grid of {} x {} points is larger than sabat reads (at most "
+                    "5e7 points; cut a region)",
+                    file, lo.size(), la.size()));
   std::vector<double> buf(npt);
   for (const Spec& s : specs) {
     const auto id = nc.var(s.name);
@@ -587,39 +609,45 @@ void read_netcdf_file(const std::string& file, GridDataset::Builder& b) {
     for (std::size_t k = 0; k < dims.size(); ++k) {
       const std::string n = nc.dim_name(dims[k]);
       const int kk = static_cast<int>(k);
-      if (n == tv->first) d_time = kk;
-      else if (lv && n == lv->first) d_level = kk;
-      else if (n == "number") d_number = kk;
-      else if (n == lat->first) d_lat = kk;
-      else if (n == lon->first) d_lon = kk;
+      if (n == tv->first)
+        d_time = kk;
+      else if (lv && n == lv->first)
+        d_level = kk;
+      else if (n == "number")
+        d_number = kk;
+      else if (n == lat->first)
+        d_lat = kk;
+      else if (n == lon->first)
+        d_lon = kk;
       else if (nc.dim_len(dims[k]) != 1)
         throw InputError(fmt::format("{}: variable {}: unexpected dimension '{}' of length {}",
                                      file, s.name, n, nc.dim_len(dims[k])));
     }
     if ((d_level >= 0) != s.needs_level) continue;  // z: isobaric or surface
     if (d_lat < 0 || d_lon < 0 || d_lon != static_cast<int>(dims.size()) - 1 || d_lat != d_lon - 1)
-      throw InputError(fmt::format("{}: variable {}: expected (..., {}, {}) as the last "
-                                   "dimensions",
-                                   file, s.name, lat->first, lon->first));
-    if (d_number >= 0 &&
-        numbers.size() != nc.dim_len(dims[static_cast<std::size_t>(d_number)]))
+      throw InputError(
+          fmt::format("{}: variable {}: expected (..., {}, {}) as the last "
+                      "dimensions",
+                      file, s.name, lat->first, lon->first));
+    if (d_number >= 0 && numbers.size() != nc.dim_len(dims[static_cast<std::size_t>(d_number)]))
       throw InputError(fmt::format(
           "{}: variable {}: its dimension 'number' has {} members but the coordinate variable "
           "'number' {}: the member numbers are unknown",
           file, s.name, nc.dim_len(dims[static_cast<std::size_t>(d_number)]),
           numbers.empty() ? std::string("is missing")
                           : fmt::format("holds {} values", numbers.size())));
-    if (d_level >= 0 &&
-        levels_Pa.size() != nc.dim_len(dims[static_cast<std::size_t>(d_level)]))
-      throw InputError(fmt::format("{}: variable {}: its level dimension has {} levels, the "
-                                   "coordinate variable {} {}",
-                                   file, s.name, nc.dim_len(dims[static_cast<std::size_t>(d_level)]),
-                                   lv->first, levels_Pa.size()));
+    if (d_level >= 0 && levels_Pa.size() != nc.dim_len(dims[static_cast<std::size_t>(d_level)]))
+      throw InputError(
+          fmt::format("{}: variable {}: its level dimension has {} levels, the "
+                      "coordinate variable {} {}",
+                      file, s.name, nc.dim_len(dims[static_cast<std::size_t>(d_level)]), lv->first,
+                      levels_Pa.size()));
     if (d_time >= 0 && times.size() != nc.dim_len(dims[static_cast<std::size_t>(d_time)]))
-      throw InputError(fmt::format("{}: variable {}: its time dimension has {} values, the "
-                                   "coordinate variable {} {}",
-                                   file, s.name, nc.dim_len(dims[static_cast<std::size_t>(d_time)]),
-                                   tv->first, times.size()));
+      throw InputError(
+          fmt::format("{}: variable {}: its time dimension has {} values, the "
+                      "coordinate variable {} {}",
+                      file, s.name, nc.dim_len(dims[static_cast<std::size_t>(d_time)]), tv->first,
+                      times.size()));
     const UnitConversion uc = conversion(nc, s.name, s.var, nc.att_text(*id, "units"));
     const double sf = nc.att_double(*id, "scale_factor").value_or(1.0);
     const double ao = nc.att_double(*id, "add_offset").value_or(0.0);
@@ -633,7 +661,7 @@ void read_netcdf_file(const std::string& file, GridDataset::Builder& b) {
     for (std::size_t it = 0; it < nt; ++it)
       for (std::size_t im = 0; im < nm; ++im)
         for (std::size_t il = 0; il < nl; ++il) {
-          const int member = d_number >= 0 ? static_cast<int>(numbers.at(im))
+          const int member = d_number >= 0         ? static_cast<int>(numbers.at(im))
                              : numbers.size() == 1 ? static_cast<int>(numbers[0])
                                                    : 0;
           const double p = d_level >= 0 ? levels_Pa.at(il) : 0.0;

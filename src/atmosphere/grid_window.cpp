@@ -6,8 +6,8 @@
 // and docs/gridded-weather.md ("Memory").
 #include <algorithm>
 #include <atomic>
-#include <condition_variable>
 #include <cmath>
+#include <condition_variable>
 #include <map>
 #include <mutex>
 
@@ -124,7 +124,8 @@ std::shared_ptr<const GridSlab> GridWindow::load(int m, int k) const {
   b.slab.t_unix = t;
   b.slab.orog_member = ix_.orog_member;
   b.slab.orog_t_unix = ix_.orog_t_unix;
-  std::vector<int> files = ix_.files_of[static_cast<std::size_t>(m) * nt + static_cast<std::size_t>(k)];
+  std::vector<int> files =
+      ix_.files_of[static_cast<std::size_t>(m) * nt + static_cast<std::size_t>(k)];
   if (ix_.orog_file >= 0 && std::find(files.begin(), files.end(), ix_.orog_file) == files.end())
     files.push_back(ix_.orog_file);
   std::sort(files.begin(), files.end());
@@ -192,9 +193,11 @@ std::shared_ptr<const GridDataset> load_windowed(const GridOptions& options,
   }
   std::shared_ptr<GridDataset> ds = b.finish(format, files);
   const GridGeometry& g = ds->geo_;
-  const std::size_t slab_points = static_cast<std::size_t>(g.nlat) * static_cast<std::size_t>(g.nlon);
-  const std::size_t slab_bytes = slab_points * (4 * sizeof(float) * static_cast<std::size_t>(ds->slots_) +
-                                                sizeof(GridSurface));
+  const std::size_t slab_points =
+      static_cast<std::size_t>(g.nlat) * static_cast<std::size_t>(g.nlon);
+  const std::size_t slab_bytes =
+      slab_points *
+      (4 * sizeof(float) * static_cast<std::size_t>(ds->slots_) + sizeof(GridSurface));
   const double total = static_cast<double>(slab_bytes) *
                        static_cast<double>(ds->members_.size() * ds->times_.size());
   if (options.max_bytes > 0.0 && total <= options.max_bytes) return nullptr;

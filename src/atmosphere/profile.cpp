@@ -504,8 +504,7 @@ AirState SoundingProfile::at(double h_m, double /*lat_rad*/, double /*lon_rad*/,
 }
 
 AirState SoundingProfile::lookup(double h_m, double /*lat_rad*/, double /*lon_rad*/,
-                                 double /*t_unix*/, LookupHint& hint,
-                                 SurfaceState* surface) const {
+                                 double /*t_unix*/, LookupHint& hint, SurfaceState* surface) const {
   if (surface) *surface = SurfaceState{};
   return air(h_m, hint.slot[0], hint.slot[1]);
 }

@@ -2,8 +2,8 @@
 #include <unistd.h>
 
 #include <charconv>
-#include <cmath>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <limits>
@@ -53,18 +53,19 @@ Progress progress_log(const std::string& what, bool rate, double interval_s) {
   return [st, what, rate, interval_s](std::int64_t done, std::int64_t total) {
     const clock::time_point now = clock::now();
     const bool end = done >= total;
-    if (st->finished || (!end && std::chrono::duration<double>(now - st->last).count() < interval_s))
+    if (st->finished ||
+        (!end && std::chrono::duration<double>(now - st->last).count() < interval_s))
       return;
     st->last = now;
     st->finished = end;
     const double el = std::chrono::duration<double>(now - st->t0).count();
     const double r = el > 0 ? static_cast<double>(done) / el : 0.0;
     const double eta = r > 0 ? static_cast<double>(total - done) / r : 0.0;
-    const double pc = total > 0 ? 100.0 * static_cast<double>(done) / static_cast<double>(total)
-                                : 100.0;
+    const double pc =
+        total > 0 ? 100.0 * static_cast<double>(done) / static_cast<double>(total) : 100.0;
     std::fprintf(stderr, "sabat: progress %lld/%lld %s (%.0f %%), %.0f s, %.*f %s/s, ETA %.0f s\n",
-                 static_cast<long long>(done), static_cast<long long>(total), what.c_str(), pc,
-                 el, rate ? 1 : 2, r, rate ? "flights" : what.c_str(), eta);
+                 static_cast<long long>(done), static_cast<long long>(total), what.c_str(), pc, el,
+                 rate ? 1 : 2, r, rate ? "flights" : what.c_str(), eta);
     std::fflush(stderr);
   };
 }

@@ -129,9 +129,14 @@ nlohmann::json targets_json(const ensemble::TargetOutcome& t) {
                     {"measure", num(t.final[i].measure)},
                     {"limit", t.targets[i].limit},
                     {"met", t.final[i].met}});
-  return {{"all_met", t.all_met},     {"decided", t.decided},  {"members", t.members},
-          {"batch", t.batch},         {"batches", t.batches},  {"members_cap", t.cap},
-          {"summary", ensemble::target_summary(t)}, {"targets", list}};
+  return {{"all_met", t.all_met},
+          {"decided", t.decided},
+          {"members", t.members},
+          {"batch", t.batch},
+          {"batches", t.batches},
+          {"members_cap", t.cap},
+          {"summary", ensemble::target_summary(t)},
+          {"targets", list}};
 }
 
 int run(const EnsembleArgs& a) {
@@ -161,7 +166,8 @@ int run(const EnsembleArgs& a) {
 
   const std::string out = output_path(a);
   ensemble::EnsembleOutputExtras extras;
-  if (o.targets) extras.root = [&o](const io::H5Location& root) { write_targets(root, *o.targets); };
+  if (o.targets)
+    extras.root = [&o](const io::H5Location& root) { write_targets(root, *o.targets); };
   if (o.sensitivity)
     extras.root = [&o](const io::H5Location& root) {
       ensemble::write_sensitivity(root, *o.sensitivity);
@@ -184,8 +190,8 @@ int run(const EnsembleArgs& a) {
       for (std::size_t i = 0; i < o.targets->targets.size(); ++i) {
         const ensemble::TargetCheck& c = o.targets->final[i];
         std::printf("  %-40s %s: value %.6g, mcse %.3g, measure %.3g (limit %g)\n",
-                    o.targets->targets[i].text.c_str(), c.met ? "met" : "NOT met", c.value,
-                    c.mcse, c.measure, o.targets->targets[i].limit);
+                    o.targets->targets[i].text.c_str(), c.met ? "met" : "NOT met", c.value, c.mcse,
+                    c.measure, o.targets->targets[i].limit);
       }
     }
     std::printf("output: %s\n", out.c_str());
@@ -203,8 +209,9 @@ void register_ensemble(CLI::App& app, Action& action) {
   cmd->add_option("-o,--output", args->output, "HDF5 output (default: <ensemble name>.h5)")
       ->check(CLI::Validator(
           [](std::string& s) {
-            return s.empty() ? std::string("an empty file name (leave the option out for the default)")
-                             : std::string();
+            return s.empty()
+                       ? std::string("an empty file name (leave the option out for the default)")
+                       : std::string();
           },
           "PATH"));
   cmd->add_option("--members", args->members, "number of members (overrides the file)")

@@ -102,8 +102,9 @@ void register_fly(CLI::App& app, Action& action) {
                   "stem>.h5)")
       ->check(CLI::Validator(
           [](std::string& s) {
-            return s.empty() ? std::string("an empty file name (leave the option out for the default)")
-                             : std::string();
+            return s.empty()
+                       ? std::string("an empty file name (leave the option out for the default)")
+                       : std::string();
           },
           "PATH"));
   cmd->add_option("--csv", *csv, "write the trajectory as CSV");

@@ -15,9 +15,9 @@
 
 int main(int argc, char** argv) {
   CLI::App app{"sabat: Monte Carlo ensemble forecaster for zero-pressure stratospheric balloons"};
-  app.set_version_flag("--version",
-                       fmt::format("sabat {} ({}), numerics: {}", sabat::kVersion,
-                                   sabat::kGitDescribe, sabat::numerics::build_mode()));
+  app.set_version_flag(
+      "--version", fmt::format("sabat {} ({}), numerics: {}", sabat::kVersion, sabat::kGitDescribe,
+                               sabat::numerics::build_mode()));
   app.require_subcommand(1);
   // A word that is no command ("sabat flyy") is an error naming it and the
   // commands, not "A subcommand is required".
@@ -40,12 +40,12 @@ int main(int argc, char** argv) {
     if (rank == nullptr) rank = std::getenv("PMIX_RANK");
     if (rank == nullptr) rank = std::getenv("PMI_RANK");
     if (rank != nullptr && std::string_view(rank) != "0") return e.get_exit_code() == 0 ? 0 : 2;
-    if (e.get_exit_code() != 0 && app.get_subcommands().empty() && argc > 1 &&
-        argv[1][0] != '-') {
+    if (e.get_exit_code() != 0 && app.get_subcommands().empty() && argc > 1 && argv[1][0] != '-') {
       std::string names;
       for (const CLI::App* sub : app.get_subcommands({}))
         names += (names.empty() ? "" : ", ") + sub->get_name();
-      std::fprintf(stderr, "sabat: error: unknown command '%s': the commands are %s (sabat --help)\n",
+      std::fprintf(stderr,
+                   "sabat: error: unknown command '%s': the commands are %s (sabat --help)\n",
                    sabat::printable(argv[1]).c_str(), names.c_str());
       return 2;
     }

@@ -56,8 +56,8 @@ RunSettings settings(const WindowArgs& a) {
     io::add_inputs(inputs, cfg);
     io::check_outputs({{output_path(a), a.output.empty() ? "output" : "-o"}, {a.csv, "--csv"}},
                       inputs);
-    io::check_memory(io::estimate_window_memory(cfg, a.threads, a.resume), a.file,
-                     a.max_memory_gb, cfg.ensemble.flight.run.max_memory_gb);
+    io::check_memory(io::estimate_window_memory(cfg, a.threads, a.resume), a.file, a.max_memory_gb,
+                     cfg.ensemble.flight.run.max_memory_gb);
   };
   s.progress = progress_for("candidates", /*rate=*/false, a.quiet);
   return s;
@@ -89,8 +89,9 @@ void register_window(CLI::App& app, Action& action) {
   cmd->add_option("-o,--output", args->output, "HDF5 output (default: <window file stem>.h5)")
       ->check(CLI::Validator(
           [](std::string& s) {
-            return s.empty() ? std::string("an empty file name (leave the option out for the default)")
-                             : std::string();
+            return s.empty()
+                       ? std::string("an empty file name (leave the option out for the default)")
+                       : std::string();
           },
           "PATH"));
   cmd->add_option("--csv", args->csv, "CSV table of the candidates");

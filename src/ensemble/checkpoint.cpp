@@ -148,7 +148,9 @@ RunFingerprint fingerprint(const PreparedEnsemble& p) {
                                       p.config.members, p.config.seed));
 }
 
-std::vector<std::byte> checkpoint_header(const RunFingerprint& fp) { return header_bytes(fp); }
+std::vector<std::byte> checkpoint_header(const RunFingerprint& fp) {
+  return header_bytes(fp);
+}
 
 std::vector<std::byte> checkpoint_record(std::uint64_t key, const std::vector<std::byte>& image) {
   const std::uint64_t len = image.size();
@@ -164,8 +166,7 @@ std::vector<std::byte> checkpoint_record(std::uint64_t key, const std::vector<st
 // Long function: one pass over the records, the integrity checks of each in order.
 CheckpointScan scan_checkpoint(const std::vector<std::byte>& have) {
   CheckpointScan r;
-  if (have.size() < sizeof kMagic || std::memcmp(have.data(), kMagic, sizeof kMagic) != 0)
-    return r;
+  if (have.size() < sizeof kMagic || std::memcmp(have.data(), kMagic, sizeof kMagic) != 0) return r;
   std::size_t pos = sizeof kMagic;
   std::uint32_t dlen = 0;
   std::uint64_t sum = 0;
@@ -495,9 +496,9 @@ std::unique_ptr<Checkpoint> open_checkpoint(const std::filesystem::path& output,
   ck->kill_after(test_kill_after);
   if (note) {
     if (resume && ck->restored_count() > 0)
-      *note = fmt::format("resuming from {}: {} member(s) already done{}", path.string(),
-                          ck->restored_count(),
-                          ck->repaired() ? " (" + ck->repair_note() + ")" : "");
+      *note =
+          fmt::format("resuming from {}: {} member(s) already done{}", path.string(),
+                      ck->restored_count(), ck->repaired() ? " (" + ck->repair_note() + ")" : "");
     else if (resume)
       *note = fmt::format("--resume: no usable checkpoint {}: starting from the first member",
                           path.string());

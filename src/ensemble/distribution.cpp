@@ -10,7 +10,9 @@
 
 namespace sabat::ensemble {
 
-std::string_view to_string(DistributionKind k) { return enum_name(kDistributionKinds, k); }
+std::string_view to_string(DistributionKind k) {
+  return enum_name(kDistributionKinds, k);
+}
 
 DistributionKind parse_distribution_kind(std::string_view s) {
   if (const auto k = parse_enum(kDistributionKinds, s)) return *k;

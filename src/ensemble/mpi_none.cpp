@@ -25,22 +25,33 @@ namespace {
 
 }  // namespace
 
-bool launched_by_mpi_launcher() { return false; }
+bool launched_by_mpi_launcher() {
+  return false;
+}
 
-Session::Session() { no_mpi("an MPI session"); }
+Session::Session() {
+  no_mpi("an MPI session");
+}
 Session::~Session() = default;
-int Session::max_over_ranks(int) const { no_mpi("max_over_ranks"); }
-int Session::from_rank0(int) const { no_mpi("from_rank0"); }
-std::vector<double> Session::gather_to_rank0(double) const { no_mpi("gather_to_rank0"); }
-void Session::abort(int code) const { std::exit(code); }
+int Session::max_over_ranks(int) const {
+  no_mpi("max_over_ranks");
+}
+int Session::from_rank0(int) const {
+  no_mpi("from_rank0");
+}
+std::vector<double> Session::gather_to_rank0(double) const {
+  no_mpi("gather_to_rank0");
+}
+void Session::abort(int code) const {
+  std::exit(code);
+}
 
 DistributedRun run_distributed(const Session&, const PreparedEnsemble&, const RunOptions&,
                                const DistributedOptions&) {
   no_mpi("a distributed ensemble");
 }
 
-EnsembleRun run_distributed_everywhere(const Session&, const PreparedEnsemble&,
-                                       const RunOptions&) {
+EnsembleRun run_distributed_everywhere(const Session&, const PreparedEnsemble&, const RunOptions&) {
   no_mpi("a distributed ensemble");
 }
 

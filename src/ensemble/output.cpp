@@ -74,9 +74,10 @@ std::string mcse_report(const EnsembleConfig& c, const EnsembleStatistics& s) {
     out += line + fmt::format(" {}\n", w.unit);
   }
   if (out.empty()) return out;
-  return fmt::format("Monte Carlo standard errors (mean: {}; sigma: delta method; percentiles: "
-                     "order-statistic interval; -: too few members):\n",
-                     method) +
+  return fmt::format(
+             "Monte Carlo standard errors (mean: {}; sigma: delta method; percentiles: "
+             "order-statistic interval; -: too few members):\n",
+             method) +
          out;
 }
 
@@ -96,8 +97,8 @@ void write_root_attributes(const io::H5Location& f, const PreparedEnsemble& p,
                   ? fmt::format("sobol: Boost.Random sobol points, {} replicates (member m: "
                                 "replicate m mod {}, point m div {}), Matousek linear scramble "
                                 "and digital shift keyed by Philox (seed, replicate), stream {}",
-                                c.sampling.replicates, c.sampling.replicates,
-                                c.sampling.replicates, kSobolScrambleStream)
+                                c.sampling.replicates, c.sampling.replicates, c.sampling.replicates,
+                                kSobolScrambleStream)
                   : std::string("random: each uniform from its Philox stream (rng_scheme)"));
   f.attribute("config_file", c.source.string());
   f.attribute("config_toml", c.text);
@@ -253,10 +254,11 @@ nlohmann::json summary_json(const PreparedEnsemble& p, const EnsembleRun& r,
                               ? nlohmann::json(static_cast<double>(s.n_landed_on_land) /
                                                static_cast<double>(s.n_landings_judged))
                               : nlohmann::json();
-    lz["land_fraction_mcse"] = s.n_landings_judged > 0 ? fin(s.land_fraction.mcse) : nlohmann::json();
-    lz["land_fraction_wilson95"] =
-        s.n_landings_judged > 0 ? nlohmann::json({s.land_fraction.lo, s.land_fraction.hi})
-                                : nlohmann::json();
+    lz["land_fraction_mcse"] =
+        s.n_landings_judged > 0 ? fin(s.land_fraction.mcse) : nlohmann::json();
+    lz["land_fraction_wilson95"] = s.n_landings_judged > 0
+                                       ? nlohmann::json({s.land_fraction.lo, s.land_fraction.hi})
+                                       : nlohmann::json();
     j["landing_zone"] = lz;
   } else {
     j["landing_zone"] = nullptr;
@@ -333,9 +335,8 @@ std::string text_report(const PreparedEnsemble& p, const EnsembleRun& r,
       c.discard_before_s() > 0.0
           ? fmt::format("landed on their own before {:.1f} h", c.discard_before_s() / 3600.0)
           : std::string("no discard rule: statistics.discard_landed_before_s not set"),
-      s.n_rejected,
-      format_number(c.statistics.launch_cd_min), format_number(c.statistics.launch_cd_max),
-      s.n_failed);
+      s.n_rejected, format_number(c.statistics.launch_cd_min),
+      format_number(c.statistics.launch_cd_max), s.n_failed);
   std::set<std::string> shown;
   for (const MemberRecord& m : r.members)
     if ((m.failed || m.rejected) && shown.size() < 5 && shown.insert(m.summary.message).second)
@@ -432,12 +433,14 @@ std::string text_report(const PreparedEnsemble& p, const EnsembleRun& r,
           "  on land {} of {} ({:.0f} %, 95 % Wilson {:.1f}-{:.1f} %), at sea {}, in lakes {} "
           "(GSHHG, {})\n",
           s.n_landed_on_land, s.n_landings_judged,
-          100.0 * static_cast<double>(s.n_landed_on_land) / static_cast<double>(s.n_landings_judged),
+          100.0 * static_cast<double>(s.n_landed_on_land) /
+              static_cast<double>(s.n_landings_judged),
           100.0 * s.land_fraction.lo, 100.0 * s.land_fraction.hi, s.n_landed_at_sea,
           s.n_landings_judged - s.n_landed_on_land - s.n_landed_at_sea,
           p.shoreline ? p.shoreline->file().filename().string() : std::string("?"));
-    out += "  (+-: Monte Carlo standard errors; CEP: order-statistic interval, ellipses: delta "
-           "method)\n";
+    out +=
+        "  (+-: Monte Carlo standard errors; CEP: order-statistic interval, ellipses: delta "
+        "method)\n";
   }
   if (!c.uncertain.empty()) {
     out += "Spearman rank correlation with    float altitude  float duration  landing distance\n";

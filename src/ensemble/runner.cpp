@@ -291,13 +291,14 @@ PreparedEnsemble prepare_ensemble(EnsembleConfig config) {
   {
     std::string file = c.statistics.gshhg;
     std::error_code ec;
-    if (file == "auto") file = std::filesystem::exists(geo::kDefaultGshhgFile, ec) ? geo::kDefaultGshhgFile : "";
+    if (file == "auto")
+      file = std::filesystem::exists(geo::kDefaultGshhgFile, ec) ? geo::kDefaultGshhgFile : "";
     if (!file.empty()) {
       try {
         p.shoreline = std::make_shared<const geo::Shoreline>(file);
       } catch (const InputError& e) {
-        throw InputError(fmt::format("{}: statistics.gshhg = \"{}\": {}", c.source.string(), file,
-                                     e.what()));
+        throw InputError(
+            fmt::format("{}: statistics.gshhg = \"{}\": {}", c.source.string(), file, e.what()));
       }
     }
   }
@@ -404,9 +405,9 @@ flight::FlightConfig member_config(const PreparedEnsemble& p, std::int64_t membe
     const std::vector<double> u = scrambled_sobol_point(c.seed, m % R, m / R, 1 + distinct.size());
     di = std::min(static_cast<std::uint64_t>(u[0] * static_cast<double>(n_dates)), n_dates - 1);
     for (std::size_t q = 0; q < streams.size(); ++q)
-      us[q] = u[1 + static_cast<std::size_t>(
-                        std::find(distinct.begin(), distinct.end(), streams[q]) -
-                        distinct.begin())];
+      us[q] =
+          u[1 + static_cast<std::size_t>(std::find(distinct.begin(), distinct.end(), streams[q]) -
+                                         distinct.begin())];
   } else {
     di = draw_mode(c) == DrawMode::Each
              ? static_cast<std::uint64_t>(member) % n_dates
@@ -516,8 +517,7 @@ namespace {
 // A flown member's distances, landing surface and whether it enters the
 // statistics (failed, discarded as landed early, or rejected for an
 // unphysical drag curve).
-void classify_member(const PreparedEnsemble& p, const flight::FlightConfig& fc,
-                     MemberRecord& rec) {
+void classify_member(const PreparedEnsemble& p, const flight::FlightConfig& fc, MemberRecord& rec) {
   const EnsembleConfig& c = p.config;
   const double discard = c.discard_before_s();
   const flight::FlightStatus st = rec.summary.status;
@@ -536,8 +536,8 @@ void classify_member(const PreparedEnsemble& p, const flight::FlightConfig& fc,
         p.shoreline->level(rec.summary.landing_lat_deg, rec.summary.landing_lon_deg);
   // Only a balloon that came down on its own is discarded early: a member
   // ended by its own cut-down did what its flight file asked.
-  rec.kept = !rec.failed &&
-             !(st == flight::FlightStatus::Landed && rec.summary.flight_time_s < discard);
+  rec.kept =
+      !rec.failed && !(st == flight::FlightStatus::Landed && rec.summary.flight_time_s < discard);
   // An unphysical drag curve: the member flew, but its numbers are not
   // those of a balloon (statistics.launch_cd_min/max).
   if (!rec.failed && !(rec.summary.launch_cd >= c.statistics.launch_cd_min &&
@@ -559,9 +559,9 @@ void classify_member(const PreparedEnsemble& p, const flight::FlightConfig& fc,
 void fly_member(const PreparedEnsemble& p, const RunOptions& options, std::size_t n_grid,
                 std::size_t n_track, MemberRecord& rec, float* series) {
   try {
-    flight::FlightConfig fc =
-        options.member_config ? options.member_config(rec.id, &rec.date_index, &rec.sampled)
-                              : member_config(p, rec.id, &rec.date_index, &rec.sampled);
+    flight::FlightConfig fc = options.member_config
+                                  ? options.member_config(rec.id, &rec.date_index, &rec.sampled)
+                                  : member_config(p, rec.id, &rec.date_index, &rec.sampled);
     const auto di = static_cast<std::size_t>(rec.date_index);
     rec.sounding_time_unix = p.dates[di].time_unix;
     if (p.dates[di].grid_member >= 0) {

@@ -104,10 +104,9 @@ void write_blend_dates(const io::H5Location& soundings, const PreparedEnsemble& 
   }
   soundings.write("blend_count", count, "1", "soundings each date blends in time (1: held alone)",
                   {"date"});
-  soundings.write_2d("blend_time_unix", times, blends.size(), kmax,
-                     "seconds since 1970-01-01T00:00:00Z",
-                     "nominal time (UTC) of each blended sounding [date][blend], NaN padded",
-                     {"date", "blend"});
+  soundings.write_2d(
+      "blend_time_unix", times, blends.size(), kmax, "seconds since 1970-01-01T00:00:00Z",
+      "nominal time (UTC) of each blended sounding [date][blend], NaN padded", {"date", "blend"});
   soundings.write("blend_file", files,
                   "file of each blended sounding, row-major [date][blend] (blend_count per "
                   "date), empty padded",

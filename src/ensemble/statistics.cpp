@@ -17,7 +17,7 @@ namespace sabat::ensemble {
 namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kZ95Interval = 1.959963984540054;  // = kZ95 of statistics_mcse.hpp
-}
+}  // namespace
 
 namespace {
 // The percentile of percentile_sorted from the order statistics of n values:

@@ -119,33 +119,33 @@ std::vector<IndexEntry> read_lines(const std::string& text, const std::string& u
 }  // namespace
 
 std::vector<IndexEntry> parse_noaa_idx(const std::string& text, const std::string& url) {
-  std::vector<IndexEntry> out = read_lines(text, url, "inventory", [&](const std::string& line,
-                                                                       int n, const auto& before) {
-    const auto parts = split(line, ':');
-    // N:OFFSET:d=YYYYMMDDHH:VAR:LEVEL:FORECAST[:...]
-    if (parts.size() < 6)
-      throw InputError(
-          fmt::format("{} line {}: '{}': expected N:OFFSET:d=YYYYMMDDHH:VAR:LEVEL:"
-                      "FORECAST:",
-                      url, n, quote_input(line)));
-    IndexEntry e;
-    e.record = parts[0];
-    if (!parse_u64(parts[1], e.offset))
-      throw InputError(fmt::format("{} line {}: offset '{}' is not a non-negative integer", url, n,
-                                   quote_input(parts[1])));
-    if (parts[2].rfind("d=", 0) != 0)
-      throw InputError(fmt::format("{} line {}: '{}': expected the date field d=YYYYMMDDHH", url, n,
-                                   quote_input(parts[2])));
-    e.var = parts[3];
-    e.level = parts[4];
-    e.forecast = parts[5];
-    if (!before.empty() && e.offset < before.back().offset)
-      throw InputError(
-          fmt::format("{} line {}: offset {} is before the previous line's {}: an "
-                      "inventory lists messages in file order",
-                      url, n, e.offset, before.back().offset));
-    return e;
-  });
+  std::vector<IndexEntry> out =
+      read_lines(text, url, "inventory", [&](const std::string& line, int n, const auto& before) {
+        const auto parts = split(line, ':');
+        // N:OFFSET:d=YYYYMMDDHH:VAR:LEVEL:FORECAST[:...]
+        if (parts.size() < 6)
+          throw InputError(
+              fmt::format("{} line {}: '{}': expected N:OFFSET:d=YYYYMMDDHH:VAR:LEVEL:"
+                          "FORECAST:",
+                          url, n, quote_input(line)));
+        IndexEntry e;
+        e.record = parts[0];
+        if (!parse_u64(parts[1], e.offset))
+          throw InputError(fmt::format("{} line {}: offset '{}' is not a non-negative integer", url,
+                                       n, quote_input(parts[1])));
+        if (parts[2].rfind("d=", 0) != 0)
+          throw InputError(fmt::format("{} line {}: '{}': expected the date field d=YYYYMMDDHH",
+                                       url, n, quote_input(parts[2])));
+        e.var = parts[3];
+        e.level = parts[4];
+        e.forecast = parts[5];
+        if (!before.empty() && e.offset < before.back().offset)
+          throw InputError(
+              fmt::format("{} line {}: offset {} is before the previous line's {}: an "
+                          "inventory lists messages in file order",
+                          url, n, e.offset, before.back().offset));
+        return e;
+      });
   // Lengths: up to the next larger offset; the last message(s) to the end.
   for (std::size_t i = 0; i < out.size(); ++i) {
     std::size_t j = i + 1;

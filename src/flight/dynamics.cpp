@@ -51,7 +51,7 @@ Geo GeoConverter::operator()(const Vec3& r, bool angles) const {
   Geo g;
   g.h = bw.h;
   g.aW = bw.aW;
-  const double s = bw.sin_lat;  // sin of the geodetic latitude
+  const double s = bw.sin_lat;          // sin of the geodetic latitude
   double cl = 1.0, sl = 0.0, cp = 0.0;  // cos, sin of the longitude; cos of the latitude
   g.lon_deg = angles ? 0.0 : std::numeric_limits<double>::quiet_NaN();
   g.lat_deg = g.lon_deg;

@@ -32,8 +32,8 @@
 #include "sabat/flight/events.hpp"
 #include "sabat/flight/integrator.hpp"
 #include "sabat/flight/sounding_checks.hpp"
-#include "sabat/flight/stepper.hpp"
 #include "sabat/flight/state.hpp"
+#include "sabat/flight/stepper.hpp"
 #include "sabat/physics/drag.hpp"
 #include "sabat/physics/geometry.hpp"
 #include "sabat/physics/properties.hpp"
@@ -42,9 +42,13 @@ namespace sabat::flight {
 
 namespace c = sabat::constants;
 
-std::string_view to_string(FlightStatus s) { return enum_name(kFlightStatuses, s); }
+std::string_view to_string(FlightStatus s) {
+  return enum_name(kFlightStatuses, s);
+}
 
-std::string_view to_string(FlightEventKind k) { return enum_name(kFlightEventKinds, k); }
+std::string_view to_string(FlightEventKind k) {
+  return enum_name(kFlightEventKinds, k);
+}
 
 std::unique_ptr<atmosphere::Atmosphere> make_blended_atmosphere(const FlightConfig& config) {
   const AtmosphereConfig& a = config.atmosphere;
@@ -746,10 +750,9 @@ void FlightRunner::add_event(FlightState& s, FlightEventKind kind, double t, con
 
 void FlightRunner::sample(FlightState& s, double t, const State& y) const {
   if (!opt_.record_trajectory) return;
-  const Diagnostics d =
-      opt_.kinematic_trajectory
-          ? rhs_->kinematics(t, y, s.modes, false, opt_.trajectory_position)
-          : diagnose(s, t, y);
+  const Diagnostics d = opt_.kinematic_trajectory
+                            ? rhs_->kinematics(t, y, s.modes, false, opt_.trajectory_position)
+                            : diagnose(s, t, y);
   Trajectory& tr = s.result.trajectory;
   tr.t_s.push_back(t);
   tr.lat_deg.push_back(d.lat_deg);

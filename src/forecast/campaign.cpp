@@ -7,12 +7,12 @@
 #include <set>
 #include <sstream>
 
+#include "../io/toml_tables.hpp"
 #include "sabat/core/error.hpp"
 #include "sabat/core/keys.hpp"
 #include "sabat/core/time.hpp"
 #include "sabat/flight/keys.hpp"
 #include "sabat/io/toml_reader.hpp"
-#include "../io/toml_tables.hpp"
 
 namespace sabat::forecast {
 

@@ -266,9 +266,10 @@ OutputTarget resolve_at_write(const fs::path& target) {
   try {
     t = resolve_output(target, "output");
   } catch (const InputError& e) {
-    throw RunError(fmt::format("{} (it was checked before the run: it changed during the run; "
-                               "nothing was written)",
-                               e.what()));
+    throw RunError(
+        fmt::format("{} (it was checked before the run: it changed during the run; "
+                    "nothing was written)",
+                    e.what()));
   }
   struct stat st {};
   if (t.kind == OutputTarget::Kind::Regular && ::stat(t.path.c_str(), &st) == 0)
@@ -338,32 +339,34 @@ void AtomicOutput::rename_into_place() {
   std::error_code ec;
   auto fail = [&](const std::string& msg) {
     fs::remove(temp_, ec);
-    throw RunError(fmt::format("cannot rename '{}' to '{}': {}", temp_.string(),
-                               target_.path.string(), msg));
+    throw RunError(
+        fmt::format("cannot rename '{}' to '{}': {}", temp_.string(), target_.path.string(), msg));
   };
   const DirFd d(dir);
   if (d.get() < 0) {
     const int e = errno;
     fs::remove(temp_, ec);
-    throw RunError(fmt::format("output {}: its folder '{}' cannot be opened: {} (it changed "
-                               "during the run; nothing was written)",
-                               target_.requested.string(), dir.string(), errno_text(e)));
+    throw RunError(
+        fmt::format("output {}: its folder '{}' cannot be opened: {} (it changed "
+                    "during the run; nothing was written)",
+                    target_.requested.string(), dir.string(), errno_text(e)));
   }
   if (::renameat2(d.get(), tmp.c_str(), d.get(), name.c_str(), RENAME_NOREPLACE) == 0) return;
   if (errno != EEXIST && errno != EINVAL && errno != ENOSYS) fail(errno_text(errno));
   if (::renameat2(d.get(), tmp.c_str(), d.get(), name.c_str(), RENAME_EXCHANGE) == 0) {
     struct stat st {};
     const bool got = ::fstatat(d.get(), tmp.c_str(), &st, AT_SYMLINK_NOFOLLOW) == 0;
-    const RunInputs::Entry* in = got && S_ISREG(st.st_mode) ? input_with(st.st_dev, st.st_ino)
-                                                            : nullptr;
+    const RunInputs::Entry* in =
+        got && S_ISREG(st.st_mode) ? input_with(st.st_dev, st.st_ino) : nullptr;
     if (in || (got && S_ISLNK(st.st_mode))) {
       // Back as it was; the new file is removed.
       ::renameat2(d.get(), tmp.c_str(), d.get(), name.c_str(), RENAME_EXCHANGE);
       fs::remove(temp_, ec);
       if (in) refuse_input(target_.requested, *in);
-      throw RunError(fmt::format("output {}: '{}' was replaced by a symlink during the run: "
-                                 "refusing to replace it; nothing was written",
-                                 target_.requested.string(), target_.path.string()));
+      throw RunError(
+          fmt::format("output {}: '{}' was replaced by a symlink during the run: "
+                      "refusing to replace it; nothing was written",
+                      target_.requested.string(), target_.path.string()));
     }
     ::unlinkat(d.get(), tmp.c_str(), 0);  // the old file, now under the temporary name
     return;

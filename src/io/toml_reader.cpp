@@ -292,8 +292,8 @@ void check_input_kind(const toml::table& t, const std::string& source, InputKind
     return "";
   };
   const std::string window = first_of({"candidates", "mission"});
-  const std::string ensemble =
-      first_of({"members", "duration_s", "uncertain", "soundings", "statistics", "weather", "flight"});
+  const std::string ensemble = first_of(
+      {"members", "duration_s", "uncertain", "soundings", "statistics", "weather", "flight"});
   const std::string flight =
       t.contains("flight") ? std::string()
                            : first_of({"launch", "balloon", "gas", "payload", "ballast", "valve",
@@ -324,15 +324,15 @@ void check_input_kind(const toml::table& t, const std::string& source, InputKind
   std::string hint;
   if (kind == InputKind::Flight && expected != InputKind::Flight)
     hint = fmt::format(", or name it in {}'s `flight = \"...\"`", name(expected));
-  throw InputError(fmt::format(
-      "{}: this is {} (it has {}{}{}), not {}: run it with `sabat {} {}`{} "
-      "(docs/{}.md)",
-      source, name(kind), is_table ? "[" : "`", key, is_table ? "]" : "`", name(expected), command,
-      source, hint,
-      kind == InputKind::Flight     ? "flight-file"
-      : kind == InputKind::Ensemble ? "ensemble-file"
-      : kind == InputKind::Window   ? "window-file"
-                                    : "forecast"));
+  throw InputError(
+      fmt::format("{}: this is {} (it has {}{}{}), not {}: run it with `sabat {} {}`{} "
+                  "(docs/{}.md)",
+                  source, name(kind), is_table ? "[" : "`", key, is_table ? "]" : "`",
+                  name(expected), command, source, hint,
+                  kind == InputKind::Flight     ? "flight-file"
+                  : kind == InputKind::Ensemble ? "ensemble-file"
+                  : kind == InputKind::Window   ? "window-file"
+                                                : "forecast"));
 }
 
 namespace {

@@ -119,7 +119,8 @@ void write_flight_h5(const std::filesystem::path& path, const flight::FlightConf
     for (const auto& e : r.events) kind.push_back(std::string(flight::to_string(e.kind)));
     const Dims event{"event"};
     std::string kinds;
-    for (const auto& k : flight::kFlightEventKinds) kinds += (kinds.empty() ? "" : ", ") + std::string(k.name);
+    for (const auto& k : flight::kFlightEventKinds)
+      kinds += (kinds.empty() ? "" : ", ") + std::string(k.name);
     g.write("kind", kind, "event kind (" + kinds + ")", event);
     for (const flight::EventField& ef : flight::event_fields()) {
       std::vector<double> v;

@@ -60,9 +60,7 @@ class ResultFile {
   double numeric_attribute(const std::string& o, const std::string& n) const {
     return f_.numeric_attribute(o, n);
   }
-  std::vector<std::string> children(const std::string& group) const {
-    return f_.children(group);
-  }
+  std::vector<std::string> children(const std::string& group) const { return f_.children(group); }
   bool exists(const std::string& name) const {
     const Where w = where(name);
     return f_.exists(w.dataset);
@@ -78,8 +76,8 @@ class ResultFile {
     if (w.row < 0) return f_.doubles_2d(w.dataset, rows, cols);
     const std::vector<std::size_t> sh = f_.shape(w.dataset);
     if (sh.size() != 3)
-      throw InputError(fmt::format("{}: '{}' is not a table per candidate", path().string(),
-                                   w.dataset));
+      throw InputError(
+          fmt::format("{}: '{}' is not a table per candidate", path().string(), w.dataset));
     rows = sh[1];
     cols = sh[2];
     return row_of(f_.doubles(w.dataset), sh, w);
@@ -116,8 +114,8 @@ class ResultFile {
     for (std::size_t k = 1; k < shape.size(); ++k) width *= shape[k];
     const auto r = static_cast<std::size_t>(w.row);
     if (r >= n_candidates_ || all.size() < (r + 1) * width)
-      throw InputError(fmt::format("{}: no candidate {} in '{}'", path().string(), w.row,
-                                   w.dataset));
+      throw InputError(
+          fmt::format("{}: no candidate {} in '{}'", path().string(), w.row, w.dataset));
     return std::vector<T>(all.begin() + static_cast<std::ptrdiff_t>(r * width),
                           all.begin() + static_cast<std::ptrdiff_t>((r + 1) * width));
   }

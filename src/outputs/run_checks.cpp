@@ -214,14 +214,14 @@ MemoryEstimate estimate_window_memory(const window::WindowConfig& cfg, int threa
   const double P = static_cast<double>(c.statistics.percentiles.size());
   const double stats = 2.0 * n_grid * (3.0 + P) * 8.0;
   const double member_out =
-      members * (kMemberRecordBytes + 8.0 * static_cast<double>(c.uncertain.size()) +
-                 n_track * 3 * 4 + 64.0);
-  t.push_back({candidates * (stats + kCandidateMemoryFactor *
-                                         (kCandidateGroupBytes + stats + member_out)),
-               fmt::format("{:.0f} candidates, each with its statistics ({:.0f} grid points) and "
-                           "its part of the output file, held until the output is written",
-                           candidates, n_grid),
-               "candidates"});
+      members *
+      (kMemberRecordBytes + 8.0 * static_cast<double>(c.uncertain.size()) + n_track * 3 * 4 + 64.0);
+  t.push_back(
+      {candidates * (stats + kCandidateMemoryFactor * (kCandidateGroupBytes + stats + member_out)),
+       fmt::format("{:.0f} candidates, each with its statistics ({:.0f} grid points) and "
+                   "its part of the output file, held until the output is written",
+                   candidates, n_grid),
+       "candidates"});
   if (resume) {
     // The checkpoint is read whole, and its records kept until each
     // candidate is flown: two copies of every member's image.

@@ -12,7 +12,9 @@ DragModel parse_drag_model(std::string_view s) {
   throw std::invalid_argument("drag model '" + std::string(s) + "': " + enum_expected(kDragModels));
 }
 
-std::string_view to_string(DragModel m) { return enum_name(kDragModels, m); }
+std::string_view to_string(DragModel m) {
+  return enum_name(kDragModels, m);
+}
 
 namespace {
 

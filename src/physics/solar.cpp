@@ -147,7 +147,7 @@ SunEphemeris::SunEphemeris(double t_begin_unix, double t_end_unix, double eccent
 }
 
 std::shared_ptr<const SunEphemeris::Table> SunEphemeris::build(double tb, std::size_t n,
-                                                                 double delta_t_s) {
+                                                               double delta_t_s) {
   auto t = std::make_shared<Table>();
   t->nodes.reserve(n);
   constexpr double kDiffStep = 30.0;  // [s] central-difference step for the node derivatives

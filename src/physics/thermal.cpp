@@ -56,11 +56,11 @@ double olr_from(const ThermalParams& p, double T_ground) {
 
 double albedo_from(const ThermalParams& p, double T_ground) {
   if (!std::isnan(p.albedo)) return p.albedo;
-  const double w = p.albedo_ramp_K > 0.0
-                       ? std::clamp((p.albedo_ice_T + p.albedo_ramp_K - T_ground) /
-                                        (2.0 * p.albedo_ramp_K),
-                                    0.0, 1.0)
-                       : (T_ground <= p.albedo_ice_T ? 1.0 : 0.0);
+  const double w =
+      p.albedo_ramp_K > 0.0
+          ? std::clamp((p.albedo_ice_T + p.albedo_ramp_K - T_ground) / (2.0 * p.albedo_ramp_K), 0.0,
+                       1.0)
+          : (T_ground <= p.albedo_ice_T ? 1.0 : 0.0);
   return p.albedo_ice_free + (p.albedo_ice - p.albedo_ice_free) * w;
 }
 
@@ -204,7 +204,7 @@ ThermalFluxes thermal_fluxes(const ThermalParams& p, const ThermalInputs& in) {
     // cancels.
     f.h_int = ra > kNusseltInternalTurbulentOnly
                   ? kNusseltInternalTurbulent * numerics::cbrt(ra_per_d3) * he.k
-                                                 : nusselt_internal(ra) * he.k * inv_d;
+                  : nusselt_internal(ra) * he.k * inv_d;
     f.q_int_conv = f.h_int * in.S * dT;
   }
   return f;

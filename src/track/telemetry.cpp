@@ -464,7 +464,9 @@ TelemetryFormat detect(const std::vector<std::string>& lines) {
 
 }  // namespace
 
-std::string to_string(TelemetryFormat f) { return std::string(enum_name(kTelemetryFormats, f)); }
+std::string to_string(TelemetryFormat f) {
+  return std::string(enum_name(kTelemetryFormats, f));
+}
 
 TelemetryFormat parse_telemetry_format(const std::string& name) {
   if (const auto f = parse_enum(kTelemetryFormats, name)) return *f;

@@ -395,6 +395,7 @@ void write_window_landing(const io::H5Location& g, const WindowResult& r) {
              {"candidate", "grid_north", "grid_east"}, true);
 }
 
+// Long function: a table: the /members datasets of docs/output-window.md, one call each
 void write_window_members(const io::H5Location& g, const PreparedWindow& w, const WindowResult& r) {
   const std::size_t nc = r.candidates.size();
   std::size_t nm = 0;
@@ -503,6 +504,8 @@ void write_window_members(const io::H5Location& g, const PreparedWindow& w, cons
 
 }  // namespace
 
+// Long function: a table: the window file's groups and datasets written in the order of
+// docs/output-window.md
 void write_window_hdf5(const std::filesystem::path& path, const PreparedWindow& w,
                        const WindowResult& r) {
   const WindowConfig& cfg = w.config;

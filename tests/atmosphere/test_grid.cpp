@@ -15,8 +15,8 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
-#include <functional>
 #include <fstream>
+#include <functional>
 #include <random>
 #include <sstream>
 #include <string>
@@ -85,12 +85,12 @@ std::string derived(const std::string& name, const std::string& cmd) {
 //! file's isobaric levels, B the same one day later (the run of 2011-01-11,
 //! +120 h) with t raised by 6 K.
 std::pair<std::string, std::string> two_valid_times() {
-  std::string a =
-      derived("iso.grib2", fmt::format("grib_copy -w typeOfLevel=isobaricInhPa {} iso.grib2", kGfs));
-  std::string b = derived(
-      "iso-next.grib2",
-      "grib_set -s dataDate=20110111 iso.grib2 b0.grib2 && grib_set -w shortName=t -s "
-      "offsetValuesBy=6 b0.grib2 iso-next.grib2");
+  std::string a = derived("iso.grib2",
+                          fmt::format("grib_copy -w typeOfLevel=isobaricInhPa {} iso.grib2", kGfs));
+  std::string b =
+      derived("iso-next.grib2",
+              "grib_set -s dataDate=20110111 iso.grib2 b0.grib2 && grib_set -w shortName=t -s "
+              "offsetValuesBy=6 b0.grib2 iso-next.grib2");
   return {std::move(a), std::move(b)};
 }
 
@@ -164,7 +164,8 @@ std::string make_orog_netcdf(const std::string& name, const std::vector<double>&
   std::ostringstream c;
   c << "netcdf s {\ndimensions:\n  valid_time = 1 ;\n  latitude = " << lats.size()
     << " ;\n  longitude = " << lons.size() << " ;\nvariables:\n"
-    << "  int64 valid_time(valid_time) ;\n    valid_time:units = \"hours since 1970-01-01 00:00:00\" ;\n"
+    << "  int64 valid_time(valid_time) ;\n    valid_time:units = \"hours since 1970-01-01 "
+       "00:00:00\" ;\n"
     << "  double latitude(latitude) ;\n  double longitude(longitude) ;\n"
     << "  double z(valid_time, latitude, longitude) ;\ndata:\n  valid_time = "
     << static_cast<long long>(t_unix / 3600.0) << " ;\n  latitude = ";
@@ -270,7 +271,8 @@ TEST(Grid, AboveTopNoneHasNoAirAboveTheTopSlot) {
   const sa::GridAtmosphere none(ds, 0, 78.925, 11.922, t0, 3600.0, sa::AboveTop::None);
   const double lat = 80.0, lon = 12.5;
   const std::string w = "typeOfLevel=isobaricInhPa,level=10";
-  const double h_top = sa::geometric_height(grib_get(kGfs, "shortName=gh," + w, lat, lon), lat * kD2R);
+  const double h_top =
+      sa::geometric_height(grib_get(kGfs, "shortName=gh," + w, lat, lon), lat * kD2R);
   const double t_top = grib_get(kGfs, "shortName=t," + w, lat, lon);
   const double la = lat * kD2R, lo = lon * kD2R;
   for (const double dh : {1.0, 500.0, 5000.0}) {
@@ -398,7 +400,8 @@ TEST(GridNetcdf, ConventionsGiveTheSameAir) {
   const sa::GridAtmosphere A(load({a}), 0, 60, 0, t0, 0.0), B(load({b}), 0, 60, 0, t0, 0.0);
   for (double lo : {-177.0, -2.5, 0.0, 3.3, 179.0})
     for (double h : {1000.0, 6000.0, 11000.0, 20000.0}) {
-      const sa::AirState x = A.at(h, 55.5 * kD2R, lo * kD2R, t0), y = B.at(h, 55.5 * kD2R, lo * kD2R, t0);
+      const sa::AirState x = A.at(h, 55.5 * kD2R, lo * kD2R, t0),
+                         y = B.at(h, 55.5 * kD2R, lo * kD2R, t0);
       EXPECT_NEAR(x.T, y.T, 1e-9) << lo << " " << h;
       EXPECT_NEAR(x.p, y.p, 1e-9 * x.p) << lo << " " << h;
       EXPECT_NEAR(x.wind_e, y.wind_e, 1e-9) << lo << " " << h;
@@ -510,8 +513,8 @@ TEST(GridGrib, Grib1MembersAndTimes) {
   EXPECT_NEAR(atm.at(h, 60.0 * kD2R, 12.0 * kD2R, t).p, 50000.0, 5.0);
   // Another member differs there.
   const sa::GridAtmosphere atm0(ds, 0, 78.9, 11.9, t, 0.0);
-  const double T0 = grib_get(kEra5, "shortName=t,number=0,dataTime=1200,dataDate=20170101,level=500",
-                             60.0, 12.0);
+  const double T0 =
+      grib_get(kEra5, "shortName=t,number=0,dataTime=1200,dataDate=20170101,level=500", 60.0, 12.0);
   EXPECT_NEAR(atm0.at(h, 60.0 * kD2R, 12.0 * kD2R, t).T, T0, 0.05);  // h differs by a few m
   EXPECT_NE(T0, T);
   // A member subset loads only those members.
@@ -668,8 +671,9 @@ TEST(GridFlight, UniformGridEqualsSounding) {
   auto wind = [](double p) { return std::make_pair(8.0 + 0.02 * (1000.0 - p), -3.0 + 0.005 * p); };
   std::vector<double> lats = {90, 80, 70}, lons;
   for (int i = 0; i < 72; ++i) lons.push_back(5.0 * i);
-  const std::string nc =
-      make_netcdf("uniform.nc", lats, lons, levels, [&](char v, double p, double la, double) {
+  const std::string nc = make_netcdf(
+      "uniform.nc", lats, lons, levels,
+      [&](char v, double p, double la, double) {
         const double H = H_of(p);
         if (v == 'z') {
           // The geopotential whose geometric height at this latitude is the
@@ -678,7 +682,8 @@ TEST(GridFlight, UniformGridEqualsSounding) {
           const double g = sa::sea_level_gravity(phi), R = sa::effective_earth_radius(phi);
           return g * R * h / (R + h);
         }
-        if (v == 't') return static_cast<double>(static_cast<float>(sa::us76_temperature_geopotential(H)));
+        if (v == 't')
+          return static_cast<double>(static_cast<float>(sa::us76_temperature_geopotential(H)));
         return v == 'u' ? wind(p).first : wind(p).second;
       },
       unix_time(2019, 12, 15, 12));
@@ -714,8 +719,8 @@ TEST(GridFlight, UniformGridEqualsSounding) {
     ASSERT_NEAR(x.wind_n, y.wind_n, 1e-4) << h;
     ASSERT_EQ(x.extrapolated, y.extrapolated) << h;
   }
-  sabat::flight::FlightConfig cfg = sabat::flight::load_flight_file(
-      std::string(SABAT_SOURCE_DIR) + "/ensembles/isa-per-axis.toml");
+  sabat::flight::FlightConfig cfg = sabat::flight::load_flight_file(std::string(SABAT_SOURCE_DIR) +
+                                                                    "/ensembles/isa-per-axis.toml");
   cfg.launch.time_unix = t0;
   cfg.gas.free_lift = 0.22;
   cfg.termination.max_flight_time_s = 4 * 3600.0;
@@ -743,16 +748,17 @@ TEST(GridErrors, EveryBadInputNamesItsCause) {
   EXPECT_NE(mixed.find("mixed grids"), std::string::npos) << mixed;
   EXPECT_NE(mixed.find(kEra5 + " message 1"), std::string::npos) << mixed;
   // A non-regular (reduced Gaussian) grid.
-  const std::string rgg = derived(
-      "rgg.grib2",
-      "grib_set -s shortName=t,typeOfLevel=isobaricInhPa,level=500 "
-      "/usr/share/eccodes/samples/reduced_gg_pl_32_grib2.tmpl rgg.grib2");
+  const std::string rgg =
+      derived("rgg.grib2",
+              "grib_set -s shortName=t,typeOfLevel=isobaricInhPa,level=500 "
+              "/usr/share/eccodes/samples/reduced_gg_pl_32_grib2.tmpl rgg.grib2");
   const std::string e_rgg = error_of([&] { load({rgg}); });
   EXPECT_NE(e_rgg.find("message 1"), std::string::npos) << e_rgg;
-  EXPECT_NE(e_rgg.find(rgg + ": GRIB message 1 (starting at byte 0) is not supported: at byte 66: "
+  EXPECT_NE(
+      e_rgg.find(rgg + ": GRIB message 1 (starting at byte 0) is not supported: at byte 66: "
                        "grid definition template 3.40 (expected 3.0, a regular latitude/longitude "
                        "grid)"),
-            std::string::npos)
+      std::string::npos)
       << e_rgg;
   // A level type that is not isobaric.
   const std::string hyb = derived(
@@ -835,8 +841,8 @@ TEST(GridRadiation, OlrAndAlbedoInTheThermalModel) {
     const double q_base = sp::thermal_fluxes(prm, y).q_ir_earth;
     const double up_base = sp::earth_ir_up(prm, pr, 250.0);
     const double expect = pr < 0.5 ? 150.0 : Eg;  // the OLR on top, the ground's emission below
-    EXPECT_NEAR(sp::thermal_fluxes(prm, x).q_ir_earth, q_base / up_base * expect,
-                1e-6 * q_base) << pr;
+    EXPECT_NEAR(sp::thermal_fluxes(prm, x).q_ir_earth, q_base / up_base * expect, 1e-6 * q_base)
+        << pr;
   }
   sp::ThermalInputs a = in;
   a.albedo = 2.0 * sp::albedo_from(prm, in.T_ground);
@@ -855,8 +861,8 @@ TEST(GridFlight, LandsOnTheTerrain) {
       "terrain-air.nc", lats, lons, levels,
       [](char v, double p, double la, double) { return uniform_value(v, p, la); }, t0);
   const std::string orog = make_orog_netcdf("terrain-orog.nc", lats, lons, 1000.0, t0);
-  sabat::flight::FlightConfig cfg = sabat::flight::load_flight_file(
-      std::string(SABAT_SOURCE_DIR) + "/ensembles/isa-per-axis.toml");
+  sabat::flight::FlightConfig cfg = sabat::flight::load_flight_file(std::string(SABAT_SOURCE_DIR) +
+                                                                    "/ensembles/isa-per-axis.toml");
   cfg.launch.time_unix = t0;
   cfg.launch.elevation_m = 1200.0;
   cfg.launch.ground_elevation_m = 0.0;
@@ -1037,7 +1043,9 @@ std::vector<double> chk_lons() {
   for (int i = 0; i < 72; ++i) l.push_back(5.0 * i);
   return l;
 }
-double chk_value(char v, double p, double la, double) { return uniform_value(v, p, la); }
+double chk_value(char v, double p, double la, double) {
+  return uniform_value(v, p, la);
+}
 
 }  // namespace
 
@@ -1130,17 +1138,19 @@ TEST(GridChecks, UnitsAreConvertedNcStringIncluded) {
 TEST(GridChecks, ALevelMissingAnywhereIsAnError) {
   const auto [a, b] = two_valid_times();
   (void)b;
-  const std::string gap = derived(
-      "gap-u500.grib2", "printf 'if (!(shortName is \"u\" && level == 500)) { write; }\\n' > "
-                        "gap.filter && grib_filter -o gap-u500.grib2 gap.filter iso.grib2");
+  const std::string gap =
+      derived("gap-u500.grib2",
+              "printf 'if (!(shortName is \"u\" && level == 500)) { write; }\\n' > "
+              "gap.filter && grib_filter -o gap-u500.grib2 gap.filter iso.grib2");
   const std::string e = error_of([&] { load({gap}); });
   EXPECT_NE(e.find("u at 500 hPa is missing for 2011-01-15T12:00:00Z member 0"), std::string::npos)
       << e;
   // t of the next day alone: at the first time t is absent at every level.
-  const std::string t_next = derived(
-      "t-next.grib2", "grib_copy -w shortName=t iso-next.grib2 t-next.grib2 && printf 'if "
-                      "(!(shortName is \"t\")) { write; }\\n' > not-t.filter && grib_filter -o "
-                      "no-t.grib2 not-t.filter iso.grib2");
+  const std::string t_next =
+      derived("t-next.grib2",
+              "grib_copy -w shortName=t iso-next.grib2 t-next.grib2 && printf 'if "
+              "(!(shortName is \"t\")) { write; }\\n' > not-t.filter && grib_filter -o "
+              "no-t.grib2 not-t.filter iso.grib2");
   const std::string no_t = (tmp() / "no-t.grib2").string();
   const std::string e2 = error_of([&] { load({no_t, t_next}); });
   EXPECT_NE(e2.find("at 2011-01-15T12:00:00Z member 0 only gh, u, v are given, t at no level"),
@@ -1161,8 +1171,8 @@ TEST(GridChecks, DuplicatedLongitudeColumnIsPeriodic) {
   };
   const std::string dup = make_netcdf("chk-dup360.nc", kChkLats, lons_dup, kChkLevels, field, t0);
   const std::string one = make_netcdf("chk-nodup.nc", kChkLats, lons, kChkLevels, field, t0);
-  for (const auto& [w, e] : {std::pair{-180.0, 180.0}, std::pair{-30.0, 30.0},
-                             std::pair{kNaNd, kNaNd}}) {
+  for (const auto& [w, e] :
+       {std::pair{-180.0, 180.0}, std::pair{-30.0, 30.0}, std::pair{kNaNd, kNaNd}}) {
     sa::GridOptions o;
     o.files = {dup};
     o.lat_min = 70;
@@ -1208,9 +1218,9 @@ TEST(GridChecks, TruncatedClassicNetcdfIsRefused) {
 TEST(GridChecks, CorruptClassicHeaderIsRefusedBeforeNetcdfReadsIt) {
   const auto lons = chk_lons();
   for (const char* kind : {"classic", "64-bit-offset", "cdf5"}) {
-    const std::string nc = make_netcdf(fmt::format("chk-hdr-{}.nc", kind[0] == '6' ? "64" : kind),
-                                       kChkLats, lons, kChkLevels, chk_value,
-                                       unix_time(2011, 1, 15, 12), "", kind);
+    const std::string nc =
+        make_netcdf(fmt::format("chk-hdr-{}.nc", kind[0] == '6' ? "64" : kind), kChkLats, lons,
+                    kChkLevels, chk_value, unix_time(2011, 1, 15, 12), "", kind);
     EXPECT_NO_THROW(load({nc})) << kind;
   }
   const std::string nc = make_netcdf("chk-hdr.nc", kChkLats, lons, kChkLevels, chk_value,
@@ -1223,13 +1233,15 @@ TEST(GridChecks, CorruptClassicHeaderIsRefusedBeforeNetcdfReadsIt) {
   ASSERT_EQ(good[11], '\x0a');
   auto corrupt = [&](const char* name, std::size_t at, std::uint32_t value) {
     std::string b = good;
-    for (int k = 0; k < 4; ++k) b[at + static_cast<std::size_t>(k)] = static_cast<char>(value >> (24 - 8 * k));
+    for (int k = 0; k < 4; ++k)
+      b[at + static_cast<std::size_t>(k)] = static_cast<char>(value >> (24 - 8 * k));
     const fs::path f = tmp() / name;
     std::ofstream(f, std::ios::binary) << b;
     return error_of([&] { load({f.string()}); });
   };
   const std::string dims = corrupt("chk-hdr-dims.nc", 12, 0x40000000u);
-  EXPECT_NE(dims.find(": corrupt NetCDF header at byte 16: 1073741824 dimension list"), std::string::npos)
+  EXPECT_NE(dims.find(": corrupt NetCDF header at byte 16: 1073741824 dimension list"),
+            std::string::npos)
       << dims;
   const std::string name = corrupt("chk-hdr-name.nc", 16, 1000u);
   EXPECT_NE(name.find(": corrupt NetCDF header at byte 20: a dimension name of 1000 characters "
@@ -1238,8 +1250,8 @@ TEST(GridChecks, CorruptClassicHeaderIsRefusedBeforeNetcdfReadsIt) {
       << name;
   const std::string tag = corrupt("chk-hdr-tag.nc", 8, 11u);
   EXPECT_NE(tag.find("tag 11 where the dimension list (tag 10) begins"), std::string::npos) << tag;
-  const std::string finding =
-      std::string(SABAT_SOURCE_DIR) + "/tests/fuzz/regressions/netcdf/netcdf-c-inq-dim-strncpy-overflow.nc";
+  const std::string finding = std::string(SABAT_SOURCE_DIR) +
+                              "/tests/fuzz/regressions/netcdf/netcdf-c-inq-dim-strncpy-overflow.nc";
   const std::string e = error_of([&] { load({finding}); });
   EXPECT_NE(e.find("corrupt NetCDF header at byte"), std::string::npos) << e;
 }
@@ -1268,8 +1280,8 @@ TEST(GridChecks, MalformedNetcdfAndSpecialFilesAreClearErrors) {
             std::string::npos)
       << e;
   // NaN latitudes.
-  const std::string nan_lat = make_netcdf("chk-nanlat.nc", {90, NAN, 70}, chk_lons(), kChkLevels,
-                                          chk_value);
+  const std::string nan_lat =
+      make_netcdf("chk-nanlat.nc", {90, NAN, 70}, chk_lons(), kChkLevels, chk_value);
   const std::string e_nan = error_of([&] { load({nan_lat}); });
   EXPECT_NE(e_nan.find("variable latitude holds nan"), std::string::npos) << e_nan;
   // A folder, /dev/zero, a FIFO.
@@ -1290,10 +1302,12 @@ TEST(GridChecks, MalformedNetcdfAndSpecialFilesAreClearErrors) {
 // section 5. (The handler stays installed for what the walk does not see.)
 TEST(GridChecks, CorruptGribMessageIsAnInputError) {
   const std::string dir = std::string(SABAT_SOURCE_DIR) + "/tests/fuzz/regressions/grib/";
-  for (const char* name : {"eccodes-assertion-g22order-packing.grib2", "eccodes-assertion-leak.grib2"}) {
+  for (const char* name :
+       {"eccodes-assertion-g22order-packing.grib2", "eccodes-assertion-leak.grib2"}) {
     const std::string f = dir + name;
     const std::string e = error_of([&] { load({f}); });
-    EXPECT_NE(e.find(f + ": corrupt GRIB message 1 (starting at byte 0): at byte "), std::string::npos)
+    EXPECT_NE(e.find(f + ": corrupt GRIB message 1 (starting at byte 0): at byte "),
+              std::string::npos)
         << e;
     EXPECT_NE(e.find("group"), std::string::npos) << e;
   }
@@ -1322,13 +1336,13 @@ class NanAfter : public sabat::atmosphere::Atmosphere {
 // reason, never an index cast of NaN (which crashed the process).
 TEST(GridChecks, NanStateIsANumericalFailure) {
   const double t0 = unix_time(2019, 12, 15, 12);
-  const std::string air = make_netcdf("chk-nan-air.nc", kChkLats, chk_lons(), kChkLevels,
-                                      chk_value, t0);
+  const std::string air =
+      make_netcdf("chk-nan-air.nc", kChkLats, chk_lons(), kChkLevels, chk_value, t0);
   const sa::GridAtmosphere g(load({air}), 0, 78.925, 11.922, t0, 0.0);
   EXPECT_THROW((void)g.at(1000.0, NAN, 0.2, t0), sabat::NumericalError);
   EXPECT_THROW((void)g.at(1000.0, 1.3, 0.2, NAN), sabat::NumericalError);
-  sabat::flight::FlightConfig cfg = sabat::flight::load_flight_file(
-      std::string(SABAT_SOURCE_DIR) + "/ensembles/isa-per-axis.toml");
+  sabat::flight::FlightConfig cfg = sabat::flight::load_flight_file(std::string(SABAT_SOURCE_DIR) +
+                                                                    "/ensembles/isa-per-axis.toml");
   cfg.launch.time_unix = t0;
   cfg.termination.max_flight_time_s = 3600.0;
   const NanAfter nan(g, t0 + 600.0);
@@ -1346,9 +1360,12 @@ TEST(GridChecks, NanStateIsANumericalFailure) {
 // process, so that what the walk misses cannot end sabat.
 
 namespace {
-const std::string kSeedGrib2 = std::string(SABAT_SOURCE_DIR) + "/tests/fuzz/corpus/grib/gfs-4x3-2levels.grib2";
-const std::string kSeedGrib1 = std::string(SABAT_SOURCE_DIR) + "/tests/fuzz/corpus/grib/gfs-4x3-2levels.grib1";
-const std::string kSeedComplex = std::string(SABAT_SOURCE_DIR) + "/tests/fuzz/corpus/grib/gfs-t500.grib2";
+const std::string kSeedGrib2 =
+    std::string(SABAT_SOURCE_DIR) + "/tests/fuzz/corpus/grib/gfs-4x3-2levels.grib2";
+const std::string kSeedGrib1 =
+    std::string(SABAT_SOURCE_DIR) + "/tests/fuzz/corpus/grib/gfs-4x3-2levels.grib1";
+const std::string kSeedComplex =
+    std::string(SABAT_SOURCE_DIR) + "/tests/fuzz/corpus/grib/gfs-t500.grib2";
 
 std::string bytes_of(const std::string& file) {
   std::ifstream in(file, std::ios::binary);
@@ -1357,7 +1374,8 @@ std::string bytes_of(const std::string& file) {
 
 std::uint64_t be(const std::string& b, std::size_t at, int n) {
   std::uint64_t v = 0;
-  for (int k = 0; k < n; ++k) v = (v << 8) | static_cast<unsigned char>(b[at + static_cast<std::size_t>(k)]);
+  for (int k = 0; k < n; ++k)
+    v = (v << 8) | static_cast<unsigned char>(b[at + static_cast<std::size_t>(k)]);
   return v;
 }
 
@@ -1405,8 +1423,8 @@ void expect_same_fields(const sa::GridDataset& a, const sa::GridDataset& b) {
           if (std::memcmp(a.column(m, k, j, i), b.column(m, k, j, i),
                           4 * sizeof(float) * static_cast<std::size_t>(a.slots())) != 0)
             ++differ;
-          if (std::memcmp(&a.surface(m, k, j, i), &b.surface(m, k, j, i), sizeof(sa::GridSurface)) !=
-              0)
+          if (std::memcmp(&a.surface(m, k, j, i), &b.surface(m, k, j, i),
+                          sizeof(sa::GridSurface)) != 0)
             ++differ;
         }
   EXPECT_EQ(differ, 0u);
@@ -1442,7 +1460,8 @@ TEST(GribWalk, CorruptGrib2StructureIsRefusedBeforeEccodesReadsIt) {
        head + "67: a grid of Ni x Nj = 5 x 3 points for 12 data points (expected Ni Nj = the "
               "number of data points)"},
       {"grid-template", 49, 2, 1,
-       other + "49: grid definition template 3.1 (expected 3.0, a regular latitude/longitude grid)"},
+       other +
+           "49: grid definition template 3.1 (expected 3.0, a regular latitude/longitude grid)"},
       {"basic-angle", 75, 4, 1,
        head + "79: basic angle 1 with 4294967295 subdivisions (expected subdivisions when a basic "
               "angle "
@@ -1450,7 +1469,8 @@ TEST(GribWalk, CorruptGrib2StructureIsRefusedBeforeEccodesReadsIt) {
       {"bits", 162, 1, 40, head + "162: 40 bits per value (expected 0 to 32)"},
       {"packed-size", 162, 1, 32,
        head + "170: section 7 holds 288 bits of data, the packed values need 384 (12 values)"},
-      {"values", 148, 4, 13, head + "148: 13 values for 12 data points (expected at most the points)"},
+      {"values", 148, 4, 13,
+       head + "148: 13 values for 12 data points (expected at most the points)"},
       {"order", 168, 1, 4, head + "168: section 4 after section 5 (expected 6)"},
       {"section-length", 164, 4, 100,
        head + "164: section 6 declares 100 bytes (expected 5 to the 47 left before '7777')"},
@@ -1467,16 +1487,18 @@ TEST(GribWalk, CorruptGrib2StructureIsRefusedBeforeEccodesReadsIt) {
       {"time-unit-missing", 126, 1, 255,
        head + "126: time unit 255 (indicatorOfUnitOfTimeRange; expected code table 4.4: 0-7 or "
               "10-13)"},
-      {"end", 211, 4, 0x37373736, head + "211: no end section '7777' at the declared length of 215 bytes"},
+      {"end", 211, 4, 0x37373736,
+       head + "211: no end section '7777' at the declared length of 215 bytes"},
       {"product-template", 324 + 7, 2, 30,
        ": GRIB message 2 (starting at byte 215) is not supported: at byte 331: product definition "
        "template 4.30 (expected 4.0, 4.1, 4.2, 4.8, 4.11, 4.12 or 4.15)"},
       {"repr-template", 143 + 9, 2, 50,
        other + "152: data representation template 5.50 (expected 5.0, 5.2, 5.3, 5.4, 5.40, 5.41 "
-              "or 5.42)"},
+               "or 5.42)"},
   };
   for (const Case& c : cases) {
-    const std::string e = corrupt_error(good, fmt::format("walk2-{}.grib2", c.name), c.at, c.n, c.v);
+    const std::string e =
+        corrupt_error(good, fmt::format("walk2-{}.grib2", c.name), c.at, c.n, c.v);
     EXPECT_NE(e.find(c.expect), std::string::npos) << c.name << ": " << e;
     EXPECT_NE(e.find(fmt::format("walk2-{}.grib2", c.name)), std::string::npos) << e;
   }
@@ -1499,8 +1521,8 @@ TEST(GribWalk, ComplexPackingGroupsAreWalked) {
             std::string::npos)
       << order;
   // Every group 20 bits wider: the values no longer fit section 7.
-  const std::string width = corrupt_error(good, "walk-width.grib2", 143 + 35, 1,
-                                          be(good, 143 + 35, 1) + 20);
+  const std::string width =
+      corrupt_error(good, "walk-width.grib2", 143 + 35, 1, be(good, 143 + 35, 1) + 20);
   EXPECT_NE(width.find(head + "198: "), std::string::npos) << width;
   // Every message of the shipped GFS file (complex packing, bit maps,
   // multi-field u/v messages) passes the walk.
@@ -1523,7 +1545,7 @@ TEST(GribWalk, CorruptGrib1StructureIsRefused) {
             std::string::npos);
   EXPECT_NE(corrupt_error(good, "walk1-type.grib1", 65, 1, 4)
                 .find(other + "65: data representation type 4 (expected 0, a regular "
-                             "latitude/longitude grid)"),
+                              "latitude/longitude grid)"),
             std::string::npos);
   EXPECT_NE(corrupt_error(good, "walk1-bits.grib1", 102, 1, 40)
                 .find(head + "102: 40 bits per value (expected 0 to 32)"),
@@ -1531,9 +1553,9 @@ TEST(GribWalk, CorruptGrib1StructureIsRefused) {
   EXPECT_NE(corrupt_error(good, "walk1-bits16.grib1", 102, 1, 16)
                 .find(head + "92: 288 bits of packed data for 12 values of 16 bits"),
             std::string::npos);
-  EXPECT_NE(corrupt_error(good, "walk1-ni.grib1", 66, 2, 0)
-                .find(head + "66: a grid of 0 x 3 points"),
-            std::string::npos);
+  EXPECT_NE(
+      corrupt_error(good, "walk1-ni.grib1", 66, 2, 0).find(head + "66: a grid of 0 x 3 points"),
+      std::string::npos);
   EXPECT_NE(corrupt_error(good, "walk1-large.grib1", 4, 3, 0x800090)
                 .find(other + "4: a GRIB1 message over 8 MB"),
             std::string::npos);
@@ -1579,13 +1601,17 @@ TEST(GribWalk, MultiFieldMessageIsWalkedFieldByField) {
 TEST(GribWalk, EccodesCrashFindingsAreRefusedBeforeEccodesReadsThem) {
   const std::string dir = std::string(SABAT_SOURCE_DIR) + "/tests/fuzz/regressions/grib/";
   const std::vector<std::pair<std::string, std::string>> findings = {
-      {"eccodes-double-free-multi-field.grib2", "corrupt GRIB message 7 (starting at byte 1290): at byte 1399: section 241 declares "
+      {"eccodes-double-free-multi-field.grib2",
+       "corrupt GRIB message 7 (starting at byte 1290): at byte 1399: section 241 declares "
        "1536949168 bytes (expected 5 to the 102 left before '7777')"},
-      {"eccodes-heap-overflow-new-from-file.grib2", "corrupt GRIB message 1 (starting at byte 0): at byte 143: section 5 (template 5.3) of "
+      {"eccodes-heap-overflow-new-from-file.grib2",
+       "corrupt GRIB message 1 (starting at byte 0): at byte 143: section 5 (template 5.3) of "
        "48 bytes (expected at least 49)"},
-      {"eccodes-memcpy-overlap-new-from-file.grib2", "corrupt GRIB message 4 (starting at byte 645): at byte 815: section 7 declares 1065 "
+      {"eccodes-memcpy-overlap-new-from-file.grib2",
+       "corrupt GRIB message 4 (starting at byte 645): at byte 815: section 7 declares 1065 "
        "bytes (expected 5 to the 41 left before '7777')"},
-      {"eccodes-segv-decode-unsigned-long.grib2", "corrupt GRIB message 1 (starting at byte 0): at byte 174: 2147484428 groups for 10512 "
+      {"eccodes-segv-decode-unsigned-long.grib2",
+       "corrupt GRIB message 1 (starting at byte 0): at byte 174: 2147484428 groups for 10512 "
        "values (expected 1 to the number of values)"},
   };
   for (const auto& finding : findings) {

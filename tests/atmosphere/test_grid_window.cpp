@@ -70,18 +70,19 @@ struct Files {
 const Files& four_times() {
   static const Files f = [] {
     Files r;
-    sh(fmt::format(
-        "cp {} t0.grib2 && grib_copy -w typeOfLevel=isobaricInhPa {} iso.grib2 && "
-        "grib_set -s dataTime=1800 iso.grib2 a1.grib2 && "
-        "grib_set -w shortName=t -s offsetValuesBy=3 a1.grib2 t1.grib2 && "
-        "grib_set -s dataDate=20110111,dataTime=0000 iso.grib2 a2.grib2 && "
-        "grib_set -w shortName=u -s offsetValuesBy=5 a2.grib2 b2.grib2 && "
-        "grib_set -w shortName=t -s offsetValuesBy=-2 b2.grib2 t2.grib2 && "
-        "grib_set -s dataDate=20110111,dataTime=0600 iso.grib2 a3.grib2 && "
-        "grib_set -w shortName=v -s offsetValuesBy=-4 a3.grib2 t3.grib2 && "
-        "cat t2.grib2 t0.grib2 t3.grib2 t1.grib2 > all.grib2",
-        kGfs, kGfs));
-    for (int k = 0; k < 4; ++k) r.separate.push_back((tmp() / fmt::format("t{}.grib2", k)).string());
+    sh(
+        fmt::format("cp {} t0.grib2 && grib_copy -w typeOfLevel=isobaricInhPa {} iso.grib2 && "
+                    "grib_set -s dataTime=1800 iso.grib2 a1.grib2 && "
+                    "grib_set -w shortName=t -s offsetValuesBy=3 a1.grib2 t1.grib2 && "
+                    "grib_set -s dataDate=20110111,dataTime=0000 iso.grib2 a2.grib2 && "
+                    "grib_set -w shortName=u -s offsetValuesBy=5 a2.grib2 b2.grib2 && "
+                    "grib_set -w shortName=t -s offsetValuesBy=-2 b2.grib2 t2.grib2 && "
+                    "grib_set -s dataDate=20110111,dataTime=0600 iso.grib2 a3.grib2 && "
+                    "grib_set -w shortName=v -s offsetValuesBy=-4 a3.grib2 t3.grib2 && "
+                    "cat t2.grib2 t0.grib2 t3.grib2 t1.grib2 > all.grib2",
+                    kGfs, kGfs));
+    for (int k = 0; k < 4; ++k)
+      r.separate.push_back((tmp() / fmt::format("t{}.grib2", k)).string());
     r.one = (tmp() / "all.grib2").string();
     return r;
   }();
@@ -105,12 +106,36 @@ std::uint64_t bits(double x) {
 
 //! Every field of the two states, bit for bit (NaN included).
 ::testing::AssertionResult same(const sa::AirState& a, const sa::AirState& b) {
-  const double x[] = {a.T, a.p, a.rho, a.g, a.wind_e, a.wind_n, a.dwind_e_dt, a.dwind_n_dt,
-                      a.dwind_e_dlat, a.dwind_n_dlat, a.dwind_e_dlon, a.dwind_n_dlon, a.dp_dt,
-                      a.dp_dlat, a.dp_dlon};
-  const double y[] = {b.T, b.p, b.rho, b.g, b.wind_e, b.wind_n, b.dwind_e_dt, b.dwind_n_dt,
-                      b.dwind_e_dlat, b.dwind_n_dlat, b.dwind_e_dlon, b.dwind_n_dlon, b.dp_dt,
-                      b.dp_dlat, b.dp_dlon};
+  const double x[] = {a.T,
+                      a.p,
+                      a.rho,
+                      a.g,
+                      a.wind_e,
+                      a.wind_n,
+                      a.dwind_e_dt,
+                      a.dwind_n_dt,
+                      a.dwind_e_dlat,
+                      a.dwind_n_dlat,
+                      a.dwind_e_dlon,
+                      a.dwind_n_dlon,
+                      a.dp_dt,
+                      a.dp_dlat,
+                      a.dp_dlon};
+  const double y[] = {b.T,
+                      b.p,
+                      b.rho,
+                      b.g,
+                      b.wind_e,
+                      b.wind_n,
+                      b.dwind_e_dt,
+                      b.dwind_n_dt,
+                      b.dwind_e_dlat,
+                      b.dwind_n_dlat,
+                      b.dwind_e_dlon,
+                      b.dwind_n_dlon,
+                      b.dp_dt,
+                      b.dp_dlat,
+                      b.dp_dlon};
   for (std::size_t i = 0; i < std::size(x); ++i)
     if (bits(x[i]) != bits(y[i]))
       return ::testing::AssertionFailure() << "field " << i << ": " << x[i] << " vs " << y[i];
@@ -121,8 +146,8 @@ std::uint64_t bits(double x) {
 ::testing::AssertionResult same(const sa::SurfaceState& a, const sa::SurfaceState& b) {
   if (bits(a.ground_m) != bits(b.ground_m) || bits(a.T_ground) != bits(b.T_ground) ||
       bits(a.olr) != bits(b.olr) || bits(a.albedo) != bits(b.albedo))
-    return ::testing::AssertionFailure() << a.ground_m << " " << a.T_ground << " vs "
-                                         << b.ground_m << " " << b.T_ground;
+    return ::testing::AssertionFailure()
+           << a.ground_m << " " << a.T_ground << " vs " << b.ground_m << " " << b.T_ground;
   return ::testing::AssertionSuccess();
 }
 
@@ -142,7 +167,8 @@ std::vector<Probe> probes(unsigned seed, std::size_t n, bool sorted) {
   for (auto& x : p) x = {h(rng), lat(rng) * kD2R, lon(rng) * kD2R, t(rng)};
   // Exactly on the valid times too (one time only in the stencil).
   for (std::size_t k = 0; k < 4 && k < n; ++k) p[k].t = kT0 + 6 * 3600.0 * static_cast<double>(k);
-  if (sorted) std::sort(p.begin(), p.end(), [](const Probe& a, const Probe& b) { return a.t < b.t; });
+  if (sorted)
+    std::sort(p.begin(), p.end(), [](const Probe& a, const Probe& b) { return a.t < b.t; });
   return p;
 }
 
@@ -259,7 +285,8 @@ TEST(GridWindow, ThreadsGetTheWholeDatasetsValues) {
       });
     for (auto& t : pool) t.join();
     for (int i = 0; i < threads; ++i) EXPECT_EQ(bad[static_cast<std::size_t>(i)], 0) << threads;
-    EXPECT_LE(win->window_stats().peak_resident, static_cast<std::size_t>(std::max(2, 3 * threads)));
+    EXPECT_LE(win->window_stats().peak_resident,
+              static_cast<std::size_t>(std::max(2, 3 * threads)));
     EXPECT_GE(win->window_stats().loads, 4u);
   }
 }
@@ -270,8 +297,8 @@ TEST(GridWindow, ThreadsGetTheWholeDatasetsValues) {
 // from the whole dataset.
 TEST(GridWindow, FlightThroughTheWindowIsTheWholeDatasetsFlight) {
   const Files& f = four_times();
-  sabat::flight::FlightConfig cfg = sabat::flight::load_flight_file(
-      std::string(SABAT_SOURCE_DIR) + "/ensembles/isa-per-axis.toml");
+  sabat::flight::FlightConfig cfg = sabat::flight::load_flight_file(std::string(SABAT_SOURCE_DIR) +
+                                                                    "/ensembles/isa-per-axis.toml");
   cfg.launch.latitude_deg = 78.925;
   cfg.launch.longitude_deg = 11.922;
   cfg.launch.time_unix = kT0;
@@ -284,13 +311,12 @@ TEST(GridWindow, FlightThroughTheWindowIsTheWholeDatasetsFlight) {
   const auto rb = sabat::flight::simulate_flight(cfg, B);
   EXPECT_EQ(ra.summary.status, rb.summary.status);
   EXPECT_GT(ra.summary.flight_time_s, 6 * 3600.0) << ra.summary.message;  // crosses valid times
-  for (auto m : {&sabat::flight::FlightSummary::flight_time_s,
-                 &sabat::flight::FlightSummary::final_altitude_m,
-                 &sabat::flight::FlightSummary::final_lat_deg,
-                 &sabat::flight::FlightSummary::final_lon_deg,
-                 &sabat::flight::FlightSummary::ceiling_m,
-                 &sabat::flight::FlightSummary::float_altitude_m,
-                 &sabat::flight::FlightSummary::ballast_dropped_kg})
+  for (auto m :
+       {&sabat::flight::FlightSummary::flight_time_s,
+        &sabat::flight::FlightSummary::final_altitude_m,
+        &sabat::flight::FlightSummary::final_lat_deg, &sabat::flight::FlightSummary::final_lon_deg,
+        &sabat::flight::FlightSummary::ceiling_m, &sabat::flight::FlightSummary::float_altitude_m,
+        &sabat::flight::FlightSummary::ballast_dropped_kg})
     EXPECT_EQ(bits(ra.summary.*m), bits(rb.summary.*m));
   ASSERT_EQ(ra.trajectory.t_s.size(), rb.trajectory.t_s.size());
   for (std::size_t i = 0; i < ra.trajectory.t_s.size(); ++i) {

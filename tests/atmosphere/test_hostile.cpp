@@ -416,7 +416,8 @@ TEST(FuzzFindings, TitleWithoutDataRowsIsNoSounding) {
   // The empty block before a complete sounding: the sounding is read as the
   // intact file (same levels), with a warning naming the empty block's line.
   const std::vector<sa::Sounding> intact = sa::parse_sounding_bytes(ny, "ny.txt");
-  const std::vector<sa::Sounding> both = sa::parse_sounding_bytes(title_and_columns + ny, "two.txt");
+  const std::vector<sa::Sounding> both =
+      sa::parse_sounding_bytes(title_and_columns + ny, "two.txt");
   ASSERT_EQ(intact.size(), 1u);
   ASSERT_EQ(both.size(), 1u);
   EXPECT_EQ(both[0].levels.size(), intact[0].levels.size());
@@ -429,8 +430,8 @@ TEST(FuzzFindings, TitleWithoutDataRowsIsNoSounding) {
   EXPECT_TRUE(warned);
   // The same through the other layouts' readers: an IGRA2 header without its
   // data lines (numlev 0) and a Wyoming CSV header line alone.
-  for (const char* layout : {"igra2/soundingData_2023013012-OUN.txt",
-                             "wyoming_csv_new/72681_BOI_2010-12-09_12Z.csv"}) {
+  for (const char* layout :
+       {"igra2/soundingData_2023013012-OUN.txt", "wyoming_csv_new/72681_BOI_2010-12-09_12Z.csv"}) {
     const std::string text = slurp(kSnd + layout);
     const std::string head = text.substr(0, text.find('\n') + 1);
     EXPECT_THROW((void)sa::parse_sounding_bytes(head, layout), sabat::InputError) << layout;

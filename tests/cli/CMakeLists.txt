@@ -24,10 +24,19 @@ set_tests_properties(Layers.TheBuildEnforcesTheTable PROPERTIES TIMEOUT 300)
 # and the scanner itself on cases with known answers.
 add_test(NAME LongFunctions.EachHasItsReason
          COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/long-functions.py --check
-                 --pending ${CMAKE_CURRENT_SOURCE_DIR}/long_functions_pending.txt
                  ${PROJECT_SOURCE_DIR})
 add_test(NAME LongFunctions.ScannerFindsTheFunctions
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_long_functions.py
                  ${PROJECT_SOURCE_DIR})
 set_tests_properties(LongFunctions.EachHasItsReason LongFunctions.ScannerFindsTheFunctions
                      PROPERTIES LABELS script TIMEOUT 60)
+
+# Every C++ source is formatted by the project's .clang-format (check_format.py;
+# scripts/setup.sh installs clang-format-14 for the suite).
+find_program(SABAT_CLANG_FORMAT NAMES clang-format-14 clang-format)
+if(SABAT_CLANG_FORMAT)
+  add_test(NAME Format.TheSourcesAreClangFormatted
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_format.py
+                   ${SABAT_CLANG_FORMAT} ${PROJECT_SOURCE_DIR})
+  set_tests_properties(Format.TheSourcesAreClangFormatted PROPERTIES LABELS script TIMEOUT 120)
+endif()

@@ -13,10 +13,10 @@
 #include <string>
 #include <tuple>
 
+#include "../ensemble/test_util.hpp"
 #include "sabat/core/error.hpp"
 #include "sabat/ensemble/config.hpp"
 #include "sabat/sabat.hpp"
-#include "../ensemble/test_util.hpp"
 
 namespace fs = std::filesystem;
 
@@ -92,8 +92,8 @@ TEST(Cli, RangeMessagesAreReadable) {
          "18446744073709551615: must be an integer in [0, 9223372036854775807]"},
         {"--seed 9223372036854775808",
          "9223372036854775808: must be an integer in [0, 9223372036854775807]"}}) {
-    const CliRun r = sabat_cli("ensemble " + e.string() + " " + args + " -o " +
-                            (dir / "x.h5").string());
+    const CliRun r =
+        sabat_cli("ensemble " + e.string() + " " + args + " -o " + (dir / "x.h5").string());
     EXPECT_EQ(r.code, 2) << args << ": " << r.out;
     EXPECT_NE(r.out.find(want), std::string::npos) << args << ": " << r.out;
     EXPECT_EQ(r.out.find("1797"), std::string::npos) << args << ": " << r.out;  // DBL_MAX digits
@@ -105,8 +105,9 @@ TEST(Cli, LargestSeedIsUsedWhole) {
   // 2^63 - 1 is accepted and is that seed: the run records it.
   const fs::path dir = test_util::temp_dir("cli-seed");
   const fs::path e = write_file(dir, "e.toml", test_util::small_ensemble_text(1, 300.0));
-  const CliRun r = sabat_cli("ensemble " + e.string() + " --quiet --seed 9223372036854775807 -o " +
-                          (dir / "a.h5").string() + " --summary-json " + (dir / "a.json").string());
+  const CliRun r =
+      sabat_cli("ensemble " + e.string() + " --quiet --seed 9223372036854775807 -o " +
+                (dir / "a.h5").string() + " --summary-json " + (dir / "a.json").string());
   ASSERT_EQ(r.code, 0) << r.out;
   std::ifstream in(dir / "a.json");
   const std::string json((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
@@ -312,8 +313,9 @@ TEST(Cli, RunKeepingNoMemberWarnsNamingTheKey) {
   EXPECT_NE(r.out.find("set statistics.discard_landed_before_s = 0"), std::string::npos) << r.out;
   replace("discard_landed_before_s = 144000.0", "discard_landed_before_s = 108000.0");
   write_file(dir, "e.toml", t);
-  const CliRun some = sabat_cli("ensemble " + e.string() + " --quiet -o " + (dir / "a.h5").string() +
-                                " --summary-json " + (dir / "a.json").string());
+  const CliRun some =
+      sabat_cli("ensemble " + e.string() + " --quiet -o " + (dir / "a.h5").string() +
+                " --summary-json " + (dir / "a.json").string());
   ASSERT_EQ(some.code, 0) << some.out;
   std::ifstream js(dir / "a.json");
   const nlohmann::json j = nlohmann::json::parse(js);

@@ -34,8 +34,8 @@ TEST(EnsembleConfig, ShippedDecemberStudyParses) {
   EXPECT_EQ(c.discard_before_s(), 36000.0);
   // Without the key nothing is discarded (it used to default to duration_s,
   // which silently emptied every run with a cut-down).
-  const EnsembleConfig cut = load_ensemble_file(fs::path(SABAT_SOURCE_DIR) /
-                                                "ensembles/ny-alesund-december-cutdown.toml");
+  const EnsembleConfig cut =
+      load_ensemble_file(fs::path(SABAT_SOURCE_DIR) / "ensembles/ny-alesund-december-cutdown.toml");
   EXPECT_EQ(cut.discard_before_s(), 0.0);
   EXPECT_EQ(cut.statistics.gshhg, "auto");
   std::vector<std::string> warnings;

@@ -195,7 +195,9 @@ TEST(DragFloor, VariableModelCreepIsVisibleAndItsCostBounded) {
   // The capped models never sit at the floor (C_d saturates first).
   flight::FlightConfig pa = fc;
   pa.drag.model = physics::DragModel::PerAxis;
-  EXPECT_EQ(flight::simulate_flight(pa, *atm, {false, false, true, nullptr}).summary.drag_floor_time_s, 0.0);
+  EXPECT_EQ(
+      flight::simulate_flight(pa, *atm, {false, false, true, nullptr}).summary.drag_floor_time_s,
+      0.0);
 }
 
 // [atmosphere] above_top = "none" (docs/physics.md §7): no air above each

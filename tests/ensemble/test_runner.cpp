@@ -188,13 +188,23 @@ TEST(EnsembleCli, OneAndTwoThreadsGiveIdenticalDatasets) {
   ASSERT_EQ(run_cli((dir / "e.toml").string() + " --threads 2 -o " + f2.string() +
                     " --summary-json " + js.string()),
             0);
-  for (const char* ds : {"/members/float_altitude_m", "/members/final_lat_deg", "/members/sampled",
-                         "/members/max_ascent_speed_mps", "/timeseries/altitude_mean",
-                         "/timeseries/altitude_std", "/timeseries/altitude_percentiles",
-                         "/timeseries/v_up_mean", "/distributions/float_altitude_m/percentiles",
-                         "/sensitivity/spearman", "/tracks/lat_deg", "/tracks/altitude_m",
-                         "/timeseries/altitude_all_percentiles", "/timeseries/altitude_all_max",
-                         "/timeseries/v_up_all_mean", "/timeseries/time", "/members/member",
+  for (const char* ds : {"/members/float_altitude_m",
+                         "/members/final_lat_deg",
+                         "/members/sampled",
+                         "/members/max_ascent_speed_mps",
+                         "/timeseries/altitude_mean",
+                         "/timeseries/altitude_std",
+                         "/timeseries/altitude_percentiles",
+                         "/timeseries/v_up_mean",
+                         "/distributions/float_altitude_m/percentiles",
+                         "/sensitivity/spearman",
+                         "/tracks/lat_deg",
+                         "/tracks/altitude_m",
+                         "/timeseries/altitude_all_percentiles",
+                         "/timeseries/altitude_all_max",
+                         "/timeseries/v_up_all_mean",
+                         "/timeseries/time",
+                         "/members/member",
                          "/distributions/float_altitude_m/percentiles_mcse",
                          "/distributions/max_ascent_speed_mps/mean_mcse",
                          "/distributions/max_ascent_speed_mps/mean_cv",
@@ -228,9 +238,9 @@ TEST(EnsembleCli, OneAndTwoThreadsGiveIdenticalDatasets) {
   for (const char* k : {"float_altitude_m", "float_reached_s", "max_ascent_speed_mps",
                         "float_duration_s", "final_altitude_m", "landing_distance_km"}) {
     ASSERT_TRUE(j.contains(k)) << k;
-    for (const char* q : {"mean", "std", "p05", "p16", "p50", "p84", "p95", "n", "mean_mcse",
-                          "std_mcse", "p05_mcse", "p50_mcse", "p95_mcse", "mean_cv",
-                          "mean_cv_mcse", "mean_mcse_method"})
+    for (const char* q :
+         {"mean", "std", "p05", "p16", "p50", "p84", "p95", "n", "mean_mcse", "std_mcse",
+          "p05_mcse", "p50_mcse", "p95_mcse", "mean_cv", "mean_cv_mcse", "mean_mcse_method"})
       EXPECT_TRUE(j[k].contains(q)) << k << "." << q;
   }
   // Two dates drawn in turn: the mean's error is the stratified one; every
@@ -275,7 +285,8 @@ TEST(EnsembleCli, TargetStopsInBatchesAndNamesTheDecidingTarget) {
             0);
   ASSERT_EQ(run_cli((dir / "e.toml").string() + t + " --threads 2 -o " + f2.string()), 0);
   EXPECT_EQ(io::read_double_dataset(f1, "/members/id").size(), 8u);
-  EXPECT_EQ(io::read_string_attribute(f1, "/", "target_decided"), "max_ascent_speed_mps:std:rel<10");
+  EXPECT_EQ(io::read_string_attribute(f1, "/", "target_decided"),
+            "max_ascent_speed_mps:std:rel<10");
   EXPECT_EQ(io::read_double_dataset(f1, "/targets/met"), std::vector<double>{1.0});
   std::ifstream a(f1, std::ios::binary), b(f2, std::ios::binary);
   const std::string ba((std::istreambuf_iterator<char>(a)), std::istreambuf_iterator<char>());
@@ -469,8 +480,9 @@ TEST(KeptMembers, FortyHourRunLandingAfter26To38HoursKeepsEveryMember) {
   EXPECT_EQ(none.n_discarded, 14u);
   // Cut down at 20 h, before any lands on its own: kept under the same rule,
   // as a member's own cut-down is the flight it was asked to fly.
-  old += "[[uncertain]]\nname = \"termination.cutdown_time_s\"\ndistribution = \"fixed\"\n"
-         "value = 72000.0\n";
+  old +=
+      "[[uncertain]]\nname = \"termination.cutdown_time_s\"\ndistribution = \"fixed\"\n"
+      "value = 72000.0\n";
   EnsembleRun rc;
   const EnsembleStatistics cut = run_text(old, &rc);
   EXPECT_EQ(cut.n_kept, 14u);

@@ -99,8 +99,7 @@ TEST(Calibration, DaytimeFloatSuperheatAtFortyKilometres) {
 // defaults (OLR from the surface temperature, physics.md §5).
 TEST(Calibration, PolarNightFloatNearAirTemperature) {
   for (const bool december_ir : {true, false}) {
-    FlightConfig cfg =
-        load_flight_file(kRoot + "tests/data/regression/ny-alesund-2019-12-15.toml");
+    FlightConfig cfg = load_flight_file(kRoot + "tests/data/regression/ny-alesund-2019-12-15.toml");
     if (december_ir) {
       cfg.thermal.olr = 185.0;
       cfg.thermal.sky_ir_min = 10.0;

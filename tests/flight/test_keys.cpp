@@ -13,6 +13,7 @@
 #include <sstream>
 #include <string>
 
+#include "../key_tables.hpp"
 #include "sabat/core/error.hpp"
 #include "sabat/core/keys.hpp"
 #include "sabat/core/time.hpp"
@@ -20,7 +21,6 @@
 #include "sabat/flight/config.hpp"
 #include "sabat/flight/datasets.hpp"
 #include "sabat/flight/keys.hpp"
-#include "../key_tables.hpp"
 
 using namespace sabat;
 using namespace sabat::flight;
@@ -136,7 +136,8 @@ TEST(Keys, EmptyFileSaysTheLaunchTimeIsMissing) {
 
 TEST(Keys, LeapSecondSixtyIsRefused) {
   // 12:00:60 was read as 12:01:00.
-  const std::string e = error_of("[launch]\ntime = \"2019-12-15T12:00:60Z\"\n[gas]\nfree_lift = 0.1\n");
+  const std::string e =
+      error_of("[launch]\ntime = \"2019-12-15T12:00:60Z\"\n[gas]\nfree_lift = 0.1\n");
   EXPECT_NE(e.find("case.toml:2: launch.time = \"2019-12-15T12:00:60Z\""), std::string::npos) << e;
   EXPECT_NE(e.find("seconds must be in [0, 60)"), std::string::npos) << e;
   EXPECT_DOUBLE_EQ(parse_iso8601("2019-12-15T12:00:59.5Z") - parse_iso8601("2019-12-15T12:00Z"),
@@ -168,9 +169,9 @@ TEST(Keys, ContradictingAtmosphereKeysAreRefused) {
                 .find("is a directory"),
             std::string::npos);
   // The consistent forms are read.
-  EXPECT_EQ(error_of(std::string(kBase) + "[atmosphere]\nmodel = \"sounding\"\nfile = \"" + snd +
-                     "\"\n"),
-            "");
+  EXPECT_EQ(
+      error_of(std::string(kBase) + "[atmosphere]\nmodel = \"sounding\"\nfile = \"" + snd + "\"\n"),
+      "");
   EXPECT_EQ(error_of(std::string(kBase) + "[atmosphere]\nwind_east_mps = 5.0\n"), "");
 }
 
@@ -225,10 +226,9 @@ TEST(Keys, SamplableNamesAreTheFileKeys) {
 TEST(Keys, DocsTablesAreTheGeneratedOnes) {
   std::set<std::string_view> tables;
   for (const FlightKey& k : flight_keys()) tables.insert(k.table());
-  sabat::test::expect_generated_tables(fs::path(SABAT_SOURCE_DIR) / "docs/flight-file.md", "keys",
-                                       {tables.begin(), tables.end()},
-                                       [](std::string_view t) { return keys_markdown(t); },
-                                       "Keys.DocsTables");
+  sabat::test::expect_generated_tables(
+      fs::path(SABAT_SOURCE_DIR) / "docs/flight-file.md", "keys", {tables.begin(), tables.end()},
+      [](std::string_view t) { return keys_markdown(t); }, "Keys.DocsTables");
 }
 
 // docs/output-flight.md carries the trajectory, summary and events tables generated
@@ -236,8 +236,8 @@ TEST(Keys, DocsTablesAreTheGeneratedOnes) {
 TEST(FlightDatasets, DocsTablesAreTheGeneratedOnes) {
   sabat::test::expect_generated_tables(
       fs::path(SABAT_SOURCE_DIR) / "docs/output-flight.md", "datasets",
-      {"trajectory", "summary", "events"},
-      [](std::string_view t) { return datasets_markdown(t); }, "FlightDatasets.DocsTables");
+      {"trajectory", "summary", "events"}, [](std::string_view t) { return datasets_markdown(t); },
+      "FlightDatasets.DocsTables");
 }
 
 // Every trajectory column is a distinct member and name, time first; every

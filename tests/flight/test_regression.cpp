@@ -49,8 +49,8 @@ struct Tolerance {
   const char* key;
   double tol;
 };
-constexpr Tolerance kScalars[] = {{"float_reached_s", 0.01},       {"float_altitude_m", 0.2},
-                                  {"float_duration_s", 0.01},      {"ceiling_m", 0.1},
+constexpr Tolerance kScalars[] = {{"float_reached_s", 0.01},      {"float_altitude_m", 0.2},
+                                  {"float_duration_s", 0.01},     {"ceiling_m", 0.1},
                                   {"max_ascent_speed_mps", 1e-3}, {"final_altitude_m", 0.5},
                                   {"vented_gas_kg", 5e-3},        {"launch_gas_mass_kg", 1e-6}};
 constexpr Tolerance kSeries[] = {{"altitude_m_every_600s", 1.0},

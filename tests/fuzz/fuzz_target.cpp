@@ -11,7 +11,9 @@
 // calloc returns NULL and the reader an error (an InputError); the
 // sanitizer's allocator is made to do the same. C++ allocations (new)
 // that fail are still reported.
-extern "C" const char* __asan_default_options() { return "allocator_may_return_null=1"; }
+extern "C" const char* __asan_default_options() {
+  return "allocator_may_return_null=1";
+}
 
 namespace {
 const sabat::fuzz::Harness kRun = sabat::fuzz::find(SABAT_FUZZ_TARGET);

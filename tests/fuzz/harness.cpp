@@ -318,7 +318,8 @@ void checkpoint(const std::uint8_t* d, std::size_t n) {
   std::size_t made = 0;
   std::size_t n_grid = 0, n_track = 0;
   if ((d[0] & 1) == 0) {
-    file.assign(reinterpret_cast<const std::byte*>(d + 1), reinterpret_cast<const std::byte*>(d + n));
+    file.assign(reinterpret_cast<const std::byte*>(d + 1),
+                reinterpret_cast<const std::byte*>(d + n));
   } else {
     n_grid = b.u8();
     n_track = b.u8() % 64;
@@ -366,10 +367,9 @@ void checkpoint(const std::uint8_t* d, std::size_t n) {
 //! accepted or rejected at most once.
 void telemetry(const std::uint8_t* d, std::size_t n) {
   if (n == 0) return;
-  static const track::TelemetryFormat formats[] = {track::TelemetryFormat::Auto,
-                                                   track::TelemetryFormat::Csv,
-                                                   track::TelemetryFormat::Nmea,
-                                                   track::TelemetryFormat::Aprs};
+  static const track::TelemetryFormat formats[] = {
+      track::TelemetryFormat::Auto, track::TelemetryFormat::Csv, track::TelemetryFormat::Nmea,
+      track::TelemetryFormat::Aprs};
   track::TelemetryOptions o;
   o.format = formats[d[0] % 4];
   o.date_unix = 1575158400.0;  // 2019-12-01 00:00 UTC
@@ -417,7 +417,8 @@ void fetch_index(const std::uint8_t* d, std::size_t n) {
     std::size_t j = k + 1;
     while (j < e.size() && e[j].offset == e[k].offset) ++j;
     const std::uint64_t want = j < e.size() ? e[j].offset - e[k].offset : 0;
-    if (e[k].length != want) property_failed("index: a NOAA length does not reach the next message");
+    if (e[k].length != want)
+      property_failed("index: a NOAA length does not reach the next message");
   }
 }
 

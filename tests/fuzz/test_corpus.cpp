@@ -4,10 +4,10 @@
 // harness expects. Runs in every build, under the sanitizers in the ASan build.
 #include <gtest/gtest.h>
 
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
-#include <cstring>
 #include <string>
 #include <vector>
 
@@ -17,13 +17,14 @@
 #include "sabat/flight/config_toml.hpp"
 #include "sabat/window/config.hpp"
 
-
 // A C library asked for an absurd amount of memory (netcdf-c allocates
 // what a corrupt header declares, e.g. 34 GB): without the sanitizers
 // calloc returns NULL and the reader an error (an InputError); the
 // sanitizer's allocator is made to do the same. C++ allocations (new)
 // that fail are still reported.
-extern "C" const char* __asan_default_options() { return "allocator_may_return_null=1"; }
+extern "C" const char* __asan_default_options() {
+  return "allocator_may_return_null=1";
+}
 
 namespace fs = std::filesystem;
 
@@ -79,32 +80,43 @@ TEST(FuzzCorpus, EveryReaderOfUserInputHasATarget) {
       {"src/ensemble/checkpoint.cpp", {"checkpoint"}, ""},
       {"src/track/telemetry.cpp", {"telemetry"}, ""},
       {"src/forecast/campaign.cpp", {"toml_campaign"}, ""},
-      {"src/forecast/forecast.cpp", {},
+      {"src/forecast/forecast.cpp",
+       {},
        "reads back the JSON summary that its own fetch has just written"},
-      {"src/cli/forecast_command.cpp", {},
+      {"src/cli/forecast_command.cpp",
+       {},
        "reads the log of the plot process it started, for its last line"},
-      {"src/fetch/index.cpp", {"fetch_index", "grib"},
+      {"src/fetch/index.cpp",
+       {"fetch_index", "grib"},
        "the downloaded messages are checked by ecCodes as the grid reader does (grib)"},
-      {"src/fetch/soundings.cpp", {"wyoming_list", "igra2"},
+      {"src/fetch/soundings.cpp",
+       {"wyoming_list", "igra2"},
        "a downloaded sounding is kept only once the sounding readers accept it; the IGRA2 zip "
        "container is read by libzip"},
       {"src/fetch/fetch.cpp", {}, "reads back the files it has just downloaded and checked"},
-      {"src/fetch/cache.cpp", {},
+      {"src/fetch/cache.cpp",
+       {},
        "reads its own manifest and cached files, each checked against its SHA-256 (a damaged "
        "cache is tested in fetch_mirror)"},
-      {"src/fetch/era5.cpp", {},
+      {"src/fetch/era5.cpp",
+       {},
        "reads the user's own CDS key file (two 'key: value' lines) and its own cached result"},
-      {"src/serve/server.cpp", {},
+      {"src/serve/server.cpp",
+       {},
        "serves the page's files byte for byte and parses none; request bodies are JSON read by "
        "nlohmann-json into the TOML key tables (toml_ensemble, toml_window)"},
-      {"src/outputs/results.cpp", {},
+      {"src/outputs/results.cpp",
+       {},
        "reads the recovery and forbidden zones a result file names (inside --data only) with "
        "nlohmann-json, without exceptions, skipping anything that is not a GeoJSON object"},
-      {"src/io/hdf5.cpp", {},
+      {"src/io/hdf5.cpp",
+       {},
        "reads sabat's own output files (sabat compare, plots) through libhdf5, and the shoreline "
        "file's container (gshhg fuzzes what is read from it)"},
       {"src/io/output_file.cpp", {}, "copies its own finished temporary file; parses nothing"},
-      {"src/outputs/run_checks.cpp", {}, "reads the cgroup memory limit of the machine, not user input"},
+      {"src/outputs/run_checks.cpp",
+       {},
+       "reads the cgroup memory limit of the machine, not user input"},
   };
   const fs::path root(SABAT_SOURCE_DIR);
   std::ifstream cm(root / "tests/fuzz/CMakeLists.txt");
@@ -119,8 +131,8 @@ TEST(FuzzCorpus, EveryReaderOfUserInputHasATarget) {
           << r.file << ": target " << t << " is not in SABAT_FUZZ_TARGETS";
     }
   }
-  const char* const patterns[] = {"std::ifstream", "fopen(",  "nc_open",    "H5Fopen",
-                                  "codes_handle_new_from", "O_RDONLY", "gzopen", "mmap("};
+  const char* const patterns[] = {"std::ifstream",         "fopen(",   "nc_open", "H5Fopen",
+                                  "codes_handle_new_from", "O_RDONLY", "gzopen",  "mmap("};
   std::size_t scanned = 0;
   for (const auto& e : fs::recursive_directory_iterator(root / "src")) {
     if (!e.is_regular_file() || e.path().extension() != ".cpp") continue;
@@ -178,8 +190,7 @@ TEST(FuzzRegressions, EmptyFilesAreInputErrorsNamingWhatIsMissing) {
     for (const char* target : {"toml_flight", "toml_ensemble", "toml_window"}) {
       const sabat::fuzz::Harness h = sabat::fuzz::find(target);
       ASSERT_NE(h, nullptr) << target;
-      EXPECT_NO_THROW(h(reinterpret_cast<const std::uint8_t*>(text), std::strlen(text)))
-          << target;
+      EXPECT_NO_THROW(h(reinterpret_cast<const std::uint8_t*>(text), std::strlen(text))) << target;
     }
   }
 }

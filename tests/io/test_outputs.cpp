@@ -578,8 +578,8 @@ TEST(RunChecks, MemoryLimitFromTheRunTable) {
   // An ensemble file's [run] replaces its flight's.
   std::string both = ensemble_text(kSoundings, 2, 600.0);
   both.replace(both.find("[flight.balloon]"), 0, "[flight.run]\nmax_memory_gb = 5.0\n");
-  const sabat::ensemble::EnsembleConfig c = sabat::ensemble::parse_ensemble_toml(
-      both + "[run]\nmax_memory_gb = 2.0\n", "e.toml", ".");
+  const sabat::ensemble::EnsembleConfig c =
+      sabat::ensemble::parse_ensemble_toml(both + "[run]\nmax_memory_gb = 2.0\n", "e.toml", ".");
   EXPECT_EQ(c.flight.run.max_memory_gb, 2.0);
   EXPECT_EQ(sabat::ensemble::parse_ensemble_toml(both, "e.toml", ".").flight.run.max_memory_gb,
             5.0);

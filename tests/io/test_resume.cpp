@@ -399,7 +399,7 @@ TEST(Resume, LiveCheckpointIsLockedAgainstASecondRun) {
         ADD_FAILURE() << "a second checkpoint on a live one was opened";
       } catch (const sabat::InputError& e) {
         EXPECT_NE(std::string(e.what()).find(ck.string() + ": the checkpoint is in use by another "
-                                                            "running sabat"),
+                                                           "running sabat"),
                   std::string::npos)
             << e.what();
       }
@@ -489,10 +489,9 @@ TEST(Resume, RepairNotesTellTornTailFromCorruptionInside) {
     }
   }
   // The scan itself: the whole file, every record.
-  const se::CheckpointScan s =
-      se::scan_checkpoint(std::vector<std::byte>(reinterpret_cast<const std::byte*>(bytes.data()),
-                                                 reinterpret_cast<const std::byte*>(bytes.data()) +
-                                                     bytes.size()));
+  const se::CheckpointScan s = se::scan_checkpoint(
+      std::vector<std::byte>(reinterpret_cast<const std::byte*>(bytes.data()),
+                             reinterpret_cast<const std::byte*>(bytes.data()) + bytes.size()));
   EXPECT_TRUE(s.header);
   EXPECT_EQ(s.count, 3u);
   EXPECT_EQ(s.dropped_bytes, 0u);

@@ -351,11 +351,11 @@ TEST(Window, CommandLine) {
 // run (member ids key the random numbers); the run is the same for 1 and 2
 // threads; fewer flights in total.
 TEST(Window, AdaptiveAllocationKeepsTheVerdicts) {
-  sw::PreparedWindow w = sw::prepare_window(parse(subst(
-      small_window("times = [\"2019-01-01T12:00:00Z\", \"2019-01-02T12:00:00Z\","
-                   " \"2019-06-20T12:00:00Z\", \"2019-06-21T12:00:00Z\"]\n"
-                   "sounding_tolerance_h = 3\n"),
-      "members = 8", "members = 24")));
+  sw::PreparedWindow w = sw::prepare_window(
+      parse(subst(small_window("times = [\"2019-01-01T12:00:00Z\", \"2019-01-02T12:00:00Z\","
+                               " \"2019-06-20T12:00:00Z\", \"2019-06-21T12:00:00Z\"]\n"
+                               "sounding_tolerance_h = 3\n"),
+                  "members = 8", "members = 24")));
   sw::WindowOptions full, a1, a2;
   full.threads = 2;
   a1.threads = 1;

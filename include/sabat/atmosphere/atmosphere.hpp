@@ -109,8 +109,7 @@ class Atmosphere {
   virtual bool has_surface_fields() const { return false; }
 
   //! The ground under (lat_rad, lon_rad) at t_unix (same cost rules as at()).
-  virtual SurfaceState surface_at(double /*lat_rad*/, double /*lon_rad*/,
-                                  double /*t_unix*/) const {
+  virtual SurfaceState surface_at(double /*lat_rad*/, double /*lon_rad*/, double /*t_unix*/) const {
     return {};
   }
 

@@ -168,9 +168,9 @@ class GridDataset {
   bool has_surface() const { return has_surface_; }  //!< sp and orog: a surface slot
   bool has_terrain() const { return has_terrain_; }
   bool has_radiation() const { return has_radiation_; }  //!< any of olr, albedo, T_ground
-  int slots() const { return slots_; }  //!< slots per column (levels + 1)
-  std::size_t bytes() const;            //!< memory held by the fields
-  std::string describe() const;         //!< one line: source, grid, levels, times, members
+  int slots() const { return slots_; }                   //!< slots per column (levels + 1)
+  std::size_t bytes() const;                             //!< memory held by the fields
+  std::string describe() const;  //!< one line: source, grid, levels, times, members
   //! Index of member number n in members(), -1 when absent.
   int member_index(int n) const;
 
@@ -194,14 +194,17 @@ class GridDataset {
     return cols_.data() + 4 * static_cast<std::size_t>(slots_) * point(m, k, j, i);
   }
   const GridSurface& surface(int m, int k, int j, int i) const { return sfc_[point(m, k, j, i)]; }
-  const double* level_lnp() const { return lnp_.data(); }  //!< ln p of slot s at [s] (slot 0 unused)
+  const double* level_lnp() const {
+    return lnp_.data();
+  }  //!< ln p of slot s at [s] (slot 0 unused)
 
   //! Assembly (the readers use this; public for them, not for flights).
   struct Builder;
 
  private:
   std::size_t point(int m, int k, int j, int i) const {
-    const std::size_t mt = static_cast<std::size_t>(m) * times_.size() + static_cast<std::size_t>(k);
+    const std::size_t mt =
+        static_cast<std::size_t>(m) * times_.size() + static_cast<std::size_t>(k);
     return (mt * static_cast<std::size_t>(geo_.nlat) + static_cast<std::size_t>(j)) *
                static_cast<std::size_t>(geo_.nlon) +
            static_cast<std::size_t>(i);
@@ -219,9 +222,9 @@ class GridDataset {
   std::shared_ptr<GridWindow> window_;  //!< the sliding window, or null (all in cols_, sfc_)
   friend class GridWindow;
   friend std::shared_ptr<const GridDataset> load_windowed(const GridOptions&,
-                                                         const std::vector<std::string>&,
-                                                         const std::vector<bool>&,
-                                                         const std::string&);
+                                                          const std::vector<std::string>&,
+                                                          const std::vector<bool>&,
+                                                          const std::string&);
 };
 
 //! GridDataset::load through a process-wide cache: the same options give the
@@ -260,7 +263,9 @@ class GridAtmosphere final : public Atmosphere {
   double surface_temperature() const override;  //!< [K] ground temperature at the reference point
   double top_m() const override;                //!< [m] top slot height at the reference point
   std::string describe() const override;
-  bool has_surface_fields() const override { return data_->has_terrain() || data_->has_radiation(); }
+  bool has_surface_fields() const override {
+    return data_->has_terrain() || data_->has_radiation();
+  }
   SurfaceState surface_at(double lat_rad, double lon_rad, double t_unix) const override;
   //! at() and surface_at() from one stencil; each column's search starts
   //! from its layer in hint (slot 4 kt + 2 a + b: time kt, row a, column b

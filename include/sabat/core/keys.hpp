@@ -65,8 +65,7 @@ constexpr std::string_view enum_name(const std::array<EnumName<E>, N>& table, E 
 
 //! The value named `s`, nullopt when unknown.
 template <class E, std::size_t N>
-constexpr std::optional<E> parse_enum(const std::array<EnumName<E>, N>& table,
-                                      std::string_view s) {
+constexpr std::optional<E> parse_enum(const std::array<EnumName<E>, N>& table, std::string_view s) {
   for (const EnumName<E>& e : table)
     if (e.name == s) return e.value;
   return std::nullopt;

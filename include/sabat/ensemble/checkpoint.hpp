@@ -69,12 +69,12 @@ std::filesystem::path checkpoint_path(const std::filesystem::path& output);
 //! What the bytes of a checkpoint hold: the reader behind Checkpoint's
 //! constructor (and the checkpoint fuzz target). Never throws.
 struct CheckpointScan {
-  bool header = false;          //!< a complete header whose checksum holds
-  std::uint32_t layout = 0;     //!< of the header
-  std::uint64_t hash = 0;       //!< the fingerprint in the header
-  std::string description;      //!< of the run that wrote it
-  std::size_t good = 0;         //!< bytes up to the end of the last good record
-  std::size_t count = 0;        //!< good records
+  bool header = false;       //!< a complete header whose checksum holds
+  std::uint32_t layout = 0;  //!< of the header
+  std::uint64_t hash = 0;    //!< the fingerprint in the header
+  std::string description;   //!< of the run that wrote it
+  std::size_t good = 0;      //!< bytes up to the end of the last good record
+  std::size_t count = 0;     //!< good records
   //! The good records' payloads by key, in file order.
   std::map<std::uint64_t, std::vector<std::vector<std::byte>>> records;
   //! When good < size: true when the rest is one incomplete record (a torn
@@ -144,8 +144,8 @@ class Checkpoint {
  private:
   void append(const std::vector<std::byte>& bytes);
   void lock_or_refuse(int fd);  // flock(LOCK_EX | LOCK_NB), else InputError naming the file
-  void sync_loop();    // the syncer thread: an fsync whenever one is asked for
-  void stop_syncer();  // the pending fsync done, the syncer ended
+  void sync_loop();             // the syncer thread: an fsync whenever one is asked for
+  void stop_syncer();           // the pending fsync done, the syncer ended
 
   std::filesystem::path path_;
   int fd_ = -1;

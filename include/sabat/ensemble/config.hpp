@@ -89,8 +89,8 @@ struct StatisticsConfig {
   //! (members/landing_gshhg_level); "auto" (default): the intermediate file
   //! of Debian's gmt-gshhg-low when installed, else none; "": none.
   std::string gshhg = "auto";
-  double track_step_s = 600.0;       //!< [s] track decimation
-  bool compare_with_paper = false;   //!< print the SABAT paper's numbers side by side
+  double track_step_s = 600.0;      //!< [s] track decimation
+  bool compare_with_paper = false;  //!< print the SABAT paper's numbers side by side
   //! [-] physical range of a member's launch C_d (FlightSummary::launch_cd):
   //! a member outside it flies but is rejected (not kept, not failed, the
   //! reason in its message). 0.2: a smooth sphere in the drag crisis

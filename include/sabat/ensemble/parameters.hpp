@@ -22,9 +22,9 @@
 namespace sabat::ensemble {
 
 struct ParameterInfo {
-  int id;                      //!< fixed, stream = Stream::ParameterBase + id
-  std::string_view name;       //!< flight-file key
-  std::string_view unit;       //!< unit of the value ("-" for dimensionless)
+  int id;                        //!< fixed, stream = Stream::ParameterBase + id
+  std::string_view name;         //!< flight-file key
+  std::string_view unit;         //!< unit of the value ("-" for dimensionless)
   const flight::FlightKey* key;  //!< its row of the key table (bounds, setter)
 
   //! Sets the value in a member's configuration.

@@ -79,14 +79,14 @@ std::vector<double> grid_valid_times(const PreparedEnsemble& p);
 //! One member's result slot.
 struct MemberRecord {
   std::int64_t id = 0;
-  std::int64_t date_index = -1;                 //!< into PreparedEnsemble::dates (-1: none)
-  double sounding_time_unix = flight::kUnset;   //!< [s]
-  double launch_time_unix = flight::kUnset;     //!< [s]
-  double weather_member = flight::kUnset;       //!< grid: forecast member flown (NaN: soundings)
-  double weather_cycle_unix = flight::kUnset;   //!< [s] grid: forecast cycle flown (NaN: any)
-  flight::FlightSummary summary;                //!< status and message included
-  bool failed = true;                           //!< no usable flight (input or numerical failure)
-  bool kept = false;                            //!< enters the statistics
+  std::int64_t date_index = -1;                //!< into PreparedEnsemble::dates (-1: none)
+  double sounding_time_unix = flight::kUnset;  //!< [s]
+  double launch_time_unix = flight::kUnset;    //!< [s]
+  double weather_member = flight::kUnset;      //!< grid: forecast member flown (NaN: soundings)
+  double weather_cycle_unix = flight::kUnset;  //!< [s] grid: forecast cycle flown (NaN: any)
+  flight::FlightSummary summary;               //!< status and message included
+  bool failed = true;                          //!< no usable flight (input or numerical failure)
+  bool kept = false;                           //!< enters the statistics
   //! flew, but its launch C_d is outside [statistics.launch_cd_min, launch_cd_max]:
   //! not kept, not failed; summary.message says why
   bool rejected = false;
@@ -95,7 +95,7 @@ struct MemberRecord {
   //! GSHHG level at the landing point (0 ocean, 1 land, 2 lake, 3 island in
   //! a lake, 4 pond); NaN when not on the ground or not judged.
   double landing_gshhg_level = flight::kUnset;
-  std::vector<double> sampled;                  //!< per uncertain parameter, in file order
+  std::vector<double> sampled;  //!< per uncertain parameter, in file order
 };
 
 //! The member's flight configuration (base + date + sampled values) and the
@@ -301,8 +301,8 @@ struct EnsembleStatistics {
   //! mean's stratified by the weather draw when `draw = "each"` assigned the
   //! draws, iid otherwise; the control variates are the sampled parameters.
   std::vector<ScalarErrors> scalar_errors;
-  LandingZone landing;               //!< over all non-failed members that ended on the ground
-  LandingErrors landing_errors;      //!< Monte Carlo errors of `landing`
+  LandingZone landing;           //!< over all non-failed members that ended on the ground
+  LandingErrors landing_errors;  //!< Monte Carlo errors of `landing`
   //! Of those landings, how many were judged against the shoreline
   //! (statistics.gshhg), and how many of them are on land (GSHHG level 1 or
   //! 3) and at sea (level 0; lakes are neither).

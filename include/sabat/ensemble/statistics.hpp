@@ -59,7 +59,7 @@ struct GridStats {
   //! the order-statistic 95 % interval / (2 x 1.96) (statistics_mcse.hpp),
   //! NaN when the interval runs past the members with a value.
   std::vector<std::vector<double>> percentiles_mcse;
-  std::vector<std::int64_t> n;                   //!< members with a value
+  std::vector<std::int64_t> n;  //!< members with a value
 };
 GridStats grid_stats(const std::vector<float>& values, std::size_t n_members, std::size_t n_grid,
                      const std::vector<double>& percentiles = kDefaultPercentiles);

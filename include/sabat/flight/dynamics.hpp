@@ -254,13 +254,13 @@ class BalloonRhs {
   double d_per_cbrtV_;      // sqrt(4 c_top / pi): d = sqrt(4 A_top / pi) = this V^(1/3)
   bool horizontal_ = true;  // the atmosphere depends on the position (lat, lon needed)
   GeoConverter geo_;
-  bool surface_fields_;         //!< the atmosphere knows the ground along the track
+  bool surface_fields_;          //!< the atmosphere knows the ground along the track
   bool ground_temperature_set_;  //!< thermal.ground_temperature_K given: it wins
-  bool weather_radiation_;       //!< OLR, albedo, ground T from the atmosphere (atmosphere.radiation)
-  bool fluid_acceleration_;      //!< balloon.fluid_acceleration
-  double fluid_factor_;          //!< 1 + C_add
-  double inv_sink_filter_;       //!< 1 / ballast.sink_filter_s; 0: no filter state
-  double a2_, a4_1me2_;          //!< a^2, a^4 (1 - e^2) of WGS84 (the frame's radii)
+  bool weather_radiation_;   //!< OLR, albedo, ground T from the atmosphere (atmosphere.radiation)
+  bool fluid_acceleration_;  //!< balloon.fluid_acceleration
+  double fluid_factor_;      //!< 1 + C_add
+  double inv_sink_filter_;   //!< 1 / ballast.sink_filter_s; 0: no filter state
+  double a2_, a4_1me2_;      //!< a^2, a^4 (1 - e^2) of WGS84 (the frame's radii)
   mutable long evaluations_ = 0;
   //! Where this flight's last atmosphere lookup landed (its searches start
   //! there; the values never depend on it): per flight, like evaluations_.

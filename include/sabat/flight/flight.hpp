@@ -20,8 +20,8 @@
 #include <string>
 #include <vector>
 
-#include "sabat/core/keys.hpp"
 #include "sabat/atmosphere/atmosphere.hpp"
+#include "sabat/core/keys.hpp"
 #include "sabat/flight/config.hpp"
 
 namespace sabat::flight {
@@ -61,7 +61,8 @@ enum class FlightEventKind {
 inline constexpr std::array<EnumName<FlightEventKind>, 14> kFlightEventKinds = {{
     {FlightEventKind::Launch, "launch", "the flight starts"},
     {FlightEventKind::FullInflation, "full_inflation", "the balloon fills: venting starts"},
-    {FlightEventKind::LevelOff, "level_off", "the first turning point of a balloon that has not filled: its float begins there"},
+    {FlightEventKind::LevelOff, "level_off",
+     "the first turning point of a balloon that has not filled: its float begins there"},
     {FlightEventKind::Ceiling, "ceiling", "the highest altitude"},
     {FlightEventKind::BallastStart, "ballast_start", "a ballast rule starts (value: rule index)"},
     {FlightEventKind::BallastStop, "ballast_stop", "a ballast rule stops (value: rule index)"},

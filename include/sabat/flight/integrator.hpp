@@ -52,8 +52,8 @@ struct StepResult {
 //! when <= 1.
 template <class State>
 struct ErrorNorm {
-  State atol;  //!< absolute tolerance per component (state units)
-  State rtol;  //!< relative tolerance per component [-]
+  State atol;          //!< absolute tolerance per component (state units)
+  State rtol;          //!< relative tolerance per component [-]
   int components = 0;  //!< components counted in the mean (0: all)
 
   double operator()(const State& y0, const State& y1, const State& e) const {

@@ -30,7 +30,7 @@ struct FlightState {
   bool above_terrain = true;
 
   // --- Phases.
-  bool full_reached = false;       //!< full inflation happened (float phase began)
+  bool full_reached = false;  //!< full inflation happened (float phase began)
   //! The balloon levelled off (its first ceiling turning point) before full
   //! inflation: a float phase began there (ends 1 km below it, like one begun
   //! by full inflation; a later full inflation begins the float anew).

@@ -58,8 +58,7 @@ constexpr std::array<double, (3 << kCbrtTableBits)> make_inverse_cbrt_table() {
     }
   return t;
 }
-inline constexpr std::array<double, (3 << kCbrtTableBits)> kInverseCbrt =
-    make_inverse_cbrt_table();
+inline constexpr std::array<double, (3 << kCbrtTableBits)> kInverseCbrt = make_inverse_cbrt_table();
 }  // namespace detail
 
 //! x^(1/3) for any double, below 1 ulp (see above). No allocation, no errno.
@@ -68,7 +67,7 @@ inline double cube_root(double x) {
   constexpr std::uint64_t kFraction = 0x000fffffffffffffull;
   const std::uint64_t u = std::bit_cast<std::uint64_t>(x);
   const std::uint64_t sign = u & kSign;
-  std::uint64_t a = u ^ sign;  // |x|
+  std::uint64_t a = u ^ sign;                              // |x|
   if (a >= 0x7ff0000000000000ull || a == 0) return x + x;  // NaN, +-inf, +-0
   int e = static_cast<int>(a >> 52) - 1023;
   if (e == -1023) {  // subnormal: scale by 2^54 into the normal range
@@ -79,15 +78,16 @@ inline double cube_root(double x) {
   const int k = e - 3 * q;             // 0, 1 or 2
   const std::uint64_t f = a & kFraction;
   const double m = std::bit_cast<double>(f | (static_cast<std::uint64_t>(1023 + k) << 52));
-  const double r0 = detail::kInverseCbrt[(static_cast<std::size_t>(k) << detail::kCbrtTableBits) |
-                                         static_cast<std::size_t>(f >> (52 - detail::kCbrtTableBits))];
+  const double r0 =
+      detail::kInverseCbrt[(static_cast<std::size_t>(k) << detail::kCbrtTableBits) |
+                           static_cast<std::size_t>(f >> (52 - detail::kCbrtTableBits))];
   const double d = 1.0 - m * (r0 * r0 * r0);  // step 2
   const double d2 = d * d;
   const double s = (1.0 / 3.0 + (2.0 / 9.0) * d) +
                    d2 * ((14.0 / 81.0 + (35.0 / 243.0) * d) + d2 * (91.0 / 729.0));
   const double r1 = r0 + r0 * (d * s);
   const double r2 = r1 * r1;
-  double t = m * r2;                                 // step 3
+  double t = m * r2;  // step 3
   t = t + (m - t * t * t) * (r2 * (1.0 / 3.0));
   const double scale = std::bit_cast<double>(static_cast<std::uint64_t>(1023 + q) << 52);
   return std::bit_cast<double>(std::bit_cast<std::uint64_t>(t * scale) | sign);

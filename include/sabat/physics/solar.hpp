@@ -113,7 +113,7 @@ class SunEphemeris {
   double z_min_;    //!< [-] Table::z_min
   double z_max_;    //!< [-] Table::z_max
   std::shared_ptr<const Table> table_;
-  const Node* nodes_;     //!< table_->nodes.data()
+  const Node* nodes_;    //!< table_->nodes.data()
   std::size_t n_nodes_;  //!< table_->nodes.size()
 };
 

@@ -97,14 +97,14 @@ struct ThermalParams {
   double albedo_ice_free = 0.32;  //!< [-] over ice-free ground and sea (Budyko 1969)
   double albedo_ice_T = 263.15;   //!< [K] surface temperature of the ice edge (Budyko 1969: -10 C)
   double albedo_ramp_K = 2.0;     //!< [K] half-width of the linear ramp between the two
-  double alpha = 0.012;            //!< [-] film absorptivity, visible (thin LDPE, physics.md §5)
-  double tau_vis = 0.90;           //!< [-] film transmissivity, visible (thin LDPE, physics.md §5)
-  double refl_vis = kDerived;      //!< [-] film reflectivity, visible; NaN: 1 - alpha - tau_vis
-  double eps = 0.035;              //!< [-] film emissivity = IR absorptivity (physics.md §5)
-  double tau_ir = 0.85;            //!< [-] film transmissivity, IR (physics.md §5)
-  double refl_ir = kDerived;       //!< [-] film reflectivity, IR; NaN: 1 - eps - tau_ir
-  double c_film = 1900.0;          //!< [J/(kg K)] film specific heat
-  double eps_ground = 0.95;        //!< [-] ground IR emissivity
+  double alpha = 0.012;           //!< [-] film absorptivity, visible (thin LDPE, physics.md §5)
+  double tau_vis = 0.90;          //!< [-] film transmissivity, visible (thin LDPE, physics.md §5)
+  double refl_vis = kDerived;     //!< [-] film reflectivity, visible; NaN: 1 - alpha - tau_vis
+  double eps = 0.035;             //!< [-] film emissivity = IR absorptivity (physics.md §5)
+  double tau_ir = 0.85;           //!< [-] film transmissivity, IR (physics.md §5)
+  double refl_ir = kDerived;      //!< [-] film reflectivity, IR; NaN: 1 - eps - tau_ir
+  double c_film = 1900.0;         //!< [J/(kg K)] film specific heat
+  double eps_ground = 0.95;       //!< [-] ground IR emissivity
   //! [K] ground temperature; NaN: the atmosphere's surface temperature (the
   //! caller substitutes it into ThermalInputs::T_ground).
   double ground_temperature = kDerived;
@@ -112,11 +112,11 @@ struct ThermalParams {
   //! olr_a + olr_b (T_ground - 273.15 K), by place and season from the
   //! surface temperature (Short et al. 1984, physics.md §5)
   double olr = kDerived;
-  double olr_a = 204.0;  //!< [W/m^2] OLR at a 0 C surface (Short et al. 1984)
-  double olr_b = 1.93;   //!< [W/(m^2 K)] OLR per K of surface temperature (Short et al. 1984)
-  double sky_ir_q0 = 300.0;       //!< [W/m^2] sky IR at h = 0
-  double sky_ir_slope = 0.03;     //!< [W/m^3] decrease of sky IR with altitude
-  double sky_ir_min = 20.0;       //!< [W/m^2] floor of sky IR (stratosphere, physics.md §5)
+  double olr_a = 204.0;        //!< [W/m^2] OLR at a 0 C surface (Short et al. 1984)
+  double olr_b = 1.93;         //!< [W/(m^2 K)] OLR per K of surface temperature (Short et al. 1984)
+  double sky_ir_q0 = 300.0;    //!< [W/m^2] sky IR at h = 0
+  double sky_ir_slope = 0.03;  //!< [W/m^3] decrease of sky IR with altitude
+  double sky_ir_min = 20.0;    //!< [W/m^2] floor of sky IR (stratosphere, physics.md §5)
   //! [Pa] pressure above which the floor holds; above its level the sky IR
   //! falls with the pressure, sky_ir_min p / sky_ir_p_min (physics.md §5;
   //! 1197 Pa: 30 km in the US Standard Atmosphere)
@@ -142,9 +142,9 @@ struct ThermalInputs {
   //! [-] k^2 of the sunlit spheroid (geometry.hpp sun_shape); 1: a sphere,
   //! A_top from every direction
   double aspect_sq = 1.0;
-  double S;                //!< [m^2] bubble surface
-  double d;                //!< [m] reference diameter
-  double T_ground;         //!< [K] ground temperature
+  double S;         //!< [m^2] bubble surface
+  double d;         //!< [m] reference diameter
+  double T_ground;  //!< [K] ground temperature
   //! [W/m^2] outgoing longwave radiation at the top of the atmosphere under
   //! the balloon (gridded weather). NaN: ThermalParams::olr.
   double olr = kDerived;

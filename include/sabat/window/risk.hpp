@@ -66,7 +66,7 @@ struct CandidateRisks {
   //! The risk closest to (or furthest over) its threshold; kNoDecidingRisk
   //! when every applicable risk is judged 0 (nothing stands in the way).
   std::size_t deciding = 0;
-  double margin = 0.0;       //!< max over risks of p / threshold (the ranking key)
+  double margin = 0.0;  //!< max over risks of p / threshold (the ranking key)
 };
 
 //! CandidateRisks::deciding when no risk decides: every applicable
