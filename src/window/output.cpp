@@ -410,12 +410,12 @@ void write_window_members(const io::H5Location& g, const PreparedWindow& w, cons
   g.write_int_coordinate("member", ids, "1", "member id (RNG key; the same in every candidate)");
   const io::Dims cm{"candidate", "member"};
   const Shape shape{nc, nm};
-  auto ints = [&](const char* name, const char* long_name, auto value) {
+  auto ints = [&](const char* name, const char* units, const char* long_name, auto value) {
     std::vector<std::int64_t> v(nc * nm, -1);
     for (std::size_t k = 0; k < nc; ++k)
       for (std::size_t i = 0; i < r.candidates[k].run.members.size(); ++i)
         v[k * nm + i] = value(r.candidates[k], i);
-    g.write_nd(name, v, shape, "1", long_name, cm, true);
+    g.write_nd(name, v, shape, units, long_name, cm, true);
   };
   auto strings = [&](const char* name, const char* long_name, auto value) {
     std::vector<std::string> v(nc * nm);
@@ -426,29 +426,15 @@ void write_window_members(const io::H5Location& g, const PreparedWindow& w, cons
   };
   using MR = ensemble::MemberRecord;
   using CR = CandidateResult;
-  auto rec = [](const CR& c, std::size_t i) -> const MR& { return c.run.members[i]; };
-  ints("id", "member id (RNG key; -1: padding)",
-       [&](const CR& c, std::size_t i) { return rec(c, i).id; });
-  ints("kept", "1 when the member enters the statistics",
-       [&](const CR& c, std::size_t i) -> std::int64_t { return rec(c, i).kept ? 1 : 0; });
-  ints("failed", "1 for input or numerical failure",
-       [&](const CR& c, std::size_t i) -> std::int64_t { return rec(c, i).failed ? 1 : 0; });
-  ints("rejected", "1 when the launch C_d left statistics.launch_cd_min/max",
-       [&](const CR& c, std::size_t i) -> std::int64_t { return rec(c, i).rejected ? 1 : 0; });
-  ints("status_code", ensemble::status_code_long_name(), [&](const CR& c, std::size_t i) {
-    return static_cast<std::int64_t>(rec(c, i).summary.status);
-  });
-  ints("steps", "accepted integrator steps", [&](const CR& c, std::size_t i) {
-    return static_cast<std::int64_t>(rec(c, i).summary.steps);
-  });
-  ints("rhs_evaluations", "right-hand-side evaluations of the flight",
-       [&](const CR& c, std::size_t i) {
-         return static_cast<std::int64_t>(rec(c, i).summary.rhs_evaluations);
-       });
-  strings("status", "how the flight ended",
-          [](const MR& m) { return std::string(flight::to_string(m.summary.status)); });
-  strings("message", "status message (failure reason)",
-          [](const MR& m) { return m.summary.message; });
+  // The member table's integer and string datasets (ensemble::member_columns(),
+  // as in the ensemble file), [candidate][member]; padding -1 and "".
+  for (const ensemble::MemberColumn& col : ensemble::member_columns()) {
+    if (col.integer != nullptr)
+      ints(col.name, col.units, col.long_name,
+           [&](const CR& c, std::size_t i) { return col.integer(c.run.members[i]); });
+    else
+      strings(col.name, col.long_name, [&](const MR& m) { return col.text(m); });
+  }
   std::vector<std::string> fnames, funits, flong;
   for (const ensemble::MemberField& f : ensemble::kMemberFields) {
     std::vector<double> v(nc * nm, kNaN);
@@ -470,16 +456,16 @@ void write_window_members(const io::H5Location& g, const PreparedWindow& w, cons
   g.attribute("field_units", funits);
   g.attribute("field_long_names", flong);
   // How each member fares against the mission.
-  ints("landed", "1 when on the ground with a landing point",
+  ints("landed", "1", "1 when on the ground with a landing point",
        [](const CR& c, std::size_t i) -> std::int64_t { return c.outcomes[i].landed ? 1 : 0; });
-  ints("gshhg_level",
+  ints("gshhg_level", "1",
        "GSHHG level at the landing point: 0 ocean, 1 land, 2 lake, 3 island, 4 pond, -1 no "
        "landing",
        [](const CR& c, std::size_t i) -> std::int64_t { return c.outcomes[i].gshhg_level; });
   ints(
-      "in_recovery_area", "1 when the landing counts as recovered",
+      "in_recovery_area", "1", "1 when the landing counts as recovered",
       [](const CR& c, std::size_t i) -> std::int64_t { return c.outcomes[i].in_recovery ? 1 : 0; });
-  ints("in_forbidden_zone", "1 when the landing is in a forbidden zone",
+  ints("in_forbidden_zone", "1", "1 when the landing is in a forbidden zone",
        [](const CR& c, std::size_t i) -> std::int64_t {
          return c.outcomes[i].in_forbidden ? 1 : 0;
        });
