@@ -5,12 +5,14 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <string_view>
 
 #include "sabat/core/error.hpp"
 #include "sabat/core/time.hpp"
 #include "sabat/core/version.hpp"
 #include "sabat/ensemble/rng.hpp"
 #include "sabat/ensemble/schema.hpp"
+#include "sabat/ensemble/statistics_mcse.hpp"
 #include "sabat/flight/config.hpp"
 #include "sabat/io/hdf5.hpp"
 #include "sabat/io/output_file.hpp"
@@ -314,85 +316,75 @@ void write_window_scalars(const io::H5Location& g, const PreparedWindow& w, cons
              "percentiles [candidate][scalar][percentile]", {"candidate", "scalar", "percentile"});
 }
 
+// The length of dimension `dim` of a /landing dataset for one landing zone.
+std::size_t landing_dim_length(std::string_view dim, const ensemble::LandingZone& z,
+                               const std::vector<double>& values) {
+  const auto cells = [](const std::vector<double>& edges) {
+    return edges.empty() ? std::size_t{0} : edges.size() - 1;
+  };
+  if (dim == "grid_north") return cells(z.north_edges_km);
+  if (dim == "grid_east") return cells(z.east_edges_km);
+  if (dim == "axis" || dim == "axis2") return 2;
+  return values.size();  // ellipse, cep_bound, landing, the grid edges
+}
+
+// The ensemble file's /landing (ensemble::landing_datasets(), the same rows)
+// with the dimension `candidate` first: each candidate's values, NaN padded
+// to the widest candidate in every other dimension. The coordinates of the
+// ensemble file (ellipse, the cell centres) are left out: each candidate's
+// grid has its own edges.
 void write_window_landing(const io::H5Location& g, const WindowResult& r) {
   const std::size_t nc = r.candidates.size();
   candidate_coordinate(g, nc);
   candidate_times(g, r);
-  std::vector<double> n, mla, mlo, cep50, cep90, cell, cov;
-  Stack<double> ks, a, b, az, east, north, ee, ne, prob;
-  std::size_t n_north = 0, n_east = 0;
-  for (const CandidateResult& c : r.candidates) {
-    const ensemble::LandingZone& z = c.statistics.landing;
-    n.push_back(static_cast<double>(z.n));
-    mla.push_back(z.mean_lat_deg);
-    mlo.push_back(z.mean_lon_deg);
-    cep50.push_back(z.cep50_km);
-    cep90.push_back(z.cep90_km);
-    cell.push_back(z.cell_km);
-    cov.insert(cov.end(), {z.cov_ee_km2, z.cov_en_km2, z.cov_en_km2, z.cov_nn_km2});
-    ks.rows.emplace_back();
-    a.rows.emplace_back();
-    b.rows.emplace_back();
-    az.rows.emplace_back();
-    for (const ensemble::Ellipse& e : z.ellipses) {
-      ks.rows.back().push_back(e.sigma);
-      a.rows.back().push_back(e.semi_major_km);
-      b.rows.back().push_back(e.semi_minor_km);
-      az.rows.back().push_back(e.azimuth_deg);
+  std::vector<ensemble::LandingErrors> errors;
+  for (const CandidateResult& c : r.candidates)
+    errors.push_back(ensemble::landing_errors(c.statistics.landing));
+  for (const ensemble::LandingDataset& d : ensemble::landing_datasets()) {
+    if (d.coordinate) continue;
+    if (d.scalar != nullptr) {
+      std::vector<double> v;
+      for (std::size_t k = 0; k < nc; ++k)
+        v.push_back(d.scalar(ensemble::LandingView{r.candidates[k].statistics.landing, errors[k]}));
+      g.write(d.name, v, d.units, d.long_name, {"candidate"});
+      continue;
     }
-    east.rows.push_back(z.east_km);
-    north.rows.push_back(z.north_km);
-    ee.rows.push_back(z.east_edges_km);
-    ne.rows.push_back(z.north_edges_km);
-    n_east = std::max(n_east, z.east_edges_km.empty() ? 0 : z.east_edges_km.size() - 1);
-    n_north = std::max(n_north, z.north_edges_km.empty() ? 0 : z.north_edges_km.size() - 1);
+    io::Dims dims{"candidate"};
+    for (std::string_view rest = d.dims; !rest.empty();) {
+      const std::size_t comma = rest.find(',');
+      dims.emplace_back(rest.substr(0, comma));
+      rest = comma == std::string_view::npos ? std::string_view() : rest.substr(comma + 2);
+    }
+    // Each candidate's values and lengths, then the widest length per dimension.
+    std::vector<std::vector<double>> values(nc);
+    std::vector<std::vector<std::size_t>> lengths(nc);
+    std::vector<std::size_t> shape(dims.size(), 0);
+    shape[0] = nc;
+    for (std::size_t k = 0; k < nc; ++k) {
+      const ensemble::LandingZone& z = r.candidates[k].statistics.landing;
+      values[k] = d.values(ensemble::LandingView{z, errors[k]});
+      for (std::size_t j = 1; j < dims.size(); ++j) {
+        lengths[k].push_back(landing_dim_length(dims[j], z, values[k]));
+        shape[j] = std::max(shape[j], lengths[k].back());
+      }
+    }
+    std::size_t row = 1;
+    for (std::size_t j = 1; j < shape.size(); ++j) row *= shape[j];
+    std::vector<double> flat(nc * row, kNaN);
+    for (std::size_t k = 0; k < nc; ++k) {
+      if (shape.size() == 2) {
+        std::copy(values[k].begin(), values[k].end(), flat.begin() + static_cast<long>(k * row));
+        continue;
+      }
+      const std::size_t n1 = lengths[k][1];  // [d1][d2] of this candidate into the widest d2
+      for (std::size_t i = 0; i < values[k].size(); ++i)
+        flat[k * row + (i / n1) * shape[2] + i % n1] = values[k][i];
+    }
+    g.write_nd(d.name, flat, shape, d.units,
+               std::string(d.long_name) + " (per candidate, NaN padded to the widest)", dims, true);
   }
-  // The probability grids, each padded with NaN to the widest [north][east].
-  std::vector<double> pg(nc * n_north * n_east, kNaN);
-  for (std::size_t i = 0; i < nc; ++i) {
-    const ensemble::LandingZone& z = r.candidates[i].statistics.landing;
-    const std::size_t e = z.east_edges_km.empty() ? 0 : z.east_edges_km.size() - 1;
-    const std::size_t nn = z.north_edges_km.empty() ? 0 : z.north_edges_km.size() - 1;
-    for (std::size_t j = 0; j < nn; ++j)
-      for (std::size_t k = 0; k < e; ++k)
-        pg[(i * n_north + j) * n_east + k] = z.probability[j * e + k];
-  }
-  const io::Dims cand{"candidate"};
-  g.write("n", n, "1", "non-failed members that ended on the ground (landed or cut down)", cand);
-  g.write("mean_lat_deg", mla, "degrees_north", "mean landing point, latitude (WGS84)", cand);
-  g.write("mean_lon_deg", mlo, "degrees_east", "mean landing point, longitude (WGS84)", cand);
   g.attribute_of("mean_lat_deg", "standard_name", "latitude");
   g.attribute_of("mean_lon_deg", "standard_name", "longitude");
-  g.write("cep50_km", cep50, "km", "median geodesic distance from the mean point", cand);
-  g.write("cep90_km", cep90, "km", "90th percentile distance from the mean point", cand);
-  g.write("cell_km", cell, "km", "probability grid cell size", cand);
-  g.write_nd("covariance_km2", cov, {nc, 2, 2}, "km^2",
-             "covariance of (east, north) in the azimuthal equidistant frame at the mean",
-             {"candidate", "axis", "axis2"});
-  const std::size_t ne_ = ks.width();
-  const io::Dims ce{"candidate", "ellipse"};
-  g.write_nd("ellipse_sigma", ks.flat(ne_, kNaN), {nc, ne_}, "1",
-             "k of the k-sigma ellipses (Mahalanobis distance)", ce);
-  g.write_nd("ellipse_semi_major_km", a.flat(ne_, kNaN), {nc, ne_}, "km",
-             "semi-major axis of each ellipse", ce);
-  g.write_nd("ellipse_semi_minor_km", b.flat(ne_, kNaN), {nc, ne_}, "km",
-             "semi-minor axis of each ellipse", ce);
-  g.write_nd("ellipse_azimuth_deg", az.flat(ne_, kNaN), {nc, ne_}, "degree",
-             "major-axis azimuth, clockwise from north, in [0, 180)", ce);
-  const std::size_t nl = east.width();
-  const io::Dims cl{"candidate", "landing"};
-  g.write_nd("east_km", east.flat(nl, kNaN), {nc, nl}, "km",
-             "each landing, east of the mean point (NaN padded to the most landings)", cl, true);
-  g.write_nd("north_km", north.flat(nl, kNaN), {nc, nl}, "km",
-             "each landing, north of the mean point (NaN padded)", cl, true);
-  g.write_nd("grid_east_edges_km", ee.flat(n_east + 1, kNaN), {nc, n_east + 1}, "km",
-             "cell edges, east (NaN padded)", {"candidate", "grid_east_edge"}, true);
-  g.write_nd("grid_north_edges_km", ne.flat(n_north + 1, kNaN), {nc, n_north + 1}, "km",
-             "cell edges, north (NaN padded)", {"candidate", "grid_north_edge"}, true);
-  g.write_nd("probability", pg, {nc, n_north, n_east}, "1",
-             "fraction of the landings in each cell [candidate][north][east] (NaN padded: each "
-             "candidate's grid has its own edges)",
-             {"candidate", "grid_north", "grid_east"}, true);
 }
 
 // Long function: a table: the /members datasets of docs/output-window.md, one call each
