@@ -702,492 +702,645 @@ void final_position(const ensemble::EnsembleConfig& c, TrackResult& res) {
   res.float_duration_s = weighted_summary(fd, res.weight);
 }
 
+// The data-tempering phases (docs/tracking.md, "The sampler"): horizons
+// t_now 2^(m - M), m = 1 .. M - 1, each with fixes after the one before,
+// then all the fixes; a single phase when temperatures are in the
+// likelihood (their terms are of the whole flight).
+std::vector<double> phase_horizons(const std::vector<Obs>& obs, double t_now, int phases) {
+  std::vector<double> horizons;
+  for (int m = 1; m < phases; ++m) {
+    const double h = t_now * std::ldexp(1.0, m - phases);
+    const double prev =
+        horizons.empty() ? -std::numeric_limits<double>::infinity() : horizons.back();
+    if (std::any_of(obs.begin(), obs.end(),
+                    [&](const Obs& o) { return o.t_s > prev && o.t_s <= h; }))
+      horizons.push_back(h);
+  }
+  horizons.push_back(std::numeric_limits<double>::infinity());
+  return horizons;
+}
+
+//! The stage flights: to now (and a grid step), positions every grid step.
+PreparedEnsemble stage_ensemble(const PreparedEnsemble& prepared, double t_now) {
+  PreparedEnsemble ps = prepared;
+  const double gstep = prepared.config.statistics.grid_step_s;
+  ps.grid_t_s = uniform_grid(t_now + gstep, gstep);
+  ps.track_t_s = ps.grid_t_s;
+  return ps;
+}
+
+//! A Gaussian fitted to particles' free scores.
+struct Fit {
+  Eigen::VectorXd mean;
+  Eigen::MatrixXd chol;  // lower, of the (inflated) covariance
+};
+
+//! The Gaussian of the free scores fidx of the particles that `use` selects:
+//! variances clamped to [0.02^2, 1], correlations to +-corr_limit, the
+//! covariance then scaled by inflation^2; the diagonal's square root when
+//! it is not positive definite.
+template <class Use>
+Fit fit_gaussian(const std::vector<Particle>& parts, const std::vector<std::size_t>& fidx,
+                 Use&& use, double corr_limit, double inflation) {
+  const auto nf = static_cast<Eigen::Index>(fidx.size());
+  Fit f;
+  f.mean = Eigen::VectorXd::Zero(nf);
+  double cnt = 0.0;
+  for (const Particle& p : parts)
+    if (use(p)) {
+      cnt += 1.0;
+      for (Eigen::Index a = 0; a < nf; ++a) f.mean[a] += p.z[fidx[static_cast<std::size_t>(a)]];
+    }
+  f.mean /= cnt;
+  Eigen::MatrixXd cov = Eigen::MatrixXd::Zero(nf, nf);
+  for (const Particle& p : parts)
+    if (use(p))
+      for (Eigen::Index a = 0; a < nf; ++a)
+        for (Eigen::Index b = 0; b < nf; ++b)
+          cov(a, b) += (p.z[fidx[static_cast<std::size_t>(a)]] - f.mean[a]) *
+                       (p.z[fidx[static_cast<std::size_t>(b)]] - f.mean[b]);
+  cov /= cnt;
+  for (Eigen::Index a = 0; a < nf; ++a) cov(a, a) = std::clamp(cov(a, a), 0.0004, 1.0);
+  for (Eigen::Index a = 0; a < nf; ++a)
+    for (Eigen::Index b = 0; b < nf; ++b)
+      if (a != b)
+        cov(a, b) = std::clamp(cov(a, b), -corr_limit * std::sqrt(cov(a, a) * cov(b, b)),
+                               corr_limit * std::sqrt(cov(a, a) * cov(b, b)));
+  if (inflation != 1.0) cov *= inflation * inflation;
+  Eigen::LLT<Eigen::MatrixXd> llt(cov);
+  if (llt.info() != Eigen::Success) {  // not positive definite: the diagonal
+    f.chol = Eigen::MatrixXd::Zero(nf, nf);
+    for (Eigen::Index a = 0; a < nf; ++a) f.chol(a, a) = std::sqrt(cov(a, a));
+  } else {
+    f.chol = llt.matrixL();
+  }
+  return f;
+}
+
+//! log q(z) of fit f on the free scores fidx (its normal density, up to
+//! (2 pi)^(-d/2)).
+double log_q(const Fit& f, const std::vector<std::size_t>& fidx, const std::vector<double>& z) {
+  const auto nf = static_cast<Eigen::Index>(fidx.size());
+  Eigen::VectorXd r(nf);
+  for (Eigen::Index a = 0; a < nf; ++a) r[a] = z[fidx[static_cast<std::size_t>(a)]] - f.mean[a];
+  const Eigen::VectorXd y = f.chol.triangularView<Eigen::Lower>().solve(r);
+  double log_det = 0.0;
+  for (Eigen::Index a = 0; a < nf; ++a) log_det += std::log(f.chol(a, a));
+  return -0.5 * y.squaredNorm() - log_det;
+}
+
+//! The move kernels of one Metropolis-Hastings move, fitted to the
+//! population before it (and fixed during it).
+struct Kernels {
+  std::vector<double> sd;         // the random walk's step per free score
+  double scale = 1.0;             // the random walk's overall step
+  std::vector<std::size_t> fidx;  // the free scores
+  Eigen::MatrixXd chol;           // the particles' covariance (covariance_proposal)
+  bool independent = false;       // the independent proposal is on
+  std::vector<Fit> fits;          // per weather draw, then one of all particles
+  std::vector<int> fit_of;        // the fit of each weather draw
+  std::vector<double> q_date;     // the independent proposal's weather-draw probabilities
+};
+
+//! The proposals of one move.
+struct Proposals {
+  std::vector<Particle> prop;
+  std::vector<double> log_q_ratio;  // log q(x) - log q(x') of independent moves
+  std::vector<char> random_walk;    // the proposals that are random-walk steps
+};
+
+//! The tempered sampler (docs/tracking.md, "The sampler"): the particle
+//! arrays and the state of the phases and stages, one member per step.
+class Sampler {
+ public:
+  Sampler(const PreparedEnsemble& prepared, const std::vector<Obs>& obs, const TrackOptions& opt,
+          TrackResult& res);
+  Sampler(const Sampler&) = delete;
+  Sampler& operator=(const Sampler&) = delete;
+  void draw_initial();
+  void fly_all();
+  void run_stages();
+  void assemble_result();
+
+ private:
+  Window window_of(std::size_t ph) const;
+  double end_of(std::size_t ph) const { return std::min(horizons_[ph], t_now_) + gstep_; }
+  void count_work(const EnsembleRun& r);
+  void next_phase();
+  bool last_phase() const { return phase_ + 1 == horizons_.size(); }
+  StageInfo reweight();
+  void resample(double ess);
+  double move_stage();
+  double move(int mv, std::size_t& accepted, std::size_t& proposed);
+  Kernels fit_kernels() const;
+  void fit_covariance(Kernels& k) const;
+  void fit_independent(Kernels& k) const;
+  Proposals propose(int mv, const Kernels& k) const;
+  void propose_independent(std::size_t j, int mv, const Kernels& k, Proposals& pr) const;
+  void propose_random_walk(std::size_t j, int mv, const Kernels& k, Proposals& pr) const;
+  double log_accept(const Proposals& pr, std::size_t j, double pd, double pc) const;
+
+  const PreparedEnsemble& prepared_;
+  const ensemble::EnsembleConfig& c_;
+  const std::vector<Obs>& obs_;
+  const TrackOptions& opt_;
+  TrackResult& res_;
+  std::size_t n_;
+  double t_now_;
+  double gstep_;
+  PreparedEnsemble ps_;  // stage_ensemble's
+  Groups g_;
+  std::size_t ng_;
+  std::uint64_t nd_;
+  EarlyRejection early_;
+  ThermalTerms thermal_;
+  std::vector<double> horizons_;
+  std::size_t phase_ = 0;
+  Window win_;
+  double stage_end_;
+  std::vector<Particle> parts_;
+  std::vector<double> prior_values_;  // [particle][parameter]
+  // chi2: the tempered sum of each particle (the window's), done: the sum
+  // of the fixes before the window (counted in full).
+  std::vector<double> chi2_, done_;
+  std::vector<double> logw_;
+  double phi_ = 0.0;
+  double target_;
+  int stage_ = 0;
+  double step_factor_ = 1.0;
+};
+
+Sampler::Sampler(const PreparedEnsemble& prepared, const std::vector<Obs>& obs,
+                 const TrackOptions& opt, TrackResult& res)
+    : prepared_(prepared),
+      c_(prepared.config),
+      obs_(obs),
+      opt_(opt),
+      res_(res),
+      n_(static_cast<std::size_t>(prepared.config.members)),
+      t_now_(obs.back().t_s),
+      gstep_(prepared.config.statistics.grid_step_s),
+      ps_(stage_ensemble(prepared, obs.back().t_s)),
+      g_(make_groups(prepared.config)),
+      ng_(g_.members.size()),
+      nd_(prepared.dates.size()),
+      early_(ps_, obs, opt.noise, n_),
+      thermal_(obs, opt.noise, n_),
+      horizons_(phase_horizons(obs, t_now_, thermal_.active() ? 1 : opt.data_phases)),
+      win_(window_of(0)),
+      stage_end_(end_of(0)),
+      logw_(n_, 0.0),
+      target_(opt.ess_fraction * static_cast<double>(n_)) {
+  res_.groups = g_.members;
+  early_.set_window(win_);
+}
+
+Window Sampler::window_of(std::size_t ph) const {
+  Window w;
+  if (ph > 0) w.before = horizons_[ph - 1];
+  w.until = horizons_[ph];
+  return w;
+}
+
+// Stage 0: the ensemble's own members (their dates and uniforms).
+void Sampler::draw_initial() {
+  parts_.resize(n_);
+  const auto nd = static_cast<std::uint64_t>(nd_);
+  for (std::size_t j = 0; j < n_; ++j) {
+    const MemberRng rng(c_.seed, j);
+    // The member's own weather draw (member_config decides it first; a
+    // sampled value out of bounds throws after it, and then fails the
+    // particle's flight with the same message).
+    std::int64_t di = -1;
+    try {
+      ensemble::member_config(prepared_, static_cast<std::int64_t>(j), &di, nullptr);
+    } catch (const InputError&) {
+    }
+    parts_[j].date_index = di >= 0 ? static_cast<std::size_t>(di) : j % nd;
+    parts_[j].z.resize(ng_);
+    for (std::size_t k = 0; k < ng_; ++k)
+      parts_[j].z[k] = std::clamp(ensemble::normal_quantile(rng.uniform(
+                                      static_cast<std::uint64_t>(ensemble::Stream::ParameterBase) +
+                                      static_cast<std::uint64_t>(g_.stream_id[k]))),
+                                  -kZMax, kZMax);
+  }
+  for (const Particle& p : parts_) {
+    const auto xs = values_of(c_, g_, p);
+    prior_values_.insert(prior_values_.end(), xs.begin(), xs.end());
+  }
+}
+
+void Sampler::count_work(const EnsembleRun& r) {
+  res_.flights += static_cast<int>(r.members.size());
+  long long w = 0;
+  for (const ensemble::MemberRecord& m : r.members) w += m.summary.rhs_evaluations;
+  res_.rhs_evaluations += w;
+}
+
+// Flies the particles to stage_end: each distinct particle once (the
+// copies of a resampling fly the same flight; the slot does not enter it).
+void Sampler::fly_all() {
+  std::vector<std::size_t> of(n_);
+  std::vector<Particle> uniq;
+  {
+    std::map<std::pair<std::size_t, std::vector<double>>, std::size_t> seen;
+    for (std::size_t j = 0; j < n_; ++j) {
+      const auto [it, fresh] =
+          seen.emplace(std::make_pair(parts_[j].date_index, parts_[j].z), uniq.size());
+      if (fresh) uniq.push_back(parts_[j]);
+      of[j] = it->second;
+    }
+  }
+  if (thermal_.active() || uniq.size() == n_) {
+    const EnsembleRun r0 =
+        fly(ps_, parts_, g_, stage_end_, opt_.threads, kNoValue, nullptr, &thermal_);
+    count_work(r0);
+    chi2_ = chi2_of(r0, ps_, obs_, opt_.noise, nullptr, &thermal_, win_, &done_);
+  } else {
+    PreparedEnsemble pu = ps_;
+    pu.config.members = static_cast<std::int64_t>(uniq.size());
+    const EnsembleRun r0 = fly(pu, uniq, g_, stage_end_, opt_.threads);
+    count_work(r0);
+    std::vector<double> ud;
+    const std::vector<double> uc = chi2_of(r0, pu, obs_, opt_.noise, nullptr, nullptr, win_, &ud);
+    chi2_.resize(n_);
+    done_.resize(n_);
+    for (std::size_t j = 0; j < n_; ++j) {
+      chi2_[j] = uc[of[j]];
+      done_[j] = ud[of[j]];
+    }
+  }
+  for (std::size_t j = 0; j < n_; ++j)
+    if (!std::isfinite(chi2_[j]) || !std::isfinite(done_[j]))
+      logw_[j] = -std::numeric_limits<double>::infinity();
+}
+
+// The next phase: its window, every particle flown to its horizon (the
+// weights carry over: the target is the same, phi = 0 on the new fixes).
+void Sampler::next_phase() {
+  ++phase_;
+  win_ = window_of(phase_);
+  stage_end_ = end_of(phase_);
+  early_.set_window(win_);
+  fly_all();
+  phi_ = 0.0;
+}
+
+// The stages of every phase: reweighting to the next temperature, then
+// (below the target ESS) resampling and moves.
+void Sampler::run_stages() {
+  for (;;) {
+    StageInfo si = reweight();
+    if (phi_ >= 1.0 && si.ess >= target_) {
+      res_.stages.push_back(si);
+      if (last_phase()) break;
+      next_phase();
+      continue;
+    }
+    if (stage_ > opt_.max_stages) {
+      res_.stages.push_back(si);
+      res_.warnings.push_back(fmt::format(
+          "the tempering stopped at phi = {:.3g} after {} stages (max_stages): the weights "
+          "are those of the tempered likelihood L^phi, wider than the posterior{}",
+          phi_, opt_.max_stages,
+          last_phase() ? std::string()
+                       : fmt::format(", and of the fixes up to {:.0f} s after launch only",
+                                     horizons_[phase_])));
+      break;
+    }
+    resample(si.ess);
+    si.acceptance = move_stage();
+    res_.stages.push_back(si);
+    if (phi_ >= 1.0) {  // moved at phi = 1 (its ESS was below the target)
+      if (last_phase()) break;
+      next_phase();
+    }
+  }
+}
+
+// A stage's next temperature: the largest phi keeping the ESS at the
+// target (bisection), its weights, and the stage counted.
+StageInfo Sampler::reweight() {
+  auto ess_at = [&](double ph) {
+    std::vector<double> lw(n_);
+    for (std::size_t j = 0; j < n_; ++j) lw[j] = logw_[j] - 0.5 * (ph - phi_) * chi2_[j];
+    return ess_of(lw);
+  };
+  double next = 1.0;
+  if (ess_at(1.0) < target_) {
+    double lo = phi_, hi = 1.0;
+    for (int it = 0; it < 60; ++it) {
+      const double mid = 0.5 * (lo + hi);
+      (ess_at(mid) >= target_ ? lo : hi) = mid;
+    }
+    next = std::max(lo, phi_ + 1e-12);
+  }
+  for (std::size_t j = 0; j < n_; ++j) logw_[j] -= 0.5 * (next - phi_) * chi2_[j];
+  phi_ = std::min(1.0, next);
+  StageInfo si;
+  si.phi = phi_;
+  si.ess = ess_of(logw_);
+  si.acceptance = kNoValue;
+  si.horizon_s = std::min(horizons_[phase_], t_now_);
+  ++stage_;
+  return si;
+}
+
+// Systematic resampling.
+void Sampler::resample(double ess) {
+  const std::vector<double> w = normalise(logw_);
+  if (!(ess > 0.0))
+    throw RunError("every particle failed or has zero likelihood: nothing to resample");
+  const double u0 = MemberRng(c_.seed, 0).uniform(3000000u + static_cast<std::uint64_t>(stage_));
+  std::vector<Particle> np(n_);
+  std::vector<double> nchi2(n_), ndone(n_);
+  {
+    double cum = w[0];
+    std::size_t i = 0;
+    for (std::size_t j = 0; j < n_; ++j) {
+      const double u = (static_cast<double>(j) + u0) / static_cast<double>(n_);
+      while (u > cum && i + 1 < n_) cum += w[++i];
+      np[j] = parts_[i];
+      nchi2[j] = chi2_[i];
+      ndone[j] = done_[i];
+    }
+  }
+  parts_ = std::move(np);
+  chi2_ = std::move(nchi2);
+  done_ = std::move(ndone);
+  std::fill(logw_.begin(), logw_.end(), 0.0);
+}
+
+// Metropolis-Hastings moves at phi: at least moves_per_stage, and until
+// moves_per_particle moves per particle (at most max_moves_per_stage);
+// the acceptance rate of them all.
+double Sampler::move_stage() {
+  std::size_t accepted = 0, proposed = 0;
+  double moved = 0.0;  // sum of the moves' acceptance rates: moves per particle
+  for (int mv = 0; mv < opt_.max_moves_per_stage &&
+                   (mv < opt_.moves_per_stage || moved < opt_.moves_per_particle);
+       ++mv)
+    moved += move(mv, accepted, proposed);
+  return static_cast<double>(accepted) / static_cast<double>(proposed);
+}
+
+// One move: the kernels fitted, each particle's proposal flown (abandoned
+// early when certainly rejected) and accepted or not, the random walk's
+// step adapted; the move's acceptance rate.
+double Sampler::move(int mv, std::size_t& accepted, std::size_t& proposed) {
+  const Kernels k = fit_kernels();
+  const Proposals pr = propose(mv, k);
+  std::vector<double> log_u(n_);
+  for (std::size_t j = 0; j < n_; ++j) {
+    log_u[j] = std::log(MemberRng(c_.seed, j).uniform(stage_stream(stage_, mv, 2)));
+    if (opt_.early_rejection)
+      early_.arm(j, log_u[j],
+                 [this, &pr, j](double pd, double pc) { return log_accept(pr, j, pd, pc); });
+  }
+  const EnsembleRun prun = fly(ps_, pr.prop, g_, stage_end_, opt_.threads, kNoValue,
+                               opt_.early_rejection ? &early_ : nullptr, &thermal_);
+  std::vector<char> abandoned(n_, 0);
+  for (std::size_t j = 0; j < n_; ++j)
+    abandoned[j] = opt_.early_rejection && early_.rejected(j) ? 1 : 0;
+  std::vector<double> pdone;
+  const std::vector<double> pchi2 =
+      chi2_of(prun, ps_, obs_, opt_.noise, &abandoned, &thermal_, win_, &pdone);
+  count_work(prun);
+  for (std::size_t j = 0; j < n_; ++j) res_.flights_rejected_early += abandoned[j];
+  std::size_t acc_move = 0, rw_proposed = 0, rw_accepted = 0;
+  for (std::size_t j = 0; j < n_; ++j) {
+    double log_a = log_accept(pr, j, pdone[j], pchi2[j]);
+    if (!std::isfinite(pchi2[j]) || !std::isfinite(pdone[j]))
+      log_a = -std::numeric_limits<double>::infinity();
+    ++proposed;
+    rw_proposed += pr.random_walk[j] ? 1u : 0u;
+    if (log_u[j] < log_a) {
+      parts_[j] = pr.prop[j];
+      chi2_[j] = pchi2[j];
+      done_[j] = pdone[j];
+      ++accepted;
+      ++acc_move;
+      rw_accepted += pr.random_walk[j] ? 1u : 0u;
+    }
+  }
+  // The step follows the acceptance (Roberts & Rosenthal 2001: ~0.23 is
+  // efficient for a random walk in several dimensions): with independent
+  // moves, the random walk's own.
+  const double a = static_cast<double>(acc_move) / static_cast<double>(n_);
+  const double a_rw = !k.independent ? a
+                      : rw_proposed > 0
+                          ? static_cast<double>(rw_accepted) / static_cast<double>(rw_proposed)
+                          : 0.25;
+  if (a_rw < 0.15) step_factor_ = std::max(0.05, step_factor_ * 0.6);
+  if (a_rw > 0.4) step_factor_ = std::min(2.0, step_factor_ * 1.5);
+  return a;
+}
+
+// The kernels of a move: the random walk's steps per score, the
+// covariance factor, the independent proposal's fits.
+Kernels Sampler::fit_kernels() const {
+  Kernels k;
+  k.sd.assign(ng_, 0.0);
+  std::size_t n_free = 0;
+  for (std::size_t i = 0; i < ng_; ++i) {
+    if (!g_.free[i]) continue;
+    ++n_free;
+    double m1 = 0.0, m2 = 0.0;
+    for (const Particle& p : parts_) m1 += p.z[i];
+    m1 /= static_cast<double>(n_);
+    for (const Particle& p : parts_) m2 += (p.z[i] - m1) * (p.z[i] - m1);
+    k.sd[i] = std::clamp(std::sqrt(m2 / static_cast<double>(n_)), 0.02, 1.0);
+  }
+  k.scale = step_factor_ * 2.38 / std::sqrt(static_cast<double>(std::max<std::size_t>(n_free, 1)));
+  for (std::size_t i = 0; i < ng_; ++i)
+    if (g_.free[i]) k.fidx.push_back(i);
+  fit_covariance(k);
+  fit_independent(k);
+  return k;
+}
+
+// The particles' covariance of the free scores (Cholesky factor L): the
+// random walk z' = z + scale L e follows the posterior's correlations (free
+// lift against drag, mass against volume), which a step per score does not
+// (Chopin 2002; South, Pettitt & Drovandi 2019). The variances are floored
+// at 0.02^2 as the steps per score.
+void Sampler::fit_covariance(Kernels& k) const {
+  if (!opt_.covariance_proposal || k.fidx.empty()) return;
+  k.chol = fit_gaussian(
+               parts_, k.fidx, [](const Particle&) { return true; }, 0.999, 1.0)
+               .chol;
+}
+
+// The independent proposal (South, Pettitt & Drovandi 2019): z' drawn from
+// a Gaussian fitted to the particles of the same weather draw (mean m_d,
+// covariance C_d inflated by kIndependentInflation^2; all particles' when
+// fewer than kIndependentMin share it), whatever z is; its density q enters
+// the acceptance, q(z) / q(z'). The fit depends on the population only,
+// fixed during the move, and the weather draw is unchanged: the kernel
+// leaves the tempered posterior invariant.
+void Sampler::fit_independent(Kernels& k) const {
+  k.fit_of.assign(nd_, -1);
+  // (fewer particles than kIndependentMin, or 4 per free score, fit no
+  // proposal worth the name: the random walk alone)
+  const std::size_t fit_min = std::max<std::size_t>(kIndependentMin, 4 * k.fidx.size());
+  k.independent = opt_.independent_move_probability > 0.0 && !k.fidx.empty() && n_ >= fit_min;
+  if (k.independent) {
+    std::vector<std::size_t> count(nd_, 0);
+    for (const Particle& p : parts_) ++count[p.date_index];
+    for (std::size_t d = 0; d < nd_; ++d)
+      if (count[d] >= fit_min) {
+        k.fit_of[d] = static_cast<int>(k.fits.size());
+        k.fits.push_back(fit_gaussian(
+            parts_, k.fidx, [d](const Particle& p) { return p.date_index == d; }, 0.99,
+            kIndependentInflation));
+      }
+    const int all = static_cast<int>(k.fits.size());
+    k.fits.push_back(fit_gaussian(
+        parts_, k.fidx, [](const Particle&) { return true; }, 0.99, kIndependentInflation));
+    for (int& f : k.fit_of)
+      if (f < 0) f = all;
+  }
+  // The weather draw of an independent proposal: from the particles'
+  // frequencies of the draws, mixed with kIndependentUniform of uniform
+  // (so that every draw can come back).
+  k.q_date.assign(nd_, 1.0 / static_cast<double>(nd_));
+  if (k.independent) {
+    for (double& q : k.q_date) q *= kIndependentUniform;
+    for (const Particle& p : parts_)
+      k.q_date[p.date_index] += (1.0 - kIndependentUniform) / static_cast<double>(n_);
+  }
+}
+
+// Each particle's proposal: a weather move (another draw, the same
+// scores), an independent proposal or a random-walk step.
+Proposals Sampler::propose(int mv, const Kernels& k) const {
+  Proposals pr;
+  pr.prop = parts_;
+  pr.log_q_ratio.assign(n_, 0.0);
+  pr.random_walk.assign(n_, 0);
+  for (std::size_t j = 0; j < n_; ++j) {
+    const MemberRng rng(c_.seed, j);
+    const double kind = rng.uniform(stage_stream(stage_, mv, 0));
+    const bool weather = nd_ > 1 && kind < opt_.weather_move_probability;
+    if (weather) {
+      pr.prop[j].date_index =
+          static_cast<std::size_t>(rng.index(stage_stream(stage_, mv, 1), nd_, ng_));
+    } else if (k.independent &&
+               kind < opt_.weather_move_probability + opt_.independent_move_probability) {
+      propose_independent(j, mv, k, pr);
+    } else {
+      pr.random_walk[j] = 1;
+      propose_random_walk(j, mv, k, pr);
+    }
+  }
+  return pr;
+}
+
+// The independent proposal of particle j: a weather draw from q_date, the
+// scores from that draw's fit.
+void Sampler::propose_independent(std::size_t j, int mv, const Kernels& k, Proposals& pr) const {
+  const MemberRng rng(c_.seed, j);
+  const double ud = rng.uniform(stage_stream(stage_, mv, 3));
+  std::size_t d = 0;
+  for (double cum = k.q_date[0]; d + 1 < nd_ && ud >= cum; cum += k.q_date[++d]) {
+  }
+  pr.prop[j].date_index = d;
+  const std::size_t d0 = parts_[j].date_index;
+  const Fit& f0 = k.fits[static_cast<std::size_t>(k.fit_of[d0])];
+  const Fit& f = k.fits[static_cast<std::size_t>(k.fit_of[d])];
+  const auto nf = static_cast<Eigen::Index>(k.fidx.size());
+  Eigen::VectorXd eps(nf);
+  for (Eigen::Index a = 0; a < nf; ++a)
+    eps[a] = rng.normal(stage_stream(stage_, mv, 1), k.fidx[static_cast<std::size_t>(a)]);
+  const Eigen::VectorXd zn = f.mean + f.chol * eps;
+  for (Eigen::Index a = 0; a < nf; ++a)
+    pr.prop[j].z[k.fidx[static_cast<std::size_t>(a)]] = std::clamp(zn[a], -kZMax, kZMax);
+  pr.log_q_ratio[j] = std::log(k.q_date[d0]) + log_q(f0, k.fidx, parts_[j].z) -
+                      std::log(k.q_date[d]) - log_q(f, k.fidx, pr.prop[j].z);
+}
+
+// The random-walk step of particle j: along the covariance factor when
+// there is one, else a step per free score.
+void Sampler::propose_random_walk(std::size_t j, int mv, const Kernels& k, Proposals& pr) const {
+  const MemberRng rng(c_.seed, j);
+  if (k.chol.size() > 0) {
+    const auto nf = static_cast<Eigen::Index>(k.fidx.size());
+    Eigen::VectorXd eps(nf);
+    for (Eigen::Index a = 0; a < nf; ++a)
+      eps[a] = rng.normal(stage_stream(stage_, mv, 1), k.fidx[static_cast<std::size_t>(a)]);
+    for (Eigen::Index a = 0; a < nf; ++a) {
+      double dz = 0.0;
+      for (Eigen::Index b = 0; b <= a; ++b) dz += k.chol(a, b) * eps[b];
+      const std::size_t i = k.fidx[static_cast<std::size_t>(a)];
+      pr.prop[j].z[i] = std::clamp(parts_[j].z[i] + k.scale * dz, -kZMax, kZMax);
+    }
+  } else {
+    for (std::size_t i = 0; i < ng_; ++i)
+      if (g_.free[i])
+        pr.prop[j].z[i] = std::clamp(
+            parts_[j].z[i] + k.scale * k.sd[i] * rng.normal(stage_stream(stage_, mv, 1), i), -kZMax,
+            kZMax);
+  }
+}
+
+// log a(chi^2') of the proposal of particle j: min(1, (L'/L)^phi N(z')/N(z)).
+double Sampler::log_accept(const Proposals& pr, std::size_t j, double pd, double pc) const {
+  double log_a = -0.5 * phi_ * (pc - chi2_[j]) - 0.5 * (pd - done_[j]) + pr.log_q_ratio[j];
+  for (std::size_t i = 0; i < ng_; ++i)
+    log_a -= 0.5 * (pr.prop[j].z[i] * pr.prop[j].z[i] - parts_[j].z[i] * parts_[j].z[i]);
+  return log_a;
+}
+
+// The result: the weights and likelihoods of the particles, the
+// consistency, the final flights (to the end, tracks every track step, at
+// most 300 s) and what is computed from them.
+void Sampler::assemble_result() {
+  for (std::size_t j = 0; j < n_; ++j) chi2_[j] += done_[j];  // the whole likelihood
+  res_.weight = normalise(logw_);
+  res_.ess = ess_of(logw_);
+  res_.particles = parts_;
+  res_.log_likelihood.resize(n_);
+  for (std::size_t j = 0; j < n_; ++j) res_.log_likelihood[j] = -0.5 * chi2_[j];
+
+  check_consistency(chi2_, opt_, res_);
+
+  res_.prepared = prepared_;
+  const double tstep = c_.statistics.tracks ? c_.statistics.track_step_s
+                                            : std::min(300.0, c_.statistics.track_step_s);
+  res_.prepared.config.statistics.tracks = true;
+  res_.prepared.config.statistics.track_step_s = tstep;
+  res_.prepared.track_t_s = uniform_grid(c_.duration_s, tstep);
+  res_.run = fly(res_.prepared, parts_, g_, c_.duration_s, opt_.threads);
+  count_work(res_.run);
+  res_.statistics = ensemble::compute_statistics(res_.prepared, res_.run);
+
+  parameter_posteriors(c_, prior_values_, parts_, prepared_.dates.size(), res_);
+
+  forecasts(opt_, c_, t_now_, tstep, res_);
+  final_position(c_, res_);
+}
+
 }  // namespace
 
-// Long function: the tempered sampler's loop (stage 0, the phases, each stage's reweighting,
-// resampling and moves) runs in lambdas over one set of particle arrays; to be split into a
-// sampler object whose members they are.
 TrackResult run_track(const PreparedEnsemble& prepared, const Telemetry& tel,
                       const TrackOptions& opt) {
   opt.validate();
   const auto t0 = std::chrono::steady_clock::now();
   TrackResult res;
-  const ensemble::EnsembleConfig& c = prepared.config;
-  const auto n = static_cast<std::size_t>(c.members);
   if (tel.fixes.empty())
     throw InputError(
         fmt::format("{}: no usable fix ({} rows rejected)", tel.source, tel.rejected.size()));
   res.launch_time_unix =
       std::isfinite(opt.launch_time_unix) ? opt.launch_time_unix : tel.fixes.front().time_unix;
   res.now_unix = std::isfinite(opt.now_unix) ? opt.now_unix : tel.fixes.back().time_unix;
-  const std::vector<Obs> obs = observations(tel, opt, c, res);
-  const double t_now = obs.back().t_s;
+  const std::vector<Obs> obs = observations(tel, opt, prepared.config, res);
   expected_chi2(obs, res);
 
-  // The stage flights: to now (and a grid step), positions every grid step.
-  PreparedEnsemble ps = prepared;
-  const double gstep = c.statistics.grid_step_s;
-  ps.grid_t_s = uniform_grid(t_now + gstep, gstep);
-  ps.track_t_s = ps.grid_t_s;
-
-  const Groups g = make_groups(c);
-  res.groups = g.members;
-  EarlyRejection early(ps, obs, opt.noise, n);
-  ThermalTerms thermal(obs, opt.noise, n);
-  // The data-tempering phases (docs/tracking.md, "The sampler"): horizons
-  // t_now 2^(m - M), m = 1 .. M - 1, each with fixes after the one before,
-  // then all the fixes; a single phase when temperatures are in the
-  // likelihood (their terms are of the whole flight).
-  std::vector<double> horizons;
-  {
-    const int phases = thermal.active() ? 1 : opt.data_phases;
-    for (int m = 1; m < phases; ++m) {
-      const double h = t_now * std::ldexp(1.0, m - phases);
-      const double prev =
-          horizons.empty() ? -std::numeric_limits<double>::infinity() : horizons.back();
-      if (std::any_of(obs.begin(), obs.end(),
-                      [&](const Obs& o) { return o.t_s > prev && o.t_s <= h; }))
-        horizons.push_back(h);
-    }
-    horizons.push_back(std::numeric_limits<double>::infinity());
-  }
-  std::size_t phase = 0;
-  auto window_of = [&](std::size_t ph) {
-    Window w;
-    if (ph > 0) w.before = horizons[ph - 1];
-    w.until = horizons[ph];
-    return w;
-  };
-  auto end_of = [&](std::size_t ph) { return std::min(horizons[ph], t_now) + gstep; };
-  Window win = window_of(0);
-  double stage_end = end_of(0);
-  early.set_window(win);
-  const std::size_t ng = g.members.size();
-  // Stage 0: the ensemble's own members (their dates and uniforms).
-  std::vector<Particle> parts(n);
-  const auto nd = static_cast<std::uint64_t>(prepared.dates.size());
-  for (std::size_t j = 0; j < n; ++j) {
-    const MemberRng rng(c.seed, j);
-    // The member's own weather draw (member_config decides it first; a
-    // sampled value out of bounds throws after it, and then fails the
-    // particle's flight with the same message).
-    std::int64_t di = -1;
-    try {
-      ensemble::member_config(prepared, static_cast<std::int64_t>(j), &di, nullptr);
-    } catch (const InputError&) {
-    }
-    parts[j].date_index = di >= 0 ? static_cast<std::size_t>(di) : j % nd;
-    parts[j].z.resize(ng);
-    for (std::size_t k = 0; k < ng; ++k)
-      parts[j].z[k] = std::clamp(ensemble::normal_quantile(rng.uniform(
-                                     static_cast<std::uint64_t>(ensemble::Stream::ParameterBase) +
-                                     static_cast<std::uint64_t>(g.stream_id[k]))),
-                                 -kZMax, kZMax);
-  }
-  std::vector<double> prior_values;  // [particle][parameter]
-  for (const Particle& p : parts) {
-    const auto xs = values_of(c, g, p);
-    prior_values.insert(prior_values.end(), xs.begin(), xs.end());
-  }
-  auto count_work = [&res](const EnsembleRun& r) {
-    res.flights += static_cast<int>(r.members.size());
-    long long w = 0;
-    for (const ensemble::MemberRecord& m : r.members) w += m.summary.rhs_evaluations;
-    res.rhs_evaluations += w;
-  };
-  // chi2: the tempered sum of each particle (the window's), done: the sum
-  // of the fixes before the window (counted in full).
-  std::vector<double> chi2, done;
-  std::vector<double> logw(n, 0.0);
-  // Flies the particles to stage_end: each distinct particle once (the
-  // copies of a resampling fly the same flight; the slot does not enter it).
-  auto fly_all = [&]() {
-    std::vector<std::size_t> of(n);
-    std::vector<Particle> uniq;
-    {
-      std::map<std::pair<std::size_t, std::vector<double>>, std::size_t> seen;
-      for (std::size_t j = 0; j < n; ++j) {
-        const auto [it, fresh] =
-            seen.emplace(std::make_pair(parts[j].date_index, parts[j].z), uniq.size());
-        if (fresh) uniq.push_back(parts[j]);
-        of[j] = it->second;
-      }
-    }
-    if (thermal.active() || uniq.size() == n) {
-      const EnsembleRun r0 = fly(ps, parts, g, stage_end, opt.threads, kNoValue, nullptr, &thermal);
-      count_work(r0);
-      chi2 = chi2_of(r0, ps, obs, opt.noise, nullptr, &thermal, win, &done);
-    } else {
-      PreparedEnsemble pu = ps;
-      pu.config.members = static_cast<std::int64_t>(uniq.size());
-      const EnsembleRun r0 = fly(pu, uniq, g, stage_end, opt.threads);
-      count_work(r0);
-      std::vector<double> ud;
-      const std::vector<double> uc = chi2_of(r0, pu, obs, opt.noise, nullptr, nullptr, win, &ud);
-      chi2.resize(n);
-      done.resize(n);
-      for (std::size_t j = 0; j < n; ++j) {
-        chi2[j] = uc[of[j]];
-        done[j] = ud[of[j]];
-      }
-    }
-    for (std::size_t j = 0; j < n; ++j)
-      if (!std::isfinite(chi2[j]) || !std::isfinite(done[j]))
-        logw[j] = -std::numeric_limits<double>::infinity();
-  };
-  fly_all();
-  double phi = 0.0;
-  const double target = opt.ess_fraction * static_cast<double>(n);
-  int stage = 0;
-  double step_factor = 1.0;
-  // The next phase: its window, every particle flown to its horizon (the
-  // weights carry over: the target is the same, phi = 0 on the new fixes).
-  auto next_phase = [&]() {
-    ++phase;
-    win = window_of(phase);
-    stage_end = end_of(phase);
-    early.set_window(win);
-    fly_all();
-    phi = 0.0;
-  };
-  for (;;) {
-    auto ess_at = [&](double ph) {
-      std::vector<double> lw(n);
-      for (std::size_t j = 0; j < n; ++j) lw[j] = logw[j] - 0.5 * (ph - phi) * chi2[j];
-      return ess_of(lw);
-    };
-    double next = 1.0;
-    if (ess_at(1.0) < target) {
-      double lo = phi, hi = 1.0;
-      for (int it = 0; it < 60; ++it) {
-        const double mid = 0.5 * (lo + hi);
-        (ess_at(mid) >= target ? lo : hi) = mid;
-      }
-      next = std::max(lo, phi + 1e-12);
-    }
-    for (std::size_t j = 0; j < n; ++j) logw[j] -= 0.5 * (next - phi) * chi2[j];
-    phi = std::min(1.0, next);
-    StageInfo si;
-    si.phi = phi;
-    si.ess = ess_of(logw);
-    si.acceptance = kNoValue;
-    si.horizon_s = std::min(horizons[phase], t_now);
-    ++stage;
-    if (phi >= 1.0 && si.ess >= target) {
-      res.stages.push_back(si);
-      if (phase + 1 == horizons.size()) break;
-      next_phase();
-      continue;
-    }
-    if (stage > opt.max_stages) {
-      res.stages.push_back(si);
-      res.warnings.push_back(fmt::format(
-          "the tempering stopped at phi = {:.3g} after {} stages (max_stages): the weights "
-          "are those of the tempered likelihood L^phi, wider than the posterior{}",
-          phi, opt.max_stages,
-          phase + 1 == horizons.size()
-              ? std::string()
-              : fmt::format(", and of the fixes up to {:.0f} s after launch only",
-                            horizons[phase])));
-      break;
-    }
-    // Systematic resampling.
-    const std::vector<double> w = normalise(logw);
-    if (!(si.ess > 0.0))
-      throw RunError("every particle failed or has zero likelihood: nothing to resample");
-    const double u0 = MemberRng(c.seed, 0).uniform(3000000u + static_cast<std::uint64_t>(stage));
-    std::vector<Particle> np(n);
-    std::vector<double> nchi2(n), ndone(n);
-    {
-      double cum = w[0];
-      std::size_t i = 0;
-      for (std::size_t j = 0; j < n; ++j) {
-        const double u = (static_cast<double>(j) + u0) / static_cast<double>(n);
-        while (u > cum && i + 1 < n) cum += w[++i];
-        np[j] = parts[i];
-        nchi2[j] = chi2[i];
-        ndone[j] = done[i];
-      }
-    }
-    parts = std::move(np);
-    chi2 = std::move(nchi2);
-    done = std::move(ndone);
-    std::fill(logw.begin(), logw.end(), 0.0);
-    // Metropolis-Hastings moves at phi.
-    std::size_t accepted = 0, proposed = 0;
-    double moved = 0.0;  // sum of the moves' acceptance rates: moves per particle
-    for (int mv = 0; mv < opt.max_moves_per_stage &&
-                     (mv < opt.moves_per_stage || moved < opt.moves_per_particle);
-         ++mv) {
-      std::vector<double> sd(ng, 0.0);
-      std::size_t n_free = 0;
-      for (std::size_t k = 0; k < ng; ++k) {
-        if (!g.free[k]) continue;
-        ++n_free;
-        double m1 = 0.0, m2 = 0.0;
-        for (const Particle& p : parts) m1 += p.z[k];
-        m1 /= static_cast<double>(n);
-        for (const Particle& p : parts) m2 += (p.z[k] - m1) * (p.z[k] - m1);
-        sd[k] = std::clamp(std::sqrt(m2 / static_cast<double>(n)), 0.02, 1.0);
-      }
-      const double scale =
-          step_factor * 2.38 / std::sqrt(static_cast<double>(std::max<std::size_t>(n_free, 1)));
-      // The particles' covariance of the free scores (Cholesky factor L):
-      // the random walk z' = z + scale L e follows the posterior's
-      // correlations (free lift against drag, mass against volume), which a
-      // step per score does not (Chopin 2002; South, Pettitt & Drovandi
-      // 2019). The variances are floored at 0.02^2 as the steps per score.
-      std::vector<std::size_t> fidx;
-      for (std::size_t k = 0; k < ng; ++k)
-        if (g.free[k]) fidx.push_back(k);
-      Eigen::MatrixXd chol;
-      if (opt.covariance_proposal && !fidx.empty()) {
-        const auto nf = static_cast<Eigen::Index>(fidx.size());
-        Eigen::VectorXd mean = Eigen::VectorXd::Zero(nf);
-        for (const Particle& p : parts)
-          for (Eigen::Index a = 0; a < nf; ++a) mean[a] += p.z[fidx[static_cast<std::size_t>(a)]];
-        mean /= static_cast<double>(n);
-        Eigen::MatrixXd cov = Eigen::MatrixXd::Zero(nf, nf);
-        for (const Particle& p : parts)
-          for (Eigen::Index a = 0; a < nf; ++a)
-            for (Eigen::Index b = 0; b < nf; ++b)
-              cov(a, b) += (p.z[fidx[static_cast<std::size_t>(a)]] - mean[a]) *
-                           (p.z[fidx[static_cast<std::size_t>(b)]] - mean[b]);
-        cov /= static_cast<double>(n);
-        for (Eigen::Index a = 0; a < nf; ++a) cov(a, a) = std::clamp(cov(a, a), 0.0004, 1.0);
-        for (Eigen::Index a = 0; a < nf; ++a)
-          for (Eigen::Index b = 0; b < nf; ++b)
-            if (a != b)
-              cov(a, b) = std::clamp(cov(a, b), -0.999 * std::sqrt(cov(a, a) * cov(b, b)),
-                                     0.999 * std::sqrt(cov(a, a) * cov(b, b)));
-        Eigen::LLT<Eigen::MatrixXd> llt(cov);
-        if (llt.info() != Eigen::Success) {  // not positive definite: the diagonal
-          chol = Eigen::MatrixXd::Zero(nf, nf);
-          for (Eigen::Index a = 0; a < nf; ++a) chol(a, a) = std::sqrt(cov(a, a));
-        } else {
-          chol = llt.matrixL();
-        }
-      }
-      // The independent proposal (South, Pettitt & Drovandi 2019): z' drawn
-      // from a Gaussian fitted to the particles of the same weather draw
-      // (mean m_d, covariance C_d inflated by kIndependentInflation^2; all
-      // particles' when fewer than kIndependentMin share it), whatever z is;
-      // its density q enters the acceptance, q(z) / q(z'). The fit depends
-      // on the population only, fixed during the move, and the weather draw
-      // is unchanged: the kernel leaves the tempered posterior invariant.
-      struct Fit {
-        Eigen::VectorXd mean;
-        Eigen::MatrixXd chol;  // lower, of the inflated covariance
-      };
-      std::vector<Fit> fits;  // per weather draw, then one of all particles
-      std::vector<int> fit_of(nd, -1);
-      // (fewer particles than kIndependentMin, or 4 per free score, fit no
-      // proposal worth the name: the random walk alone)
-      const std::size_t fit_min = std::max<std::size_t>(kIndependentMin, 4 * fidx.size());
-      const bool independent =
-          opt.independent_move_probability > 0.0 && !fidx.empty() && n >= fit_min;
-      if (independent) {
-        const auto nf = static_cast<Eigen::Index>(fidx.size());
-        auto fit = [&](auto&& use) {
-          Fit f;
-          f.mean = Eigen::VectorXd::Zero(nf);
-          double cnt = 0.0;
-          for (const Particle& p : parts)
-            if (use(p)) {
-              cnt += 1.0;
-              for (Eigen::Index a = 0; a < nf; ++a)
-                f.mean[a] += p.z[fidx[static_cast<std::size_t>(a)]];
-            }
-          f.mean /= cnt;
-          Eigen::MatrixXd cov = Eigen::MatrixXd::Zero(nf, nf);
-          for (const Particle& p : parts)
-            if (use(p))
-              for (Eigen::Index a = 0; a < nf; ++a)
-                for (Eigen::Index b = 0; b < nf; ++b)
-                  cov(a, b) += (p.z[fidx[static_cast<std::size_t>(a)]] - f.mean[a]) *
-                               (p.z[fidx[static_cast<std::size_t>(b)]] - f.mean[b]);
-          cov /= cnt;
-          for (Eigen::Index a = 0; a < nf; ++a) cov(a, a) = std::clamp(cov(a, a), 0.0004, 1.0);
-          for (Eigen::Index a = 0; a < nf; ++a)
-            for (Eigen::Index b = 0; b < nf; ++b)
-              if (a != b)
-                cov(a, b) = std::clamp(cov(a, b), -0.99 * std::sqrt(cov(a, a) * cov(b, b)),
-                                       0.99 * std::sqrt(cov(a, a) * cov(b, b)));
-          cov *= kIndependentInflation * kIndependentInflation;
-          Eigen::LLT<Eigen::MatrixXd> llt(cov);
-          if (llt.info() != Eigen::Success) {
-            f.chol = Eigen::MatrixXd::Zero(nf, nf);
-            for (Eigen::Index a = 0; a < nf; ++a) f.chol(a, a) = std::sqrt(cov(a, a));
-          } else {
-            f.chol = llt.matrixL();
-          }
-          return f;
-        };
-        std::vector<std::size_t> count(nd, 0);
-        for (const Particle& p : parts) ++count[p.date_index];
-        for (std::size_t d = 0; d < nd; ++d)
-          if (count[d] >= fit_min) {
-            fit_of[d] = static_cast<int>(fits.size());
-            fits.push_back(fit([d](const Particle& p) { return p.date_index == d; }));
-          }
-        const int all = static_cast<int>(fits.size());
-        fits.push_back(fit([](const Particle&) { return true; }));
-        for (int& f : fit_of)
-          if (f < 0) f = all;
-      }
-      // The weather draw of an independent proposal: from the particles'
-      // frequencies of the draws, mixed with kIndependentUniform of uniform
-      // (so that every draw can come back).
-      std::vector<double> q_date(nd, 1.0 / static_cast<double>(nd));
-      if (independent) {
-        for (double& q : q_date) q *= kIndependentUniform;
-        for (const Particle& p : parts)
-          q_date[p.date_index] += (1.0 - kIndependentUniform) / static_cast<double>(n);
-      }
-      // log q(z) of fit f (its normal density, up to (2 pi)^(-d/2)).
-      auto log_q = [&](const Fit& f, const std::vector<double>& z) {
-        const auto nf = static_cast<Eigen::Index>(fidx.size());
-        Eigen::VectorXd r(nf);
-        for (Eigen::Index a = 0; a < nf; ++a)
-          r[a] = z[fidx[static_cast<std::size_t>(a)]] - f.mean[a];
-        const Eigen::VectorXd y = f.chol.triangularView<Eigen::Lower>().solve(r);
-        double log_det = 0.0;
-        for (Eigen::Index a = 0; a < nf; ++a) log_det += std::log(f.chol(a, a));
-        return -0.5 * y.squaredNorm() - log_det;
-      };
-      std::vector<Particle> prop = parts;
-      std::vector<double> log_q_ratio(n, 0.0);  // log q(x) - log q(x') of independent moves
-      std::vector<char> random_walk(n, 0);      // the proposals that are random-walk steps
-      for (std::size_t j = 0; j < n; ++j) {
-        const MemberRng rng(c.seed, j);
-        const double kind = rng.uniform(stage_stream(stage, mv, 0));
-        const bool weather = nd > 1 && kind < opt.weather_move_probability;
-        if (weather) {
-          prop[j].date_index =
-              static_cast<std::size_t>(rng.index(stage_stream(stage, mv, 1), nd, ng));
-        } else if (independent &&
-                   kind < opt.weather_move_probability + opt.independent_move_probability) {
-          const double ud = rng.uniform(stage_stream(stage, mv, 3));
-          std::size_t d = 0;
-          for (double cum = q_date[0]; d + 1 < nd && ud >= cum; cum += q_date[++d]) {
-          }
-          prop[j].date_index = d;
-          const std::size_t d0 = parts[j].date_index;
-          const Fit& f0 = fits[static_cast<std::size_t>(fit_of[d0])];
-          const Fit& f = fits[static_cast<std::size_t>(fit_of[d])];
-          const auto nf = static_cast<Eigen::Index>(fidx.size());
-          Eigen::VectorXd eps(nf);
-          for (Eigen::Index a = 0; a < nf; ++a)
-            eps[a] = rng.normal(stage_stream(stage, mv, 1), fidx[static_cast<std::size_t>(a)]);
-          const Eigen::VectorXd zn = f.mean + f.chol * eps;
-          for (Eigen::Index a = 0; a < nf; ++a)
-            prop[j].z[fidx[static_cast<std::size_t>(a)]] = std::clamp(zn[a], -kZMax, kZMax);
-          log_q_ratio[j] = std::log(q_date[d0]) + log_q(f0, parts[j].z) - std::log(q_date[d]) -
-                           log_q(f, prop[j].z);
-        } else if (chol.size() > 0) {
-          random_walk[j] = 1;
-          const auto nf = static_cast<Eigen::Index>(fidx.size());
-          Eigen::VectorXd eps(nf);
-          for (Eigen::Index a = 0; a < nf; ++a)
-            eps[a] = rng.normal(stage_stream(stage, mv, 1), fidx[static_cast<std::size_t>(a)]);
-          for (Eigen::Index a = 0; a < nf; ++a) {
-            double dz = 0.0;
-            for (Eigen::Index b = 0; b <= a; ++b) dz += chol(a, b) * eps[b];
-            const std::size_t k = fidx[static_cast<std::size_t>(a)];
-            prop[j].z[k] = std::clamp(parts[j].z[k] + scale * dz, -kZMax, kZMax);
-          }
-        } else {
-          random_walk[j] = 1;
-          for (std::size_t k = 0; k < ng; ++k)
-            if (g.free[k])
-              prop[j].z[k] = std::clamp(
-                  parts[j].z[k] + scale * sd[k] * rng.normal(stage_stream(stage, mv, 1), k), -kZMax,
-                  kZMax);
-        }
-      }
-      // log a(chi^2') of the proposal of particle j: min(1, (L'/L)^phi N(z')/N(z)).
-      auto log_accept = [&](std::size_t j, double pd, double pc) {
-        double log_a = -0.5 * phi * (pc - chi2[j]) - 0.5 * (pd - done[j]) + log_q_ratio[j];
-        for (std::size_t k = 0; k < ng; ++k)
-          log_a -= 0.5 * (prop[j].z[k] * prop[j].z[k] - parts[j].z[k] * parts[j].z[k]);
-        return log_a;
-      };
-      std::vector<double> log_u(n);
-      for (std::size_t j = 0; j < n; ++j) {
-        log_u[j] = std::log(MemberRng(c.seed, j).uniform(stage_stream(stage, mv, 2)));
-        if (opt.early_rejection)
-          early.arm(j, log_u[j],
-                    [&log_accept, j](double pd, double pc) { return log_accept(j, pd, pc); });
-      }
-      const EnsembleRun prun = fly(ps, prop, g, stage_end, opt.threads, kNoValue,
-                                   opt.early_rejection ? &early : nullptr, &thermal);
-      std::vector<char> abandoned(n, 0);
-      for (std::size_t j = 0; j < n; ++j)
-        abandoned[j] = opt.early_rejection && early.rejected(j) ? 1 : 0;
-      std::vector<double> pdone;
-      const std::vector<double> pchi2 =
-          chi2_of(prun, ps, obs, opt.noise, &abandoned, &thermal, win, &pdone);
-      count_work(prun);
-      for (std::size_t j = 0; j < n; ++j) res.flights_rejected_early += abandoned[j];
-      std::size_t acc_move = 0, rw_proposed = 0, rw_accepted = 0;
-      for (std::size_t j = 0; j < n; ++j) {
-        double log_a = log_accept(j, pdone[j], pchi2[j]);
-        if (!std::isfinite(pchi2[j]) || !std::isfinite(pdone[j]))
-          log_a = -std::numeric_limits<double>::infinity();
-        ++proposed;
-        rw_proposed += random_walk[j] ? 1u : 0u;
-        if (log_u[j] < log_a) {
-          parts[j] = prop[j];
-          chi2[j] = pchi2[j];
-          done[j] = pdone[j];
-          ++accepted;
-          ++acc_move;
-          rw_accepted += random_walk[j] ? 1u : 0u;
-        }
-      }
-      // The step follows the acceptance (Roberts & Rosenthal 2001: ~0.23 is
-      // efficient for a random walk in several dimensions): with independent
-      // moves, the random walk's own.
-      const double a = static_cast<double>(acc_move) / static_cast<double>(n);
-      moved += a;
-      const double a_rw = !independent ? a
-                          : rw_proposed > 0
-                              ? static_cast<double>(rw_accepted) / static_cast<double>(rw_proposed)
-                              : 0.25;
-      if (a_rw < 0.15) step_factor = std::max(0.05, step_factor * 0.6);
-      if (a_rw > 0.4) step_factor = std::min(2.0, step_factor * 1.5);
-    }
-    si.acceptance = static_cast<double>(accepted) / static_cast<double>(proposed);
-    res.stages.push_back(si);
-    if (phi >= 1.0) {  // moved at phi = 1 (its ESS was below the target)
-      if (phase + 1 == horizons.size()) break;
-      next_phase();
-    }
-  }
-  for (std::size_t j = 0; j < n; ++j) chi2[j] += done[j];  // the whole likelihood
-  res.weight = normalise(logw);
-  res.ess = ess_of(logw);
-  res.particles = parts;
-  res.log_likelihood.resize(n);
-  for (std::size_t j = 0; j < n; ++j) res.log_likelihood[j] = -0.5 * chi2[j];
-
-  check_consistency(chi2, opt, res);
-
-  // The final flights: to the end, tracks every track step (at most 300 s).
-  res.prepared = prepared;
-  const double tstep =
-      c.statistics.tracks ? c.statistics.track_step_s : std::min(300.0, c.statistics.track_step_s);
-  res.prepared.config.statistics.tracks = true;
-  res.prepared.config.statistics.track_step_s = tstep;
-  res.prepared.track_t_s = uniform_grid(c.duration_s, tstep);
-  res.run = fly(res.prepared, parts, g, c.duration_s, opt.threads);
-  count_work(res.run);
-  res.statistics = ensemble::compute_statistics(res.prepared, res.run);
-
-  parameter_posteriors(c, prior_values, parts, prepared.dates.size(), res);
-
-  forecasts(opt, c, t_now, tstep, res);
-  final_position(c, res);
+  Sampler sampler(prepared, obs, opt, res);
+  sampler.draw_initial();
+  sampler.fly_all();
+  sampler.run_stages();
+  sampler.assemble_result();
   res.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return res;
 }
