@@ -476,6 +476,14 @@ std::vector<double> series_doubles(const EnsembleRun& r, Series s) {
   return out;
 }
 
+void read_member_series(const EnsembleRun& r, std::size_t slot, float* record) {
+  for (const SeriesColumn& c : kSeriesColumns) {
+    const std::size_t len = series_length(r, c.series);
+    read_series(r, slot, c.series, 0, len, record);
+    record += len;
+  }
+}
+
 void write_member_series(EnsembleRun& r, std::size_t slot, const float* rec) {
   if (r.scratch) {
     r.scratch->write(slot, rec);

@@ -415,8 +415,14 @@ const LandingDataset kLandingDatasets[] = {
      "grid_north, grid_east", nullptr, [](const LV& l) { return l.errors.probability_mcse; }},
 };
 
-// The dimensions of a comma-separated list.
-io::Dims split_dims(std::string_view dims) {
+}  // namespace
+
+std::span<const LandingDataset> landing_datasets() {
+  return kLandingDatasets;
+}
+
+std::vector<std::string> landing_dims(const LandingDataset& d) {
+  std::string_view dims = d.dims;
   io::Dims out;
   while (!dims.empty()) {
     const std::size_t comma = dims.find(',');
@@ -426,20 +432,13 @@ io::Dims split_dims(std::string_view dims) {
   return out;
 }
 
-// The length of a /landing dimension.
-std::size_t landing_dim_size(const std::string& dim, const LandingZone& z) {
+std::size_t landing_dim_size(std::string_view dim, const LandingZone& z) {
   const auto cells = [](const std::vector<double>& edges) {
     return edges.empty() ? std::size_t{0} : edges.size() - 1;
   };
   if (dim == "grid_north") return cells(z.north_edges_km);
   if (dim == "grid_east") return cells(z.east_edges_km);
   return 2;  // axis, axis2: east, north
-}
-
-}  // namespace
-
-std::span<const LandingDataset> landing_datasets() {
-  return kLandingDatasets;
 }
 
 void write_landing(const io::H5Location& g, const LandingZone& z) {
@@ -450,7 +449,7 @@ void write_landing(const io::H5Location& g, const LandingZone& z) {
       g.write_scalar(d.name, d.scalar(view), d.units, d.long_name);
       continue;
     }
-    const io::Dims dims = split_dims(d.dims);
+    const io::Dims dims = landing_dims(d);
     if (d.coordinate)
       g.write_coordinate(d.name, d.values(view), d.units, d.long_name);
     else if (dims.size() == 2)

@@ -5,7 +5,6 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <string_view>
 
 #include "sabat/core/error.hpp"
 #include "sabat/core/time.hpp"
@@ -316,18 +315,6 @@ void write_window_scalars(const io::H5Location& g, const PreparedWindow& w, cons
              "percentiles [candidate][scalar][percentile]", {"candidate", "scalar", "percentile"});
 }
 
-// The length of dimension `dim` of a /landing dataset for one landing zone.
-std::size_t landing_dim_length(std::string_view dim, const ensemble::LandingZone& z,
-                               const std::vector<double>& values) {
-  const auto cells = [](const std::vector<double>& edges) {
-    return edges.empty() ? std::size_t{0} : edges.size() - 1;
-  };
-  if (dim == "grid_north") return cells(z.north_edges_km);
-  if (dim == "grid_east") return cells(z.east_edges_km);
-  if (dim == "axis" || dim == "axis2") return 2;
-  return values.size();  // ellipse, cep_bound, landing, the grid edges
-}
-
 // The ensemble file's /landing (ensemble::landing_datasets(), the same rows)
 // with the dimension `candidate` first: each candidate's values, NaN padded
 // to the widest candidate in every other dimension. The coordinates of the
@@ -350,12 +337,9 @@ void write_window_landing(const io::H5Location& g, const WindowResult& r) {
       continue;
     }
     io::Dims dims{"candidate"};
-    for (std::string_view rest = d.dims; !rest.empty();) {
-      const std::size_t comma = rest.find(',');
-      dims.emplace_back(rest.substr(0, comma));
-      rest = comma == std::string_view::npos ? std::string_view() : rest.substr(comma + 2);
-    }
-    // Each candidate's values and lengths, then the widest length per dimension.
+    for (std::string& dim : ensemble::landing_dims(d)) dims.push_back(std::move(dim));
+    // Each candidate's values and lengths (a 1-d dataset: its values; 2-d:
+    // ensemble::landing_dim_size), then the widest length per dimension.
     std::vector<std::vector<double>> values(nc);
     std::vector<std::vector<std::size_t>> lengths(nc);
     std::vector<std::size_t> shape(dims.size(), 0);
@@ -364,7 +348,8 @@ void write_window_landing(const io::H5Location& g, const WindowResult& r) {
       const ensemble::LandingZone& z = r.candidates[k].statistics.landing;
       values[k] = d.values(ensemble::LandingView{z, errors[k]});
       for (std::size_t j = 1; j < dims.size(); ++j) {
-        lengths[k].push_back(landing_dim_length(dims[j], z, values[k]));
+        lengths[k].push_back(dims.size() == 2 ? values[k].size()
+                                              : ensemble::landing_dim_size(dims[j], z));
         shape[j] = std::max(shape[j], lengths[k].back());
       }
     }

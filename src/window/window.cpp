@@ -177,18 +177,9 @@ ensemble::EnsembleRun subset_run(const ensemble::EnsembleRun& r,
   ensemble::allocate_series(s, slots.size(), r.n_grid, r.n_track, options.spill_above_bytes,
                             options.scratch_dir);
   std::vector<float> rec(r.record_floats());
-  const ensemble::Series kinds[] = {ensemble::Series::Altitude, ensemble::Series::VUp,
-                                    ensemble::Series::TrackLat, ensemble::Series::TrackLon,
-                                    ensemble::Series::TrackAlt};
   for (std::size_t i = 0; i < slots.size(); ++i) {
     s.members[i] = r.members[slots[i]];  // allocate_series sized the members
-    std::size_t at = 0;
-    for (ensemble::Series k : kinds) {
-      const std::size_t len =
-          (k == ensemble::Series::Altitude || k == ensemble::Series::VUp) ? r.n_grid : r.n_track;
-      ensemble::read_series(r, slots[i], k, 0, len, rec.data() + at);
-      at += len;
-    }
+    ensemble::read_member_series(r, slots[i], rec.data());
     ensemble::write_member_series(s, i, rec.data());
   }
   return s;

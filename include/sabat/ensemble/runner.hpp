@@ -240,6 +240,9 @@ void read_series(const EnsembleRun& r, std::size_t slot, Series s, std::size_t f
                  float* out);
 //! All of series `s` of every member, [member][point], as doubles (the writer's form).
 std::vector<double> series_doubles(const EnsembleRun& r, Series s);
+//! The record of member slot `slot` (record_floats() values, in the order of
+//! Series) into `record`: what write_member_series stores.
+void read_member_series(const EnsembleRun& r, std::size_t slot, float* record);
 //! Stores the record of member slot `slot` (record_floats() values, in the
 //! order of Series). Thread-safe for distinct slots. RunError on a scratch
 //! write failure (a full disk).

@@ -281,6 +281,11 @@ struct LandingDataset {
 };
 //! The datasets of /landing (write_landing; docs/output-ensemble.md).
 std::span<const LandingDataset> landing_datasets();
+//! The dimensions of a landing dataset (its comma-separated `dims`; none for a scalar).
+std::vector<std::string> landing_dims(const LandingDataset& d);
+//! The length of dimension `dim` of the 2-d landing datasets: the cells of
+//! grid_north or grid_east, else 2 (axis, axis2: east, north).
+std::size_t landing_dim_size(std::string_view dim, const LandingZone& z);
 
 //! The landing zone: every landing_datasets() row. Dimensions: landing,
 //! ellipse, axis/axis2 (east, north), cep_bound, grid_north, grid_east,
