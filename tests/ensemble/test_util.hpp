@@ -12,6 +12,9 @@ inline std::filesystem::path temp_dir(const std::string& tag) {
   const auto d =
       std::filesystem::temp_directory_path() /
       ("sabat-ens-" + tag + "-" + std::to_string(getpid()) + "-" + std::to_string(counter++));
+  // Empty: a folder of the same name left by a dead process whose pid was
+  // reused is not this one's.
+  std::filesystem::remove_all(d);
   std::filesystem::create_directories(d);
   return d;
 }
